@@ -1,0 +1,88 @@
+"""Command line: ``python -m derivation [--update | --check | --report] [--root DIR]``.
+
+--update (default)  regenerate homovis/generated/ on disk
+--check             regenerate in memory; exit 1 with a unified diff if the
+                    checked-in files differ (the golden-file pattern)
+--report            print every derived equation beside the printed one, with
+                    its verdict; exit 0 (the verdicts are findings, not errors)
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import sys
+import time
+from pathlib import Path
+
+from derivation.codegen import DERIVATION_DIR, GENERATED_PACKAGE, generate
+
+REPOSITORY_ROOT = DERIVATION_DIR.parent
+
+
+def stale_files(root: Path, files: dict[str, str]) -> list[str]:
+    """Unified diffs of every generated file that differs from ``files``."""
+    diffs = []
+    on_disk = {p.relative_to(root).as_posix() for p in (root / GENERATED_PACKAGE).glob("*")
+               if p.is_file()}
+    for path in sorted(set(files) | on_disk):
+        target = root / path
+        old = target.read_text() if target.exists() else ""
+        new = files.get(path, "")
+        if old != new:
+            diffs.append("".join(difflib.unified_diff(
+                old.splitlines(keepends=True), new.splitlines(keepends=True),
+                fromfile=f"{path} (checked in)", tofile=f"{path} (regenerated)")))
+    return diffs
+
+
+def update(root: Path, files: dict[str, str]) -> None:
+    package = root / GENERATED_PACKAGE
+    package.mkdir(parents=True, exist_ok=True)
+    for stale in package.glob("*"):
+        if stale.is_file() and stale.relative_to(root).as_posix() not in files:
+            stale.unlink()
+    for path, text in files.items():
+        (root / path).write_text(text)
+
+
+def report() -> None:
+    from derivation.catalogue import comparisons
+
+    for item in comparisons():
+        model = f" [{item.model} model]" if item.model else ""
+        print(f"{item.key:26s} {item.title}{model}\n{'':26s} -> {item.verdict}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m derivation", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--update", action="store_true", help="write the generated code (default)")
+    mode.add_argument("--check", action="store_true", help="fail if the generated code is stale")
+    mode.add_argument("--report", action="store_true", help="print derived vs printed equations")
+    parser.add_argument("--root", type=Path, default=REPOSITORY_ROOT,
+                        help="repository root holding homovis/generated (default: this checkout)")
+    args = parser.parse_args(argv)
+    if args.report:
+        report()
+        return 0
+    start = time.perf_counter()
+    files = generate()
+    if args.check:
+        diffs = stale_files(args.root, files)
+        if diffs:
+            sys.stdout.write("".join(diffs))
+            print(f"\n{len(diffs)} generated file(s) are stale: run `python -m derivation`.",
+                  file=sys.stderr)
+            return 1
+        print(f"generated code is up to date ({len(files)} files)")
+        return 0
+    update(args.root, files)
+    print(f"wrote {len(files)} files to {args.root / GENERATED_PACKAGE} "
+          f"in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

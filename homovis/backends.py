@@ -1,0 +1,49 @@
+"""Calling the generated functions from NumPy and CasADi.
+
+The functions in ``homovis.generated`` return plain tuples, with constant
+outputs as Python numbers.  These helpers turn them into what each ecosystem
+expects: a NumPy array with the outputs on the last axis, or a
+``casadi.Function`` with named inputs and outputs.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+
+def argument_names(function: Callable[..., tuple]) -> tuple[str, ...]:
+    """The generated function's arguments in their fixed order, without ``xp``."""
+    return tuple(p for p in inspect.signature(function).parameters if p != "xp")
+
+
+def output_names(function: Callable[..., tuple]) -> tuple[str, ...]:
+    """Names of the outputs, from the ``OUTPUTS`` table of the generated module."""
+    module: ModuleType = inspect.getmodule(function)
+    return module.OUTPUTS[function.__name__]
+
+
+def evaluate(function: Callable[..., tuple], *args: Any) -> np.ndarray:
+    """Evaluate on broadcastable arrays; returns shape ``broadcast(args) + (n_outputs,)``."""
+    arrays = [np.asarray(a, dtype=float) for a in args]
+    outputs = function(*arrays, xp=np)
+    return np.stack(np.broadcast_arrays(*arrays, *outputs)[len(arrays):], axis=-1)
+
+
+def casadi_function(function: Callable[..., tuple], name: str | None = None):
+    """A ``casadi.Function`` of SX scalars with the generated function's names."""
+    import casadi
+
+    inputs = [casadi.SX.sym(a) for a in argument_names(function)]
+    outputs = [casadi.SX(o) for o in function(*inputs, xp=casadi)]
+    return casadi.Function(
+        name or function.__name__,
+        inputs,
+        outputs,
+        list(argument_names(function)),
+        list(output_names(function)),
+    )

@@ -1,0 +1,44 @@
+"""Shared fixtures: random points in the paper's field of work."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+# Sampling ranges per argument name of the generated functions (SI units, px).
+FIELD_OF_WORK = {
+    "x": (-10.0, 10.0),
+    "z": (-30.0, -1.0),
+    "phi": (-np.deg2rad(40), np.deg2rad(40)),
+    "phi_t": (-np.deg2rad(40), np.deg2rad(40)),
+    "v": (-1.0, 1.0),
+    "omega": (-0.5, 0.5),
+    "alpha_x": (300.0, 1200.0),
+    "alpha_y": (300.0, 1200.0),
+    "x0": (-50.0, 50.0),
+    "y0": (-50.0, 50.0),
+    "skew": (-2.0, 2.0),
+    "n_x": (-0.5, 0.5),
+    "n_y": (-0.5, 0.5),
+    "n_z": (-1.0, -0.3),
+    "d": (5.0, 30.0),
+    "h13": (-600.0, 600.0),
+    "h33": (0.3, 2.0),
+    "nu13": (-20.0, 20.0),
+    "nu33": (-0.5, 0.5),
+    "z_d": (-30.0, 0.0),
+    "phi_d": (-0.7, 0.7),
+    "z_d_dot": (-1.0, 1.0),
+    "phi_d_dot": (-0.2, 0.2),
+}
+
+
+def sample(names, n, seed):
+    """n random values for each argument name, uniform over FIELD_OF_WORK."""
+    rng = np.random.default_rng(seed)
+    return {name: rng.uniform(*FIELD_OF_WORK[name], size=n) for name in names}
+
+
+@pytest.fixture
+def field_sample():
+    return sample

@@ -1,0 +1,102 @@
+"""Derived equations against the paper's printed ones (derivation.catalogue)."""
+
+from __future__ import annotations
+
+import pytest
+import sympy as sp
+
+from derivation import linearization as lin
+from derivation.catalogue import by_key, comparisons
+from derivation.kinematics import PRINTED, RIGID
+from derivation.perception import calibration_matrix, camera_centre, plane_normal, rotation
+from derivation.symbols import d, nu13, nu33, omega, phi, v, x, z
+
+# Where the derivation must disagree with the print, and why.
+EXPECTED_DIFFERENCES = {
+    # y0 != 0 breaks the (0, 1, 0) row: eq. (2) needs the principal point on the horizon row.
+    "eq2.row2.general",
+    # Section IV-D prints cos(phi + phi_t) where x = -z tan(phi_t) gives cos(phi - phi_t).
+    "stability.h33_on_line",
+    # The rigid model is not eq. (4), so nothing that follows from (4) may hold for it...
+    "eq4.rigid",
+    "eq6.h13.rigid",
+    "eq6.h33.rigid",
+    "eq8.rigid",
+    "eq9.rigid",
+    "detL.rigid",
+    "detL.pose.rigid",
+    "eq11.rigid",
+    # ...except L L^-1 = I and eq. (13), whose z' = v cos(phi) is common to both models.
+}
+
+ALL_KEYS = [c.key for c in comparisons()]
+
+
+def test_catalogue_covers_the_paper():
+    prefixes = {key.split(".")[0] for key in ALL_KEYS}
+    assert {"eq1", "eq2", "eq3", "eq4", "eq6", "eq7", "eq8", "eq9", "detL", "eq11", "eq12",
+            "eq13", "stability"} <= prefixes
+    assert EXPECTED_DIFFERENCES <= set(ALL_KEYS)
+
+
+@pytest.mark.parametrize("key", ALL_KEYS)
+def test_derived_against_printed(key):
+    verdict = by_key()[key].verdict
+    expected_equal = key not in EXPECTED_DIFFERENCES
+    assert verdict.equal == expected_equal, f"{key}: {verdict}"
+    if not verdict.equal:
+        # A difference is only claimed with a concrete, confirmed witness.
+        assert verdict.witness and verdict.witness_value
+
+
+def _output_rates_by_matrix_product(model):
+    """An independent route to eq. (6): differentiate H = K R (I + c n^T/d) K^-1 as a matrix."""
+    K = calibration_matrix(centred=True)
+    R = rotation()
+    x_dot, z_dot, phi_dot = model.state_derivative
+    c_dot = sp.Matrix([x_dot, 0, z_dot])
+    R_dot = R.diff(phi) * phi_dot
+    n = plane_normal()
+    H_dot = K * (R_dot * (sp.eye(3) + camera_centre() * n.T / d) + R * c_dot * n.T / d) * K.inv()
+    return H_dot[0, 2], H_dot[2, 2]
+
+
+@pytest.mark.parametrize("model", [PRINTED, RIGID], ids=lambda m: m.name)
+def test_output_rates_by_an_independent_route(model):
+    for chain_rule, product_rule in zip(lin.output_rates(model),
+                                        _output_rates_by_matrix_product(model), strict=True):
+        assert sp.simplify(chain_rule - product_rule) == 0
+
+
+def test_rigid_model_moves_along_the_optical_axis():
+    """The rigid velocity is parallel to R^T e3 and independent of omega."""
+    x_dot, z_dot, _ = RIGID.state_derivative
+    axis = rotation().T * sp.Matrix([0, 0, 1])
+    assert sp.simplify(x_dot * axis[2] - z_dot * axis[0]) == 0
+    assert not sp.Matrix([x_dot, z_dot]).has(omega)
+
+
+def test_rigid_h13_rate_does_not_depend_on_v():
+    """Moving along the optical axis leaves h13' free of v: the first column of L is (0, .)."""
+    assert lin.decoupling_matrix(RIGID)[0, 0] == 0
+    assert not lin.output_rates(RIGID)[0].has(v)
+    assert lin.output_rates(PRINTED)[0].has(v)
+
+
+@pytest.mark.parametrize("model", [PRINTED, RIGID], ids=lambda m: m.name)
+def test_adjugate_solution_equals_inverse(model):
+    det_l, v_scaled, omega_scaled = lin.control_law_parts(model)
+    by_inverse = lin.control_matrix(model) * sp.Matrix([nu13, nu33])
+    assert sp.simplify(v_scaled / det_l - by_inverse[0]) == 0
+    assert sp.simplify(omega_scaled / det_l - by_inverse[1]) == 0
+
+
+def test_pose_elimination_round_trips():
+    from derivation.perception import controlled_outputs
+
+    h13_of_pose, h33_of_pose = controlled_outputs()
+    pose = lin.pose_from_outputs()
+    back = {s: sp.simplify(e.subs({sp.Symbol("h13", real=True): h13_of_pose,
+                                   sp.Symbol("h33", real=True): h33_of_pose}))
+            for s, e in pose.items()}
+    assert back == {x: x, z: z}
