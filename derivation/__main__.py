@@ -23,16 +23,24 @@ REPOSITORY_ROOT = DERIVATION_DIR.parent
 def stale_files(root: Path, files: dict[str, str]) -> list[str]:
     """Unified diffs of every generated file that differs from ``files``."""
     diffs = []
-    on_disk = {p.relative_to(root).as_posix() for p in (root / GENERATED_PACKAGE).glob("*")
-               if p.is_file()}
+    on_disk = {
+        p.relative_to(root).as_posix() for p in (root / GENERATED_PACKAGE).glob("*") if p.is_file()
+    }
     for path in sorted(set(files) | on_disk):
         target = root / path
         old = target.read_text() if target.exists() else ""
         new = files.get(path, "")
         if old != new:
-            diffs.append("".join(difflib.unified_diff(
-                old.splitlines(keepends=True), new.splitlines(keepends=True),
-                fromfile=f"{path} (checked in)", tofile=f"{path} (regenerated)")))
+            diffs.append(
+                "".join(
+                    difflib.unified_diff(
+                        old.splitlines(keepends=True),
+                        new.splitlines(keepends=True),
+                        fromfile=f"{path} (checked in)",
+                        tofile=f"{path} (regenerated)",
+                    )
+                )
+            )
     return diffs
 
 
@@ -47,22 +55,41 @@ def update(root: Path, files: dict[str, str]) -> None:
 
 
 def report() -> None:
+    """Derived equations of both models, then every comparison with the printed paper."""
+    from derivation import linearization as lin
     from derivation.catalogue import comparisons
+    from derivation.kinematics import MODELS
 
+    for model in MODELS:
+        h13_rate, h33_rate = lin.output_rates(model)
+        print(f"== {model.name} model: {model.description}")
+        print(f"   h13' = {h13_rate.subs(lin.pose_from_outputs()).simplify()}")
+        print(f"   h33' = {h33_rate.subs(lin.pose_from_outputs()).simplify()}")
+        print(f"   L    = {lin.decoupling_matrix(model).tolist()}")
+        print(f"   det L = {lin.decoupling_determinant(model)}")
+        print(f"   (11): {lin.singularity_condition(model)} != 0\n")
+    print("== derived vs printed")
     for item in comparisons():
-        model = f" [{item.model} model]" if item.model else ""
-        print(f"{item.key:26s} {item.title}{model}\n{'':26s} -> {item.verdict}")
+        model = f" [{item.model}]" if item.model else ""
+        print(f"{item.key:24s} {item.title}{model}: {item.verdict}")
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m derivation", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m derivation",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--update", action="store_true", help="write the generated code (default)")
     mode.add_argument("--check", action="store_true", help="fail if the generated code is stale")
     mode.add_argument("--report", action="store_true", help="print derived vs printed equations")
-    parser.add_argument("--root", type=Path, default=REPOSITORY_ROOT,
-                        help="repository root holding homovis/generated (default: this checkout)")
+    parser.add_argument(
+        "--root",
+        type=Path,
+        default=REPOSITORY_ROOT,
+        help="repository root holding homovis/generated (default: this checkout)",
+    )
     args = parser.parse_args(argv)
     if args.report:
         report()
@@ -73,14 +100,18 @@ def main(argv: list[str] | None = None) -> int:
         diffs = stale_files(args.root, files)
         if diffs:
             sys.stdout.write("".join(diffs))
-            print(f"\n{len(diffs)} generated file(s) are stale: run `python -m derivation`.",
-                  file=sys.stderr)
+            print(
+                f"\n{len(diffs)} generated file(s) are stale: run `python -m derivation`.",
+                file=sys.stderr,
+            )
             return 1
         print(f"generated code is up to date ({len(files)} files)")
         return 0
     update(args.root, files)
-    print(f"wrote {len(files)} files to {args.root / GENERATED_PACKAGE} "
-          f"in {time.perf_counter() - start:.1f} s")
+    print(
+        f"wrote {len(files)} files to {args.root / GENERATED_PACKAGE} "
+        f"in {time.perf_counter() - start:.1f} s"
+    )
     return 0
 
 

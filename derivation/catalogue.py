@@ -63,22 +63,55 @@ def _model_comparisons(model: KinematicModel) -> list[Comparison]:
         Comparison(
             f"eq6.h33.{m}", "h33' (eq. 6)", _in_output_space(h33_rate), paper.EQ6_OUTPUT_RATES[1], m
         ),
-        Comparison(f"eq8.{m}", "decoupling matrix L (eq. 8)", lin.decoupling_matrix(model),
-                   paper.EQ8_DECOUPLING, m),
-        Comparison(f"eq9.{m}", "control matrix L^-1 (eq. 9)", lin.control_matrix(model),
-                   paper.EQ9_CONTROL_MATRIX, m),
-        Comparison(f"eq9.identity.{m}", "L L^-1 = I",
-                   lin.decoupling_matrix(model) * lin.control_matrix(model), sp.eye(2), m),
-        Comparison(f"detL.{m}", "det L in (h13, h33, phi)", lin.decoupling_determinant(model),
-                   paper.DET_L, m),
-        Comparison(f"detL.pose.{m}", "det L in (x, z, phi), up to -alpha_x n_z / d",
-                   lin.decoupling_determinant_pose(model),
-                   -alpha_x * n_z / d * paper.DET_L_POSE, m),
-        Comparison(f"eq11.{m}", "invertibility condition (11)", lin.singularity_condition(model),
-                   paper.EQ11_CONDITION, m),
-        Comparison(f"eq13.{m}", "Lyapunov rate (13), constant references",
-                   lyapunov_rate(model).subs({z_d_dot: 0, phi_d_dot: 0}),
-                   paper.EQ13_LYAPUNOV_RATE, m),
+        Comparison(
+            f"eq8.{m}",
+            "decoupling matrix L (eq. 8)",
+            lin.decoupling_matrix(model),
+            paper.EQ8_DECOUPLING,
+            m,
+        ),
+        Comparison(
+            f"eq9.{m}",
+            "control matrix L^-1 (eq. 9)",
+            lin.control_matrix(model),
+            paper.EQ9_CONTROL_MATRIX,
+            m,
+        ),
+        Comparison(
+            f"eq9.identity.{m}",
+            "L L^-1 = I",
+            lin.decoupling_matrix(model) * lin.control_matrix(model),
+            sp.eye(2),
+            m,
+        ),
+        Comparison(
+            f"detL.{m}",
+            "det L in (h13, h33, phi)",
+            lin.decoupling_determinant(model),
+            paper.DET_L,
+            m,
+        ),
+        Comparison(
+            f"detL.pose.{m}",
+            "det L in (x, z, phi), up to -alpha_x n_z / d",
+            lin.decoupling_determinant_pose(model),
+            -alpha_x * n_z / d * paper.DET_L_POSE,
+            m,
+        ),
+        Comparison(
+            f"eq11.{m}",
+            "invertibility condition (11)",
+            lin.singularity_condition(model),
+            paper.EQ11_CONDITION,
+            m,
+        ),
+        Comparison(
+            f"eq13.{m}",
+            "Lyapunov rate (13), constant references",
+            lyapunov_rate(model).subs({z_d_dot: 0, phi_d_dot: 0}),
+            paper.EQ13_LYAPUNOV_RATE,
+            m,
+        ),
     ]
 
 
@@ -88,26 +121,56 @@ def comparisons() -> tuple[Comparison, ...]:
     entries = homography_entries()
     on_line = {x: -z * sp.tan(phi_t)}
     items = [
-        Comparison("eq1.forms", "the two forms of eq. (1), general K",
-                   homography_translation_form(), homography_centre_form()),
-        Comparison("eq2.row2.y0=0", "row 2 of H is (0, 1, 0) when y0 = 0 (any alpha, x0, skew)",
-                   homography()[1, :].subs(y0, 0), sp.Matrix([[0, 1, 0]])),
-        Comparison("eq2.row2.general", "row 2 of H is (0, 1, 0) for a general K",
-                   homography()[1, :], sp.Matrix([[0, 1, 0]])),
-        *(Comparison(f"eq3.{name}", f"{name} (eq. 3)", entries[name], paper.EQ3_ENTRIES[name])
-          for name in ENTRY_NAMES),
-        *(Comparison(f"eq7.{i}", f"identity {i} of (7)", _in_output_space(lhs), rhs)
-          for i, (lhs, rhs) in enumerate(paper.EQ7_IDENTITIES, start=1)),
+        Comparison(
+            "eq1.forms",
+            "the two forms of eq. (1), general K",
+            homography_translation_form(),
+            homography_centre_form(),
+        ),
+        Comparison(
+            "eq2.row2.y0=0",
+            "row 2 of H is (0, 1, 0) when y0 = 0 (any alpha, x0, skew)",
+            homography()[1, :].subs(y0, 0),
+            sp.Matrix([[0, 1, 0]]),
+        ),
+        Comparison(
+            "eq2.row2.general",
+            "row 2 of H is (0, 1, 0) for a general K",
+            homography()[1, :],
+            sp.Matrix([[0, 1, 0]]),
+        ),
+        *(
+            Comparison(f"eq3.{name}", f"{name} (eq. 3)", entries[name], paper.EQ3_ENTRIES[name])
+            for name in ENTRY_NAMES
+        ),
+        *(
+            Comparison(f"eq7.{i}", f"identity {i} of (7)", _in_output_space(lhs), rhs)
+            for i, (lhs, rhs) in enumerate(paper.EQ7_IDENTITIES, start=1)
+        ),
         Comparison("eq12", "Lyapunov function (12)", lyapunov_function(), paper.EQ12_LYAPUNOV),
-        Comparison("stability.h13_on_line", "h13 at x = -z tan(phi_t) (Section IV-D)",
-                   entries["h13"].subs(on_line), paper.STABILITY_H13),
-        Comparison("stability.h33_on_line", "h33 at x = -z tan(phi_t) (Section IV-D)",
-                   entries["h33"].subs(on_line), paper.STABILITY_H33),
+        Comparison(
+            "stability.h13_on_line",
+            "h13 at x = -z tan(phi_t) (Section IV-D)",
+            entries["h13"].subs(on_line),
+            paper.STABILITY_H13,
+        ),
+        Comparison(
+            "stability.h33_on_line",
+            "h33 at x = -z tan(phi_t) (Section IV-D)",
+            entries["h33"].subs(on_line),
+            paper.STABILITY_H33,
+        ),
     ]
     for model in MODELS:
-        items.append(Comparison(f"eq4.{model.name}", "state derivative vs eq. (4) as printed",
-                                sp.Matrix(model.state_derivative),
-                                sp.Matrix(paper.EQ4_STATE_DERIVATIVE), model.name))
+        items.append(
+            Comparison(
+                f"eq4.{model.name}",
+                "state derivative vs eq. (4) as printed",
+                sp.Matrix(model.state_derivative),
+                sp.Matrix(paper.EQ4_STATE_DERIVATIVE),
+                model.name,
+            )
+        )
         items.extend(_model_comparisons(model))
     return tuple(items)
 

@@ -3,8 +3,8 @@
 Each generated function is pure arithmetic over its arguments, with common
 subexpressions eliminated, and takes the elementary-function namespace ``xp``
 as its last argument (``numpy`` by default; ``math`` or ``casadi`` also work).
-Outputs are returned as a tuple; outputs that are constants come back as
-Python numbers, which broadcast against the others.
+Several outputs are returned as a tuple, a single one as itself; outputs that
+are constants come back as Python numbers, which broadcast against the others.
 
 ``generate()`` returns {relative path: file text} without touching the disk, so
 the same code path serves ``--update`` (write) and ``--check`` (compare).
@@ -108,14 +108,26 @@ def _emit_function(spec: FunctionSpec) -> str:
     exprs = [sp.sympify(e) for _, e in spec.outputs]
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("tmp"), order="canonical")
     signature = ", ".join(s.name for s in spec.arguments)
-    lines = [f"def {spec.name}({signature}, xp=_numpy):", f'    """{spec.summary}', "", "    Arguments:"]
+    lines = [
+        f"def {spec.name}({signature}, xp=_numpy):",
+        f'    """{spec.summary}',
+        "",
+        "    Arguments:",
+    ]
     lines += [f"        {s.name}: {ARGUMENT_DOCS[s]}" for s in spec.arguments]
     lines += ["        xp: namespace of sin/cos/... (numpy, math or casadi)", "", "    Returns:"]
-    lines += [f"        ({', '.join(name for name, _ in spec.outputs)})", '    """']
+    returned = ", ".join(name for name, _ in spec.outputs)
+    lines += [
+        f"        ({returned})" if len(spec.outputs) > 1 else f"        {returned}",
+        '    """',
+    ]
     lines += [f"    {symbol.name} = {to_source(value)}" for symbol, value in replacements]
-    lines += [f"    {name} = {to_source(value)}" for (name, _), value in zip(spec.outputs, reduced, strict=True)]
+    lines += [
+        f"    {name} = {to_source(value)}"
+        for (name, _), value in zip(spec.outputs, reduced, strict=True)
+    ]
     names = ", ".join(name for name, _ in spec.outputs)
-    lines.append(f"    return ({names},)" if len(spec.outputs) == 1 else f"    return {names}")
+    lines.append(f"    return {names}")
     return "\n".join(lines) + "\n"
 
 
@@ -136,7 +148,8 @@ def _emit_module(module: ModuleSpec) -> str:
         f'{_header(module)}"""{module.summary}"""\n\n'
         "import numpy as _numpy\n\n"
         f"__all__ = {tuple(f.name for f in module.functions)!r}\n\n"
-        f"# Output names of each function, in the order it returns them.\nOUTPUTS = {{\n{outputs}}}\n"
+        "# Output names of each function, in the order it returns them.\n"
+        f"OUTPUTS = {{\n{outputs}}}\n"
     )
     return "\n\n".join([preamble, *(_emit_function(f) for f in module.functions)])
 
@@ -146,12 +159,14 @@ def _homography_module() -> ModuleSpec:
     h13_of_pose, h33_of_pose = controlled_outputs()
     return ModuleSpec(
         name="homography",
-        summary="Model-independent functions: the homography (1)-(3) and the Lyapunov function (12).",
+        summary="Model-independent functions: the homography (1)-(3) and the Lyapunov "
+        "function (12).",
         sources=("perception.py", "lyapunov.py"),
         functions=(
             FunctionSpec(
                 "homography_matrix",
-                "The nine entries of H, eq. (1) normalized by h22, for a general K (eq. 3 when x0 = y0 = skew = 0).",
+                "The nine entries of H, eq. (1) normalized by h22, for a general K "
+                "(eq. 3 when x0 = y0 = skew = 0).",
                 (x, z, phi, alpha_x, alpha_y, x0, y0, skew, n_x, n_y, n_z, d),
                 tuple((name, H[i // 3, i % 3]) for i, name in enumerate(ENTRY_NAMES)),
             ),
@@ -181,7 +196,8 @@ def _model_module(model: KinematicModel) -> ModuleSpec:
         functions=(
             FunctionSpec(
                 "state_derivative",
-                "Unicycle kinematics (x', z', phi') of this model (eq. 4 or its rigid counterpart).",
+                "Unicycle kinematics (x', z', phi') of this model (eq. 4 or its rigid "
+                "counterpart).",
                 (phi, v, omega),
                 tuple(zip(("x_dot", "z_dot", "phi_dot"), model.state_derivative, strict=True)),
             ),
@@ -206,7 +222,8 @@ def _model_module(model: KinematicModel) -> ModuleSpec:
             FunctionSpec(
                 "control_law_parts",
                 "(det L, det L * v, det L * omega) of eq. (9): v = v_scaled / det_l, "
-                "omega = omega_scaled / det_l.\n\n    Divide only after checking |det_l| (the singularity guard).",
+                "omega = omega_scaled / det_l.\n\n"
+                "    Divide only after checking |det_l| (the singularity guard).",
                 (h13, h33, phi, nu13, nu33, alpha_x, n_z, d),
                 (("det_l", det_l), ("v_scaled", v_scaled), ("omega_scaled", omega_scaled)),
             ),

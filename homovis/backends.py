@@ -1,9 +1,9 @@
 """Calling the generated functions from NumPy and CasADi.
 
-The functions in ``homovis.generated`` return plain tuples, with constant
-outputs as Python numbers.  These helpers turn them into what each ecosystem
-expects: a NumPy array with the outputs on the last axis, or a
-``casadi.Function`` with named inputs and outputs.
+The functions in ``homovis.generated`` return a plain tuple (or a single value
+when they have one output), with constant outputs as Python numbers.  These
+helpers turn them into what each ecosystem expects: a NumPy array with the
+outputs on the last axis, or a ``casadi.Function`` with named inputs and outputs.
 """
 
 from __future__ import annotations
@@ -16,30 +16,35 @@ from typing import Any
 import numpy as np
 
 
-def argument_names(function: Callable[..., tuple]) -> tuple[str, ...]:
+def argument_names(function: Callable[..., Any]) -> tuple[str, ...]:
     """The generated function's arguments in their fixed order, without ``xp``."""
     return tuple(p for p in inspect.signature(function).parameters if p != "xp")
 
 
-def output_names(function: Callable[..., tuple]) -> tuple[str, ...]:
+def output_names(function: Callable[..., Any]) -> tuple[str, ...]:
     """Names of the outputs, from the ``OUTPUTS`` table of the generated module."""
     module: ModuleType = inspect.getmodule(function)
     return module.OUTPUTS[function.__name__]
 
 
-def evaluate(function: Callable[..., tuple], *args: Any) -> np.ndarray:
+def as_tuple(outputs: Any) -> tuple:
+    """A generated function's return value as a tuple of outputs."""
+    return outputs if isinstance(outputs, tuple) else (outputs,)
+
+
+def evaluate(function: Callable[..., Any], *args: Any) -> np.ndarray:
     """Evaluate on broadcastable arrays; returns shape ``broadcast(args) + (n_outputs,)``."""
     arrays = [np.asarray(a, dtype=float) for a in args]
-    outputs = function(*arrays, xp=np)
-    return np.stack(np.broadcast_arrays(*arrays, *outputs)[len(arrays):], axis=-1)
+    outputs = as_tuple(function(*arrays, xp=np))
+    return np.stack(np.broadcast_arrays(*arrays, *outputs)[len(arrays) :], axis=-1)
 
 
-def casadi_function(function: Callable[..., tuple], name: str | None = None):
+def casadi_function(function: Callable[..., Any], name: str | None = None):
     """A ``casadi.Function`` of SX scalars with the generated function's names."""
     import casadi
 
     inputs = [casadi.SX.sym(a) for a in argument_names(function)]
-    outputs = [casadi.SX(o) for o in function(*inputs, xp=casadi)]
+    outputs = [casadi.SX(o) for o in as_tuple(function(*inputs, xp=casadi))]
     return casadi.Function(
         name or function.__name__,
         inputs,

@@ -29,7 +29,9 @@ def test_compare_exact_evaluation_path():
     assert not compare(a, b + sp.sin(phi) ** 8).equal
 
 
-@pytest.mark.parametrize("expr", [sp.Piecewise((x, z > 0), (z, True)), sp.gamma(x), x ** sp.Rational(1, 3)])
+@pytest.mark.parametrize(
+    "expr", [sp.Piecewise((x, z > 0), (z, True)), sp.gamma(x), x ** sp.Rational(1, 3)]
+)
 def test_printer_rejects_unknown_nodes(expr):
     with pytest.raises(UnsupportedExpression):
         to_source(expr)
@@ -37,8 +39,17 @@ def test_printer_rejects_unknown_nodes(expr):
 
 @pytest.mark.parametrize(
     "expr",
-    [x / 2, -x / (2 * z), (x + z) ** -2, sp.sqrt(x**2 + z**2), x - 3 * z * sp.sin(phi), -(x**2),
-     sp.Rational(-3, 4) * x + 1 / (x * z), (x - z) ** 3 / (x + 1), sp.atan2(x, z) - sp.tan(phi)],
+    [
+        x / 2,
+        -x / (2 * z),
+        (x + z) ** -2,
+        sp.sqrt(x**2 + z**2),
+        x - 3 * z * sp.sin(phi),
+        -(x**2),
+        sp.Rational(-3, 4) * x + 1 / (x * z),
+        (x - z) ** 3 / (x + 1),
+        sp.atan2(x, z) - sp.tan(phi),
+    ],
 )
 def test_printer_round_trips_numerically(expr):
     import math

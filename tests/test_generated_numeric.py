@@ -10,8 +10,8 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
-
 from conftest import sample
+
 from derivation.codegen import module_specs
 from homovis import backends, generated
 
@@ -75,8 +75,13 @@ def test_numpy_arrays(case):
 def test_python_floats_with_math(case):
     function, points, expected = case
     columns = list(points.values())
-    actual = np.array([function(*(float(c[i]) for c in columns), xp=math)
-                       for i in range(N_POINTS)], dtype=float)
+    actual = np.array(
+        [
+            backends.as_tuple(function(*(float(c[i]) for c in columns), xp=math))
+            for i in range(N_POINTS)
+        ],
+        dtype=float,
+    )
     _assert_close(actual, expected, "math")
 
 

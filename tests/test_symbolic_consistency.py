@@ -34,8 +34,21 @@ ALL_KEYS = [c.key for c in comparisons()]
 
 def test_catalogue_covers_the_paper():
     prefixes = {key.split(".")[0] for key in ALL_KEYS}
-    assert {"eq1", "eq2", "eq3", "eq4", "eq6", "eq7", "eq8", "eq9", "detL", "eq11", "eq12",
-            "eq13", "stability"} <= prefixes
+    assert {
+        "eq1",
+        "eq2",
+        "eq3",
+        "eq4",
+        "eq6",
+        "eq7",
+        "eq8",
+        "eq9",
+        "detL",
+        "eq11",
+        "eq12",
+        "eq13",
+        "stability",
+    } <= prefixes
     assert EXPECTED_DIFFERENCES <= set(ALL_KEYS)
 
 
@@ -63,8 +76,9 @@ def _output_rates_by_matrix_product(model):
 
 @pytest.mark.parametrize("model", [PRINTED, RIGID], ids=lambda m: m.name)
 def test_output_rates_by_an_independent_route(model):
-    for chain_rule, product_rule in zip(lin.output_rates(model),
-                                        _output_rates_by_matrix_product(model), strict=True):
+    for chain_rule, product_rule in zip(
+        lin.output_rates(model), _output_rates_by_matrix_product(model), strict=True
+    ):
         assert sp.simplify(chain_rule - product_rule) == 0
 
 
@@ -96,7 +110,12 @@ def test_pose_elimination_round_trips():
 
     h13_of_pose, h33_of_pose = controlled_outputs()
     pose = lin.pose_from_outputs()
-    back = {s: sp.simplify(e.subs({sp.Symbol("h13", real=True): h13_of_pose,
-                                   sp.Symbol("h33", real=True): h33_of_pose}))
-            for s, e in pose.items()}
+    back = {
+        s: sp.simplify(
+            e.subs(
+                {sp.Symbol("h13", real=True): h13_of_pose, sp.Symbol("h33", real=True): h33_of_pose}
+            )
+        )
+        for s, e in pose.items()
+    }
     assert back == {x: x, z: z}

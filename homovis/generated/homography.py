@@ -107,7 +107,7 @@ def lyapunov_function(z, phi, z_d, phi_d, xp=_numpy):
         xp: namespace of sin/cos/... (numpy, math or casadi)
 
     Returns:
-        (V)
+        V
     """
     V = (phi - phi_d)**2 / 2 + (z - z_d)**2 / 2
-    return (V,)
+    return V

@@ -104,11 +104,11 @@ def decoupling_determinant_pose(x, z, phi, alpha_x, n_z, d, xp=_numpy):
         xp: namespace of sin/cos/... (numpy, math or casadi)
 
     Returns:
-        (det_l)
+        det_l
     """
     tmp0 = xp.cos(phi)
     det_l = -(alpha_x * n_z * (d * tmp0 + n_z * tmp0 * z + n_z * x * xp.sin(phi)) / d**2)
-    return (det_l,)
+    return det_l
 
 
 def control_law_parts(h13, h33, phi, nu13, nu33, alpha_x, n_z, d, xp=_numpy):
@@ -153,10 +153,10 @@ def singularity_condition(z, phi, phi_t, n_z, d, xp=_numpy):
         xp: namespace of sin/cos/... (numpy, math or casadi)
 
     Returns:
-        (condition)
+        condition
     """
     condition = xp.cos(phi) * xp.cos(phi_t) + n_z * z * xp.cos(phi + phi_t) / d
-    return (condition,)
+    return condition
 
 
 def lyapunov_rate(z, phi, v, omega, z_d, phi_d, z_d_dot, phi_d_dot, xp=_numpy):
@@ -174,9 +174,9 @@ def lyapunov_rate(z, phi, v, omega, z_d, phi_d, z_d_dot, phi_d_dot, xp=_numpy):
         xp: namespace of sin/cos/... (numpy, math or casadi)
 
     Returns:
-        (V_dot)
+        V_dot
     """
     tmp0 = phi - phi_d
     tmp1 = z - z_d
     V_dot = omega * tmp0 - phi_d_dot * tmp0 - tmp1 * z_d_dot + tmp1 * v * xp.cos(phi)
-    return (V_dot,)
+    return V_dot
