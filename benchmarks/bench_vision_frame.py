@@ -1,0 +1,80 @@
+"""One frame of the vision front end (H + epipoles + angles) against cv2.findHomography alone.
+
+Run: ``python benchmarks/bench_vision_frame.py``.  Same run, same points (100 plane
++ 40 off-plane matches at the paper's start, sigma = 0.3 px); medians of repeats.
+"""
+
+from __future__ import annotations
+
+import platform
+import statistics
+import timeit
+
+import cv2
+import numpy as np
+
+from homovis.camera import Camera
+from homovis.experiments.estimation import PAPER_START
+from homovis.imaging import take_view, target_view
+from homovis.scene import make_scene
+from homovis.vision import measure_views
+
+
+def median_time(function, number: int, repeat: int = 7) -> float:
+    return statistics.median(timeit.repeat(function, number=number, repeat=repeat)) / number
+
+
+def main() -> None:
+    camera = Camera.from_focal_length()
+    scene = make_scene(camera, seed=0)
+    rng = np.random.default_rng(0)
+    target = target_view(camera, scene, 0.3, rng)
+    current = take_view(camera, scene, np.asarray(PAPER_START), 0.3, rng)
+    seen = current.plane_visible
+    p1, p2 = target.plane_px[seen], current.plane_px[seen]
+    batch = take_view(camera, scene, np.broadcast_to(PAPER_START, (200, 3)), 0.3, rng)
+
+    rows = [
+        (
+            "cv2.findHomography, least squares (method 0)",
+            lambda: cv2.findHomography(p1, p2, 0),
+            200,
+        ),
+        (
+            "cv2.findHomography, USAC_MAGSAC",
+            lambda: cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, 2.0),
+            200,
+        ),
+    ]
+    for estimator in ("dlt", "planar", "robust"):
+        rows.append(
+            (
+                f"homovis frame: H ({estimator}) + epipoles + angles",
+                lambda e=estimator: measure_views(target, current, camera.alpha_x, estimator=e),
+                200,
+            )
+        )
+    timings = [(name, median_time(f, n)) for name, f, n in rows]
+    batched = median_time(lambda: measure_views(target, batch, camera.alpha_x), 5) / 200
+    reference = timings[0][1]
+
+    print(
+        f"# Vision frame benchmark\n\n{platform.processor() or platform.machine()}, "
+        f"Python {platform.python_version()}, NumPy {np.__version__}, OpenCV {cv2.__version__}\n"
+    )
+    print(
+        f"{int(seen.sum())} plane + {len(scene.offplane_points)} off-plane matches, "
+        "sigma = 0.3 px\n"
+    )
+    print("| what | median per frame | ratio to cv2.findHomography (least squares) |")
+    print("|---|---|---|")
+    for name, seconds in timings:
+        print(f"| {name} | {seconds * 1e3:.3f} ms | {seconds / reference:.1f} |")
+    print(
+        f"| homovis frame (dlt), 200 frames batched, per frame | {batched * 1e3:.3f} ms | "
+        f"{batched / reference:.1f} |"
+    )
+
+
+if __name__ == "__main__":
+    main()

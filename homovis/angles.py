@@ -1,0 +1,37 @@
+"""The angles the controller needs: phi (Section IV-B) and phi_t (Section IV-C).
+
+From the epipoles, with pixel coordinates centred on the assumed principal point,
+``phi = arctan(e_cx / alpha_x) - arctan(e_tx / alpha_x)`` and
+``phi_t = -arctan(e_tx / alpha_x)``, where ``e_x`` is the inhomogeneous x
+coordinate of an epipole (``e_t = K c`` gives ``phi_t = -arctan(x / z)``).  Near
+the target the parallax vanishes and the epipoles are ill-conditioned; then phi
+comes from ``trace(H) = 1 + 2 cos phi`` (exact for a pure rotation), with the sign
+of h13 (``h13 = alpha_x sin phi`` for a pure rotation, eq. 3 with x = z = 0).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def epipole_angle(epipole: np.ndarray, alpha_x: float) -> np.ndarray:
+    """arctan(e_x / alpha_x) for homogeneous epipoles (..., 3), also at infinity (e_3 = 0)."""
+    e = np.asarray(epipole, dtype=float)
+    sign = np.where(e[..., 2] < 0, -1.0, 1.0)
+    return np.arctan2(sign * e[..., 0], alpha_x * np.abs(e[..., 2]))
+
+
+def angles_from_epipoles(
+    current: np.ndarray, target: np.ndarray, alpha_x: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(phi, phi_t) from e_c and e_t; phi is wrapped to [-pi/2, pi/2) (a line has no direction)."""
+    phi_t = -epipole_angle(target, alpha_x)
+    phi = epipole_angle(current, alpha_x) + phi_t
+    return (phi + np.pi / 2) % np.pi - np.pi / 2, phi_t
+
+
+def phi_from_trace(H: np.ndarray) -> np.ndarray:
+    """phi from trace(H) = 1 + 2 cos phi, sign from h13; H (..., 3, 3) normalized by h22."""
+    H = np.asarray(H, dtype=float)
+    cos_phi = np.clip((np.trace(H, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    return np.where(H[..., 0, 2] < 0, -1.0, 1.0) * np.arccos(cos_phi)

@@ -1,0 +1,129 @@
+"""Epipoles from plane parallax (Appendix A), vectorized over a batch of frames.
+
+For a point off the plane seen at ``p1`` (target) and ``p2`` (current), the line
+through ``p2`` and ``H p1`` is its epipolar line in the current image, so all such
+lines meet at the current epipole ``e_c``.  The target epipole is the null vector
+of ``F = [e_c]x H``, i.e. ``e_t ~ H^-1 e_c``.
+
+The residual of a match under a candidate epipole ``e`` is the distance (px) of
+``p2`` from the line through ``H p1`` and ``e``: it stays meaningful when ``e`` is
+at infinity, and it weights each line by its parallax automatically (a line
+through two close points turns a lot under noise, and is trusted less).  The
+intersection is robust: MSAC over pairs of lines, then the inliers' least-squares
+epipole in that residual (iteratively reweighted SVD).  Pairs are drawn
+uniformly: drawing them in proportion to parallax, as the raw parallax suggests,
+favours wrong matches, whose parallax is large.  Epipoles are homogeneous 3-vectors of
+unit norm (the sign is arbitrary); they may lie at infinity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from homovis.homography import apply
+from homovis.validation import require_count, require_points
+
+DEFAULT_HYPOTHESES = 100
+DEFAULT_INLIER_THRESHOLD_PX = 1.0
+
+
+@dataclass(frozen=True)
+class Epipoles:
+    """Per frame (leading batch shape ``...``)."""
+
+    current: np.ndarray  # e_c, (..., 3), unit norm
+    target: np.ndarray  # e_t ~ H^-1 e_c, (..., 3), unit norm
+    parallax_px: np.ndarray  # median |p2 - H p1| over the valid off-plane matches, (...)
+    inliers: np.ndarray  # (..., m) bool, matches used in the final intersection
+
+
+def parallax(H: np.ndarray, target_px: np.ndarray, current_px: np.ndarray) -> np.ndarray:
+    """|p2 - H p1| per match, px: (..., 3, 3), (..., m, 2) -> (..., m)."""
+    return np.linalg.norm(current_px - apply(H, target_px), axis=-1)
+
+
+def estimate_epipoles(
+    H: np.ndarray,
+    target_px: np.ndarray,
+    current_px: np.ndarray,
+    mask: np.ndarray | None = None,
+    rng: np.random.Generator | None = None,
+    hypotheses: int = DEFAULT_HYPOTHESES,
+    inlier_threshold_px: float | np.ndarray = DEFAULT_INLIER_THRESHOLD_PX,
+    refinement_iterations: int = 3,
+) -> Epipoles:
+    """Robust e_c and e_t from off-plane matches (..., m, 2) and H (..., 3, 3), h22 = 1.
+
+    ``inlier_threshold_px`` (a number, or one per frame) is the largest residual of an
+    inlier; ``rng`` draws the MSAC hypotheses (default: a fixed seed, reproducible).
+    """
+    p1 = require_points("target_px", target_px)
+    p2 = require_points("current_px", current_px)
+    if p1.shape != p2.shape:
+        raise ValueError(
+            f"target_px and current_px must have the same shape, got {p1.shape} and {p2.shape}"
+        )
+    H = np.asarray(H, dtype=float)
+    if H.shape != p1.shape[:-2] + (3, 3):
+        raise ValueError(f"H must have shape {p1.shape[:-2] + (3, 3)}, got {H.shape}")
+    valid = np.ones(p1.shape[:-1], bool) if mask is None else np.asarray(mask, bool)
+    if valid.shape != p1.shape[:-1]:
+        raise ValueError(f"mask must have shape {p1.shape[:-1]}, got {valid.shape}")
+    if int(valid.sum(-1).min(initial=p1.shape[-2])) < 2:
+        raise ValueError("the epipole needs at least 2 valid off-plane matches in every frame")
+    hypotheses = require_count("hypotheses", hypotheses, 1)
+    threshold = np.broadcast_to(np.asarray(inlier_threshold_px, dtype=float), valid.shape[:-1])
+    if not np.all(threshold > 0) or not np.all(np.isfinite(threshold)):
+        raise ValueError(f"inlier_threshold_px must be finite and > 0, got {inlier_threshold_px!r}")
+    threshold = threshold[..., None, None]
+    rng = rng if rng is not None else np.random.default_rng(0)
+
+    mapped = _homogeneous(apply(H, p1))  # H p1, (..., m, 3)
+    seen = _homogeneous(p2)
+    lines = np.cross(seen, mapped)  # epipolar lines; e . line = 0 at the epipole
+    usable = valid & (np.linalg.norm(lines[..., :2], axis=-1) > 0)
+
+    # MSAC over pairs of usable lines drawn uniformly (a random key per line, two smallest).
+    keys = np.where(
+        usable[..., None, :], rng.random(usable.shape[:-1] + (hypotheses, usable.shape[-1])), 2.0
+    )
+    pair = np.argpartition(keys, 1, axis=-1)[..., :2]
+    first = np.take_along_axis(lines[..., None, :, :], pair[..., 0:1, None], axis=-2)[..., 0, :]
+    second = np.take_along_axis(lines[..., None, :, :], pair[..., 1:2, None], axis=-2)[..., 0, :]
+    candidates = np.cross(first, second)  # (..., K, 3)
+    residual = _distance_to_epipolar_line(
+        candidates[..., :, None, :], mapped[..., None, :, :], seen[..., None, :, :]
+    )
+    cost = np.where(usable[..., None, :], np.minimum(residual, threshold) ** 2, 0.0).sum(-1)
+    best = np.argmin(cost, axis=-1)
+    current = np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :]
+    best_residual = np.take_along_axis(residual, best[..., None, None], axis=-2)[..., 0, :]
+    inliers = usable & (best_residual < threshold[..., 0, :])
+    inliers = np.where((inliers.sum(-1) < 2)[..., None], usable, inliers)
+
+    # Refit on the inliers: minimize the sum of squared distances of p2 from the line
+    # through H p1 and e, by iteratively reweighted least squares on e . line = 0.
+    for _ in range(refinement_iterations):
+        direction = np.linalg.norm(np.cross(mapped, current[..., None, :])[..., :2], axis=-1)
+        weight = inliers / np.maximum(direction, 1e-12 * np.linalg.norm(lines, axis=-1).max())
+        current = np.linalg.svd(lines * weight[..., None])[2][..., -1, :]
+    target = np.linalg.solve(H, current[..., None])[..., 0]
+    target = target / np.linalg.norm(target, axis=-1, keepdims=True)
+    weight = np.linalg.norm(p2 - mapped[..., :2], axis=-1)
+    median_parallax = np.nanmedian(np.where(valid, weight, np.nan), axis=-1)
+    return Epipoles(current, target, median_parallax, inliers)
+
+
+def _homogeneous(points: np.ndarray) -> np.ndarray:
+    return np.concatenate([points, np.ones(points.shape[:-1] + (1,))], -1)
+
+
+def _distance_to_epipolar_line(
+    epipole: np.ndarray, mapped: np.ndarray, seen: np.ndarray
+) -> np.ndarray:
+    """Distance of ``seen`` from the line through ``mapped`` and ``epipole`` (homogeneous)."""
+    line = np.cross(mapped, epipole)
+    norm = np.linalg.norm(line[..., :2], axis=-1)
+    return np.abs((line * seen).sum(-1)) / np.where(norm > 0, norm, 1.0)

@@ -1,0 +1,76 @@
+"""Checks at the user boundary: a failure names the parameter, its value and the allowed range."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+def require_finite(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float array; ``ValueError`` if any entry is NaN or infinite."""
+    array = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite, got {_show(value)}")
+    return array
+
+
+def require_positive(name: str, value: float) -> float:
+    """A finite number > 0."""
+    number = _scalar(name, value)
+    if not number > 0:
+        raise ValueError(f"{name} must be > 0, got {number!r}")
+    return number
+
+
+def require_nonnegative(name: str, value: float) -> float:
+    """A finite number >= 0."""
+    number = _scalar(name, value)
+    if not number >= 0:
+        raise ValueError(f"{name} must be >= 0, got {number!r}")
+    return number
+
+
+def require_in_range(name: str, value: float, low: float, high: float) -> float:
+    """A finite number in the closed interval [low, high]."""
+    number = _scalar(name, value)
+    if not low <= number <= high:
+        raise ValueError(f"{name} must be in [{low}, {high}], got {number!r}")
+    return number
+
+
+def require_count(name: str, value: int, minimum: int) -> int:
+    """An integer >= minimum."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def require_points(name: str, value: Any) -> np.ndarray:
+    """Pixel coordinates of shape (..., n, 2), finite."""
+    array = require_finite(name, value)
+    if array.ndim < 2 or array.shape[-1] != 2:
+        raise ValueError(f"{name} must have shape (..., n, 2), got shape {array.shape}")
+    return array
+
+
+def _scalar(name: str, value: Any) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise ValueError(f"{name} must be finite, got {number!r}")
+    return number
+
+
+def _show(value: Any) -> str:
+    array = np.asarray(value)
+    return (
+        repr(value)
+        if array.size <= 6
+        else f"an array of shape {array.shape} with non-finite entries"
+    )

@@ -1,0 +1,160 @@
+"""One frame of the vision front end (Fig. 2): matches -> H -> epipoles -> (h13, h33, phi, phi_t).
+
+``measure`` takes target/current pixels of the plane matches and of the off-plane
+matches, with masks of the valid ones (points out of view carry any value,
+including NaN, and must be masked), batched over frames.  It estimates H with
+the chosen estimator, the epipoles by plane parallax and the angles, and says per
+frame whether phi came from the epipoles or from trace(H).
+
+The switch to trace(H) is decided by the data, not by a fixed distance: the
+epipoles are used while the median parallax of the off-plane matches is at least
+``parallax_to_noise`` times the RMS residual of the plane matches under H (the
+image noise as this frame shows it), and at least ``parallax_floor_px``.  With
+noise-free pixels that keeps the epipoles down to sub-millimetre distances, so
+the lateral correction never stops early (see NOTES §4 and the closed-loop tests).
+The epipoles' inlier threshold scales with the same noise estimate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from homovis.angles import angles_from_epipoles, phi_from_trace
+from homovis.epipoles import Epipoles, estimate_epipoles, parallax
+from homovis.homography import dlt, dlt_planar, find_homography_robust, planar_residual
+from homovis.imaging import View
+from homovis.validation import require_nonnegative, require_positive
+
+ESTIMATORS = ("dlt", "planar", "robust")
+DEFAULT_PARALLAX_TO_NOISE = 3.0
+DEFAULT_PARALLAX_FLOOR_PX = 1e-6
+# Inlier threshold of the epipole fit: this many times the plane RMS residual, at least the floor.
+EPIPOLE_THRESHOLD_TO_NOISE = 3.0
+EPIPOLE_THRESHOLD_FLOOR_PX = 1.0
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the controller gets from one frame; every field has the batch shape (...) first."""
+
+    H: np.ndarray  # (..., 3, 3), h22 = 1
+    h13: np.ndarray
+    h33: np.ndarray
+    phi: np.ndarray  # rad
+    phi_t: np.ndarray  # rad, from the epipoles (ill-conditioned when not epipoles_reliable)
+    epipoles_reliable: np.ndarray  # bool: phi from the epipoles (True) or from trace(H) (False)
+    parallax_px: np.ndarray  # median parallax of the off-plane matches
+    plane_rms_px: np.ndarray  # RMS residual |p2 - H p1| of the plane matches used for H
+    planar_residual: np.ndarray  # ||row 2 of H - (0, 1, 0)||
+    plane_inliers: np.ndarray  # (..., n) bool: plane matches H was fitted to
+    epipoles: Epipoles
+
+
+def measure(
+    target_plane_px: np.ndarray,
+    current_plane_px: np.ndarray,
+    target_offplane_px: np.ndarray,
+    current_offplane_px: np.ndarray,
+    alpha_x: float,
+    plane_mask: np.ndarray | None = None,
+    offplane_mask: np.ndarray | None = None,
+    estimator: str = "dlt",
+    rng: np.random.Generator | None = None,
+    parallax_to_noise: float = DEFAULT_PARALLAX_TO_NOISE,
+    parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
+    robust_threshold_px: float = 2.0,
+) -> Measurement:
+    """Estimate (h13, h33, phi, phi_t) for a batch of frames (see the module docstring)."""
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
+    alpha_x = require_positive("alpha_x", alpha_x)
+    require_nonnegative("parallax_to_noise", parallax_to_noise)
+    require_nonnegative("parallax_floor_px", parallax_floor_px)
+    p1, p2, plane_valid = _masked(target_plane_px, current_plane_px, plane_mask, "plane")
+    q1, q2, off_valid = _masked(target_offplane_px, current_offplane_px, offplane_mask, "offplane")
+
+    if estimator == "robust":
+        H, inliers = _robust(p1, p2, plane_valid, robust_threshold_px)
+    else:
+        fit = dlt if estimator == "dlt" else dlt_planar
+        H, inliers = fit(p1, p2, plane_valid), plane_valid
+    residual = np.where(inliers, parallax(H, p1, p2), 0.0)
+    plane_rms = np.sqrt((residual**2).sum(-1) / inliers.sum(-1))
+
+    threshold = np.maximum(EPIPOLE_THRESHOLD_FLOOR_PX, EPIPOLE_THRESHOLD_TO_NOISE * plane_rms)
+    epipoles = estimate_epipoles(H, q1, q2, off_valid, rng=rng, inlier_threshold_px=threshold)
+    phi_epipolar, phi_t = angles_from_epipoles(epipoles.current, epipoles.target, alpha_x)
+    reliable = epipoles.parallax_px >= np.maximum(parallax_floor_px, parallax_to_noise * plane_rms)
+    phi = np.where(reliable, phi_epipolar, phi_from_trace(H))
+    return Measurement(
+        H=H,
+        h13=H[..., 0, 2],
+        h33=H[..., 2, 2],
+        phi=phi,
+        phi_t=phi_t,
+        epipoles_reliable=reliable,
+        parallax_px=epipoles.parallax_px,
+        plane_rms_px=plane_rms,
+        planar_residual=planar_residual(H),
+        plane_inliers=inliers,
+        epipoles=epipoles,
+    )
+
+
+def measure_views(target: View, current: View, alpha_x: float, **options) -> Measurement:
+    """``measure`` on simulated views: a match is valid where both images see the point.
+
+    ``target`` may be a single view and ``current`` a batch; ``options`` go to ``measure``.
+    """
+    shape = current.plane_px.shape[:-2]
+    plane_valid = np.broadcast_to(target.plane_visible, shape + target.plane_visible.shape[-1:])
+    off_valid = np.broadcast_to(target.offplane_visible, shape + target.offplane_visible.shape[-1:])
+    return measure(
+        np.broadcast_to(target.plane_px, current.plane_px.shape),
+        current.plane_px,
+        np.broadcast_to(target.offplane_px, current.offplane_px.shape),
+        current.offplane_px,
+        alpha_x,
+        plane_mask=plane_valid & current.plane_visible,
+        offplane_mask=off_valid & current.offplane_visible,
+        **options,
+    )
+
+
+def _masked(
+    target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None, what: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points with masked-out entries replaced by 0 (so NaN of unseen points cannot travel)."""
+    p1, p2 = np.asarray(target_px, dtype=float), np.asarray(current_px, dtype=float)
+    if p1.shape != p2.shape or p1.ndim < 2 or p1.shape[-1] != 2:
+        raise ValueError(
+            f"{what} target and current pixels must have the same shape (..., n, 2), "
+            f"got {p1.shape} and {p2.shape}"
+        )
+    valid = np.ones(p1.shape[:-1], bool) if mask is None else np.asarray(mask, bool)
+    if valid.shape != p1.shape[:-1]:
+        raise ValueError(f"{what}_mask must have shape {p1.shape[:-1]}, got {valid.shape}")
+    finite = np.isfinite(p1).all(-1) & np.isfinite(p2).all(-1)
+    if np.any(valid & ~finite):
+        raise ValueError(f"{what} pixels must be finite where the mask is True")
+    zeros = np.zeros_like(p1)
+    keep = valid[..., None]
+    return np.where(keep, p1, zeros), np.where(keep, p2, zeros), valid
+
+
+def _robust(
+    p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, threshold_px: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """OpenCV per frame (it has no batch API), on the valid matches only."""
+    batch = p1.shape[:-2]
+    flat1, flat2 = p1.reshape(-1, *p1.shape[-2:]), p2.reshape(-1, *p2.shape[-2:])
+    flat_valid = valid.reshape(-1, valid.shape[-1])
+    H = np.empty((len(flat1), 3, 3))
+    inliers = np.zeros(flat_valid.shape, bool)
+    for k, (a, b, m) in enumerate(zip(flat1, flat2, flat_valid, strict=True)):
+        fit = find_homography_robust(a[m], b[m], threshold_px=threshold_px)
+        H[k] = fit.H
+        inliers[k, np.flatnonzero(m)[fit.inliers]] = True
+    return H.reshape(batch + (3, 3)), inliers.reshape(valid.shape)
