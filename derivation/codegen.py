@@ -24,7 +24,19 @@ from derivation.kinematics import MODELS, KinematicModel
 from derivation.lyapunov import lyapunov_function, lyapunov_rate
 from derivation.perception import ENTRY_NAMES, controlled_outputs, homography
 from derivation.printer import to_source
+from derivation.trajectories import lyapunov_references, path_gain, phase_1, phase_2
 from derivation.symbols import (
+    T1,
+    T2,
+    g_t,
+    h13_0,
+    h13_d,
+    h13_T1,
+    h33_0,
+    h33_d,
+    k_t,
+    phi_t_T1,
+    t,
     alpha_x,
     alpha_y,
     d,
@@ -77,6 +89,17 @@ ARGUMENT_DOCS: dict[sp.Symbol, str] = {
     phi_d: "Lyapunov reference heading phi_d [rad]",
     z_d_dot: "rate of z_d [m/s]",
     phi_d_dot: "rate of phi_d [rad/s]",
+    t: "time since the start of the motion [s]",
+    T1: "end of phase 1 [s]",
+    T2: "end of phase 2 [s]",
+    h13_0: "h13 measured at t = 0 [px]",
+    h33_0: "h33 measured at t = 0 [-]",
+    g_t: "phase-1 goal of h13, alpha_x sin(k_t phi_t) [px]",
+    k_t: "path curvature parameter k_t [-]",
+    h13_T1: "h13 measured at the switch t = T1 [px]",
+    phi_t_T1: "phi_t measured at the switch t = T1 [rad]",
+    h13_d: "desired h13 [px]",
+    h33_d: "desired h33 [-]",
 }
 
 
@@ -243,8 +266,60 @@ def _model_module(model: KinematicModel) -> ModuleSpec:
     )
 
 
+def _trajectories_module() -> ModuleSpec:
+    gain = path_gain()
+    first, second = phase_1(), phase_2()
+    z_ref, phi_ref = lyapunov_references()
+    return ModuleSpec(
+        name="trajectories",
+        summary="Desired trajectories of Section IV-C and the Lyapunov references of "
+        "Section IV-D (model-independent).",
+        sources=("trajectories.py",),
+        functions=(
+            FunctionSpec(
+                "path_gain",
+                "g_t = alpha_x sin(k_t phi_t) and its derivative in phi_t (Section IV-C).",
+                (phi_t, alpha_x, k_t),
+                (("g_t", gain), ("g_t_dphi_t", sp.diff(gain, phi_t))),
+            ),
+            FunctionSpec(
+                "phase_1",
+                "Desired (h13, h33) for 0 <= t <= T1, their explicit time derivatives, and "
+                "the sensitivity of h13_d to g_t.",
+                (t, h13_0, h33_0, g_t, T1),
+                (
+                    ("h13_d", first.h13),
+                    ("h33_d", first.h33),
+                    ("h13_d_dt", first.h13_dt),
+                    ("h33_d_dt", first.h33_dt),
+                    ("h13_d_dg_t", sp.diff(first.h13, g_t)),
+                ),
+            ),
+            FunctionSpec(
+                "phase_2",
+                "Desired (h13, h33) for T1 < t <= T2, the sensitivity of h13_d to phi_t, and "
+                "the time derivative of h33_d (h13_d has no explicit time dependence).",
+                (t, h13_T1, phi_t, phi_t_T1, h33_0, T1, T2),
+                (
+                    ("h13_d", second.h13),
+                    ("h33_d", second.h33),
+                    ("h13_d_dphi_t", sp.diff(second.h13, phi_t)),
+                    ("h33_d_dt", second.h33_dt),
+                ),
+            ),
+            FunctionSpec(
+                "lyapunov_references",
+                "(z_d, phi_d): the pose on the line x = -z tan(phi_t) where eq. (3) equals "
+                "(h13_d, h33_d) (the project's definition for eq. 12, t <= T1).",
+                (h13_d, h33_d, phi_t, alpha_x, n_z, d),
+                (("z_d", z_ref), ("phi_d", phi_ref)),
+            ),
+        ),
+    )
+
+
 def module_specs() -> tuple[ModuleSpec, ...]:
-    return (_homography_module(), *(_model_module(m) for m in MODELS))
+    return (_homography_module(), *(_model_module(m) for m in MODELS), _trajectories_module())
 
 
 def derivation_sources_hash() -> str:

@@ -2,7 +2,7 @@
 
 The emitted code calls elementary functions as ``xp.<name>``, where ``xp`` is
 a namespace passed at call time: ``math`` for fast scalars, ``numpy`` (>= 2,
-which has the array-API names ``atan``/``atan2``) for arrays with broadcasting,
+which has the array-API names ``atan``/``atan2``/``acos``) for arrays with broadcasting,
 ``casadi`` for SX/MX graphs.  The tree walk uses an explicit table and raises
 on any node it does not know, so an unsupported expression fails at
 generation time, never at run time.
@@ -19,6 +19,7 @@ FUNCTION_NAMES: dict[type, str] = {
     sp.tan: "tan",
     sp.atan: "atan",
     sp.atan2: "atan2",
+    sp.acos: "acos",
     sp.exp: "exp",
     sp.log: "log",
 }

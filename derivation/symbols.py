@@ -43,3 +43,13 @@ POSE = (x, z, phi)
 INPUTS = (v, omega)
 PLANE = (n_x, n_y, n_z, d)
 INTRINSICS = (alpha_x, alpha_y, x0, y0, skew)
+
+# Desired trajectories, Section IV-C: time t [s] (declared above), switch times T1 < T2 [s],
+# values captured at t = 0 and at t = T1, and the path gain g_t = alpha_x sin(k_t phi_t).
+T1, T2 = sp.symbols("T1 T2", positive=True)
+h13_0, h33_0 = sp.symbols("h13_0 h33_0", real=True)
+h13_T1, phi_t_T1 = sp.symbols("h13_T1 phi_t_T1", real=True)
+g_t = sp.Symbol("g_t", real=True)
+k_t = sp.Symbol("k_t", positive=True)
+# Desired values of the outputs, as arguments of the Lyapunov references.
+h13_d, h33_d = sp.symbols("h13_d h33_d", real=True)

@@ -6,7 +6,8 @@
 from homovis.generated import homography
 from homovis.generated import printed
 from homovis.generated import rigid
+from homovis.generated import trajectories
 
 MODELS = {'printed': printed, 'rigid': rigid}
 
-__all__ = ['homography', 'printed', 'rigid', 'MODELS']
+__all__ = ['homography', 'printed', 'rigid', 'trajectories', 'MODELS']
