@@ -24,24 +24,21 @@ from derivation.kinematics import MODELS, KinematicModel
 from derivation.lyapunov import lyapunov_function, lyapunov_rate
 from derivation.perception import ENTRY_NAMES, controlled_outputs, homography
 from derivation.printer import to_source
-from derivation.trajectories import lyapunov_references, path_gain, phase_1, phase_2
 from derivation.symbols import (
     T1,
     T2,
-    g_t,
-    h13_0,
-    h13_d,
-    h13_T1,
-    h33_0,
-    h33_d,
-    k_t,
-    phi_t_T1,
-    t,
     alpha_x,
     alpha_y,
     d,
+    g_t,
     h13,
+    h13_0,
+    h13_d,
+    h13_T1,
     h33,
+    h33_0,
+    h33_d,
+    k_t,
     n_x,
     n_y,
     n_z,
@@ -52,7 +49,9 @@ from derivation.symbols import (
     phi_d,
     phi_d_dot,
     phi_t,
+    phi_t_T1,
     skew,
+    t,
     v,
     x,
     x0,
@@ -61,6 +60,7 @@ from derivation.symbols import (
     z_d,
     z_d_dot,
 )
+from derivation.trajectories import lyapunov_references, path_gain, phase_1, phase_2
 
 DERIVATION_DIR = Path(__file__).resolve().parent
 GENERATED_PACKAGE = "homovis/generated"
