@@ -10,7 +10,9 @@ The residual of a match under a candidate epipole ``e`` is the distance (px) of
 at infinity, and it weights each line by its parallax automatically (a line
 through two close points turns a lot under noise, and is trusted less).  The
 intersection is robust: MSAC over pairs of lines, then the inliers' least-squares
-epipole in that residual (iteratively reweighted SVD).  Pairs are drawn
+epipole (iteratively reweighted SVD, in Hartley-normalized coordinates: in raw
+pixels the unit-norm solution is biased, by 0.7 deg in phi_t at 1.8 m from the
+target under 0.3 px noise, enough to leave a 10 cm lateral error at the end).  Pairs are drawn
 uniformly: drawing them in proportion to parallax, as the raw parallax suggests,
 favours wrong matches, whose parallax is large.  Epipoles are homogeneous 3-vectors of
 unit norm (the sign is arbitrary); they may lie at infinity.
@@ -22,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homovis.homography import apply
+from homovis.homography import apply, hartley_normalization
 from homovis.validation import require_count, require_points
 
 DEFAULT_HYPOTHESES = 100
@@ -103,12 +105,21 @@ def estimate_epipoles(
     inliers = usable & (best_residual < threshold[..., 0, :])
     inliers = np.where((inliers.sum(-1) < 2)[..., None], usable, inliers)
 
-    # Refit on the inliers: minimize the sum of squared distances of p2 from the line
-    # through H p1 and e, by iteratively reweighted least squares on e . line = 0.
+    # Refit on the inliers: minimize the sum of squared distances of p2 and H p1 from a
+    # line through e, by iteratively reweighted least squares on e . line = 0, solved in
+    # Hartley-normalized coordinates (in pixels the unit-norm SVD solution is biased).
+    both = np.concatenate([seen[..., :2], mapped[..., :2]], -2)
+    T = hartley_normalization(both, np.concatenate([inliers, inliers], -1).astype(float))
+    normalized_lines = lines @ np.linalg.inv(T)
     for _ in range(refinement_iterations):
-        direction = np.linalg.norm(np.cross(mapped, current[..., None, :])[..., :2], axis=-1)
-        weight = inliers / np.maximum(direction, 1e-12 * np.linalg.norm(lines, axis=-1).max())
-        current = np.linalg.svd(lines * weight[..., None])[2][..., -1, :]
+        spread = np.sqrt(
+            (np.cross(mapped, current[..., None, :])[..., :2] ** 2).sum(-1)
+            + (np.cross(seen, current[..., None, :])[..., :2] ** 2).sum(-1)
+        )
+        weight = inliers / np.maximum(spread, 1e-12 * np.linalg.norm(lines, axis=-1).max())
+        normalized = np.linalg.svd(normalized_lines * weight[..., None])[2][..., -1, :]
+        current = np.linalg.solve(T, normalized[..., None])[..., 0]
+        current = current / np.linalg.norm(current, axis=-1, keepdims=True)
     target = np.linalg.solve(H, current[..., None])[..., 0]
     target = target / np.linalg.norm(target, axis=-1, keepdims=True)
     weight = np.linalg.norm(p2 - mapped[..., :2], axis=-1)

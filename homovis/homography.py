@@ -183,8 +183,8 @@ def _distinct_count(points: np.ndarray, w: np.ndarray) -> int:
     return int(((w > 0).sum(-1) - repeated.sum(-1)).min())
 
 
-def _hartley(points: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Similarity moving the valid points' centroid to 0 and their mean distance to sqrt(2)."""
+def hartley_normalization(points: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) similarity moving the valid points' centroid to 0 and their mean distance to sqrt(2)."""
     count = w.sum(-1)
     centroid = (points * w[..., None]).sum(-2) / count[..., None]
     distance = np.linalg.norm(points - centroid[..., None, :], axis=-1)
@@ -203,7 +203,7 @@ def _normalized_system(
     p1: np.ndarray, p2: np.ndarray, w: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The DLT matrix A (..., 2n, 9) of the Hartley-normalized matches, with T1 and T2."""
-    T1, T2 = _hartley(p1, w), _hartley(p2, w)
+    T1, T2 = hartley_normalization(p1, w), hartley_normalization(p2, w)
     q1, q2 = _transform(T1, p1), _transform(T2, p2)
     u1, v1, u2, v2 = q1[..., 0], q1[..., 1], q2[..., 0], q2[..., 1]
     zero, one = np.zeros_like(u1), np.ones_like(u1)

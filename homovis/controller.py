@@ -1,0 +1,96 @@
+"""The input-output linearizing controller, eqs. (8)-(10), in two versions from the same derivation.
+
+* ``published``: L of eq. (8) as printed, i.e. derived from the kinematics of eq. (4)
+  (``homovis.generated.printed``);
+* ``rederived``: the same law derived from the rigid model, a camera looking along
+  the robot's heading (``homovis.generated.rigid``).
+
+The law needs alpha_x, the measured h13, h33 and phi, and the plane's n_z / d, a
+constant the user supplies as an estimate (Section IV-B: a gain).  The inverse of
+L is applied in closed form from (det L, det L v, det L omega), so the singularity
+guard is explicit: where |det L| falls below ``det_relative_threshold`` times its
+value at the target (alpha_x |n_z| / d), or an input is not finite, the command
+is (0, 0) with a status saying why.  The controller never returns NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from homovis import generated
+from homovis.validation import require_in_range, require_positive
+
+CONTROL_LAWS: dict[str, ModuleType] = {"published": generated.printed, "rederived": generated.rigid}
+
+
+class Status(IntEnum):
+    """Why a command is what it is; OK is the only status with a non-stop command."""
+
+    OK = 0
+    SINGULAR = 1  # |det L| below the threshold
+    NON_FINITE = 2  # a measurement or desired value is NaN or infinite
+    TOO_FEW_POINTS = 3  # not enough matches in view for H or for the epipoles
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Gains and model knowledge of the controller (paper defaults: k13 = 1, k33 = 0.2)."""
+
+    law: str = "published"
+    k13: float = 1.0
+    k33: float = 0.2
+    alpha_x: float = 600.0
+    n_z: float = -0.69
+    d: float = 15.0
+    det_relative_threshold: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.law not in CONTROL_LAWS:
+            raise ValueError(f"law must be one of {sorted(CONTROL_LAWS)}, got {self.law!r}")
+        require_positive("k13", self.k13)
+        require_positive("k33", self.k33)
+        require_positive("alpha_x", self.alpha_x)
+        require_in_range("n_z", self.n_z, -1.0, -1e-6)
+        require_positive("d", self.d)
+        require_in_range("det_relative_threshold", self.det_relative_threshold, 0.0, 1.0)
+
+    @property
+    def module(self) -> ModuleType:
+        return CONTROL_LAWS[self.law]
+
+    def auxiliary_inputs(
+        self, h13: Any, h33: Any, h13_d: Any, h33_d: Any, h13_d_dot: Any, h33_d_dot: Any
+    ) -> tuple[Any, Any]:
+        """(nu13, nu33) of eq. (10); plain arithmetic, so NumPy arrays and CasADi graphs work."""
+        return h13_d_dot - self.k13 * (h13 - h13_d), h33_d_dot - self.k33 * (h33 - h33_d)
+
+    def unguarded(self, h13: Any, h33: Any, phi: Any, nu13: Any, nu33: Any, xp: Any) -> tuple[Any, Any]:
+        """(v, omega) = L^-1 nu, eq. (9), without the guard: for CasADi graphs (``xp=casadi``)."""
+        det_l, v_scaled, omega_scaled = self.module.control_law_parts(
+            h13, h33, phi, nu13, nu33, self.alpha_x, self.n_z, self.d, xp=xp
+        )
+        return v_scaled / det_l, omega_scaled / det_l
+
+    def command(
+        self, h13: np.ndarray, h33: np.ndarray, phi: np.ndarray, nu13: np.ndarray, nu33: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(v [m/s], omega [rad/s], Status) per run; (0, 0) wherever the status is not OK."""
+        inputs = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (h13, h33, phi, nu13, nu33)))
+        finite = np.logical_and.reduce([np.isfinite(a) for a in inputs])
+        safe = [np.where(finite, a, 0.0) for a in inputs]
+        det_l, v_scaled, omega_scaled = self.module.control_law_parts(
+            *safe, self.alpha_x, self.n_z, self.d, xp=np
+        )
+        det_l = np.broadcast_to(det_l, finite.shape)
+        threshold = self.det_relative_threshold * self.alpha_x * abs(self.n_z) / self.d
+        regular = finite & (np.abs(det_l) > threshold)
+        divisor = np.where(regular, det_l, 1.0)
+        v = np.where(regular, v_scaled / divisor, 0.0)
+        omega = np.where(regular, omega_scaled / divisor, 0.0)
+        status = np.where(~finite, Status.NON_FINITE, np.where(regular, Status.OK, Status.SINGULAR))
+        return v, omega, status.astype(int)

@@ -1,0 +1,141 @@
+"""The desired trajectories of h13 and h33 (Section IV-C), for a batch of runs advancing together.
+
+The formulas come from ``homovis.generated.trajectories`` (derived in
+``derivation/trajectories.py``).  This module holds what the paper leaves open
+(NOTES §3) as explicit options:
+
+* ``g_t_source``: ``"initial"`` (default) evaluates g_t = alpha_x sin(k_t phi_t) once,
+  with phi_t(0); ``"current"`` re-evaluates it with the current phi_t;
+* ``phi_t_rate``: how the part of dh13_d/dt that comes from phi_t(t) (phase 2, and
+  phase 1 with a current g_t) is obtained.  No image measures the rate of phi_t.
+  ``"none"`` (default) leaves it out: the feedback k13 (h13 - h13_d) tracks it;
+  ``"filtered"`` differentiates the measured phi_t through a first-order filter
+  s / (tau s + 1); ``"finite_difference"`` takes the raw backward difference.
+  The closing note of the controller issue and ``homovis.experiments`` show the effect.
+
+If |phi_t(T1)| is below ``phi_t_min_rad`` the phase-2 formula h13(T1) phi_t / phi_t(T1)
+is ill-conditioned (the robot is already on the target's axis); h13_d then decays
+from h13(T1) to 0 with the same zero-slope parabola as h33_d, and the run is flagged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from homovis.generated import trajectories as formulas
+from homovis.validation import require_positive
+
+G_T_SOURCES = ("initial", "current")
+PHI_T_RATES = ("none", "filtered", "finite_difference")
+
+
+@dataclass(frozen=True)
+class TrajectoryOptions:
+    """Section IV-C settings; defaults are the paper's (T1 = 40 s, T2 = 80 s, k_t = 1.5)."""
+
+    T1: float = 40.0
+    T2: float = 80.0
+    k_t: float = 1.5
+    g_t_source: str = "initial"
+    phi_t_rate: str = "none"
+    rate_filter_time_s: float = 2.0
+    phi_t_min_rad: float = 1e-3
+
+    def __post_init__(self) -> None:
+        require_positive("T1", self.T1)
+        require_positive("T2", self.T2)
+        if not self.T2 > self.T1:
+            raise ValueError(f"T2 must be > T1 = {self.T1}, got {self.T2!r}")
+        require_positive("k_t", self.k_t)
+        require_positive("rate_filter_time_s", self.rate_filter_time_s)
+        require_positive("phi_t_min_rad", self.phi_t_min_rad)
+        if self.g_t_source not in G_T_SOURCES:
+            raise ValueError(f"g_t_source must be one of {G_T_SOURCES}, got {self.g_t_source!r}")
+        if self.phi_t_rate not in PHI_T_RATES:
+            raise ValueError(f"phi_t_rate must be one of {PHI_T_RATES}, got {self.phi_t_rate!r}")
+
+
+@dataclass(frozen=True)
+class Desired:
+    """Desired outputs and their rates at one instant, one entry per run."""
+
+    h13: np.ndarray
+    h33: np.ndarray
+    h13_dot: np.ndarray
+    h33_dot: np.ndarray
+    phase: int
+
+
+class DesiredTrajectories:
+    """Stateful generator of (h13_d, h33_d) and their rates for runs that share the clock.
+
+    Call ``update(t, h13, h33, phi_t, dt)`` once per control period with the
+    measured values; the first call (t = 0) captures h13(0), h33(0), phi_t(0), the
+    first call with t >= T1 captures h13(T1), phi_t(T1).
+    """
+
+    def __init__(self, options: TrajectoryOptions, alpha_x: float) -> None:
+        self.options = options
+        self.alpha_x = require_positive("alpha_x", alpha_x)
+        self._start: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._switch: tuple[np.ndarray, np.ndarray] | None = None
+        self._filter: np.ndarray | None = None
+        self._previous_phi_t: np.ndarray | None = None
+        self.phi_t_fallback: np.ndarray | None = None
+
+    def update(
+        self, t: float, h13: np.ndarray, h33: np.ndarray, phi_t: np.ndarray, dt: float
+    ) -> Desired:
+        o = self.options
+        h13, h33, phi_t = (np.asarray(a, dtype=float) for a in (h13, h33, phi_t))
+        if self._start is None:
+            self._start = (h13.copy(), h33.copy(), phi_t.copy())
+            self._filter = phi_t.copy()
+            self._previous_phi_t = phi_t.copy()
+        phi_t_rate = self._phi_t_rate(phi_t, dt)
+        h13_0, h33_0, phi_t_0 = self._start
+        if t <= o.T1:
+            bearing = phi_t_0 if o.g_t_source == "initial" else phi_t
+            g_t, g_t_dphi_t = formulas.path_gain(bearing, self.alpha_x, o.k_t)
+            h13_d, h33_d, h13_dt, h33_dt, h13_dg = formulas.phase_1(t, h13_0, h33_0, g_t, o.T1)
+            if o.g_t_source == "current":
+                h13_dt = h13_dt + h13_dg * g_t_dphi_t * phi_t_rate
+            if t >= o.T1 and self._switch is None:
+                self._capture_switch(h13, phi_t)
+            return Desired(h13_d, h33_d, h13_dt, h33_dt, 1)
+        if self._switch is None:
+            self._capture_switch(h13, phi_t)
+        if t <= o.T2:
+            h13_T1, phi_t_T1 = self._switch
+            safe_phi_t_T1 = np.where(self.phi_t_fallback, 1.0, phi_t_T1)
+            h13_d, h33_d, h13_dphi_t, h33_dt = formulas.phase_2(
+                t, h13_T1, phi_t, safe_phi_t_T1, h33_0, o.T1, o.T2
+            )
+            decay = ((t - o.T1) / (o.T2 - o.T1) - 1.0) ** 2
+            decay_dt = 2.0 * ((t - o.T1) / (o.T2 - o.T1) - 1.0) / (o.T2 - o.T1)
+            h13_d = np.where(self.phi_t_fallback, h13_T1 * decay, h13_d)
+            h13_dt = np.where(self.phi_t_fallback, h13_T1 * decay_dt, h13_dphi_t * phi_t_rate)
+            return Desired(h13_d, h33_d * np.ones_like(h13_d), h13_dt, h33_dt * np.ones_like(h13_d), 2)
+        zeros = np.zeros_like(h13)
+        return Desired(zeros, zeros + 1.0, zeros, zeros, 3)
+
+    def _capture_switch(self, h13: np.ndarray, phi_t: np.ndarray) -> None:
+        self._switch = (h13.copy(), phi_t.copy())
+        self.phi_t_fallback = np.abs(phi_t) < self.options.phi_t_min_rad
+
+    def _phi_t_rate(self, phi_t: np.ndarray, dt: float) -> np.ndarray:
+        """The estimate of d phi_t / dt that the chosen option allows (0 for "none")."""
+        o = self.options
+        if o.phi_t_rate == "none" or dt <= 0:
+            return np.zeros_like(phi_t)
+        if o.phi_t_rate == "finite_difference":
+            rate = (phi_t - self._previous_phi_t) / dt
+            self._previous_phi_t = phi_t.copy()
+            return rate
+        rate = (phi_t - self._filter) / o.rate_filter_time_s
+        self._filter = self._filter + (1.0 - np.exp(-dt / o.rate_filter_time_s)) * (
+            phi_t - self._filter
+        )
+        return rate
