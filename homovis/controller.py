@@ -69,7 +69,9 @@ class Controller:
         """(nu13, nu33) of eq. (10); plain arithmetic, so NumPy arrays and CasADi graphs work."""
         return h13_d_dot - self.k13 * (h13 - h13_d), h33_d_dot - self.k33 * (h33 - h33_d)
 
-    def unguarded(self, h13: Any, h33: Any, phi: Any, nu13: Any, nu33: Any, xp: Any) -> tuple[Any, Any]:
+    def unguarded(
+        self, h13: Any, h33: Any, phi: Any, nu13: Any, nu33: Any, xp: Any
+    ) -> tuple[Any, Any]:
         """(v, omega) = L^-1 nu, eq. (9), without the guard: for CasADi graphs (``xp=casadi``)."""
         det_l, v_scaled, omega_scaled = self.module.control_law_parts(
             h13, h33, phi, nu13, nu33, self.alpha_x, self.n_z, self.d, xp=xp
@@ -80,7 +82,9 @@ class Controller:
         self, h13: np.ndarray, h33: np.ndarray, phi: np.ndarray, nu13: np.ndarray, nu33: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(v [m/s], omega [rad/s], Status) per run; (0, 0) wherever the status is not OK."""
-        inputs = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (h13, h33, phi, nu13, nu33)))
+        inputs = np.broadcast_arrays(
+            *(np.asarray(a, dtype=float) for a in (h13, h33, phi, nu13, nu33))
+        )
         finite = np.logical_and.reduce([np.isfinite(a) for a in inputs])
         safe = [np.where(finite, a, 0.0) for a in inputs]
         det_l, v_scaled, omega_scaled = self.module.control_law_parts(

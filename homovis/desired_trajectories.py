@@ -117,7 +117,9 @@ class DesiredTrajectories:
             decay_dt = 2.0 * ((t - o.T1) / (o.T2 - o.T1) - 1.0) / (o.T2 - o.T1)
             h13_d = np.where(self.phi_t_fallback, h13_T1 * decay, h13_d)
             h13_dt = np.where(self.phi_t_fallback, h13_T1 * decay_dt, h13_dphi_t * phi_t_rate)
-            return Desired(h13_d, h33_d * np.ones_like(h13_d), h13_dt, h33_dt * np.ones_like(h13_d), 2)
+            return Desired(
+                h13_d, h33_d * np.ones_like(h13_d), h13_dt, h33_dt * np.ones_like(h13_d), 2
+            )
         zeros = np.zeros_like(h13)
         return Desired(zeros, zeros + 1.0, zeros, zeros, 3)
 

@@ -184,7 +184,7 @@ def _distinct_count(points: np.ndarray, w: np.ndarray) -> int:
 
 
 def hartley_normalization(points: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) similarity moving the valid points' centroid to 0 and their mean distance to sqrt(2)."""
+    """(..., 3, 3) similarity taking the valid points' centroid to 0, mean distance to sqrt(2)."""
     count = w.sum(-1)
     centroid = (points * w[..., None]).sum(-2) / count[..., None]
     distance = np.linalg.norm(points - centroid[..., None, :], axis=-1)

@@ -84,7 +84,9 @@ class ImageMeasurement:
     def __call__(self, pose: np.ndarray) -> Outputs:
         view = take_view(self.camera, self.scene, pose, self.sigma, self.rng, self.outliers)
         plane_ok = (view.plane_visible & self.target.plane_visible).sum(-1) >= MIN_PLANE_MATCHES
-        off_ok = (view.offplane_visible & self.target.offplane_visible).sum(-1) >= MIN_OFFPLANE_MATCHES
+        off_ok = (view.offplane_visible & self.target.offplane_visible).sum(
+            -1
+        ) >= MIN_OFFPLANE_MATCHES
         usable = plane_ok & off_ok
         runs = pose.shape[0]
         previous = self._last
@@ -96,8 +98,11 @@ class ImageMeasurement:
         if usable.any():
             chosen = np.flatnonzero(usable)
             estimate = measure_views(
-                _subset(self.target, chosen), _subset(view, chosen), self.alpha_x,
-                estimator=self.estimator, rng=self.rng,
+                _subset(self.target, chosen),
+                _subset(view, chosen),
+                self.alpha_x,
+                estimator=self.estimator,
+                rng=self.rng,
             )
             h13[chosen], h33[chosen], phi[chosen] = estimate.h13, estimate.h33, estimate.phi
             reliable[chosen] = estimate.epipoles_reliable
@@ -114,5 +119,8 @@ class ImageMeasurement:
 def _subset(view, index: np.ndarray):
     """The runs ``index`` of a batched View."""
     return type(view)(
-        view.plane_px[index], view.offplane_px[index], view.plane_visible[index], view.offplane_visible[index]
+        view.plane_px[index],
+        view.offplane_px[index],
+        view.plane_visible[index],
+        view.offplane_visible[index],
     )

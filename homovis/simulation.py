@@ -1,4 +1,4 @@
-"""The sampled closed loop of Fig. 2: image -> measurements -> desired trajectories -> (v, omega) -> robot.
+"""The sampled closed loop of Fig. 2: image -> measurements -> trajectories -> (v, omega) -> robot.
 
 ``simulate`` runs a batch of runs that share the clock (one start pose each) and
 returns their time series.  Each control period (default 0.1 s: a 10 frames/s
@@ -19,8 +19,13 @@ from homovis.camera import Camera
 from homovis.controller import Controller, Status
 from homovis.desired_trajectories import DesiredTrajectories, TrajectoryOptions
 from homovis.measurements import ExactMeasurement, ImageMeasurement
-from homovis.scene import Scene, make_scene
-from homovis.validation import require_finite, require_in_range, require_nonnegative, require_positive
+from homovis.scene import Plane, Scene, make_scene
+from homovis.validation import (
+    require_finite,
+    require_in_range,
+    require_nonnegative,
+    require_positive,
+)
 from homovis.world import WORLDS, step
 
 DEFAULT_PERIOD_S = 0.1  # 10 frames per second
@@ -45,6 +50,7 @@ class SimulationSettings:
     estimator: str = "dlt"
     outlier_fraction: float = 0.0
     camera: Camera = field(default_factory=Camera.from_focal_length)
+    plane: Plane = field(default_factory=Plane)
     scene_seed: int = 0
 
     def __post_init__(self) -> None:
@@ -101,7 +107,7 @@ class SimulationResult:
 
     @property
     def final_status(self) -> list[str]:
-        """'converged', 'not_converged', or the most frequent fault of a run that did not converge."""
+        """'converged', 'not_converged', or the most frequent fault of a run that did not."""
         names = []
         for run in range(self.pose.shape[1]):
             faults = self.status[:, run][self.status[:, run] != Status.OK]
@@ -128,23 +134,42 @@ def simulate(
     settings = settings or SimulationSettings()
     starts = require_finite("starts", starts)
     if starts.shape[-1:] != (3,) or starts.ndim > 2:
-        raise ValueError(f"starts must have shape (3,) or (runs, 3) = (x, z, phi), got {starts.shape}")
+        raise ValueError(
+            f"starts must have shape (3,) or (runs, 3) = (x, z, phi), got {starts.shape}"
+        )
     pose = np.atleast_2d(starts).astype(float)
     runs = pose.shape[0]
     camera, controller = settings.camera, settings.controller
-    scene = scene or make_scene(camera, seed=settings.scene_seed)
+    scene = scene or make_scene(camera, settings.plane, seed=settings.scene_seed)
     if settings.measurement == "exact":
         measure = ExactMeasurement(camera, scene.plane)
     else:
         measure = ImageMeasurement(
-            camera, scene, runs, controller.alpha_x, settings.sigma_px,
-            np.random.default_rng(settings.seed), settings.estimator, settings.outlier_fraction,
+            camera,
+            scene,
+            runs,
+            controller.alpha_x,
+            settings.sigma_px,
+            np.random.default_rng(settings.seed),
+            settings.estimator,
+            settings.outlier_fraction,
         )
     desired = DesiredTrajectories(settings.trajectory, controller.alpha_x)
     steps = int(round(settings.duration_s / settings.period_s))
     dt = settings.duration_s / steps
-    names = ("v", "omega", "h13", "h33", "h13_d", "h33_d", "phi_measured", "phi_t_measured",
-             "status", "epipoles_reliable", "fraction_in_view")
+    names = (
+        "v",
+        "omega",
+        "h13",
+        "h33",
+        "h13_d",
+        "h33_d",
+        "phi_measured",
+        "phi_t_measured",
+        "status",
+        "epipoles_reliable",
+        "fraction_in_view",
+    )
     series = {name: np.zeros((steps + 1, runs)) for name in names}
     poses = np.zeros((steps + 1, runs, 3))
     for k in tqdm(range(steps + 1), desc="closed loop", disable=not progress):
@@ -152,14 +177,26 @@ def simulate(
         poses[k] = pose
         seen = measure(pose)
         goal = desired.update(t, seen.h13, seen.h33, seen.phi_t, dt if k else 0.0)
-        nu13, nu33 = controller.auxiliary_inputs(seen.h13, seen.h33, goal.h13, goal.h33,
-                                                 goal.h13_dot, goal.h33_dot)
+        nu13, nu33 = controller.auxiliary_inputs(
+            seen.h13, seen.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
+        )
         v, omega, status = controller.command(seen.h13, seen.h33, seen.phi, nu13, nu33)
         blocked = seen.status != Status.OK
         status = np.where(blocked, seen.status, status)
         v, omega = np.where(blocked, 0.0, v), np.where(blocked, 0.0, omega)
-        values = (v, omega, seen.h13, seen.h33, goal.h13, goal.h33, seen.phi, seen.phi_t,
-                  status, seen.epipoles_reliable, seen.fraction_in_view)
+        values = (
+            v,
+            omega,
+            seen.h13,
+            seen.h33,
+            goal.h13,
+            goal.h33,
+            seen.phi,
+            seen.phi_t,
+            status,
+            seen.epipoles_reliable,
+            seen.fraction_in_view,
+        )
         for name, value in zip(names, values, strict=True):
             series[name][k] = value
         if k < steps:

@@ -1,0 +1,233 @@
+"""The exact-measurement closed loop in continuous time, as one CasADi ODE, and its Lyapunov check.
+
+The controller sits inside the graph: h13, h33 from the generated eq. (1) of the
+pose (true camera and plane), phi and phi_t = -arctan(x / z) from the pose, the
+desired trajectories of ``homovis.generated.trajectories``, eq. (10), eq. (9),
+and the world's kinematics.  ``casadi.integrator`` (CVODES) integrates it
+piecewise over the three phases: the values the trajectories capture at t = 0 and
+t = T1 become the next phase's parameters.  Only ``phi_t_rate = "none"`` has a
+continuous-time counterpart (the other options filter sampled measurements).
+
+Along the solution, V (eq. 12) and dV/dt (eq. 13, generated for the world's model)
+are evaluated by CasADi.  For t <= T1 the references z_d, phi_d are the project's
+definition (``derivation/trajectories.py``: the pose on the robot's current line to
+the target where eq. 3 takes the desired values), with their rates by automatic
+differentiation along the flow; for t > T1 they are 0, as in Table I.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import casadi
+import numpy as np
+
+from homovis import generated
+from homovis.generated import trajectories as formulas
+from homovis.simulation import SimulationSettings
+
+TOLERANCE = 1e-10
+# dV/dt above this counts as an increase of V [m^2/s]; below it is integration noise.
+V_DOT_TOLERANCE = 1e-9
+MAX_STEPS = 1_000_000  # per output interval; phi_t = -atan(x / z) turns fast near the target
+
+
+@dataclass(frozen=True)
+class ContinuousResult:
+    """Solution on the output grid: arrays (K,) or (K, 3); V_dot is dV/dt along the flow."""
+
+    t: np.ndarray
+    pose: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    V: np.ndarray
+    V_dot: np.ndarray
+    phase: np.ndarray
+    failure: str | None = None  # why the integration stopped before the end, if it did
+
+    def lyapunov_summary(self) -> dict[str, float | list[tuple[float, float]]]:
+        """Fraction of output times where V does not increase (dV/dt <= V_DOT_TOLERANCE), the
+        largest dV/dt and where it occurs, and the intervals where V increases."""
+        positive = self.V_dot > V_DOT_TOLERANCE
+        intervals, start = [], None
+        for k, flag in enumerate(positive):
+            if flag and start is None:
+                start = self.t[k]
+            if not flag and start is not None:
+                intervals.append((float(start), float(self.t[k - 1])))
+                start = None
+        if start is not None:
+            intervals.append((float(start), float(self.t[-1])))
+        return {
+            "fraction_not_increasing": float(np.mean(~positive)),
+            "max_V_dot": float(self.V_dot.max()),
+            "t_of_max_V_dot": float(self.t[int(self.V_dot.argmax())]),
+            "positive_intervals_s": intervals,
+        }
+
+
+class _Loop:
+    """The symbolic closed loop for one settings object."""
+
+    def __init__(self, settings: SimulationSettings) -> None:
+        if settings.measurement != "exact":
+            raise ValueError("the CasADi loop models exact measurements only (measurement='exact')")
+        if settings.trajectory.phi_t_rate != "none":
+            raise ValueError("the CasADi loop supports phi_t_rate='none' only")
+        self.settings = settings
+        self.state = casadi.SX.sym("pose", 3)
+        self.time = casadi.SX.sym("t")
+        x, z, phi = (self.state[i] for i in range(3))
+        camera, plane = settings.camera, settings.plane
+        entries = generated.homography.homography_matrix(
+            x,
+            z,
+            phi,
+            camera.alpha_x,
+            camera.alpha_y,
+            camera.x0,
+            camera.y0,
+            camera.skew,
+            *plane.normal,
+            plane.d,
+            xp=casadi,
+        )
+        self.h13, self.h33, self.phi = entries[2], entries[8], phi
+        self.phi_t = -casadi.atan(x / z)
+        self.model = generated.MODELS[settings.world]
+
+    def phase(self, number: int, parameters: casadi.SX, fallback: bool = False):
+        """(h13_d, h33_d, h13_d_dot, h33_d_dot) of a phase: SX in t, the state, ``parameters``."""
+        o, alpha = self.settings.trajectory, self.settings.controller.alpha_x
+        t = self.time
+        if number == 1:
+            h13_0, h33_0, g_t_initial = (parameters[i] for i in range(3))
+            g_t = (
+                g_t_initial
+                if o.g_t_source == "initial"
+                else formulas.path_gain(self.phi_t, alpha, o.k_t, xp=casadi)[0]
+            )
+            h13_d, h33_d, h13_dt, h33_dt, _ = formulas.phase_1(
+                t, h13_0, h33_0, g_t, o.T1, xp=casadi
+            )
+            return h13_d, h33_d, h13_dt, h33_dt
+        if number == 2:
+            h13_T1, phi_t_T1, h33_0 = (parameters[i] for i in range(3))
+            h13_d, h33_d, _, h33_dt = formulas.phase_2(
+                t, h13_T1, self.phi_t, phi_t_T1, h33_0, o.T1, o.T2, xp=casadi
+            )
+            if fallback:  # see homovis.desired_trajectories
+                s = (t - o.T1) / (o.T2 - o.T1) - 1.0
+                return h13_T1 * s**2, h33_d, h13_T1 * 2.0 * s / (o.T2 - o.T1), h33_dt
+            return h13_d, h33_d, 0.0, h33_dt
+        return casadi.SX(0.0), casadi.SX(1.0), 0.0, 0.0
+
+    def closed_loop(self, desired):
+        """(v, omega, pose rate) for the desired values of a phase."""
+        controller = self.settings.controller
+        nu13, nu33 = controller.auxiliary_inputs(self.h13, self.h33, *desired[:2], *desired[2:])
+        v, omega = controller.unguarded(self.h13, self.h33, self.phi, nu13, nu33, xp=casadi)
+        rate = casadi.vertcat(*self.model.state_derivative(self.phi, v, omega, xp=casadi))
+        return v, omega, rate
+
+    def lyapunov(self, number: int, desired, rate, v, omega):
+        """(V, dV/dt) as SX; references per the module docstring."""
+        z, phi = self.state[1], self.state[2]
+        camera, plane = self.settings.camera, self.settings.plane
+        if number == 1:
+            z_d, phi_d = formulas.lyapunov_references(
+                desired[0], desired[1], self.phi_t, camera.alpha_x, plane.n_z, plane.d, xp=casadi
+            )
+            flow = casadi.vertcat(1.0, rate)
+            arguments = casadi.vertcat(self.time, self.state)
+            z_d_dot = casadi.mtimes(casadi.jacobian(z_d, arguments), flow)
+            phi_d_dot = casadi.mtimes(casadi.jacobian(phi_d, arguments), flow)
+        else:
+            z_d = phi_d = z_d_dot = phi_d_dot = 0.0
+        V = generated.homography.lyapunov_function(z, phi, z_d, phi_d, xp=casadi)
+        V_dot = self.model.lyapunov_rate(
+            z, phi, v, omega, z_d, phi_d, z_d_dot, phi_d_dot, xp=casadi
+        )
+        return V, V_dot
+
+
+def integrate(
+    start: np.ndarray | tuple[float, float, float],
+    settings: SimulationSettings | None = None,
+    output_period_s: float = 0.1,
+) -> ContinuousResult:
+    """Integrate the continuous exact-measurement loop from ``start`` (x, z, phi)."""
+    settings = settings or SimulationSettings(measurement="exact")
+    loop = _Loop(settings)
+    o = settings.trajectory
+    pose = np.asarray(start, dtype=float)
+    duration = settings.duration_s
+    h_of_pose = casadi.Function("outputs", [loop.state], [loop.h13, loop.h33, loop.phi_t])
+    h13_0, h33_0, phi_t_0 = (float(value) for value in h_of_pose(pose))
+    g_t = float(formulas.path_gain(phi_t_0, settings.controller.alpha_x, o.k_t)[0])
+    bounds = [(1, 0.0, min(o.T1, duration), [h13_0, h33_0, g_t])]
+    pieces, failure = [], None
+    for number, begin, end, values in _phases(bounds, o, duration):
+        if number == 2:
+            h13_T1, _, phi_t_T1 = (float(value) for value in h_of_pose(pose))
+            values = [h13_T1, phi_t_T1, h33_0]
+        fallback = number == 2 and abs(values[1]) < o.phi_t_min_rad
+        parameters = casadi.SX.sym("p", len(values))
+        desired = loop.phase(number, parameters, fallback)
+        v, omega, rate = loop.closed_loop(desired)
+        V, V_dot = loop.lyapunov(number, desired, rate, v, omega)
+        grid = _grid(begin, end, output_period_s)
+        augmented = casadi.vertcat(loop.state, loop.time)
+        solver = casadi.integrator(
+            f"phase_{number}",
+            "cvodes",
+            {"x": augmented, "p": parameters, "ode": casadi.vertcat(rate, 1.0)},
+            0.0,
+            grid[1] - grid[0],
+            {"abstol": TOLERANCE, "reltol": TOLERANCE, "max_num_steps": MAX_STEPS},
+        )
+        along = casadi.Function("along", [loop.time, loop.state, parameters], [v, omega, V, V_dot])
+        path = [pose]
+        for t_begin in grid[:-1]:
+            try:
+                final = solver(x0=np.append(path[-1], t_begin), p=values)["xf"]
+            except RuntimeError as error:  # CVODES gave up: report where, keep what was solved
+                code = re.search(r"CV_[A-Z_]+", str(error))
+                failure = (
+                    f"CVODES stopped ({code.group(0) if code else 'error'}) "
+                    f"after t = {t_begin:.2f} s "
+                    f"in phase {number}"
+                )
+                break
+            path.append(np.asarray(final).ravel()[:3])
+        path = np.array(path)
+        grid = grid[: len(path)]
+        evaluated = np.array(
+            [[float(a) for a in along(t, p, values)] for t, p in zip(grid, path, strict=True)]
+        )
+        pieces.append((grid, path, evaluated, number))
+        pose = path[-1]
+        if failure:
+            break
+    t = np.concatenate([g if i == 0 else g[1:] for i, (g, _, _, _) in enumerate(pieces)])
+    paths = np.concatenate([p if i == 0 else p[1:] for i, (_, p, _, _) in enumerate(pieces)])
+    values = np.concatenate([e if i == 0 else e[1:] for i, (_, _, e, _) in enumerate(pieces)])
+    phase = np.concatenate([np.full(len(g) - (i > 0), n) for i, (g, _, _, n) in enumerate(pieces)])
+    return ContinuousResult(
+        t, paths, values[:, 0], values[:, 1], values[:, 2], values[:, 3], phase, failure
+    )
+
+
+def _phases(first, options, duration):
+    """(phase, begin, end, parameters) for the phases inside [0, duration]."""
+    yield first[0]
+    if duration > options.T1:
+        yield (2, options.T1, min(options.T2, duration), None)
+    if duration > options.T2:
+        yield (3, options.T2, duration, [0.0])
+
+
+def _grid(begin: float, end: float, period: float) -> np.ndarray:
+    count = max(1, int(round((end - begin) / period)))
+    return np.linspace(begin, end, count + 1)

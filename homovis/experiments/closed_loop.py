@@ -1,0 +1,152 @@
+"""Closed-loop experiments (Sections IV-C, V): Fig. 3, Fig. 4 a-g, printed vs rigid, options.
+
+Every function returns data; ``homovis.figures.closed_loop`` draws it and
+``homovis.reproduce`` writes it into the report.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from homovis.casadi_loop import integrate
+from homovis.controller import Controller
+from homovis.desired_trajectories import G_T_SOURCES, PHI_T_RATES, TrajectoryOptions
+from homovis.simulation import SimulationResult, SimulationSettings, simulate
+
+
+def degrees_pose(x: float, z: float, phi_deg: float) -> tuple[float, float, float]:
+    """A pose given with its heading in degrees, as (x [m], z [m], phi [rad])."""
+    return (x, z, float(np.deg2rad(phi_deg)))
+
+
+FIG3_STARTS = {
+    "(-10, -25, -5°)": degrees_pose(-10.0, -25.0, -5.0),
+    "(10, -20, 15°)": degrees_pose(10.0, -20.0, 15.0),
+    "(5, -15, 35°)": degrees_pose(5.0, -15.0, 35.0),
+}
+FIG4_START = degrees_pose(-5.0, -15.0, 5.0)
+PAPER_STARTS = {**FIG3_STARTS, "(-5, -15, 5°)": FIG4_START}
+LAWS = ("published", "rederived")
+
+
+def starts_array(starts: dict[str, tuple[float, float, float]]) -> np.ndarray:
+    return np.array(list(starts.values()))
+
+
+def fig3(settings: SimulationSettings | None = None) -> SimulationResult:
+    """The three starts of Fig. 3 in one batch (default: published law, rigid world, exact)."""
+    return simulate(starts_array(FIG3_STARTS), settings or SimulationSettings(measurement="exact"))
+
+
+def fig4(
+    sigma_px: float = 0.3, seed: int = 1, law: str = "published"
+) -> tuple[SimulationResult, SimulationResult]:
+    """Fig. 4 a-g: the paper's start with noise-free images and with noise sigma."""
+    base = SimulationSettings(controller=Controller(law=law), measurement="image")
+    clean = simulate(np.asarray(FIG4_START), base)
+    noisy = simulate(np.asarray(FIG4_START), replace(base, sigma_px=sigma_px, seed=seed))
+    return clean, noisy
+
+
+@dataclass(frozen=True)
+class OutcomeRow:
+    """Final errors of a group of runs."""
+
+    label: str
+    runs: int
+    median_position_m: float
+    max_position_m: float
+    median_orientation_deg: float
+    max_orientation_deg: float
+    converged_fraction: float
+    statuses: dict[str, int]
+
+
+def outcome(label: str, result: SimulationResult) -> OutcomeRow:
+    position, orientation = result.final_position_error_m, result.final_orientation_error_deg
+    names = result.final_status
+    return OutcomeRow(
+        label,
+        len(position),
+        float(np.median(position)),
+        float(position.max()),
+        float(np.median(orientation)),
+        float(orientation.max()),
+        float(result.converged.mean()),
+        {name: names.count(name) for name in sorted(set(names))},
+    )
+
+
+def noisy_seeds(
+    sigma_px: float = 0.3,
+    seeds: int = 20,
+    law: str = "published",
+    seed: int = 0,
+    trajectory: TrajectoryOptions | None = None,
+    start: tuple[float, float, float] = FIG4_START,
+    progress: bool = False,
+) -> SimulationResult:
+    """``seeds`` runs from one start with independent image noise, advancing together."""
+    settings = SimulationSettings(
+        controller=Controller(law=law),
+        measurement="image",
+        sigma_px=sigma_px,
+        seed=seed,
+        trajectory=trajectory or TrajectoryOptions(),
+    )
+    return simulate(np.broadcast_to(np.asarray(start), (seeds, 3)), settings, progress=progress)
+
+
+def printed_vs_rigid(measurement: str = "exact") -> dict[tuple[str, str], SimulationResult]:
+    """Both laws in both worlds from the paper's four starts."""
+    return {
+        (law, world): simulate(
+            starts_array(PAPER_STARTS),
+            SimulationSettings(
+                controller=Controller(law=law), world=world, measurement=measurement
+            ),
+        )
+        for law in LAWS
+        for world in ("rigid", "printed")
+    }
+
+
+def trajectory_option_effects(
+    sigma_px: float = 0.3, seeds: int = 20, law: str = "published", progress: bool = True
+) -> list[OutcomeRow]:
+    """Every (g_t source, phi_t rate) choice of NOTES §3, noise-free and with noise."""
+    rows = []
+    choices = [(g, r) for g in G_T_SOURCES for r in PHI_T_RATES]
+    for g_t_source, phi_t_rate in tqdm(choices, desc="trajectory options", disable=not progress):
+        options = TrajectoryOptions(g_t_source=g_t_source, phi_t_rate=phi_t_rate)
+        label = f"g_t {g_t_source}, phi_t rate {phi_t_rate}"
+        clean = simulate(
+            starts_array(PAPER_STARTS),
+            SimulationSettings(
+                controller=Controller(law=law), measurement="image", trajectory=options
+            ),
+        )
+        rows.append(outcome(f"{label}, sigma 0, 4 paper starts", clean))
+        noisy = noisy_seeds(sigma_px, seeds, law, trajectory=options)
+        rows.append(outcome(f"{label}, sigma {sigma_px:g} px, {seeds} seeds", noisy))
+    return rows
+
+
+def lyapunov_checks(duration_s: float = 100.0) -> dict[tuple[str, str], dict]:
+    """CasADi closed loop (exact measurements) from each paper start: the V-dot summary per law."""
+    checks = {}
+    for law in LAWS:
+        settings = SimulationSettings(
+            controller=Controller(law=law), measurement="exact", duration_s=duration_s
+        )
+        for label, start in PAPER_STARTS.items():
+            result = integrate(start, settings)
+            summary = result.lyapunov_summary()
+            summary["failure"] = result.failure
+            summary["final_pose"] = result.pose[-1].tolist()
+            summary["t_end"] = float(result.t[-1])
+            checks[law, label] = summary
+    return checks

@@ -1,0 +1,245 @@
+"""Closed loop: trajectories, controller guard, world, ZOH vs CasADi, the paper's bounds."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from homovis import generated
+from homovis.casadi_loop import integrate
+from homovis.cli import main
+from homovis.controller import Controller, Status
+from homovis.desired_trajectories import DesiredTrajectories, TrajectoryOptions
+from homovis.experiments.closed_loop import (
+    FIG4_START,
+    PAPER_STARTS,
+    noisy_seeds,
+    printed_vs_rigid,
+    starts_array,
+)
+from homovis.simulation import SimulationSettings, simulate
+from homovis.truth import target_bearing
+from homovis.world import step
+
+LAWS = ("published", "rederived")
+
+
+# --- building blocks ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("world", ["rigid", "printed"])
+def test_zero_order_hold_step_is_the_exact_flow(world):
+    pose = np.array([1.0, -5.0, 0.3])
+    for v, omega in ((0.7, 0.4), (-0.3, 1e-9), (0.5, -2.0)):
+        flow = solve_ivp(
+            lambda t, s, v=v, omega=omega: generated.MODELS[world].state_derivative(s[2], v, omega),
+            (0.0, 2.0),
+            pose,
+            rtol=1e-12,
+            atol=1e-12,
+        )
+        np.testing.assert_allclose(step(world, pose, v, omega, 2.0), flow.y[:, -1], atol=1e-9)
+
+
+def test_controller_returns_a_status_and_stops_instead_of_nan():
+    controller = Controller()
+    v, omega, status = controller.command(
+        np.array([10.0, np.nan, 0.0]),
+        np.array([1.2, 1.0, 0.0]),
+        np.array([0.1, 0.0, 0.0]),
+        np.array([1.0, 1.0, 1.0]),
+        np.array([0.01, 0.01, 0.01]),
+    )
+    assert status.tolist() == [Status.OK, Status.NON_FINITE, Status.SINGULAR]
+    assert np.isfinite(v).all() and np.isfinite(omega).all()
+    assert v[1:].tolist() == [0.0, 0.0] and omega[1:].tolist() == [0.0, 0.0]
+
+
+def test_controller_inverts_the_decoupling_matrix():
+    for law in LAWS:
+        controller = Controller(law=law)
+        h13, h33, phi, nu13, nu33 = 120.0, 1.3, 0.2, 3.0, -0.02
+        v, omega, _ = controller.command(h13, h33, phi, nu13, nu33)
+        L = np.reshape(
+            controller.module.decoupling_matrix(h13, h33, phi, 600.0, -0.69, 15.0), (2, 2)
+        )
+        np.testing.assert_allclose(L @ [float(v), float(omega)], [nu13, nu33], rtol=1e-12)
+
+
+def test_bad_controller_and_trajectory_settings_raise():
+    with pytest.raises(ValueError, match="k13 must be > 0"):
+        Controller(k13=0.0)
+    with pytest.raises(ValueError, match="law must be one of"):
+        Controller(law="magic")
+    with pytest.raises(ValueError, match="T2 must be > T1"):
+        TrajectoryOptions(T1=40.0, T2=30.0)
+    with pytest.raises(ValueError, match="phi_t_rate must be one of"):
+        TrajectoryOptions(phi_t_rate="guess")
+
+
+def test_trajectories_capture_the_start_and_the_switch_and_are_continuous_in_h33():
+    options = TrajectoryOptions()
+    desired = DesiredTrajectories(options, 600.0)
+    start = desired.update(0.0, np.array([200.0]), np.array([1.6]), np.array([-0.3]), 0.0)
+    assert start.h13[0] == pytest.approx(200.0) and start.h33[0] == pytest.approx(1.6)
+    before = desired.update(40.0, np.array([-280.0]), np.array([1.3]), np.array([-0.2]), 0.1)
+    after = desired.update(40.1, np.array([-279.0]), np.array([1.29]), np.array([-0.2]), 0.1)
+    slope = (1 - 1.6) / 40.0  # equal on both sides of T1 because T2 = 2 T1
+    assert after.h33[0] - before.h33[0] == pytest.approx(slope * 0.1, rel=5e-3)
+    assert after.h13[0] == pytest.approx(-280.0)  # h13(T1) phi_t / phi_t(T1) with phi_t = phi_t(T1)
+    g_t = 600.0 * np.sin(1.5 * -0.3)
+    assert before.h13[0] == pytest.approx(g_t)
+    end = desired.update(80.1, np.array([1.0]), np.array([1.0]), np.array([0.0]), 0.1)
+    assert (end.h13[0], end.h33[0], end.phase) == (0.0, 1.0, 3)
+
+
+def test_phi_t_near_zero_at_the_switch_uses_the_flagged_fallback():
+    desired = DesiredTrajectories(TrajectoryOptions(), 600.0)
+    desired.update(0.0, np.array([50.0]), np.array([1.5]), np.array([0.1]), 0.0)
+    desired.update(40.0, np.array([3.0]), np.array([1.2]), np.array([1e-5]), 0.1)
+    mid = desired.update(60.0, np.array([2.0]), np.array([1.1]), np.array([-0.3]), 0.1)
+    assert desired.phi_t_fallback.tolist() == [True]
+    assert mid.h13[0] == pytest.approx(3.0 * 0.25) and np.isfinite(mid.h13_dot).all()
+
+
+# --- the paper's bounds (rigid world) -----------------------------------------------------
+
+
+@pytest.fixture(scope="module", params=LAWS)
+def exact_runs(request):
+    settings = SimulationSettings(controller=Controller(law=request.param), measurement="exact")
+    return simulate(starts_array(PAPER_STARTS), settings)
+
+
+def test_exact_measurements_reach_the_target_from_the_papers_four_starts(exact_runs):
+    final = exact_runs.final_pose
+    assert np.abs(final[:, :2]).max() < 0.01
+    assert np.rad2deg(np.abs(final[:, 2])).max() < 0.1
+    assert exact_runs.final_status == ["converged"] * 4
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_noise_free_images_reach_the_target(law):
+    settings = SimulationSettings(controller=Controller(law=law), measurement="image")
+    result = simulate(starts_array(PAPER_STARTS), settings)
+    assert result.final_position_error_m.max() < 0.02
+    assert result.final_orientation_error_deg.max() < 0.2
+    assert (result.status == Status.OK).all()
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_twenty_noisy_runs_from_the_fig4_start(law):
+    result = noisy_seeds(sigma_px=0.3, seeds=20, law=law, seed=0)
+    position, orientation = result.final_position_error_m, result.final_orientation_error_deg
+    assert position.max() < 0.25
+    assert np.median(position) <= 0.05
+    assert np.median(orientation) <= 0.5
+
+
+# --- the printed world ----------------------------------------------------------------------
+
+
+def test_phi_t_faces_the_target_only_in_the_rigid_world():
+    """With heading phi = phi_t and v > 0, the rigid robot drives straight at the target; the
+    printed robot's velocity makes the angle 2 phi_t with that direction (eq. 4 mirrors x)."""
+    pose = np.array([-5.0, -15.0])
+    bearing = float(target_bearing(np.append(pose, 0.0)))
+    towards = -pose / np.linalg.norm(pose)
+    for world, expected in (("rigid", 1.0), ("printed", np.cos(2 * bearing))):
+        x_dot, z_dot, _ = generated.MODELS[world].state_derivative(bearing, 1.0, 0.0)
+        assert np.dot([x_dot, z_dot], towards) == pytest.approx(expected, abs=1e-12)
+
+
+def test_the_published_loop_fails_in_the_printed_world():
+    runs = printed_vs_rigid("exact")
+    printed = runs["published", "printed"]
+    assert not printed.converged.any()
+    assert printed.final_position_error_m.min() > 1.0
+    assert runs["published", "rigid"].converged.all()
+
+
+# --- CasADi -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_casadi_integration_agrees_with_the_zoh_loop_as_the_period_shrinks(law):
+    settings = SimulationSettings(controller=Controller(law=law), measurement="exact")
+    continuous = integrate(FIG4_START, settings)
+    gaps = []
+    for period in (0.1, 0.02, 0.005):
+        sampled = simulate(
+            np.asarray(FIG4_START),
+            SimulationSettings(
+                controller=Controller(law=law), measurement="exact", period_s=period
+            ),
+        )
+        index = np.round(continuous.t / period).astype(int)
+        gaps.append(np.abs(sampled.pose[index, 0] - continuous.pose).max())
+    assert gaps[1] < 0.35 * gaps[0] and gaps[2] < 0.35 * gaps[1]
+    assert gaps[2] < 2e-3
+
+
+def test_casadi_lyapunov_rate_is_the_derivative_of_v():
+    continuous = integrate(
+        FIG4_START, SimulationSettings(controller=Controller(law="rederived"), measurement="exact")
+    )
+    inside = (continuous.phase[1:] == continuous.phase[:-1]) & (continuous.phase[1:] == 1)
+    slope = np.diff(continuous.V) / np.diff(continuous.t)
+    middle = 0.5 * (continuous.V_dot[1:] + continuous.V_dot[:-1])
+    np.testing.assert_allclose(slope[inside], middle[inside], atol=2e-4)
+
+
+def test_the_stability_claim_is_checked_and_where_it_fails_is_recorded():
+    """Eq. (13) < 0 (Table I) holds only in part: recorded here so that a change is noticed."""
+    rederived = integrate(
+        FIG4_START, SimulationSettings(controller=Controller(law="rederived"), measurement="exact")
+    ).lyapunov_summary()
+    published = integrate(
+        FIG4_START, SimulationSettings(controller=Controller(law="published"), measurement="exact")
+    )
+    summary = published.lyapunov_summary()
+    assert rederived["fraction_not_increasing"] > 0.9
+    # The published law (printed L in a rigid world) lets V grow over most of phase 1.
+    assert summary["fraction_not_increasing"] < 0.6
+    assert any(begin < 10 and end >= 39.9 for begin, end in summary["positive_intervals_s"])
+    # Near T2, h13_d = h13(T1) phi_t / phi_t(T1) turns fast as x, z -> 0: CVODES gives up.
+    assert published.failure is not None and "phase 2" in published.failure
+
+
+# --- CLI ----------------------------------------------------------------------------------
+
+
+def test_cli_simulate_writes_the_documented_json(tmp_path, capsys):
+    out = tmp_path / "run.json"
+    code = main(
+        ["simulate", "--start", "-5", "-15", "5", "--measurement", "exact", "--json", str(out)]
+    )
+    assert code == 0 and "final pose" in capsys.readouterr().out
+    record = json.loads(out.read_text())
+    assert set(record["final_state"]) == {"x", "z", "phi_deg"}
+    for key in (
+        "final_position_error_m",
+        "final_orientation_error_deg",
+        "converged",
+        "status",
+        "settings",
+    ):
+        assert key in record
+    assert record["converged"] is True and record["settings"]["world"] == "rigid"
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--start", "1", "2", "nan"], "--start must be three finite numbers"),
+        (["--start", "-5", "-15", "5", "--noise", "-1"], "sigma_px must be >= 0"),
+        (["--start", "-5", "-15", "5", "--duration", "0"], "duration_s must be > 0"),
+    ],
+)
+def test_cli_bad_input_exits_2_with_one_line(arguments, message, capsys):
+    assert main(["simulate", *arguments]) == 2
+    error = capsys.readouterr().err.strip()
+    assert message in error and "\n" not in error and "Traceback" not in error
