@@ -27,7 +27,7 @@ import numpy as np
 from homovis.homography import apply, hartley_normalization
 from homovis.validation import require_count, require_points
 
-DEFAULT_HYPOTHESES = 100
+DEFAULT_HYPOTHESES = 50
 DEFAULT_INLIER_THRESHOLD_PX = 1.0
 
 
@@ -87,17 +87,18 @@ def estimate_epipoles(
     lines = np.cross(seen, mapped)  # epipolar lines; e . line = 0 at the epipole
     usable = valid & (np.linalg.norm(lines[..., :2], axis=-1) > 0)
 
-    # MSAC over pairs of usable lines drawn uniformly (a random key per line, two smallest).
-    keys = np.where(
-        usable[..., None, :], rng.random(usable.shape[:-1] + (hypotheses, usable.shape[-1])), 2.0
-    )
-    pair = np.argpartition(keys, 1, axis=-1)[..., :2]
-    first = np.take_along_axis(lines[..., None, :, :], pair[..., 0:1, None], axis=-2)[..., 0, :]
-    second = np.take_along_axis(lines[..., None, :, :], pair[..., 1:2, None], axis=-2)[..., 0, :]
+    # MSAC over pairs of distinct usable lines, drawn uniformly: usable indices first
+    # (stable argsort), then two different positions among the first ``count``.
+    order = np.argsort(~usable, axis=-1, kind="stable")
+    count = np.maximum(usable.sum(-1), 2)[..., None]
+    draws = rng.random(usable.shape[:-1] + (hypotheses, 2))
+    i = np.floor(draws[..., 0] * count).astype(int)
+    j = np.floor(draws[..., 1] * (count - 1)).astype(int)
+    j = j + (j >= i)
+    first = np.take_along_axis(lines, np.take_along_axis(order, i, -1)[..., None], axis=-2)
+    second = np.take_along_axis(lines, np.take_along_axis(order, j, -1)[..., None], axis=-2)
     candidates = np.cross(first, second)  # (..., K, 3)
-    residual = _distance_to_epipolar_line(
-        candidates[..., :, None, :], mapped[..., None, :, :], seen[..., None, :, :]
-    )
+    residual = _distance_to_epipolar_line(candidates, mapped, lines)
     cost = np.where(usable[..., None, :], np.minimum(residual, threshold) ** 2, 0.0).sum(-1)
     best = np.argmin(cost, axis=-1)
     current = np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :]
@@ -117,7 +118,9 @@ def estimate_epipoles(
             + (np.cross(seen, current[..., None, :])[..., :2] ** 2).sum(-1)
         )
         weight = inliers / np.maximum(spread, 1e-12 * np.linalg.norm(lines, axis=-1).max())
-        normalized = np.linalg.svd(normalized_lines * weight[..., None])[2][..., -1, :]
+        weighted = normalized_lines * weight[..., None]
+        normal = np.swapaxes(weighted, -1, -2) @ weighted  # (..., 3, 3); its least eigenvector
+        normalized = np.linalg.eigh(normal)[1][..., :, 0]
         current = np.linalg.solve(T, normalized[..., None])[..., 0]
         current = current / np.linalg.norm(current, axis=-1, keepdims=True)
     target = np.linalg.solve(H, current[..., None])[..., 0]
@@ -132,9 +135,17 @@ def _homogeneous(points: np.ndarray) -> np.ndarray:
 
 
 def _distance_to_epipolar_line(
-    epipole: np.ndarray, mapped: np.ndarray, seen: np.ndarray
+    epipoles: np.ndarray, mapped: np.ndarray, lines: np.ndarray
 ) -> np.ndarray:
-    """Distance of ``seen`` from the line through ``mapped`` and ``epipole`` (homogeneous)."""
-    line = np.cross(mapped, epipole)
-    norm = np.linalg.norm(line[..., :2], axis=-1)
-    return np.abs((line * seen).sum(-1)) / np.where(norm > 0, norm, 1.0)
+    """Distance of p2 from the line through H p1 and each candidate epipole: (..., K, m).
+
+    ``epipoles`` (..., K, 3); ``mapped`` = H p1 (..., m, 3) with third coordinate 1;
+    ``lines`` = p2 x H p1 (..., m, 3).  The line through H p1 and e is m = (H p1) x e, and
+    m . p2 = e . (p2 x H p1), so the numerator is one matrix product; the first two
+    components of m are (q_y e_z - e_y, e_x - q_x e_z) with q = H p1.
+    """
+    numerator = np.abs(epipoles @ np.swapaxes(lines, -1, -2))
+    ex, ey, ez = (epipoles[..., :, None, i] for i in range(3))
+    qx, qy = mapped[..., None, :, 0], mapped[..., None, :, 1]
+    norm = np.sqrt((qy * ez - ey) ** 2 + (ex - qx * ez) ** 2)
+    return numerator / np.where(norm > 0, norm, 1.0)
