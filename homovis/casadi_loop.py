@@ -30,7 +30,7 @@ from homovis.simulation import SimulationSettings
 TOLERANCE = 1e-10
 # dV/dt above this counts as an increase of V [m^2/s]; below it is integration noise.
 V_DOT_TOLERANCE = 1e-9
-MAX_STEPS = 1_000_000  # per output interval; phi_t = -atan(x / z) turns fast near the target
+MAX_STEPS = 100_000  # per output interval; phi_t = -atan(x / z) turns fast near the target
 
 
 @dataclass(frozen=True)
@@ -185,7 +185,12 @@ def integrate(
             {"x": augmented, "p": parameters, "ode": casadi.vertcat(rate, 1.0)},
             0.0,
             grid[1] - grid[0],
-            {"abstol": TOLERANCE, "reltol": TOLERANCE, "max_num_steps": MAX_STEPS},
+            {
+                "abstol": TOLERANCE,
+                "reltol": TOLERANCE,
+                "max_num_steps": MAX_STEPS,
+                "disable_internal_warnings": True,
+            },
         )
         along = casadi.Function("along", [loop.time, loop.state, parameters], [v, omega, V, V_dot])
         path = [pose]

@@ -84,7 +84,7 @@ def estimate_epipoles(
 
     mapped = _homogeneous(apply(H, p1))  # H p1, (..., m, 3)
     seen = _homogeneous(p2)
-    lines = np.cross(seen, mapped)  # epipolar lines; e . line = 0 at the epipole
+    lines = _cross(seen, mapped)  # epipolar lines; e . line = 0 at the epipole
     usable = valid & (np.linalg.norm(lines[..., :2], axis=-1) > 0)
 
     # MSAC over pairs of distinct usable lines, drawn uniformly: usable indices first
@@ -97,7 +97,7 @@ def estimate_epipoles(
     j = j + (j >= i)
     first = np.take_along_axis(lines, np.take_along_axis(order, i, -1)[..., None], axis=-2)
     second = np.take_along_axis(lines, np.take_along_axis(order, j, -1)[..., None], axis=-2)
-    candidates = np.cross(first, second)  # (..., K, 3)
+    candidates = _cross(first, second)  # (..., K, 3)
     residual = _distance_to_epipolar_line(candidates, mapped, lines)
     cost = np.where(usable[..., None, :], np.minimum(residual, threshold) ** 2, 0.0).sum(-1)
     best = np.argmin(cost, axis=-1)
@@ -113,9 +113,8 @@ def estimate_epipoles(
     T = hartley_normalization(both, np.concatenate([inliers, inliers], -1).astype(float))
     normalized_lines = lines @ np.linalg.inv(T)
     for _ in range(refinement_iterations):
-        spread = np.sqrt(
-            (np.cross(mapped, current[..., None, :])[..., :2] ** 2).sum(-1)
-            + (np.cross(seen, current[..., None, :])[..., :2] ** 2).sum(-1)
+        spread = np.hypot(
+            _join_norm(mapped, current[..., None, :]), _join_norm(seen, current[..., None, :])
         )
         weight = inliers / np.maximum(spread, 1e-12 * np.linalg.norm(lines, axis=-1).max())
         weighted = normalized_lines * weight[..., None]
@@ -126,7 +125,7 @@ def estimate_epipoles(
     target = np.linalg.solve(H, current[..., None])[..., 0]
     target = target / np.linalg.norm(target, axis=-1, keepdims=True)
     weight = np.linalg.norm(p2 - mapped[..., :2], axis=-1)
-    median_parallax = np.nanmedian(np.where(valid, weight, np.nan), axis=-1)
+    median_parallax = _masked_median(weight, valid)
     return Epipoles(current, target, median_parallax, inliers)
 
 
@@ -140,12 +139,33 @@ def _distance_to_epipolar_line(
     """Distance of p2 from the line through H p1 and each candidate epipole: (..., K, m).
 
     ``epipoles`` (..., K, 3); ``mapped`` = H p1 (..., m, 3) with third coordinate 1;
-    ``lines`` = p2 x H p1 (..., m, 3).  The line through H p1 and e is m = (H p1) x e, and
-    m . p2 = e . (p2 x H p1), so the numerator is one matrix product; the first two
-    components of m are (q_y e_z - e_y, e_x - q_x e_z) with q = H p1.
+    ``lines`` = p2 x H p1 (..., m, 3).  The line through H p1 and e is (H p1) x e, and
+    ((H p1) x e) . p2 = e . (p2 x H p1), so the numerator is one matrix product.
     """
     numerator = np.abs(epipoles @ np.swapaxes(lines, -1, -2))
-    ex, ey, ez = (epipoles[..., :, None, i] for i in range(3))
-    qx, qy = mapped[..., None, :, 0], mapped[..., None, :, 1]
-    norm = np.sqrt((qy * ez - ey) ** 2 + (ex - qx * ez) ** 2)
+    norm = _join_norm(mapped[..., None, :, :], epipoles[..., :, None, :])
     return numerator / np.where(norm > 0, norm, 1.0)
+
+
+def _join_norm(points: np.ndarray, epipole: np.ndarray) -> np.ndarray:
+    """|first two components of p x e| for points p = (x, y, 1): the line's normal length."""
+    ex, ey, ez = epipole[..., 0], epipole[..., 1], epipole[..., 2]
+    return np.hypot(points[..., 1] * ez - ey, ex - points[..., 0] * ez)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (numpy.cross without its axis bookkeeping)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack(
+        np.broadcast_arrays(a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), -1
+    )
+
+
+def _masked_median(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Median over the last axis of the entries where ``mask``; NaN where there are none."""
+    ordered = np.sort(np.where(mask, values, np.inf), axis=-1)
+    count = mask.sum(-1)
+    low = np.take_along_axis(ordered, np.maximum((count - 1) // 2, 0)[..., None], -1)[..., 0]
+    high = np.take_along_axis(ordered, np.maximum(count // 2, 0)[..., None], -1)[..., 0]
+    return np.where(count > 0, 0.5 * (low + high), np.nan)

@@ -114,39 +114,56 @@ def printed_vs_rigid(measurement: str = "exact") -> dict[tuple[str, str], Simula
     }
 
 
+def trajectory_option_outcomes(
+    g_t_source: str, phi_t_rate: str, sigma_px: float = 0.3, seeds: int = 20, law: str = "published"
+) -> list[OutcomeRow]:
+    """One (g_t source, phi_t rate) choice of NOTES §3: noise-free from the paper's four starts,
+    and ``seeds`` noisy runs from the Fig. 4 start."""
+    options = TrajectoryOptions(g_t_source=g_t_source, phi_t_rate=phi_t_rate)
+    label = f"g_t {g_t_source}, phi_t rate {phi_t_rate}"
+    clean = simulate(
+        starts_array(PAPER_STARTS),
+        SimulationSettings(controller=Controller(law=law), measurement="image", trajectory=options),
+    )
+    noisy = noisy_seeds(sigma_px, seeds, law, trajectory=options)
+    return [
+        outcome(f"{label}, sigma 0, 4 paper starts", clean),
+        outcome(f"{label}, sigma {sigma_px:g} px, {seeds} seeds", noisy),
+    ]
+
+
+TRAJECTORY_CHOICES = [(g, r) for g in G_T_SOURCES for r in PHI_T_RATES]
+
+
 def trajectory_option_effects(
     sigma_px: float = 0.3, seeds: int = 20, law: str = "published", progress: bool = True
 ) -> list[OutcomeRow]:
-    """Every (g_t source, phi_t rate) choice of NOTES §3, noise-free and with noise."""
+    """Every (g_t source, phi_t rate) choice, in order."""
     rows = []
-    choices = [(g, r) for g in G_T_SOURCES for r in PHI_T_RATES]
-    for g_t_source, phi_t_rate in tqdm(choices, desc="trajectory options", disable=not progress):
-        options = TrajectoryOptions(g_t_source=g_t_source, phi_t_rate=phi_t_rate)
-        label = f"g_t {g_t_source}, phi_t rate {phi_t_rate}"
-        clean = simulate(
-            starts_array(PAPER_STARTS),
-            SimulationSettings(
-                controller=Controller(law=law), measurement="image", trajectory=options
-            ),
-        )
-        rows.append(outcome(f"{label}, sigma 0, 4 paper starts", clean))
-        noisy = noisy_seeds(sigma_px, seeds, law, trajectory=options)
-        rows.append(outcome(f"{label}, sigma {sigma_px:g} px, {seeds} seeds", noisy))
+    for g_t_source, phi_t_rate in tqdm(
+        TRAJECTORY_CHOICES, desc="trajectory options", disable=not progress
+    ):
+        rows += trajectory_option_outcomes(g_t_source, phi_t_rate, sigma_px, seeds, law)
     return rows
 
 
+def lyapunov_check(law: str, start_label: str, duration_s: float = 100.0) -> dict:
+    """CasADi closed loop (exact measurements) from one paper start: the V-dot summary."""
+    settings = SimulationSettings(
+        controller=Controller(law=law), measurement="exact", duration_s=duration_s
+    )
+    result = integrate(PAPER_STARTS[start_label], settings)
+    summary = result.lyapunov_summary()
+    summary["failure"] = result.failure
+    summary["final_pose"] = result.pose[-1].tolist()
+    summary["t_end"] = float(result.t[-1])
+    return summary
+
+
 def lyapunov_checks(duration_s: float = 100.0) -> dict[tuple[str, str], dict]:
-    """CasADi closed loop (exact measurements) from each paper start: the V-dot summary per law."""
-    checks = {}
-    for law in LAWS:
-        settings = SimulationSettings(
-            controller=Controller(law=law), measurement="exact", duration_s=duration_s
-        )
-        for label, start in PAPER_STARTS.items():
-            result = integrate(start, settings)
-            summary = result.lyapunov_summary()
-            summary["failure"] = result.failure
-            summary["final_pose"] = result.pose[-1].tolist()
-            summary["t_end"] = float(result.t[-1])
-            checks[law, label] = summary
-    return checks
+    """``lyapunov_check`` for both laws and the paper's four starts."""
+    return {
+        (law, label): lyapunov_check(law, label, duration_s)
+        for law in LAWS
+        for label in PAPER_STARTS
+    }

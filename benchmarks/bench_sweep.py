@@ -1,0 +1,49 @@
+"""A sweep point's runs batched (one vectorized closed loop) against the same runs one at a time.
+
+Run: ``python benchmarks/bench_sweep.py [--runs 20]``.  Image measurements, sigma = 0.3 px,
+the paper's start, 100 s at 10 frames/s; both sides in the same process, same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+
+import numpy as np
+
+from homovis.experiments.closed_loop import FIG4_START
+from homovis.simulation import SimulationSettings, simulate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=20)
+    runs = parser.parse_args().runs
+    settings = SimulationSettings(measurement="image", sigma_px=0.3)
+    starts = np.broadcast_to(np.asarray(FIG4_START), (runs, 3))
+
+    began = time.perf_counter()
+    simulate(starts, settings)
+    batched = time.perf_counter() - began
+
+    began = time.perf_counter()
+    for run in range(runs):
+        simulate(starts[run], SimulationSettings(measurement="image", sigma_px=0.3, seed=run))
+    single = time.perf_counter() - began
+
+    print(
+        f"# Sweep benchmark\n\n{platform.machine()}, Python {platform.python_version()}, "
+        f"NumPy {np.__version__}; {runs} runs of 1000 frames each\n"
+    )
+    print("| how | wall time | per run | ratio |")
+    print("|---|---|---|---|")
+    print(f"| one run at a time | {single:.2f} s | {single / runs:.3f} s | 1.0 |")
+    print(
+        f"| batched (one vectorized loop) | {batched:.2f} s | {batched / runs:.3f} s | "
+        f"{single / batched:.1f}x faster |"
+    )
+
+
+if __name__ == "__main__":
+    main()

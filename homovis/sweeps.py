@@ -1,0 +1,106 @@
+"""Parameter sweeps: many closed loops per point, points spread over an executor.
+
+A sweep point is one ``SimulationSettings`` and a number of seeds; its runs advance
+together in one batched ``simulate`` call (the vision front end and the controller
+are vectorized over runs), each run with its own image noise.  Points are
+independent tasks handed to a ``concurrent.futures``-style executor: anything with
+``submit(fn, *args)`` returning futures with ``result()``.  The default is a
+``ProcessPoolExecutor`` over the machine's cores; a ``dask.distributed.Client`` has
+the same interface and spreads the points over a cluster::
+
+    from dask.distributed import Client          # optional: pip install "dask[distributed]"
+    summaries = run_sweep(points, executor=Client("scheduler-address:8786"))
+
+Results come back in the order of ``points`` whatever the executor.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from homovis.simulation import SimulationSettings, simulate
+from homovis.validation import require_count
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One point of a sweep: what is varied, its value, and the settings of its runs."""
+
+    sweep: str  # e.g. "noise"
+    parameter: str  # e.g. "sigma_px"
+    value: float
+    settings: SimulationSettings
+    start: tuple[float, float, float]
+    seeds: int
+
+
+@dataclass(frozen=True)
+class PointSummary:
+    """Final errors over the seeds of one point: medians, 90th percentiles, convergence."""
+
+    point: SweepPoint
+    median_position_m: float
+    p90_position_m: float
+    median_orientation_deg: float
+    p90_orientation_deg: float
+    converged_fraction: float
+    statuses: dict[str, int]
+
+    def row(self) -> dict[str, object]:
+        """A flat record for CSV files and report tables."""
+        return {
+            "sweep": self.point.sweep,
+            "parameter": self.point.parameter,
+            "value": self.point.value,
+            "controller": self.point.settings.controller.law,
+            "seeds": self.point.seeds,
+            "median_position_error_m": self.median_position_m,
+            "p90_position_error_m": self.p90_position_m,
+            "median_orientation_error_deg": self.median_orientation_deg,
+            "p90_orientation_error_deg": self.p90_orientation_deg,
+            "converged_fraction": self.converged_fraction,
+            "statuses": ";".join(f"{k}={v}" for k, v in sorted(self.statuses.items())),
+        }
+
+
+def run_point(point: SweepPoint) -> PointSummary:
+    """All seeds of one point in one batched closed loop."""
+    seeds = require_count("seeds", point.seeds, 1)
+    result = simulate(np.broadcast_to(np.asarray(point.start), (seeds, 3)), point.settings)
+    position, orientation = result.final_position_error_m, result.final_orientation_error_deg
+    names = result.final_status
+    return PointSummary(
+        point,
+        float(np.median(position)),
+        float(np.percentile(position, 90)),
+        float(np.median(orientation)),
+        float(np.percentile(orientation, 90)),
+        float(result.converged.mean()),
+        {name: names.count(name) for name in sorted(set(names))},
+    )
+
+
+def default_workers() -> int:
+    """Worker processes of the default pool: the cores this process may use."""
+    return (
+        len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    )
+
+
+def run_sweep(
+    points: list[SweepPoint],
+    executor: Executor | None = None,
+    progress: bool = True,
+    description: str = "sweep points",
+) -> list[PointSummary]:
+    """Run every point (on ``executor``, default a process pool) with a progress bar."""
+    if executor is None:
+        with ProcessPoolExecutor(max_workers=min(default_workers(), max(len(points), 1))) as pool:
+            return run_sweep(points, pool, progress, description)
+    futures = [executor.submit(run_point, point) for point in points]
+    return [f.result() for f in tqdm(futures, desc=description, disable=not progress)]

@@ -1,0 +1,120 @@
+"""Sweeps and ``homovis reproduce``: executors, ordering, report numbers against its CSV."""
+
+from __future__ import annotations
+
+import csv
+import re
+from concurrent.futures import Future, ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from homovis.cli import main
+from homovis.experiments.closed_loop import FIG4_START
+from homovis.experiments.sensitivity import QUICK, sweep_points
+from homovis.simulation import SimulationSettings, simulate
+from homovis.sweeps import SweepPoint, run_point, run_sweep
+
+
+class SubmitOnly:
+    """The smallest executor the runner accepts: submit() returning objects with result()."""
+
+    def __init__(self) -> None:
+        self.submitted = 0
+
+    def submit(self, function, *args):
+        self.submitted += 1
+        future = Future()
+        future.set_result(function(*args))
+        return future
+
+
+def short_point(sigma: float) -> SweepPoint:
+    settings = SimulationSettings(measurement="image", sigma_px=sigma, duration_s=20.0)
+    return SweepPoint("noise", "sigma_px", sigma, settings, FIG4_START, seeds=3)
+
+
+def test_a_point_summarizes_its_batched_runs():
+    point = short_point(0.5)
+    summary = run_point(point)
+    result = simulate(np.broadcast_to(np.asarray(FIG4_START), (3, 3)), point.settings)
+    assert summary.median_position_m == pytest.approx(np.median(result.final_position_error_m))
+    assert summary.p90_position_m == pytest.approx(np.percentile(result.final_position_error_m, 90))
+
+
+def test_sweep_results_keep_the_order_of_the_points_on_any_executor():
+    points = [short_point(s) for s in (1.0, 0.0)]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        threaded = run_sweep(points, pool, progress=False)
+    duck = SubmitOnly()
+    sequential = run_sweep(points, duck, progress=False)
+    assert duck.submitted == 2
+    assert [s.point.value for s in threaded] == [1.0, 0.0]
+    assert [s.median_position_m for s in threaded] == [s.median_position_m for s in sequential]
+
+
+def test_sweep_plan_covers_every_figure_for_both_controllers():
+    points = sweep_points(QUICK)
+    kinds = {(p.sweep, p.settings.controller.law) for p in points}
+    assert len(kinds) == 10
+    true_focal = [p.settings.camera.alpha_x for p in points if p.sweep == "focal_length"]
+    np.testing.assert_allclose(sorted(set(true_focal)), [400.0, 600.0, 800.0])  # f / 10 um
+    assert all(p.settings.controller.alpha_x == 600.0 for p in points)
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("results")
+    assert main(["reproduce", "--quick", "--out", str(out)]) == 0
+    return out
+
+
+EXPECTED_FILES = [
+    "report.md",
+    "fig3_trajectories_and_paths.png",
+    "fig4_time_series_published.png",
+    "fig4_time_series_rederived.png",
+    "fig4h_noise.png",
+    "fig5_calibration.png",
+    "fig6_plane.png",
+    "estimators_constrained_vs_general.png",
+    "sweeps.csv",
+    "printed_vs_rigid.csv",
+    "lyapunov.csv",
+    "closed_loop_bounds.csv",
+    "trajectory_options.csv",
+    "fig3.csv",
+    "fig4_published.csv",
+]
+
+
+def test_reproduce_quick_writes_every_figure_table_and_the_report(quick_run):
+    for name in EXPECTED_FILES:
+        assert (quick_run / name).stat().st_size > 0, name
+    report = (quick_run / "report.md").read_text()
+    assert "Mode: **quick**" in report and "fewer seeds" in report
+    for title in (
+        "Fig. 3",
+        "Fig. 4 (a)-(g)",
+        "Fig. 4(h)",
+        "Fig. 5 (left)",
+        "Fig. 5 (right)",
+        "Fig. 6",
+        "Printed vs rigid",
+        "Lyapunov",
+    ):
+        assert title in report, title
+
+
+def test_report_numbers_are_the_csv_numbers(quick_run):
+    with (quick_run / "sweeps.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == len(sweep_points(QUICK))
+    report = (quick_run / "report.md").read_text()
+    noise = [r for r in rows if r["sweep"] == "noise" and r["controller"] == "published"]
+    for row in noise:
+        cell = f"{float(row['median_position_error_m']):.4g}"
+        assert (
+            re.search(rf"\| {re.escape(cell)} \|", report)
+            or f"{float(row['median_position_error_m']):.3e}" in report
+        )
