@@ -54,7 +54,7 @@ def sweep_figure(summaries: list[PointSummary], sweeps: tuple[str, ...], title: 
         seeds = max((s.point.seeds for s in summaries if s.point.sweep == sweep), default=0)
         for row, ylabel in enumerate(("final position error [m]", "final orientation error [deg]")):
             ax = axes[row, column]
-            ax.set_xlabel(SWEEPS[sweep][1])
+            ax.set_xlabel(SWEEPS[sweep][1].split(": ", 1)[1])
             ax.set_ylabel(ylabel)
             ax.set_yscale("log")
             ax.grid(True, which="both", alpha=0.3)
