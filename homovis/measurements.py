@@ -22,7 +22,7 @@ from homovis.controller import Status
 from homovis.imaging import take_view
 from homovis.scene import Plane, Scene
 from homovis.truth import homography_of_pose, target_bearing
-from homovis.vision import measure_views
+from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX, measure_views
 
 MIN_PLANE_MATCHES = 4
 MIN_OFFPLANE_MATCHES = 2
@@ -74,9 +74,11 @@ class ImageMeasurement:
         rng: np.random.Generator | None = None,
         estimator: str = "dlt",
         outlier_fraction: float = 0.0,
+        parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
     ) -> None:
         self.camera, self.scene, self.alpha_x = camera, scene, alpha_x_assumed
         self.sigma, self.estimator, self.outliers = sigma_px, estimator, outlier_fraction
+        self.parallax_floor_px = parallax_floor_px
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.target = take_view(camera, scene, np.zeros((runs, 3)), sigma_px, self.rng)
         self._last: Outputs | None = None
@@ -103,6 +105,7 @@ class ImageMeasurement:
                 self.alpha_x,
                 estimator=self.estimator,
                 rng=self.rng,
+                parallax_floor_px=self.parallax_floor_px,
             )
             h13[chosen], h33[chosen], phi[chosen] = estimate.h13, estimate.h33, estimate.phi
             reliable[chosen] = estimate.epipoles_reliable

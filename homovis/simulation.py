@@ -26,6 +26,7 @@ from homovis.validation import (
     require_nonnegative,
     require_positive,
 )
+from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX
 from homovis.world import WORLDS, step
 
 DEFAULT_PERIOD_S = 0.1  # 10 frames per second
@@ -49,6 +50,7 @@ class SimulationSettings:
     period_s: float = DEFAULT_PERIOD_S
     estimator: str = "dlt"
     outlier_fraction: float = 0.0
+    parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX  # below it, phi from trace(H)
     camera: Camera = field(default_factory=Camera.from_focal_length)
     plane: Plane = field(default_factory=Plane)
     scene_seed: int = 0
@@ -62,6 +64,7 @@ class SimulationSettings:
         require_positive("duration_s", self.duration_s)
         require_in_range("period_s", self.period_s, 1e-4, self.duration_s)
         require_in_range("outlier_fraction", self.outlier_fraction, 0.0, 0.9)
+        require_nonnegative("parallax_floor_px", self.parallax_floor_px)
 
     def describe(self) -> dict:
         """The settings as plain data (for JSON and reports)."""
@@ -153,6 +156,7 @@ def simulate(
             np.random.default_rng(settings.seed),
             settings.estimator,
             settings.outlier_fraction,
+            settings.parallax_floor_px,
         )
     desired = DesiredTrajectories(settings.trajectory, controller.alpha_x)
     steps = int(round(settings.duration_s / settings.period_s))

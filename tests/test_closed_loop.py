@@ -243,3 +243,12 @@ def test_cli_bad_input_exits_2_with_one_line(arguments, message, capsys):
     assert main(["simulate", *arguments]) == 2
     error = capsys.readouterr().err.strip()
     assert message in error and "\n" not in error and "Traceback" not in error
+
+
+def test_switching_to_the_trace_early_leaves_a_lateral_offset_and_the_default_does_not():
+    """NOTES §4: a parallax threshold set too early stops the lateral correction."""
+    starts = starts_array(PAPER_STARTS)
+    default = simulate(starts, SimulationSettings())
+    careless = simulate(starts, SimulationSettings(parallax_floor_px=5.0))
+    assert np.abs(default.final_pose[:, 0]).max() < 2e-3
+    assert np.abs(careless.final_pose[:, 0]).max() > 0.1
