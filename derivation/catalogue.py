@@ -177,3 +177,12 @@ def comparisons() -> tuple[Comparison, ...]:
 
 def by_key() -> dict[str, Comparison]:
     return {c.key: c for c in comparisons()}
+
+
+def markdown_table(items: tuple[Comparison, ...] | list[Comparison]) -> str:
+    """The comparisons as a Markdown table (key, what, model, verdict), for notebooks."""
+    lines = ["| key | what | model | verdict |", "|---|---|---|---|"]
+    for item in items:
+        verdict = str(item.verdict).replace("|", "\\|")
+        lines.append(f"| `{item.key}` | {item.title} | {item.model or '—'} | {verdict} |")
+    return "\n".join(lines)

@@ -163,7 +163,8 @@ def _header(module: ModuleSpec) -> str:
     )
 
 
-def _emit_module(module: ModuleSpec) -> str:
+def emit_module(module: ModuleSpec) -> str:
+    """The Python source of one generated module."""
     outputs = "".join(
         f"    {f.name!r}: {tuple(name for name, _ in f.outputs)!r},\n" for f in module.functions
     )
@@ -209,7 +210,8 @@ def _homography_module() -> ModuleSpec:
     )
 
 
-def _model_module(model: KinematicModel) -> ModuleSpec:
+def model_module(model: KinematicModel) -> ModuleSpec:
+    """Everything generated for one kinematic model: eqs. (4), (6), (8), (9), det L, (11), (13)."""
     L = lin.decoupling_matrix(model)
     det_l, v_scaled, omega_scaled = lin.control_law_parts(model)
     return ModuleSpec(
@@ -319,7 +321,7 @@ def _trajectories_module() -> ModuleSpec:
 
 
 def module_specs() -> tuple[ModuleSpec, ...]:
-    return (_homography_module(), *(_model_module(m) for m in MODELS), _trajectories_module())
+    return (_homography_module(), *(model_module(m) for m in MODELS), _trajectories_module())
 
 
 def derivation_sources_hash() -> str:
@@ -346,7 +348,7 @@ def _package_init(modules: tuple[ModuleSpec, ...]) -> str:
 def generate() -> dict[str, str]:
     """All generated files, {path relative to the repository root: text}."""
     modules = module_specs()
-    files = {f"{GENERATED_PACKAGE}/{m.name}.py": _emit_module(m) for m in modules}
+    files = {f"{GENERATED_PACKAGE}/{m.name}.py": emit_module(m) for m in modules}
     files[f"{GENERATED_PACKAGE}/__init__.py"] = _package_init(modules)
     manifest = {
         "generator": "python -m derivation",
