@@ -18,6 +18,7 @@ differentiation along the flow; for t > T1 they are 0, as in Table I.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi
@@ -152,12 +153,56 @@ class _Loop:
         return V, V_dot
 
 
+@dataclass(frozen=True)
+class Phase:
+    """One phase of the continuous loop, ready for an integrator."""
+
+    number: int
+    world: str
+    values: list[float]  # numeric values of the phase's parameters
+    dae: dict  # {"x": pose and time, "p": parameters, "ode": their rates}: for casadi.integrator
+    command: casadi.Function  # (t, pose, parameters) -> (v, omega): the controller alone
+
+
+def cvodes_phase(phase: Phase, grid: np.ndarray, pose: np.ndarray) -> tuple[np.ndarray, str | None]:
+    """Poses on ``grid`` by CVODES, one output interval per call; stops and says why on failure."""
+    options = {
+        "abstol": TOLERANCE,
+        "reltol": TOLERANCE,
+        "max_num_steps": MAX_STEPS,
+        "disable_internal_warnings": True,
+    }
+    solver = casadi.integrator(
+        f"phase_{phase.number}", "cvodes", phase.dae, 0.0, grid[1] - grid[0], options
+    )
+    path = [pose]
+    for t_begin in grid[:-1]:
+        try:
+            final = solver(x0=np.append(path[-1], t_begin), p=phase.values)["xf"]
+        except RuntimeError as error:  # CVODES gave up: report where, keep what was solved
+            code = re.search(r"CV_[A-Z_]+", str(error))
+            reason = code.group(0) if code else "error"
+            return np.array(
+                path
+            ), f"CVODES stopped ({reason}) after t = {t_begin:.2f} s in phase {phase.number}"
+        path.append(np.asarray(final).ravel()[:3])
+    return np.array(path), None
+
+
+PhaseSolver = Callable[[Phase, np.ndarray, np.ndarray], tuple[np.ndarray, "str | None"]]
+
+
 def integrate(
     start: np.ndarray | tuple[float, float, float],
     settings: SimulationSettings | None = None,
     output_period_s: float = 0.1,
+    solve_phase: PhaseSolver = cvodes_phase,
 ) -> ContinuousResult:
-    """Integrate the continuous exact-measurement loop from ``start`` (x, z, phi)."""
+    """Integrate the continuous exact-measurement loop from ``start`` (x, z, phi).
+
+    ``solve_phase`` integrates one phase (default CVODES; ``homovis.control_loop`` offers
+    python-control's ``input_output_response`` on the same controller).
+    """
     settings = settings or SimulationSettings(measurement="exact")
     loop = _Loop(settings)
     o = settings.trajectory
@@ -177,37 +222,21 @@ def integrate(
         desired = loop.phase(number, parameters, fallback)
         v, omega, rate = loop.closed_loop(desired)
         V, V_dot = loop.lyapunov(number, desired, rate, v, omega)
-        grid = _grid(begin, end, output_period_s)
-        augmented = casadi.vertcat(loop.state, loop.time)
-        solver = casadi.integrator(
-            f"phase_{number}",
-            "cvodes",
-            {"x": augmented, "p": parameters, "ode": casadi.vertcat(rate, 1.0)},
-            0.0,
-            grid[1] - grid[0],
+        phase = Phase(
+            number,
+            settings.world,
+            values,
             {
-                "abstol": TOLERANCE,
-                "reltol": TOLERANCE,
-                "max_num_steps": MAX_STEPS,
-                "disable_internal_warnings": True,
+                "x": casadi.vertcat(loop.state, loop.time),
+                "p": parameters,
+                "ode": casadi.vertcat(rate, 1.0),
             },
+            casadi.Function("command", [loop.time, loop.state, parameters], [v, omega]),
         )
-        along = casadi.Function("along", [loop.time, loop.state, parameters], [v, omega, V, V_dot])
-        path = [pose]
-        for t_begin in grid[:-1]:
-            try:
-                final = solver(x0=np.append(path[-1], t_begin), p=values)["xf"]
-            except RuntimeError as error:  # CVODES gave up: report where, keep what was solved
-                code = re.search(r"CV_[A-Z_]+", str(error))
-                failure = (
-                    f"CVODES stopped ({code.group(0) if code else 'error'}) "
-                    f"after t = {t_begin:.2f} s "
-                    f"in phase {number}"
-                )
-                break
-            path.append(np.asarray(final).ravel()[:3])
-        path = np.array(path)
+        grid = _grid(begin, end, output_period_s)
+        path, failure = solve_phase(phase, grid, pose)
         grid = grid[: len(path)]
+        along = casadi.Function("along", [loop.time, loop.state, parameters], [v, omega, V, V_dot])
         evaluated = np.array(
             [[float(a) for a in along(t, p, values)] for t, p in zip(grid, path, strict=True)]
         )
@@ -218,9 +247,11 @@ def integrate(
     t = np.concatenate([g if i == 0 else g[1:] for i, (g, _, _, _) in enumerate(pieces)])
     paths = np.concatenate([p if i == 0 else p[1:] for i, (_, p, _, _) in enumerate(pieces)])
     values = np.concatenate([e if i == 0 else e[1:] for i, (_, _, e, _) in enumerate(pieces)])
-    phase = np.concatenate([np.full(len(g) - (i > 0), n) for i, (g, _, _, n) in enumerate(pieces)])
+    phase_of = np.concatenate(
+        [np.full(len(g) - (i > 0), n) for i, (g, _, _, n) in enumerate(pieces)]
+    )
     return ContinuousResult(
-        t, paths, values[:, 0], values[:, 1], values[:, 2], values[:, 3], phase, failure
+        t, paths, values[:, 0], values[:, 1], values[:, 2], values[:, 3], phase_of, failure
     )
 
 

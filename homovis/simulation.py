@@ -17,10 +17,11 @@ from tqdm.auto import tqdm
 
 from homovis.camera import Camera
 from homovis.controller import Controller, Status
-from homovis.desired_trajectories import DesiredTrajectories, TrajectoryOptions
+from homovis.desired_trajectories import Desired, DesiredTrajectories, TrajectoryOptions
 from homovis.measurements import ExactMeasurement, ImageMeasurement
 from homovis.scene import Plane, Scene, make_scene
 from homovis.validation import (
+    require_count,
     require_finite,
     require_in_range,
     require_nonnegative,
@@ -51,6 +52,7 @@ class SimulationSettings:
     estimator: str = "dlt"
     outlier_fraction: float = 0.0
     parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX  # below it, phi from trace(H)
+    latency_frames: int = 0  # frames between taking an image and applying its command
     camera: Camera = field(default_factory=Camera.from_focal_length)
     plane: Plane = field(default_factory=Plane)
     scene_seed: int = 0
@@ -65,6 +67,7 @@ class SimulationSettings:
         require_in_range("period_s", self.period_s, 1e-4, self.duration_s)
         require_in_range("outlier_fraction", self.outlier_fraction, 0.0, 0.9)
         require_nonnegative("parallax_floor_px", self.parallax_floor_px)
+        require_count("latency_frames", self.latency_frames, 0)
 
     def describe(self) -> dict:
         """The settings as plain data (for JSON and reports)."""
@@ -127,6 +130,12 @@ class SimulationResult:
         return np.abs(self.h13 - self.h13_d).max(0), np.abs(self.h33 - self.h33_d).max(0)
 
 
+def _hold(seen) -> Desired:
+    """Before the first frame is processed: the robot waits, with nothing to track."""
+    zeros = np.zeros_like(seen.h13)
+    return Desired(seen.h13, seen.h33, zeros, zeros, 0)
+
+
 def simulate(
     starts: np.ndarray | tuple[float, float, float],
     settings: SimulationSettings | None = None,
@@ -176,16 +185,25 @@ def simulate(
     )
     series = {name: np.zeros((steps + 1, runs)) for name in names}
     poses = np.zeros((steps + 1, runs, 3))
+    latency = settings.latency_frames
+    frames: list = []
     for k in tqdm(range(steps + 1), desc="closed loop", disable=not progress):
-        t = k * dt
         poses[k] = pose
-        seen = measure(pose)
-        goal = desired.update(t, seen.h13, seen.h33, seen.phi_t, dt if k else 0.0)
+        frames.append(measure(pose))
+        # The frame taken ``latency`` periods ago is the one processed now; the trajectories
+        # run on the frames' own clock, so the first processed frame is the t = 0 image.
+        waiting = k < latency
+        seen = frames[0] if waiting else frames[k - latency]
+        t = 0.0 if waiting else (k - latency) * dt
+        if waiting:
+            goal = _hold(seen)
+        else:
+            goal = desired.update(t, seen.h13, seen.h33, seen.phi_t, dt if k > latency else 0.0)
         nu13, nu33 = controller.auxiliary_inputs(
             seen.h13, seen.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
         )
         v, omega, status = controller.command(seen.h13, seen.h33, seen.phi, nu13, nu33)
-        blocked = seen.status != Status.OK
+        blocked = (seen.status != Status.OK) | waiting
         status = np.where(blocked, seen.status, status)
         v, omega = np.where(blocked, 0.0, v), np.where(blocked, 0.0, omega)
         values = (
@@ -205,6 +223,8 @@ def simulate(
             series[name][k] = value
         if k < steps:
             pose = step(settings.world, pose, v, omega, dt)
+        if len(frames) > latency:
+            frames[k - latency] = None  # processed: keep only the frames still in the pipeline
     series["status"] = series["status"].astype(int)
     series["epipoles_reliable"] = series["epipoles_reliable"].astype(bool)
     return SimulationResult(settings, np.arange(steps + 1) * dt, poses, **series)

@@ -16,6 +16,7 @@ EXPECTED = [
     "04_image_noise",
     "05_calibration_and_plane",
     "06_lyapunov_and_singularity",
+    "07_sampled_data_design",
 ]
 
 
