@@ -24,7 +24,9 @@ def stale_files(root: Path, files: dict[str, str]) -> list[str]:
     """Unified diffs of every generated file that differs from ``files``."""
     diffs = []
     on_disk = {
-        p.relative_to(root).as_posix() for p in (root / GENERATED_PACKAGE).glob("*") if p.is_file()
+        p.relative_to(root).as_posix()
+        for p in (root / GENERATED_PACKAGE).rglob("*")
+        if p.is_file() and "__pycache__" not in p.parts
     }
     for path in sorted(set(files) | on_disk):
         target = root / path
@@ -47,10 +49,12 @@ def stale_files(root: Path, files: dict[str, str]) -> list[str]:
 def update(root: Path, files: dict[str, str]) -> None:
     package = root / GENERATED_PACKAGE
     package.mkdir(parents=True, exist_ok=True)
-    for stale in package.glob("*"):
-        if stale.is_file() and stale.relative_to(root).as_posix() not in files:
-            stale.unlink()
+    for stale in package.rglob("*"):
+        if stale.is_file() and "__pycache__" not in stale.parts:
+            if stale.relative_to(root).as_posix() not in files:
+                stale.unlink()
     for path, text in files.items():
+        (root / path).parent.mkdir(parents=True, exist_ok=True)
         (root / path).write_text(text)
 
 

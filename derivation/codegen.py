@@ -20,6 +20,7 @@ from pathlib import Path
 import sympy as sp
 
 from derivation import linearization as lin
+from derivation.c_codegen import generate_c
 from derivation.kinematics import MODELS, KinematicModel
 from derivation.lyapunov import lyapunov_function, lyapunov_rate
 from derivation.perception import ENTRY_NAMES, controlled_outputs, homography
@@ -350,6 +351,9 @@ def generate() -> dict[str, str]:
     modules = module_specs()
     files = {f"{GENERATED_PACKAGE}/{m.name}.py": emit_module(m) for m in modules}
     files[f"{GENERATED_PACKAGE}/__init__.py"] = _package_init(modules)
+    c_sources = "derivation/c_codegen.py and the modules it prints"
+    for name, text in generate_c(c_sources).items():
+        files[f"{GENERATED_PACKAGE}/c/{name}"] = text
     manifest = {
         "generator": "python -m derivation",
         "sympy_version": sp.__version__,

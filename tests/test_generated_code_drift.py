@@ -37,7 +37,17 @@ def test_checked_in_code_is_up_to_date_via_the_cli():
 
 
 @pytest.mark.parametrize(
-    "name", ["__init__.py", "homography.py", "printed.py", "rigid.py", "MANIFEST.json"]
+    "name",
+    [
+        "__init__.py",
+        "homography.py",
+        "printed.py",
+        "rigid.py",
+        "trajectories.py",
+        "MANIFEST.json",
+        "c/homovis_controller.h",
+        "c/homovis_controller.c",
+    ],
 )
 def test_one_character_edit_is_detected(fresh, copy_root, name, capsys):
     target = copy_root / GENERATED_PACKAGE / name

@@ -1,0 +1,344 @@
+"""Emit a dependency-free C99 controller (``homovis/generated/c/``) from the same derivation.
+
+The expression bodies (eq. 3's h13 and h33, the kinematics, eq. 9 in closed form,
+the Section IV-C trajectories) are printed from the SymPy expressions with common
+subexpressions eliminated, exactly as for Python.  Around them a fixed template adds
+what a robot needs: a documented trajectory-state struct with the values captured at
+t = 0 and t = T1, the phase logic, eq. (10), the singularity guard and a status code.
+No allocation, no globals, ``double`` throughout.  The C trajectories implement the
+package defaults (g_t from phi_t(0); the phi_t-driven part of dh13_d/dt left out).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from derivation import linearization as lin
+from derivation.kinematics import MODELS
+from derivation.perception import controlled_outputs
+from derivation.symbols import (
+    T1,
+    T2,
+    alpha_x,
+    d,
+    g_t,
+    h13,
+    h13_0,
+    h13_T1,
+    h33,
+    h33_0,
+    k_t,
+    n_z,
+    nu13,
+    nu33,
+    omega,
+    phi,
+    phi_t,
+    phi_t_T1,
+    t,
+    v,
+    x,
+    z,
+)
+from derivation.trajectories import path_gain, phase_1, phase_2
+
+HEADER_NAME = "homovis_controller.h"
+SOURCE_NAME = "homovis_controller.c"
+
+
+class _Printer(C99CodePrinter):
+    """C99 with x*x for squares (what the Python printer's x**2 evaluates to)."""
+
+    def _print_Pow(self, expr):  # noqa: N802 - SymPy's printer protocol
+        if expr.exp == 2:
+            base = self.parenthesize(expr.base, 100)
+            return f"({base}*{base})"
+        return super()._print_Pow(expr)
+
+
+@dataclass(frozen=True)
+class CFunction:
+    """One emitted C function: outputs written through pointers."""
+
+    name: str
+    summary: str
+    arguments: tuple[sp.Symbol, ...]
+    outputs: tuple[tuple[str, sp.Expr], ...]
+
+
+def _emit(function: CFunction, printer: _Printer) -> tuple[str, str]:
+    """(prototype, definition) of one function."""
+    exprs = [sp.sympify(e) for _, e in function.outputs]
+    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("tmp"), order="canonical")
+    arguments = ", ".join(f"double {s.name}" for s in function.arguments)
+    outputs = ", ".join(f"double *{name}" for name, _ in function.outputs)
+    signature = f"void {function.name}({arguments}, {outputs})"
+    used = set().union(*(e.free_symbols for e in exprs))
+    body = [
+        f"    (void){s.name}; /* not used by this model */"
+        for s in function.arguments
+        if s not in used
+    ]
+    body += [f"    const double {s.name} = {printer.doprint(e)};" for s, e in replacements]
+    body += [
+        f"    *{name} = {printer.doprint(e)};"
+        for (name, _), e in zip(function.outputs, reduced, strict=True)
+    ]
+    prototype = f"/* {function.summary} */\n{signature};"
+    return prototype, signature + "\n{\n" + "\n".join(body) + "\n}"
+
+
+def _functions() -> list[CFunction]:
+    h13_of_pose, h33_of_pose = controlled_outputs()
+    first, second = phase_1(), phase_2()
+    gain = path_gain()
+    functions = [
+        CFunction(
+            "homovis_outputs",
+            "h13, h33 of eq. (3) from the pose (principal point at the origin).",
+            (x, z, phi, alpha_x, n_z, d),
+            (("h13", h13_of_pose), ("h33", h33_of_pose)),
+        ),
+        CFunction(
+            "homovis_path_gain",
+            "g_t = alpha_x sin(k_t phi_t), Section IV-C.",
+            (phi_t, alpha_x, k_t),
+            (("g_t", gain),),
+        ),
+        CFunction(
+            "homovis_phase_1",
+            "Desired (h13, h33) and their time derivatives for t <= T1.",
+            (t, h13_0, h33_0, g_t, T1),
+            (
+                ("h13_d", first.h13),
+                ("h33_d", first.h33),
+                ("h13_d_dt", first.h13_dt),
+                ("h33_d_dt", first.h33_dt),
+            ),
+        ),
+        CFunction(
+            "homovis_phase_2",
+            "Desired (h13, h33) and dh33_d/dt for T1 < t <= T2.",
+            (t, h13_T1, phi_t, phi_t_T1, h33_0, T1, T2),
+            (("h13_d", second.h13), ("h33_d", second.h33), ("h33_d_dt", second.h33_dt)),
+        ),
+    ]
+    for model in MODELS:
+        det_l, v_scaled, omega_scaled = lin.control_law_parts(model)
+        functions += [
+            CFunction(
+                f"homovis_{model.name}_state_derivative",
+                f"(x', z', phi') of the {model.name} model.",
+                (phi, v, omega),
+                tuple(zip(("x_dot", "z_dot", "phi_dot"), model.state_derivative, strict=True)),
+            ),
+            CFunction(
+                f"homovis_{model.name}_control_law_parts",
+                f"(det L, det L v, det L omega) of eq. (9), {model.name} model.",
+                (h13, h33, phi, nu13, nu33, alpha_x, n_z, d),
+                (("det_l", det_l), ("v_scaled", v_scaled), ("omega_scaled", omega_scaled)),
+            ),
+        ]
+    return functions
+
+
+_HEADER_TOP = """\
+#ifndef HOMOVIS_CONTROLLER_H
+#define HOMOVIS_CONTROLLER_H
+
+/* Status of a command; only HOMOVIS_OK comes with a non-zero command. */
+typedef enum {
+    HOMOVIS_OK = 0,          /* (v, omega) from eq. (9) */
+    HOMOVIS_SINGULAR = 1,    /* |det L| below the guard: command (0, 0) */
+    HOMOVIS_NON_FINITE = 2,  /* a measurement or gain is NaN or infinite: command (0, 0) */
+    HOMOVIS_BAD_ARGUMENT = 3 /* a null pointer or an invalid setting: nothing done */
+} homovis_status;
+
+/* Gains and model knowledge (Section IV-B): n_z / d is the user's estimate. */
+typedef struct {
+    double k13;                    /* [1/s], paper: 1 */
+    double k33;                    /* [1/s], paper: 0.2 */
+    double alpha_x;                /* focal length the controller assumes [px] */
+    double n_z;                    /* plane normal estimate, < 0 */
+    double d;                      /* plane distance estimate [m], > 0 */
+    double det_relative_threshold; /* guard: |det L| <= this * alpha_x |n_z| / d stops */
+} homovis_gains;
+
+/* Desired-trajectory state (Section IV-C), one per robot.  Initialize with
+   homovis_trajectory_init; homovis_control fills the captured values. */
+typedef struct {
+    double T1, T2;       /* switch times [s], 0 < T1 < T2 (paper: 40, 80) */
+    double k_t;          /* path curvature (paper: 1.5) */
+    double phi_t_min;    /* below this |phi_t(T1)| phase 2 decays h13_d instead [rad] */
+    int started;         /* 1 once h13(0), h33(0), phi_t(0) are captured */
+    int switched;        /* 1 once h13(T1), phi_t(T1) are captured */
+    int phi_t_fallback;  /* 1 if |phi_t(T1)| < phi_t_min */
+    double h13_0, h33_0, g_t;  /* captured at t = 0; g_t = alpha_x sin(k_t phi_t(0)) */
+    double h13_T1, phi_t_T1;   /* captured at the first call with t >= T1 */
+} homovis_trajectory_state;
+"""
+
+_HEADER_BOTTOM = """
+/* Set the switch times and clear the captured values.  Returns HOMOVIS_BAD_ARGUMENT
+   unless 0 < T1 < T2, k_t > 0 and phi_t_min > 0. */
+homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,
+                                       double k_t, double phi_t_min);
+
+/* Desired h13, h33 and their rates at time t from the measured h13, h33, phi_t. */
+homovis_status homovis_desired(homovis_trajectory_state *state, double t, double h13, double h33,
+                               double phi_t, double alpha_x, double desired[4]);
+
+/* One control step (eqs. 9-10): measured h13, h33, phi, phi_t at time t -> (v, omega).
+   ``rigid`` selects the rederived law (1) or the published law (0). */
+homovis_status homovis_control(const homovis_gains *gains, homovis_trajectory_state *state,
+                               int rigid, double t, double h13, double h33, double phi,
+                               double phi_t, double *v, double *omega);
+
+/* The guarded inverse of L alone: (nu13, nu33) -> (v, omega). */
+homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13, double h33,
+                               double phi, double nu13, double nu33, double *v, double *omega);
+
+#endif /* HOMOVIS_CONTROLLER_H */
+"""
+
+_SOURCE_LOGIC = """
+static int is_finite_value(double value) { return isfinite(value) != 0; }
+
+homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,
+                                       double k_t, double phi_t_min)
+{
+    if (state == NULL || !(T1 > 0.0) || !(T2 > T1) || !(k_t > 0.0) || !(phi_t_min > 0.0)) {
+        return HOMOVIS_BAD_ARGUMENT;
+    }
+    memset(state, 0, sizeof *state);
+    state->T1 = T1;
+    state->T2 = T2;
+    state->k_t = k_t;
+    state->phi_t_min = phi_t_min;
+    return HOMOVIS_OK;
+}
+
+homovis_status homovis_desired(homovis_trajectory_state *state, double t, double h13, double h33,
+                               double phi_t, double alpha_x, double desired[4])
+{
+    if (state == NULL || desired == NULL) {
+        return HOMOVIS_BAD_ARGUMENT;
+    }
+    if (!is_finite_value(t) || !is_finite_value(h13) || !is_finite_value(h33)
+        || !is_finite_value(phi_t) || !is_finite_value(alpha_x)) {
+        return HOMOVIS_NON_FINITE;
+    }
+    if (!state->started) {
+        state->started = 1;
+        state->h13_0 = h13;
+        state->h33_0 = h33;
+        homovis_path_gain(phi_t, alpha_x, state->k_t, &state->g_t);
+    }
+    if (t >= state->T1 && !state->switched) {
+        state->switched = 1;
+        state->h13_T1 = h13;
+        state->phi_t_T1 = phi_t;
+        state->phi_t_fallback = fabs(phi_t) < state->phi_t_min;
+    }
+    if (t <= state->T1) {
+        homovis_phase_1(t, state->h13_0, state->h33_0, state->g_t, state->T1,
+                        &desired[0], &desired[1], &desired[2], &desired[3]);
+    } else if (t <= state->T2) {
+        const double phi_t_T1 = state->phi_t_fallback ? 1.0 : state->phi_t_T1;
+        homovis_phase_2(t, state->h13_T1, phi_t, phi_t_T1, state->h33_0, state->T1, state->T2,
+                        &desired[0], &desired[1], &desired[3]);
+        desired[2] = 0.0; /* the phi_t-driven part of dh13_d/dt is left out */
+        if (state->phi_t_fallback) {
+            const double s = (t - state->T1) / (state->T2 - state->T1) - 1.0;
+            desired[0] = state->h13_T1 * s * s;
+            desired[2] = state->h13_T1 * 2.0 * s / (state->T2 - state->T1);
+        }
+    } else {
+        desired[0] = 0.0;
+        desired[1] = 1.0;
+        desired[2] = 0.0;
+        desired[3] = 0.0;
+    }
+    return HOMOVIS_OK;
+}
+
+homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13, double h33,
+                               double phi, double nu13, double nu33, double *v, double *omega)
+{
+    double det_l, v_scaled, omega_scaled, threshold;
+    if (gains == NULL || v == NULL || omega == NULL) {
+        return HOMOVIS_BAD_ARGUMENT;
+    }
+    *v = 0.0;
+    *omega = 0.0;
+    if (!is_finite_value(h13) || !is_finite_value(h33) || !is_finite_value(phi)
+        || !is_finite_value(nu13) || !is_finite_value(nu33)) {
+        return HOMOVIS_NON_FINITE;
+    }
+    if (rigid) {
+        homovis_rigid_control_law_parts(h13, h33, phi, nu13, nu33, gains->alpha_x, gains->n_z,
+                                        gains->d, &det_l, &v_scaled, &omega_scaled);
+    } else {
+        homovis_printed_control_law_parts(h13, h33, phi, nu13, nu33, gains->alpha_x, gains->n_z,
+                                          gains->d, &det_l, &v_scaled, &omega_scaled);
+    }
+    threshold = gains->det_relative_threshold * gains->alpha_x * fabs(gains->n_z) / gains->d;
+    if (!is_finite_value(det_l) || !(fabs(det_l) > threshold)) {
+        return HOMOVIS_SINGULAR;
+    }
+    *v = v_scaled / det_l;
+    *omega = omega_scaled / det_l;
+    return HOMOVIS_OK;
+}
+
+homovis_status homovis_control(const homovis_gains *gains, homovis_trajectory_state *state,
+                               int rigid, double t, double h13, double h33, double phi,
+                               double phi_t, double *v, double *omega)
+{
+    double desired[4];
+    homovis_status status;
+    if (gains == NULL || state == NULL || v == NULL || omega == NULL) {
+        return HOMOVIS_BAD_ARGUMENT;
+    }
+    *v = 0.0;
+    *omega = 0.0;
+    status = homovis_desired(state, t, h13, h33, phi_t, gains->alpha_x, desired);
+    if (status != HOMOVIS_OK) {
+        return status;
+    }
+    return homovis_command(gains, rigid, h13, h33, phi,
+                           desired[2] - gains->k13 * (h13 - desired[0]),
+                           desired[3] - gains->k33 * (h33 - desired[1]), v, omega);
+}
+"""
+
+
+def generate_c(sources_note: str) -> dict[str, str]:
+    """{file name: text} of the C header and source."""
+    printer = _Printer()
+    emitted = [_emit(f, printer) for f in _functions()]
+    banner = (
+        f"/* Generated by `python -m derivation` from {sources_note}.\n"
+        " * Do not edit: change the derivation and regenerate (see README).\n"
+        f" * SymPy {sp.__version__}. C99, no allocation, no globals. */\n"
+    )
+    header = (
+        banner
+        + _HEADER_TOP
+        + "\n/* Expression kernels, generated from SymPy with CSE. */\n"
+        + "\n\n".join(p for p, _ in emitted)
+        + "\n"
+        + _HEADER_BOTTOM
+    )
+    source = (
+        banner
+        + f'#include "{HEADER_NAME}"\n\n'
+        + "#include <math.h>\n#include <stddef.h>\n#include <string.h>\n\n"
+        + "\n\n".join(definition for _, definition in emitted)
+        + "\n"
+        + _SOURCE_LOGIC
+    )
+    return {HEADER_NAME: header, SOURCE_NAME: source}

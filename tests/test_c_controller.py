@@ -1,0 +1,204 @@
+"""The generated C controller, compiled with the system compiler and checked against Python."""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from homovis.controller import Controller, Status
+from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
+from homovis.simulation import SimulationSettings, simulate
+
+ROOT = Path(__file__).resolve().parent.parent
+C_DIR = ROOT / "homovis" / "generated" / "c"
+EXAMPLE = ROOT / "examples" / "c" / "closed_loop.c"
+COMPILER = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
+
+pytestmark = pytest.mark.skipif(COMPILER is None, reason="no C compiler (cc, gcc or clang) on PATH")
+
+
+class Gains(ctypes.Structure):
+    _fields_ = [
+        (name, ctypes.c_double)
+        for name in ("k13", "k33", "alpha_x", "n_z", "d", "det_relative_threshold")
+    ]
+
+
+class TrajectoryState(ctypes.Structure):
+    _fields_ = [
+        ("T1", ctypes.c_double),
+        ("T2", ctypes.c_double),
+        ("k_t", ctypes.c_double),
+        ("phi_t_min", ctypes.c_double),
+        ("started", ctypes.c_int),
+        ("switched", ctypes.c_int),
+        ("phi_t_fallback", ctypes.c_int),
+        ("h13_0", ctypes.c_double),
+        ("h33_0", ctypes.c_double),
+        ("g_t", ctypes.c_double),
+        ("h13_T1", ctypes.c_double),
+        ("phi_t_T1", ctypes.c_double),
+    ]
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory):
+    out = tmp_path_factory.mktemp("c") / "libhomovis_controller.so"
+    subprocess.run(
+        [
+            COMPILER,
+            *FLAGS,
+            "-fPIC",
+            "-shared",
+            str(C_DIR / "homovis_controller.c"),
+            "-lm",
+            "-o",
+            str(out),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    lib = ctypes.CDLL(str(out))
+    double, pointer = ctypes.c_double, ctypes.POINTER(ctypes.c_double)
+    lib.homovis_command.argtypes = [
+        ctypes.POINTER(Gains),
+        ctypes.c_int,
+        *[double] * 5,
+        pointer,
+        pointer,
+    ]
+    lib.homovis_control.argtypes = [
+        ctypes.POINTER(Gains),
+        ctypes.POINTER(TrajectoryState),
+        ctypes.c_int,
+        *[double] * 5,
+        pointer,
+        pointer,
+    ]
+    lib.homovis_trajectory_init.argtypes = [ctypes.POINTER(TrajectoryState), *[double] * 4]
+    return lib
+
+
+def gains_of(controller: Controller) -> Gains:
+    return Gains(
+        controller.k13,
+        controller.k33,
+        controller.alpha_x,
+        controller.n_z,
+        controller.d,
+        controller.det_relative_threshold,
+    )
+
+
+def close(a: np.ndarray, b: np.ndarray) -> bool:
+    scale = np.maximum(np.maximum(np.abs(a), np.abs(b)), 1e-300)
+    return bool(np.all(np.abs(a - b) <= 1e-12 * scale + 1e-300))
+
+
+@pytest.mark.parametrize("law", ["published", "rederived"])
+def test_c_command_equals_python_on_random_inputs(library, law):
+    rng = np.random.default_rng(7)
+    n = 10_000
+    h13, h33 = rng.uniform(-600, 600, n), rng.uniform(0.3, 2.0, n)
+    phi, nu13, nu33 = rng.uniform(-0.7, 0.7, n), rng.uniform(-20, 20, n), rng.uniform(-0.5, 0.5, n)
+    h13[:20], h33[20:40] = np.nan, 0.0  # non-finite inputs and a singular L
+    controller = Controller(law=law)
+    v_py, omega_py, status_py = controller.command(h13, h33, phi, nu13, nu33)
+    gains = gains_of(controller)
+    v_c, omega_c, status_c = np.empty(n), np.empty(n), np.empty(n, int)
+    v, omega = ctypes.c_double(), ctypes.c_double()
+    for i in range(n):
+        status_c[i] = library.homovis_command(
+            ctypes.byref(gains),
+            int(law == "rederived"),
+            h13[i],
+            h33[i],
+            phi[i],
+            nu13[i],
+            nu33[i],
+            ctypes.byref(v),
+            ctypes.byref(omega),
+        )
+        v_c[i], omega_c[i] = v.value, omega.value
+    assert (status_c == status_py).all()
+    assert {Status.NON_FINITE, Status.SINGULAR} <= set(status_c.tolist())
+    assert close(v_c, v_py) and close(omega_c, omega_py)
+
+
+@pytest.mark.parametrize("law", ["published", "rederived"])
+def test_c_controller_replays_the_python_closed_loop(library, law):
+    controller = Controller(law=law)
+    result = simulate(
+        np.asarray(list(PAPER_STARTS.values())),
+        SimulationSettings(controller=controller, measurement="exact"),
+    )
+    gains = gains_of(controller)
+    v, omega = ctypes.c_double(), ctypes.c_double()
+    for run in range(result.pose.shape[1]):
+        state = TrajectoryState()
+        assert library.homovis_trajectory_init(ctypes.byref(state), 40.0, 80.0, 1.5, 1e-3) == 0
+        commands = []
+        for k, t in enumerate(result.t):
+            status = library.homovis_control(
+                ctypes.byref(gains),
+                ctypes.byref(state),
+                int(law == "rederived"),
+                t,
+                result.h13[k, run],
+                result.h33[k, run],
+                result.phi_measured[k, run],
+                result.phi_t_measured[k, run],
+                ctypes.byref(v),
+                ctypes.byref(omega),
+            )
+            assert status == result.status[k, run]
+            commands.append((v.value, omega.value))
+        commands = np.array(commands)
+        # 1e-12 of the run's largest command: omega ~ (h13 - h13_d) / alpha_x cancels, so
+        # a rounding difference in h13_d of 1e-16 * 300 px is large relative to a small omega.
+        for column, python in ((0, result.v[:, run]), (1, result.omega[:, run])):
+            assert np.abs(commands[:, column] - python).max() <= 1e-12 * np.abs(python).max()
+
+
+def test_bad_trajectory_settings_are_refused(library):
+    state = TrajectoryState()
+    assert library.homovis_trajectory_init(ctypes.byref(state), 40.0, 30.0, 1.5, 1e-3) == 3
+
+
+@pytest.mark.parametrize("law", [0, 1])
+def test_c_example_reaches_the_python_final_pose(tmp_path, law):
+    binary = tmp_path / "closed_loop"
+    subprocess.run(
+        [
+            COMPILER,
+            *FLAGS,
+            "-I",
+            str(C_DIR),
+            str(EXAMPLE),
+            str(C_DIR / "homovis_controller.c"),
+            "-lm",
+            "-o",
+            str(binary),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    printed = subprocess.run(
+        [str(binary), "-5", "-15", "5", str(law)], check=True, capture_output=True, text=True
+    ).stdout
+    final = np.array([float(value) for value in printed.split()])
+    python = simulate(
+        np.asarray(FIG4_START),
+        SimulationSettings(
+            measurement="exact", controller=Controller(law="rederived" if law else "published")
+        ),
+    )
+    np.testing.assert_allclose(final, python.final_pose[0], rtol=0, atol=1e-9)
