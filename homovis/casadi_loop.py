@@ -165,13 +165,22 @@ class Phase:
 
 
 def cvodes_phase(phase: Phase, grid: np.ndarray, pose: np.ndarray) -> tuple[np.ndarray, str | None]:
-    """Poses on ``grid`` by CVODES, one output interval per call; stops and says why on failure."""
+    """Poses on ``grid`` by CVODES in one call; if CVODES fails, again one output interval per
+    call, to keep what was solved and say where it stopped."""
     options = {
         "abstol": TOLERANCE,
         "reltol": TOLERANCE,
         "max_num_steps": MAX_STEPS,
         "disable_internal_warnings": True,
     }
+    whole = casadi.integrator(
+        f"phase_{phase.number}", "cvodes", phase.dae, 0.0, grid[1:] - grid[0], options
+    )
+    try:
+        solved = np.asarray(whole(x0=np.append(pose, grid[0]), p=phase.values)["xf"])
+        return np.vstack([pose, solved[:3].T]), None
+    except RuntimeError:
+        pass
     solver = casadi.integrator(
         f"phase_{phase.number}", "cvodes", phase.dae, 0.0, grid[1] - grid[0], options
     )

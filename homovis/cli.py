@@ -14,9 +14,17 @@ from pathlib import Path
 
 import numpy as np
 
+from homovis.camera import Camera
 from homovis.controller import Controller
 from homovis.desired_trajectories import TrajectoryOptions
 from homovis.simulation import SimulationResult, SimulationSettings, simulate
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit code 2) instead of usage text."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def _simulate_parser(commands) -> None:
@@ -44,6 +52,41 @@ def _simulate_parser(commands) -> None:
         metavar="S",
         help="control period [s] (default 0.1: 10 frames per second)",
     )
+    parser.add_argument(
+        "--gains",
+        nargs=2,
+        type=float,
+        metavar=("K13", "K33"),
+        default=(1.0, 0.2),
+        help="tracking gains of eq. (10) [1/s]",
+    )
+    parser.add_argument(
+        "--switch-times",
+        nargs=2,
+        type=float,
+        metavar=("T1", "T2"),
+        default=(40.0, 80.0),
+        help="phase switch times of Section IV-C [s]",
+    )
+    parser.add_argument("--kt", type=float, default=1.5, help="path curvature k_t")
+    parser.add_argument(
+        "--focal-length",
+        type=float,
+        default=6.0,
+        metavar="MM",
+        help="true focal length [mm] (the controller assumes 6 mm)",
+    )
+    parser.add_argument("--plane-points", type=int, default=100, metavar="N")
+    parser.add_argument("--offplane-points", type=int, default=40, metavar="N")
+    parser.add_argument(
+        "--vmax", type=float, default=math.inf, metavar="M_PER_S", help="speed limit [m/s]"
+    )
+    parser.add_argument(
+        "--wmax", type=float, default=math.inf, metavar="DEG_PER_S", help="turn-rate limit [deg/s]"
+    )
+    parser.add_argument(
+        "--latency", type=int, default=0, metavar="FRAMES", help="frames of latency"
+    )
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="write Fig. 4-style panels (PNG)")
 
@@ -57,8 +100,8 @@ def _reproduce_parser(commands) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="homovis", description=__doc__.splitlines()[0])
-    commands = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="homovis", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _simulate_parser(commands)
     _reproduce_parser(commands)
     return parser
@@ -69,9 +112,21 @@ def run_simulate(arguments: argparse.Namespace) -> dict:
     if not all(math.isfinite(value) for value in arguments.start):
         raise ValueError(f"--start must be three finite numbers, got {arguments.start}")
     options = {"period_s": arguments.period} if arguments.period is not None else {}
+    k13, k33 = arguments.gains
+    T1, T2 = arguments.switch_times
     settings = SimulationSettings(
-        controller=Controller(law=arguments.controller),
-        trajectory=TrajectoryOptions(),
+        controller=Controller(
+            law=arguments.controller,
+            k13=k13,
+            k33=k33,
+            v_max=arguments.vmax,
+            omega_max=math.radians(arguments.wmax),
+        ),
+        trajectory=TrajectoryOptions(T1=T1, T2=T2, k_t=arguments.kt),
+        camera=Camera.from_focal_length(arguments.focal_length),
+        plane_points=arguments.plane_points,
+        offplane_points=arguments.offplane_points,
+        latency_frames=arguments.latency,
         world=arguments.world,
         measurement=arguments.measurement,
         sigma_px=arguments.noise,
@@ -89,7 +144,7 @@ def run_simulate(arguments: argparse.Namespace) -> dict:
         f"{summary['final_orientation_error_deg']:.4f} deg; {summary['status']}"
     )
     if arguments.json:
-        arguments.json.write_text(json.dumps(summary, indent=2) + "\n")
+        arguments.json.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
     if arguments.plot:
         from homovis.figures.closed_loop import run_panels_figure
 
@@ -116,8 +171,19 @@ def summarize_run(result: SimulationResult, run: int = 0) -> dict:
         "max_tracking_error_h13_px": float(tracking_h13[run]),
         "max_tracking_error_h33": float(tracking_h33[run]),
         "min_fraction_in_view": float(result.fraction_in_view[:, run].min()),
-        "settings": settings,
+        "settings": _json_safe(settings),
     }
+
+
+def _json_safe(value):
+    """Settings as strict JSON: infinite limits become the string "inf"."""
+    if isinstance(value, dict):
+        return {key: _json_safe(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(item) for item in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -10,11 +10,13 @@ constant the user supplies as an estimate (Section IV-B: a gain).  The inverse o
 L is applied in closed form from (det L, det L v, det L omega), so the singularity
 guard is explicit: where |det L| falls below ``det_relative_threshold`` times its
 value at the target (alpha_x |n_z| / d), or an input is not finite, the command
-is (0, 0) with a status saying why.  The controller never returns NaN.
+is (0, 0) with a status saying why.  The controller never returns NaN.  Optional
+velocity limits scale (v, omega) together, keeping their ratio (the path's curvature).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 from types import ModuleType
@@ -29,12 +31,26 @@ CONTROL_LAWS: dict[str, ModuleType] = {"published": generated.printed, "rederive
 
 
 class Status(IntEnum):
-    """Why a command is what it is; OK is the only status with a non-stop command."""
+    """Why a command is what it is.  The statuses in ``STOPPING`` come with (0, 0)."""
 
     OK = 0
     SINGULAR = 1  # |det L| below the threshold
     NON_FINITE = 2  # a measurement or desired value is NaN or infinite
     TOO_FEW_POINTS = 3  # not enough matches in view for H or for the epipoles
+    BAD_HOMOGRAPHY = 4  # H could not be estimated, or fits its matches badly
+    PHI_T_HELD = 5  # too little parallax: phi from trace(H), phi_t held (the command goes on)
+    TARGET_REACHED = 6  # after T2, H is the identity within the stop tolerances
+
+
+STOPPING = frozenset(
+    {
+        Status.SINGULAR,
+        Status.NON_FINITE,
+        Status.TOO_FEW_POINTS,
+        Status.BAD_HOMOGRAPHY,
+        Status.TARGET_REACHED,
+    }
+)
 
 
 @dataclass(frozen=True)
@@ -48,6 +64,8 @@ class Controller:
     n_z: float = -0.69
     d: float = 15.0
     det_relative_threshold: float = 1e-3
+    v_max: float = math.inf  # [m/s]; saturation keeps the ratio v / omega
+    omega_max: float = math.inf  # [rad/s]
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:
@@ -58,6 +76,10 @@ class Controller:
         require_in_range("n_z", self.n_z, -1.0, -1e-6)
         require_positive("d", self.d)
         require_in_range("det_relative_threshold", self.det_relative_threshold, 0.0, 1.0)
+        for name in ("v_max", "omega_max"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ValueError(f"{name} must be > 0 (inf for no limit), got {value!r}")
 
     @property
     def module(self) -> ModuleType:
@@ -87,14 +109,22 @@ class Controller:
         )
         finite = np.logical_and.reduce([np.isfinite(a) for a in inputs])
         safe = [np.where(finite, a, 0.0) for a in inputs]
-        det_l, v_scaled, omega_scaled = self.module.control_law_parts(
-            *safe, self.alpha_x, self.n_z, self.d, xp=np
-        )
+        with np.errstate(all="ignore"):  # overflow of huge inputs is caught below
+            det_l, v_scaled, omega_scaled = self.module.control_law_parts(
+                *safe, self.alpha_x, self.n_z, self.d, xp=np
+            )
         det_l = np.broadcast_to(det_l, finite.shape)
         threshold = self.det_relative_threshold * self.alpha_x * abs(self.n_z) / self.d
-        regular = finite & (np.abs(det_l) > threshold)
-        divisor = np.where(regular, det_l, 1.0)
-        v = np.where(regular, v_scaled / divisor, 0.0)
-        omega = np.where(regular, omega_scaled / divisor, 0.0)
+        with np.errstate(all="ignore"):
+            finite = finite & np.isfinite(det_l)
+            regular = finite & (np.abs(det_l) > threshold)
+            divisor = np.where(regular, det_l, 1.0)
+            v = np.where(regular, v_scaled / divisor, 0.0)
+            omega = np.where(regular, omega_scaled / divisor, 0.0)
+        overflow = regular & ~(np.isfinite(v) & np.isfinite(omega))
+        finite, regular = finite & ~overflow, regular & ~overflow
+        v, omega = np.where(regular, v, 0.0), np.where(regular, omega, 0.0)
+        scale = np.maximum(1.0, np.maximum(np.abs(v) / self.v_max, np.abs(omega) / self.omega_max))
+        v, omega = v / scale, omega / scale
         status = np.where(~finite, Status.NON_FINITE, np.where(regular, Status.OK, Status.SINGULAR))
         return v, omega, status.astype(int)

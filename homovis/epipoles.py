@@ -54,7 +54,7 @@ def estimate_epipoles(
     rng: np.random.Generator | None = None,
     hypotheses: int = DEFAULT_HYPOTHESES,
     inlier_threshold_px: float | np.ndarray = DEFAULT_INLIER_THRESHOLD_PX,
-    refinement_iterations: int = 3,
+    refinement_iterations: int = 2,
 ) -> Epipoles:
     """Robust e_c and e_t from off-plane matches (..., m, 2) and H (..., 3, 3), h22 = 1.
 

@@ -26,6 +26,9 @@ from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX, measure_views
 
 MIN_PLANE_MATCHES = 4
 MIN_OFFPLANE_MATCHES = 2
+# A frame whose H fits its plane matches worse than this (RMS, px) is rejected as
+# BAD_HOMOGRAPHY (a normal frame: about 1.4 sigma).
+MAX_PLANE_RMS_PX = 5.0
 
 
 @dataclass(frozen=True)
@@ -75,21 +78,24 @@ class ImageMeasurement:
         estimator: str = "dlt",
         outlier_fraction: float = 0.0,
         parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
+        bad_frames: tuple[int, ...] = (),
     ) -> None:
         self.camera, self.scene, self.alpha_x = camera, scene, alpha_x_assumed
         self.sigma, self.estimator, self.outliers = sigma_px, estimator, outlier_fraction
         self.parallax_floor_px = parallax_floor_px
+        self.bad_frames = frozenset(bad_frames)
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.target = take_view(camera, scene, np.zeros((runs, 3)), sigma_px, self.rng)
         self._last: Outputs | None = None
+        self._frame = 0
 
     def __call__(self, pose: np.ndarray) -> Outputs:
-        view = take_view(self.camera, self.scene, pose, self.sigma, self.rng, self.outliers)
+        wrong = 1.0 if self._frame in self.bad_frames else self.outliers  # fault injection
+        self._frame += 1
+        view = take_view(self.camera, self.scene, pose, self.sigma, self.rng, wrong)
         plane_ok = (view.plane_visible & self.target.plane_visible).sum(-1) >= MIN_PLANE_MATCHES
-        off_ok = (view.offplane_visible & self.target.offplane_visible).sum(
-            -1
-        ) >= MIN_OFFPLANE_MATCHES
-        usable = plane_ok & off_ok
+        off_seen = (view.offplane_visible & self.target.offplane_visible).sum(-1)
+        usable = plane_ok & (off_seen >= MIN_OFFPLANE_MATCHES)
         runs = pose.shape[0]
         previous = self._last
         h13 = np.zeros(runs) if previous is None else previous.h13.copy()
@@ -97,26 +103,65 @@ class ImageMeasurement:
         phi = np.zeros(runs) if previous is None else previous.phi.copy()
         phi_t = np.zeros(runs) if previous is None else previous.phi_t.copy()
         reliable = np.zeros(runs, bool)
-        if usable.any():
-            chosen = np.flatnonzero(usable)
-            estimate = measure_views(
-                _subset(self.target, chosen),
-                _subset(view, chosen),
-                self.alpha_x,
-                estimator=self.estimator,
-                rng=self.rng,
-                parallax_floor_px=self.parallax_floor_px,
-            )
-            h13[chosen], h33[chosen], phi[chosen] = estimate.h13, estimate.h33, estimate.phi
-            reliable[chosen] = estimate.epipoles_reliable
-            held = chosen[~estimate.epipoles_reliable]
-            fresh = chosen[estimate.epipoles_reliable]
-            phi_t[fresh] = estimate.phi_t[estimate.epipoles_reliable]
-            if previous is None:  # nothing to hold yet: the epipole's value is the best there is
-                phi_t[held] = estimate.phi_t[~estimate.epipoles_reliable]
         status = np.where(usable, Status.OK, Status.TOO_FEW_POINTS).astype(int)
+        for chosen, estimate in self._estimates(np.flatnonzero(usable), view):
+            if estimate is None:
+                status[chosen] = Status.BAD_HOMOGRAPHY
+                continue
+            good = (
+                np.isfinite(estimate.H).all(axis=(-2, -1))
+                & (estimate.plane_rms_px <= MAX_PLANE_RMS_PX)
+                & np.isfinite(estimate.phi)
+                & np.isfinite(estimate.phi_t)
+            )
+            status[chosen[~good]] = Status.BAD_HOMOGRAPHY
+            keep, fits = chosen[good], good
+            h13[keep], h33[keep], phi[keep] = (
+                estimate.h13[fits],
+                estimate.h33[fits],
+                estimate.phi[fits],
+            )
+            fresh = estimate.epipoles_reliable[fits]
+            reliable[keep] = fresh
+            phi_t[keep[fresh]] = estimate.phi_t[fits][fresh]
+            if previous is None:  # nothing to hold yet: the epipole's value is the best there is
+                phi_t[keep[~fresh]] = estimate.phi_t[fits][~fresh]
+            else:
+                status[keep[~fresh]] = Status.PHI_T_HELD
         self._last = Outputs(h13, h33, phi, phi_t, status, reliable, view.fraction_in_view)
         return self._last
+
+    def _estimates(self, chosen: np.ndarray, view):
+        """(runs, Measurement or None) for the usable runs: all at once, or one by one if a
+        frame of the batch cannot be estimated (so one bad run does not stop the others)."""
+        if not chosen.size:
+            return
+        options = {
+            "estimator": self.estimator,
+            "rng": self.rng,
+            "parallax_floor_px": self.parallax_floor_px,
+        }
+        try:
+            yield (
+                chosen,
+                measure_views(
+                    _subset(self.target, chosen), _subset(view, chosen), self.alpha_x, **options
+                ),
+            )
+            return
+        except ValueError:
+            pass
+        for run in chosen:
+            single = np.array([run])
+            try:
+                yield (
+                    single,
+                    measure_views(
+                        _subset(self.target, single), _subset(view, single), self.alpha_x, **options
+                    ),
+                )
+            except ValueError:
+                yield single, None
 
 
 def _subset(view, index: np.ndarray):

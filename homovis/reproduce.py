@@ -21,16 +21,21 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from homovis.controller import Controller
+from homovis.experiments import attraction
 from homovis.experiments import closed_loop as loops
 from homovis.experiments.estimation import constrained_vs_general
 from homovis.experiments.sensitivity import FULL, QUICK, SWEEP_SIGMA_PX, SWEEPS, sweep_points
+from homovis.figures.attraction import attraction_figure
 from homovis.figures.closed_loop import fig3_figure, run_panels_figure
 from homovis.figures.estimation import constrained_vs_general_figure
+from homovis.figures.images import image_tracks_figure
 from homovis.figures.sweeps import sweep_figure
+from homovis.scene import make_scene
 from homovis.simulation import DEFAULT_PERIOD_S, SimulationResult, SimulationSettings, simulate
 from homovis.sweeps import default_workers, run_point
 
 FIGURE_DPI = 110
+QUICK_GRID_STEP = 20  # quick mode runs every 20th start of the region-of-attraction grid
 
 
 @dataclass
@@ -75,6 +80,7 @@ def reproduce(
     _trajectory_options(out, report, [row for rows in results["options"] for row in rows])
     _lyapunov(out, report, results["lyapunov"])
     _estimators(out, report, results["estimators"][0])
+    _attraction(out, report, results, quick)
 
     elapsed = time.perf_counter() - began
     header = [
@@ -107,6 +113,7 @@ def _submit_all(executor: Executor, plan, quick: bool) -> dict[str, list]:
     jobs["options"] = [
         submit(loops.trajectory_option_outcomes, g, r, 0.3, seeds, "published")
         for g, r in loops.TRAJECTORY_CHOICES
+        if not quick or g == "initial"
     ]
     jobs["lyapunov"] = [
         submit(loops.lyapunov_check, law, label)
@@ -125,6 +132,14 @@ def _submit_all(executor: Executor, plan, quick: bool) -> dict[str, list]:
     jobs["estimators"] = [
         submit(constrained_vs_general, trials=100 if quick else 500, progress=False)
     ]
+    grid = np.vstack([attraction.AHEAD, attraction.BEHIND])[:: QUICK_GRID_STEP if quick else 1]
+    for law in loops.LAWS:
+        jobs[f"attraction {law} exact"] = [submit(attraction.attraction, grid, law, "exact")]
+        chunks = np.array_split(grid, 2 if quick else 8)
+        jobs[f"attraction {law} image"] = [
+            submit(attraction.attraction, chunk, law, "image", attraction.ROA_SIGMA_PX, seed)
+            for seed, chunk in enumerate(chunks)
+        ]
     return jobs
 
 
@@ -148,12 +163,17 @@ def _paper_starts(law: str, measurement: str) -> SimulationResult:
 
 def _fig3(out: Path, report: Report, result: SimulationResult) -> None:
     labels = list(loops.FIG3_STARTS)
+    camera = result.settings.camera
+    scene = make_scene(camera, result.settings.plane, seed=result.settings.scene_seed)
+    tracks = [(label, result.pose[:, i]) for i, label in enumerate(labels)]
+    image_tracks_figure(camera, scene, tracks).savefig(out / "image_tracks.png", dpi=FIGURE_DPI)
     fig3_figure(result, labels).savefig(out / "fig3_trajectories_and_paths.png", dpi=FIGURE_DPI)
     _write_series(out / "fig3.csv", result, labels)
     report.add(
         "Fig. 3: desired trajectories and paths",
         "Published controller, exact measurements, rigid world. Figure "
-        "`fig3_trajectories_and_paths.png`, data `fig3.csv`.",
+        "`fig3_trajectories_and_paths.png`, data `fig3.csv`; the scene points' image "
+        "trajectories against the image border: `image_tracks.png`.",
         _run_rows(result, labels),
     )
 
@@ -229,6 +249,11 @@ def _sweeps(out: Path, report: Report, summaries, plan) -> None:
             f"Fig. 5: final error against calibration errors (sigma = {SWEEP_SIGMA_PX} px)",
         ),
         (
+            "outliers.png",
+            ("outliers",),
+            f"Final error against wrong matches, robust path (sigma = {SWEEP_SIGMA_PX} px)",
+        ),
+        (
             "fig6_plane.png",
             ("plane_distance", "plane_normal"),
             "Fig. 6: final error against the controller's plane estimate "
@@ -301,6 +326,29 @@ def _lyapunov(out: Path, report: Report, summaries: list[dict]) -> None:
         "references' rates by automatic differentiation; 'increases' means dV/dt > 1e-9 m^2/s. "
         "The paper claims dV/dt < 0 throughout; where the table shows increases, the claim "
         "fails for that run.",
+        rows,
+    )
+
+
+def _attraction(out: Path, report: Report, results: dict, quick: bool) -> None:
+    maps = [
+        attraction.merge(results[f"attraction {law} {kind}"])
+        for law in loops.LAWS
+        for kind in ("exact", "image")
+    ]
+    attraction_figure(maps).savefig(out / "region_of_attraction.png", dpi=FIGURE_DPI)
+    rows = [m.summary() for m in maps]
+    _write_rows(out / "region_of_attraction.csv", rows)
+    starts = len(maps[0].starts)
+    report.add(
+        "Region of attraction",
+        f"{starts} starts"
+        + (f" (every {QUICK_GRID_STEP}th of the full grid: quick mode)" if quick else "")
+        + ": target ahead, x in [-10, 10] m, z in [-25, -5] m, phi in [-30, 30] deg (10 x 10 x 5), "
+        "and target behind, z in [5, 25] m (5 x 5 x 5). Starts that do not see 4 plane and 2 "
+        "off-plane points are `scene_not_in_view`, not controller failures. Image runs: sigma = "
+        f"{attraction.ROA_SIGMA_PX} px. `any_nan` checks every time series of every run. Figure "
+        "`region_of_attraction.png`.",
         rows,
     )
 

@@ -53,7 +53,8 @@ class Plane:
             raise ValueError(f"normal must have 3 components, got shape {n.shape}")
         if abs(np.linalg.norm(n) - 1.0) > 1e-9:
             raise ValueError(
-                f"normal must be a unit vector (|n| = 1 +- 1e-9), got |n| = {np.linalg.norm(n)!r}"
+                "normal must be a unit vector (|n| = 1 +- 1e-9), "
+                f"got |n| = {float(np.linalg.norm(n))!r}"
             )
         if not n[2] < 0:
             raise ValueError(f"normal n_z must be < 0 (plane in front of the target), got {n[2]!r}")
@@ -95,7 +96,7 @@ def make_scene(
     """A reproducible random scene (see the module docstring)."""
     plane = plane or Plane()
     n_plane = require_count("plane_points", plane_points, 4)
-    n_off = require_count("offplane_points", offplane_points, 0)
+    n_off = require_count("offplane_points", offplane_points, 4)
     low, high = (float(f) for f in offplane_depth_factor)
     if not 0 < low < high:
         raise ValueError(

@@ -16,10 +16,10 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from homovis.camera import Camera
-from homovis.controller import Controller, Status
+from homovis.controller import STOPPING, Controller, Status
 from homovis.desired_trajectories import Desired, DesiredTrajectories, TrajectoryOptions
 from homovis.measurements import ExactMeasurement, ImageMeasurement
-from homovis.scene import Plane, Scene, make_scene
+from homovis.scene import DEFAULT_OFFPLANE_POINTS, DEFAULT_PLANE_POINTS, Plane, Scene, make_scene
 from homovis.validation import (
     require_count,
     require_finite,
@@ -31,6 +31,7 @@ from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX
 from homovis.world import WORLDS, step
 
 DEFAULT_PERIOD_S = 0.1  # 10 frames per second
+STOPPING_CODES = np.array(sorted(int(s) for s in STOPPING))
 MEASUREMENTS = ("exact", "image")
 # A run has converged when it ends this close to the target.
 CONVERGED_POSITION_M = 0.1
@@ -53,9 +54,14 @@ class SimulationSettings:
     outlier_fraction: float = 0.0
     parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX  # below it, phi from trace(H)
     latency_frames: int = 0  # frames between taking an image and applying its command
+    bad_frames: tuple[int, ...] = ()  # frames whose matches are all wrong (fault injection)
+    # (|h13| [px], |h33 - 1|) below which the robot stops after T2 (None: never)
+    target_tolerance: tuple[float, float] | None = None
     camera: Camera = field(default_factory=Camera.from_focal_length)
     plane: Plane = field(default_factory=Plane)
     scene_seed: int = 0
+    plane_points: int = DEFAULT_PLANE_POINTS
+    offplane_points: int = DEFAULT_OFFPLANE_POINTS
 
     def __post_init__(self) -> None:
         if self.world not in WORLDS:
@@ -68,6 +74,11 @@ class SimulationSettings:
         require_in_range("outlier_fraction", self.outlier_fraction, 0.0, 0.9)
         require_nonnegative("parallax_floor_px", self.parallax_floor_px)
         require_count("latency_frames", self.latency_frames, 0)
+        require_count("plane_points", self.plane_points, 4)
+        require_count("offplane_points", self.offplane_points, 4)
+        if self.target_tolerance is not None:
+            for name, value in zip(("h13", "h33"), self.target_tolerance, strict=True):
+                require_positive(f"target_tolerance ({name})", value)
 
     def describe(self) -> dict:
         """The settings as plain data (for JSON and reports)."""
@@ -152,7 +163,13 @@ def simulate(
     pose = np.atleast_2d(starts).astype(float)
     runs = pose.shape[0]
     camera, controller = settings.camera, settings.controller
-    scene = scene or make_scene(camera, settings.plane, seed=settings.scene_seed)
+    scene = scene or make_scene(
+        camera,
+        settings.plane,
+        settings.plane_points,
+        settings.offplane_points,
+        seed=settings.scene_seed,
+    )
     if settings.measurement == "exact":
         measure = ExactMeasurement(camera, scene.plane)
     else:
@@ -166,6 +183,7 @@ def simulate(
             settings.estimator,
             settings.outlier_fraction,
             settings.parallax_floor_px,
+            settings.bad_frames,
         )
     desired = DesiredTrajectories(settings.trajectory, controller.alpha_x)
     steps = int(round(settings.duration_s / settings.period_s))
@@ -203,8 +221,14 @@ def simulate(
             seen.h13, seen.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
         )
         v, omega, status = controller.command(seen.h13, seen.h33, seen.phi, nu13, nu33)
-        blocked = (seen.status != Status.OK) | waiting
-        status = np.where(blocked, seen.status, status)
+        if settings.target_tolerance is not None and goal.phase == 3:
+            h13_tolerance, h33_tolerance = settings.target_tolerance
+            reached = (np.abs(seen.h13) < h13_tolerance) & (np.abs(seen.h33 - 1.0) < h33_tolerance)
+            seen_status = np.where(reached, Status.TARGET_REACHED, seen.status)
+        else:
+            seen_status = seen.status
+        blocked = np.isin(seen_status, STOPPING_CODES) | waiting
+        status = np.where(blocked, seen_status, np.where(status != Status.OK, status, seen_status))
         v, omega = np.where(blocked, 0.0, v), np.where(blocked, 0.0, omega)
         values = (
             v,

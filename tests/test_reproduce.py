@@ -56,7 +56,7 @@ def test_sweep_results_keep_the_order_of_the_points_on_any_executor():
 def test_sweep_plan_covers_every_figure_for_both_controllers():
     points = sweep_points(QUICK)
     kinds = {(p.sweep, p.settings.controller.law) for p in points}
-    assert len(kinds) == 10
+    assert len(kinds) == 12  # 6 sweeps (noise, focal length, x0, d, n_z, outliers) x 2 laws
     true_focal = [p.settings.camera.alpha_x for p in points if p.sweep == "focal_length"]
     np.testing.assert_allclose(sorted(set(true_focal)), [400.0, 600.0, 800.0])  # f / 10 um
     assert all(p.settings.controller.alpha_x == 600.0 for p in points)
@@ -85,6 +85,10 @@ EXPECTED_FILES = [
     "trajectory_options.csv",
     "fig3.csv",
     "fig4_published.csv",
+    "outliers.png",
+    "region_of_attraction.png",
+    "region_of_attraction.csv",
+    "image_tracks.png",
 ]
 
 
@@ -102,8 +106,16 @@ def test_reproduce_quick_writes_every_figure_table_and_the_report(quick_run):
         "Fig. 6",
         "Printed vs rigid",
         "Lyapunov",
+        "Region of attraction",
+        "Wrong matches",
     ):
         assert title in report, title
+
+
+def test_region_of_attraction_has_no_nan(quick_run):
+    with (quick_run / "region_of_attraction.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 4 and all(row["any_nan"] == "False" for row in rows)
 
 
 def test_report_numbers_are_the_csv_numbers(quick_run):

@@ -9,6 +9,8 @@ the noise's; the noise sweep varies sigma itself.
   length varies, with the same pixels, so the true alpha_x = f / 10 um.
 * Fig. 5 (right): the controller centres pixel coordinates on the image centre
   (x0 = 0); the true principal point x0 varies.
+* Wrong matches (not in the paper): a fraction of the current image's matches replaced
+  by random pixels, H by OpenCV's USAC/MAGSAC++ and the epipoles by MSAC.
 * Fig. 6: the true plane is d = 15 m, n_z = -0.69; the controller's estimates vary.
   The controller uses them only as the ratio n_z / d (eqs. 8-9), so the two sweeps
   are one effect seen along two axes; the report gives the ratio of each point.
@@ -37,6 +39,7 @@ class SweepPlan:
     principal_point_px: tuple[float, ...]
     plane_distance_m: tuple[float, ...]
     plane_normal_z: tuple[float, ...]
+    outlier_fraction: tuple[float, ...] = ()
 
 
 FULL = SweepPlan(
@@ -46,14 +49,16 @@ FULL = SweepPlan(
     principal_point_px=(-40.0, -20.0, 0.0, 20.0, 40.0),
     plane_distance_m=(5.0, 10.0, 15.0, 20.0, 30.0),
     plane_normal_z=(-0.3, -0.5, -0.69, -0.85, -1.0),
+    outlier_fraction=(0.0, 0.1, 0.2, 0.3),
 )
 QUICK = SweepPlan(
-    seeds=5,
+    seeds=4,
     noise_px=(0.0, 1.0, 2.0),
     focal_length_mm=(4.0, 6.0, 8.0),
     principal_point_px=(-40.0, 0.0, 40.0),
     plane_distance_m=(5.0, 15.0, 30.0),
     plane_normal_z=(-0.3, -1.0),
+    outlier_fraction=(0.3,),
 )
 SWEEPS = {
     "noise": ("sigma_px", "Fig. 4(h): image noise sigma [px]"),
@@ -61,6 +66,7 @@ SWEEPS = {
     "principal_point": ("true_x0_px", "Fig. 5 (right): true principal point x0 [px]"),
     "plane_distance": ("estimated_d_m", "Fig. 6: controller's estimate of d [m]"),
     "plane_normal": ("estimated_n_z", "Fig. 6: controller's estimate of n_z [-]"),
+    "outliers": ("outlier_fraction", "Wrong matches (robust path): fraction of matches [-]"),
 }
 
 
@@ -87,6 +93,10 @@ def sweep_points(plan: SweepPlan, seed: int = 0) -> list[SweepPoint]:
         variants += [
             ("plane_normal", n_z, replace(base, controller=replace(base.controller, n_z=n_z)))
             for n_z in plan.plane_normal_z
+        ]
+        variants += [
+            ("outliers", f, replace(base, estimator="robust", outlier_fraction=f))
+            for f in plan.outlier_fraction
         ]
         points += [
             SweepPoint(sweep, SWEEPS[sweep][0], float(value), settings, FIG4_START, plan.seeds)

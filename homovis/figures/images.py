@@ -48,3 +48,34 @@ def views_figure(camera: Camera, target: View, current: View, estimate: Measurem
         f"φ_t = {np.rad2deg(estimate.phi_t):.3f}°, median parallax {estimate.parallax_px:.1f} px"
     )
     return figure
+
+
+def image_tracks_figure(camera: Camera, scene, runs: list[tuple[str, np.ndarray]]) -> Figure:
+    """Where the scene points travel in the current image along runs, against the image border.
+
+    ``runs`` holds (label, poses (K, 3)); a point's track is drawn while it is in front of
+    the camera, and the fraction of points inside the border is given per run.
+    """
+    figure = Figure(figsize=(5.6 * len(runs), 4.6), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, len(runs)))
+    points = np.vstack([scene.plane_points, scene.offplane_points])
+    for ax, (label, poses) in zip(axes, runs, strict=True):
+        pixels, visible = camera.project(points, poses)
+        for track in np.swapaxes(pixels, 0, 1):
+            ax.plot(track[:, 0], track[:, 1], lw=0.5, alpha=0.6)
+        ax.plot(*pixels[0].T, "k.", ms=2, label="start")
+        w, h = camera.width / 2, camera.height / 2
+        ax.plot([-w, w, w, -w, -w], [-h, -h, h, h, -h], "r-", lw=1.5, label="image border")
+        ax.set_xlim(-2.2 * w, 2.2 * w)
+        ax.set_ylim(2.2 * h, -2.2 * h)
+        ax.set_aspect("equal")
+        ax.set_xlabel("u [px]")
+        ax.set_ylabel("v [px]")
+        inside = visible.mean(axis=1)
+        ax.set_title(
+            f"{label}: in view {inside.min():.0%}–{inside.max():.0%} of the points", fontsize=9
+        )
+        ax.legend(fontsize=7, loc="lower left")
+        ax.grid(True, alpha=0.3)
+    figure.suptitle("Image trajectories of the scene points along the runs")
+    return figure

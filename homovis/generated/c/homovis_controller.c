@@ -165,8 +165,14 @@ homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13
                                           gains->d, &det_l, &v_scaled, &omega_scaled);
     }
     threshold = gains->det_relative_threshold * gains->alpha_x * fabs(gains->n_z) / gains->d;
-    if (!is_finite_value(det_l) || !(fabs(det_l) > threshold)) {
+    if (!is_finite_value(det_l)) {
+        return HOMOVIS_NON_FINITE;
+    }
+    if (!(fabs(det_l) > threshold)) {
         return HOMOVIS_SINGULAR;
+    }
+    if (!is_finite_value(v_scaled / det_l) || !is_finite_value(omega_scaled / det_l)) {
+        return HOMOVIS_NON_FINITE; /* overflow of huge inputs */
     }
     *v = v_scaled / det_l;
     *omega = omega_scaled / det_l;

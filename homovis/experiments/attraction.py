@@ -1,0 +1,134 @@
+"""Region of attraction: a grid of starting poses, target ahead and target behind, both controllers.
+
+Starts whose target scene is not in view at the start (fewer than 4 plane or 2
+off-plane points visible) are reported as ``scene_not_in_view``, not counted as
+controller failures.  Every time series of every run is checked for NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from homovis.camera import Camera
+from homovis.controller import Controller
+from homovis.imaging import take_view
+from homovis.measurements import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
+from homovis.scene import make_scene
+from homovis.simulation import SimulationSettings, simulate
+
+
+def start_grid(
+    x_m: tuple[float, float] = (-10.0, 10.0),
+    z_m: tuple[float, float] = (-25.0, -5.0),
+    phi_deg: tuple[float, float] = (-30.0, 30.0),
+    counts: tuple[int, int, int] = (10, 10, 5),
+) -> np.ndarray:
+    """A regular grid of starts (x [m], z [m], phi [rad]), shape (n, 3)."""
+    xs, zs, phis = (np.linspace(*r, n) for r, n in zip((x_m, z_m, phi_deg), counts, strict=True))
+    grid = np.stack(np.meshgrid(xs, zs, np.deg2rad(phis), indexing="ij"), -1)
+    return grid.reshape(-1, 3)
+
+
+AHEAD = start_grid()  # 500 starts, target ahead (z < 0)
+BEHIND = start_grid(z_m=(5.0, 25.0), counts=(5, 5, 5))  # 125 starts, target behind (z > 0)
+
+
+def scene_in_view(
+    starts: np.ndarray, camera: Camera | None = None, scene_seed: int = 0
+) -> np.ndarray:
+    """True where the start sees enough of the target scene for H and the epipoles."""
+    camera = camera or Camera.from_focal_length()
+    scene = make_scene(camera, seed=scene_seed)
+    view = take_view(camera, scene, starts)
+    return (view.plane_visible.sum(-1) >= MIN_PLANE_MATCHES) & (
+        view.offplane_visible.sum(-1) >= MIN_OFFPLANE_MATCHES
+    )
+
+
+@dataclass(frozen=True)
+class Attraction:
+    """Outcome of every start of a grid for one controller and measurement."""
+
+    law: str
+    measurement: str
+    sigma_px: float
+    starts: np.ndarray
+    in_view: np.ndarray
+    converged: np.ndarray
+    final_position_m: np.ndarray
+    statuses: list[str]
+    finite: bool  # no NaN or infinity in any time series of any run
+
+    def summary(self) -> dict[str, object]:
+        shown = [s for s, seen in zip(self.statuses, self.in_view, strict=True) if seen]
+        counts = {name: shown.count(name) for name in sorted(set(shown))}
+        return {
+            "controller": self.law,
+            "measurement": self.measurement
+            + (f" (sigma {self.sigma_px:g} px)" if self.measurement == "image" else ""),
+            "starts": len(self.starts),
+            "scene_not_in_view": int((~self.in_view).sum()),
+            "converged_fraction_in_view": float(self.converged[self.in_view].mean())
+            if self.in_view.any()
+            else 0.0,
+            "statuses_in_view": ";".join(f"{k}={v}" for k, v in counts.items()),
+            "any_nan": not self.finite,
+        }
+
+
+def merge(parts: list[Attraction]) -> Attraction:
+    """One Attraction from the results of consecutive chunks of a grid."""
+    first = parts[0]
+    return Attraction(
+        first.law,
+        first.measurement,
+        first.sigma_px,
+        np.concatenate([p.starts for p in parts]),
+        np.concatenate([p.in_view for p in parts]),
+        np.concatenate([p.converged for p in parts]),
+        np.concatenate([p.final_position_m for p in parts]),
+        [s for p in parts for s in p.statuses],
+        all(p.finite for p in parts),
+    )
+
+
+ROA_SIGMA_PX = 0.5
+
+
+def attraction(
+    starts: np.ndarray, law: str, measurement: str, sigma_px: float = 0.0, seed: int = 0
+) -> Attraction:
+    """Run every start together and classify it."""
+    settings = SimulationSettings(
+        controller=Controller(law=law), measurement=measurement, sigma_px=sigma_px, seed=seed
+    )
+    result = simulate(starts, settings)
+    arrays = [
+        result.pose,
+        result.v,
+        result.omega,
+        result.h13,
+        result.h33,
+        result.h13_d,
+        result.h33_d,
+        result.phi_measured,
+        result.phi_t_measured,
+    ]
+    in_view = scene_in_view(starts)
+    statuses = [
+        name if seen else "scene_not_in_view"
+        for name, seen in zip(result.final_status, in_view, strict=True)
+    ]
+    return Attraction(
+        law,
+        measurement,
+        sigma_px,
+        starts,
+        in_view,
+        result.converged,
+        result.final_position_error_m,
+        statuses,
+        all(bool(np.isfinite(a).all()) for a in arrays),
+    )

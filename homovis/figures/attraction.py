@@ -1,0 +1,70 @@
+"""Map of the region of attraction: converged fraction over the headings, per start position."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from homovis.experiments.attraction import Attraction
+
+
+def attraction_figure(results: list[Attraction]) -> Figure:
+    """One panel per result: each (x, z) of the grid coloured by the fraction of its headings
+    that converged; crosses where the scene is not in view for some heading."""
+    columns = min(len(results), 2)
+    rows = int(np.ceil(len(results) / columns))
+    figure = Figure(figsize=(6.2 * columns, 5.2 * rows), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(rows, columns, squeeze=False)).ravel()
+    image = None
+    for ax, result in zip(axes, results, strict=False):
+        positions = np.unique(result.starts[:, :2], axis=0)
+        fractions, blind = [], []
+        for x, z in positions:
+            here = (result.starts[:, 0] == x) & (result.starts[:, 1] == z)
+            seen = here & result.in_view
+            fractions.append(result.converged[seen].mean() if seen.any() else np.nan)
+            blind.append(bool((here & ~result.in_view).any()))
+        fractions, blind = np.array(fractions), np.array(blind)
+        image = ax.scatter(
+            positions[:, 0],
+            positions[:, 1],
+            c=fractions,
+            cmap="RdYlGn",
+            vmin=0,
+            vmax=1,
+            s=70,
+            marker="s",
+            edgecolors="k",
+            linewidths=0.3,
+        )
+        ax.scatter(
+            positions[blind, 0],
+            positions[blind, 1],
+            marker="x",
+            color="k",
+            s=25,
+            label="scene not in view for some heading",
+        )
+        ax.plot(0, 0, "k*", ms=12, label="target")
+        summary = result.summary()
+        ax.set_title(
+            f"{result.law}, {summary['measurement']}: "
+            f"{summary['converged_fraction_in_view']:.0%} of in-view starts converge",
+            fontsize=9,
+        )
+        ax.set_xlabel("start x [m]")
+        ax.set_ylabel("start z [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    for ax in axes[len(results) :]:
+        ax.set_visible(False)
+    if image is not None:
+        figure.colorbar(
+            image,
+            ax=axes[: len(results)],
+            label="converged fraction over start headings φ ∈ [-30°, 30°]",
+            shrink=0.8,
+        )
+    figure.suptitle("Region of attraction (converged: within 0.1 m and 1° at t = 100 s)")
+    return figure

@@ -1,0 +1,101 @@
+"""Reliability: faults get a status and a safe command; runs recover; limits hold; no NaN."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from homovis.cli import main
+from homovis.controller import Controller, Status
+from homovis.experiments.attraction import AHEAD, BEHIND, attraction, scene_in_view
+from homovis.experiments.closed_loop import FIG4_START
+from homovis.experiments.faults import bad_input_cases
+from homovis.simulation import SimulationSettings, simulate
+
+START = np.asarray(FIG4_START)
+
+
+def test_bad_frames_stop_the_robot_for_those_frames_and_the_run_recovers():
+    result = simulate(START, SimulationSettings(bad_frames=(100, 101, 102)))
+    assert result.status[100:103, 0].tolist() == [Status.BAD_HOMOGRAPHY] * 3
+    assert (result.v[100:103, 0] == 0).all() and (result.omega[100:103, 0] == 0).all()
+    assert result.converged[0]
+
+
+def test_a_scene_out_of_view_is_a_status_and_the_robot_stays_put():
+    result = simulate(np.array([5.0, -15.0, math.radians(-60.0)]), SimulationSettings())
+    assert (result.status[:, 0] == Status.TOO_FEW_POINTS).all()
+    np.testing.assert_array_equal(result.pose[-1, 0], result.pose[0, 0])
+    assert result.final_status == ["too_few_points"]
+
+
+def test_velocity_limits_saturate_and_keep_the_ratio():
+    limited = Controller(v_max=0.2, omega_max=math.radians(2.0))
+    v, omega, _ = limited.command(np.array([250.0]), 1.6, 0.1, np.array([-40.0]), np.array([-0.05]))
+    free_v, free_omega, _ = Controller().command(
+        np.array([250.0]), 1.6, 0.1, np.array([-40.0]), np.array([-0.05])
+    )
+    assert abs(v[0]) <= 0.2 + 1e-12 and abs(omega[0]) <= math.radians(2.0) + 1e-12
+    assert math.isclose(v[0] / omega[0], free_v[0] / free_omega[0], rel_tol=1e-12)
+    run = simulate(START, SimulationSettings(controller=limited))
+    assert (
+        np.abs(run.v).max() <= 0.2 + 1e-12 and np.abs(run.omega).max() <= math.radians(2.0) + 1e-12
+    )
+
+
+def test_target_reached_stops_the_robot_after_t2():
+    result = simulate(START, SimulationSettings(target_tolerance=(0.5, 1e-3)))
+    reached = result.status[:, 0] == Status.TARGET_REACHED
+    assert reached.any() and (result.t[reached] > 80.0).all()
+    assert (result.v[reached, 0] == 0).all()
+
+
+def test_phi_t_held_near_the_target_under_noise_does_not_stop_the_robot():
+    result = simulate(START, SimulationSettings(sigma_px=0.3, seed=1))
+    held = result.status[:, 0] == Status.PHI_T_HELD
+    assert held.any() and np.abs(result.v[held, 0]).max() > 0
+    assert result.converged[0]
+
+
+def test_region_of_attraction_sample_has_no_nan_and_classifies_blind_starts():
+    starts = np.vstack([AHEAD[::25], BEHIND[::25]])
+    for measurement, sigma in (("exact", 0.0), ("image", 0.5)):
+        outcome = attraction(starts, "published", measurement, sigma)
+        assert outcome.finite
+        blind = ~scene_in_view(starts)
+        assert [s == "scene_not_in_view" for s in outcome.statuses] == blind.tolist()
+
+
+def test_every_documented_bad_input_gives_its_error():
+    for case, behaviour in bad_input_cases():
+        assert "unexpected" not in behaviour, case
+        assert "Error" in behaviour or behaviour.startswith("exit 2, 1 line"), (case, behaviour)
+
+
+def test_cli_json_is_strict_json_with_limits(tmp_path):
+    out = tmp_path / "run.json"
+    assert (
+        main(
+            [
+                "simulate",
+                "--start",
+                "-5",
+                "-15",
+                "5",
+                "--measurement",
+                "exact",
+                "--vmax",
+                "0.3",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    record = json.loads(
+        out.read_text(), parse_constant=lambda name: (_ for _ in ()).throw(ValueError(name))
+    )
+    assert record["settings"]["controller"]["v_max"] == 0.3
+    assert record["settings"]["controller"]["omega_max"] == "inf"
