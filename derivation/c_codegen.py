@@ -43,7 +43,7 @@ from derivation.symbols import (
     x,
     z,
 )
-from derivation.trajectories import path_gain, phase_1, phase_2
+from derivation.trajectories import path_gain, phase_1, phase_2, phase_2_fallback
 
 HEADER_NAME = "homovis_controller.h"
 SOURCE_NAME = "homovis_controller.c"
@@ -93,7 +93,7 @@ def _emit(function: CFunction, printer: _Printer) -> tuple[str, str]:
 
 def _functions() -> list[CFunction]:
     h13_of_pose, h33_of_pose = controlled_outputs()
-    first, second = phase_1(), phase_2()
+    first, second, fallback = phase_1(), phase_2(), phase_2_fallback()
     gain = path_gain()
     functions = [
         CFunction(
@@ -124,6 +124,17 @@ def _functions() -> list[CFunction]:
             "Desired (h13, h33) and dh33_d/dt for T1 < t <= T2.",
             (t, h13_T1, phi_t, phi_t_T1, h33_0, T1, T2),
             (("h13_d", second.h13), ("h33_d", second.h33), ("h33_d_dt", second.h33_dt)),
+        ),
+        CFunction(
+            "homovis_phase_2_fallback",
+            "Phase 2 when |phi_t(T1)| < phi_t_min: h13_d decays to 0 like h33_d.",
+            (t, h13_T1, h33_0, T1, T2),
+            (
+                ("h13_d", fallback.h13),
+                ("h33_d", fallback.h33),
+                ("h13_d_dt", fallback.h13_dt),
+                ("h33_d_dt", fallback.h33_dt),
+            ),
         ),
     ]
     for model in MODELS:
@@ -246,16 +257,13 @@ homovis_status homovis_desired(homovis_trajectory_state *state, double t, double
     if (t <= state->T1) {
         homovis_phase_1(t, state->h13_0, state->h33_0, state->g_t, state->T1,
                         &desired[0], &desired[1], &desired[2], &desired[3]);
+    } else if (t <= state->T2 && state->phi_t_fallback) {
+        homovis_phase_2_fallback(t, state->h13_T1, state->h33_0, state->T1, state->T2,
+                                 &desired[0], &desired[1], &desired[2], &desired[3]);
     } else if (t <= state->T2) {
-        const double phi_t_T1 = state->phi_t_fallback ? 1.0 : state->phi_t_T1;
-        homovis_phase_2(t, state->h13_T1, phi_t, phi_t_T1, state->h33_0, state->T1, state->T2,
-                        &desired[0], &desired[1], &desired[3]);
+        homovis_phase_2(t, state->h13_T1, phi_t, state->phi_t_T1, state->h33_0, state->T1,
+                        state->T2, &desired[0], &desired[1], &desired[3]);
         desired[2] = 0.0; /* the phi_t-driven part of dh13_d/dt is left out */
-        if (state->phi_t_fallback) {
-            const double s = (t - state->T1) / (state->T2 - state->T1) - 1.0;
-            desired[0] = state->h13_T1 * s * s;
-            desired[2] = state->h13_T1 * 2.0 * s / (state->T2 - state->T1);
-        }
     } else {
         desired[0] = 0.0;
         desired[1] = 1.0;

@@ -61,7 +61,13 @@ from derivation.symbols import (
     z_d,
     z_d_dot,
 )
-from derivation.trajectories import lyapunov_references, path_gain, phase_1, phase_2
+from derivation.trajectories import (
+    lyapunov_references,
+    path_gain,
+    phase_1,
+    phase_2,
+    phase_2_fallback,
+)
 
 DERIVATION_DIR = Path(__file__).resolve().parent
 GENERATED_PACKAGE = "homovis/generated"
@@ -271,7 +277,7 @@ def model_module(model: KinematicModel) -> ModuleSpec:
 
 def _trajectories_module() -> ModuleSpec:
     gain = path_gain()
-    first, second = phase_1(), phase_2()
+    first, second, fallback = phase_1(), phase_2(), phase_2_fallback()
     z_ref, phi_ref = lyapunov_references()
     return ModuleSpec(
         name="trajectories",
@@ -308,6 +314,18 @@ def _trajectories_module() -> ModuleSpec:
                     ("h33_d", second.h33),
                     ("h13_d_dphi_t", sp.diff(second.h13, phi_t)),
                     ("h33_d_dt", second.h33_dt),
+                ),
+            ),
+            FunctionSpec(
+                "phase_2_fallback",
+                "Phase 2 when |phi_t(T1)| is too small for the ratio: h13_d decays to 0 like "
+                "h33_d; values and time derivatives.",
+                (t, h13_T1, h33_0, T1, T2),
+                (
+                    ("h13_d", fallback.h13),
+                    ("h33_d", fallback.h33),
+                    ("h13_d_dt", fallback.h13_dt),
+                    ("h33_d_dt", fallback.h33_dt),
                 ),
             ),
             FunctionSpec(

@@ -6,7 +6,8 @@ The trajectories are written once, as printed, per phase:
   parabola of zero slope at T1; h33_d from h33(0) to (1 + h33(0)) / 2;
 * phase 2 (T1 < t <= T2): h13_d = h13(T1) phi_t(t) / phi_t(T1); h33_d to 1 with zero
   slope at T2;
-* phase 3 (t > T2): h13_d = 0, h33_d = 1.
+* phase 3 (t > T2): h13_d = 0, h33_d = 1;
+* ``phase_2_fallback``: phase 2 when phi_t(T1) is nearly 0 (the ratio is ill-conditioned).
 
 Their time derivatives are split into the explicit part (d/dt at fixed phi_t and
 g_t) and the sensitivity to phi_t (or g_t): phi_t(t) changes as the robot moves
@@ -81,6 +82,13 @@ def phase_2() -> Phase:
         h13=h13_T1 * phi_t / phi_t_T1,
         h33=((h33_0 - 1) / 2) * (tau**2 - 2 * tau + 1) + 1,
     )
+
+
+def phase_2_fallback() -> Phase:
+    """Phase 2 when |phi_t(T1)| is too small for h13(T1) phi_t / phi_t(T1): h13_d decays from
+    h13(T1) to 0 with the zero-slope parabola of h33_d (the project's choice, not the paper's)."""
+    tau = (t - T1) / (T2 - T1)
+    return Phase(h13=h13_T1 * (tau - 1) ** 2, h33=phase_2().h33)
 
 
 def phase_3() -> Phase:

@@ -119,8 +119,7 @@ class _Loop:
                 t, h13_T1, self.phi_t, phi_t_T1, h33_0, o.T1, o.T2, xp=casadi
             )
             if fallback:  # see homovis.desired_trajectories
-                s = (t - o.T1) / (o.T2 - o.T1) - 1.0
-                return h13_T1 * s**2, h33_d, h13_T1 * 2.0 * s / (o.T2 - o.T1), h33_dt
+                return formulas.phase_2_fallback(t, h13_T1, h33_0, o.T1, o.T2, xp=casadi)
             return h13_d, h33_d, 0.0, h33_dt
         return casadi.SX(0.0), casadi.SX(1.0), 0.0, 0.0
 

@@ -113,10 +113,9 @@ class DesiredTrajectories:
             h13_d, h33_d, h13_dphi_t, h33_dt = formulas.phase_2(
                 t, h13_T1, phi_t, safe_phi_t_T1, h33_0, o.T1, o.T2
             )
-            decay = ((t - o.T1) / (o.T2 - o.T1) - 1.0) ** 2
-            decay_dt = 2.0 * ((t - o.T1) / (o.T2 - o.T1) - 1.0) / (o.T2 - o.T1)
-            h13_d = np.where(self.phi_t_fallback, h13_T1 * decay, h13_d)
-            h13_dt = np.where(self.phi_t_fallback, h13_T1 * decay_dt, h13_dphi_t * phi_t_rate)
+            decay, _, decay_dt, _ = formulas.phase_2_fallback(t, h13_T1, h33_0, o.T1, o.T2)
+            h13_d = np.where(self.phi_t_fallback, decay, h13_d)
+            h13_dt = np.where(self.phi_t_fallback, decay_dt, h13_dphi_t * phi_t_rate)
             return Desired(
                 h13_d, h33_d * np.ones_like(h13_d), h13_dt, h33_dt * np.ones_like(h13_d), 2
             )

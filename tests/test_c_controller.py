@@ -202,3 +202,39 @@ def test_c_example_reaches_the_python_final_pose(tmp_path, law):
         ),
     )
     np.testing.assert_allclose(final, python.final_pose[0], rtol=0, atol=1e-9)
+
+
+def test_c_phase_2_fallback_equals_python(library):
+    """|phi_t(T1)| below phi_t_min: both decay h13_d with the generated fallback phase."""
+    from homovis.desired_trajectories import DesiredTrajectories, TrajectoryOptions
+
+    controller = Controller(law="rederived")
+    desired = DesiredTrajectories(TrajectoryOptions(), controller.alpha_x)
+    state = TrajectoryState()
+    library.homovis_trajectory_init(ctypes.byref(state), 40.0, 80.0, 1.5, 1e-3)
+    gains, v, omega = gains_of(controller), ctypes.c_double(), ctypes.c_double()
+    frames = [
+        (0.0, 50.0, 1.5, 0.1, 0.1),
+        (40.0, 3.0, 1.2, 0.02, 1e-5),
+        (60.0, 2.0, 1.1, 0.01, -0.3),
+    ]
+    for t, h13, h33, phi, phi_t in frames:
+        goal = desired.update(t, np.array([h13]), np.array([h33]), np.array([phi_t]), 0.1)
+        nu13, nu33 = controller.auxiliary_inputs(
+            h13, h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
+        )
+        v_py, omega_py, _ = controller.command(np.array([h13]), h33, phi, nu13, nu33)
+        library.homovis_control(
+            ctypes.byref(gains),
+            ctypes.byref(state),
+            1,
+            t,
+            h13,
+            h33,
+            phi,
+            phi_t,
+            ctypes.byref(v),
+            ctypes.byref(omega),
+        )
+        assert close(np.array([v.value, omega.value]), np.array([v_py[0], omega_py[0]]))
+    assert state.phi_t_fallback == 1 and desired.phi_t_fallback.tolist() == [True]

@@ -5,13 +5,14 @@
 
 import numpy as _numpy
 
-__all__ = ('path_gain', 'phase_1', 'phase_2', 'lyapunov_references')
+__all__ = ('path_gain', 'phase_1', 'phase_2', 'phase_2_fallback', 'lyapunov_references')
 
 # Output names of each function, in the order it returns them.
 OUTPUTS = {
     'path_gain': ('g_t', 'g_t_dphi_t'),
     'phase_1': ('h13_d', 'h33_d', 'h13_d_dt', 'h33_d_dt', 'h13_d_dg_t'),
     'phase_2': ('h13_d', 'h33_d', 'h13_d_dphi_t', 'h33_d_dt'),
+    'phase_2_fallback': ('h13_d', 'h33_d', 'h13_d_dt', 'h33_d_dt'),
     'lyapunov_references': ('z_d', 'phi_d'),
 }
 
@@ -90,6 +91,34 @@ def phase_2(t, h13_T1, phi_t, phi_t_T1, h33_0, T1, T2, xp=_numpy):
     h13_d_dphi_t = tmp0
     h33_d_dt = tmp1 * (-tmp4 + tmp5 * (-(2 * T1) + 2 * t))
     return h13_d, h33_d, h13_d_dphi_t, h33_d_dt
+
+
+def phase_2_fallback(t, h13_T1, h33_0, T1, T2, xp=_numpy):
+    """Phase 2 when |phi_t(T1)| is too small for the ratio: h13_d decays to 0 like h33_d; values and time derivatives.
+
+    Arguments:
+        t: time since the start of the motion [s]
+        h13_T1: h13 measured at the switch t = T1 [px]
+        h33_0: h33 measured at t = 0 [-]
+        T1: end of phase 1 [s]
+        T2: end of phase 2 [s]
+        xp: namespace of sin/cos/... (numpy, math or casadi)
+
+    Returns:
+        (h13_d, h33_d, h13_d_dt, h33_d_dt)
+    """
+    tmp0 = -T1 + t
+    tmp1 = -T1 + T2
+    tmp2 = 1 / tmp1
+    tmp3 = -1 + tmp0 * tmp2
+    tmp4 = (-1/2) + h33_0 / 2
+    tmp5 = 1 / tmp1**2
+    tmp6 = 2 * tmp2
+    h13_d = h13_T1 * tmp3**2
+    h33_d = 1 + tmp4 * (1 - 2 * tmp0 * tmp2 + tmp0**2 * tmp5)
+    h13_d_dt = h13_T1 * tmp3 * tmp6
+    h33_d_dt = tmp4 * (-tmp6 + tmp5 * (-(2 * T1) + 2 * t))
+    return h13_d, h33_d, h13_d_dt, h33_d_dt
 
 
 def lyapunov_references(h13_d, h33_d, phi_t, alpha_x, n_z, d, xp=_numpy):

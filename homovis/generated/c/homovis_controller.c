@@ -48,6 +48,21 @@ void homovis_phase_2(double t, double h13_T1, double phi_t, double phi_t_T1, dou
     *h33_d_dt = tmp0*(-tmp3 + tmp4*(-2*T1 + 2*t));
 }
 
+void homovis_phase_2_fallback(double t, double h13_T1, double h33_0, double T1, double T2, double *h13_d, double *h33_d, double *h13_d_dt, double *h33_d_dt)
+{
+    const double tmp0 = -T1 + t;
+    const double tmp1 = -T1 + T2;
+    const double tmp2 = 1.0/tmp1;
+    const double tmp3 = tmp0*tmp2 - 1;
+    const double tmp4 = (1.0/2.0)*h33_0 - 1.0/2.0;
+    const double tmp5 = pow(tmp1, -2);
+    const double tmp6 = 2*tmp2;
+    *h13_d = h13_T1*(tmp3*tmp3);
+    *h33_d = tmp4*((tmp0*tmp0)*tmp5 - 2*tmp0*tmp2 + 1) + 1;
+    *h13_d_dt = h13_T1*tmp3*tmp6;
+    *h33_d_dt = tmp4*(tmp5*(-2*T1 + 2*t) - tmp6);
+}
+
 void homovis_printed_state_derivative(double phi, double v, double omega, double *x_dot, double *z_dot, double *phi_dot)
 {
     *x_dot = v*sin(phi);
@@ -125,16 +140,13 @@ homovis_status homovis_desired(homovis_trajectory_state *state, double t, double
     if (t <= state->T1) {
         homovis_phase_1(t, state->h13_0, state->h33_0, state->g_t, state->T1,
                         &desired[0], &desired[1], &desired[2], &desired[3]);
+    } else if (t <= state->T2 && state->phi_t_fallback) {
+        homovis_phase_2_fallback(t, state->h13_T1, state->h33_0, state->T1, state->T2,
+                                 &desired[0], &desired[1], &desired[2], &desired[3]);
     } else if (t <= state->T2) {
-        const double phi_t_T1 = state->phi_t_fallback ? 1.0 : state->phi_t_T1;
-        homovis_phase_2(t, state->h13_T1, phi_t, phi_t_T1, state->h33_0, state->T1, state->T2,
-                        &desired[0], &desired[1], &desired[3]);
+        homovis_phase_2(t, state->h13_T1, phi_t, state->phi_t_T1, state->h33_0, state->T1,
+                        state->T2, &desired[0], &desired[1], &desired[3]);
         desired[2] = 0.0; /* the phi_t-driven part of dh13_d/dt is left out */
-        if (state->phi_t_fallback) {
-            const double s = (t - state->T1) / (state->T2 - state->T1) - 1.0;
-            desired[0] = state->h13_T1 * s * s;
-            desired[2] = state->h13_T1 * 2.0 * s / (state->T2 - state->T1);
-        }
     } else {
         desired[0] = 0.0;
         desired[1] = 1.0;

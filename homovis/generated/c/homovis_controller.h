@@ -48,6 +48,9 @@ void homovis_phase_1(double t, double h13_0, double h33_0, double g_t, double T1
 /* Desired (h13, h33) and dh33_d/dt for T1 < t <= T2. */
 void homovis_phase_2(double t, double h13_T1, double phi_t, double phi_t_T1, double h33_0, double T1, double T2, double *h13_d, double *h33_d, double *h33_d_dt);
 
+/* Phase 2 when |phi_t(T1)| < phi_t_min: h13_d decays to 0 like h33_d. */
+void homovis_phase_2_fallback(double t, double h13_T1, double h33_0, double T1, double T2, double *h13_d, double *h33_d, double *h13_d_dt, double *h33_d_dt);
+
 /* (x', z', phi') of the printed model. */
 void homovis_printed_state_derivative(double phi, double v, double omega, double *x_dot, double *z_dot, double *phi_dot);
 
