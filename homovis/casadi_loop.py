@@ -27,6 +27,7 @@ import numpy as np
 from homovis import generated
 from homovis.generated import trajectories as formulas
 from homovis.simulation import SimulationSettings
+from homovis.truth import homography_entries
 
 TOLERANCE = 1e-10
 # dV/dt above this counts as an increase of V [m^2/s]; below it is integration noise.
@@ -81,19 +82,7 @@ class _Loop:
         self.time = casadi.SX.sym("t")
         x, z, phi = (self.state[i] for i in range(3))
         camera, plane = settings.camera, settings.plane
-        entries = generated.homography.homography_matrix(
-            x,
-            z,
-            phi,
-            camera.alpha_x,
-            camera.alpha_y,
-            camera.x0,
-            camera.y0,
-            camera.skew,
-            *plane.normal,
-            plane.d,
-            xp=casadi,
-        )
+        entries = homography_entries(x, z, phi, camera, plane, xp=casadi)
         self.h13, self.h33, self.phi = entries[2], entries[8], phi
         self.phi_t = -casadi.atan(x / z)
         self.model = generated.MODELS[settings.world]

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from homovis.backends import evaluate
 from homovis.camera import Camera
 from homovis.generated import homography
 from homovis.scene import Plane
@@ -13,11 +14,24 @@ from homovis.scene import Plane
 def homography_of_pose(pose: np.ndarray, camera: Camera, plane: Plane) -> np.ndarray:
     """H(x, z, phi) of eq. (1), normalized by h22, for a general K: shape (..., 3, 3)."""
     pose = np.asarray(pose, dtype=float)
-    entries = evaluate(
-        homography.homography_matrix,
-        pose[..., 0],
-        pose[..., 1],
-        pose[..., 2],
+    entries = np.stack(
+        np.broadcast_arrays(
+            *homography_entries(pose[..., 0], pose[..., 1], pose[..., 2], camera, plane)
+        ),
+        -1,
+    )
+    return entries.reshape(entries.shape[:-1] + (3, 3))
+
+
+def homography_entries(
+    x: Any, z: Any, phi: Any, camera: Camera, plane: Plane, xp: Any = np
+) -> tuple:
+    """The nine entries of H (eq. 1, h22 = 1) for this camera and plane; ``xp`` as in generated code
+    (NumPy arrays, or CasADi symbols with ``xp=casadi``)."""
+    return homography.homography_matrix(
+        x,
+        z,
+        phi,
         camera.alpha_x,
         camera.alpha_y,
         camera.x0,
@@ -25,8 +39,8 @@ def homography_of_pose(pose: np.ndarray, camera: Camera, plane: Plane) -> np.nda
         camera.skew,
         *plane.normal,
         plane.d,
+        xp=xp,
     )
-    return entries.reshape(entries.shape[:-1] + (3, 3))
 
 
 def target_bearing(pose: np.ndarray) -> np.ndarray:
