@@ -47,24 +47,28 @@ class TrajectoryState(ctypes.Structure):
     ]
 
 
-@pytest.fixture(scope="module")
-def library(tmp_path_factory):
-    out = tmp_path_factory.mktemp("c") / "libhomovis_controller.so"
+def compile_c(output: Path, *arguments: str) -> None:
+    """Compile the generated controller (plus ``arguments``) into ``output``, strict flags."""
     subprocess.run(
         [
             COMPILER,
             *FLAGS,
-            "-fPIC",
-            "-shared",
+            *arguments,
             str(C_DIR / "homovis_controller.c"),
             "-lm",
             "-o",
-            str(out),
+            str(output),
         ],
         check=True,
         capture_output=True,
         text=True,
     )
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory):
+    out = tmp_path_factory.mktemp("c") / "libhomovis_controller.so"
+    compile_c(out, "-fPIC", "-shared")
     lib = ctypes.CDLL(str(out))
     double, pointer = ctypes.c_double, ctypes.POINTER(ctypes.c_double)
     lib.homovis_command.argtypes = [
@@ -175,22 +179,7 @@ def test_bad_trajectory_settings_are_refused(library):
 @pytest.mark.parametrize("law", [0, 1])
 def test_c_example_reaches_the_python_final_pose(tmp_path, law):
     binary = tmp_path / "closed_loop"
-    subprocess.run(
-        [
-            COMPILER,
-            *FLAGS,
-            "-I",
-            str(C_DIR),
-            str(EXAMPLE),
-            str(C_DIR / "homovis_controller.c"),
-            "-lm",
-            "-o",
-            str(binary),
-        ],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
+    compile_c(binary, "-I", str(C_DIR), str(EXAMPLE))
     printed = subprocess.run(
         [str(binary), "-5", "-15", "5", str(law)], check=True, capture_output=True, text=True
     ).stdout
