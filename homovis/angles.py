@@ -35,3 +35,8 @@ def phi_from_trace(H: np.ndarray) -> np.ndarray:
     H = np.asarray(H, dtype=float)
     cos_phi = np.clip((np.trace(H, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
     return np.where(H[..., 0, 2] < 0, -1.0, 1.0) * np.arccos(cos_phi)
+
+
+def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
+    """``angle`` [rad] wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)

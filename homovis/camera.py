@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homovis.validation import require_finite, require_nonnegative, require_positive
+from homovis.validation import InputError, require_finite, require_positive
 
 DEFAULT_FOCAL_LENGTH_MM = 6.0
 DEFAULT_PIXEL_PITCH_UM = 10.0
@@ -90,9 +90,9 @@ class Camera:
         points = require_finite("points", points)
         pose = require_finite("pose", pose)
         if points.ndim != 2 or points.shape[1] != 3:
-            raise ValueError(f"points must have shape (n, 3), got {points.shape}")
+            raise InputError(f"points must have shape (n, 3), got {points.shape}")
         if pose.shape[-1:] != (3,):
-            raise ValueError(f"pose must have shape (..., 3) = (x, z, phi), got {pose.shape}")
+            raise InputError(f"pose must have shape (..., 3) = (x, z, phi), got {pose.shape}")
         centre = np.stack([pose[..., 0], np.zeros_like(pose[..., 0]), pose[..., 1]], -1)
         relative = points - centre[..., None, :]
         in_camera = relative @ np.swapaxes(rotation(pose[..., 2]), -1, -2)
@@ -111,11 +111,3 @@ class Camera:
         pixels = require_finite("pixels", pixels)
         homogeneous = np.concatenate([pixels, np.ones(pixels.shape[:-1] + (1,))], -1)
         return np.linalg.solve(self.K, homogeneous[..., None])[..., 0]
-
-
-def add_pixel_noise(pixels: np.ndarray, sigma_px: float, rng: np.random.Generator) -> np.ndarray:
-    """Pixels plus white Gaussian noise of standard deviation ``sigma_px`` on each coordinate."""
-    sigma = require_nonnegative("sigma_px", sigma_px)
-    if sigma == 0:
-        return np.array(pixels, dtype=float)
-    return pixels + sigma * rng.standard_normal(np.shape(pixels))

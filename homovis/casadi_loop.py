@@ -28,6 +28,7 @@ from homovis import generated
 from homovis.generated import trajectories as formulas
 from homovis.simulation import SimulationSettings
 from homovis.truth import homography_entries
+from homovis.validation import InputError
 
 TOLERANCE = 1e-10
 # dV/dt above this counts as an increase of V [m^2/s]; below it is integration noise.
@@ -74,9 +75,9 @@ class _Loop:
 
     def __init__(self, settings: SimulationSettings) -> None:
         if settings.measurement != "exact":
-            raise ValueError("the CasADi loop models exact measurements only (measurement='exact')")
+            raise InputError("the CasADi loop models exact measurements only (measurement='exact')")
         if settings.trajectory.phi_t_rate != "none":
-            raise ValueError("the CasADi loop supports phi_t_rate='none' only")
+            raise InputError("the CasADi loop supports phi_t_rate='none' only")
         self.settings = settings
         self.state = casadi.SX.sym("pose", 3)
         self.time = casadi.SX.sym("t")

@@ -18,6 +18,7 @@ from homovis.camera import Camera
 from homovis.controller import Controller
 from homovis.desired_trajectories import TrajectoryOptions
 from homovis.simulation import SimulationResult, SimulationSettings, simulate
+from homovis.validation import InputError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -110,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
 def run_simulate(arguments: argparse.Namespace) -> dict:
     x, z, phi_deg = arguments.start
     if not all(math.isfinite(value) for value in arguments.start):
-        raise ValueError(f"--start must be three finite numbers, got {arguments.start}")
+        raise InputError(f"--start must be three finite numbers, got {arguments.start}")
     options = {"period_s": arguments.period} if arguments.period is not None else {}
     k13, k33 = arguments.gains
     T1, T2 = arguments.switch_times

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from homovis import generated
-from homovis.validation import require_in_range, require_positive
+from homovis.validation import InputError, require_in_range, require_positive
 
 CONTROL_LAWS: dict[str, ModuleType] = {"published": generated.printed, "rederived": generated.rigid}
 
@@ -69,7 +69,7 @@ class Controller:
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:
-            raise ValueError(f"law must be one of {sorted(CONTROL_LAWS)}, got {self.law!r}")
+            raise InputError(f"law must be one of {sorted(CONTROL_LAWS)}, got {self.law!r}")
         require_positive("k13", self.k13)
         require_positive("k33", self.k33)
         require_positive("alpha_x", self.alpha_x)
@@ -79,7 +79,7 @@ class Controller:
         for name in ("v_max", "omega_max"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
-                raise ValueError(f"{name} must be > 0 (inf for no limit), got {value!r}")
+                raise InputError(f"{name} must be > 0 (inf for no limit), got {value!r}")
 
     @property
     def module(self) -> ModuleType:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from homovis.generated import trajectories as formulas
-from homovis.validation import require_positive
+from homovis.validation import InputError, require_positive
 
 G_T_SOURCES = ("initial", "current")
 PHI_T_RATES = ("none", "filtered", "finite_difference")
@@ -47,14 +47,14 @@ class TrajectoryOptions:
         require_positive("T1", self.T1)
         require_positive("T2", self.T2)
         if not self.T2 > self.T1:
-            raise ValueError(f"T2 must be > T1 = {self.T1}, got {self.T2!r}")
+            raise InputError(f"T2 must be > T1 = {self.T1}, got {self.T2!r}")
         require_positive("k_t", self.k_t)
         require_positive("rate_filter_time_s", self.rate_filter_time_s)
         require_positive("phi_t_min_rad", self.phi_t_min_rad)
         if self.g_t_source not in G_T_SOURCES:
-            raise ValueError(f"g_t_source must be one of {G_T_SOURCES}, got {self.g_t_source!r}")
+            raise InputError(f"g_t_source must be one of {G_T_SOURCES}, got {self.g_t_source!r}")
         if self.phi_t_rate not in PHI_T_RATES:
-            raise ValueError(f"phi_t_rate must be one of {PHI_T_RATES}, got {self.phi_t_rate!r}")
+            raise InputError(f"phi_t_rate must be one of {PHI_T_RATES}, got {self.phi_t_rate!r}")
 
 
 @dataclass(frozen=True)
@@ -65,78 +65,103 @@ class Desired:
     h33: np.ndarray
     h13_dot: np.ndarray
     h33_dot: np.ndarray
-    phase: int
+    phase: np.ndarray  # per run: 0 not started, 1 (t <= T1), 2 (T1 < t <= T2), 3 (t > T2)
+
+
+WAITING, PHASE_1, PHASE_2, AFTER_T2 = 0, 1, 2, 3
 
 
 class DesiredTrajectories:
     """Stateful generator of (h13_d, h33_d) and their rates for runs that share the clock.
 
-    Call ``update(t, h13, h33, phi_t, dt)`` once per control period with the
-    measured values; the first call (t = 0) captures h13(0), h33(0), phi_t(0), the
-    first call with t >= T1 captures h13(T1), phi_t(T1).
+    Call ``update(t, h13, h33, phi_t, dt)`` once per control period with the measured
+    values and each run's own time ``t`` since its first valid frame (negative for a run
+    that has not started: it gets phase 0 and its measured values as the goal).  A run's
+    first call with t >= 0 captures h13(0), h33(0), phi_t(0); its first call with t >= T1
+    captures h13(T1), phi_t(T1).  Runs may start at different frames.
     """
 
     def __init__(self, options: TrajectoryOptions, alpha_x: float) -> None:
         self.options = options
         self.alpha_x = require_positive("alpha_x", alpha_x)
-        self._start: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._switch: tuple[np.ndarray, np.ndarray] | None = None
-        self._filter: np.ndarray | None = None
-        self._previous_phi_t: np.ndarray | None = None
+        self._captured: dict[str, np.ndarray] = {}
         self.phi_t_fallback: np.ndarray | None = None
 
     def update(
-        self, t: float, h13: np.ndarray, h33: np.ndarray, phi_t: np.ndarray, dt: float
+        self, t: np.ndarray | float, h13: np.ndarray, h33: np.ndarray, phi_t: np.ndarray, dt: float
     ) -> Desired:
         o = self.options
-        h13, h33, phi_t = (np.asarray(a, dtype=float) for a in (h13, h33, phi_t))
-        if self._start is None:
-            self._start = (h13.copy(), h33.copy(), phi_t.copy())
-            self._filter = phi_t.copy()
-            self._previous_phi_t = phi_t.copy()
-        phi_t_rate = self._phi_t_rate(phi_t, dt)
-        h13_0, h33_0, phi_t_0 = self._start
-        if t <= o.T1:
-            bearing = phi_t_0 if o.g_t_source == "initial" else phi_t
-            g_t, g_t_dphi_t = formulas.path_gain(bearing, self.alpha_x, o.k_t)
-            h13_d, h33_d, h13_dt, h33_dt, h13_dg = formulas.phase_1(t, h13_0, h33_0, g_t, o.T1)
-            if o.g_t_source == "current":
-                h13_dt = h13_dt + h13_dg * g_t_dphi_t * phi_t_rate
-            if t >= o.T1 and self._switch is None:
-                self._capture_switch(h13, phi_t)
-            return Desired(h13_d, h33_d, h13_dt, h33_dt, 1)
-        if self._switch is None:
-            self._capture_switch(h13, phi_t)
-        if t <= o.T2:
-            h13_T1, phi_t_T1 = self._switch
-            safe_phi_t_T1 = np.where(self.phi_t_fallback, 1.0, phi_t_T1)
-            h13_d, h33_d, h13_dphi_t, h33_dt = formulas.phase_2(
-                t, h13_T1, phi_t, safe_phi_t_T1, h33_0, o.T1, o.T2
-            )
-            decay, _, decay_dt, _ = formulas.phase_2_fallback(t, h13_T1, h33_0, o.T1, o.T2)
-            h13_d = np.where(self.phi_t_fallback, decay, h13_d)
-            h13_dt = np.where(self.phi_t_fallback, decay_dt, h13_dphi_t * phi_t_rate)
-            return Desired(
-                h13_d, h33_d * np.ones_like(h13_d), h13_dt, h33_dt * np.ones_like(h13_d), 2
-            )
+        h13, h33, phi_t = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (h13, h33, phi_t))
+        t = np.broadcast_to(np.asarray(t, dtype=float), h13.shape)
+        c = self._captured or self._empty(h13.shape)
+        started = t >= 0
+        new = started & ~c["started"]
+        for name, value in (("h13_0", h13), ("h33_0", h33), ("phi_t_0", phi_t)):
+            c[name] = np.where(new, value, c[name])
+        c["filter"] = np.where(new, phi_t, c["filter"])
+        c["previous_phi_t"] = np.where(new, phi_t, c["previous_phi_t"])
+        c["started"] = started | c["started"]
+        phi_t_rate = self._phi_t_rate(phi_t, dt, started & ~new)
+        switching = started & (t >= o.T1) & ~c["switched"]
+        c["h13_T1"] = np.where(switching, h13, c["h13_T1"])
+        c["phi_t_T1"] = np.where(switching, phi_t, c["phi_t_T1"])
+        c["switched"] = switching | c["switched"]
+        self.phi_t_fallback = c["switched"] & (np.abs(c["phi_t_T1"]) < o.phi_t_min_rad)
+        phase = np.select([~started, t <= o.T1, t <= o.T2], [WAITING, PHASE_1, PHASE_2], AFTER_T2)
+        first = self._phase_1(t, phi_t, phi_t_rate)
+        second = self._phase_2(t, phi_t, phi_t_rate)
         zeros = np.zeros_like(h13)
-        return Desired(zeros, zeros + 1.0, zeros, zeros, 3)
+        waiting = (h13, h33, zeros, zeros)
+        after = (zeros, zeros + 1.0, zeros, zeros)
+        values = [
+            np.select([phase == p for p in range(4)], [w, f, s, a])
+            for w, f, s, a in zip(waiting, first, second, after, strict=True)
+        ]
+        return Desired(*values, phase)
 
-    def _capture_switch(self, h13: np.ndarray, phi_t: np.ndarray) -> None:
-        self._switch = (h13.copy(), phi_t.copy())
-        self.phi_t_fallback = np.abs(phi_t) < self.options.phi_t_min_rad
+    def _empty(self, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
+        zeros = np.zeros(shape)
+        names = ("h13_0", "h33_0", "phi_t_0", "filter", "previous_phi_t", "h13_T1", "phi_t_T1")
+        self._captured = {name: zeros.copy() for name in names}
+        self._captured.update(started=zeros.astype(bool), switched=zeros.astype(bool))
+        return self._captured
 
-    def _phi_t_rate(self, phi_t: np.ndarray, dt: float) -> np.ndarray:
-        """The estimate of d phi_t / dt that the chosen option allows (0 for "none")."""
-        o = self.options
+    def _phase_1(self, t: np.ndarray, phi_t: np.ndarray, phi_t_rate: np.ndarray) -> tuple:
+        """(h13_d, h33_d, rates) of 0 <= t <= T1 for every run."""
+        o, c = self.options, self._captured
+        bearing = c["phi_t_0"] if o.g_t_source == "initial" else phi_t
+        g_t, g_t_dphi_t = formulas.path_gain(bearing, self.alpha_x, o.k_t)
+        h13_d, h33_d, h13_dt, h33_dt, h13_dg = formulas.phase_1(
+            t, c["h13_0"], c["h33_0"], g_t, o.T1
+        )
+        if o.g_t_source == "current":
+            h13_dt = h13_dt + h13_dg * g_t_dphi_t * phi_t_rate
+        return h13_d, h33_d, h13_dt, h33_dt
+
+    def _phase_2(self, t: np.ndarray, phi_t: np.ndarray, phi_t_rate: np.ndarray) -> tuple:
+        """(h13_d, h33_d, rates) of T1 < t <= T2 for every run (meaningful where switched)."""
+        o, c = self.options, self._captured
+        fallback = self.phi_t_fallback
+        safe_phi_t_T1 = np.where(fallback | ~c["switched"], 1.0, c["phi_t_T1"])
+        h13_d, h33_d, h13_dphi_t, h33_dt = formulas.phase_2(
+            t, c["h13_T1"], phi_t, safe_phi_t_T1, c["h33_0"], o.T1, o.T2
+        )
+        decay, _, decay_dt, _ = formulas.phase_2_fallback(t, c["h13_T1"], c["h33_0"], o.T1, o.T2)
+        h13_d = np.where(fallback, decay, h13_d)
+        h13_dt = np.where(fallback, decay_dt, h13_dphi_t * phi_t_rate)
+        return h13_d, h33_d, h13_dt, h33_dt
+
+    def _phi_t_rate(self, phi_t: np.ndarray, dt: float, running: np.ndarray) -> np.ndarray:
+        """The estimate of d phi_t / dt that the chosen option allows (0 for "none"), for the
+        runs ``running`` (started before this frame); 0 elsewhere."""
+        o, c = self.options, self._captured
         if o.phi_t_rate == "none" or dt <= 0:
             return np.zeros_like(phi_t)
         if o.phi_t_rate == "finite_difference":
-            rate = (phi_t - self._previous_phi_t) / dt
-            self._previous_phi_t = phi_t.copy()
-            return rate
-        rate = (phi_t - self._filter) / o.rate_filter_time_s
-        self._filter = self._filter + (1.0 - np.exp(-dt / o.rate_filter_time_s)) * (
-            phi_t - self._filter
-        )
-        return rate
+            rate = (phi_t - c["previous_phi_t"]) / dt
+            c["previous_phi_t"] = np.where(running, phi_t, c["previous_phi_t"])
+            return np.where(running, rate, 0.0)
+        rate = (phi_t - c["filter"]) / o.rate_filter_time_s
+        step = (1.0 - np.exp(-dt / o.rate_filter_time_s)) * (phi_t - c["filter"])
+        c["filter"] = np.where(running, c["filter"] + step, c["filter"])
+        return np.where(running, rate, 0.0)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from homovis.homography import apply, hartley_normalization
-from homovis.validation import require_count, require_points
+from homovis.validation import InputError, require_count, require_points
 
 DEFAULT_HYPOTHESES = 50
 DEFAULT_INLIER_THRESHOLD_PX = 1.0
@@ -55,32 +55,34 @@ def estimate_epipoles(
     hypotheses: int = DEFAULT_HYPOTHESES,
     inlier_threshold_px: float | np.ndarray = DEFAULT_INLIER_THRESHOLD_PX,
     refinement_iterations: int = 2,
+    hypothesis_draws: np.ndarray | None = None,
 ) -> Epipoles:
     """Robust e_c and e_t from off-plane matches (..., m, 2) and H (..., 3, 3), h22 = 1.
 
     ``inlier_threshold_px`` (a number, or one per frame) is the largest residual of an
-    inlier; ``rng`` draws the MSAC hypotheses (default: a fixed seed, reproducible).
+    inlier.  The MSAC pairs are picked by uniforms in [0, 1) of shape (..., hypotheses, 2):
+    ``hypothesis_draws`` if given (the simulation's per-run streams), else drawn from
+    ``rng`` (default: a fixed seed, reproducible).
     """
     p1 = require_points("target_px", target_px)
     p2 = require_points("current_px", current_px)
     if p1.shape != p2.shape:
-        raise ValueError(
+        raise InputError(
             f"target_px and current_px must have the same shape, got {p1.shape} and {p2.shape}"
         )
     H = np.asarray(H, dtype=float)
     if H.shape != p1.shape[:-2] + (3, 3):
-        raise ValueError(f"H must have shape {p1.shape[:-2] + (3, 3)}, got {H.shape}")
+        raise InputError(f"H must have shape {p1.shape[:-2] + (3, 3)}, got {H.shape}")
     valid = np.ones(p1.shape[:-1], bool) if mask is None else np.asarray(mask, bool)
     if valid.shape != p1.shape[:-1]:
-        raise ValueError(f"mask must have shape {p1.shape[:-1]}, got {valid.shape}")
+        raise InputError(f"mask must have shape {p1.shape[:-1]}, got {valid.shape}")
     if int(valid.sum(-1).min(initial=p1.shape[-2])) < 2:
-        raise ValueError("the epipole needs at least 2 valid off-plane matches in every frame")
+        raise InputError("the epipole needs at least 2 valid off-plane matches in every frame")
     hypotheses = require_count("hypotheses", hypotheses, 1)
     threshold = np.broadcast_to(np.asarray(inlier_threshold_px, dtype=float), valid.shape[:-1])
     if not np.all(threshold > 0) or not np.all(np.isfinite(threshold)):
-        raise ValueError(f"inlier_threshold_px must be finite and > 0, got {inlier_threshold_px!r}")
+        raise InputError(f"inlier_threshold_px must be finite and > 0, got {inlier_threshold_px!r}")
     threshold = threshold[..., None, None]
-    rng = rng if rng is not None else np.random.default_rng(0)
 
     mapped = _homogeneous(apply(H, p1))  # H p1, (..., m, 3)
     seen = _homogeneous(p2)
@@ -91,7 +93,13 @@ def estimate_epipoles(
     # (stable argsort), then two different positions among the first ``count``.
     order = np.argsort(~usable, axis=-1, kind="stable")
     count = np.maximum(usable.sum(-1), 2)[..., None]
-    draws = rng.random(usable.shape[:-1] + (hypotheses, 2))
+    draws_shape = usable.shape[:-1] + (hypotheses, 2)
+    if hypothesis_draws is None:
+        draws = (rng if rng is not None else np.random.default_rng(0)).random(draws_shape)
+    else:
+        draws = np.asarray(hypothesis_draws, dtype=float)
+    if draws.shape != draws_shape:
+        raise InputError(f"hypothesis_draws must have shape {draws_shape}, got {draws.shape}")
     i = np.floor(draws[..., 0] * count).astype(int)
     j = np.floor(draws[..., 1] * (count - 1)).astype(int)
     j = j + (j >= i)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from homovis.validation import require_points
+from homovis.validation import InputError, require_points
 
 # Smallest |h22| / ||H||_F accepted by the normalization; eq. (3) gives h22 = 1
 # for every pose, so a tiny h22 means the estimate is wrong, not a pose.
@@ -40,15 +40,15 @@ def normalize_by_h22(H: np.ndarray) -> np.ndarray:
     """H / h22 for a matrix or a stack (..., 3, 3); ``ValueError`` if h22 is (nearly) zero."""
     H = np.asarray(H, dtype=float)
     if H.shape[-2:] != (3, 3):
-        raise ValueError(f"H must have shape (..., 3, 3), got {H.shape}")
+        raise InputError(f"H must have shape (..., 3, 3), got {H.shape}")
     if not np.all(np.isfinite(H)):
-        raise ValueError("H must be finite")
+        raise InputError("H must be finite")
     h22 = H[..., 1, 1]
     scale = np.linalg.norm(H, axis=(-2, -1))
     bad = np.abs(h22) <= H22_TOLERANCE * scale
     if np.any(bad):
         worst = float(np.min(np.abs(h22) / np.where(scale > 0, scale, 1.0)))
-        raise ValueError(
+        raise InputError(
             f"H cannot be normalized by h22: |h22|/||H|| = {worst:.3g} <= {H22_TOLERANCE:g}"
         )
     return H / h22[..., None, None]
@@ -122,10 +122,10 @@ def find_homography_robust(
     even on exact matches, the DLT to machine precision.
     """
     if method not in ROBUST_METHODS:
-        raise ValueError(f"method must be one of {sorted(ROBUST_METHODS)}, got {method!r}")
+        raise InputError(f"method must be one of {sorted(ROBUST_METHODS)}, got {method!r}")
     p1, p2, _ = _matches(target_px, current_px, None)
     if p1.ndim != 2:
-        raise ValueError(f"find_homography_robust takes one frame, shape (n, 2); got {p1.shape}")
+        raise InputError(f"find_homography_robust takes one frame, shape (n, 2); got {p1.shape}")
     H, inliers = cv2.findHomography(
         p1, p2, ROBUST_METHODS[method], threshold_px, maxIters=max_iterations, confidence=confidence
     )
@@ -146,7 +146,7 @@ def _matches(
     p1 = require_points("target_px", target_px)
     p2 = require_points("current_px", current_px)
     if p1.shape != p2.shape:
-        raise ValueError(
+        raise InputError(
             f"target_px and current_px must have the same shape, got {p1.shape} and {p2.shape}"
         )
     if mask is None:
@@ -154,7 +154,7 @@ def _matches(
     else:
         m = np.asarray(mask)
         if m.shape != p1.shape[:-1]:
-            raise ValueError(f"mask must have shape {p1.shape[:-1]}, got {m.shape}")
+            raise InputError(f"mask must have shape {p1.shape[:-1]}, got {m.shape}")
         w = m.astype(bool).astype(float)
     fewest = int(w.sum(-1).min()) if w.size else 0
     if fewest < minimum:

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homovis.camera import Camera, add_pixel_noise
+from homovis.camera import Camera
 from homovis.scene import Scene
-from homovis.validation import require_in_range, require_nonnegative
+from homovis.validation import InputError, require_in_range, require_nonnegative
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,29 @@ class View:
         return (self.plane_visible.sum(-1) + self.offplane_visible.sum(-1)) / count
 
 
+@dataclass(frozen=True)
+class ViewDraws:
+    """The random numbers one image consumes, per scene point (plane points first, then off-plane).
+
+    Drawn for every point, in view or not, so that an image always consumes the same amount.
+    """
+
+    noise: np.ndarray | None = None  # (..., n + m, 2) standard normals (times sigma: the noise)
+    wrong: np.ndarray | None = None  # (..., n + m) uniforms in [0, 1): wrong where < the fraction
+    replacement: np.ndarray | None = None  # (..., n + m, 2) uniforms: where a wrong match lands
+
+    @classmethod
+    def from_rng(
+        cls, rng: np.random.Generator, shape: tuple[int, ...], noise: bool, outliers: bool
+    ) -> ViewDraws:
+        """Draws for an image of ``shape`` = (..., n + m) points from one shared generator."""
+        return cls(
+            rng.standard_normal(shape + (2,)) if noise else None,
+            rng.random(shape) if outliers else None,
+            rng.random(shape + (2,)) if outliers else None,
+        )
+
+
 def take_view(
     camera: Camera,
     scene: Scene,
@@ -39,26 +62,32 @@ def take_view(
     sigma_px: float = 0.0,
     rng: np.random.Generator | None = None,
     outlier_fraction: float = 0.0,
+    draws: ViewDraws | None = None,
 ) -> View:
-    """The image of ``scene`` from ``pose`` (..., 3): exact projection, noise, wrong matches."""
+    """The image of ``scene`` from ``pose`` (..., 3): exact projection, noise, wrong matches.
+
+    The random numbers come from ``draws`` if given (the simulation's per-run streams),
+    otherwise from ``rng``.
+    """
     sigma = require_nonnegative("sigma_px", sigma_px)
     outliers = require_in_range("outlier_fraction", outlier_fraction, 0.0, 1.0)
-    if (sigma > 0 or outliers > 0) and rng is None:
-        raise ValueError(
-            "rng (a numpy.random.Generator) is required when sigma_px or outlier_fraction > 0"
-        )
-    plane_px, plane_visible = camera.project(scene.plane_points, pose)
-    off_px, off_visible = camera.project(scene.offplane_points, pose)
-    half = np.array([camera.width / 2, camera.height / 2])
-    views = []
-    for px, visible in ((plane_px, plane_visible), (off_px, off_visible)):
-        px = add_pixel_noise(px, sigma, rng) if sigma > 0 else px
-        if outliers > 0:
-            wrong = visible & (rng.random(visible.shape) < outliers)
-            px = np.where(wrong[..., None], rng.uniform(-half, half, size=px.shape), px)
-        views.append((np.where(visible[..., None], px, np.nan), visible))
-    (plane_px, plane_visible), (off_px, off_visible) = views
-    return View(plane_px, off_px, plane_visible, off_visible)
+    points = np.concatenate([scene.plane_points, scene.offplane_points])
+    px, visible = camera.project(points, pose)
+    if draws is None and (sigma > 0 or outliers > 0):
+        if rng is None:
+            raise InputError(
+                "rng (a numpy.random.Generator) is required when sigma_px or outlier_fraction > 0"
+            )
+        draws = ViewDraws.from_rng(rng, visible.shape, sigma > 0, outliers > 0)
+    if sigma > 0:
+        px = px + sigma * draws.noise
+    if outliers > 0:
+        half = np.array([camera.width / 2, camera.height / 2])
+        wrong = visible & (draws.wrong < outliers)
+        px = np.where(wrong[..., None], half * (2.0 * draws.replacement - 1.0), px)
+    px = np.where(visible[..., None], px, np.nan)
+    n = len(scene.plane_points)
+    return View(px[..., :n, :], px[..., n:, :], visible[..., :n], visible[..., n:])
 
 
 def target_view(

@@ -19,10 +19,12 @@ import numpy as np
 
 from homovis.camera import Camera
 from homovis.controller import Status
-from homovis.imaging import take_view
+from homovis.epipoles import DEFAULT_HYPOTHESES
+from homovis.imaging import View, ViewDraws, take_view
 from homovis.scene import Plane, Scene
+from homovis.streams import RunStreams
 from homovis.truth import homography_of_pose, target_bearing
-from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX, measure_views
+from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX, Measurement, measure_views
 
 MIN_PLANE_MATCHES = 4
 MIN_OFFPLANE_MATCHES = 2
@@ -65,16 +67,19 @@ class ExactMeasurement:
 
 
 class ImageMeasurement:
-    """Outputs estimated from simulated images of ``scene`` (see the module docstring)."""
+    """Outputs estimated from simulated images of ``scene`` (see the module docstring).
+
+    Every run draws its noise, wrong matches and epipole hypotheses from its own streams
+    (``homovis.streams``), in the same amount every frame.
+    """
 
     def __init__(
         self,
         camera: Camera,
         scene: Scene,
-        runs: int,
         alpha_x_assumed: float,
+        streams: RunStreams,
         sigma_px: float = 0.0,
-        rng: np.random.Generator | None = None,
         estimator: str = "dlt",
         outlier_fraction: float = 0.0,
         parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
@@ -84,27 +89,29 @@ class ImageMeasurement:
         self.sigma, self.estimator, self.outliers = sigma_px, estimator, outlier_fraction
         self.parallax_floor_px = parallax_floor_px
         self.bad_frames = frozenset(bad_frames)
-        self.rng = rng if rng is not None else np.random.default_rng(0)
-        self.target = take_view(camera, scene, np.zeros((runs, 3)), sigma_px, self.rng)
-        self._last: Outputs | None = None
+        points = len(scene.plane_points) + len(scene.offplane_points)
+        runs = len(streams.seeds)
+        target_noise = streams.once("target", "normal", (points, 2)) if sigma_px > 0 else None
+        self.target = take_view(
+            camera, scene, np.zeros((runs, 3)), sigma_px, draws=ViewDraws(target_noise)
+        )
+        self._noise = streams.frame_draws("frames", "normal", (points, 2))
+        self._wrong = streams.frame_draws("outliers", "uniform", (points, 3))
+        self._hypotheses = streams.frame_draws("epipoles", "uniform", (DEFAULT_HYPOTHESES, 2))
+        self._last = _initial_outputs(runs)
+        self._has_phi_t = np.zeros(runs, bool)  # a run has had a phi_t from its epipoles
         self._frame = 0
 
     def __call__(self, pose: np.ndarray) -> Outputs:
-        wrong = 1.0 if self._frame in self.bad_frames else self.outliers  # fault injection
-        self._frame += 1
-        view = take_view(self.camera, self.scene, pose, self.sigma, self.rng, wrong)
+        view, hypotheses = self._view(pose)
         plane_ok = (view.plane_visible & self.target.plane_visible).sum(-1) >= MIN_PLANE_MATCHES
         off_seen = (view.offplane_visible & self.target.offplane_visible).sum(-1)
         usable = plane_ok & (off_seen >= MIN_OFFPLANE_MATCHES)
-        runs = pose.shape[0]
-        previous = self._last
-        h13 = np.zeros(runs) if previous is None else previous.h13.copy()
-        h33 = np.ones(runs) if previous is None else previous.h33.copy()
-        phi = np.zeros(runs) if previous is None else previous.phi.copy()
-        phi_t = np.zeros(runs) if previous is None else previous.phi_t.copy()
-        reliable = np.zeros(runs, bool)
+        last = self._last
+        h13, h33, phi, phi_t = (a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t))
+        reliable = np.zeros(len(usable), bool)
         status = np.where(usable, Status.OK, Status.TOO_FEW_POINTS).astype(int)
-        for chosen, estimate in self._estimates(np.flatnonzero(usable), view):
+        for chosen, estimate in self._estimates(np.flatnonzero(usable), view, hypotheses):
             if estimate is None:
                 status[chosen] = Status.BAD_HOMOGRAPHY
                 continue
@@ -115,53 +122,73 @@ class ImageMeasurement:
                 & np.isfinite(estimate.phi_t)
             )
             status[chosen[~good]] = Status.BAD_HOMOGRAPHY
-            keep, fits = chosen[good], good
+            keep = chosen[good]
             h13[keep], h33[keep], phi[keep] = (
-                estimate.h13[fits],
-                estimate.h33[fits],
-                estimate.phi[fits],
+                estimate.h13[good],
+                estimate.h33[good],
+                estimate.phi[good],
             )
-            fresh = estimate.epipoles_reliable[fits]
+            fresh = estimate.epipoles_reliable[good]
             reliable[keep] = fresh
-            phi_t[keep[fresh]] = estimate.phi_t[fits][fresh]
-            if previous is None:  # nothing to hold yet: the epipole's value is the best there is
-                phi_t[keep[~fresh]] = estimate.phi_t[fits][~fresh]
-            else:
-                status[keep[~fresh]] = Status.PHI_T_HELD
+            # hold phi_t where the epipoles are unreliable, once there is a value to hold;
+            # before that, the epipoles' value is the best there is
+            take = fresh | ~self._has_phi_t[keep]
+            phi_t[keep[take]] = estimate.phi_t[good][take]
+            status[keep[~take]] = Status.PHI_T_HELD
+            self._has_phi_t[keep] = True
         self._last = Outputs(h13, h33, phi, phi_t, status, reliable, view.fraction_in_view)
         return self._last
 
-    def _estimates(self, chosen: np.ndarray, view):
+    def _view(self, pose: np.ndarray) -> tuple[View, np.ndarray]:
+        """This frame's image from every run's pose, and its epipole hypotheses' draws."""
+        wrong = 1.0 if self._frame in self.bad_frames else self.outliers  # fault injection
+        self._frame += 1
+        noise = self._noise.next() if self.sigma > 0 else None
+        uniforms = self._wrong.next() if self.outliers > 0 or self.bad_frames else None
+        draws = ViewDraws(noise, *((None, None) if uniforms is None else _split(uniforms)))
+        view = take_view(
+            self.camera, self.scene, pose, self.sigma, draws=draws, outlier_fraction=wrong
+        )
+        return view, self._hypotheses.next()
+
+    def _estimates(self, chosen: np.ndarray, view: View, hypotheses: np.ndarray):
         """(runs, Measurement or None) for the usable runs: all at once, or one by one if a
         frame of the batch cannot be estimated (so one bad run does not stop the others)."""
         if not chosen.size:
             return
-        options = {
-            "estimator": self.estimator,
-            "rng": self.rng,
-            "parallax_floor_px": self.parallax_floor_px,
-        }
         try:
-            yield (
-                chosen,
-                measure_views(
-                    _subset(self.target, chosen), _subset(view, chosen), self.alpha_x, **options
-                ),
-            )
+            yield chosen, self._measure(chosen, view, hypotheses)
             return
         except ValueError:
             pass
         for run in chosen:
             single = np.array([run])
             try:
-                yield (
-                    single,
-                    measure_views(
-                        _subset(self.target, single), _subset(view, single), self.alpha_x, **options
-                    ),
-                )
+                yield single, self._measure(single, view, hypotheses)
             except ValueError:
                 yield single, None
+
+    def _measure(self, runs: np.ndarray, view: View, hypotheses: np.ndarray) -> Measurement:
+        return measure_views(
+            _subset(self.target, runs),
+            _subset(view, runs),
+            self.alpha_x,
+            estimator=self.estimator,
+            parallax_floor_px=self.parallax_floor_px,
+            hypothesis_draws=hypotheses[runs],
+        )
+
+
+def _split(uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(which match is wrong, where it lands) from (..., points, 3) uniforms."""
+    return uniforms[..., 0], uniforms[..., 1:]
+
+
+def _initial_outputs(runs: int) -> Outputs:
+    """What a run reports before its first good frame: H = I, no motion (never tracked: the
+    trajectories start at a run's first valid frame)."""
+    zeros = np.zeros(runs)
+    return Outputs(zeros, zeros + 1.0, zeros, zeros, zeros.astype(int), zeros.astype(bool), zeros)
 
 
 def _subset(view, index: np.ndarray):

@@ -24,7 +24,7 @@ import control as ct
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from homovis.validation import require_count, require_positive
+from homovis.validation import InputError, require_count, require_positive
 
 PAPER_GAINS = {"k13": 1.0, "k33": 0.2}  # [1/s], Section V
 # Searches start at k T = 1e-6: smaller k T makes python-control's transfer-function
@@ -94,7 +94,7 @@ def gain_for_time_constant(
     target = math.exp(-period_s / tau)
     k_fast, fastest = fastest_gain(period_s, latency_frames)
     if target < fastest:
-        raise ValueError(
+        raise InputError(
             f"time_constant_s = {tau} s is faster than period {period_s} s with {latency_frames} "
             f"frames of latency allow (fastest: {-period_s / math.log(fastest):.3g} s "
             f"at k = {k_fast:.3g})"

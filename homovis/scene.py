@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from homovis.camera import Camera
-from homovis.validation import require_count, require_finite, require_positive
+from homovis.validation import InputError, require_count, require_finite, require_positive
 
 DEFAULT_PLANE_DISTANCE_M = 15.0
 DEFAULT_PLANE_NORMAL_Z = -0.69
@@ -36,7 +36,7 @@ DEFAULT_OFFPLANE_POINTS = 40
 def default_normal(n_z: float = DEFAULT_PLANE_NORMAL_Z) -> tuple[float, float, float]:
     """(0, -sqrt(1 - n_z^2), n_z), the unit normal described in the module docstring."""
     if not -1.0 <= n_z < 0.0:
-        raise ValueError(f"n_z must be in [-1, 0) for a plane in front of the target, got {n_z!r}")
+        raise InputError(f"n_z must be in [-1, 0) for a plane in front of the target, got {n_z!r}")
     return (0.0, -math.sqrt(1.0 - n_z * n_z), float(n_z))
 
 
@@ -50,14 +50,14 @@ class Plane:
     def __post_init__(self) -> None:
         n = require_finite("normal", self.normal)
         if n.shape != (3,):
-            raise ValueError(f"normal must have 3 components, got shape {n.shape}")
+            raise InputError(f"normal must have 3 components, got shape {n.shape}")
         if abs(np.linalg.norm(n) - 1.0) > 1e-9:
-            raise ValueError(
+            raise InputError(
                 "normal must be a unit vector (|n| = 1 +- 1e-9), "
                 f"got |n| = {float(np.linalg.norm(n))!r}"
             )
         if not n[2] < 0:
-            raise ValueError(f"normal n_z must be < 0 (plane in front of the target), got {n[2]!r}")
+            raise InputError(f"normal n_z must be < 0 (plane in front of the target), got {n[2]!r}")
         require_positive("d", self.d)
 
     @property
@@ -99,11 +99,11 @@ def make_scene(
     n_off = require_count("offplane_points", offplane_points, 4)
     low, high = (float(f) for f in offplane_depth_factor)
     if not 0 < low < high:
-        raise ValueError(
+        raise InputError(
             f"offplane_depth_factor must satisfy 0 < low < high, got {offplane_depth_factor!r}"
         )
     if not 0 <= offplane_min_gap < max(1 - low, high - 1):
-        raise ValueError(
+        raise InputError(
             f"offplane_min_gap must be in [0, {max(1 - low, high - 1)}), got {offplane_min_gap!r}"
         )
     rng = np.random.default_rng(seed)
@@ -114,7 +114,7 @@ def make_scene(
         rays = camera.back_project(pixels)
         along = rays @ np.asarray(plane.normal)
         if np.any(along >= 0):
-            raise ValueError("the plane is not in front of the target camera over the whole image")
+            raise InputError("the plane is not in front of the target camera over the whole image")
         return pixels, rays * (-plane.d / along)[:, None]
 
     target_plane_px, on_plane = rays_to_plane(n_plane)

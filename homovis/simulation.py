@@ -10,17 +10,27 @@ continues from the next frame.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from tqdm.auto import tqdm
 
+from homovis.angles import wrap_angle
 from homovis.camera import Camera
 from homovis.controller import STOPPING, Controller, Status
-from homovis.desired_trajectories import Desired, DesiredTrajectories, TrajectoryOptions
+from homovis.desired_trajectories import (
+    AFTER_T2,
+    WAITING,
+    Desired,
+    DesiredTrajectories,
+    TrajectoryOptions,
+)
 from homovis.measurements import ExactMeasurement, ImageMeasurement
 from homovis.scene import DEFAULT_OFFPLANE_POINTS, DEFAULT_PLANE_POINTS, Plane, Scene, make_scene
+from homovis.streams import RunStreams, require_seeds
 from homovis.validation import (
+    InputError,
     require_count,
     require_finite,
     require_in_range,
@@ -65,10 +75,12 @@ class SimulationSettings:
 
     def __post_init__(self) -> None:
         if self.world not in WORLDS:
-            raise ValueError(f"world must be one of {WORLDS}, got {self.world!r}")
+            raise InputError(f"world must be one of {WORLDS}, got {self.world!r}")
         if self.measurement not in MEASUREMENTS:
-            raise ValueError(f"measurement must be one of {MEASUREMENTS}, got {self.measurement!r}")
+            raise InputError(f"measurement must be one of {MEASUREMENTS}, got {self.measurement!r}")
         require_nonnegative("sigma_px", self.sigma_px)
+        require_count("seed", self.seed, 0)
+        require_count("scene_seed", self.scene_seed, 0)
         require_positive("duration_s", self.duration_s)
         require_in_range("period_s", self.period_s, 1e-4, self.duration_s)
         require_in_range("outlier_fraction", self.outlier_fraction, 0.0, 0.9)
@@ -80,6 +92,17 @@ class SimulationSettings:
             for name, value in zip(("h13", "h33"), self.target_tolerance, strict=True):
                 require_positive(f"target_tolerance ({name})", value)
 
+    def scene(self) -> Scene:
+        """The scene's 3-D points: drawn from ``scene_seed`` through the package's default
+        camera, whatever camera images them, so a calibration sweep changes only the camera."""
+        return make_scene(
+            Camera.from_focal_length(),
+            self.plane,
+            self.plane_points,
+            self.offplane_points,
+            seed=self.scene_seed,
+        )
+
     def describe(self) -> dict:
         """The settings as plain data (for JSON and reports)."""
         return asdict(self)
@@ -90,6 +113,9 @@ class SimulationResult:
     """Time series of a batch of runs: arrays are (steps + 1, runs, ...) with time first."""
 
     settings: SimulationSettings
+    seeds: tuple[int, ...]  # run i's noise seed
+    scene: Scene  # the 3-D points every run imaged
+    start_frame: np.ndarray  # (R,) frame at which each run's trajectories started (-1: never)
     t: np.ndarray  # (K,)
     pose: np.ndarray  # (K, R, 3): x [m], z [m], phi [rad]
     v: np.ndarray  # (K, R) [m/s], the command held over [t_k, t_k+1)
@@ -114,7 +140,8 @@ class SimulationResult:
 
     @property
     def final_orientation_error_deg(self) -> np.ndarray:
-        return np.rad2deg(np.abs(self.pose[-1, :, 2]))
+        """|phi| at the end, wrapped to [0, 180] deg (a full turn is no error)."""
+        return np.rad2deg(np.abs(wrap_angle(self.pose[-1, :, 2])))
 
     @property
     def converged(self) -> np.ndarray:
@@ -141,114 +168,124 @@ class SimulationResult:
         return np.abs(self.h13 - self.h13_d).max(0), np.abs(self.h33 - self.h33_d).max(0)
 
 
-def _hold(seen) -> Desired:
-    """Before the first frame is processed: the robot waits, with nothing to track."""
-    zeros = np.zeros_like(seen.h13)
-    return Desired(seen.h13, seen.h33, zeros, zeros, 0)
-
-
 def simulate(
     starts: np.ndarray | tuple[float, float, float],
     settings: SimulationSettings | None = None,
+    *,
+    seeds: Sequence[int] | None = None,
     scene: Scene | None = None,
     progress: bool = False,
 ) -> SimulationResult:
-    """Run the closed loop from each start pose (x [m], z [m], phi [rad]); shape (3,) or (R, 3)."""
+    """Run the closed loop from each start pose (x [m], z [m], phi [rad]); shape (3,) or (R, 3).
+
+    Run i draws its noise from its own seed, ``seeds[i]`` (default ``settings.seed + i``), so it
+    is the same run alone or in any batch.  Each run's trajectories start at its first valid
+    frame (until then it stands still with that frame's status); T1 and T2 count from there.
+    """
     settings = settings or SimulationSettings()
-    starts = require_finite("starts", starts)
-    if starts.shape[-1:] != (3,) or starts.ndim > 2:
-        raise ValueError(
-            f"starts must have shape (3,) or (runs, 3) = (x, z, phi), got {starts.shape}"
-        )
-    pose = np.atleast_2d(starts).astype(float)
+    pose = _start_poses(starts)
     runs = pose.shape[0]
-    camera, controller = settings.camera, settings.controller
-    scene = scene or make_scene(
-        camera,
-        settings.plane,
-        settings.plane_points,
-        settings.offplane_points,
-        seed=settings.scene_seed,
+    seeds = require_seeds(
+        range(settings.seed, settings.seed + runs) if seeds is None else seeds, runs
     )
-    if settings.measurement == "exact":
-        measure = ExactMeasurement(camera, scene.plane)
-    else:
-        measure = ImageMeasurement(
-            camera,
-            scene,
-            runs,
-            controller.alpha_x,
-            settings.sigma_px,
-            np.random.default_rng(settings.seed),
-            settings.estimator,
-            settings.outlier_fraction,
-            settings.parallax_floor_px,
-            settings.bad_frames,
-        )
+    scene = scene or settings.scene()
+    measure = _measurement(settings, scene, seeds)
+    controller = settings.controller
     desired = DesiredTrajectories(settings.trajectory, controller.alpha_x)
     steps = int(round(settings.duration_s / settings.period_s))
     dt = settings.duration_s / steps
-    names = (
-        "v",
-        "omega",
-        "h13",
-        "h33",
-        "h13_d",
-        "h33_d",
-        "phi_measured",
-        "phi_t_measured",
-        "status",
-        "epipoles_reliable",
-        "fraction_in_view",
-    )
-    series = {name: np.zeros((steps + 1, runs)) for name in names}
+    series = {name: np.zeros((steps + 1, runs)) for name in SERIES}
     poses = np.zeros((steps + 1, runs, 3))
+    start_frame = np.full(runs, -1)
     latency = settings.latency_frames
     frames: list = []
     for k in tqdm(range(steps + 1), desc="closed loop", disable=not progress):
         poses[k] = pose
         frames.append(measure(pose))
-        # The frame taken ``latency`` periods ago is the one processed now; the trajectories
-        # run on the frames' own clock, so the first processed frame is the t = 0 image.
-        waiting = k < latency
-        seen = frames[0] if waiting else frames[k - latency]
-        t = 0.0 if waiting else (k - latency) * dt
-        if waiting:
-            goal = _hold(seen)
-        else:
-            goal = desired.update(t, seen.h13, seen.h33, seen.phi_t, dt if k > latency else 0.0)
-        nu13, nu33 = controller.auxiliary_inputs(
-            seen.h13, seen.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
-        )
-        v, omega, status = controller.command(seen.h13, seen.h33, seen.phi, nu13, nu33)
-        if settings.target_tolerance is not None and goal.phase == 3:
-            h13_tolerance, h33_tolerance = settings.target_tolerance
-            reached = (np.abs(seen.h13) < h13_tolerance) & (np.abs(seen.h33 - 1.0) < h33_tolerance)
-            seen_status = np.where(reached, Status.TARGET_REACHED, seen.status)
-        else:
-            seen_status = seen.status
-        blocked = np.isin(seen_status, STOPPING_CODES) | waiting
-        status = np.where(blocked, seen_status, np.where(status != Status.OK, status, seen_status))
-        v, omega = np.where(blocked, 0.0, v), np.where(blocked, 0.0, omega)
-        values = (
-            v,
-            omega,
-            seen.h13,
-            seen.h33,
-            goal.h13,
-            goal.h33,
-            seen.phi,
-            seen.phi_t,
-            status,
-            seen.epipoles_reliable,
-            seen.fraction_in_view,
-        )
-        for name, value in zip(names, values, strict=True):
+        # The frame taken ``latency`` periods ago is the one processed now.
+        processed = k - latency
+        seen = frames[max(processed, 0)]
+        valid = ~np.isin(seen.status, STOPPING_CODES) & (processed >= 0)
+        start_frame = np.where((start_frame < 0) & valid, processed, start_frame)
+        t = np.where(start_frame >= 0, (processed - start_frame) * dt, -1.0)
+        goal = desired.update(t, seen.h13, seen.h33, seen.phi_t, dt)
+        v, omega, status = _command(settings, seen, goal)
+        values = (v, omega, seen.h13, seen.h33, goal.h13, goal.h33, seen.phi, seen.phi_t)
+        values += (status, seen.epipoles_reliable, seen.fraction_in_view)
+        for name, value in zip(SERIES, values, strict=True):
             series[name][k] = value
         if k < steps:
             pose = step(settings.world, pose, v, omega, dt)
-        if len(frames) > latency:
-            frames[k - latency] = None  # processed: keep only the frames still in the pipeline
+        if processed >= 0:
+            frames[processed] = None  # processed: keep only the frames still in the pipeline
     series["status"] = series["status"].astype(int)
     series["epipoles_reliable"] = series["epipoles_reliable"].astype(bool)
-    return SimulationResult(settings, np.arange(steps + 1) * dt, poses, **series)
+    times = np.arange(steps + 1) * dt
+    return SimulationResult(settings, seeds, scene, start_frame, times, poses, **series)
+
+
+SERIES = (
+    "v",
+    "omega",
+    "h13",
+    "h33",
+    "h13_d",
+    "h33_d",
+    "phi_measured",
+    "phi_t_measured",
+    "status",
+    "epipoles_reliable",
+    "fraction_in_view",
+)
+
+
+def _start_poses(starts: np.ndarray | tuple[float, float, float]) -> np.ndarray:
+    """Start poses as an (R, 3) float array, validated."""
+    array = require_finite("starts", starts)
+    if array.shape[-1:] != (3,) or array.ndim > 2:
+        raise InputError(
+            f"starts must have shape (3,) or (runs, 3) = (x, z, phi), got {array.shape}"
+        )
+    return np.atleast_2d(array).astype(float)
+
+
+def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, ...]):
+    """The measurement of the settings: exact, or images with every run's own streams."""
+    if settings.measurement == "exact":
+        return ExactMeasurement(settings.camera, scene.plane)
+    return ImageMeasurement(
+        settings.camera,
+        scene,
+        settings.controller.alpha_x,
+        RunStreams(seeds),
+        settings.sigma_px,
+        settings.estimator,
+        settings.outlier_fraction,
+        settings.parallax_floor_px,
+        settings.bad_frames,
+    )
+
+
+def _command(settings: SimulationSettings, seen, goal: Desired):
+    """(v, omega, status) of one frame: eqs. (9)-(10), stopped where the frame or the run says so.
+
+    A run that has not started, whose frame has a stopping status, or that is within the
+    target tolerance after T2 gets (0, 0) and that status.
+    """
+    controller = settings.controller
+    nu13, nu33 = controller.auxiliary_inputs(
+        seen.h13, seen.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
+    )
+    v, omega, status = controller.command(seen.h13, seen.h33, seen.phi, nu13, nu33)
+    seen_status = seen.status
+    if settings.target_tolerance is not None:
+        h13_tolerance, h33_tolerance = settings.target_tolerance
+        reached = (
+            (goal.phase == AFTER_T2)
+            & (np.abs(seen.h13) < h13_tolerance)
+            & (np.abs(seen.h33 - 1.0) < h33_tolerance)
+        )
+        seen_status = np.where(reached, Status.TARGET_REACHED, seen_status)
+    blocked = np.isin(seen_status, STOPPING_CODES) | (goal.phase == WAITING)
+    status = np.where(blocked, seen_status, np.where(status != Status.OK, status, seen_status))
+    return np.where(blocked, 0.0, v), np.where(blocked, 0.0, omega), status

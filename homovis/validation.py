@@ -8,11 +8,19 @@ from typing import Any
 import numpy as np
 
 
+class InputError(ValueError):
+    """Bad input from a user: a parameter outside its allowed range, named in the message.
+
+    Only this error means "the user asked for something invalid" (the CLI exits 2 with one
+    line); any other exception is a bug and keeps its traceback.
+    """
+
+
 def require_finite(name: str, value: Any) -> np.ndarray:
     """``value`` as a float array; ``ValueError`` if any entry is NaN or infinite."""
     array = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, got {_show(value)}")
+        raise InputError(f"{name} must be finite, got {_show(value)}")
     return array
 
 
@@ -20,7 +28,7 @@ def require_positive(name: str, value: float) -> float:
     """A finite number > 0."""
     number = _scalar(name, value)
     if not number > 0:
-        raise ValueError(f"{name} must be > 0, got {number!r}")
+        raise InputError(f"{name} must be > 0, got {number!r}")
     return number
 
 
@@ -28,7 +36,7 @@ def require_nonnegative(name: str, value: float) -> float:
     """A finite number >= 0."""
     number = _scalar(name, value)
     if not number >= 0:
-        raise ValueError(f"{name} must be >= 0, got {number!r}")
+        raise InputError(f"{name} must be >= 0, got {number!r}")
     return number
 
 
@@ -36,16 +44,16 @@ def require_in_range(name: str, value: float, low: float, high: float) -> float:
     """A finite number in the closed interval [low, high]."""
     number = _scalar(name, value)
     if not low <= number <= high:
-        raise ValueError(f"{name} must be in [{low}, {high}], got {number!r}")
+        raise InputError(f"{name} must be in [{low}, {high}], got {number!r}")
     return number
 
 
 def require_count(name: str, value: int, minimum: int) -> int:
     """An integer >= minimum."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
     if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
 
 
@@ -53,7 +61,7 @@ def require_points(name: str, value: Any) -> np.ndarray:
     """Pixel coordinates of shape (..., n, 2), finite."""
     array = require_finite(name, value)
     if array.ndim < 2 or array.shape[-1] != 2:
-        raise ValueError(f"{name} must have shape (..., n, 2), got shape {array.shape}")
+        raise InputError(f"{name} must have shape (..., n, 2), got shape {array.shape}")
     return array
 
 
@@ -61,9 +69,9 @@ def _scalar(name: str, value: Any) -> float:
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+        raise InputError(f"{name} must be a number, got {value!r}") from None
     if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {number!r}")
+        raise InputError(f"{name} must be finite, got {number!r}")
     return number
 
 

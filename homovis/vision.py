@@ -25,7 +25,7 @@ from homovis.angles import angles_from_epipoles, phi_from_trace
 from homovis.epipoles import Epipoles, estimate_epipoles, parallax
 from homovis.homography import dlt, dlt_planar, find_homography_robust, planar_residual
 from homovis.imaging import View
-from homovis.validation import require_nonnegative, require_positive
+from homovis.validation import InputError, require_nonnegative, require_positive
 
 ESTIMATORS = ("dlt", "planar", "robust")
 DEFAULT_PARALLAX_TO_NOISE = 3.0
@@ -65,10 +65,14 @@ def measure(
     parallax_to_noise: float = DEFAULT_PARALLAX_TO_NOISE,
     parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
     robust_threshold_px: float = 2.0,
+    hypothesis_draws: np.ndarray | None = None,
 ) -> Measurement:
-    """Estimate (h13, h33, phi, phi_t) for a batch of frames (see the module docstring)."""
+    """Estimate (h13, h33, phi, phi_t) for a batch of frames (see the module docstring).
+
+    ``rng`` or ``hypothesis_draws`` pick the epipole fit's hypotheses (``estimate_epipoles``).
+    """
     if estimator not in ESTIMATORS:
-        raise ValueError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
+        raise InputError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
     alpha_x = require_positive("alpha_x", alpha_x)
     require_nonnegative("parallax_to_noise", parallax_to_noise)
     require_nonnegative("parallax_floor_px", parallax_floor_px)
@@ -84,7 +88,15 @@ def measure(
     plane_rms = np.sqrt((residual**2).sum(-1) / inliers.sum(-1))
 
     threshold = np.maximum(EPIPOLE_THRESHOLD_FLOOR_PX, EPIPOLE_THRESHOLD_TO_NOISE * plane_rms)
-    epipoles = estimate_epipoles(H, q1, q2, off_valid, rng=rng, inlier_threshold_px=threshold)
+    epipoles = estimate_epipoles(
+        H,
+        q1,
+        q2,
+        off_valid,
+        rng=rng,
+        inlier_threshold_px=threshold,
+        hypothesis_draws=hypothesis_draws,
+    )
     phi_epipolar, phi_t = angles_from_epipoles(epipoles.current, epipoles.target, alpha_x)
     reliable = epipoles.parallax_px >= np.maximum(parallax_floor_px, parallax_to_noise * plane_rms)
     phi = np.where(reliable, phi_epipolar, phi_from_trace(H))
@@ -129,16 +141,16 @@ def _masked(
     """Points with masked-out entries replaced by 0 (so NaN of unseen points cannot travel)."""
     p1, p2 = np.asarray(target_px, dtype=float), np.asarray(current_px, dtype=float)
     if p1.shape != p2.shape or p1.ndim < 2 or p1.shape[-1] != 2:
-        raise ValueError(
+        raise InputError(
             f"{what} target and current pixels must have the same shape (..., n, 2), "
             f"got {p1.shape} and {p2.shape}"
         )
     valid = np.ones(p1.shape[:-1], bool) if mask is None else np.asarray(mask, bool)
     if valid.shape != p1.shape[:-1]:
-        raise ValueError(f"{what}_mask must have shape {p1.shape[:-1]}, got {valid.shape}")
+        raise InputError(f"{what}_mask must have shape {p1.shape[:-1]}, got {valid.shape}")
     finite = np.isfinite(p1).all(-1) & np.isfinite(p2).all(-1)
     if np.any(valid & ~finite):
-        raise ValueError(f"{what} pixels must be finite where the mask is True")
+        raise InputError(f"{what} pixels must be finite where the mask is True")
     zeros = np.zeros_like(p1)
     keep = valid[..., None]
     return np.where(keep, p1, zeros), np.where(keep, p2, zeros), valid

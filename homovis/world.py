@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from homovis import generated
+from homovis.validation import InputError
 
 WORLDS = tuple(generated.MODELS)
 
@@ -23,7 +24,7 @@ WORLDS = tuple(generated.MODELS)
 def step(world: str, pose: np.ndarray, v: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
     """Pose (..., 3) after ``dt`` seconds of constant (v, omega), exactly."""
     if world not in generated.MODELS:
-        raise ValueError(f"world must be one of {WORLDS}, got {world!r}")
+        raise InputError(f"world must be one of {WORLDS}, got {world!r}")
     half_turn = 0.5 * omega * dt
     mid_heading = pose[..., 2] + half_turn
     x_dot, z_dot, phi_dot = generated.MODELS[world].state_derivative(

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from homovis.angles import angles_from_epipoles, epipole_angle, phi_from_trace
-from homovis.camera import Camera, add_pixel_noise, rotation
+from homovis.camera import Camera, rotation
 from homovis.experiments.estimation import constrained_vs_general, estimation_errors, summarize
 from homovis.homography import (
     DegenerateMatchesError,
@@ -65,12 +65,14 @@ def test_visibility_mask_rejects_points_behind_and_outside():
     assert np.isnan(pixels[1]).all()
 
 
-def test_pixel_noise_is_reproducible_and_has_the_requested_spread():
-    pixels = np.zeros((20000, 2))
-    a = add_pixel_noise(pixels, 0.3, np.random.default_rng(5))
-    b = add_pixel_noise(pixels, 0.3, np.random.default_rng(5))
-    np.testing.assert_array_equal(a, b)
-    assert np.std(a) == pytest.approx(0.3, rel=0.02)
+def test_pixel_noise_has_the_requested_spread_and_only_where_points_are_seen():
+    pose = np.broadcast_to(np.array([-1.0, -8.0, 0.05]), (400, 3))
+    exact = take_view(CAMERA, SCENE, pose)
+    noisy = take_view(CAMERA, SCENE, pose, 0.3, np.random.default_rng(5))
+    assert (noisy.plane_visible == exact.plane_visible).all()
+    error = (noisy.plane_px - exact.plane_px)[exact.plane_visible]
+    assert np.std(error) == pytest.approx(0.3, rel=0.02)
+    assert np.isnan(noisy.plane_px[~exact.plane_visible]).all()
 
 
 def test_scene_points_lie_where_stated():
