@@ -8,7 +8,7 @@ mean.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache, cached_property
 
 import sympy as sp
@@ -41,12 +41,20 @@ class Comparison:
     @cached_property
     def verdict(self) -> Verdict:
         if isinstance(self.derived, sp.MatrixBase):
-            for a, b in zip(self.derived, sp.Matrix(self.printed), strict=True):
-                verdict = compare(a, b)
-                if not verdict.equal:
-                    return verdict
-            return Verdict(equal=True, method="simplify, entrywise")
+            return _entrywise(self.derived, sp.Matrix(self.printed))
         return compare(self.derived, self.printed)
+
+
+def _entrywise(derived: sp.MatrixBase, printed: sp.MatrixBase) -> Verdict:
+    """Compare matrices entry by entry; the verdict says how each entry was decided."""
+    methods = []
+    for index, (a, b) in enumerate(zip(derived, printed, strict=True)):
+        row, column = divmod(index, derived.cols)
+        verdict = compare(a, b)
+        if not (verdict.decided and verdict.equal):
+            return replace(verdict, method=f"entry ({row}, {column}): {verdict.method}")
+        methods.append(f"({row}, {column}) {verdict.method}")
+    return Verdict(equal=True, method="entrywise: " + "; ".join(methods))
 
 
 def _in_output_space(expr: sp.Expr) -> sp.Expr:

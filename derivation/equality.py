@@ -6,7 +6,10 @@ angle that appears only inside sin/cos/tan is replaced by its rational
 parametrization (sin = 2u/(1+u^2), cos = (1-u^2)/(1+u^2)), so the arithmetic
 stays in the rationals and a zero is exact.  A non-zero value is a witness that
 the two expressions differ; it is confirmed at 50 significant digits with the
-original (unparametrized) expressions before being reported.
+original (unparametrized) expressions before being reported.  Points where the
+difference is undefined (NaN, division by zero) say nothing; unless ``points``
+finite values are found within ``MAX_ATTEMPTS_PER_POINT * points`` draws, the
+verdict is *undecided*, never "equal".
 """
 
 from __future__ import annotations
@@ -17,18 +20,25 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 _TRIG = (sp.sin, sp.cos, sp.tan)
+MAX_ATTEMPTS_PER_POINT = 4
 
 
 @dataclass(frozen=True)
 class Verdict:
-    """The outcome of a comparison: ``equal`` plus how it was established."""
+    """The outcome of a comparison: ``equal`` plus how it was established.
+
+    ``decided`` is False when the evidence was insufficient (then ``equal`` is False too).
+    """
 
     equal: bool
-    method: str  # "simplify", "exact evaluation at N points" or "witness"
+    method: str  # "simplify", "exact evaluation at N points", "witness" or why undecided
     witness: dict[str, str] = field(default_factory=dict)
     witness_value: str = ""
+    decided: bool = True
 
     def __str__(self) -> str:
+        if not self.decided:
+            return f"undecided ({self.method})"
         if self.equal:
             return f"equal ({self.method})"
         return f"differs: value {self.witness_value} at {self.witness}"
@@ -72,14 +82,23 @@ def compare(a: sp.Expr, b: sp.Expr, points: int = 100, seed: int = 2007) -> Verd
     rational = _rational_parametrization(difference, angles)
     rng = random.Random(seed)
     symbols = sorted(rational.free_symbols, key=lambda s: s.name)
-    for _ in range(points):
+    finite = 0
+    for _ in range(MAX_ATTEMPTS_PER_POINT * points):
         point = {s: _random_rational(rng, s) for s in symbols}
         value = rational.xreplace(point)
-        if value is sp.nan or value.has(sp.zoo):
+        if value.has(sp.nan, sp.zoo, sp.oo, -sp.oo):
             continue
         if value != 0:
             return _confirmed_witness(difference, point, angles)
-    return Verdict(equal=True, method=f"exact evaluation at {points} points")
+        finite += 1
+        if finite == points:
+            return Verdict(equal=True, method=f"exact evaluation at {points} points")
+    return Verdict(
+        equal=False,
+        decided=False,
+        method=f"only {finite} of {MAX_ATTEMPTS_PER_POINT * points} sample points defined, "
+        f"{points} needed",
+    )
 
 
 def _confirmed_witness(

@@ -1,6 +1,7 @@
 """Command line: ``homovis simulate`` (one closed loop), ``homovis reproduce`` (the figures).
 
-Bad input exits with code 2 and a one-line message naming the parameter, never a traceback.
+Bad input (an ``InputError``) exits with code 2 and a one-line message naming the parameter;
+any other exception is a bug and shows its traceback (exit code 1).
 """
 
 from __future__ import annotations
@@ -10,15 +11,17 @@ import json
 import math
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from homovis.camera import Camera
-from homovis.controller import Controller
-from homovis.desired_trajectories import TrajectoryOptions
-from homovis.simulation import SimulationResult, SimulationSettings, simulate
+from homovis.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
+from homovis.controller import CONTROL_LAWS
+from homovis.settings_io import json_safe, load_settings
+from homovis.simulation import MEASUREMENTS, SimulationResult, SimulationSettings, simulate
 from homovis.validation import InputError
+from homovis.world import WORLDS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -28,8 +31,16 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+DEFAULTS = SimulationSettings()
+
+
 def _simulate_parser(commands) -> None:
-    parser = commands.add_parser("simulate", help="run one closed loop and print the final pose")
+    parser = commands.add_parser(
+        "simulate",
+        help="run one closed loop and print the final pose",
+        description="Run one closed loop. Options left out take their values from --settings "
+        "FILE if given, else from the package defaults (shown below).",
+    )
     parser.add_argument(
         "--start",
         nargs=3,
@@ -39,54 +50,64 @@ def _simulate_parser(commands) -> None:
         help="start pose: x [m], z [m], heading [deg]",
     )
     parser.add_argument(
-        "--noise", type=float, default=0.0, metavar="PX", help="pixel noise sigma [px]"
+        "--settings",
+        type=Path,
+        metavar="FILE",
+        help="settings JSON (a sweep's settings file, or a --json record) to start from",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the image noise")
-    parser.add_argument("--controller", choices=("published", "rederived"), default="published")
-    parser.add_argument("--world", choices=("rigid", "printed"), default="rigid")
-    parser.add_argument("--measurement", choices=("exact", "image"), default="image")
-    parser.add_argument("--duration", type=float, default=100.0, metavar="S", help="duration [s]")
+    defaults, controller, trajectory = DEFAULTS, DEFAULTS.controller, DEFAULTS.trajectory
     parser.add_argument(
-        "--period",
-        type=float,
-        default=None,
-        metavar="S",
-        help="control period [s] (default 0.1: 10 frames per second)",
+        "--noise", type=float, metavar="PX", help=f"pixel noise sigma [px] ({defaults.sigma_px})"
+    )
+    parser.add_argument("--seed", type=int, help=f"noise seed of the run ({defaults.seed})")
+    parser.add_argument(
+        "--controller", choices=sorted(CONTROL_LAWS), help=f"control law ({controller.law})"
+    )
+    parser.add_argument("--world", choices=WORLDS, help=f"kinematics ({defaults.world})")
+    parser.add_argument(
+        "--measurement", choices=MEASUREMENTS, help=f"measurements ({defaults.measurement})"
+    )
+    parser.add_argument(
+        "--duration", type=float, metavar="S", help=f"duration [s] ({defaults.duration_s:g})"
+    )
+    parser.add_argument(
+        "--period", type=float, metavar="S", help=f"control period [s] ({defaults.period_s:g})"
     )
     parser.add_argument(
         "--gains",
         nargs=2,
         type=float,
         metavar=("K13", "K33"),
-        default=(1.0, 0.2),
-        help="tracking gains of eq. (10) [1/s]",
+        help=f"tracking gains of eq. (10) [1/s] ({controller.k13:g} {controller.k33:g})",
     )
     parser.add_argument(
         "--switch-times",
         nargs=2,
         type=float,
         metavar=("T1", "T2"),
-        default=(40.0, 80.0),
-        help="phase switch times of Section IV-C [s]",
+        help=f"phase switch times of Section IV-C [s] ({trajectory.T1:g} {trajectory.T2:g})",
     )
-    parser.add_argument("--kt", type=float, default=1.5, help="path curvature k_t")
+    parser.add_argument("--kt", type=float, help=f"path curvature k_t ({trajectory.k_t:g})")
     parser.add_argument(
         "--focal-length",
         type=float,
-        default=6.0,
         metavar="MM",
-        help="true focal length [mm] (the controller assumes 6 mm)",
+        help=f"true focal length [mm] ({DEFAULT_FOCAL_LENGTH_MM:g}; the controller assumes "
+        f"alpha_x = {controller.alpha_x:g} px)",
     )
-    parser.add_argument("--plane-points", type=int, default=100, metavar="N")
-    parser.add_argument("--offplane-points", type=int, default=40, metavar="N")
+    parser.add_argument("--plane-points", type=int, metavar="N", help=f"({defaults.plane_points})")
     parser.add_argument(
-        "--vmax", type=float, default=math.inf, metavar="M_PER_S", help="speed limit [m/s]"
+        "--offplane-points", type=int, metavar="N", help=f"({defaults.offplane_points})"
+    )
+    parser.add_argument("--vmax", type=float, metavar="M_PER_S", help="speed limit [m/s] (none)")
+    parser.add_argument(
+        "--wmax", type=float, metavar="DEG_PER_S", help="turn-rate limit [deg/s] (none)"
     )
     parser.add_argument(
-        "--wmax", type=float, default=math.inf, metavar="DEG_PER_S", help="turn-rate limit [deg/s]"
-    )
-    parser.add_argument(
-        "--latency", type=int, default=0, metavar="FRAMES", help="frames of latency"
+        "--latency",
+        type=int,
+        metavar="FRAMES",
+        help=f"frames of latency ({defaults.latency_frames})",
     )
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="write Fig. 4-style panels (PNG)")
@@ -108,23 +129,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def run_simulate(arguments: argparse.Namespace) -> dict:
-    x, z, phi_deg = arguments.start
-    if not all(math.isfinite(value) for value in arguments.start):
-        raise InputError(f"--start must be three finite numbers, got {arguments.start}")
-    options = {"period_s": arguments.period} if arguments.period is not None else {}
-    k13, k33 = arguments.gains
-    T1, T2 = arguments.switch_times
-    settings = SimulationSettings(
-        controller=Controller(
-            law=arguments.controller,
-            k13=k13,
-            k33=k33,
-            v_max=arguments.vmax,
-            omega_max=math.radians(arguments.wmax),
-        ),
-        trajectory=TrajectoryOptions(T1=T1, T2=T2, k_t=arguments.kt),
-        camera=Camera.from_focal_length(arguments.focal_length),
+def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
+    """The run's settings: --settings FILE (or the defaults), then every option given."""
+    base = load_settings(arguments.settings) if arguments.settings else DEFAULTS
+    k13, k33 = arguments.gains or (None, None)
+    T1, T2 = arguments.switch_times or (None, None)
+    wmax = None if arguments.wmax is None else math.radians(arguments.wmax)
+    controller = _given(
+        base.controller,
+        law=arguments.controller,
+        k13=k13,
+        k33=k33,
+        v_max=arguments.vmax,
+        omega_max=wmax,
+    )
+    camera = (
+        base.camera
+        if arguments.focal_length is None
+        else Camera.from_focal_length(arguments.focal_length)
+    )
+    return _given(
+        base,
+        controller=controller,
+        trajectory=_given(base.trajectory, T1=T1, T2=T2, k_t=arguments.kt),
+        camera=camera,
         plane_points=arguments.plane_points,
         offplane_points=arguments.offplane_points,
         latency_frames=arguments.latency,
@@ -133,8 +161,22 @@ def run_simulate(arguments: argparse.Namespace) -> dict:
         sigma_px=arguments.noise,
         seed=arguments.seed,
         duration_s=arguments.duration,
-        **options,
+        period_s=arguments.period,
     )
+
+
+def _given(settings, **changes):
+    """``settings`` with the changes that were given (not None)."""
+    return replace(
+        settings, **{name: value for name, value in changes.items() if value is not None}
+    )
+
+
+def run_simulate(arguments: argparse.Namespace) -> dict:
+    x, z, phi_deg = arguments.start
+    if not all(math.isfinite(value) for value in arguments.start):
+        raise InputError(f"--start must be three finite numbers, got {arguments.start}")
+    settings = simulation_settings(arguments)
     result = simulate(np.array([x, z, math.radians(phi_deg)]), settings)
     summary = summarize_run(result)
     print(
@@ -157,7 +199,7 @@ def summarize_run(result: SimulationResult, run: int = 0) -> dict:
     """The JSON record of one run: final state, errors, convergence, status and settings."""
     x, z, phi = (float(value) for value in result.final_pose[run])
     tracking_h13, tracking_h33 = result.tracking_error()
-    settings = result.settings.describe()
+    settings = replace(result.settings, seed=result.seeds[run]).describe()
     return {
         "final_state": {"x": x, "z": z, "phi_deg": math.degrees(phi)},
         "start_state": {
@@ -172,19 +214,9 @@ def summarize_run(result: SimulationResult, run: int = 0) -> dict:
         "max_tracking_error_h13_px": float(tracking_h13[run]),
         "max_tracking_error_h33": float(tracking_h33[run]),
         "min_fraction_in_view": float(result.fraction_in_view[:, run].min()),
-        "settings": _json_safe(settings),
+        "seed": result.seeds[run],
+        "settings": json_safe(settings),
     }
-
-
-def _json_safe(value):
-    """Settings as strict JSON: infinite limits become the string "inf"."""
-    if isinstance(value, dict):
-        return {key: _json_safe(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(item) for item in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    return value
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -197,7 +229,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             from homovis.reproduce import reproduce
 
             reproduce(arguments.out, quick=arguments.quick)
-    except ValueError as error:
+    except InputError as error:  # anything else is a bug: let its traceback show
         print(f"homovis {arguments.command}: error: {error}", file=sys.stderr)
         return 2
     return 0

@@ -31,8 +31,9 @@ from homovis.figures.estimation import constrained_vs_general_figure
 from homovis.figures.images import image_tracks_figure
 from homovis.figures.sweeps import sweep_figure
 from homovis.scene import make_scene
+from homovis.settings_io import settings_json
 from homovis.simulation import DEFAULT_PERIOD_S, SimulationResult, SimulationSettings, simulate
-from homovis.sweeps import default_workers, run_point
+from homovis.sweeps import default_workers, run_point, settings_file_name
 
 FIGURE_DPI = 110
 QUICK_GRID_STEP = 20  # quick mode runs every 20th start of the region-of-attraction grid
@@ -96,8 +97,8 @@ def reproduce(
         "k_t = 1.5, camera f = 6 mm with 10 um pixels (alpha_x = 600 px), 640 x 480 px, plane "
         "d = 15 m, n = (0, -0.724, -0.69), 100 plane and 40 off-plane points (scene seed 0), "
         "controller's plane estimate equal to the truth. A run has converged when it ends within "
-        "0.1 m and 1 deg of the target. Noisy runs of one table row share a noise generator "
-        "(seed given) and differ in their draws.",
+        "0.1 m and 1 deg of the target. Run i of a batch draws its noise from seed "
+        "first_seed + i (its own streams: it is the same run alone), first_seed as given.",
         "",
     ]
     path = out / "report.md"
@@ -136,9 +137,10 @@ def _submit_all(executor: Executor, plan, quick: bool) -> dict[str, list]:
     for law in loops.LAWS:
         jobs[f"attraction {law} exact"] = [submit(attraction.attraction, grid, law, "exact")]
         chunks = np.array_split(grid, 2 if quick else 8)
+        offsets = np.cumsum([0] + [len(chunk) for chunk in chunks[:-1]])
         jobs[f"attraction {law} image"] = [
-            submit(attraction.attraction, chunk, law, "image", attraction.ROA_SIGMA_PX, seed)
-            for seed, chunk in enumerate(chunks)
+            submit(attraction.attraction, chunk, law, "image", attraction.ROA_SIGMA_PX, int(first))
+            for first, chunk in zip(offsets, chunks, strict=True)
         ]
     return jobs
 
@@ -241,6 +243,11 @@ def _sweeps(out: Path, report: Report, summaries, plan) -> None:
             n_z = row["value"] if row["sweep"] == "plane_normal" else -0.69
             row["estimated_nz_over_d_per_m"] = n_z / d
     _write_rows(out / "sweeps.csv", rows)
+    _write_rows(out / "sweep_runs.csv", [run for s in summaries for run in s.run_rows()])
+    for summary in summaries:
+        path = out / settings_file_name(summary.point)
+        path.parent.mkdir(exist_ok=True)
+        path.write_text(settings_json(summary.point.settings))
     figures = (
         ("fig4h_noise.png", ("noise",), "Fig. 4(h): final error against image noise"),
         (
@@ -273,7 +280,9 @@ def _sweeps(out: Path, report: Report, summaries, plan) -> None:
             f"{label}. Start (-5, -15, 5°), image measurements, {plan.seeds} seeds per point, "
             "noise "
             + (f"sigma = {SWEEP_SIGMA_PX} px" if sweep != "noise" else "as given")
-            + ", noise seed 0. Data `sweeps.csv`.",
+            + f", run i with noise seed i (0-{plan.seeds - 1}). Data `sweeps.csv`; every run "
+            "with its seed in `sweep_runs.csv`, replayed by `homovis simulate --settings "
+            "sweep_settings/<file> --seed S --start X Z PHI`.",
             chosen,
         )
 

@@ -1,8 +1,10 @@
 """Parameter sweeps: many closed loops per point, points spread over an executor.
 
-A sweep point is one ``SimulationSettings`` and a number of seeds; its runs advance
+A sweep point is one ``SimulationSettings`` and a number of runs; its runs advance
 together in one batched ``simulate`` call (the vision front end and the controller
-are vectorized over runs), each run with its own image noise.  Points are
+are vectorized over runs), run i with its own noise seed ``settings.seed + i``.  Each
+run's record (``PointSummary.run_rows``) names its settings file, seed and start, so
+``homovis simulate --settings FILE --seed S --start X Z PHI`` replays it exactly.  Points are
 independent tasks handed to a ``concurrent.futures``-style executor: anything with
 ``submit(fn, *args)`` returning futures with ``result()``.  The default is a
 ``ProcessPoolExecutor`` over the machine's cores; a ``dask.distributed.Client`` has
@@ -16,6 +18,7 @@ Results come back in the order of ``points`` whatever the executor.
 
 from __future__ import annotations
 
+import math
 import os
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
@@ -50,6 +53,22 @@ class PointSummary:
     p90_orientation_deg: float
     converged_fraction: float
     statuses: dict[str, int]
+    runs: list[dict[str, object]]  # one record per run: its seed, final errors and status
+
+    def run_rows(self) -> list[dict[str, object]]:
+        """One flat record per run, with what replays it: the settings file, seed and start."""
+        x, z, phi = self.point.start
+        where = {
+            "sweep": self.point.sweep,
+            "parameter": self.point.parameter,
+            "value": self.point.value,
+            "controller": self.point.settings.controller.law,
+            "settings_file": settings_file_name(self.point),
+            "start_x_m": x,
+            "start_z_m": z,
+            "start_phi_deg": round(math.degrees(phi), 9),
+        }
+        return [{**where, **run} for run in self.runs]
 
     def row(self) -> dict[str, object]:
         """A flat record for CSV files and report tables."""
@@ -59,6 +78,7 @@ class PointSummary:
             "value": self.point.value,
             "controller": self.point.settings.controller.law,
             "seeds": self.point.seeds,
+            "first_seed": self.point.settings.seed,
             "median_position_error_m": self.median_position_m,
             "p90_position_error_m": self.p90_position_m,
             "median_orientation_error_deg": self.median_orientation_deg,
@@ -68,12 +88,27 @@ class PointSummary:
         }
 
 
+def settings_file_name(point: SweepPoint) -> str:
+    """Where the point's settings are written (JSON), relative to the sweep's CSV."""
+    value = f"{point.value:g}".replace("-", "m")
+    return f"sweep_settings/{point.sweep}-{point.settings.controller.law}-{value}.json"
+
+
 def run_point(point: SweepPoint) -> PointSummary:
-    """All seeds of one point in one batched closed loop."""
+    """All runs of one point in one batched closed loop; run i has seed settings.seed + i."""
     seeds = require_count("seeds", point.seeds, 1)
     result = simulate(np.broadcast_to(np.asarray(point.start), (seeds, 3)), point.settings)
     position, orientation = result.final_position_error_m, result.final_orientation_error_deg
     names = result.final_status
+    runs = [
+        {
+            "seed": seed,
+            "final_position_error_m": float(position[i]),
+            "final_orientation_error_deg": float(orientation[i]),
+            "status": names[i],
+        }
+        for i, seed in enumerate(result.seeds)
+    ]
     return PointSummary(
         point,
         float(np.median(position)),
@@ -82,6 +117,7 @@ def run_point(point: SweepPoint) -> PointSummary:
         float(np.percentile(orientation, 90)),
         float(result.converged.mean()),
         {name: names.count(name) for name in sorted(set(names))},
+        runs,
     )
 
 

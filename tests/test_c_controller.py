@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ctypes
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -20,7 +21,12 @@ EXAMPLE = ROOT / "examples" / "c" / "closed_loop.c"
 COMPILER = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
-pytestmark = pytest.mark.skipif(COMPILER is None, reason="no C compiler (cc, gcc or clang) on PATH")
+# Without a compiler these tests are skipped on a developer's machine; in CI (CI=true) they
+# run, and fail, so that a missing compiler cannot pass unnoticed.
+pytestmark = pytest.mark.skipif(
+    COMPILER is None and os.environ.get("CI") != "true",
+    reason="no C compiler (cc, gcc or clang) on PATH",
+)
 
 
 class Gains(ctypes.Structure):
@@ -49,6 +55,7 @@ class TrajectoryState(ctypes.Structure):
 
 def compile_c(output: Path, *arguments: str) -> None:
     """Compile the generated controller (plus ``arguments``) into ``output``, strict flags."""
+    assert COMPILER is not None, "CI=true but no C compiler (cc, gcc or clang) on PATH"
     subprocess.run(
         [
             COMPILER,

@@ -29,6 +29,23 @@ def test_compare_exact_evaluation_path():
     assert not compare(a, b + sp.sin(phi) ** 8).equal
 
 
+def test_compare_is_undecided_when_no_sample_point_is_defined():
+    # sin^2 + cos^2 - 1 vanishes at every point, so the difference is never defined there;
+    # with nothing evaluated, "equal" would be a claim without evidence.
+    never_defined = 1 / (sp.sin(phi) ** 2 + sp.cos(phi) ** 2 - 1)
+    verdict = compare(never_defined, sp.Integer(0))
+    assert not verdict.decided and not verdict.equal
+    assert str(verdict).startswith("undecided")
+
+
+def test_matrix_verdicts_say_how_each_entry_was_decided():
+    from derivation.catalogue import by_key
+
+    verdict = by_key()["eq8.printed"].verdict
+    assert verdict.equal and verdict.method.startswith("entrywise: (0, 0) ")
+    assert verdict.method.count(";") == 3  # four entries, each with its own method
+
+
 @pytest.mark.parametrize(
     "expr", [sp.Piecewise((x, z > 0), (z, True)), sp.gamma(x), x ** sp.Rational(1, 3)]
 )

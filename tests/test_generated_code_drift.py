@@ -72,16 +72,28 @@ def test_update_writes_what_check_accepts(fresh, tmp_path):
     assert not stale_files(tmp_path, fresh)
 
 
-def test_manifest_records_versions_and_hashes(fresh):
+def test_the_checked_in_manifest_describes_the_checked_in_files():
+    """Read from disk, not from the generator: the manifest on disk must list exactly the
+    generated files on disk, with their hashes, and the derivation sources' hash."""
     import hashlib
 
     import sympy
 
-    manifest = json.loads(fresh[f"{GENERATED_PACKAGE}/MANIFEST.json"])
-    assert manifest["sympy_version"] == sympy.__version__
-    assert len(manifest["derivation_sources_sha256"]) == 64
+    generated = REPOSITORY_ROOT / GENERATED_PACKAGE
+    manifest = json.loads((generated / "MANIFEST.json").read_text())
+    on_disk = {
+        path.relative_to(REPOSITORY_ROOT).as_posix()
+        for path in generated.rglob("*")
+        if path.is_file() and path.name != "MANIFEST.json" and "__pycache__" not in path.parts
+    }
+    assert set(manifest["files"]) == on_disk
     for path, digest in manifest["files"].items():
-        assert hashlib.sha256(fresh[path].encode()).hexdigest() == digest
+        assert hashlib.sha256((REPOSITORY_ROOT / path).read_bytes()).hexdigest() == digest, path
+    assert manifest["sympy_version"] == sympy.__version__
+    sources = hashlib.sha256()
+    for path in sorted((REPOSITORY_ROOT / "derivation").glob("*.py")):
+        sources.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    assert manifest["derivation_sources_sha256"] == sources.hexdigest()
 
 
 def test_every_generated_file_has_a_do_not_edit_header(fresh):

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import re
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 from homovis.cli import main
 from homovis.controller import Controller, Status
@@ -68,10 +71,36 @@ def test_region_of_attraction_sample_has_no_nan_and_classifies_blind_starts():
         assert [s == "scene_not_in_view" for s in outcome.statuses] == blind.tolist()
 
 
-def test_every_documented_bad_input_gives_its_error():
-    for case, behaviour in bad_input_cases():
-        assert "unexpected" not in behaviour, case
-        assert "Error" in behaviour or behaviour.startswith("exit 2, 1 line"), (case, behaviour)
+def _readme_table(heading: str) -> dict[str, str]:
+    """case -> behaviour of the README's table under the bold ``heading``."""
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    section = text.split(f"**{heading}**", 1)[1].split("\n\n**", 1)[0]
+    lines = section.strip().splitlines()
+    assert lines[0] == "| case | observed behaviour |"
+    rows = {}
+    for line in lines[2:]:
+        if not line.startswith("| "):
+            break
+        case, behaviour = re.split(r"(?<!\\) \| ", line[2:-2])
+        rows[case.replace("\\|", "|")] = behaviour.replace("\\|", "|")
+    return rows
+
+
+def test_every_documented_bad_input_gives_the_documented_error():
+    documented = _readme_table("Bad input")
+    observed = dict(bad_input_cases())
+    assert observed == documented
+    for behaviour in observed.values():
+        assert behaviour.startswith(("`InputError`", "exit 2, 1 line"))
+
+
+def test_a_bug_in_the_cli_is_not_reported_as_bad_input(monkeypatch):
+    def broken(*args, **kwargs):
+        raise ValueError("an internal bug, not the user's input")
+
+    monkeypatch.setattr("homovis.cli.simulate", broken)
+    with pytest.raises(ValueError, match="internal bug"):
+        main(["simulate", "--start", "-5", "-15", "5"])
 
 
 def test_cli_json_is_strict_json_with_limits(tmp_path):

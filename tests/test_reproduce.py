@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import csv
-import re
+import json
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import pytest
 from homovis.cli import main
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.sensitivity import QUICK, sweep_points
+from homovis.reproduce import _format
 from homovis.simulation import SimulationSettings, simulate
 from homovis.sweeps import SweepPoint, run_point, run_sweep
 
@@ -34,12 +36,19 @@ def short_point(sigma: float) -> SweepPoint:
     return SweepPoint("noise", "sigma_px", sigma, settings, FIG4_START, seeds=3)
 
 
-def test_a_point_summarizes_its_batched_runs():
+def test_a_point_summarizes_runs_that_each_replay_alone():
     point = short_point(0.5)
     summary = run_point(point)
-    result = simulate(np.broadcast_to(np.asarray(FIG4_START), (3, 3)), point.settings)
-    assert summary.median_position_m == pytest.approx(np.median(result.final_position_error_m))
-    assert summary.p90_position_m == pytest.approx(np.percentile(result.final_position_error_m, 90))
+    assert [run["seed"] for run in summary.runs] == [0, 1, 2]
+    alone = [
+        simulate(np.asarray(FIG4_START), replace(point.settings, seed=seed)).final_position_error_m[
+            0
+        ]
+        for seed in (0, 1, 2)
+    ]
+    assert [run["final_position_error_m"] for run in summary.runs] == alone
+    assert summary.median_position_m == np.median(alone)
+    assert summary.p90_position_m == pytest.approx(np.percentile(alone, 90), rel=1e-12)
 
 
 def test_sweep_results_keep_the_order_of_the_points_on_any_executor():
@@ -89,6 +98,7 @@ EXPECTED_FILES = [
     "region_of_attraction.png",
     "region_of_attraction.csv",
     "image_tracks.png",
+    "sweep_runs.csv",
 ]
 
 
@@ -118,15 +128,44 @@ def test_region_of_attraction_has_no_nan(quick_run):
     assert len(rows) == 4 and all(row["any_nan"] == "False" for row in rows)
 
 
+def _report_table(report: str, title: str) -> list[dict[str, str]]:
+    """The rows of the Markdown table under the section ``title`` of report.md."""
+    section = report.split(f"## {title}", 1)[1].split("\n## ", 1)[0]
+    lines = [line for line in section.splitlines() if line.startswith("|")]
+    header = [cell.strip() for cell in lines[0].strip("|").split("|")]
+    return [
+        dict(zip(header, (c.strip() for c in line.strip("|").split("|")), strict=True))
+        for line in lines[2:]
+    ]
+
+
 def test_report_numbers_are_the_csv_numbers(quick_run):
     with (quick_run / "sweeps.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert len(rows) == len(sweep_points(QUICK))
-    report = (quick_run / "report.md").read_text()
-    noise = [r for r in rows if r["sweep"] == "noise" and r["controller"] == "published"]
-    for row in noise:
-        cell = f"{float(row['median_position_error_m']):.4g}"
-        assert (
-            re.search(rf"\| {re.escape(cell)} \|", report)
-            or f"{float(row['median_position_error_m']):.3e}" in report
+    table = _report_table((quick_run / "report.md").read_text(), "Fig. 4(h): noise")
+    noise = [r for r in rows if r["sweep"] == "noise"]
+    assert len(table) == len(noise) > 0
+    for row, cell in zip(noise, table, strict=True):
+        assert (cell["controller"], float(cell["value"])) == (
+            row["controller"],
+            float(row["value"]),
         )
+        assert cell["median_position_error_m"] == _format(float(row["median_position_error_m"]))
+
+
+def test_any_sweep_run_replays_alone_from_its_csv_row(quick_run, tmp_path):
+    with (quick_run / "sweep_runs.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == sum(p.seeds for p in sweep_points(QUICK))
+    seeds = [int(r["seed"]) for r in rows if r["sweep"] == "noise" and r["value"] == "1.0"]
+    assert len(set(seeds)) == QUICK.seeds  # every run of a point has its own seed
+    row = next(r for r in rows if r["sweep"] == "outliers" and r["seed"] == "2")
+    out = tmp_path / "replay.json"
+    arguments = ["simulate", "--settings", str(quick_run / row["settings_file"])]
+    arguments += ["--seed", row["seed"], "--json", str(out), "--start"]
+    arguments += [row["start_x_m"], row["start_z_m"], row["start_phi_deg"]]
+    assert main(arguments) == 0
+    replay = json.loads(out.read_text())
+    assert replay["final_position_error_m"] == float(row["final_position_error_m"])
+    assert replay["status"] == row["status"]

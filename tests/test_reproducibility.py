@@ -97,9 +97,7 @@ def test_bad_seeds_are_rejected():
 def test_the_calibration_sweeps_image_one_fixed_scene():
     points = [p for p in sweep_points(QUICK) if p.sweep in ("focal_length", "principal_point")]
     assert len({p.settings.camera for p in points}) > 2
-    scenes = [
-        simulate(START, replace(p.settings, duration_s=0.1)).scene for p in points
-    ]
+    scenes = [simulate(START, replace(p.settings, duration_s=0.1)).scene for p in points]
     for scene in scenes[1:]:
         np.testing.assert_array_equal(scene.plane_points, scenes[0].plane_points)
         np.testing.assert_array_equal(scene.offplane_points, scenes[0].offplane_points)

@@ -55,6 +55,7 @@ def test_catalogue_covers_the_paper():
 @pytest.mark.parametrize("key", ALL_KEYS)
 def test_derived_against_printed(key):
     verdict = by_key()[key].verdict
+    assert verdict.decided, f"{key}: {verdict}"
     expected_equal = key not in EXPECTED_DIFFERENCES
     assert verdict.equal == expected_equal, f"{key}: {verdict}"
     if not verdict.equal:

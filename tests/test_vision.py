@@ -251,8 +251,16 @@ def test_trace_formula_and_epipole_angles_at_infinity():
     assert phi_from_trace(H) == pytest.approx(-0.4, abs=1e-12)
     assert epipole_angle(np.array([1.0, 0.0, 0.0]), 600.0) == pytest.approx(np.pi / 2)
     assert epipole_angle(np.array([-3.0, 0.0, -1.0]), 600.0) == pytest.approx(np.arctan(3 / 600))
-    phi, _ = angles_from_epipoles(np.array([1.0, 0.0, -1e-9]), np.array([-1.0, 0.0, 1e-9]), 600.0)
-    assert -np.pi / 2 <= phi < np.pi / 2
+    # a sideways translation: both epipoles at infinity on the x axis, no rotation
+    phi, phi_t = angles_from_epipoles(
+        np.array([1.0, 0.0, -1e-9]), np.array([-1.0, 0.0, 1e-9]), 600.0
+    )
+    assert phi == pytest.approx(0.0, abs=1e-9)
+    assert abs(phi_t) == pytest.approx(np.pi / 2, abs=1e-6)  # e_3 = 1e-9: 6e-7 rad off
+    pose = np.array([3.0, 0.0, 0.0])  # beside the target: the same pair from the camera model
+    e_c = rotation(pose[2]) @ -np.array([pose[0], 0.0, pose[1]])
+    phi, phi_t = angles_from_epipoles(CAMERA.K @ e_c, CAMERA.K @ np.array([3.0, 0.0, 0.0]), 600.0)
+    assert phi == pytest.approx(0.0, abs=1e-12)
 
 
 # --- bad input -----------------------------------------------------------------------------

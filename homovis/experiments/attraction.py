@@ -98,11 +98,12 @@ ROA_SIGMA_PX = 0.5
 
 
 def attraction(
-    starts: np.ndarray, law: str, measurement: str, sigma_px: float = 0.0, seed: int = 0
+    starts: np.ndarray, law: str, measurement: str, sigma_px: float = 0.0, first_seed: int = 0
 ) -> Attraction:
-    """Run every start together and classify it."""
+    """Run every start together and classify it; start i has noise seed ``first_seed + i``
+    (so a grid split into chunks gives each start the seed of its index in the grid)."""
     settings = SimulationSettings(
-        controller=Controller(law=law), measurement=measurement, sigma_px=sigma_px, seed=seed
+        controller=Controller(law=law), measurement=measurement, sigma_px=sigma_px, seed=first_seed
     )
     result = simulate(starts, settings)
     arrays = [

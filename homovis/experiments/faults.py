@@ -22,7 +22,7 @@ from homovis.simulation import SimulationSettings, simulate
 def _raises(action: Callable[[], object]) -> str:
     try:
         action()
-    except ValueError as error:
+    except ValueError as error:  # InputError and DegenerateMatchesError are ValueErrors
         return f"`{type(error).__name__}`: {error}"
     return "no error (unexpected)"
 
@@ -67,6 +67,10 @@ def bad_input_cases() -> list[tuple[str, str]]:
         (
             "CLI: `--switch-times 40 30`",
             _cli("simulate", "--start", "-5", "-15", "5", "--switch-times", "40", "30"),
+        ),
+        (
+            "CLI: `--settings missing.json`",
+            _cli("simulate", "--start", "-5", "-15", "5", "--settings", "missing.json"),
         ),
     ]
 
