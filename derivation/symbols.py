@@ -25,7 +25,8 @@ alpha_x, alpha_y = sp.symbols("alpha_x alpha_y", positive=True)
 x0, y0 = sp.symbols("x0 y0", real=True)
 skew = sp.Symbol("skew", real=True)
 
-# Scene plane n^T X + d = 0 in the target frame (NOTES §1): unit normal n, distance d [m].
+# Scene plane n^T X + d = 0 in the target frame (docs/design-notes.md §1):
+# unit normal n, distance d [m].
 n_x, n_y, n_z = sp.symbols("n_x n_y n_z", real=True)
 d = sp.Symbol("d", positive=True)
 

@@ -11,7 +11,7 @@ The trajectories are written once, as printed, per phase:
 
 Their time derivatives are split into the explicit part (d/dt at fixed phi_t and
 g_t) and the sensitivity to phi_t (or g_t): phi_t(t) changes as the robot moves
-and no image gives its rate, so the runtime decides how to use it (NOTES §3).
+and no image gives its rate, so the runtime decides how to use it (docs/design-notes.md §3).
 
 The paper's Lyapunov function (12) needs z_d and phi_d for t <= T1, which it does
 not define.  ``lyapunov_references`` defines them as the pose, on the robot's

@@ -31,7 +31,8 @@ from homovis.truth import homography_entries
 from homovis.validation import InputError
 
 TOLERANCE = 1e-10
-# dV/dt above this counts as an increase of V [m^2/s]; below it is integration noise.
+# dV/dt above this counts as an increase of V; below it is integration noise.  V adds (z - z_d)^2
+# [m^2] and (phi - phi_d)^2 [rad^2] as plain SI numbers (eq. 12), so dV/dt is in those units per s.
 V_DOT_TOLERANCE = 1e-9
 MAX_STEPS = 100_000  # per output interval; phi_t = -atan(x / z) turns fast near the target
 

@@ -2,7 +2,7 @@
 
 The formulas come from ``homovis.generated.trajectories`` (derived in
 ``derivation/trajectories.py``).  This module holds what the paper leaves open
-(NOTES §3) as explicit options:
+(docs/design-notes.md §3) as explicit options:
 
 * ``g_t_source``: ``"initial"`` (default) evaluates g_t = alpha_x sin(k_t phi_t) once,
   with phi_t(0); ``"current"`` re-evaluates it with the current phi_t;
@@ -108,15 +108,20 @@ class DesiredTrajectories:
         c["switched"] = switching | c["switched"]
         self.phi_t_fallback = c["switched"] & (np.abs(c["phi_t_T1"]) < o.phi_t_min_rad)
         phase = np.select([~started, t <= o.T1, t <= o.T2], [WAITING, PHASE_1, PHASE_2], AFTER_T2)
-        first = self._phase_1(t, phi_t, phi_t_rate)
-        second = self._phase_2(t, phi_t, phi_t_rate)
         zeros = np.zeros_like(h13)
-        waiting = (h13, h33, zeros, zeros)
-        after = (zeros, zeros + 1.0, zeros, zeros)
-        values = [
-            np.select([phase == p for p in range(4)], [w, f, s, a])
-            for w, f, s, a in zip(waiting, first, second, after, strict=True)
-        ]
+        values = [zeros, zeros + 1.0, zeros, zeros]  # after T2: H = I, at rest
+        phases = {
+            WAITING: lambda: (h13, h33, zeros, zeros),  # the measured values: nothing to track
+            PHASE_1: lambda: self._phase_1(t, phi_t, phi_t_rate),
+            PHASE_2: lambda: self._phase_2(t, phi_t, phi_t_rate),
+        }
+        for number, formulas_of_phase in phases.items():
+            inside = phase == number
+            if inside.any():  # evaluate only the phases some run is in
+                chosen = formulas_of_phase()
+                values = [
+                    np.where(inside, new, old) for new, old in zip(chosen, values, strict=True)
+                ]
         return Desired(*values, phase)
 
     def _empty(self, shape: tuple[int, ...]) -> dict[str, np.ndarray]:

@@ -29,7 +29,8 @@ from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX, Measurement, measure_views
 MIN_PLANE_MATCHES = 4
 MIN_OFFPLANE_MATCHES = 2
 # A frame whose H fits its plane matches worse than this (RMS, px) is rejected as
-# BAD_HOMOGRAPHY (a normal frame: about 1.4 sigma).
+# BAD_HOMOGRAPHY.  A normal frame's RMS is 1.5-1.7 sigma (noise in both images, median over
+# frames at the paper's starts; tests/test_vision.py bounds it), so 5 px passes sigma < ~3 px.
 MAX_PLANE_RMS_PX = 5.0
 
 

@@ -301,7 +301,7 @@ def _trajectory_options(out: Path, report: Report, outcomes: list) -> None:
     ]
     _write_rows(out / "trajectory_options.csv", rows)
     report.add(
-        "Open choices of the desired trajectories (NOTES §3)",
+        "Open choices of the desired trajectories (docs/design-notes.md §3)",
         "Published controller, image measurements. g_t from phi_t(0) (`initial`, default) or "
         "from the current phi_t; the phi_t-driven part of dh13d/dt left out (`none`, default), "
         "from a first-order filtered derivative (tau = 2 s) or from a raw backward difference.",
@@ -318,7 +318,7 @@ def _lyapunov(out: Path, report: Report, summaries: list[dict]) -> None:
                 "controller": law,
                 "start": label,
                 "fraction_V_not_increasing": summary["fraction_not_increasing"],
-                "max_V_dot_m2_per_s": summary["max_V_dot"],
+                "max_V_dot_per_s": summary["max_V_dot"],
                 "t_of_max_s": summary["t_of_max_V_dot"],
                 "V_increases_on_s": "; ".join(
                     f"{a:.1f}-{b:.1f}" for a, b in summary["positive_intervals_s"]
@@ -332,7 +332,9 @@ def _lyapunov(out: Path, report: Report, summaries: list[dict]) -> None:
         "V = (z - z_d)^2/2 + (phi - phi_d)^2/2 with, for t <= T1, z_d and phi_d the pose on the "
         "robot's current line to the target where eq. (3) equals (h13d, h33d) (the paper leaves "
         "them undefined), and z_d = phi_d = 0 for t > T1 (Table I). dV/dt from eq. (13) with the "
-        "references' rates by automatic differentiation; 'increases' means dV/dt > 1e-9 m^2/s. "
+        "references' rates by automatic differentiation; 'increases' means dV/dt > 1e-9 /s. "
+        "V adds m^2 and rad^2 as plain SI numbers, as eq. (12) does, so V and dV/dt carry no "
+        "single unit. "
         "The paper claims dV/dt < 0 throughout; where the table shows increases, the claim "
         "fails for that run.",
         rows,

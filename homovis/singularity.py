@@ -27,7 +27,6 @@ class Region:
 
     name: str
     z_m: tuple[float, float]
-    behind: bool = False  # True: target behind the robot (z > 0), reached reversing
     phi_max_deg: float = 40.0
     phi_t_max_deg: float = 40.0
 
@@ -36,7 +35,7 @@ class Region:
 class Scan:
     model: str
     region: str
-    points: int
+    points: int  # grid poses scanned: those in front of the plane, summed over the planes
     min_relative_det: float  # min over the grid of det L / det L(target)
     opposite_sign: int  # grid points where det L has the opposite sign of det L(target)
     first_crossing: float  # min of |z| |n_z| / d over those points (nan if none): how far
@@ -45,7 +44,7 @@ class Scan:
 
 
 FIELD_OF_WORK = Region("target ahead (z < 0)", (-40.0, -0.25))
-TARGET_BEHIND = Region("target behind (z > 0)", (0.25, 40.0), behind=True)
+TARGET_BEHIND = Region("target behind (z > 0)", (0.25, 40.0))
 PLANES = [(n_z, d) for n_z in (-1.0, -0.69, -0.3) for d in (5.0, 15.0, 30.0)]
 
 
@@ -58,12 +57,13 @@ def scan(model: str, region: Region, resolution: int = 81, planes=PLANES) -> Sca
     Z, PHI, PHI_T = np.meshgrid(z, phi, phi_t, indexing="ij")
     X = -Z * np.tan(PHI_T)
     worst = (np.inf, None)
-    opposite = 0
+    opposite = scanned = 0
     first_crossing = np.nan
     for n_z, d in planes:
         # Keep poses whose optical centre is on the target's side of the plane (taken with
         # n_x = 0: det L does not depend on n_x, the side test would).
         in_front = n_z * Z + d > 0
+        scanned += int(np.count_nonzero(in_front))
         det = module.decoupling_determinant_pose(X, Z, PHI, ALPHA_X, n_z, d)
         at_target = module.decoupling_determinant_pose(0.0, 0.0, 0.0, ALPHA_X, n_z, d)
         relative = np.where(in_front, det / at_target, np.inf)
@@ -80,7 +80,7 @@ def scan(model: str, region: Region, resolution: int = 81, planes=PLANES) -> Sca
     return Scan(
         model,
         region.name,
-        Z.size * len(planes),
+        scanned,
         worst[0],
         opposite,
         float(first_crossing),
@@ -90,7 +90,8 @@ def scan(model: str, region: Region, resolution: int = 81, planes=PLANES) -> Sca
 
 def main() -> None:
     print(
-        "| model | region | grid points | min det L / det L(target) | points past det L = 0 |"
+        "| model | region | grid poses in front of the plane | min det L / det L(target) |"
+        " points past det L = 0 |"
         " first crossing, fraction of plane depth | pose of the minimum (x m, z m, phi deg, n_z,"
         " d m) |"
     )

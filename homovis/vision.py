@@ -11,7 +11,7 @@ epipoles are used while the median parallax of the off-plane matches is at least
 ``parallax_to_noise`` times the RMS residual of the plane matches under H (the
 image noise as this frame shows it), and at least ``parallax_floor_px``.  With
 noise-free pixels that keeps the epipoles down to sub-millimetre distances, so
-the lateral correction never stops early (see NOTES §4 and the closed-loop tests).
+the lateral correction never stops early (see docs/design-notes.md §4 and the closed-loop tests).
 The epipoles' inlier threshold scales with the same noise estimate.
 """
 

@@ -108,25 +108,35 @@ def test_phi_t_near_zero_at_the_switch_uses_the_flagged_fallback():
 # --- the paper's bounds (rigid world) -----------------------------------------------------
 
 
+# The README's closed-loop table (one full run of `homovis reproduce`), bounded within 2x:
+# law -> (largest final position error [m], largest orientation error [deg]) from the paper's
+# four starts, noise-free; and (median [m], max [m], median orientation [deg]) over 20 seeds at
+# sigma = 0.3 px from (-5, -15, 5 deg).
+README_NOISE_FREE = {"published": (1.05e-3, 2.35e-3), "rederived": (4.8e-4, 7.5e-4)}
+README_NOISY = {"published": (0.0133, 0.0425, 0.0335), "rederived": (0.0145, 0.0298, 0.0367)}
+
+
 @pytest.fixture(scope="module", params=LAWS)
 def exact_runs(request):
     settings = SimulationSettings(controller=Controller(law=request.param), measurement="exact")
-    return simulate(starts_array(PAPER_STARTS), settings)
+    return request.param, simulate(starts_array(PAPER_STARTS), settings)
 
 
 def test_exact_measurements_reach_the_target_from_the_papers_four_starts(exact_runs):
-    final = exact_runs.final_pose
-    assert np.abs(final[:, :2]).max() < 0.01
-    assert np.rad2deg(np.abs(final[:, 2])).max() < 0.1
-    assert exact_runs.final_status == ["converged"] * 4
+    law, result = exact_runs
+    position, orientation = README_NOISE_FREE[law]
+    assert result.final_position_error_m.max() < 2 * position
+    assert result.final_orientation_error_deg.max() < 2 * orientation
+    assert result.final_status == ["converged"] * 4
 
 
 @pytest.mark.parametrize("law", LAWS)
 def test_noise_free_images_reach_the_target(law):
     settings = SimulationSettings(controller=Controller(law=law), measurement="image")
     result = simulate(starts_array(PAPER_STARTS), settings)
-    assert result.final_position_error_m.max() < 0.02
-    assert result.final_orientation_error_deg.max() < 0.2
+    position, orientation = README_NOISE_FREE[law]
+    assert result.final_position_error_m.max() < 2 * position
+    assert result.final_orientation_error_deg.max() < 2 * orientation
     assert (result.status == Status.OK).all()
 
 
@@ -134,9 +144,11 @@ def test_noise_free_images_reach_the_target(law):
 def test_twenty_noisy_runs_from_the_fig4_start(law):
     result = noisy_seeds(sigma_px=0.3, seeds=20, law=law, seed=0)
     position, orientation = result.final_position_error_m, result.final_orientation_error_deg
-    assert position.max() < 0.25
-    assert np.median(position) <= 0.05
-    assert np.median(orientation) <= 0.5
+    median, largest, median_orientation = README_NOISY[law]
+    assert median / 2 < np.median(position) < 2 * median
+    assert largest / 2 < position.max() < 2 * largest
+    assert median_orientation / 2 < np.median(orientation) < 2 * median_orientation
+    assert result.converged.all()
 
 
 # --- the printed world ----------------------------------------------------------------------
@@ -158,6 +170,7 @@ def test_the_published_loop_fails_in_the_printed_world():
     printed = runs["published", "printed"]
     assert not printed.converged.any()
     assert printed.final_position_error_m.min() > 1.0
+    assert 17.4 / 2 < np.median(printed.final_position_error_m) < 2 * 17.4  # README: 17 m
     assert runs["published", "rigid"].converged.all()
 
 
@@ -246,7 +259,7 @@ def test_cli_bad_input_exits_2_with_one_line(arguments, message, capsys):
 
 
 def test_switching_to_the_trace_early_leaves_a_lateral_offset_and_the_default_does_not():
-    """NOTES §4: a parallax threshold set too early stops the lateral correction."""
+    """docs/design-notes.md §4: a parallax threshold set too early stops the lateral correction."""
     starts = starts_array(PAPER_STARTS)
     default = simulate(starts, SimulationSettings())
     careless = simulate(starts, SimulationSettings(parallax_floor_px=5.0))

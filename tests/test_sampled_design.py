@@ -70,7 +70,7 @@ def test_nlsys_interconnection_agrees_with_the_casadi_integration():
     cvodes = integrate(FIG4_START, settings)
     scipy = integrate(FIG4_START, settings, solve_phase=phase_by_input_output_response)
     assert cvodes.failure is None and scipy.failure is None
-    assert np.abs(cvodes.pose - scipy.pose).max() < 1e-5
+    assert np.abs(cvodes.pose - scipy.pose).max() < 2 * 1.7e-7  # README: 1.7e-7 m
 
 
 def test_published_loop_agrees_until_cvodes_stops():

@@ -29,6 +29,16 @@ def test_det_l_crosses_zero_with_the_target_behind(model):
     assert 0.5 < result.first_crossing < 1.0, result
 
 
+def test_the_scan_counts_only_poses_in_front_of_the_plane():
+    """Poses behind the plane are masked out; they must not inflate the denominator."""
+    small = {"resolution": 9, "planes": [(-1.0, 5.0), (-0.3, 30.0)]}
+    ahead, behind = scan("rigid", FIELD_OF_WORK, **small), scan("rigid", TARGET_BEHIND, **small)
+    assert ahead.points == 2 * 18 * 9 * 9  # z < 0: every pose is in front
+    z = np.linspace(*TARGET_BEHIND.z_m, 18)
+    in_front = sum(int(np.count_nonzero(n_z * z + d > 0)) for n_z, d in small["planes"])
+    assert behind.points == in_front * 9 * 9 < ahead.points
+
+
 @pytest.mark.parametrize("model", ["printed", "rigid"])
 def test_condition_11_has_the_sign_of_det_l(model):
     module = generated.MODELS[model]

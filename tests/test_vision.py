@@ -182,15 +182,16 @@ def noise_summaries():
     return clean, robust_clean, robust_outliers
 
 
-# Spread bounds at sigma = 0.3 px, 100 plane + 40 off-plane points, start (-5, -15, 5 deg).
-SPREAD_BOUNDS = {"h13": 0.2, "h33": 1.2e-3, "phi": np.deg2rad(0.06), "phi_t": np.deg2rad(0.15)}
+# Spread bounds at sigma = 0.3 px, 100 plane + 40 off-plane points, start (-5, -15, 5 deg):
+# 1.5x the README's figures (0.14 px, 7.9e-4, 0.043 deg, 0.11 deg).
+SPREAD_BOUNDS = {"h13": 0.2, "h33": 1.2e-3, "phi": np.deg2rad(0.065), "phi_t": np.deg2rad(0.16)}
 
 
 def test_noise_bias_and_spread_are_bounded(noise_summaries):
     for summary in noise_summaries[:2]:
         for quantity, bound in SPREAD_BOUNDS.items():
             spread = summary.spread[quantity]
-            assert spread < bound, (summary.estimator, quantity, spread)
+            assert bound / 3 < spread < bound, (summary.estimator, quantity, spread)
             # unbiased within 4 standard errors of the mean
             assert abs(summary.bias[quantity]) < 4 * spread / np.sqrt(summary.trials), quantity
 
@@ -203,7 +204,7 @@ def test_robust_path_with_20_percent_outliers_stays_within_twice_the_clean_sprea
 
 def test_plain_dlt_breaks_down_with_outliers():
     errors = estimation_errors(sigma_px=0.3, trials=50, outlier_fraction=0.2, seed=3)
-    assert np.median(np.abs(errors["h13"])) > 20.0  # px: why the robust path exists
+    assert np.median(np.abs(errors["h13"])) > 163.0 / 2  # px (README: ~160): why robust exists
 
 
 def test_planar_constraint_helps_with_few_points_only():
@@ -330,3 +331,15 @@ def test_bad_plane_and_scene_raise():
         make_scene(CAMERA, plane_points=3)
     with pytest.raises(ValueError, match="focal_length_mm must be > 0"):
         Camera.from_focal_length(0.0)
+
+
+def test_plane_rms_residual_of_a_normal_frame_is_about_1_6_sigma():
+    """The figure quoted beside MAX_PLANE_RMS_PX in homovis/measurements.py."""
+    rng = np.random.default_rng(3)
+    poses = np.broadcast_to(np.array([-5.0, -15.0, np.deg2rad(5.0)]), (300, 3))
+    estimate = measure_views(
+        take_view(CAMERA, SCENE, np.zeros((300, 3)), 0.3, rng),
+        take_view(CAMERA, SCENE, poses, 0.3, rng),
+        CAMERA.alpha_x,
+    )
+    assert 1.5 < np.median(estimate.plane_rms_px) / 0.3 < 1.7

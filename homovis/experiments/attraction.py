@@ -73,9 +73,17 @@ class Attraction:
             "converged_fraction_in_view": float(self.converged[self.in_view].mean())
             if self.in_view.any()
             else 0.0,
+            "converged_ahead_in_view": self._converged_of(self.starts[:, 1] < 0),
+            "converged_behind_in_view": self._converged_of(self.starts[:, 1] > 0),
             "statuses_in_view": ";".join(f"{k}={v}" for k, v in counts.items()),
             "any_nan": not self.finite,
         }
+
+
+    def _converged_of(self, chosen: np.ndarray) -> str:
+        """'converged / in view' among the ``chosen`` starts."""
+        seen = chosen & self.in_view
+        return f"{int((self.converged & seen).sum())}/{int(seen.sum())}"
 
 
 def merge(parts: list[Attraction]) -> Attraction:

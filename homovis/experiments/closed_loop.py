@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from homovis.casadi_loop import integrate
 from homovis.controller import Controller
@@ -117,8 +116,8 @@ def printed_vs_rigid(measurement: str = "exact") -> dict[tuple[str, str], Simula
 def trajectory_option_outcomes(
     g_t_source: str, phi_t_rate: str, sigma_px: float = 0.3, seeds: int = 20, law: str = "published"
 ) -> list[OutcomeRow]:
-    """One (g_t source, phi_t rate) choice of NOTES §3: noise-free from the paper's four starts,
-    and ``seeds`` noisy runs from the Fig. 4 start."""
+    """One (g_t source, phi_t rate) choice (docs/design-notes.md §3): noise-free from the
+    paper's four starts, and ``seeds`` noisy runs from the Fig. 4 start."""
     options = TrajectoryOptions(g_t_source=g_t_source, phi_t_rate=phi_t_rate)
     label = f"g_t {g_t_source}, phi_t rate {phi_t_rate}"
     clean = simulate(
@@ -135,18 +134,6 @@ def trajectory_option_outcomes(
 TRAJECTORY_CHOICES = [(g, r) for g in G_T_SOURCES for r in PHI_T_RATES]
 
 
-def trajectory_option_effects(
-    sigma_px: float = 0.3, seeds: int = 20, law: str = "published", progress: bool = True
-) -> list[OutcomeRow]:
-    """Every (g_t source, phi_t rate) choice, in order."""
-    rows = []
-    for g_t_source, phi_t_rate in tqdm(
-        TRAJECTORY_CHOICES, desc="trajectory options", disable=not progress
-    ):
-        rows += trajectory_option_outcomes(g_t_source, phi_t_rate, sigma_px, seeds, law)
-    return rows
-
-
 def lyapunov_check(law: str, start_label: str, duration_s: float = 100.0) -> dict:
     """CasADi closed loop (exact measurements) from one paper start: the V-dot summary."""
     settings = SimulationSettings(
@@ -158,12 +145,3 @@ def lyapunov_check(law: str, start_label: str, duration_s: float = 100.0) -> dic
     summary["final_pose"] = result.pose[-1].tolist()
     summary["t_end"] = float(result.t[-1])
     return summary
-
-
-def lyapunov_checks(duration_s: float = 100.0) -> dict[tuple[str, str], dict]:
-    """``lyapunov_check`` for both laws and the paper's four starts."""
-    return {
-        (law, label): lyapunov_check(law, label, duration_s)
-        for law in LAWS
-        for label in PAPER_STARTS
-    }

@@ -1,4 +1,7 @@
-"""Drawing of the printed-vs-rigid discrepancy (Section III, NOTES §2): optical axis vs heading."""
+"""Drawing of the printed-vs-rigid discrepancy: optical axis vs heading.
+
+Section III of the paper; docs/design-notes.md §2.
+"""
 
 from __future__ import annotations
 
