@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import datetime
 import importlib
 import io
 import os
@@ -71,8 +72,8 @@ def main() -> None:
     lines = [
         "# Benchmark results",
         "",
-        f"Machine: {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
-        f"Python {platform.python_version()}.",
+        f"Run of {datetime.date.today().isoformat()}. Machine: {cpu}, {os.cpu_count()} cores, "
+        f"{platform.system()} {platform.release()}, Python {platform.python_version()}.",
         "",
         "Rerun: `python benchmarks/run_all.py` (writes this file). Benchmarks are scripts, not "
         "tests; every ratio compares two things measured in the same run.",

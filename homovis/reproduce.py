@@ -214,7 +214,8 @@ def _bounds(out: Path, report: Report, batches: list, noisy: list, seeds: int) -
     report.add(
         "Closed loop from the paper's starts (rigid world)",
         "Final errors at t = 100 s, and the largest tracking errors |h13 - h13d| [px] and "
-        "|h33 - h33d| over the run (largest over the row's runs). Noise seed 0.",
+        "|h33 - h33d| over the run (largest over the row's runs). The noisy rows' runs have "
+        f"noise seeds 0-{seeds - 1}, one each.",
         rows,
     )
 
