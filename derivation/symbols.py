@@ -54,3 +54,41 @@ g_t = sp.Symbol("g_t", real=True)
 k_t = sp.Symbol("k_t", positive=True)
 # Desired values of the outputs, as arguments of the Lyapunov references.
 h13_d, h33_d = sp.symbols("h13_d h33_d", real=True)
+
+# What each symbol is, with its unit: the docstrings of every generated function use these.
+SYMBOL_DOCS: dict[sp.Symbol, str] = {
+    x: "lateral position of the current camera in the target frame [m]",
+    z: "depth position of the current camera in the target frame [m]",
+    phi: "heading of the current camera relative to the target [rad]",
+    phi_t: "angle of the line from the robot to the target [rad]",
+    v: "linear velocity [m/s]",
+    omega: "angular velocity [rad/s]",
+    alpha_x: "horizontal focal length [px]",
+    alpha_y: "vertical focal length [px]",
+    x0: "principal point, horizontal [px]",
+    y0: "principal point, vertical [px]",
+    skew: "skew of K [px]",
+    n_x: "scene-plane normal, x component (unit normal)",
+    n_y: "scene-plane normal, y component",
+    n_z: "scene-plane normal, z component (< 0 for a plane in front)",
+    d: "scene-plane distance from the target optical centre [m]",
+    h13: "homography entry h13 [px]",
+    h33: "homography entry h33 [-]",
+    nu13: "auxiliary input nu13 of eq. (10) [px/s]",
+    nu33: "auxiliary input nu33 of eq. (10) [1/s]",
+    z_d: "Lyapunov reference depth z_d [m]",
+    phi_d: "Lyapunov reference heading phi_d [rad]",
+    z_d_dot: "rate of z_d [m/s]",
+    phi_d_dot: "rate of phi_d [rad/s]",
+    t: "time since the start of the motion [s]",
+    T1: "end of phase 1 [s]",
+    T2: "end of phase 2 [s]",
+    h13_0: "h13 measured at t = 0 [px]",
+    h33_0: "h33 measured at t = 0 [-]",
+    g_t: "phase-1 goal of h13, alpha_x sin(k_t phi_t) [px]",
+    k_t: "path curvature parameter k_t [-]",
+    h13_T1: "h13 measured at the switch t = T1 [px]",
+    phi_t_T1: "phi_t measured at the switch t = T1 [rad]",
+    h13_d: "desired h13 [px]",
+    h33_d: "desired h33 [-]",
+}

@@ -79,7 +79,6 @@ class Attraction:
             "any_nan": not self.finite,
         }
 
-
     def _converged_of(self, chosen: np.ndarray) -> str:
         """'converged / in view' among the ``chosen`` starts."""
         seen = chosen & self.in_view

@@ -96,3 +96,8 @@ def fig3_figure(result: SimulationResult, labels: list[str]) -> Figure:
         f"{settings.measurement} measurements)"
     )
     return figure
+
+
+def plot_run(result: SimulationResult, run: int = 0) -> Figure:
+    """Fig. 4-style panels (states, commands, h13, h33 and the path) of one run of ``result``."""
+    return run_panels_figure([(f"run {run} (seed {result.seeds[run]})", result, run)])
