@@ -74,8 +74,8 @@ def report() -> None:
         print(f"   (11): {lin.singularity_condition(model)} != 0\n")
     print("== derived vs printed")
     for item in comparisons():
-        model = f" [{item.model}]" if item.model else ""
-        print(f"{item.key:24s} {item.title}{model}: {item.verdict}")
+        which = f" [{item.model}]" if item.model else ""
+        print(f"{item.key:24s} {item.title}{which}: {item.verdict}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,6 +19,7 @@ from sympy.printing.c import C99CodePrinter
 from derivation import linearization as lin
 from derivation.kinematics import MODELS
 from derivation.perception import controlled_outputs
+from derivation.statuses import c_enum
 from derivation.symbols import (
     T1,
     T2,
@@ -160,14 +161,7 @@ _HEADER_TOP = """\
 #ifndef HOMOVIS_CONTROLLER_H
 #define HOMOVIS_CONTROLLER_H
 
-/* Status of a command; only HOMOVIS_OK comes with a non-zero command. */
-typedef enum {
-    HOMOVIS_OK = 0,          /* (v, omega) from eq. (9) */
-    HOMOVIS_SINGULAR = 1,    /* |det L| below the guard: command (0, 0) */
-    HOMOVIS_NON_FINITE = 2,  /* a measurement or gain is NaN or infinite: command (0, 0) */
-    HOMOVIS_BAD_ARGUMENT = 3 /* a null pointer or an invalid setting: nothing done */
-} homovis_status;
-
+@STATUS_ENUM@
 /* Gains and model knowledge (Section IV-B): n_z / d is the user's estimate. */
 typedef struct {
     double k13;                    /* [1/s], paper: 1 */
@@ -341,7 +335,7 @@ def generate_c(sources_note: str) -> dict[str, str]:
     )
     header = (
         banner
-        + _HEADER_TOP
+        + _HEADER_TOP.replace("@STATUS_ENUM@", c_enum())
         + "\n/* Expression kernels, generated from SymPy with CSE. */\n"
         + "\n\n".join(p for p, _ in emitted)
         + "\n"

@@ -25,6 +25,7 @@ from derivation.kinematics import MODELS, KinematicModel
 from derivation.lyapunov import lyapunov_function, lyapunov_rate
 from derivation.perception import ENTRY_NAMES, controlled_outputs, homography
 from derivation.printer import to_source
+from derivation.statuses import python_module as statuses_module
 from derivation.symbols import (
     SYMBOL_DOCS,
     T1,
@@ -333,6 +334,8 @@ def generate() -> dict[str, str]:
     modules = module_specs()
     files = {f"{GENERATED_PACKAGE}/{m.name}.py": emit_module(m) for m in modules}
     files[f"{GENERATED_PACKAGE}/__init__.py"] = _package_init(modules)
+    status_header = _header(ModuleSpec("statuses", "", ("statuses.py",), ()))
+    files[f"{GENERATED_PACKAGE}/statuses.py"] = statuses_module(status_header)
     c_sources = "derivation/c_codegen.py and the modules it prints"
     for name, text in generate_c(c_sources).items():
         files[f"{GENERATED_PACKAGE}/c/{name}"] = text

@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Callable
-from types import ModuleType
 from typing import Any
 
 import numpy as np
+
+from homovis.validation import InputError
 
 
 def argument_names(function: Callable[..., Any]) -> tuple[str, ...]:
@@ -23,7 +24,9 @@ def argument_names(function: Callable[..., Any]) -> tuple[str, ...]:
 
 def output_names(function: Callable[..., Any]) -> tuple[str, ...]:
     """Names of the outputs, from the ``OUTPUTS`` table of the generated module."""
-    module: ModuleType = inspect.getmodule(function)
+    module = inspect.getmodule(function)
+    if module is None or not hasattr(module, "OUTPUTS"):
+        raise InputError(f"{function!r} is not a function of homovis.generated")
     return module.OUTPUTS[function.__name__]
 
 

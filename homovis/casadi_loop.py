@@ -135,7 +135,7 @@ class _Loop:
             z_d_dot = casadi.mtimes(casadi.jacobian(z_d, arguments), flow)
             phi_d_dot = casadi.mtimes(casadi.jacobian(phi_d, arguments), flow)
         else:
-            z_d = phi_d = z_d_dot = phi_d_dot = 0.0
+            z_d = phi_d = z_d_dot = phi_d_dot = casadi.SX(0.0)
         V = generated.homography.lyapunov_function(z, phi, z_d, phi_d, xp=casadi)
         V_dot = self.model.lyapunov_rate(
             z, phi, v, omega, z_d, phi_d, z_d_dot, phi_d_dot, xp=casadi

@@ -18,39 +18,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import IntEnum
 from types import ModuleType
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from homovis import generated
+from homovis.generated.statuses import STOPPING, Status
 from homovis.validation import InputError, require_in_range, require_positive
 
+__all__ = ["CONTROL_LAWS", "STOPPING", "Controller", "Status"]
+
 CONTROL_LAWS: dict[str, ModuleType] = {"published": generated.printed, "rederived": generated.rigid}
-
-
-class Status(IntEnum):
-    """Why a command is what it is.  The statuses in ``STOPPING`` come with (0, 0)."""
-
-    OK = 0
-    SINGULAR = 1  # |det L| below the threshold
-    NON_FINITE = 2  # a measurement or desired value is NaN or infinite
-    TOO_FEW_POINTS = 3  # not enough matches in view for H or for the epipoles
-    BAD_HOMOGRAPHY = 4  # H could not be estimated, or fits its matches badly
-    PHI_T_HELD = 5  # too little parallax: phi from trace(H), phi_t held (the command goes on)
-    TARGET_REACHED = 6  # after T2, H is the identity within the stop tolerances
-
-
-STOPPING = frozenset(
-    {
-        Status.SINGULAR,
-        Status.NON_FINITE,
-        Status.TOO_FEW_POINTS,
-        Status.BAD_HOMOGRAPHY,
-        Status.TARGET_REACHED,
-    }
-)
 
 
 @dataclass(frozen=True)
@@ -101,7 +81,7 @@ class Controller:
         return v_scaled / det_l, omega_scaled / det_l
 
     def command(
-        self, h13: np.ndarray, h33: np.ndarray, phi: np.ndarray, nu13: np.ndarray, nu33: np.ndarray
+        self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike, nu13: ArrayLike, nu33: ArrayLike
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(v [m/s], omega [rad/s], Status) per run; (0, 0) wherever the status is not OK."""
         inputs = np.broadcast_arrays(

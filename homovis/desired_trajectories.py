@@ -85,7 +85,7 @@ class DesiredTrajectories:
         self.options = options
         self.alpha_x = require_positive("alpha_x", alpha_x)
         self._captured: dict[str, np.ndarray] = {}
-        self.phi_t_fallback: np.ndarray | None = None
+        self.phi_t_fallback = np.zeros(0, bool)  # per run, once switched: |phi_t(T1)| too small
 
     def update(
         self, t: np.ndarray | float, h13: np.ndarray, h33: np.ndarray, phi_t: np.ndarray, dt: float
@@ -122,7 +122,8 @@ class DesiredTrajectories:
                 values = [
                     np.where(inside, new, old) for new, old in zip(chosen, values, strict=True)
                 ]
-        return Desired(*values, phase)
+        h13_d, h33_d, h13_dot, h33_dot = values
+        return Desired(h13_d, h33_d, h13_dot, h33_dot, phase)
 
     def _empty(self, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
         zeros = np.zeros(shape)

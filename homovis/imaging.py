@@ -73,21 +73,40 @@ def take_view(
     outliers = require_in_range("outlier_fraction", outlier_fraction, 0.0, 1.0)
     points = np.concatenate([scene.plane_points, scene.offplane_points])
     px, visible = camera.project(points, pose)
-    if draws is None and (sigma > 0 or outliers > 0):
-        if rng is None:
-            raise InputError(
-                "rng (a numpy.random.Generator) is required when sigma_px or outlier_fraction > 0"
-            )
-        draws = ViewDraws.from_rng(rng, visible.shape, sigma > 0, outliers > 0)
-    if sigma > 0:
-        px = px + sigma * draws.noise
-    if outliers > 0:
-        half = np.array([camera.width / 2, camera.height / 2])
-        wrong = visible & (draws.wrong < outliers)
-        px = np.where(wrong[..., None], half * (2.0 * draws.replacement - 1.0), px)
+    if sigma > 0 or outliers > 0:
+        if draws is None:
+            if rng is None:
+                raise InputError(
+                    "rng (a numpy.random.Generator) is required when sigma_px or "
+                    "outlier_fraction > 0"
+                )
+            draws = ViewDraws.from_rng(rng, visible.shape, sigma > 0, outliers > 0)
+        px = _perturbed(px, visible, draws, sigma, outliers, camera)
     px = np.where(visible[..., None], px, np.nan)
     n = len(scene.plane_points)
     return View(px[..., :n, :], px[..., n:, :], visible[..., :n], visible[..., n:])
+
+
+def _perturbed(
+    px: np.ndarray,
+    visible: np.ndarray,
+    draws: ViewDraws,
+    sigma: float,
+    outliers: float,
+    camera: Camera,
+) -> np.ndarray:
+    """Pixels with noise sigma and a fraction ``outliers`` of the visible matches made wrong."""
+    if sigma > 0:
+        if draws.noise is None:
+            raise InputError("draws.noise is required when sigma_px > 0")
+        px = px + sigma * draws.noise
+    if outliers > 0:
+        if draws.wrong is None or draws.replacement is None:
+            raise InputError("draws.wrong and draws.replacement are required for wrong matches")
+        half = np.array([camera.width / 2, camera.height / 2])
+        wrong = visible & (draws.wrong < outliers)
+        px = np.where(wrong[..., None], half * (2.0 * draws.replacement - 1.0), px)
+    return px
 
 
 def target_view(

@@ -13,9 +13,10 @@ import math
 import platform
 import time
 from collections.abc import Iterable
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -110,7 +111,9 @@ def _submit_all(executor: Executor, plan, quick: bool) -> dict[str, list]:
     """Every task, longest first within each kind; {kind: [futures]}."""
     seeds = plan.seeds
     submit = executor.submit
-    jobs = {"sweeps": [submit(run_point, p) for p in sweep_points(plan)]}
+    jobs: dict[str, list[Future[Any]]] = {
+        "sweeps": [submit(run_point, p) for p in sweep_points(plan)]
+    }
     jobs["options"] = [
         submit(loops.trajectory_option_outcomes, g, r, 0.3, seeds, "published")
         for g, r in loops.TRAJECTORY_CHOICES
@@ -485,9 +488,10 @@ def _write_rows(path: Path, rows: list[dict]) -> None:
 
 def _format(value: object) -> str:
     if isinstance(value, float | np.floating):
-        if value == 0 or 1e-3 <= abs(value) < 1e5:
-            return f"{value:.4g}"
-        return f"{value:.3e}"
+        number = float(value)
+        if number == 0 or 1e-3 <= abs(number) < 1e5:
+            return f"{number:.4g}"
+        return f"{number:.3e}"
     return str(value)
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -158,7 +159,7 @@ class SimulationResult:
             if self.converged[run]:
                 names.append("converged")
             elif faults.size:
-                names.append(Status(np.bincount(faults).argmax()).name.lower())
+                names.append(Status(int(np.bincount(faults).argmax())).name.lower())
             else:
                 names.append("not_converged")
         return names
@@ -210,7 +211,8 @@ def simulate(
         t = np.where(start_frame >= 0, (processed - start_frame) * dt, -1.0)
         goal = desired.update(t, seen.h13, seen.h33, seen.phi_t, dt)
         v, omega, status = _command(settings, seen, goal)
-        values = (v, omega, seen.h13, seen.h33, goal.h13, goal.h33, seen.phi, seen.phi_t)
+        values: tuple[Any, ...] = (v, omega, seen.h13, seen.h33, goal.h13, goal.h33)
+        values += (seen.phi, seen.phi_t)
         values += (status, seen.epipoles_reliable, seen.fraction_in_view)
         for name, value in zip(SERIES, values, strict=True):
             series[name][k] = value

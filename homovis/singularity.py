@@ -56,7 +56,7 @@ def scan(model: str, region: Region, resolution: int = 81, planes=PLANES) -> Sca
     phi_t = np.deg2rad(np.linspace(-region.phi_t_max_deg, region.phi_t_max_deg, resolution))
     Z, PHI, PHI_T = np.meshgrid(z, phi, phi_t, indexing="ij")
     X = -Z * np.tan(PHI_T)
-    worst = (np.inf, None)
+    worst_value, worst_pose = np.inf, (0.0, 0.0, 0.0, 0.0, 0.0)
     opposite = scanned = 0
     first_crossing = np.nan
     for n_z, d in planes:
@@ -72,19 +72,17 @@ def scan(model: str, region: Region, resolution: int = 81, planes=PLANES) -> Sca
         if crossed.any():
             first_crossing = np.fmin(first_crossing, np.min(np.abs(Z[crossed]) * -n_z / d))
         i = np.unravel_index(np.argmin(relative), relative.shape)
-        if relative[i] < worst[0]:
-            worst = (
-                float(relative[i]),
-                (float(X[i]), float(Z[i]), float(np.rad2deg(PHI[i])), n_z, d),
-            )
+        if relative[i] < worst_value:
+            worst_value = float(relative[i])
+            worst_pose = (float(X[i]), float(Z[i]), float(np.rad2deg(PHI[i])), n_z, d)
     return Scan(
         model,
         region.name,
         scanned,
-        worst[0],
+        worst_value,
         opposite,
         float(first_crossing),
-        worst[1],
+        worst_pose,
     )
 
 

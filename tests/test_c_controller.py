@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -180,7 +181,8 @@ def test_c_controller_replays_the_python_closed_loop(library, law):
 
 def test_bad_trajectory_settings_are_refused(library):
     state = TrajectoryState()
-    assert library.homovis_trajectory_init(ctypes.byref(state), 40.0, 30.0, 1.5, 1e-3) == 3
+    code = library.homovis_trajectory_init(ctypes.byref(state), 40.0, 30.0, 1.5, 1e-3)
+    assert code == Status.BAD_ARGUMENT
 
 
 @pytest.mark.parametrize("law", [0, 1])
@@ -234,3 +236,10 @@ def test_c_phase_2_fallback_equals_python(library):
         )
         assert close(np.array([v.value, omega.value]), np.array([v_py[0], omega_py[0]]))
     assert state.phi_t_fallback == 1 and desired.phi_t_fallback.tolist() == [True]
+
+
+def test_python_and_c_share_one_status_table():
+    header = (C_DIR / "homovis_controller.h").read_text()
+    enum = header.split("typedef enum {", 1)[1].split("} homovis_status;", 1)[0]
+    c_codes = {name: int(code) for name, code in re.findall(r"HOMOVIS_([A-Z_]+) = (\d+)", enum)}
+    assert c_codes == {status.name: int(status) for status in Status}

@@ -7,6 +7,7 @@ Every function returns data; ``homovis.figures.closed_loop`` draws it and
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -140,7 +141,7 @@ def lyapunov_check(law: str, start_label: str, duration_s: float = 100.0) -> dic
         controller=Controller(law=law), measurement="exact", duration_s=duration_s
     )
     result = integrate(PAPER_STARTS[start_label], settings)
-    summary = result.lyapunov_summary()
+    summary: dict[str, Any] = dict(result.lyapunov_summary())
     summary["failure"] = result.failure
     summary["final_pose"] = result.pose[-1].tolist()
     summary["t_end"] = float(result.t[-1])

@@ -51,15 +51,15 @@ def estimation_errors(
     camera = camera or Camera.from_focal_length()
     scene = scene or make_scene(camera, seed=seed)
     rng = np.random.default_rng(seed)
-    pose = np.asarray(pose, dtype=float)
+    start = np.asarray(pose, dtype=float)
     origins = np.zeros((trials, 3))
     target = take_view(camera, scene, origins, sigma_px, rng)
     current = take_view(
-        camera, scene, np.broadcast_to(pose, (trials, 3)), sigma_px, rng, outlier_fraction
+        camera, scene, np.broadcast_to(start, (trials, 3)), sigma_px, rng, outlier_fraction
     )
     estimate = measure_views(target, current, camera.alpha_x, estimator=estimator, rng=rng)
-    H = homography_of_pose(pose, camera, scene.plane)
-    exact = {"h13": H[0, 2], "h33": H[2, 2], "phi": pose[2], "phi_t": target_bearing(pose)}
+    H = homography_of_pose(start, camera, scene.plane)
+    exact = {"h13": H[0, 2], "h33": H[2, 2], "phi": start[2], "phi_t": target_bearing(start)}
     return {q: getattr(estimate, q) - exact[q] for q in QUANTITIES}
 
 

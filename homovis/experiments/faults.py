@@ -56,7 +56,7 @@ def bad_input_cases() -> list[tuple[str, str]]:
         ("sigma < 0", _raises(lambda: SimulationSettings(sigma_px=-0.1))),
         ("3 plane points", _raises(lambda: make_scene(Camera.from_focal_length(), plane_points=3))),
         ("start pose with NaN", _raises(lambda: simulate((1.0, math.nan, 0.0)))),
-        ("start pose of 2 numbers", _raises(lambda: simulate((1.0, 2.0)))),
+        ("start pose of 2 numbers", _raises(lambda: simulate((1.0, 2.0)))),  # type: ignore[arg-type]
         ("CLI: `--start 1 2`", _cli("simulate", "--start", "1", "2")),
         ("CLI: `--start a b c`", _cli("simulate", "--start", "a", "b", "c")),
         ("CLI: `--noise -1`", _cli("simulate", "--start", "-5", "-15", "5", "--noise", "-1")),

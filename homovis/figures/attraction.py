@@ -18,13 +18,13 @@ def attraction_figure(results: list[Attraction]) -> Figure:
     image = None
     for ax, result in zip(axes, results, strict=False):
         positions = np.unique(result.starts[:, :2], axis=0)
-        fractions, blind = [], []
+        fraction_list, blind_list = [], []
         for x, z in positions:
             here = (result.starts[:, 0] == x) & (result.starts[:, 1] == z)
             seen = here & result.in_view
-            fractions.append(result.converged[seen].mean() if seen.any() else np.nan)
-            blind.append(bool((here & ~result.in_view).any()))
-        fractions, blind = np.array(fractions), np.array(blind)
+            fraction_list.append(result.converged[seen].mean() if seen.any() else np.nan)
+            blind_list.append(bool((here & ~result.in_view).any()))
+        fractions, blind = np.array(fraction_list), np.array(blind_list)
         image = ax.scatter(
             positions[:, 0],
             positions[:, 1],

@@ -4,12 +4,23 @@
 #ifndef HOMOVIS_CONTROLLER_H
 #define HOMOVIS_CONTROLLER_H
 
-/* Status of a command; only HOMOVIS_OK comes with a non-zero command. */
+/* Status of a command (derivation/statuses.py: the codes of Python's Status).
+   These come with the command (0, 0):
+   SINGULAR
+   NON_FINITE
+   TOO_FEW_POINTS
+   BAD_HOMOGRAPHY
+   TARGET_REACHED
+   BAD_ARGUMENT */
 typedef enum {
-    HOMOVIS_OK = 0,          /* (v, omega) from eq. (9) */
-    HOMOVIS_SINGULAR = 1,    /* |det L| below the guard: command (0, 0) */
-    HOMOVIS_NON_FINITE = 2,  /* a measurement or gain is NaN or infinite: command (0, 0) */
-    HOMOVIS_BAD_ARGUMENT = 3 /* a null pointer or an invalid setting: nothing done */
+    HOMOVIS_OK = 0, /* (v, omega) from the control law */
+    HOMOVIS_SINGULAR = 1, /* |det L| below the guard */
+    HOMOVIS_NON_FINITE = 2, /* a measurement or desired value is NaN or infinite */
+    HOMOVIS_TOO_FEW_POINTS = 3, /* not enough matches in view for H or the epipoles */
+    HOMOVIS_BAD_HOMOGRAPHY = 4, /* H could not be estimated, or fits its matches badly */
+    HOMOVIS_PHI_T_HELD = 5, /* too little parallax: phi from trace(H), phi_t held (goes on) */
+    HOMOVIS_TARGET_REACHED = 6, /* after T2, H is the identity within the tolerances */
+    HOMOVIS_BAD_ARGUMENT = 7  /* a null pointer or an invalid setting (C): nothing done */
 } homovis_status;
 
 /* Gains and model knowledge (Section IV-B): n_z / d is the user's estimate. */
