@@ -25,6 +25,7 @@ import casadi
 import numpy as np
 
 from homovis import generated
+from homovis.controller import Controller
 from homovis.generated import trajectories as formulas
 from homovis.simulation import SimulationSettings
 from homovis.truth import homography_entries
@@ -75,11 +76,16 @@ class _Loop:
     """The symbolic closed loop for one settings object."""
 
     def __init__(self, settings: SimulationSettings) -> None:
+        if not isinstance(settings.controller, Controller):
+            raise InputError(
+                "the CasADi loop models the paper's laws only (published, rederived), got "
+                f"{settings.controller.name!r}"
+            )
         if settings.measurement != "exact":
             raise InputError("the CasADi loop models exact measurements only (measurement='exact')")
         if settings.trajectory.phi_t_rate != "none":
             raise InputError("the CasADi loop supports phi_t_rate='none' only")
-        self.settings = settings
+        self.settings, self.controller = settings, settings.controller
         self.state = casadi.SX.sym("pose", 3)
         self.time = casadi.SX.sym("t")
         x, z, phi = (self.state[i] for i in range(3))
@@ -91,7 +97,7 @@ class _Loop:
 
     def phase(self, number: int, parameters: casadi.SX, fallback: bool = False):
         """(h13_d, h33_d, h13_d_dot, h33_d_dot) of a phase: SX in t, the state, ``parameters``."""
-        o, alpha = self.settings.trajectory, self.settings.controller.alpha_x
+        o, alpha = self.settings.trajectory, self.controller.alpha_x
         t = self.time
         if number == 1:
             h13_0, h33_0, g_t_initial = (parameters[i] for i in range(3))
@@ -116,7 +122,7 @@ class _Loop:
 
     def closed_loop(self, desired):
         """(v, omega, pose rate) for the desired values of a phase."""
-        controller = self.settings.controller
+        controller = self.controller
         nu13, nu33 = controller.auxiliary_inputs(self.h13, self.h33, *desired[:2], *desired[2:])
         v, omega = controller.unguarded(self.h13, self.h33, self.phi, nu13, nu33, xp=casadi)
         rate = casadi.vertcat(*self.model.state_derivative(self.phi, v, omega, xp=casadi))
@@ -209,7 +215,7 @@ def integrate(
     duration = settings.duration_s
     h_of_pose = casadi.Function("outputs", [loop.state], [loop.h13, loop.h33, loop.phi_t])
     h13_0, h33_0, phi_t_0 = (float(value) for value in h_of_pose(pose))
-    g_t = float(formulas.path_gain(phi_t_0, settings.controller.alpha_x, o.k_t)[0])
+    g_t = float(formulas.path_gain(phi_t_0, loop.controller.alpha_x, o.k_t)[0])
     bounds = [(1, 0.0, min(o.T1, duration), [h13_0, h33_0, g_t])]
     pieces, failure = [], None
     for number, begin, end, values in _phases(bounds, o, duration):

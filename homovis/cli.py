@@ -11,13 +11,14 @@ import json
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
 
 from homovis.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
-from homovis.controller import CONTROL_LAWS
+from homovis.control import CONTROLLERS, make_controller
+from homovis.controller import Controller
 from homovis.settings_io import json_safe, load_settings
 from homovis.simulation import MEASUREMENTS, SimulationResult, SimulationSettings, simulate
 from homovis.validation import InputError
@@ -55,13 +56,16 @@ def _simulate_parser(commands) -> None:
         metavar="FILE",
         help="settings JSON (a sweep's settings file, or a --json record) to start from",
     )
-    defaults, controller, trajectory = DEFAULTS, DEFAULTS.controller, DEFAULTS.trajectory
+    # the paper's law's defaults: its gains and focal length are what --gains etc. change
+    defaults, controller, trajectory = DEFAULTS, Controller(), DEFAULTS.trajectory
     parser.add_argument(
         "--noise", type=float, metavar="PX", help=f"pixel noise sigma [px] ({defaults.sigma_px})"
     )
     parser.add_argument("--seed", type=int, help=f"noise seed of the run ({defaults.seed})")
     parser.add_argument(
-        "--controller", choices=sorted(CONTROL_LAWS), help=f"control law ({controller.law})"
+        "--controller",
+        choices=sorted(CONTROLLERS),
+        help=f"registered controller ({controller.name})",
     )
     parser.add_argument("--world", choices=WORLDS, help=f"kinematics ({defaults.world})")
     parser.add_argument(
@@ -135,14 +139,8 @@ def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
     k13, k33 = arguments.gains or (None, None)
     T1, T2 = arguments.switch_times or (None, None)
     wmax = None if arguments.wmax is None else math.radians(arguments.wmax)
-    controller = _given(
-        base.controller,
-        law=arguments.controller,
-        k13=k13,
-        k33=k33,
-        v_max=arguments.vmax,
-        omega_max=wmax,
-    )
+    chosen = make_controller(arguments.controller) if arguments.controller else base.controller
+    controller = _given(chosen, k13=k13, k33=k33, v_max=arguments.vmax, omega_max=wmax)
     camera = (
         base.camera
         if arguments.focal_length is None
@@ -166,10 +164,14 @@ def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
 
 
 def _given(settings, **changes):
-    """``settings`` with the changes that were given (not None)."""
-    return replace(
-        settings, **{name: value for name, value in changes.items() if value is not None}
-    )
+    """``settings`` with the changes that were given (not None); an option the settings do
+    not have (e.g. --gains for a controller without gains) is an input error."""
+    given = {name: value for name, value in changes.items() if value is not None}
+    unknown = sorted(set(given) - {f.name for f in fields(settings)})
+    if unknown:
+        name = getattr(settings, "name", type(settings).__name__)
+        raise InputError(f"{name} has no setting {', '.join(unknown)}")
+    return replace(settings, **given)
 
 
 def run_simulate(arguments: argparse.Namespace) -> dict:
@@ -211,12 +213,17 @@ def summarize_run(result: SimulationResult, run: int = 0) -> dict:
         "final_orientation_error_deg": float(result.final_orientation_error_deg[run]),
         "converged": bool(result.converged[run]),
         "status": result.final_status[run],
-        "max_tracking_error_h13_px": float(tracking_h13[run]),
-        "max_tracking_error_h33": float(tracking_h33[run]),
+        # None for a controller that tracks no desired h13, h33
+        "max_tracking_error_h13_px": _finite_or_none(tracking_h13[run]),
+        "max_tracking_error_h33": _finite_or_none(tracking_h33[run]),
         "min_fraction_in_view": float(result.fraction_in_view[:, run].min()),
         "seed": result.seeds[run],
         "settings": json_safe(settings),
     }
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -19,14 +19,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from homovis import generated
+from homovis.control import Command, FrameRecord, register_controller
+from homovis.desired_trajectories import AFTER_T2, DesiredTrajectories, TrajectoryOptions
 from homovis.generated.statuses import STOPPING, Status
 from homovis.validation import InputError, require_in_range, require_positive
+
+if TYPE_CHECKING:
+    from homovis.simulation import SimulationSettings
 
 __all__ = ["CONTROL_LAWS", "STOPPING", "Controller", "Status"]
 
@@ -62,8 +67,17 @@ class Controller:
                 raise InputError(f"{name} must be > 0 (inf for no limit), got {value!r}")
 
     @property
+    def name(self) -> str:
+        """The registry name: the law."""
+        return self.law
+
+    @property
     def module(self) -> ModuleType:
         return CONTROL_LAWS[self.law]
+
+    def start(self, runs: int, settings: SimulationSettings) -> HomographyTracking:
+        """The law's state for a batch of ``runs`` (the controller interface)."""
+        return HomographyTracking(self, settings.trajectory, settings.target_tolerance)
 
     def auxiliary_inputs(
         self, h13: Any, h33: Any, h13_d: Any, h33_d: Any, h13_d_dot: Any, h33_d_dot: Any
@@ -108,3 +122,40 @@ class Controller:
         v, omega = v / scale, omega / scale
         status = np.where(~finite, Status.NON_FINITE, np.where(regular, Status.OK, Status.SINGULAR))
         return v, omega, status.astype(int)
+
+
+class HomographyTracking:
+    """The paper's law over a batch of runs: desired trajectories (Section IV-C) tracked by
+    eqs. (9)-(10).  After T2 a run within ``target_tolerance`` (|h13| [px], |h33 - 1|) stops
+    with TARGET_REACHED."""
+
+    def __init__(
+        self,
+        controller: Controller,
+        trajectory: TrajectoryOptions,
+        target_tolerance: tuple[float, float] | None,
+    ) -> None:
+        self.controller = controller
+        self.desired = DesiredTrajectories(trajectory, controller.alpha_x)
+        self.target_tolerance = target_tolerance
+
+    def step(self, frame: FrameRecord) -> Command:
+        goal = self.desired.update(frame.t, frame.h13, frame.h33, frame.phi_t, frame.period_s)
+        nu13, nu33 = self.controller.auxiliary_inputs(
+            frame.h13, frame.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
+        )
+        v, omega, status = self.controller.command(frame.h13, frame.h33, frame.phi, nu13, nu33)
+        if self.target_tolerance is not None:
+            h13_tolerance, h33_tolerance = self.target_tolerance
+            reached = (
+                (goal.phase == AFTER_T2)
+                & (np.abs(frame.h13) < h13_tolerance)
+                & (np.abs(frame.h33 - 1.0) < h33_tolerance)
+            )
+            status = np.where(reached, Status.TARGET_REACHED, status)
+            v, omega = np.where(reached, 0.0, v), np.where(reached, 0.0, omega)
+        return Command(v, omega, status, goal.phase, {"h13_d": goal.h13, "h33_d": goal.h33})
+
+
+for _law in CONTROL_LAWS:
+    register_controller(_law, Controller, law=_law)

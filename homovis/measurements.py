@@ -23,7 +23,7 @@ from homovis.epipoles import DEFAULT_HYPOTHESES
 from homovis.imaging import View, ViewDraws, take_view
 from homovis.scene import Plane, Scene
 from homovis.streams import RunStreams
-from homovis.truth import homography_of_pose, target_bearing
+from homovis.truth import epipoles_of_pose, homography_of_pose, target_bearing
 from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX, Measurement, measure_views
 
 MIN_PLANE_MATCHES = 4
@@ -45,6 +45,10 @@ class Outputs:
     status: np.ndarray  # Status codes (OK or TOO_FEW_POINTS)
     epipoles_reliable: np.ndarray
     fraction_in_view: np.ndarray
+    H: np.ndarray  # (..., 3, 3), h22 = 1
+    epipole_current: np.ndarray  # (..., 3), unit norm (NaN where unknown)
+    epipole_target: np.ndarray
+    plane_inliers: np.ndarray | None = None  # (..., n) bool, image measurements only
 
 
 class ExactMeasurement:
@@ -64,6 +68,8 @@ class ExactMeasurement:
             np.full(pose.shape[:-1], Status.OK, int),
             ones.astype(bool),
             ones,
+            H,
+            *epipoles_of_pose(pose, self.camera),
         )
 
 
@@ -110,6 +116,8 @@ class ImageMeasurement:
         usable = plane_ok & (off_seen >= MIN_OFFPLANE_MATCHES)
         last = self._last
         h13, h33, phi, phi_t = (a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t))
+        H, e_c, e_t = last.H.copy(), last.epipole_current.copy(), last.epipole_target.copy()
+        inliers = np.zeros(view.plane_visible.shape, bool)
         reliable = np.zeros(len(usable), bool)
         status = np.where(usable, Status.OK, Status.TOO_FEW_POINTS).astype(int)
         for chosen, estimate in self._estimates(np.flatnonzero(usable), view, hypotheses):
@@ -129,6 +137,9 @@ class ImageMeasurement:
                 estimate.h33[good],
                 estimate.phi[good],
             )
+            H[keep], inliers[keep] = estimate.H[good], estimate.plane_inliers[good]
+            e_c[keep] = estimate.epipoles.current[good]
+            e_t[keep] = estimate.epipoles.target[good]
             fresh = estimate.epipoles_reliable[good]
             reliable[keep] = fresh
             # hold phi_t where the epipoles are unreliable, once there is a value to hold;
@@ -137,7 +148,8 @@ class ImageMeasurement:
             phi_t[keep[take]] = estimate.phi_t[good][take]
             status[keep[~take]] = Status.PHI_T_HELD
             self._has_phi_t[keep] = True
-        self._last = Outputs(h13, h33, phi, phi_t, status, reliable, view.fraction_in_view)
+        fraction = view.fraction_in_view
+        self._last = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t, inliers)
         return self._last
 
     def _view(self, pose: np.ndarray) -> tuple[View, np.ndarray]:
@@ -188,8 +200,21 @@ def _split(uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _initial_outputs(runs: int) -> Outputs:
     """What a run reports before its first good frame: H = I, no motion (never tracked: the
     trajectories start at a run's first valid frame)."""
-    zeros = np.zeros(runs)
-    return Outputs(zeros, zeros + 1.0, zeros, zeros, zeros.astype(int), zeros.astype(bool), zeros)
+    zeros, unknown = np.zeros(runs), np.full((runs, 3), np.nan)
+    identity = np.broadcast_to(np.eye(3), (runs, 3, 3)).copy()
+    flags = zeros.astype(bool)
+    return Outputs(
+        zeros,
+        zeros + 1.0,
+        zeros,
+        zeros,
+        zeros.astype(int),
+        flags,
+        zeros,
+        identity,
+        unknown,
+        unknown,
+    )
 
 
 def _subset(view, index: np.ndarray):

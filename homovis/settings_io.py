@@ -15,18 +15,13 @@ from pathlib import Path
 from typing import Any
 
 from homovis.camera import Camera
-from homovis.controller import Controller
+from homovis.control import controller_from_record
 from homovis.desired_trajectories import TrajectoryOptions
 from homovis.scene import Plane
 from homovis.simulation import SimulationSettings
 from homovis.validation import InputError
 
-NESTED = {
-    "controller": Controller,
-    "trajectory": TrajectoryOptions,
-    "camera": Camera,
-    "plane": Plane,
-}
+NESTED = {"trajectory": TrajectoryOptions, "camera": Camera, "plane": Plane}
 
 
 def json_safe(value: Any) -> Any:
@@ -54,6 +49,9 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
     for name, kind in NESTED.items():
         if name in values:
             values[name] = kind(**{key: _number(item) for key, item in values[name].items()})
+    if "controller" in values:
+        record = {key: _number(item) for key, item in values["controller"].items()}
+        values["controller"] = controller_from_record(record)
     for name in ("bad_frames", "target_tolerance"):
         if values.get(name) is not None:
             values[name] = tuple(values[name])

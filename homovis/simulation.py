@@ -19,15 +19,17 @@ from tqdm.auto import tqdm
 
 from homovis.angles import wrap_angle
 from homovis.camera import Camera
-from homovis.controller import STOPPING, Controller, Status
-from homovis.desired_trajectories import (
-    AFTER_T2,
-    WAITING,
-    Desired,
-    DesiredTrajectories,
-    TrajectoryOptions,
+from homovis.control import (
+    CONTROLLERS,
+    Command,
+    ControllerSettings,
+    FrameRecord,
+    controller_record,
+    no_desired,
 )
-from homovis.measurements import ExactMeasurement, ImageMeasurement
+from homovis.controller import STOPPING, Controller, Status
+from homovis.desired_trajectories import TrajectoryOptions
+from homovis.measurements import ExactMeasurement, ImageMeasurement, Outputs
 from homovis.scene import DEFAULT_OFFPLANE_POINTS, DEFAULT_PLANE_POINTS, Plane, Scene, make_scene
 from homovis.streams import RunStreams, require_seeds
 from homovis.validation import (
@@ -53,7 +55,7 @@ CONVERGED_ORIENTATION_DEG = 1.0
 class SimulationSettings:
     """Everything a closed-loop run depends on besides the start pose."""
 
-    controller: Controller = field(default_factory=Controller)
+    controller: ControllerSettings = field(default_factory=Controller)
     trajectory: TrajectoryOptions = field(default_factory=TrajectoryOptions)
     world: str = "rigid"
     measurement: str = "image"
@@ -75,6 +77,11 @@ class SimulationSettings:
     offplane_points: int = DEFAULT_OFFPLANE_POINTS
 
     def __post_init__(self) -> None:
+        if getattr(self.controller, "name", None) not in CONTROLLERS:
+            raise InputError(
+                f"controller must be a registered controller's settings ({sorted(CONTROLLERS)}), "
+                f"got {self.controller!r}"
+            )
         if self.world not in WORLDS:
             raise InputError(f"world must be one of {WORLDS}, got {self.world!r}")
         if self.measurement not in MEASUREMENTS:
@@ -105,8 +112,8 @@ class SimulationSettings:
         )
 
     def describe(self) -> dict:
-        """The settings as plain data (for JSON and reports)."""
-        return asdict(self)
+        """The settings as plain data (for JSON and reports); the controller with its name."""
+        return {**asdict(self), "controller": controller_record(self.controller)}
 
 
 @dataclass(frozen=True)
@@ -191,8 +198,7 @@ def simulate(
     )
     scene = scene or settings.scene()
     measure = _measurement(settings, scene, seeds)
-    controller = settings.controller
-    desired = DesiredTrajectories(settings.trajectory, controller.alpha_x)
+    controller = settings.controller.start(runs, settings)
     steps = int(round(settings.duration_s / settings.period_s))
     dt = settings.duration_s / steps
     series = {name: np.zeros((steps + 1, runs)) for name in SERIES}
@@ -209,10 +215,9 @@ def simulate(
         valid = ~np.isin(seen.status, STOPPING_CODES) & (processed >= 0)
         start_frame = np.where((start_frame < 0) & valid, processed, start_frame)
         t = np.where(start_frame >= 0, (processed - start_frame) * dt, -1.0)
-        goal = desired.update(t, seen.h13, seen.h33, seen.phi_t, dt)
-        v, omega, status = _command(settings, seen, goal)
-        values: tuple[Any, ...] = (v, omega, seen.h13, seen.h33, goal.h13, goal.h33)
-        values += (seen.phi, seen.phi_t)
+        record = _frame_record(seen, processed, t, dt, poses[max(processed, 0)])
+        v, omega, status, desired = _applied(controller.step(record), record)
+        values: tuple[Any, ...] = (v, omega, seen.h13, seen.h33, *desired, seen.phi, seen.phi_t)
         values += (status, seen.epipoles_reliable, seen.fraction_in_view)
         for name, value in zip(SERIES, values, strict=True):
             series[name][k] = value
@@ -224,6 +229,40 @@ def simulate(
     series["epipoles_reliable"] = series["epipoles_reliable"].astype(bool)
     times = np.arange(steps + 1) * dt
     return SimulationResult(settings, seeds, scene, start_frame, times, poses, **series)
+
+
+def _frame_record(
+    seen: Outputs, frame: int, t: np.ndarray, period_s: float, true_pose: np.ndarray
+) -> FrameRecord:
+    """What the controller is given: the frame's measurements, its time, the true pose."""
+    return FrameRecord(
+        frame=max(frame, 0),
+        t=t,
+        period_s=period_s,
+        h13=seen.h13,
+        h33=seen.h33,
+        phi=seen.phi,
+        phi_t=seen.phi_t,
+        status=seen.status,
+        epipoles_reliable=seen.epipoles_reliable,
+        H=seen.H,
+        epipole_current=seen.epipole_current,
+        epipole_target=seen.epipole_target,
+        plane_inliers=seen.plane_inliers,
+        true_pose=true_pose.copy(),
+    )
+
+
+def _applied(command: Command, frame: FrameRecord) -> tuple:
+    """(v, omega, status, (h13_d, h33_d)) as applied: a run that has not started or whose
+    frame has a stopping status gets (0, 0) and the frame's status; otherwise the command's
+    status if it is not OK (then its command is (0, 0)), else the frame's (e.g. PHI_T_HELD)."""
+    blocked = np.isin(frame.status, STOPPING_CODES) | ~frame.started
+    status = np.where(command.status != Status.OK, command.status, frame.status)
+    status = np.where(blocked, frame.status, status)
+    v, omega = np.where(blocked, 0.0, command.v), np.where(blocked, 0.0, command.omega)
+    desired = command.desired or no_desired(len(frame.h13))
+    return v, omega, status, (desired["h13_d"], desired["h33_d"])
 
 
 SERIES = (
@@ -258,7 +297,8 @@ def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, .
     return ImageMeasurement(
         settings.camera,
         scene,
-        settings.controller.alpha_x,
+        # the focal length the controller assumes; the package camera's for one that has none
+        getattr(settings.controller, "alpha_x", Camera.from_focal_length().alpha_x),
         RunStreams(seeds),
         settings.sigma_px,
         settings.estimator,
@@ -266,28 +306,3 @@ def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, .
         settings.parallax_floor_px,
         settings.bad_frames,
     )
-
-
-def _command(settings: SimulationSettings, seen, goal: Desired):
-    """(v, omega, status) of one frame: eqs. (9)-(10), stopped where the frame or the run says so.
-
-    A run that has not started, whose frame has a stopping status, or that is within the
-    target tolerance after T2 gets (0, 0) and that status.
-    """
-    controller = settings.controller
-    nu13, nu33 = controller.auxiliary_inputs(
-        seen.h13, seen.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
-    )
-    v, omega, status = controller.command(seen.h13, seen.h33, seen.phi, nu13, nu33)
-    seen_status = seen.status
-    if settings.target_tolerance is not None:
-        h13_tolerance, h33_tolerance = settings.target_tolerance
-        reached = (
-            (goal.phase == AFTER_T2)
-            & (np.abs(seen.h13) < h13_tolerance)
-            & (np.abs(seen.h33 - 1.0) < h33_tolerance)
-        )
-        seen_status = np.where(reached, Status.TARGET_REACHED, seen_status)
-    blocked = np.isin(seen_status, STOPPING_CODES) | (goal.phase == WAITING)
-    status = np.where(blocked, seen_status, np.where(status != Status.OK, status, seen_status))
-    return np.where(blocked, 0.0, v), np.where(blocked, 0.0, omega), status

@@ -62,7 +62,7 @@ class PointSummary:
             "sweep": self.point.sweep,
             "parameter": self.point.parameter,
             "value": self.point.value,
-            "controller": self.point.settings.controller.law,
+            "controller": self.point.settings.controller.name,
             "settings_file": settings_file_name(self.point),
             "start_x_m": x,
             "start_z_m": z,
@@ -76,7 +76,7 @@ class PointSummary:
             "sweep": self.point.sweep,
             "parameter": self.point.parameter,
             "value": self.point.value,
-            "controller": self.point.settings.controller.law,
+            "controller": self.point.settings.controller.name,
             "seeds": self.point.seeds,
             "first_seed": self.point.settings.seed,
             "median_position_error_m": self.median_position_m,
@@ -91,7 +91,7 @@ class PointSummary:
 def settings_file_name(point: SweepPoint) -> str:
     """Where the point's settings are written (JSON), relative to the sweep's CSV."""
     value = f"{point.value:g}".replace("-", "m")
-    return f"sweep_settings/{point.sweep}-{point.settings.controller.law}-{value}.json"
+    return f"sweep_settings/{point.sweep}-{point.settings.controller.name}-{value}.json"
 
 
 def run_point(point: SweepPoint) -> PointSummary:

@@ -64,7 +64,7 @@ def test_sweep_results_keep_the_order_of_the_points_on_any_executor():
 
 def test_sweep_plan_covers_every_figure_for_both_controllers():
     points = sweep_points(QUICK)
-    kinds = {(p.sweep, p.settings.controller.law) for p in points}
+    kinds = {(p.sweep, p.settings.controller.name) for p in points}
     assert len(kinds) == 12  # 6 sweeps (noise, focal length, x0, d, n_z, outliers) x 2 laws
     true_focal = [p.settings.camera.alpha_x for p in points if p.sweep == "focal_length"]
     np.testing.assert_allclose(sorted(set(true_focal)), [400.0, 600.0, 800.0])  # f / 10 um

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from homovis.camera import Camera
-from homovis.controller import Controller
+from homovis.control import ControllerSettings, make_controller
 from homovis.imaging import take_view
 from homovis.measurements import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
 from homovis.scene import make_scene
@@ -51,7 +51,7 @@ def scene_in_view(
 class Attraction:
     """Outcome of every start of a grid for one controller and measurement."""
 
-    law: str
+    controller: str  # its registry name
     measurement: str
     sigma_px: float
     starts: np.ndarray
@@ -65,7 +65,7 @@ class Attraction:
         shown = [s for s, seen in zip(self.statuses, self.in_view, strict=True) if seen]
         counts = {name: shown.count(name) for name in sorted(set(shown))}
         return {
-            "controller": self.law,
+            "controller": self.controller,
             "measurement": self.measurement
             + (f" (sigma {self.sigma_px:g} px)" if self.measurement == "image" else ""),
             "starts": len(self.starts),
@@ -89,7 +89,7 @@ def merge(parts: list[Attraction]) -> Attraction:
     """One Attraction from the results of consecutive chunks of a grid."""
     first = parts[0]
     return Attraction(
-        first.law,
+        first.controller,
         first.measurement,
         first.sigma_px,
         np.concatenate([p.starts for p in parts]),
@@ -105,12 +105,18 @@ ROA_SIGMA_PX = 0.5
 
 
 def attraction(
-    starts: np.ndarray, law: str, measurement: str, sigma_px: float = 0.0, first_seed: int = 0
+    starts: np.ndarray,
+    controller: str | ControllerSettings,
+    measurement: str,
+    sigma_px: float = 0.0,
+    first_seed: int = 0,
 ) -> Attraction:
-    """Run every start together and classify it; start i has noise seed ``first_seed + i``
-    (so a grid split into chunks gives each start the seed of its index in the grid)."""
+    """Run every start together with any registered controller (its name or its settings) and
+    classify it; start i has noise seed ``first_seed + i`` (so a grid split into chunks gives
+    each start the seed of its index in the grid)."""
+    chosen = make_controller(controller) if isinstance(controller, str) else controller
     settings = SimulationSettings(
-        controller=Controller(law=law), measurement=measurement, sigma_px=sigma_px, seed=first_seed
+        controller=chosen, measurement=measurement, sigma_px=sigma_px, seed=first_seed
     )
     result = simulate(starts, settings)
     arrays = [
@@ -119,18 +125,18 @@ def attraction(
         result.omega,
         result.h13,
         result.h33,
-        result.h13_d,
-        result.h33_d,
         result.phi_measured,
         result.phi_t_measured,
     ]
+    # desired outputs too, unless the controller tracks none (then they are NaN throughout)
+    arrays += [a for a in (result.h13_d, result.h33_d) if not np.isnan(a).all()]
     in_view = scene_in_view(starts)
     statuses = [
         name if seen else "scene_not_in_view"
         for name, seen in zip(result.final_status, in_view, strict=True)
     ]
     return Attraction(
-        law,
+        chosen.name,
         measurement,
         sigma_px,
         starts,

@@ -74,8 +74,9 @@ def sweep_points(plan: SweepPlan, seed: int = 0) -> list[SweepPoint]:
     """Every point of every sweep, for both controllers."""
     points = []
     for law in LAWS:
+        law_controller = Controller(law=law)
         base = SimulationSettings(
-            controller=Controller(law=law), measurement="image", sigma_px=SWEEP_SIGMA_PX, seed=seed
+            controller=law_controller, measurement="image", sigma_px=SWEEP_SIGMA_PX, seed=seed
         )
         variants = [("noise", s, replace(base, sigma_px=s)) for s in plan.noise_px]
         variants += [
@@ -87,11 +88,11 @@ def sweep_points(plan: SweepPlan, seed: int = 0) -> list[SweepPoint]:
             for x0 in plan.principal_point_px
         ]
         variants += [
-            ("plane_distance", d, replace(base, controller=replace(base.controller, d=d)))
+            ("plane_distance", d, replace(base, controller=replace(law_controller, d=d)))
             for d in plan.plane_distance_m
         ]
         variants += [
-            ("plane_normal", n_z, replace(base, controller=replace(base.controller, n_z=n_z)))
+            ("plane_normal", n_z, replace(base, controller=replace(law_controller, n_z=n_z)))
             for n_z in plan.plane_normal_z
         ]
         variants += [

@@ -48,7 +48,7 @@ def attraction_figure(results: list[Attraction]) -> Figure:
         ax.plot(0, 0, "k*", ms=12, label="target")
         summary = result.summary()
         ax.set_title(
-            f"{result.law}, {summary['measurement']}: "
+            f"{result.controller}, {summary['measurement']}: "
             f"{summary['converged_fraction_in_view']:.0%} of in-view starts converge",
             fontsize=9,
         )

@@ -62,7 +62,7 @@ def run_panels_figure(runs: list[Run], thick_first: bool = True) -> Figure:
     axes[8].grid(True, alpha=0.3)
     settings = runs[0][1].settings
     figure.suptitle(
-        f"Closed loop: {settings.controller.law} controller, {settings.world} world, "
+        f"Closed loop: {settings.controller.name} controller, {settings.world} world, "
         f"{settings.measurement} measurements, period {settings.period_s:g} s"
     )
     return figure
@@ -91,7 +91,7 @@ def fig3_figure(result: SimulationResult, labels: list[str]) -> Figure:
     axes[2].legend(fontsize=8)
     settings = result.settings
     figure.suptitle(
-        f"Desired trajectories and paths ({settings.controller.law} controller, "
+        f"Desired trajectories and paths ({settings.controller.name} controller, "
         f"{settings.world} world, "
         f"{settings.measurement} measurements)"
     )

@@ -30,7 +30,7 @@ def sweep_figure(summaries: list[PointSummary], sweeps: tuple[str, ...], title: 
                 (
                     s
                     for s in summaries
-                    if s.point.sweep == sweep and s.point.settings.controller.law == law
+                    if s.point.sweep == sweep and s.point.settings.controller.name == law
                 ),
                 key=lambda s: s.point.value,
             )

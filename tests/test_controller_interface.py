@@ -1,0 +1,120 @@
+"""Any registered controller runs through simulate, a sweep and the region-of-attraction study."""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import Future
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from homovis.cli import main
+from homovis.control import (
+    CONTROLLERS,
+    Command,
+    FrameRecord,
+    make_controller,
+    register_controller,
+)
+from homovis.controller import Controller, Status
+from homovis.experiments.attraction import attraction
+from homovis.experiments.closed_loop import FIG4_START
+from homovis.settings_io import load_settings, settings_json
+from homovis.simulation import SimulationSettings, simulate
+from homovis.sweeps import SweepPoint, run_sweep
+
+START = np.asarray(FIG4_START)
+
+
+# --- a toy controller, in a few lines --------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Standstill:
+    """Commands (0, 0) forever; remembers how many frames it saw."""
+
+    name: str = "standstill"
+
+    def start(self, runs: int, settings: SimulationSettings) -> _StandstillState:
+        return _StandstillState(runs)
+
+
+class _StandstillState:
+    def __init__(self, runs: int) -> None:
+        self.frames_seen = np.zeros(runs, int)
+
+    def step(self, frame: FrameRecord) -> Command:
+        self.frames_seen += frame.started
+        zeros = np.zeros_like(frame.h13)
+        ok = np.full(zeros.shape, Status.OK, int)
+        return Command(zeros, zeros, ok, frame.started.astype(int))
+
+
+register_controller("standstill", Standstill)
+
+
+class SubmitOnly:
+    def submit(self, function, *args):
+        future = Future()
+        future.set_result(function(*args))
+        return future
+
+
+def test_a_toy_controller_runs_through_simulate_a_sweep_and_the_attraction_study():
+    settings = SimulationSettings(controller=make_controller("standstill"), duration_s=2.0)
+    result = simulate(START, settings)
+    np.testing.assert_array_equal(result.final_pose[0], START)
+    assert np.isnan(result.h13_d).all()  # it tracks no homography entries
+    point = SweepPoint("noise", "sigma_px", 0.3, settings, FIG4_START, seeds=2)
+    [summary] = run_sweep([point], SubmitOnly(), progress=False)
+    assert summary.row()["controller"] == "standstill"
+    assert summary.median_position_m == pytest.approx(np.hypot(*START[:2]))
+    outcome = attraction(np.vstack([START, START]), "standstill", "exact")
+    assert outcome.converged.tolist() == [False, False]
+    assert outcome.summary()["controller"] == "standstill"
+
+
+def test_the_controller_sees_the_frames_and_the_true_pose_in_simulation():
+    seen = []
+
+    @dataclass(frozen=True)
+    class Spy:
+        name: str = "standstill"
+
+        def start(self, runs, settings):
+            state = _StandstillState(runs)
+            original = state.step
+
+            def step(frame):
+                seen.append(frame)
+                return original(frame)
+
+            state.step = step
+            return state
+
+    simulate(START, SimulationSettings(controller=Spy(), duration_s=0.3))
+    assert [f.frame for f in seen] == [0, 1, 2, 3]
+    np.testing.assert_array_equal(seen[0].true_pose[0], START)
+    assert seen[0].H.shape == (1, 3, 3) and seen[0].H[0, 1, 1] == pytest.approx(1.0)
+    assert np.isfinite(seen[0].epipole_current).all()
+
+
+def test_the_registry_serves_the_cli_and_the_settings_files(tmp_path):
+    assert {"published", "rederived", "standstill"} <= set(CONTROLLERS)
+    settings = SimulationSettings(controller=make_controller("standstill"), duration_s=1.0)
+    path = tmp_path / "settings.json"
+    path.write_text(settings_json(settings))
+    assert load_settings(path) == settings
+    out = tmp_path / "run.json"
+    arguments = ["simulate", "--start", "-5", "-15", "5", "--controller", "standstill"]
+    assert main([*arguments, "--duration", "1", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["settings"]["controller"]["name"] == "standstill"
+    assert main([*arguments, "--gains", "1", "0.2"]) == 2  # gains belong to the paper's laws
+
+
+def test_the_papers_laws_are_registered_controllers():
+    assert make_controller("rederived") == Controller(law="rederived")
+    assert make_controller("published", k13=2.0).k13 == 2.0
+    with pytest.raises(ValueError, match="controller must be one of"):
+        make_controller("nonexistent")
