@@ -13,7 +13,7 @@ import pytest
 from homovis.cli import main
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.sensitivity import QUICK, sweep_points
-from homovis.reproduce import _format
+from homovis.report_writer import format_cell as _format
 from homovis.simulation import SimulationSettings, simulate
 from homovis.sweeps import SweepPoint, run_point, run_sweep
 

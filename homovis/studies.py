@@ -1,0 +1,431 @@
+"""The studies of ``homovis reproduce``: what each runs (tasks) and what it reports (sections).
+
+A ``Study`` lists its tasks — plain function calls that an executor can run anywhere — and
+turns their results into ``Section`` objects (``homovis.report_writer``).  ``STUDIES`` is in
+report order; ``homovis.reproduce`` submits the tasks, waits, and writes the sections.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from homovis.controller import Controller
+from homovis.experiments import attraction
+from homovis.experiments import closed_loop as loops
+from homovis.experiments.estimation import constrained_vs_general
+from homovis.experiments.sensitivity import SWEEP_SIGMA_PX, SWEEPS, SweepPlan, sweep_points
+from homovis.figures.attraction import attraction_figure
+from homovis.figures.closed_loop import fig3_figure, run_panels_figure
+from homovis.figures.estimation import constrained_vs_general_figure
+from homovis.figures.images import image_tracks_figure
+from homovis.figures.sweeps import sweep_figure
+from homovis.report_writer import Section
+from homovis.settings_io import settings_json
+from homovis.simulation import SimulationResult, SimulationSettings, simulate
+from homovis.sweeps import PointSummary, run_point, settings_file_name
+
+QUICK_GRID_STEP = 20  # quick mode runs every 20th start of the region-of-attraction grid
+
+
+@dataclass(frozen=True)
+class Task:
+    """One call for an executor: ``function(*arguments)``."""
+
+    function: Callable[..., Any]
+    arguments: tuple = ()
+
+
+@dataclass(frozen=True)
+class Study:
+    """What a study runs, and how its results become report sections."""
+
+    name: str
+    tasks: Callable[[SweepPlan, bool], list[Task]]
+    sections: Callable[[list[Any], SweepPlan, bool], list[Section]]
+
+
+def paper_starts(law: str, measurement: str) -> SimulationResult:
+    """One law from the paper's four starts."""
+    return simulate(
+        loops.starts_array(loops.PAPER_STARTS),
+        SimulationSettings(controller=Controller(law=law), measurement=measurement),
+    )
+
+
+# --- Fig. 3 and 4 --------------------------------------------------------------------------
+
+
+def _fig3(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+    [result] = results
+    labels = list(loops.FIG3_STARTS)
+    tracks = [(label, result.pose[:, i]) for i, label in enumerate(labels)]
+    figures = {
+        "image_tracks.png": image_tracks_figure(result.settings.camera, result.scene, tracks),
+        "fig3_trajectories_and_paths.png": fig3_figure(result, labels),
+    }
+    return [
+        Section(
+            "Fig. 3: desired trajectories and paths",
+            "Published controller, exact measurements, rigid world. Figure "
+            "`fig3_trajectories_and_paths.png`, data `fig3.csv`; the scene points' image "
+            "trajectories against the image border: `image_tracks.png`.",
+            _run_rows(result, labels),
+            figures=figures,
+            series={"fig3.csv": [(label, result, i) for i, label in enumerate(labels)]},
+        )
+    ]
+
+
+def _fig4(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+    rows, figures, series = [], {}, {}
+    for law, (clean, noisy) in zip(loops.LAWS, results, strict=True):
+        runs = [("noise-free", clean, 0), ("sigma = 0.3 px", noisy, 0)]
+        figures[f"fig4_time_series_{law}.png"] = run_panels_figure(runs)
+        series[f"fig4_{law}.csv"] = [("noise-free", clean, 0), ("sigma 0.3 px", noisy, 0)]
+        rows += _run_rows(clean, [f"{law}, noise-free"]) + _run_rows(
+            noisy, [f"{law}, sigma 0.3 px"]
+        )
+    return [
+        Section(
+            "Fig. 4 (a)-(g): the run from (-5, -15, 5°)",
+            "Image measurements, noise-free and sigma = 0.3 px (noise seed 1). Figures "
+            "`fig4_time_series_published.png` (the paper's controller) and "
+            "`fig4_time_series_rederived.png`; data `fig4_<controller>.csv`.",
+            rows,
+            figures=figures,
+            series=series,
+        )
+    ]
+
+
+# --- closed loop from the paper's starts ----------------------------------------------------
+
+BOUNDS_CASES = [(law, m) for law in loops.LAWS for m in ("exact", "image")]
+
+
+def _bounds_tasks(plan: SweepPlan, quick: bool) -> list[Task]:
+    tasks = [Task(paper_starts, case) for case in BOUNDS_CASES]
+    return tasks + [Task(loops.noisy_seeds, (0.3, plan.seeds, law, 0)) for law in loops.LAWS]
+
+
+def _bounds(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+    batches, noisy = results[: len(BOUNDS_CASES)], results[len(BOUNDS_CASES) :]
+    rows = [
+        _outcome_row(loops.outcome(f"{law}, {measurement}, 4 paper starts", result), result)
+        for (law, measurement), result in zip(BOUNDS_CASES, batches, strict=True)
+    ]
+    for law, result in zip(loops.LAWS, noisy, strict=True):
+        label = f"{law}, image, sigma 0.3 px, {plan.seeds} seeds"
+        rows.append(_outcome_row(loops.outcome(label, result), result))
+    return [
+        Section(
+            "Closed loop from the paper's starts (rigid world)",
+            "Final errors at t = 100 s, and the largest tracking errors |h13 - h13d| [px] and "
+            "|h33 - h33d| over the run (largest over the row's runs). The noisy rows' runs have "
+            f"noise seeds 0-{plan.seeds - 1}, one each.",
+            rows,
+            csv_name="closed_loop_bounds.csv",
+        )
+    ]
+
+
+def _printed_vs_rigid(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+    [runs] = results
+    rows = [
+        _outcome_row(loops.outcome(f"{law} controller, {world} world", result), result)
+        for (law, world), result in runs.items()
+    ]
+    return [
+        Section(
+            "Printed vs rigid kinematics",
+            "Exact measurements, the paper's four starts. In the rigid world (x' = -v sin phi) "
+            "both controllers converge; in the printed world (eq. 4 as printed, x' = +v sin phi) "
+            "the trajectory design, which steers the heading towards phi_t, turns the robot away "
+            "from the target and no run converges.",
+            rows,
+            csv_name="printed_vs_rigid.csv",
+        )
+    ]
+
+
+# --- Section V sweeps -------------------------------------------------------------------------
+
+SWEEP_FIGURES = (
+    ("fig4h_noise.png", ("noise",), "Fig. 4(h): final error against image noise"),
+    (
+        "fig5_calibration.png",
+        ("focal_length", "principal_point"),
+        f"Fig. 5: final error against calibration errors (sigma = {SWEEP_SIGMA_PX} px)",
+    ),
+    (
+        "outliers.png",
+        ("outliers",),
+        f"Final error against wrong matches, robust path (sigma = {SWEEP_SIGMA_PX} px)",
+    ),
+    (
+        "fig6_plane.png",
+        ("plane_distance", "plane_normal"),
+        "Fig. 6: final error against the controller's plane estimate "
+        f"(sigma = {SWEEP_SIGMA_PX} px)",
+    ),
+)
+
+
+def _sweep_row(summary: PointSummary) -> dict:
+    row = summary.row()
+    if row["sweep"] in ("plane_distance", "plane_normal"):
+        estimate = summary.point.settings.controller
+        row["estimated_nz_over_d_per_m"] = estimate.n_z / estimate.d  # type: ignore[attr-defined]
+    return row
+
+
+def _sweeps(summaries: list, plan: SweepPlan, quick: bool) -> list[Section]:
+    rows = [_sweep_row(s) for s in summaries]
+    sections = []
+    for sweep, (_, label) in SWEEPS.items():
+        chosen = [
+            {k: v for k, v in row.items() if k not in ("sweep", "parameter")}
+            for row in rows
+            if row["sweep"] == sweep
+        ]
+        sections.append(
+            Section(
+                label.split(":")[0] + f": {sweep.replace('_', ' ')}",
+                f"{label}. Start (-5, -15, 5°), image measurements, {plan.seeds} seeds per point, "
+                "noise "
+                + (f"sigma = {SWEEP_SIGMA_PX} px" if sweep != "noise" else "as given")
+                + f", run i with noise seed i (0-{plan.seeds - 1}). Data `sweeps.csv`; every run "
+                "with its seed in `sweep_runs.csv`, replayed by `homovis simulate --settings "
+                "sweep_settings/<file> --seed S --start X Z PHI`.",
+                chosen,
+            )
+        )
+    # the files behind all the sweep sections go with the first
+    sections[0].figures = {
+        name: sweep_figure(summaries, sweeps, title) for name, sweeps, title in SWEEP_FIGURES
+    }
+    sections[0].extra_rows = {
+        "sweeps.csv": rows,
+        "sweep_runs.csv": [run for s in summaries for run in s.run_rows()],
+    }
+    sections[0].files = {
+        settings_file_name(s.point): settings_json(s.point.settings) for s in summaries
+    }
+    return sections
+
+
+# --- trajectory options, Lyapunov, estimators -------------------------------------------------
+
+
+def _option_tasks(plan: SweepPlan, quick: bool) -> list[Task]:
+    return [
+        Task(loops.trajectory_option_outcomes, (g, r, 0.3, plan.seeds, "published"))
+        for g, r in loops.TRAJECTORY_CHOICES
+        if not quick or g == "initial"
+    ]
+
+
+def _trajectory_options(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+    rows = [
+        {
+            "choice": row.label,
+            "median_position_error_m": row.median_position_m,
+            "max_position_error_m": row.max_position_m,
+            "median_orientation_error_deg": row.median_orientation_deg,
+            "max_orientation_error_deg": row.max_orientation_deg,
+            "converged_fraction": row.converged_fraction,
+        }
+        for rows_of_choice in results
+        for row in rows_of_choice
+    ]
+    return [
+        Section(
+            "Open choices of the desired trajectories (docs/design-notes.md §3)",
+            "Published controller, image measurements. g_t from phi_t(0) (`initial`, default) or "
+            "from the current phi_t; the phi_t-driven part of dh13d/dt left out (`none`, "
+            "default), from a first-order filtered derivative (tau = 2 s) or from a raw backward "
+            "difference.",
+            rows,
+            csv_name="trajectory_options.csv",
+        )
+    ]
+
+
+LYAPUNOV_CASES = [(law, label) for law in loops.LAWS for label in loops.PAPER_STARTS]
+
+
+def _lyapunov(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+    rows = [
+        {
+            "controller": law,
+            "start": label,
+            "fraction_V_not_increasing": summary["fraction_not_increasing"],
+            "max_V_dot_per_s": summary["max_V_dot"],
+            "t_of_max_s": summary["t_of_max_V_dot"],
+            "V_increases_on_s": "; ".join(
+                f"{a:.1f}-{b:.1f}" for a, b in summary["positive_intervals_s"]
+            ),
+            "integration": summary["failure"] or f"reached t = {summary['t_end']:.0f} s",
+        }
+        for (law, label), summary in zip(LYAPUNOV_CASES, results, strict=True)
+    ]
+    return [
+        Section(
+            "Lyapunov function (12)-(13) along the continuous exact loop (CasADi)",
+            "V = (z - z_d)^2/2 + (phi - phi_d)^2/2 with, for t <= T1, z_d and phi_d the pose on "
+            "the robot's current line to the target where eq. (3) equals (h13d, h33d) (the paper "
+            "leaves them undefined), and z_d = phi_d = 0 for t > T1 (Table I). dV/dt from eq. "
+            "(13) with the references' rates by automatic differentiation; 'increases' means "
+            "dV/dt > 1e-9 /s. V adds m^2 and rad^2 as plain SI numbers, as eq. (12) does, so V "
+            "and dV/dt carry no single unit. The paper claims dV/dt < 0 throughout; where the "
+            "table shows increases, the claim fails for that run.",
+            rows,
+            csv_name="lyapunov.csv",
+        )
+    ]
+
+
+def _estimators(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+    [study] = results
+    rows = [
+        {
+            "sigma_px": r.sigma_px,
+            "plane_points": n,
+            "estimator": r.estimator,
+            **{f"rms_{q}": v for q, v in r.rms.items()},
+        }
+        for n, r in [(study.plane_points, r) for r in study.by_noise] + list(study.by_point_count)
+    ]
+    return [
+        Section(
+            "Homography estimators: general DLT vs planar-motion DLT",
+            f"Start (-5, -15, 5°), {study.by_noise[0].trials} trials per point (fresh target and "
+            "current noise each), same noise for both estimators. RMS errors of h13 [px], h33, "
+            "phi and phi_t [rad]. Figure `estimators_constrained_vs_general.png`.",
+            rows,
+            csv_name="estimators.csv",
+            figures={"estimators_constrained_vs_general.png": constrained_vs_general_figure(study)},
+        )
+    ]
+
+
+# --- region of attraction ---------------------------------------------------------------------
+
+ATTRACTION_CASES = [(law, kind) for law in loops.LAWS for kind in ("exact", "image")]
+
+
+def _attraction_grid(quick: bool) -> np.ndarray:
+    grid = np.vstack([attraction.AHEAD, attraction.BEHIND])
+    return grid[:: QUICK_GRID_STEP if quick else 1]
+
+
+def _attraction_tasks(plan: SweepPlan, quick: bool) -> list[Task]:
+    """Per controller: the exact grid in one task, the image grid in chunks, each start with
+    the seed of its index in the grid."""
+    grid, tasks = _attraction_grid(quick), []
+    for law, kind in ATTRACTION_CASES:
+        if kind == "exact":
+            tasks.append(Task(attraction.attraction, (grid, law, "exact")))
+            continue
+        chunks = np.array_split(grid, 2 if quick else 8)
+        offsets = np.cumsum([0] + [len(chunk) for chunk in chunks[:-1]])
+        tasks += [
+            Task(attraction.attraction, (chunk, law, "image", attraction.ROA_SIGMA_PX, int(first)))
+            for first, chunk in zip(offsets, chunks, strict=True)
+        ]
+    return tasks
+
+
+def _attraction(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+    maps = [
+        attraction.merge([r for r in results if (r.controller, r.measurement) == case])
+        for case in ATTRACTION_CASES
+    ]
+    starts = len(maps[0].starts)
+    return [
+        Section(
+            "Region of attraction",
+            f"{starts} starts"
+            + (f" (every {QUICK_GRID_STEP}th of the full grid: quick mode)" if quick else "")
+            + ": target ahead, x in [-10, 10] m, z in [-25, -5] m, phi in [-30, 30] deg "
+            "(10 x 10 x 5), and target behind, z in [5, 25] m (5 x 5 x 5). Starts that do not "
+            "see 4 plane and 2 off-plane points are `scene_not_in_view`, not controller "
+            f"failures. Image runs: sigma = {attraction.ROA_SIGMA_PX} px. `any_nan` checks every "
+            "time series of every run. Figure `region_of_attraction.png`.",
+            [m.summary() for m in maps],
+            csv_name="region_of_attraction.csv",
+            figures={"region_of_attraction.png": attraction_figure(maps)},
+        )
+    ]
+
+
+# --- the list --------------------------------------------------------------------------------
+
+
+def _single(function: Callable[..., Any], *arguments: Any) -> Callable[[SweepPlan, bool], list]:
+    return lambda plan, quick: [Task(function, arguments)]
+
+
+STUDIES = [
+    Study("fig3", _single(loops.fig3), _fig3),
+    Study(
+        "fig4", lambda plan, quick: [Task(loops.fig4, (0.3, 1, law)) for law in loops.LAWS], _fig4
+    ),
+    Study("bounds", _bounds_tasks, _bounds),
+    Study("printed_vs_rigid", _single(loops.printed_vs_rigid, "exact"), _printed_vs_rigid),
+    Study(
+        "sweeps", lambda plan, quick: [Task(run_point, (p,)) for p in sweep_points(plan)], _sweeps
+    ),
+    Study("trajectory_options", _option_tasks, _trajectory_options),
+    Study(
+        "lyapunov",
+        lambda plan, quick: [Task(loops.lyapunov_check, case) for case in LYAPUNOV_CASES],
+        _lyapunov,
+    ),
+    Study("estimators", lambda plan, quick: [Task(_estimator_study, (quick,))], _estimators),
+    Study("attraction", _attraction_tasks, _attraction),
+]
+
+
+def _estimator_study(quick: bool) -> Any:
+    """The estimator comparison, with fewer trials in quick mode."""
+    return constrained_vs_general(trials=100 if quick else 500, progress=False)
+
+
+def _run_rows(result: SimulationResult, labels: list[str]) -> list[dict]:
+    tracking_h13, tracking_h33 = result.tracking_error()
+    rows = []
+    for i, label in enumerate(labels):
+        x, z, phi = result.final_pose[i]
+        rows.append(
+            {
+                "run": label,
+                "final_x_m": x,
+                "final_z_m": z,
+                "final_phi_deg": math.degrees(phi),
+                "max_abs_h13_minus_h13d_px": tracking_h13[i],
+                "max_abs_h33_minus_h33d": tracking_h33[i],
+                "status": result.final_status[i],
+            }
+        )
+    return rows
+
+
+def _outcome_row(row: loops.OutcomeRow, result: SimulationResult) -> dict:
+    tracking_h13, tracking_h33 = result.tracking_error()
+    return {
+        "runs": row.label,
+        "median_position_error_m": row.median_position_m,
+        "max_position_error_m": row.max_position_m,
+        "median_orientation_error_deg": row.median_orientation_deg,
+        "max_orientation_error_deg": row.max_orientation_deg,
+        "converged_fraction": row.converged_fraction,
+        "max_abs_h13_minus_h13d_px": float(tracking_h13.max()),
+        "max_abs_h33_minus_h33d": float(tracking_h33.max()),
+        "statuses": ";".join(f"{k}={v}" for k, v in row.statuses.items()),
+    }
