@@ -22,6 +22,9 @@ from homovis.validation import InputError, require_finite, require_positive
 DEFAULT_FOCAL_LENGTH_MM = 6.0
 DEFAULT_PIXEL_PITCH_UM = 10.0
 DEFAULT_IMAGE_SIZE_PX = (640, 480)
+# The focal length in pixels a controller assumes by default: f / pitch of the defaults above
+# (the camera's own alpha_x is that quotient in floating point, 600 px to 1e-15).
+DEFAULT_ALPHA_X_PX = 600.0
 
 
 def rotation(phi: np.ndarray | float) -> np.ndarray:

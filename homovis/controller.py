@@ -25,9 +25,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from homovis import generated
+from homovis.camera import DEFAULT_ALPHA_X_PX
 from homovis.control import Command, FrameRecord, register_controller
 from homovis.desired_trajectories import AFTER_T2, DesiredTrajectories, TrajectoryOptions
 from homovis.generated.statuses import STOPPING, Status
+from homovis.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
 from homovis.validation import InputError, require_in_range, require_positive
 
 if TYPE_CHECKING:
@@ -45,9 +47,9 @@ class Controller:
     law: str = "published"
     k13: float = 1.0
     k33: float = 0.2
-    alpha_x: float = 600.0
-    n_z: float = -0.69
-    d: float = 15.0
+    alpha_x: float = DEFAULT_ALPHA_X_PX  # the focal length it assumes [px]
+    n_z: float = DEFAULT_PLANE_NORMAL_Z  # its estimate of the plane (eq. 8 uses n_z / d only)
+    d: float = DEFAULT_PLANE_DISTANCE_M
     det_relative_threshold: float = 1e-3
     v_max: float = math.inf  # [m/s]; saturation keeps the ratio v / omega
     omega_max: float = math.inf  # [rad/s]

@@ -64,6 +64,35 @@ def estimate_epipoles(
     ``hypothesis_draws`` if given (the simulation's per-run streams), else drawn from
     ``rng`` (default: a fixed seed, reproducible).
     """
+    H, p1, p2, valid = _checked(H, target_px, current_px, mask)
+    hypotheses = require_count("hypotheses", hypotheses, 1)
+    threshold = np.broadcast_to(np.asarray(inlier_threshold_px, dtype=float), valid.shape[:-1])
+    if not np.all(threshold > 0) or not np.all(np.isfinite(threshold)):
+        raise InputError(f"inlier_threshold_px must be finite and > 0, got {inlier_threshold_px!r}")
+    draws_shape = valid.shape[:-1] + (hypotheses, 2)
+    if hypothesis_draws is None:
+        draws = (rng if rng is not None else np.random.default_rng(0)).random(draws_shape)
+    else:
+        draws = np.asarray(hypothesis_draws, dtype=float)
+    if draws.shape != draws_shape:
+        raise InputError(f"hypothesis_draws must have shape {draws_shape}, got {draws.shape}")
+
+    mapped = _homogeneous(apply(H, p1))  # H p1, (..., m, 3)
+    seen = _homogeneous(p2)
+    lines = _cross(seen, mapped)  # epipolar lines; e . line = 0 at the epipole
+    usable = valid & (np.linalg.norm(lines[..., :2], axis=-1) > 0)
+    current, inliers = _msac(lines, mapped, usable, threshold[..., None, None], draws)
+    current = _refit(current, lines, mapped, seen, inliers, refinement_iterations)
+    target = np.linalg.solve(H, current[..., None])[..., 0]
+    target = target / np.linalg.norm(target, axis=-1, keepdims=True)
+    median_parallax = _masked_median(np.linalg.norm(p2 - mapped[..., :2], axis=-1), valid)
+    return Epipoles(current, target, median_parallax, inliers)
+
+
+def _checked(
+    H: np.ndarray, target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The inputs as arrays of matching shapes, with at least 2 valid matches per frame."""
     p1 = require_points("target_px", target_px)
     p2 = require_points("current_px", current_px)
     if p1.shape != p2.shape:
@@ -78,28 +107,21 @@ def estimate_epipoles(
         raise InputError(f"mask must have shape {p1.shape[:-1]}, got {valid.shape}")
     if int(valid.sum(-1).min(initial=p1.shape[-2])) < 2:
         raise InputError("the epipole needs at least 2 valid off-plane matches in every frame")
-    hypotheses = require_count("hypotheses", hypotheses, 1)
-    threshold = np.broadcast_to(np.asarray(inlier_threshold_px, dtype=float), valid.shape[:-1])
-    if not np.all(threshold > 0) or not np.all(np.isfinite(threshold)):
-        raise InputError(f"inlier_threshold_px must be finite and > 0, got {inlier_threshold_px!r}")
-    threshold = threshold[..., None, None]
+    return H, p1, p2, valid
 
-    mapped = _homogeneous(apply(H, p1))  # H p1, (..., m, 3)
-    seen = _homogeneous(p2)
-    lines = _cross(seen, mapped)  # epipolar lines; e . line = 0 at the epipole
-    usable = valid & (np.linalg.norm(lines[..., :2], axis=-1) > 0)
 
-    # MSAC over pairs of distinct usable lines, drawn uniformly: usable indices first
-    # (stable argsort), then two different positions among the first ``count``.
+def _msac(
+    lines: np.ndarray,
+    mapped: np.ndarray,
+    usable: np.ndarray,
+    threshold: np.ndarray,
+    draws: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(epipole, inliers) of the best of the hypotheses: MSAC over pairs of distinct usable
+    lines, drawn uniformly (usable indices first by a stable argsort, then two different
+    positions among the first ``count``)."""
     order = np.argsort(~usable, axis=-1, kind="stable")
     count = np.maximum(usable.sum(-1), 2)[..., None]
-    draws_shape = usable.shape[:-1] + (hypotheses, 2)
-    if hypothesis_draws is None:
-        draws = (rng if rng is not None else np.random.default_rng(0)).random(draws_shape)
-    else:
-        draws = np.asarray(hypothesis_draws, dtype=float)
-    if draws.shape != draws_shape:
-        raise InputError(f"hypothesis_draws must have shape {draws_shape}, got {draws.shape}")
     i = np.floor(draws[..., 0] * count).astype(int)
     j = np.floor(draws[..., 1] * (count - 1)).astype(int)
     j = j + (j >= i)
@@ -112,15 +134,24 @@ def estimate_epipoles(
     current = np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :]
     best_residual = np.take_along_axis(residual, best[..., None, None], axis=-2)[..., 0, :]
     inliers = usable & (best_residual < threshold[..., 0, :])
-    inliers = np.where((inliers.sum(-1) < 2)[..., None], usable, inliers)
+    return current, np.where((inliers.sum(-1) < 2)[..., None], usable, inliers)
 
-    # Refit on the inliers: minimize the sum of squared distances of p2 and H p1 from a
-    # line through e, by iteratively reweighted least squares on e . line = 0, solved in
-    # Hartley-normalized coordinates (in pixels the unit-norm SVD solution is biased).
+
+def _refit(
+    current: np.ndarray,
+    lines: np.ndarray,
+    mapped: np.ndarray,
+    seen: np.ndarray,
+    inliers: np.ndarray,
+    iterations: int,
+) -> np.ndarray:
+    """The inliers' least-squares epipole: minimize the squared distances of p2 and H p1 from
+    a line through e, by iteratively reweighted least squares on e . line = 0, solved in
+    Hartley-normalized coordinates (in pixels the unit-norm solution is biased)."""
     both = np.concatenate([seen[..., :2], mapped[..., :2]], -2)
     T = hartley_normalization(both, np.concatenate([inliers, inliers], -1).astype(float))
     normalized_lines = lines @ np.linalg.inv(T)
-    for _ in range(refinement_iterations):
+    for _ in range(iterations):
         spread = np.hypot(
             _join_norm(mapped, current[..., None, :]), _join_norm(seen, current[..., None, :])
         )
@@ -130,11 +161,7 @@ def estimate_epipoles(
         normalized = np.linalg.eigh(normal)[1][..., :, 0]
         current = np.linalg.solve(T, normalized[..., None])[..., 0]
         current = current / np.linalg.norm(current, axis=-1, keepdims=True)
-    target = np.linalg.solve(H, current[..., None])[..., 0]
-    target = target / np.linalg.norm(target, axis=-1, keepdims=True)
-    weight = np.linalg.norm(p2 - mapped[..., :2], axis=-1)
-    median_parallax = _masked_median(weight, valid)
-    return Epipoles(current, target, median_parallax, inliers)
+    return current
 
 
 def _homogeneous(points: np.ndarray) -> np.ndarray:

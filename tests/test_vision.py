@@ -343,3 +343,10 @@ def test_plane_rms_residual_of_a_normal_frame_is_about_1_6_sigma():
         CAMERA.alpha_x,
     )
     assert 1.5 < np.median(estimate.plane_rms_px) / 0.3 < 1.7
+
+
+def test_the_default_assumed_focal_length_is_the_default_cameras():
+    from homovis.camera import DEFAULT_ALPHA_X_PX
+    from homovis.controller import Controller
+
+    assert Controller().alpha_x == DEFAULT_ALPHA_X_PX == pytest.approx(CAMERA.alpha_x, rel=1e-12)
