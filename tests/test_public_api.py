@@ -33,3 +33,11 @@ def test_the_readme_example_runs_as_written(tmp_path):
     assert done.returncode == 0, done.stderr
     assert re.fullmatch(r"0\.0\d\d m, converged\n", done.stdout), done.stdout
     assert (tmp_path / "run.png").stat().st_size > 10_000
+
+
+def test_the_readme_controller_example_runs_as_written():
+    section = README.read_text().split("## Adding a controller", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    code += "\nassert (result.final_pose[0] == [-5.0, -15.0, 0.0]).all()\nprint('ok')\n"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and done.stdout == "ok\n", done.stderr
