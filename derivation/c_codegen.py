@@ -19,8 +19,11 @@ from sympy.printing.c import C99CodePrinter
 from derivation import linearization as lin
 from derivation.kinematics import MODELS
 from derivation.perception import controlled_outputs
+from derivation.phases import PHASES
 from derivation.statuses import c_enum
 from derivation.symbols import (
+    SYMBOL_DOCS,
+    SYMBOLS,
     T1,
     T2,
     alpha_x,
@@ -172,19 +175,94 @@ typedef struct {
     double det_relative_threshold; /* guard: |det L| <= this * alpha_x |n_z| / d stops */
 } homovis_gains;
 
-/* Desired-trajectory state (Section IV-C), one per robot.  Initialize with
-   homovis_trajectory_init; homovis_control fills the captured values. */
-typedef struct {
-    double T1, T2;       /* switch times [s], 0 < T1 < T2 (paper: 40, 80) */
-    double k_t;          /* path curvature (paper: 1.5) */
-    double phi_t_min;    /* below this |phi_t(T1)| phase 2 decays h13_d instead [rad] */
-    int started;         /* 1 once h13(0), h33(0), phi_t(0) are captured */
-    int switched;        /* 1 once h13(T1), phi_t(T1) are captured */
-    int phi_t_fallback;  /* 1 if |phi_t(T1)| < phi_t_min */
-    double h13_0, h33_0, g_t;  /* captured at t = 0; g_t = alpha_x sin(k_t phi_t(0)) */
-    double h13_T1, phi_t_T1;   /* captured at the first call with t >= T1 */
-} homovis_trajectory_state;
-"""
+@TRAJECTORY_STATE@"""
+
+
+def _trajectory_state() -> str:
+    """The trajectory-state struct: the switch times and options, then per phase of
+    ``derivation/phases.py`` a captured flag (and a fallback flag), then the captured values."""
+    flags = [
+        f"    int captured_{spec.number};  /* 1 once phase {spec.number}'s values are captured */"
+        for spec in PHASES
+    ]
+    flags += [
+        f"    int fallback_{spec.number};  /* 1 if |{spec.fallback.captured}| < "
+        f"{spec.fallback.below}: {spec.fallback.function} */"
+        for spec in PHASES
+        if spec.fallback
+    ]
+    values = [
+        f"    double {name};  /* {SYMBOL_DOCS[SYMBOLS[name]]} */"
+        for spec in PHASES
+        for name, _ in spec.captures
+    ]
+    return (
+        "/* Desired-trajectory state (Section IV-C, derivation/phases.py), one per robot.\n"
+        "   Initialize with homovis_trajectory_init; homovis_desired fills the rest. */\n"
+        "typedef struct {\n"
+        "    double T1, T2;        /* switch times [s], 0 < T1 < T2 (paper: 40, 80) */\n"
+        "    double k_t;           /* path curvature (paper: 1.5) */\n"
+        "    double phi_t_min_rad; /* below this |phi_t(T1)| phase 2 decays h13_d instead */\n"
+        + "\n".join(flags + values)
+        + "\n} homovis_trajectory_state;\n"
+    )
+
+
+def _call(function: CFunction, prefix: str) -> tuple[list[str], str]:
+    """(local declarations, call) of a generated C function, outputs into ``prefix_name``."""
+    known = {"t": "t", "phi_t": "phi_t", "alpha_x": "alpha_x", "g_t": "g_t"}
+    known.update({"T1": "state->T1", "T2": "state->T2"})
+    arguments = [known.get(a.name, f"state->{a.name}") for a in function.arguments]
+    outputs = [f"&{prefix}_{name}" for name, _ in function.outputs]
+    declarations = [f"double {prefix}_{name};" for name, _ in function.outputs]
+    return declarations, f"{function.name}({', '.join(arguments + outputs)});"
+
+
+def _desired_body(functions: list[CFunction]) -> str:
+    """homovis_desired after its argument checks: the captures and the phase chain, from
+    ``derivation/phases.py`` (the rules are in its docstring)."""
+    by_name = {f.name: f for f in functions}
+    lines, begins = ["    double g_t;"], "0.0"
+    for spec in PHASES:
+        flag = f"state->captured_{spec.number}"
+        lines.append(f"    if (t >= {begins} && !{flag}) {{")
+        lines.append(f"        {flag} = 1;")
+        lines += [f"        state->{name} = {source};" for name, source in spec.captures]
+        if spec.fallback:
+            fb = spec.fallback
+            lines.append(
+                f"        state->fallback_{spec.number} = "
+                f"fabs(state->{fb.captured}) < state->{fb.below};"
+            )
+        lines.append("    }")
+        begins = f"state->{spec.until}" if spec.until else begins
+    lines.append("    homovis_path_gain(state->phi_t_0, alpha_x, state->k_t, &g_t);")
+    slots = {"h13_d": 0, "h33_d": 1, "h13_d_dt": 2, "h33_d_dt": 3}
+    for index, spec in enumerate(PHASES):
+        keyword = "if" if index == 0 else "} else if"
+        condition = f"t <= state->{spec.until}" if spec.until else None
+        lines.append(f"    {keyword} ({condition}) {{" if condition else "    } else {")
+        if spec.function is None:
+            lines += [
+                f"        desired[{i}] = {v};" for i, v in enumerate(("0.0", "1.0", "0.0", "0.0"))
+            ]
+            continue
+        declarations, call = _call(by_name[f"homovis_{spec.function}"], "out")
+        lines += [f"        {d}" for d in declarations] + [f"        {call}"]
+        produced = {name for name, _ in by_name[f"homovis_{spec.function}"].outputs}
+        for name, slot in slots.items():
+            value = f"out_{name}" if name in produced else "0.0 /* no image gives this rate */"
+            lines.append(f"        desired[{slot}] = {value};")
+        if spec.fallback:
+            fb = spec.fallback
+            declarations, call = _call(by_name[f"homovis_{fb.function}"], "alt")
+            lines.append(f"        if (state->fallback_{spec.number}) {{")
+            lines += [f"            {d}" for d in declarations] + [f"            {call}"]
+            lines += [f"            desired[{slots[name]}] = alt_{name};" for name in fb.replaces]
+            lines.append("        }")
+    lines.append("    }")
+    return "\n".join(lines) + "\n"
+
 
 _HEADER_BOTTOM = """
 /* Set the switch times and clear the captured values.  Returns HOMOVIS_BAD_ARGUMENT
@@ -222,7 +300,7 @@ homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T
     state->T1 = T1;
     state->T2 = T2;
     state->k_t = k_t;
-    state->phi_t_min = phi_t_min;
+    state->phi_t_min_rad = phi_t_min;
     return HOMOVIS_OK;
 }
 
@@ -236,35 +314,7 @@ homovis_status homovis_desired(homovis_trajectory_state *state, double t, double
         || !is_finite_value(phi_t) || !is_finite_value(alpha_x)) {
         return HOMOVIS_NON_FINITE;
     }
-    if (!state->started) {
-        state->started = 1;
-        state->h13_0 = h13;
-        state->h33_0 = h33;
-        homovis_path_gain(phi_t, alpha_x, state->k_t, &state->g_t);
-    }
-    if (t >= state->T1 && !state->switched) {
-        state->switched = 1;
-        state->h13_T1 = h13;
-        state->phi_t_T1 = phi_t;
-        state->phi_t_fallback = fabs(phi_t) < state->phi_t_min;
-    }
-    if (t <= state->T1) {
-        homovis_phase_1(t, state->h13_0, state->h33_0, state->g_t, state->T1,
-                        &desired[0], &desired[1], &desired[2], &desired[3]);
-    } else if (t <= state->T2 && state->phi_t_fallback) {
-        homovis_phase_2_fallback(t, state->h13_T1, state->h33_0, state->T1, state->T2,
-                                 &desired[0], &desired[1], &desired[2], &desired[3]);
-    } else if (t <= state->T2) {
-        homovis_phase_2(t, state->h13_T1, phi_t, state->phi_t_T1, state->h33_0, state->T1,
-                        state->T2, &desired[0], &desired[1], &desired[3]);
-        desired[2] = 0.0; /* the phi_t-driven part of dh13_d/dt is left out */
-    } else {
-        desired[0] = 0.0;
-        desired[1] = 1.0;
-        desired[2] = 0.0;
-        desired[3] = 0.0;
-    }
-    return HOMOVIS_OK;
+@DESIRED_BODY@    return HOMOVIS_OK;
 }
 
 homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13, double h33,
@@ -327,7 +377,8 @@ homovis_status homovis_control(const homovis_gains *gains, homovis_trajectory_st
 def generate_c(sources_note: str) -> dict[str, str]:
     """{file name: text} of the C header and source."""
     printer = _Printer()
-    emitted = [_emit(f, printer) for f in _functions()]
+    functions = _functions()
+    emitted = [_emit(f, printer) for f in functions]
     banner = (
         f"/* Generated by `python -m derivation` from {sources_note}.\n"
         " * Do not edit: change the derivation and regenerate (see README).\n"
@@ -335,7 +386,9 @@ def generate_c(sources_note: str) -> dict[str, str]:
     )
     header = (
         banner
-        + _HEADER_TOP.replace("@STATUS_ENUM@", c_enum())
+        + _HEADER_TOP.replace("@STATUS_ENUM@", c_enum()).replace(
+            "@TRAJECTORY_STATE@", _trajectory_state()
+        )
         + "\n/* Expression kernels, generated from SymPy with CSE. */\n"
         + "\n\n".join(p for p, _ in emitted)
         + "\n"
@@ -347,6 +400,6 @@ def generate_c(sources_note: str) -> dict[str, str]:
         + "#include <math.h>\n#include <stddef.h>\n#include <string.h>\n\n"
         + "\n\n".join(definition for _, definition in emitted)
         + "\n"
-        + _SOURCE_LOGIC
+        + _SOURCE_LOGIC.replace("@DESIRED_BODY@", _desired_body(functions))
     )
     return {HEADER_NAME: header, SOURCE_NAME: source}

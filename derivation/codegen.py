@@ -24,6 +24,7 @@ from derivation.c_codegen import generate_c
 from derivation.kinematics import MODELS, KinematicModel
 from derivation.lyapunov import lyapunov_function, lyapunov_rate
 from derivation.perception import ENTRY_NAMES, controlled_outputs, homography
+from derivation.phases import python_module as phase_logic_module
 from derivation.printer import to_source
 from derivation.statuses import python_module as statuses_module
 from derivation.symbols import (
@@ -336,6 +337,8 @@ def generate() -> dict[str, str]:
     files[f"{GENERATED_PACKAGE}/__init__.py"] = _package_init(modules)
     status_header = _header(ModuleSpec("statuses", "", ("statuses.py",), ()))
     files[f"{GENERATED_PACKAGE}/statuses.py"] = statuses_module(status_header)
+    phase_header = _header(ModuleSpec("phase_logic", "", ("phases.py",), ()))
+    files[f"{GENERATED_PACKAGE}/phase_logic.py"] = phase_logic_module(phase_header)
     c_sources = "derivation/c_codegen.py and the modules it prints"
     for name, text in generate_c(c_sources).items():
         files[f"{GENERATED_PACKAGE}/c/{name}"] = text

@@ -49,6 +49,7 @@ INTRINSICS = (alpha_x, alpha_y, x0, y0, skew)
 # values captured at t = 0 and at t = T1, and the path gain g_t = alpha_x sin(k_t phi_t).
 T1, T2 = sp.symbols("T1 T2", positive=True)
 h13_0, h33_0 = sp.symbols("h13_0 h33_0", real=True)
+phi_t_0 = sp.Symbol("phi_t_0", real=True)
 h13_T1, phi_t_T1 = sp.symbols("h13_T1 phi_t_T1", real=True)
 g_t = sp.Symbol("g_t", real=True)
 k_t = sp.Symbol("k_t", positive=True)
@@ -85,6 +86,7 @@ SYMBOL_DOCS: dict[sp.Symbol, str] = {
     T2: "end of phase 2 [s]",
     h13_0: "h13 measured at t = 0 [px]",
     h33_0: "h33 measured at t = 0 [-]",
+    phi_t_0: "phi_t measured at t = 0 [rad]",
     g_t: "phase-1 goal of h13, alpha_x sin(k_t phi_t) [px]",
     k_t: "path curvature parameter k_t [-]",
     h13_T1: "h13 measured at the switch t = T1 [px]",
@@ -92,3 +94,5 @@ SYMBOL_DOCS: dict[sp.Symbol, str] = {
     h13_d: "desired h13 [px]",
     h33_d: "desired h33 [-]",
 }
+# Every documented symbol by its name.
+SYMBOLS: dict[str, sp.Symbol] = {symbol.name: symbol for symbol in SYMBOL_DOCS}

@@ -25,8 +25,10 @@ import casadi
 import numpy as np
 
 from homovis import generated
+from homovis.backends import argument_names
 from homovis.controller import Controller
 from homovis.generated import trajectories as formulas
+from homovis.generated.phase_logic import PHASES, PhaseSpec
 from homovis.simulation import SimulationSettings
 from homovis.truth import homography_entries
 from homovis.validation import InputError
@@ -95,30 +97,20 @@ class _Loop:
         self.phi_t = -casadi.atan(x / z)
         self.model = generated.MODELS[settings.world]
 
-    def phase(self, number: int, parameters: casadi.SX, fallback: bool = False):
-        """(h13_d, h33_d, h13_d_dot, h33_d_dot) of a phase: SX in t, the state, ``parameters``."""
+    def phase(self, spec: PhaseSpec, captured: dict[str, casadi.SX], fallback: bool = False):
+        """(h13_d, h33_d, h13_d_dot, h33_d_dot) of a phase of ``homovis.generated.phase_logic``:
+        SX in t, the state and the ``captured`` parameters (the phi_t rate is left out)."""
+        if spec.function is None:  # hold H = I
+            return casadi.SX(0.0), casadi.SX(1.0), 0.0, 0.0
         o, alpha = self.settings.trajectory, self.controller.alpha_x
-        t = self.time
-        if number == 1:
-            h13_0, h33_0, g_t_initial = (parameters[i] for i in range(3))
-            g_t = (
-                g_t_initial
-                if o.g_t_source == "initial"
-                else formulas.path_gain(self.phi_t, alpha, o.k_t, xp=casadi)[0]
-            )
-            h13_d, h33_d, h13_dt, h33_dt, _ = formulas.phase_1(
-                t, h13_0, h33_0, g_t, o.T1, xp=casadi
-            )
-            return h13_d, h33_d, h13_dt, h33_dt
-        if number == 2:
-            h13_T1, phi_t_T1, h33_0 = (parameters[i] for i in range(3))
-            h13_d, h33_d, _, h33_dt = formulas.phase_2(
-                t, h13_T1, self.phi_t, phi_t_T1, h33_0, o.T1, o.T2, xp=casadi
-            )
-            if fallback:  # see homovis.desired_trajectories
-                return formulas.phase_2_fallback(t, h13_T1, h33_0, o.T1, o.T2, xp=casadi)
-            return h13_d, h33_d, 0.0, h33_dt
-        return casadi.SX(0.0), casadi.SX(1.0), 0.0, 0.0
+        namespace = {**captured, "t": self.time, "phi_t": self.phi_t, "T1": o.T1, "T2": o.T2}
+        if o.g_t_source == "current":
+            namespace["g_t"] = formulas.path_gain(self.phi_t, alpha, o.k_t, xp=casadi)[0]
+        outputs = _outputs(spec.function, namespace)
+        if fallback and spec.fallback is not None:  # see homovis.desired_trajectories
+            alternative = _outputs(spec.fallback.function, namespace)
+            outputs.update({name: alternative[name] for name in spec.fallback.replaces})
+        return outputs["h13_d"], outputs["h33_d"], outputs.get("h13_d_dt", 0.0), outputs["h33_d_dt"]
 
     def closed_loop(self, desired):
         """(v, omega, pose rate) for the desired values of a phase."""
@@ -214,17 +206,26 @@ def integrate(
     pose = np.asarray(start, dtype=float)
     duration = settings.duration_s
     h_of_pose = casadi.Function("outputs", [loop.state], [loop.h13, loop.h33, loop.phi_t])
-    h13_0, h33_0, phi_t_0 = (float(value) for value in h_of_pose(pose))
-    g_t = float(formulas.path_gain(phi_t_0, loop.controller.alpha_x, o.k_t)[0])
-    bounds = [(1, 0.0, min(o.T1, duration), [h13_0, h33_0, g_t])]
-    pieces, failure = [], None
-    for number, begin, end, values in _phases(bounds, o, duration):
-        if number == 2:
-            h13_T1, _, phi_t_T1 = (float(value) for value in h_of_pose(pose))
-            values = [h13_T1, phi_t_T1, h33_0]
-        fallback = number == 2 and abs(values[1]) < o.phi_t_min_rad
+    captured: dict[str, float] = {}
+    pieces, failure, begin = [], None, 0.0
+    for spec in PHASES:
+        if spec.number > 1 and not duration > begin:
+            break
+        end = min(getattr(o, spec.until), duration) if spec.until else duration
+        h13, h33, phi_t = (float(h) for h in h_of_pose(pose))
+        measured = {"h13": h13, "h33": h33, "phi_t": phi_t}
+        captured.update({name: measured[source] for name, source in spec.captures})
+        if spec.number == 1:  # g_t from phi_t(0), as the sampled loop's default
+            path = formulas.path_gain(captured["phi_t_0"], loop.controller.alpha_x, o.k_t)
+            captured["g_t"] = float(path[0])
+        names, values = list(captured), list(captured.values())
         parameters = casadi.SX.sym("p", len(values))
-        desired = loop.phase(number, parameters, fallback)
+        fallback = spec.fallback is not None and bool(
+            abs(captured[spec.fallback.captured]) < getattr(o, spec.fallback.below)
+        )
+        symbols = {name: parameters[i] for i, name in enumerate(names)}
+        desired = loop.phase(spec, symbols, fallback)
+        number = spec.number
         v, omega, rate = loop.closed_loop(desired)
         V, V_dot = loop.lyapunov(number, desired, rate, v, omega)
         phase = Phase(
@@ -249,24 +250,24 @@ def integrate(
         pose = path[-1]
         if failure:
             break
+        begin = end
     t = np.concatenate([g if i == 0 else g[1:] for i, (g, _, _, _) in enumerate(pieces)])
     paths = np.concatenate([p if i == 0 else p[1:] for i, (_, p, _, _) in enumerate(pieces)])
-    values = np.concatenate([e if i == 0 else e[1:] for i, (_, _, e, _) in enumerate(pieces)])
+    series = np.concatenate([e if i == 0 else e[1:] for i, (_, _, e, _) in enumerate(pieces)])
     phase_of = np.concatenate(
         [np.full(len(g) - (i > 0), n) for i, (g, _, _, n) in enumerate(pieces)]
     )
     return ContinuousResult(
-        t, paths, values[:, 0], values[:, 1], values[:, 2], values[:, 3], phase_of, failure
+        t, paths, series[:, 0], series[:, 1], series[:, 2], series[:, 3], phase_of, failure
     )
 
 
-def _phases(first, options, duration):
-    """(phase, begin, end, parameters) for the phases inside [0, duration]."""
-    yield first[0]
-    if duration > options.T1:
-        yield (2, options.T1, min(options.T2, duration), None)
-    if duration > options.T2:
-        yield (3, options.T2, duration, [0.0])
+def _outputs(function_name: str, namespace: dict) -> dict:
+    """A generated trajectory function called with CasADi symbols, outputs by name."""
+    function = getattr(formulas, function_name)
+    arguments = [namespace[name] for name in argument_names(function)]
+    values = function(*arguments, xp=casadi)
+    return dict(zip(formulas.OUTPUTS[function_name], values, strict=True))
 
 
 def _grid(begin: float, end: float, period: float) -> np.ndarray:

@@ -21,10 +21,13 @@ from h13(T1) to 0 with the same zero-slope parabola as h33_d, and the run is fla
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from homovis.backends import argument_names
 from homovis.generated import trajectories as formulas
+from homovis.generated.phase_logic import PHASES
 from homovis.validation import InputError, require_positive
 
 G_T_SOURCES = ("initial", "current")
@@ -68,7 +71,8 @@ class Desired:
     phase: np.ndarray  # per run: 0 not started, 1 (t <= T1), 2 (T1 < t <= T2), 3 (t > T2)
 
 
-WAITING, PHASE_1, PHASE_2, AFTER_T2 = 0, 1, 2, 3
+WAITING = 0  # a run that has not started
+AFTER_T2 = PHASES[-1].number  # holding H = I
 
 
 class DesiredTrajectories:
@@ -76,49 +80,43 @@ class DesiredTrajectories:
 
     Call ``update(t, h13, h33, phi_t, dt)`` once per control period with the measured
     values and each run's own time ``t`` since its first valid frame (negative for a run
-    that has not started: it gets phase 0 and its measured values as the goal).  A run's
-    first call with t >= 0 captures h13(0), h33(0), phi_t(0); its first call with t >= T1
-    captures h13(T1), phi_t(T1).  Runs may start at different frames.
+    that has not started: it gets phase 0 and its measured values as the goal).  Runs may
+    start at different frames.  When each phase runs, what it captures on entering and
+    which generated formulas it follows come from ``homovis.generated.phase_logic`` (the one
+    description, ``derivation/phases.py``); this class adds the options of
+    ``TrajectoryOptions`` (where g_t comes from, how the phi_t rate is estimated).
     """
 
     def __init__(self, options: TrajectoryOptions, alpha_x: float) -> None:
         self.options = options
         self.alpha_x = require_positive("alpha_x", alpha_x)
         self._captured: dict[str, np.ndarray] = {}
-        self.phi_t_fallback = np.zeros(0, bool)  # per run, once switched: |phi_t(T1)| too small
+        self.fallback_active: dict[int, np.ndarray] = {}  # per phase with a fallback, per run
 
     def update(
         self, t: np.ndarray | float, h13: np.ndarray, h33: np.ndarray, phi_t: np.ndarray, dt: float
     ) -> Desired:
-        o = self.options
         h13, h33, phi_t = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (h13, h33, phi_t))
         t = np.broadcast_to(np.asarray(t, dtype=float), h13.shape)
         c = self._captured or self._empty(h13.shape)
         started = t >= 0
-        new = started & ~c["started"]
-        for name, value in (("h13_0", h13), ("h33_0", h33), ("phi_t_0", phi_t)):
-            c[name] = np.where(new, value, c[name])
+        new = started & ~c["captured_1"]
         c["filter"] = np.where(new, phi_t, c["filter"])
         c["previous_phi_t"] = np.where(new, phi_t, c["previous_phi_t"])
-        c["started"] = started | c["started"]
+        self._capture(t, started, {"h13": h13, "h33": h33, "phi_t": phi_t})
         phi_t_rate = self._phi_t_rate(phi_t, dt, started & ~new)
-        switching = started & (t >= o.T1) & ~c["switched"]
-        c["h13_T1"] = np.where(switching, h13, c["h13_T1"])
-        c["phi_t_T1"] = np.where(switching, phi_t, c["phi_t_T1"])
-        c["switched"] = switching | c["switched"]
-        self.phi_t_fallback = c["switched"] & (np.abs(c["phi_t_T1"]) < o.phi_t_min_rad)
-        phase = np.select([~started, t <= o.T1, t <= o.T2], [WAITING, PHASE_1, PHASE_2], AFTER_T2)
+        conditions, numbers = [~started], [WAITING]
+        for spec in PHASES:
+            if spec.until is not None:
+                conditions.append(t <= getattr(self.options, spec.until))
+                numbers.append(spec.number)
+        phase = np.select(conditions, numbers, PHASES[-1].number)
         zeros = np.zeros_like(h13)
-        values = [zeros, zeros + 1.0, zeros, zeros]  # after T2: H = I, at rest
-        phases = {
-            WAITING: lambda: (h13, h33, zeros, zeros),  # the measured values: nothing to track
-            PHASE_1: lambda: self._phase_1(t, phi_t, phi_t_rate),
-            PHASE_2: lambda: self._phase_2(t, phi_t, phi_t_rate),
-        }
-        for number, formulas_of_phase in phases.items():
-            inside = phase == number
+        values = [h13, h33, zeros, zeros]  # waiting: the measured values, nothing to track
+        for spec in PHASES:
+            inside = phase == spec.number
             if inside.any():  # evaluate only the phases some run is in
-                chosen = formulas_of_phase()
+                chosen = self._phase(spec, t, phi_t, phi_t_rate)
                 values = [
                     np.where(inside, new, old) for new, old in zip(chosen, values, strict=True)
                 ]
@@ -127,35 +125,77 @@ class DesiredTrajectories:
 
     def _empty(self, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
         zeros = np.zeros(shape)
-        names = ("h13_0", "h33_0", "phi_t_0", "filter", "previous_phi_t", "h13_T1", "phi_t_T1")
+        names = ["filter", "previous_phi_t"] + [n for s in PHASES for n, _ in s.captures]
         self._captured = {name: zeros.copy() for name in names}
-        self._captured.update(started=zeros.astype(bool), switched=zeros.astype(bool))
+        for spec in PHASES:
+            self._captured[f"captured_{spec.number}"] = zeros.astype(bool)
         return self._captured
 
-    def _phase_1(self, t: np.ndarray, phi_t: np.ndarray, phi_t_rate: np.ndarray) -> tuple:
-        """(h13_d, h33_d, rates) of 0 <= t <= T1 for every run."""
-        o, c = self.options, self._captured
-        bearing = c["phi_t_0"] if o.g_t_source == "initial" else phi_t
-        g_t, g_t_dphi_t = formulas.path_gain(bearing, self.alpha_x, o.k_t)
-        h13_d, h33_d, h13_dt, h33_dt, h13_dg = formulas.phase_1(
-            t, c["h13_0"], c["h33_0"], g_t, o.T1
-        )
-        if o.g_t_source == "current":
-            h13_dt = h13_dt + h13_dg * g_t_dphi_t * phi_t_rate
-        return h13_d, h33_d, h13_dt, h33_dt
+    def _capture(self, t: np.ndarray, started: np.ndarray, measured: dict) -> None:
+        """Each phase's captures, at a run's first frame at or past the phase's beginning."""
+        c, begins = self._captured, 0.0
+        for spec in PHASES:
+            flag = f"captured_{spec.number}"
+            entering = started & (t >= begins) & ~c[flag]
+            for name, source in spec.captures:
+                c[name] = np.where(entering, measured[source], c[name])
+            c[flag] = entering | c[flag]
+            if spec.fallback is not None:
+                limit = getattr(self.options, spec.fallback.below)
+                small = np.abs(c[spec.fallback.captured]) < limit
+                self.fallback_active[spec.number] = c[flag] & small
+            if spec.until is not None:
+                begins = getattr(self.options, spec.until)
 
-    def _phase_2(self, t: np.ndarray, phi_t: np.ndarray, phi_t_rate: np.ndarray) -> tuple:
-        """(h13_d, h33_d, rates) of T1 < t <= T2 for every run (meaningful where switched)."""
-        o, c = self.options, self._captured
-        fallback = self.phi_t_fallback
-        safe_phi_t_T1 = np.where(fallback | ~c["switched"], 1.0, c["phi_t_T1"])
-        h13_d, h33_d, h13_dphi_t, h33_dt = formulas.phase_2(
-            t, c["h13_T1"], phi_t, safe_phi_t_T1, c["h33_0"], o.T1, o.T2
+    def _phase(self, spec, t: np.ndarray, phi_t: np.ndarray, phi_t_rate: np.ndarray) -> list:
+        """(h13_d, h33_d, h13_d rate, h33_d rate) of one phase for every run."""
+        if spec.function is None:  # hold H = I
+            zeros = np.zeros_like(t)
+            return [zeros, zeros + 1.0, zeros, zeros]
+        namespace: dict[str, Any] = {**self._captured, "t": t, "phi_t": phi_t}
+        namespace.update(alpha_x=self.alpha_x, T1=self.options.T1, T2=self.options.T2)
+        if spec.fallback is None:
+            return self._evaluate(spec.function, namespace, phi_t_rate)
+        active = self.fallback_active[spec.number]
+        captured = spec.fallback.captured
+        # where the fallback holds (or nothing is captured yet), keep the primary formula finite
+        safe = np.where(
+            active | ~self._captured[f"captured_{spec.number}"], 1.0, namespace[captured]
         )
-        decay, _, decay_dt, _ = formulas.phase_2_fallback(t, c["h13_T1"], c["h33_0"], o.T1, o.T2)
-        h13_d = np.where(fallback, decay, h13_d)
-        h13_dt = np.where(fallback, decay_dt, h13_dphi_t * phi_t_rate)
-        return h13_d, h33_d, h13_dt, h33_dt
+        primary = self._evaluate(spec.function, {**namespace, captured: safe}, phi_t_rate)
+        fallback = self._evaluate(spec.fallback.function, namespace, phi_t_rate)
+        for name in spec.fallback.replaces:
+            i = OUTPUT_SLOTS[name]
+            primary[i] = np.where(active, fallback[i], primary[i])
+        return primary
+
+    def _evaluate(self, function_name: str, namespace: dict, phi_t_rate: np.ndarray) -> list:
+        """Call one generated trajectory function; its rates with the options' phi_t rate."""
+        o = self.options
+        function = getattr(formulas, function_name)
+        if "g_t" in argument_names(function):
+            bearing = namespace["phi_t_0"] if o.g_t_source == "initial" else namespace["phi_t"]
+            namespace["g_t"], g_t_dphi_t = formulas.path_gain(bearing, self.alpha_x, o.k_t)
+        out = dict(
+            zip(
+                formulas.OUTPUTS[function_name],
+                function(*[namespace[a] for a in argument_names(function)]),
+                strict=True,
+            )
+        )
+        if "h13_d_dt" in out:
+            h13_rate = out["h13_d_dt"]
+            if "h13_d_dg_t" in out and o.g_t_source == "current":
+                h13_rate = h13_rate + out["h13_d_dg_t"] * g_t_dphi_t * phi_t_rate
+        else:  # h13_d depends on t only through phi_t
+            h13_rate = out["h13_d_dphi_t"] * phi_t_rate
+        shape = np.shape(namespace["t"])
+        return [
+            np.broadcast_to(out["h13_d"], shape),
+            np.broadcast_to(out["h33_d"], shape),
+            h13_rate,
+            np.broadcast_to(out["h33_d_dt"], shape),
+        ]
 
     def _phi_t_rate(self, phi_t: np.ndarray, dt: float, running: np.ndarray) -> np.ndarray:
         """The estimate of d phi_t / dt that the chosen option allows (0 for "none"), for the
@@ -171,3 +211,6 @@ class DesiredTrajectories:
         step = (1.0 - np.exp(-dt / o.rate_filter_time_s)) * (phi_t - c["filter"])
         c["filter"] = np.where(running, c["filter"] + step, c["filter"])
         return np.where(running, rate, 0.0)
+
+
+OUTPUT_SLOTS = {"h13_d": 0, "h33_d": 1, "h13_d_dt": 2, "h33_d_dt": 3}

@@ -37,21 +37,23 @@ class Gains(ctypes.Structure):
     ]
 
 
+def _struct_fields(header: str, name: str) -> list[tuple[str, type]]:
+    """ctypes fields of the generated C struct ``name``, read from the header itself."""
+    body = header.split(f"}} {name};", 1)[0].rsplit("typedef struct {", 1)[1]
+    kinds = {"double": ctypes.c_double, "int": ctypes.c_int}
+    fields = []
+    for line in body.splitlines():
+        declaration = re.sub(r"/\*.*?\*/", "", line).strip().rstrip(";")
+        if declaration:
+            kind, names = declaration.split(None, 1)
+            fields += [(n.strip(), kinds[kind]) for n in names.split(",")]
+    return fields
+
+
 class TrajectoryState(ctypes.Structure):
-    _fields_ = [
-        ("T1", ctypes.c_double),
-        ("T2", ctypes.c_double),
-        ("k_t", ctypes.c_double),
-        ("phi_t_min", ctypes.c_double),
-        ("started", ctypes.c_int),
-        ("switched", ctypes.c_int),
-        ("phi_t_fallback", ctypes.c_int),
-        ("h13_0", ctypes.c_double),
-        ("h33_0", ctypes.c_double),
-        ("g_t", ctypes.c_double),
-        ("h13_T1", ctypes.c_double),
-        ("phi_t_T1", ctypes.c_double),
-    ]
+    _fields_ = _struct_fields(
+        (C_DIR / "homovis_controller.h").read_text(), "homovis_trajectory_state"
+    )
 
 
 def compile_c(output: Path, *arguments: str) -> None:
@@ -235,7 +237,7 @@ def test_c_phase_2_fallback_equals_python(library):
             ctypes.byref(omega),
         )
         assert close(np.array([v.value, omega.value]), np.array([v_py[0], omega_py[0]]))
-    assert state.phi_t_fallback == 1 and desired.phi_t_fallback.tolist() == [True]
+    assert state.fallback_2 == 1 and desired.fallback_active[2].tolist() == [True]
 
 
 def test_python_and_c_share_one_status_table():

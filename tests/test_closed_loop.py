@@ -101,7 +101,7 @@ def test_phi_t_near_zero_at_the_switch_uses_the_flagged_fallback():
     desired.update(0.0, np.array([50.0]), np.array([1.5]), np.array([0.1]), 0.0)
     desired.update(40.0, np.array([3.0]), np.array([1.2]), np.array([1e-5]), 0.1)
     mid = desired.update(60.0, np.array([2.0]), np.array([1.1]), np.array([-0.3]), 0.1)
-    assert desired.phi_t_fallback.tolist() == [True]
+    assert desired.fallback_active[2].tolist() == [True]
     assert mid.h13[0] == pytest.approx(3.0 * 0.25) and np.isfinite(mid.h13_dot).all()
 
 

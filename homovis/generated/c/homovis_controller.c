@@ -111,7 +111,7 @@ homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T
     state->T1 = T1;
     state->T2 = T2;
     state->k_t = k_t;
-    state->phi_t_min = phi_t_min;
+    state->phi_t_min_rad = phi_t_min;
     return HOMOVIS_OK;
 }
 
@@ -125,28 +125,51 @@ homovis_status homovis_desired(homovis_trajectory_state *state, double t, double
         || !is_finite_value(phi_t) || !is_finite_value(alpha_x)) {
         return HOMOVIS_NON_FINITE;
     }
-    if (!state->started) {
-        state->started = 1;
+    double g_t;
+    if (t >= 0.0 && !state->captured_1) {
+        state->captured_1 = 1;
         state->h13_0 = h13;
         state->h33_0 = h33;
-        homovis_path_gain(phi_t, alpha_x, state->k_t, &state->g_t);
+        state->phi_t_0 = phi_t;
     }
-    if (t >= state->T1 && !state->switched) {
-        state->switched = 1;
+    if (t >= state->T1 && !state->captured_2) {
+        state->captured_2 = 1;
         state->h13_T1 = h13;
         state->phi_t_T1 = phi_t;
-        state->phi_t_fallback = fabs(phi_t) < state->phi_t_min;
+        state->fallback_2 = fabs(state->phi_t_T1) < state->phi_t_min_rad;
     }
+    if (t >= state->T2 && !state->captured_3) {
+        state->captured_3 = 1;
+    }
+    homovis_path_gain(state->phi_t_0, alpha_x, state->k_t, &g_t);
     if (t <= state->T1) {
-        homovis_phase_1(t, state->h13_0, state->h33_0, state->g_t, state->T1,
-                        &desired[0], &desired[1], &desired[2], &desired[3]);
-    } else if (t <= state->T2 && state->phi_t_fallback) {
-        homovis_phase_2_fallback(t, state->h13_T1, state->h33_0, state->T1, state->T2,
-                                 &desired[0], &desired[1], &desired[2], &desired[3]);
+        double out_h13_d;
+        double out_h33_d;
+        double out_h13_d_dt;
+        double out_h33_d_dt;
+        homovis_phase_1(t, state->h13_0, state->h33_0, g_t, state->T1, &out_h13_d, &out_h33_d, &out_h13_d_dt, &out_h33_d_dt);
+        desired[0] = out_h13_d;
+        desired[1] = out_h33_d;
+        desired[2] = out_h13_d_dt;
+        desired[3] = out_h33_d_dt;
     } else if (t <= state->T2) {
-        homovis_phase_2(t, state->h13_T1, phi_t, state->phi_t_T1, state->h33_0, state->T1,
-                        state->T2, &desired[0], &desired[1], &desired[3]);
-        desired[2] = 0.0; /* the phi_t-driven part of dh13_d/dt is left out */
+        double out_h13_d;
+        double out_h33_d;
+        double out_h33_d_dt;
+        homovis_phase_2(t, state->h13_T1, phi_t, state->phi_t_T1, state->h33_0, state->T1, state->T2, &out_h13_d, &out_h33_d, &out_h33_d_dt);
+        desired[0] = out_h13_d;
+        desired[1] = out_h33_d;
+        desired[2] = 0.0 /* no image gives this rate */;
+        desired[3] = out_h33_d_dt;
+        if (state->fallback_2) {
+            double alt_h13_d;
+            double alt_h33_d;
+            double alt_h13_d_dt;
+            double alt_h33_d_dt;
+            homovis_phase_2_fallback(t, state->h13_T1, state->h33_0, state->T1, state->T2, &alt_h13_d, &alt_h33_d, &alt_h13_d_dt, &alt_h33_d_dt);
+            desired[0] = alt_h13_d;
+            desired[2] = alt_h13_d_dt;
+        }
     } else {
         desired[0] = 0.0;
         desired[1] = 1.0;

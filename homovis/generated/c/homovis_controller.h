@@ -33,17 +33,21 @@ typedef struct {
     double det_relative_threshold; /* guard: |det L| <= this * alpha_x |n_z| / d stops */
 } homovis_gains;
 
-/* Desired-trajectory state (Section IV-C), one per robot.  Initialize with
-   homovis_trajectory_init; homovis_control fills the captured values. */
+/* Desired-trajectory state (Section IV-C, derivation/phases.py), one per robot.
+   Initialize with homovis_trajectory_init; homovis_desired fills the rest. */
 typedef struct {
-    double T1, T2;       /* switch times [s], 0 < T1 < T2 (paper: 40, 80) */
-    double k_t;          /* path curvature (paper: 1.5) */
-    double phi_t_min;    /* below this |phi_t(T1)| phase 2 decays h13_d instead [rad] */
-    int started;         /* 1 once h13(0), h33(0), phi_t(0) are captured */
-    int switched;        /* 1 once h13(T1), phi_t(T1) are captured */
-    int phi_t_fallback;  /* 1 if |phi_t(T1)| < phi_t_min */
-    double h13_0, h33_0, g_t;  /* captured at t = 0; g_t = alpha_x sin(k_t phi_t(0)) */
-    double h13_T1, phi_t_T1;   /* captured at the first call with t >= T1 */
+    double T1, T2;        /* switch times [s], 0 < T1 < T2 (paper: 40, 80) */
+    double k_t;           /* path curvature (paper: 1.5) */
+    double phi_t_min_rad; /* below this |phi_t(T1)| phase 2 decays h13_d instead */
+    int captured_1;  /* 1 once phase 1's values are captured */
+    int captured_2;  /* 1 once phase 2's values are captured */
+    int captured_3;  /* 1 once phase 3's values are captured */
+    int fallback_2;  /* 1 if |phi_t_T1| < phi_t_min_rad: phase_2_fallback */
+    double h13_0;  /* h13 measured at t = 0 [px] */
+    double h33_0;  /* h33 measured at t = 0 [-] */
+    double phi_t_0;  /* phi_t measured at t = 0 [rad] */
+    double h13_T1;  /* h13 measured at the switch t = T1 [px] */
+    double phi_t_T1;  /* phi_t measured at the switch t = T1 [rad] */
 } homovis_trajectory_state;
 
 /* Expression kernels, generated from SymPy with CSE. */
