@@ -8,6 +8,7 @@ outputs on the last axis, or a ``casadi.Function`` with named inputs and outputs
 
 from __future__ import annotations
 
+import functools
 import inspect
 from collections.abc import Callable
 from typing import Any
@@ -17,6 +18,7 @@ import numpy as np
 from homovis.validation import InputError
 
 
+@functools.cache
 def argument_names(function: Callable[..., Any]) -> tuple[str, ...]:
     """The generated function's arguments in their fixed order, without ``xp``."""
     return tuple(p for p in inspect.signature(function).parameters if p != "xp")

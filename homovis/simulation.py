@@ -44,7 +44,8 @@ from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX
 from homovis.world import WORLDS, step
 
 DEFAULT_PERIOD_S = 0.1  # 10 frames per second
-STOPPING_CODES = np.array(sorted(int(s) for s in STOPPING))
+# STOPS[code] is True for the statuses that come with (0, 0)
+STOPS = np.isin(np.arange(max(Status) + 1), sorted(int(s) for s in STOPPING))
 MEASUREMENTS = ("exact", "image")
 # A run has converged when it ends this close to the target.
 CONVERGED_POSITION_M = 0.1
@@ -212,7 +213,7 @@ def simulate(
         # The frame taken ``latency`` periods ago is the one processed now.
         processed = k - latency
         seen = frames[max(processed, 0)]
-        valid = ~np.isin(seen.status, STOPPING_CODES) & (processed >= 0)
+        valid = ~STOPS[seen.status] & (processed >= 0)
         start_frame = np.where((start_frame < 0) & valid, processed, start_frame)
         t = np.where(start_frame >= 0, (processed - start_frame) * dt, -1.0)
         record = _frame_record(seen, processed, t, dt, poses[max(processed, 0)])
@@ -257,7 +258,7 @@ def _applied(command: Command, frame: FrameRecord) -> tuple:
     """(v, omega, status, (h13_d, h33_d)) as applied: a run that has not started or whose
     frame has a stopping status gets (0, 0) and the frame's status; otherwise the command's
     status if it is not OK (then its command is (0, 0)), else the frame's (e.g. PHI_T_HELD)."""
-    blocked = np.isin(frame.status, STOPPING_CODES) | ~frame.started
+    blocked = STOPS[frame.status] | ~frame.started
     status = np.where(command.status != Status.OK, command.status, frame.status)
     status = np.where(blocked, frame.status, status)
     v, omega = np.where(blocked, 0.0, command.v), np.where(blocked, 0.0, command.omega)

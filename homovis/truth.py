@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from homovis.camera import Camera, rotation
+from homovis.camera import Camera
 from homovis.generated import homography
 from homovis.scene import Plane
 
@@ -47,8 +47,11 @@ def epipoles_of_pose(pose: np.ndarray, camera: Camera) -> tuple[np.ndarray, np.n
     """(e_c, e_t), unit homogeneous (..., 3): the target centre seen from the pose, K t = -K R c,
     and the pose's centre seen from the target, K c (NaN at the target itself)."""
     pose = np.asarray(pose, dtype=float)
-    centre = np.stack([pose[..., 0], np.zeros_like(pose[..., 0]), pose[..., 1]], -1)
-    current = -(centre[..., None, :] @ np.swapaxes(rotation(pose[..., 2]), -1, -2))[..., 0, :]
+    x, z, phi = pose[..., 0], pose[..., 1], pose[..., 2]
+    c, s = np.cos(phi), np.sin(phi)
+    zero = np.zeros_like(x)
+    centre = np.stack([x, zero, z], -1)
+    current = -np.stack([c * x + s * z, zero, c * z - s * x], -1)  # -R c
     pair = (current @ camera.K.T, centre @ camera.K.T)
     with np.errstate(invalid="ignore"):
         return tuple(e / np.linalg.norm(e, axis=-1, keepdims=True) for e in pair)  # type: ignore[return-value]
