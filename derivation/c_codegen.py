@@ -151,6 +151,12 @@ def _functions() -> list[CFunction]:
                 tuple(zip(("x_dot", "z_dot", "phi_dot"), model.state_derivative, strict=True)),
             ),
             CFunction(
+                f"homovis_{model.name}_target_determinant",
+                f"det L at the target (H = I), {model.name} model: the guard's scale.",
+                (alpha_x, n_z, d),
+                (("det_l_target", lin.target_determinant(model)),),
+            ),
+            CFunction(
                 f"homovis_{model.name}_control_law_parts",
                 f"(det L, det L v, det L omega) of eq. (9), {model.name} model.",
                 (h13, h33, phi, nu13, nu33, alpha_x, n_z, d),
@@ -320,7 +326,7 @@ homovis_status homovis_desired(homovis_trajectory_state *state, double t, double
 homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13, double h33,
                                double phi, double nu13, double nu33, double *v, double *omega)
 {
-    double det_l, v_scaled, omega_scaled, threshold;
+    double det_l, v_scaled, omega_scaled, det_l_target;
     if (gains == NULL || v == NULL || omega == NULL) {
         return HOMOVIS_BAD_ARGUMENT;
     }
@@ -333,15 +339,16 @@ homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13
     if (rigid) {
         homovis_rigid_control_law_parts(h13, h33, phi, nu13, nu33, gains->alpha_x, gains->n_z,
                                         gains->d, &det_l, &v_scaled, &omega_scaled);
+        homovis_rigid_target_determinant(gains->alpha_x, gains->n_z, gains->d, &det_l_target);
     } else {
         homovis_printed_control_law_parts(h13, h33, phi, nu13, nu33, gains->alpha_x, gains->n_z,
                                           gains->d, &det_l, &v_scaled, &omega_scaled);
+        homovis_printed_target_determinant(gains->alpha_x, gains->n_z, gains->d, &det_l_target);
     }
-    threshold = gains->det_relative_threshold * gains->alpha_x * fabs(gains->n_z) / gains->d;
     if (!is_finite_value(det_l)) {
         return HOMOVIS_NON_FINITE;
     }
-    if (!(fabs(det_l) > threshold)) {
+    if (!(fabs(det_l) > gains->det_relative_threshold * fabs(det_l_target))) {
         return HOMOVIS_SINGULAR;
     }
     if (!is_finite_value(v_scaled / det_l) || !is_finite_value(omega_scaled / det_l)) {

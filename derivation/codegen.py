@@ -226,6 +226,12 @@ def model_module(model: KinematicModel) -> ModuleSpec:
                 (("det_l", det_l), ("v_scaled", v_scaled), ("omega_scaled", omega_scaled)),
             ),
             FunctionSpec(
+                "target_determinant",
+                "det L at the target (H = I): the guard stops where |det L| < a fraction of it.",
+                (alpha_x, n_z, d),
+                (("det_l_target", lin.target_determinant(model)),),
+            ),
+            FunctionSpec(
                 "singularity_condition",
                 "Left side of condition (11); L is singular where it vanishes.",
                 (z, phi, phi_t, n_z, d),

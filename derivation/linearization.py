@@ -65,6 +65,12 @@ def decoupling_determinant(model: KinematicModel) -> sp.Expr:
     return _tidy(decoupling_matrix(model).det())
 
 
+def target_determinant(model: KinematicModel) -> sp.Expr:
+    """det L at the target (H = I: h13 = 0, h33 = 1, phi = 0): the scale of the singularity
+    guard, which stops where |det L| falls below a fraction of |det L(target)|."""
+    return sp.simplify(decoupling_determinant(model).subs({h13: 0, h33: 1, phi: 0}))
+
+
 @cache
 def decoupling_determinant_pose(model: KinematicModel) -> sp.Expr:
     """det L as a function of (x, z, phi) (Section IV-B, before eq. 11)."""

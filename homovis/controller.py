@@ -110,7 +110,8 @@ class Controller:
                 *safe, self.alpha_x, self.n_z, self.d, xp=np
             )
         det_l = np.broadcast_to(det_l, finite.shape)
-        threshold = self.det_relative_threshold * self.alpha_x * abs(self.n_z) / self.d
+        scale = abs(self.module.target_determinant(self.alpha_x, self.n_z, self.d, xp=math))
+        threshold = self.det_relative_threshold * scale  # |det L| at the target, derived
         with np.errstate(all="ignore"):
             finite = finite & np.isfinite(det_l)
             regular = finite & (np.abs(det_l) > threshold)

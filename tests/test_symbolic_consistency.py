@@ -120,3 +120,12 @@ def test_pose_elimination_round_trips():
         for s, e in pose.items()
     }
     assert back == {x: x, z: z}
+
+
+def test_the_guard_scale_is_det_l_at_the_target_for_both_models():
+    from derivation import linearization as lin
+    from derivation.kinematics import MODELS
+    from derivation.symbols import alpha_x, d, n_z
+
+    for model in MODELS:
+        assert sp.simplify(lin.target_determinant(model) + alpha_x * n_z / d) == 0, model.name

@@ -5,7 +5,7 @@
 
 import numpy as _numpy
 
-__all__ = ('state_derivative', 'output_rates', 'decoupling_matrix', 'decoupling_determinant_pose', 'control_law_parts', 'singularity_condition', 'lyapunov_rate')
+__all__ = ('state_derivative', 'output_rates', 'decoupling_matrix', 'decoupling_determinant_pose', 'control_law_parts', 'target_determinant', 'singularity_condition', 'lyapunov_rate')
 
 # Output names of each function, in the order it returns them.
 OUTPUTS = {
@@ -14,6 +14,7 @@ OUTPUTS = {
     'decoupling_matrix': ('L11', 'L12', 'L21', 'L22'),
     'decoupling_determinant_pose': ('det_l',),
     'control_law_parts': ('det_l', 'v_scaled', 'omega_scaled'),
+    'target_determinant': ('det_l_target',),
     'singularity_condition': ('condition',),
     'lyapunov_rate': ('V_dot',),
 }
@@ -139,6 +140,22 @@ def control_law_parts(h13, h33, phi, nu13, nu33, alpha_x, n_z, d, xp=_numpy):
     v_scaled = -(nu33 * tmp3) - h13 * nu13 / alpha_x
     omega_scaled = tmp4 * (-(nu13 * tmp2) + alpha_x * nu33 * tmp1)
     return det_l, v_scaled, omega_scaled
+
+
+def target_determinant(alpha_x, n_z, d, xp=_numpy):
+    """det L at the target (H = I): the guard stops where |det L| < a fraction of it.
+
+    Arguments:
+        alpha_x: horizontal focal length [px]
+        n_z: scene-plane normal, z component (< 0 for a plane in front)
+        d: scene-plane distance from the target optical centre [m]
+        xp: namespace of sin/cos/... (numpy, math or casadi)
+
+    Returns:
+        det_l_target
+    """
+    det_l_target = -(alpha_x * n_z / d)
+    return det_l_target
 
 
 def singularity_condition(z, phi, phi_t, n_z, d, xp=_numpy):

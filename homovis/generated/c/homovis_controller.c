@@ -70,6 +70,11 @@ void homovis_printed_state_derivative(double phi, double v, double omega, double
     *phi_dot = omega;
 }
 
+void homovis_printed_target_determinant(double alpha_x, double n_z, double d, double *det_l_target)
+{
+    *det_l_target = -alpha_x*n_z/d;
+}
+
 void homovis_printed_control_law_parts(double h13, double h33, double phi, double nu13, double nu33, double alpha_x, double n_z, double d, double *det_l, double *v_scaled, double *omega_scaled)
 {
     const double tmp0 = 2*phi;
@@ -87,6 +92,11 @@ void homovis_rigid_state_derivative(double phi, double v, double omega, double *
     *x_dot = -v*sin(phi);
     *z_dot = v*cos(phi);
     *phi_dot = omega;
+}
+
+void homovis_rigid_target_determinant(double alpha_x, double n_z, double d, double *det_l_target)
+{
+    *det_l_target = -alpha_x*n_z/d;
 }
 
 void homovis_rigid_control_law_parts(double h13, double h33, double phi, double nu13, double nu33, double alpha_x, double n_z, double d, double *det_l, double *v_scaled, double *omega_scaled)
@@ -182,7 +192,7 @@ homovis_status homovis_desired(homovis_trajectory_state *state, double t, double
 homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13, double h33,
                                double phi, double nu13, double nu33, double *v, double *omega)
 {
-    double det_l, v_scaled, omega_scaled, threshold;
+    double det_l, v_scaled, omega_scaled, det_l_target;
     if (gains == NULL || v == NULL || omega == NULL) {
         return HOMOVIS_BAD_ARGUMENT;
     }
@@ -195,15 +205,16 @@ homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13
     if (rigid) {
         homovis_rigid_control_law_parts(h13, h33, phi, nu13, nu33, gains->alpha_x, gains->n_z,
                                         gains->d, &det_l, &v_scaled, &omega_scaled);
+        homovis_rigid_target_determinant(gains->alpha_x, gains->n_z, gains->d, &det_l_target);
     } else {
         homovis_printed_control_law_parts(h13, h33, phi, nu13, nu33, gains->alpha_x, gains->n_z,
                                           gains->d, &det_l, &v_scaled, &omega_scaled);
+        homovis_printed_target_determinant(gains->alpha_x, gains->n_z, gains->d, &det_l_target);
     }
-    threshold = gains->det_relative_threshold * gains->alpha_x * fabs(gains->n_z) / gains->d;
     if (!is_finite_value(det_l)) {
         return HOMOVIS_NON_FINITE;
     }
-    if (!(fabs(det_l) > threshold)) {
+    if (!(fabs(det_l) > gains->det_relative_threshold * fabs(det_l_target))) {
         return HOMOVIS_SINGULAR;
     }
     if (!is_finite_value(v_scaled / det_l) || !is_finite_value(omega_scaled / det_l)) {

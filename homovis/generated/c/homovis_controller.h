@@ -69,11 +69,17 @@ void homovis_phase_2_fallback(double t, double h13_T1, double h33_0, double T1, 
 /* (x', z', phi') of the printed model. */
 void homovis_printed_state_derivative(double phi, double v, double omega, double *x_dot, double *z_dot, double *phi_dot);
 
+/* det L at the target (H = I), printed model: the guard's scale. */
+void homovis_printed_target_determinant(double alpha_x, double n_z, double d, double *det_l_target);
+
 /* (det L, det L v, det L omega) of eq. (9), printed model. */
 void homovis_printed_control_law_parts(double h13, double h33, double phi, double nu13, double nu33, double alpha_x, double n_z, double d, double *det_l, double *v_scaled, double *omega_scaled);
 
 /* (x', z', phi') of the rigid model. */
 void homovis_rigid_state_derivative(double phi, double v, double omega, double *x_dot, double *z_dot, double *phi_dot);
+
+/* det L at the target (H = I), rigid model: the guard's scale. */
+void homovis_rigid_target_determinant(double alpha_x, double n_z, double d, double *det_l_target);
 
 /* (det L, det L v, det L omega) of eq. (9), rigid model. */
 void homovis_rigid_control_law_parts(double h13, double h33, double phi, double nu13, double nu33, double alpha_x, double n_z, double d, double *det_l, double *v_scaled, double *omega_scaled);
