@@ -123,6 +123,13 @@ def _reproduce_parser(commands) -> None:
     )
     parser.add_argument("--out", type=Path, default=Path("results"), metavar="DIR")
     parser.add_argument("--quick", action="store_true", help="fewer seeds and sweep points")
+    parser.add_argument(
+        "--controllers",
+        nargs="+",
+        metavar="NAME",
+        default=("published", "rederived"),
+        help="registered controllers whose region of attraction is mapped (published rederived)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -235,7 +242,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             from homovis.reproduce import reproduce
 
-            reproduce(arguments.out, quick=arguments.quick)
+            reproduce(
+                arguments.out, quick=arguments.quick, controllers=tuple(arguments.controllers)
+            )
     except InputError as error:  # anything else is a bug: let its traceback show
         print(f"homovis {arguments.command}: error: {error}", file=sys.stderr)
         return 2

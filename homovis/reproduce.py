@@ -19,38 +19,46 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from homovis.camera import DEFAULT_FOCAL_LENGTH_MM, DEFAULT_PIXEL_PITCH_UM
+from homovis.control import make_controller
 from homovis.controller import Controller
 from homovis.experiments.sensitivity import FULL, QUICK, SweepPlan
 from homovis.report_writer import write_section
 from homovis.simulation import CONVERGED_ORIENTATION_DEG, CONVERGED_POSITION_M, SimulationSettings
-from homovis.studies import STUDIES
+from homovis.studies import STUDIES, Config
 from homovis.sweeps import default_workers
 
 
 def reproduce(
-    out: Path | str = "results", quick: bool = False, executor: Executor | None = None
+    out: Path | str = "results",
+    quick: bool = False,
+    executor: Executor | None = None,
+    controllers: tuple[str, ...] = ("published", "rederived"),
 ) -> Path:
     """Run everything, write figures, CSV and report.md into ``out``; returns the report path.
 
     Every task of every study goes to ``executor`` (default: a process pool over the cores),
     so the two cores of a small machine stay busy; results are written in a fixed order.
+    ``controllers`` (registered names) are the ones whose region of attraction is mapped.
     """
+    for name in controllers:
+        make_controller(name)  # an unknown name is an InputError before anything runs
     if executor is None:
         with ProcessPoolExecutor(max_workers=default_workers()) as pool:
-            return reproduce(out, quick, pool)
+            return reproduce(out, quick, pool, controllers)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     began = time.perf_counter()
     plan = QUICK if quick else FULL
+    config = Config(plan, quick, tuple(controllers))
     futures = {
-        study.name: [executor.submit(t.function, *t.arguments) for t in study.tasks(plan, quick)]
+        study.name: [executor.submit(t.function, *t.arguments) for t in study.tasks(config)]
         for study in STUDIES
     }
     _wait(futures)
     sections = []
     for study in STUDIES:
         results = [future.result() for future in futures[study.name]]
-        sections += [write_section(out, s) for s in study.sections(results, plan, quick)]
+        sections += [write_section(out, s) for s in study.sections(results, config)]
     header = _header(plan, quick, time.perf_counter() - began)
     path = out / "report.md"
     path.write_text("\n".join(header) + "\n" + "\n".join(sections))

@@ -33,6 +33,16 @@ QUICK_GRID_STEP = 20  # quick mode runs every 20th start of the region-of-attrac
 
 
 @dataclass(frozen=True)
+class Config:
+    """What a reproduce run varies: the sweep plan, quick mode, and the controllers whose
+    region of attraction it maps (any registered controllers)."""
+
+    plan: SweepPlan
+    quick: bool
+    controllers: tuple[str, ...] = ("published", "rederived")
+
+
+@dataclass(frozen=True)
 class Task:
     """One call for an executor: ``function(*arguments)``."""
 
@@ -45,8 +55,8 @@ class Study:
     """What a study runs, and how its results become report sections."""
 
     name: str
-    tasks: Callable[[SweepPlan, bool], list[Task]]
-    sections: Callable[[list[Any], SweepPlan, bool], list[Section]]
+    tasks: Callable[[Config], list[Task]]
+    sections: Callable[[list[Any], Config], list[Section]]
 
 
 def paper_starts(law: str, measurement: str) -> SimulationResult:
@@ -60,7 +70,7 @@ def paper_starts(law: str, measurement: str) -> SimulationResult:
 # --- Fig. 3 and 4 --------------------------------------------------------------------------
 
 
-def _fig3(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+def _fig3(results: list, config: Config) -> list[Section]:
     [result] = results
     labels = list(loops.FIG3_STARTS)
     tracks = [(label, result.pose[:, i]) for i, label in enumerate(labels)]
@@ -81,7 +91,7 @@ def _fig3(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
     ]
 
 
-def _fig4(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+def _fig4(results: list, config: Config) -> list[Section]:
     rows, figures, series = [], {}, {}
     for law, (clean, noisy) in zip(loops.LAWS, results, strict=True):
         runs = [("noise-free", clean, 0), ("sigma = 0.3 px", noisy, 0)]
@@ -108,33 +118,33 @@ def _fig4(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
 BOUNDS_CASES = [(law, m) for law in loops.LAWS for m in ("exact", "image")]
 
 
-def _bounds_tasks(plan: SweepPlan, quick: bool) -> list[Task]:
+def _bounds_tasks(config: Config) -> list[Task]:
     tasks = [Task(paper_starts, case) for case in BOUNDS_CASES]
-    return tasks + [Task(loops.noisy_seeds, (0.3, plan.seeds, law, 0)) for law in loops.LAWS]
+    return tasks + [Task(loops.noisy_seeds, (0.3, config.plan.seeds, law, 0)) for law in loops.LAWS]
 
 
-def _bounds(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+def _bounds(results: list, config: Config) -> list[Section]:
     batches, noisy = results[: len(BOUNDS_CASES)], results[len(BOUNDS_CASES) :]
     rows = [
         _outcome_row(loops.outcome(f"{law}, {measurement}, 4 paper starts", result), result)
         for (law, measurement), result in zip(BOUNDS_CASES, batches, strict=True)
     ]
     for law, result in zip(loops.LAWS, noisy, strict=True):
-        label = f"{law}, image, sigma 0.3 px, {plan.seeds} seeds"
+        label = f"{law}, image, sigma 0.3 px, {config.plan.seeds} seeds"
         rows.append(_outcome_row(loops.outcome(label, result), result))
     return [
         Section(
             "Closed loop from the paper's starts (rigid world)",
             "Final errors at t = 100 s, and the largest tracking errors |h13 - h13d| [px] and "
             "|h33 - h33d| over the run (largest over the row's runs). The noisy rows' runs have "
-            f"noise seeds 0-{plan.seeds - 1}, one each.",
+            f"noise seeds 0-{config.plan.seeds - 1}, one each.",
             rows,
             csv_name="closed_loop_bounds.csv",
         )
     ]
 
 
-def _printed_vs_rigid(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+def _printed_vs_rigid(results: list, config: Config) -> list[Section]:
     [runs] = results
     rows = [
         _outcome_row(loops.outcome(f"{law} controller, {world} world", result), result)
@@ -184,8 +194,8 @@ def _sweep_row(summary: PointSummary) -> dict:
     return row
 
 
-def _sweeps(summaries: list, plan: SweepPlan, quick: bool) -> list[Section]:
-    rows = [_sweep_row(s) for s in summaries]
+def _sweeps(summaries: list, config: Config) -> list[Section]:
+    rows, seeds = [_sweep_row(s) for s in summaries], config.plan.seeds
     sections = []
     for sweep, (_, label) in SWEEPS.items():
         chosen = [
@@ -196,10 +206,10 @@ def _sweeps(summaries: list, plan: SweepPlan, quick: bool) -> list[Section]:
         sections.append(
             Section(
                 label.split(":")[0] + f": {sweep.replace('_', ' ')}",
-                f"{label}. Start (-5, -15, 5°), image measurements, {plan.seeds} seeds per point, "
+                f"{label}. Start (-5, -15, 5°), image measurements, {seeds} seeds per point, "
                 "noise "
                 + (f"sigma = {SWEEP_SIGMA_PX} px" if sweep != "noise" else "as given")
-                + f", run i with noise seed i (0-{plan.seeds - 1}). Data `sweeps.csv`; every run "
+                + f", run i with noise seed i (0-{seeds - 1}). Data `sweeps.csv`; every run "
                 "with its seed in `sweep_runs.csv`, replayed by `homovis simulate --settings "
                 "sweep_settings/<file> --seed S --start X Z PHI`.",
                 chosen,
@@ -222,15 +232,15 @@ def _sweeps(summaries: list, plan: SweepPlan, quick: bool) -> list[Section]:
 # --- trajectory options, Lyapunov, estimators -------------------------------------------------
 
 
-def _option_tasks(plan: SweepPlan, quick: bool) -> list[Task]:
+def _option_tasks(config: Config) -> list[Task]:
     return [
-        Task(loops.trajectory_option_outcomes, (g, r, 0.3, plan.seeds, "published"))
+        Task(loops.trajectory_option_outcomes, (g, r, 0.3, config.plan.seeds, "published"))
         for g, r in loops.TRAJECTORY_CHOICES
-        if not quick or g == "initial"
+        if not config.quick or g == "initial"
     ]
 
 
-def _trajectory_options(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+def _trajectory_options(results: list, config: Config) -> list[Section]:
     rows = [
         {
             "choice": row.label,
@@ -259,7 +269,7 @@ def _trajectory_options(results: list, plan: SweepPlan, quick: bool) -> list[Sec
 LYAPUNOV_CASES = [(law, label) for law in loops.LAWS for label in loops.PAPER_STARTS]
 
 
-def _lyapunov(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+def _lyapunov(results: list, config: Config) -> list[Section]:
     rows = [
         {
             "controller": law,
@@ -290,7 +300,7 @@ def _lyapunov(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
     ]
 
 
-def _estimators(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+def _estimators(results: list, config: Config) -> list[Section]:
     [study] = results
     rows = [
         {
@@ -316,7 +326,9 @@ def _estimators(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
 
 # --- region of attraction ---------------------------------------------------------------------
 
-ATTRACTION_CASES = [(law, kind) for law in loops.LAWS for kind in ("exact", "image")]
+
+def _attraction_cases(config: Config) -> list[tuple[str, str]]:
+    return [(name, kind) for name in config.controllers for kind in ("exact", "image")]
 
 
 def _attraction_grid(quick: bool) -> np.ndarray:
@@ -324,15 +336,15 @@ def _attraction_grid(quick: bool) -> np.ndarray:
     return grid[:: QUICK_GRID_STEP if quick else 1]
 
 
-def _attraction_tasks(plan: SweepPlan, quick: bool) -> list[Task]:
+def _attraction_tasks(config: Config) -> list[Task]:
     """Per controller: the exact grid in one task, the image grid in chunks, each start with
     the seed of its index in the grid."""
-    grid, tasks = _attraction_grid(quick), []
-    for law, kind in ATTRACTION_CASES:
+    grid, tasks = _attraction_grid(config.quick), []
+    for law, kind in _attraction_cases(config):
         if kind == "exact":
             tasks.append(Task(attraction.attraction, (grid, law, "exact")))
             continue
-        chunks = np.array_split(grid, 2 if quick else 8)
+        chunks = np.array_split(grid, 2 if config.quick else 8)
         offsets = np.cumsum([0] + [len(chunk) for chunk in chunks[:-1]])
         tasks += [
             Task(attraction.attraction, (chunk, law, "image", attraction.ROA_SIGMA_PX, int(first)))
@@ -341,17 +353,17 @@ def _attraction_tasks(plan: SweepPlan, quick: bool) -> list[Task]:
     return tasks
 
 
-def _attraction(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
+def _attraction(results: list, config: Config) -> list[Section]:
     maps = [
         attraction.merge([r for r in results if (r.controller, r.measurement) == case])
-        for case in ATTRACTION_CASES
+        for case in _attraction_cases(config)
     ]
     starts = len(maps[0].starts)
     return [
         Section(
             "Region of attraction",
             f"{starts} starts"
-            + (f" (every {QUICK_GRID_STEP}th of the full grid: quick mode)" if quick else "")
+            + (f" (every {QUICK_GRID_STEP}th of the full grid: quick mode)" if config.quick else "")
             + ": target ahead, x in [-10, 10] m, z in [-25, -5] m, phi in [-30, 30] deg "
             "(10 x 10 x 5), and target behind, z in [5, 25] m (5 x 5 x 5). Starts that do not "
             "see 4 plane and 2 off-plane points are `scene_not_in_view`, not controller "
@@ -367,27 +379,25 @@ def _attraction(results: list, plan: SweepPlan, quick: bool) -> list[Section]:
 # --- the list --------------------------------------------------------------------------------
 
 
-def _single(function: Callable[..., Any], *arguments: Any) -> Callable[[SweepPlan, bool], list]:
-    return lambda plan, quick: [Task(function, arguments)]
+def _single(function: Callable[..., Any], *arguments: Any) -> Callable[[Config], list]:
+    return lambda config: [Task(function, arguments)]
 
 
 STUDIES = [
     Study("fig3", _single(loops.fig3), _fig3),
-    Study(
-        "fig4", lambda plan, quick: [Task(loops.fig4, (0.3, 1, law)) for law in loops.LAWS], _fig4
-    ),
+    Study("fig4", lambda config: [Task(loops.fig4, (0.3, 1, law)) for law in loops.LAWS], _fig4),
     Study("bounds", _bounds_tasks, _bounds),
     Study("printed_vs_rigid", _single(loops.printed_vs_rigid, "exact"), _printed_vs_rigid),
     Study(
-        "sweeps", lambda plan, quick: [Task(run_point, (p,)) for p in sweep_points(plan)], _sweeps
+        "sweeps", lambda config: [Task(run_point, (p,)) for p in sweep_points(config.plan)], _sweeps
     ),
     Study("trajectory_options", _option_tasks, _trajectory_options),
     Study(
         "lyapunov",
-        lambda plan, quick: [Task(loops.lyapunov_check, case) for case in LYAPUNOV_CASES],
+        lambda config: [Task(loops.lyapunov_check, case) for case in LYAPUNOV_CASES],
         _lyapunov,
     ),
-    Study("estimators", lambda plan, quick: [Task(_estimator_study, (quick,))], _estimators),
+    Study("estimators", lambda config: [Task(_estimator_study, (config.quick,))], _estimators),
     Study("attraction", _attraction_tasks, _attraction),
 ]
 

@@ -118,3 +118,15 @@ def test_the_papers_laws_are_registered_controllers():
     assert make_controller("published", k13=2.0).k13 == 2.0
     with pytest.raises(ValueError, match="controller must be one of"):
         make_controller("nonexistent")
+
+
+def test_the_reproduce_attraction_study_maps_any_registered_controller():
+    from homovis.experiments.sensitivity import QUICK
+    from homovis.studies import STUDIES, Config
+
+    study = next(s for s in STUDIES if s.name == "attraction")
+    config = Config(QUICK, True, ("standstill",))
+    results = [task.function(*task.arguments) for task in study.tasks(config)]
+    [section] = study.sections(results, config)
+    assert [row["controller"] for row in section.rows] == ["standstill", "standstill"]
+    assert all(row["converged_fraction_in_view"] == 0.0 for row in section.rows)
