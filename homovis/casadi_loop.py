@@ -197,8 +197,9 @@ def integrate(
 ) -> ContinuousResult:
     """Integrate the continuous exact-measurement loop from ``start`` (x, z, phi).
 
-    ``solve_phase`` integrates one phase (default CVODES; ``homovis.control_loop`` offers
-    python-control's ``input_output_response`` on the same controller).
+    The phases and what each captures on entering come from
+    ``homovis.generated.phase_logic``.  ``solve_phase`` integrates one phase (default
+    CVODES; ``homovis.control_loop`` offers python-control's ``input_output_response``).
     """
     settings = settings or SimulationSettings(measurement="exact")
     loop = _Loop(settings)
@@ -218,39 +219,50 @@ def integrate(
         if spec.number == 1:  # g_t from phi_t(0), as the sampled loop's default
             path = formulas.path_gain(captured["phi_t_0"], loop.controller.alpha_x, o.k_t)
             captured["g_t"] = float(path[0])
-        names, values = list(captured), list(captured.values())
-        parameters = casadi.SX.sym("p", len(values))
-        fallback = spec.fallback is not None and bool(
-            abs(captured[spec.fallback.captured]) < getattr(o, spec.fallback.below)
-        )
-        symbols = {name: parameters[i] for i, name in enumerate(names)}
-        desired = loop.phase(spec, symbols, fallback)
-        number = spec.number
-        v, omega, rate = loop.closed_loop(desired)
-        V, V_dot = loop.lyapunov(number, desired, rate, v, omega)
-        phase = Phase(
-            number,
-            settings.world,
-            values,
-            {
-                "x": casadi.vertcat(loop.state, loop.time),
-                "p": parameters,
-                "ode": casadi.vertcat(rate, 1.0),
-            },
-            casadi.Function("command", [loop.time, loop.state, parameters], [v, omega]),
-        )
+        phase, along = _phase(loop, spec, captured)
         grid = _grid(begin, end, output_period_s)
         path, failure = solve_phase(phase, grid, pose)
         grid = grid[: len(path)]
-        along = casadi.Function("along", [loop.time, loop.state, parameters], [v, omega, V, V_dot])
         evaluated = np.array(
-            [[float(a) for a in along(t, p, values)] for t, p in zip(grid, path, strict=True)]
+            [[float(a) for a in along(t, p, phase.values)] for t, p in zip(grid, path, strict=True)]
         )
-        pieces.append((grid, path, evaluated, number))
+        pieces.append((grid, path, evaluated, spec.number))
         pose = path[-1]
         if failure:
             break
         begin = end
+    return _joined(pieces, failure)
+
+
+def _phase(loop: _Loop, spec: PhaseSpec, captured: dict[str, float]):
+    """The phase's ODE and command with the captured values as parameters, and the function
+    giving (v, omega, V, dV/dt) along it."""
+    o = loop.settings.trajectory
+    names, values = list(captured), list(captured.values())
+    parameters = casadi.SX.sym("p", len(values))
+    fallback = spec.fallback is not None and bool(
+        abs(captured[spec.fallback.captured]) < getattr(o, spec.fallback.below)
+    )
+    desired = loop.phase(spec, {name: parameters[i] for i, name in enumerate(names)}, fallback)
+    v, omega, rate = loop.closed_loop(desired)
+    V, V_dot = loop.lyapunov(spec.number, desired, rate, v, omega)
+    arguments = [loop.time, loop.state, parameters]
+    phase = Phase(
+        spec.number,
+        loop.settings.world,
+        values,
+        {
+            "x": casadi.vertcat(loop.state, loop.time),
+            "p": parameters,
+            "ode": casadi.vertcat(rate, 1.0),
+        },
+        casadi.Function("command", arguments, [v, omega]),
+    )
+    return phase, casadi.Function("along", arguments, [v, omega, V, V_dot])
+
+
+def _joined(pieces: list, failure: str | None) -> ContinuousResult:
+    """One result from the phases' pieces (each piece's first sample is the previous last)."""
     t = np.concatenate([g if i == 0 else g[1:] for i, (g, _, _, _) in enumerate(pieces)])
     paths = np.concatenate([p if i == 0 else p[1:] for i, (_, p, _, _) in enumerate(pieces)])
     series = np.concatenate([e if i == 0 else e[1:] for i, (_, _, e, _) in enumerate(pieces)])
