@@ -48,6 +48,8 @@ class FrameRecord:
     epipole_current: np.ndarray  # (R, 3) homogeneous, unit norm (NaN where not estimated)
     epipole_target: np.ndarray  # (R, 3)
     plane_inliers: np.ndarray | None  # (R, n) bool: the plane matches H was fitted to
+    target_plane_px: np.ndarray | None  # (R, n, 2) the plane matches in the target image
+    current_plane_px: np.ndarray | None  # (R, n, 2) and in this frame (NaN: not in view)
     true_pose: np.ndarray | None = None  # (R, 3) (x, z, phi): simulation only, for oracles
 
     @property

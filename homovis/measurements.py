@@ -49,6 +49,8 @@ class Outputs:
     epipole_current: np.ndarray  # (..., 3), unit norm (NaN where unknown)
     epipole_target: np.ndarray
     plane_inliers: np.ndarray | None = None  # (..., n) bool, image measurements only
+    target_plane_px: np.ndarray | None = None  # (..., n, 2) the plane matches, target image
+    current_plane_px: np.ndarray | None = None  # (..., n, 2) and this frame (NaN: not seen)
 
 
 class ExactMeasurement:
@@ -149,7 +151,21 @@ class ImageMeasurement:
             status[keep[~take]] = Status.PHI_T_HELD
             self._has_phi_t[keep] = True
         fraction = view.fraction_in_view
-        self._last = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t, inliers)
+        self._last = Outputs(
+            h13,
+            h33,
+            phi,
+            phi_t,
+            status,
+            reliable,
+            fraction,
+            H,
+            e_c,
+            e_t,
+            inliers,
+            self.target.plane_px,
+            view.plane_px,
+        )
         return self._last
 
     def _view(self, pose: np.ndarray) -> tuple[View, np.ndarray]:

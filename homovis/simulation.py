@@ -250,6 +250,8 @@ def _frame_record(
         epipole_current=seen.epipole_current,
         epipole_target=seen.epipole_target,
         plane_inliers=seen.plane_inliers,
+        target_plane_px=seen.target_plane_px,
+        current_plane_px=seen.current_plane_px,
         true_pose=true_pose.copy(),
     )
 

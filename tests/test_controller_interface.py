@@ -98,6 +98,9 @@ def test_the_controller_sees_the_frames_and_the_true_pose_in_simulation():
     np.testing.assert_array_equal(seen[0].true_pose[0], START)
     assert seen[0].H.shape == (1, 3, 3) and seen[0].H[0, 1, 1] == pytest.approx(1.0)
     assert np.isfinite(seen[0].epipole_current).all()
+    inliers = seen[0].plane_inliers[0]
+    assert inliers.sum() >= 4 and np.isfinite(seen[0].current_plane_px[0][inliers]).all()
+    assert seen[0].target_plane_px.shape == seen[0].current_plane_px.shape == (1, 100, 2)
 
 
 def test_the_registry_serves_the_cli_and_the_settings_files(tmp_path):
