@@ -11,7 +11,7 @@ continues from the next frame.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -236,24 +236,12 @@ def _frame_record(
     seen: Outputs, frame: int, t: np.ndarray, period_s: float, true_pose: np.ndarray
 ) -> FrameRecord:
     """What the controller is given: the frame's measurements, its time, the true pose."""
-    return FrameRecord(
-        frame=max(frame, 0),
-        t=t,
-        period_s=period_s,
-        h13=seen.h13,
-        h33=seen.h33,
-        phi=seen.phi,
-        phi_t=seen.phi_t,
-        status=seen.status,
-        epipoles_reliable=seen.epipoles_reliable,
-        H=seen.H,
-        epipole_current=seen.epipole_current,
-        epipole_target=seen.epipole_target,
-        plane_inliers=seen.plane_inliers,
-        target_plane_px=seen.target_plane_px,
-        current_plane_px=seen.current_plane_px,
-        true_pose=true_pose.copy(),
-    )
+    measured = {name: getattr(seen, name) for name in FRAME_FIELDS}
+    return FrameRecord(max(frame, 0), t, period_s, **measured, true_pose=true_pose.copy())
+
+
+# The measurement fields a frame record carries (all of Outputs but the fraction in view).
+FRAME_FIELDS = tuple(f.name for f in fields(Outputs) if f.name != "fraction_in_view")
 
 
 def _applied(command: Command, frame: FrameRecord) -> tuple:
