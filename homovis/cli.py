@@ -7,12 +7,14 @@ any other exception is a bug and shows its traceback (exit code 1).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import fields, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -124,6 +126,11 @@ def _reproduce_parser(commands) -> None:
     parser.add_argument("--out", type=Path, default=Path("results"), metavar="DIR")
     parser.add_argument("--quick", action="store_true", help="fewer seeds and sweep points")
     parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the tasks on this Dask scheduler (e.g. tcp://host:8786; needs homovis[dask])",
+    )
+    parser.add_argument(
         "--controllers",
         nargs="+",
         metavar="NAME",
@@ -229,6 +236,24 @@ def summarize_run(result: SimulationResult, run: int = 0) -> dict:
     }
 
 
+@contextlib.contextmanager
+def _executor(scheduler: str | None) -> Iterator[Any]:
+    """A Dask client for ``scheduler``, or None (reproduce's own process pool)."""
+    if scheduler is None:
+        yield None
+        return
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise InputError("--scheduler needs Dask: pip install 'homovis[dask]'") from None
+    try:
+        client = Client(scheduler, timeout=30)
+    except OSError as error:
+        raise InputError(f"cannot reach the Dask scheduler {scheduler!r}: {error}") from None
+    with client:
+        yield client
+
+
 def _finite_or_none(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
@@ -242,9 +267,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             from homovis.reproduce import reproduce
 
-            reproduce(
-                arguments.out, quick=arguments.quick, controllers=tuple(arguments.controllers)
-            )
+            controllers = tuple(arguments.controllers)
+            with _executor(arguments.scheduler) as executor:
+                reproduce(arguments.out, arguments.quick, executor, controllers)
     except InputError as error:  # anything else is a bug: let its traceback show
         print(f"homovis {arguments.command}: error: {error}", file=sys.stderr)
         return 2

@@ -10,7 +10,7 @@ independent tasks handed to a ``concurrent.futures``-style executor: anything wi
 ``ProcessPoolExecutor`` over the machine's cores; a ``dask.distributed.Client`` has
 the same interface and spreads the points over a cluster::
 
-    from dask.distributed import Client          # optional: pip install "dask[distributed]"
+    from dask.distributed import Client          # pip install "homovis[dask]"
     summaries = run_sweep(points, executor=Client("scheduler-address:8786"))
 
 Results come back in the order of ``points`` whatever the executor.
