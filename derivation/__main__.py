@@ -67,8 +67,8 @@ def report() -> None:
     for model in MODELS:
         h13_rate, h33_rate = lin.output_rates(model)
         print(f"== {model.name} model: {model.description}")
-        print(f"   h13' = {h13_rate.subs(lin.pose_from_outputs()).simplify()}")
-        print(f"   h33' = {h33_rate.subs(lin.pose_from_outputs()).simplify()}")
+        print(f"   h13' = {h13_rate.subs(lin.pose_elimination(model)).simplify()}")
+        print(f"   h33' = {h33_rate.subs(lin.pose_elimination(model)).simplify()}")
         print(f"   L    = {lin.decoupling_matrix(model).tolist()}")
         print(f"   det L = {lin.decoupling_determinant(model)}")
         print(f"   (11): {lin.singularity_condition(model)} != 0\n")

@@ -153,13 +153,13 @@ def _functions() -> list[CFunction]:
             CFunction(
                 f"homovis_{model.name}_target_determinant",
                 f"det L at the target (H = I), {model.name} model: the guard's scale.",
-                (alpha_x, n_z, d),
+                (alpha_x, n_z, d, *model.parameters),
                 (("det_l_target", lin.target_determinant(model)),),
             ),
             CFunction(
                 f"homovis_{model.name}_control_law_parts",
                 f"(det L, det L v, det L omega) of eq. (9), {model.name} model.",
-                (h13, h33, phi, nu13, nu33, alpha_x, n_z, d),
+                (h13, h33, phi, nu13, nu33, alpha_x, n_z, d, *model.parameters),
                 (("det_l", det_l), ("v_scaled", v_scaled), ("omega_scaled", omega_scaled)),
             ),
         ]

@@ -169,7 +169,7 @@ def comparisons() -> tuple[Comparison, ...]:
             paper.STABILITY_H33,
         ),
     ]
-    for model in MODELS:
+    for model in (m for m in MODELS if m.in_paper):  # the paper prints no offset model
         items.append(
             Comparison(
                 f"eq4.{model.name}",

@@ -187,6 +187,7 @@ def model_module(model: KinematicModel) -> ModuleSpec:
     """Everything generated for one kinematic model: eqs. (4), (6), (8), (9), det L, (11), (13)."""
     L = lin.decoupling_matrix(model)
     det_l, v_scaled, omega_scaled = lin.control_law_parts(model)
+    p = model.parameters  # the model's constants (the camera offset), last before xp
     return ModuleSpec(
         name=model.name,
         summary=f"Functions of the {model.name} kinematic model: {model.description}.",
@@ -202,19 +203,19 @@ def model_module(model: KinematicModel) -> ModuleSpec:
             FunctionSpec(
                 "output_rates",
                 "Time derivatives (h13', h33') along this model, eq. (6), in pose coordinates.",
-                (x, z, phi, v, omega, alpha_x, n_z, d),
+                (x, z, phi, v, omega, alpha_x, n_z, d, *p),
                 tuple(zip(("h13_dot", "h33_dot"), lin.output_rates(model), strict=True)),
             ),
             FunctionSpec(
                 "decoupling_matrix",
                 "Decoupling matrix L of eq. (8), row-major, in measured quantities.",
-                (h13, h33, phi, alpha_x, n_z, d),
+                (h13, h33, phi, alpha_x, n_z, d, *p),
                 tuple(zip(("L11", "L12", "L21", "L22"), L, strict=True)),
             ),
             FunctionSpec(
                 "decoupling_determinant_pose",
                 "det L as a function of the pose (Section IV-B).",
-                (x, z, phi, alpha_x, n_z, d),
+                (x, z, phi, alpha_x, n_z, d, *p),
                 (("det_l", lin.decoupling_determinant_pose(model)),),
             ),
             FunctionSpec(
@@ -222,27 +223,48 @@ def model_module(model: KinematicModel) -> ModuleSpec:
                 "(det L, det L * v, det L * omega) of eq. (9): v = v_scaled / det_l, "
                 "omega = omega_scaled / det_l.\n\n"
                 "    Divide only after checking |det_l| (the singularity guard).",
-                (h13, h33, phi, nu13, nu33, alpha_x, n_z, d),
+                (h13, h33, phi, nu13, nu33, alpha_x, n_z, d, *p),
                 (("det_l", det_l), ("v_scaled", v_scaled), ("omega_scaled", omega_scaled)),
             ),
             FunctionSpec(
                 "target_determinant",
                 "det L at the target (H = I): the guard stops where |det L| < a fraction of it.",
-                (alpha_x, n_z, d),
+                (alpha_x, n_z, d, *p),
                 (("det_l_target", lin.target_determinant(model)),),
             ),
             FunctionSpec(
                 "singularity_condition",
                 "Left side of condition (11); L is singular where it vanishes.",
-                (z, phi, phi_t, n_z, d),
+                (z, phi, phi_t, n_z, d, *p),
                 (("condition", lin.singularity_condition(model)),),
             ),
+            *_camera_functions(model),
             FunctionSpec(
                 "lyapunov_rate",
                 "dV/dt of eq. (13) along this model, references allowed to move.",
                 (z, phi, v, omega, z_d, phi_d, z_d_dot, phi_d_dot),
                 (("V_dot", lyapunov_rate(model)),),
             ),
+        ),
+    )
+
+
+def _camera_functions(model: KinematicModel) -> tuple[FunctionSpec, ...]:
+    """For a camera off the axle: where the camera is, and eq. (3) from the model's state."""
+    if not model.parameters:
+        return ()
+    return (
+        FunctionSpec(
+            "camera_centre",
+            "(c_x, c_z): the camera centre in the target camera's frame, from the state.",
+            (x, z, phi, *model.parameters),
+            tuple(zip(("c_x", "c_z"), model.camera_centre, strict=True)),
+        ),
+        FunctionSpec(
+            "controlled_outputs",
+            "(h13, h33) of eq. (3) from the state, the camera off the axle.",
+            (x, z, phi, alpha_x, n_z, d, *model.parameters),
+            tuple(zip(("h13", "h33"), lin.model_outputs(model), strict=True)),
         ),
     )
 
@@ -327,12 +349,15 @@ def _package_init(modules: tuple[ModuleSpec, ...]) -> str:
     header = ModuleSpec("__init__", "", ("codegen.py",), ())
     names = [m.name for m in modules]
     models = [m.name for m in MODELS]
+    parameters = {m.name: tuple(p.name for p in m.parameters) for m in MODELS}
     return (
         _header(header)
         + '"""Generated numeric functions of the derivation; see MANIFEST.json."""\n\n'
         + "".join(f"from homovis.generated import {n}\n" for n in names)
         + f"\nMODELS = {{{', '.join(f'{m!r}: {m}' for m in models)}}}\n"
-        + f"\n__all__ = {[*names, 'MODELS']!r}\n"
+        + "# Each model's constants, the last arguments of its functions (before xp).\n"
+        + f"MODEL_PARAMETERS = {parameters!r}\n"
+        + f"\n__all__ = {[*names, 'MODELS', 'MODEL_PARAMETERS']!r}\n"
     )
 
 

@@ -24,18 +24,31 @@ def _tidy(expr: sp.Expr) -> sp.Expr:
 
 
 @cache
+def model_outputs(model: KinematicModel) -> tuple[sp.Expr, sp.Expr]:
+    """(h13, h33) of eq. (3) as functions of the model's state: eq. (3) at its camera centre."""
+    outputs = controlled_outputs()
+    c_x, c_z = model.camera_centre
+    if (c_x, c_z) == (x, z):
+        return outputs
+    centre = {x: c_x, z: c_z}
+    return tuple(_tidy(e.subs(centre, simultaneous=True)) for e in outputs)  # type: ignore[return-value]
+
+
+@cache
 def output_rates(model: KinematicModel) -> tuple[sp.Expr, sp.Expr]:
     """(h13', h33') as functions of pose and inputs: the chain rule along the model."""
     state = sp.Matrix([x, z, phi])
     f = sp.Matrix(model.state_derivative)
-    rates = sp.Matrix(controlled_outputs()).jacobian(state) * f
+    rates = sp.Matrix(model_outputs(model)).jacobian(state) * f
     return _tidy(sp.expand(rates[0])), _tidy(sp.expand(rates[1]))
 
 
 @cache
-def pose_from_outputs() -> dict[sp.Symbol, sp.Expr]:
-    """Solve eq. (3) for (x, z) given (h13, h33, phi): the content of identities (7)."""
-    h13_of_pose, h33_of_pose = controlled_outputs()
+def pose_from_outputs(model: KinematicModel | None = None) -> dict[sp.Symbol, sp.Expr]:
+    """Solve eq. (3) for the state (x, z) given (h13, h33, phi): the content of identities (7).
+
+    Without a model, for the camera centre itself (the printed and rigid models)."""
+    h13_of_pose, h33_of_pose = model_outputs(model) if model else controlled_outputs()
     solution = sp.solve([h13_of_pose - h13, h33_of_pose - h33], [x, z], dict=True)
     if len(solution) != 1:
         raise RuntimeError(f"eq. (3) should be linear in (x, z); got {solution}")
@@ -52,11 +65,16 @@ def decoupling_matrix_pose(model: KinematicModel) -> sp.Matrix:
 @cache
 def decoupling_matrix(model: KinematicModel) -> sp.Matrix:
     """L of eq. (8) in measurable quantities (h13, h33, phi), the pose eliminated."""
-    L = decoupling_matrix_pose(model).subs(pose_from_outputs()).applyfunc(_tidy)
-    unknown = L.free_symbols - OUTPUT_SPACE_SYMBOLS
+    L = decoupling_matrix_pose(model).subs(pose_elimination(model)).applyfunc(_tidy)
+    unknown = L.free_symbols - OUTPUT_SPACE_SYMBOLS - set(model.parameters)
     if unknown:
         raise RuntimeError(f"L of the {model.name} model still depends on {unknown}")
     return L
+
+
+def pose_elimination(model: KinematicModel) -> dict[sp.Symbol, sp.Expr]:
+    """The pose elimination of the model (the shared one when the camera is on the axle)."""
+    return pose_from_outputs(model) if model.parameters else pose_from_outputs()
 
 
 @cache
@@ -102,6 +120,16 @@ def singularity_condition(model: KinematicModel) -> sp.Expr:
     The scale -cos(phi_t) d / (alpha_x n_z) is the one that turns the paper's
     determinant into the printed form of (11); it is applied to both models.
     """
-    on_line = decoupling_determinant_pose(model).subs(x, -z * sp.tan(phi_t))
+    on_line = decoupling_determinant_pose(model).subs(x, _x_on_the_bearing_line(model))
     scaled = on_line * sp.cos(phi_t) * d / (-alpha_x * n_z)
     return _tidy(sp.expand_trig(sp.expand(scaled)))
+
+
+def _x_on_the_bearing_line(model: KinematicModel) -> sp.Expr:
+    """x where the camera centre lies on the line to the target at angle phi_t
+    (c_x = -c_z tan phi_t; for a camera on the axle, x = -z tan phi_t)."""
+    if not model.parameters:
+        return -z * sp.tan(phi_t)
+    c_x, c_z = model.camera_centre
+    [solution] = sp.solve(c_x + c_z * sp.tan(phi_t), x)
+    return solution

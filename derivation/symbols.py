@@ -15,6 +15,10 @@ phi = sp.Symbol("phi", real=True)
 # Angle of the line from the robot to the target, Section IV-B [rad].
 phi_t = sp.Symbol("phi_t", real=True)
 
+# Camera offset from the axle centre in the robot frame (kinematics.OFFSET): lateral l_x and
+# forward l_z [m].
+l_x, l_z = sp.symbols("l_x l_z", real=True)
+
 # Unicycle inputs: linear velocity v [m/s], angular velocity omega [rad/s].
 v = sp.Symbol("v", real=True)
 omega = sp.Symbol("omega", real=True)
@@ -58,11 +62,13 @@ h13_d, h33_d = sp.symbols("h13_d h33_d", real=True)
 
 # What each symbol is, with its unit: the docstrings of every generated function use these.
 SYMBOL_DOCS: dict[sp.Symbol, str] = {
-    x: "lateral position of the current camera in the target frame [m]",
-    z: "depth position of the current camera in the target frame [m]",
+    x: "lateral position of the current camera (of the axle, with a camera offset) [m]",
+    z: "depth position of the current camera (of the axle, with a camera offset) [m]",
     phi: "heading of the current camera relative to the target [rad]",
     phi_t: "angle of the line from the robot to the target [rad]",
     v: "linear velocity [m/s]",
+    l_x: "lateral offset of the camera from the axle centre, robot frame [m]",
+    l_z: "forward offset of the camera from the axle centre, robot frame [m]",
     omega: "angular velocity [rad/s]",
     alpha_x: "horizontal focal length [px]",
     alpha_y: "vertical focal length [px]",

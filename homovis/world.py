@@ -18,12 +18,13 @@ import numpy as np
 from homovis import generated
 from homovis.validation import InputError
 
-WORLDS = tuple(generated.MODELS)
+# The worlds simulated: the models with the camera on the axle (no model constants).
+WORLDS = tuple(name for name, constants in generated.MODEL_PARAMETERS.items() if not constants)
 
 
 def step(world: str, pose: np.ndarray, v: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
     """Pose (..., 3) after ``dt`` seconds of constant (v, omega), exactly."""
-    if world not in generated.MODELS:
+    if world not in WORLDS:
         raise InputError(f"world must be one of {WORLDS}, got {world!r}")
     half_turn = 0.5 * omega * dt
     mid_heading = pose[..., 2] + half_turn

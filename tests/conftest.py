@@ -12,6 +12,8 @@ FIELD_OF_WORK = {
     "phi": (-np.deg2rad(40), np.deg2rad(40)),
     "phi_t": (-np.deg2rad(40), np.deg2rad(40)),
     "v": (-1.0, 1.0),
+    "l_x": (-0.3, 0.3),  # camera offset from the axle [m]
+    "l_z": (-0.2, 0.6),
     "omega": (-0.5, 0.5),
     "alpha_x": (300.0, 1200.0),
     "alpha_y": (300.0, 1200.0),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import re
 import shutil
@@ -11,7 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import sample
 
+from homovis import generated
 from homovis.controller import Controller, Status
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
 from homovis.simulation import SimulationSettings, simulate
@@ -245,3 +248,33 @@ def test_python_and_c_share_one_status_table():
     enum = header.split("typedef enum {", 1)[1].split("} homovis_status;", 1)[0]
     c_codes = {name: int(code) for name, code in re.findall(r"HOMOVIS_([A-Z_]+) = (\d+)", enum)}
     assert c_codes == {status.name: int(status) for status in Status}
+
+
+def _model_kernels():
+    """Every emitted C kernel of a kinematic model, with its Python counterpart."""
+    from derivation.c_codegen import _functions
+
+    pairs = []
+    for function in _functions():
+        for model in generated.MODELS:
+            prefix = f"homovis_{model}_"
+            if function.name.startswith(prefix):
+                python = getattr(generated.MODELS[model], function.name[len(prefix) :])
+                pairs.append(pytest.param(function, python, id=function.name))
+    return pairs
+
+
+@pytest.mark.parametrize(("function", "python"), _model_kernels())
+def test_every_model_kernel_in_c_equals_the_generated_python(library, function, python):
+    """Any model added to the derivation is checked here with no new test code."""
+    points = sample([a.name for a in function.arguments], 200, seed=5)
+    kernel = getattr(library, function.name)
+    kernel.argtypes = [ctypes.c_double] * len(function.arguments) + [
+        ctypes.POINTER(ctypes.c_double)
+    ] * len(function.outputs)
+    for i in range(200):
+        arguments = [points[a.name][i] for a in function.arguments]
+        outputs = [ctypes.c_double() for _ in function.outputs]
+        kernel(*arguments, *[ctypes.byref(o) for o in outputs])
+        expected = np.atleast_1d(np.array(python(*arguments, xp=math), dtype=float))
+        np.testing.assert_allclose([o.value for o in outputs], expected, rtol=1e-12, atol=1e-12)

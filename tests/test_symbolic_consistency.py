@@ -7,8 +7,8 @@ import sympy as sp
 
 from derivation import linearization as lin
 from derivation.catalogue import by_key, comparisons
-from derivation.kinematics import PRINTED, RIGID
-from derivation.perception import calibration_matrix, camera_centre, plane_normal, rotation
+from derivation.kinematics import MODELS, PRINTED, RIGID
+from derivation.perception import calibration_matrix, plane_normal, rotation
 from derivation.symbols import d, nu13, nu33, omega, phi, v, x, z
 
 # Where the derivation must disagree with the print, and why.
@@ -67,15 +67,17 @@ def _output_rates_by_matrix_product(model):
     """An independent route to eq. (6): differentiate H = K R (I + c n^T/d) K^-1 as a matrix."""
     K = calibration_matrix(centred=True)
     R = rotation()
-    x_dot, z_dot, phi_dot = model.state_derivative
-    c_dot = sp.Matrix([x_dot, 0, z_dot])
-    R_dot = R.diff(phi) * phi_dot
+    state, rates = sp.Matrix([x, z, phi]), sp.Matrix(model.state_derivative)
+    c_x, c_z = model.camera_centre
+    c = sp.Matrix([c_x, 0, c_z])
+    c_dot = c.jacobian(state) * rates
+    R_dot = R.diff(phi) * rates[2]
     n = plane_normal()
-    H_dot = K * (R_dot * (sp.eye(3) + camera_centre() * n.T / d) + R * c_dot * n.T / d) * K.inv()
+    H_dot = K * (R_dot * (sp.eye(3) + c * n.T / d) + R * c_dot * n.T / d) * K.inv()
     return H_dot[0, 2], H_dot[2, 2]
 
 
-@pytest.mark.parametrize("model", [PRINTED, RIGID], ids=lambda m: m.name)
+@pytest.mark.parametrize("model", MODELS, ids=lambda m: m.name)
 def test_output_rates_by_an_independent_route(model):
     for chain_rule, product_rule in zip(
         lin.output_rates(model), _output_rates_by_matrix_product(model), strict=True
@@ -98,7 +100,7 @@ def test_rigid_h13_rate_does_not_depend_on_v():
     assert lin.output_rates(PRINTED)[0].has(v)
 
 
-@pytest.mark.parametrize("model", [PRINTED, RIGID], ids=lambda m: m.name)
+@pytest.mark.parametrize("model", MODELS, ids=lambda m: m.name)
 def test_adjugate_solution_equals_inverse(model):
     det_l, v_scaled, omega_scaled = lin.control_law_parts(model)
     by_inverse = lin.control_matrix(model) * sp.Matrix([nu13, nu33])
@@ -127,5 +129,41 @@ def test_the_guard_scale_is_det_l_at_the_target_for_both_models():
     from derivation.kinematics import MODELS
     from derivation.symbols import alpha_x, d, n_z
 
-    for model in MODELS:
+    for model in (m for m in MODELS if m.in_paper):
         assert sp.simplify(lin.target_determinant(model) + alpha_x * n_z / d) == 0, model.name
+
+
+def test_the_offset_model_is_the_rigid_model_when_the_camera_is_on_the_axle():
+    from derivation.kinematics import OFFSET
+    from derivation.symbols import l_x, l_z
+
+    on_axle = {l_x: 0, l_z: 0}
+    pairs = [
+        (lin.model_outputs(OFFSET), lin.model_outputs(RIGID)),
+        (lin.output_rates(OFFSET), lin.output_rates(RIGID)),
+        (lin.decoupling_matrix(OFFSET), lin.decoupling_matrix(RIGID)),
+        (lin.control_law_parts(OFFSET), lin.control_law_parts(RIGID)),
+        ([lin.singularity_condition(OFFSET)], [lin.singularity_condition(RIGID)]),
+        ([lin.target_determinant(OFFSET)], [lin.target_determinant(RIGID)]),
+    ]
+    for offset, rigid in pairs:
+        for a, b in zip(offset, rigid, strict=True):
+            assert sp.simplify(sp.sympify(a).subs(on_axle) - b) == 0
+    # and with the camera off the axle, L really changes: a forward offset enters L12
+    assert (
+        sp.simplify(lin.decoupling_matrix(OFFSET)[0, 1] - lin.decoupling_matrix(RIGID)[0, 1]) != 0
+    )
+
+
+def test_the_offset_camera_centre_is_the_axle_plus_the_turned_offset():
+    from derivation.kinematics import OFFSET
+    from derivation.symbols import l_x, l_z
+
+    c_x, c_z = OFFSET.camera_centre
+    at_target = {x: 0, z: 0, phi: 0}
+    assert (c_x.subs(at_target), c_z.subs(at_target)) == (0, 0)  # the target camera
+    half_turn = {x: 0, z: 0, phi: sp.pi}  # turned in place: the camera swings to -2 offset
+    assert (sp.simplify(c_x.subs(half_turn)), sp.simplify(c_z.subs(half_turn))) == (
+        -2 * l_x,
+        -2 * l_z,
+    )

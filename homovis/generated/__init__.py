@@ -6,8 +6,11 @@
 from homovis.generated import homography
 from homovis.generated import printed
 from homovis.generated import rigid
+from homovis.generated import offset
 from homovis.generated import trajectories
 
-MODELS = {'printed': printed, 'rigid': rigid}
+MODELS = {'printed': printed, 'rigid': rigid, 'offset': offset}
+# Each model's constants, the last arguments of its functions (before xp).
+MODEL_PARAMETERS = {'printed': (), 'rigid': (), 'offset': ('l_x', 'l_z')}
 
-__all__ = ['homography', 'printed', 'rigid', 'trajectories', 'MODELS']
+__all__ = ['homography', 'printed', 'rigid', 'offset', 'trajectories', 'MODELS', 'MODEL_PARAMETERS']

@@ -19,8 +19,8 @@ def homography_matrix(x, z, phi, alpha_x, alpha_y, x0, y0, skew, n_x, n_y, n_z, 
     """The nine entries of H, eq. (1) normalized by h22, for a general K (eq. 3 when x0 = y0 = skew = 0).
 
     Arguments:
-        x: lateral position of the current camera in the target frame [m]
-        z: depth position of the current camera in the target frame [m]
+        x: lateral position of the current camera (of the axle, with a camera offset) [m]
+        z: depth position of the current camera (of the axle, with a camera offset) [m]
         phi: heading of the current camera relative to the target [rad]
         alpha_x: horizontal focal length [px]
         alpha_y: vertical focal length [px]
@@ -75,8 +75,8 @@ def controlled_outputs(x, z, phi, alpha_x, n_z, d, xp=_numpy):
     """The controlled outputs (h13, h33) of eq. (3), principal point at the origin.
 
     Arguments:
-        x: lateral position of the current camera in the target frame [m]
-        z: depth position of the current camera in the target frame [m]
+        x: lateral position of the current camera (of the axle, with a camera offset) [m]
+        z: depth position of the current camera (of the axle, with a camera offset) [m]
         phi: heading of the current camera relative to the target [rad]
         alpha_x: horizontal focal length [px]
         n_z: scene-plane normal, z component (< 0 for a plane in front)
@@ -100,7 +100,7 @@ def lyapunov_function(z, phi, z_d, phi_d, xp=_numpy):
     """Lyapunov candidate V of eq. (12).
 
     Arguments:
-        z: depth position of the current camera in the target frame [m]
+        z: depth position of the current camera (of the axle, with a camera offset) [m]
         phi: heading of the current camera relative to the target [rad]
         z_d: Lyapunov reference depth z_d [m]
         phi_d: Lyapunov reference heading phi_d [rad]

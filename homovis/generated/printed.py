@@ -42,8 +42,8 @@ def output_rates(x, z, phi, v, omega, alpha_x, n_z, d, xp=_numpy):
     """Time derivatives (h13', h33') along this model, eq. (6), in pose coordinates.
 
     Arguments:
-        x: lateral position of the current camera in the target frame [m]
-        z: depth position of the current camera in the target frame [m]
+        x: lateral position of the current camera (of the axle, with a camera offset) [m]
+        z: depth position of the current camera (of the axle, with a camera offset) [m]
         phi: heading of the current camera relative to the target [rad]
         v: linear velocity [m/s]
         omega: angular velocity [rad/s]
@@ -96,8 +96,8 @@ def decoupling_determinant_pose(x, z, phi, alpha_x, n_z, d, xp=_numpy):
     """det L as a function of the pose (Section IV-B).
 
     Arguments:
-        x: lateral position of the current camera in the target frame [m]
-        z: depth position of the current camera in the target frame [m]
+        x: lateral position of the current camera (of the axle, with a camera offset) [m]
+        z: depth position of the current camera (of the axle, with a camera offset) [m]
         phi: heading of the current camera relative to the target [rad]
         alpha_x: horizontal focal length [px]
         n_z: scene-plane normal, z component (< 0 for a plane in front)
@@ -162,7 +162,7 @@ def singularity_condition(z, phi, phi_t, n_z, d, xp=_numpy):
     """Left side of condition (11); L is singular where it vanishes.
 
     Arguments:
-        z: depth position of the current camera in the target frame [m]
+        z: depth position of the current camera (of the axle, with a camera offset) [m]
         phi: heading of the current camera relative to the target [rad]
         phi_t: angle of the line from the robot to the target [rad]
         n_z: scene-plane normal, z component (< 0 for a plane in front)
@@ -180,7 +180,7 @@ def lyapunov_rate(z, phi, v, omega, z_d, phi_d, z_d_dot, phi_d_dot, xp=_numpy):
     """dV/dt of eq. (13) along this model, references allowed to move.
 
     Arguments:
-        z: depth position of the current camera in the target frame [m]
+        z: depth position of the current camera (of the axle, with a camera offset) [m]
         phi: heading of the current camera relative to the target [rad]
         v: linear velocity [m/s]
         omega: angular velocity [rad/s]

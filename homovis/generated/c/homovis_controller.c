@@ -109,6 +109,30 @@ void homovis_rigid_control_law_parts(double h13, double h33, double phi, double 
     *omega_scaled = -nu13*tmp1;
 }
 
+void homovis_offset_state_derivative(double phi, double v, double omega, double *x_dot, double *z_dot, double *phi_dot)
+{
+    *x_dot = -v*sin(phi);
+    *z_dot = v*cos(phi);
+    *phi_dot = omega;
+}
+
+void homovis_offset_target_determinant(double alpha_x, double n_z, double d, double l_x, double l_z, double *det_l_target)
+{
+    (void)l_x; /* not used by this model */
+    *det_l_target = alpha_x*n_z*(-d + l_z*n_z)/(d*d);
+}
+
+void homovis_offset_control_law_parts(double h13, double h33, double phi, double nu13, double nu33, double alpha_x, double n_z, double d, double l_x, double l_z, double *det_l, double *v_scaled, double *omega_scaled)
+{
+    (void)phi; /* not used by this model */
+    const double tmp0 = d*h33 - l_z*n_z;
+    const double tmp1 = alpha_x*n_z;
+    const double tmp2 = 1.0/d;
+    *det_l = -tmp0*tmp1/(d*d);
+    *v_scaled = tmp2*(-(alpha_x*alpha_x)*nu33*tmp0 + nu13*(-d*h13 + l_x*tmp1))/alpha_x;
+    *omega_scaled = -n_z*nu13*tmp2;
+}
+
 static int is_finite_value(double value) { return isfinite(value) != 0; }
 
 homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,

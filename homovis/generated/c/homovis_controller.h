@@ -84,6 +84,15 @@ void homovis_rigid_target_determinant(double alpha_x, double n_z, double d, doub
 /* (det L, det L v, det L omega) of eq. (9), rigid model. */
 void homovis_rigid_control_law_parts(double h13, double h33, double phi, double nu13, double nu33, double alpha_x, double n_z, double d, double *det_l, double *v_scaled, double *omega_scaled);
 
+/* (x', z', phi') of the offset model. */
+void homovis_offset_state_derivative(double phi, double v, double omega, double *x_dot, double *z_dot, double *phi_dot);
+
+/* det L at the target (H = I), offset model: the guard's scale. */
+void homovis_offset_target_determinant(double alpha_x, double n_z, double d, double l_x, double l_z, double *det_l_target);
+
+/* (det L, det L v, det L omega) of eq. (9), offset model. */
+void homovis_offset_control_law_parts(double h13, double h33, double phi, double nu13, double nu33, double alpha_x, double n_z, double d, double l_x, double l_z, double *det_l, double *v_scaled, double *omega_scaled);
+
 /* Set the switch times and clear the captured values.  Returns HOMOVIS_BAD_ARGUMENT
    unless 0 < T1 < T2, k_t > 0 and phi_t_min > 0. */
 homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,
