@@ -83,6 +83,8 @@ class _Loop:
                 "the CasADi loop models the paper's laws only (published, rederived), got "
                 f"{settings.controller.name!r}"
             )
+        if settings.camera_offset != (0.0, 0.0):
+            raise InputError("the CasADi loop models a camera on the axle only (camera_offset)")
         if settings.measurement != "exact":
             raise InputError("the CasADi loop models exact measurements only (measurement='exact')")
         if settings.trajectory.phi_t_rate != "none":

@@ -115,6 +115,20 @@ def _simulate_parser(commands) -> None:
         metavar="FRAMES",
         help=f"frames of latency ({defaults.latency_frames})",
     )
+    parser.add_argument(
+        "--camera-offset",
+        nargs="+",
+        type=float,
+        metavar=("LZ", "LX"),
+        help="camera position on the robot: forward LZ [and lateral LX] from the axle [m] (0)",
+    )
+    parser.add_argument(
+        "--assumed-camera-offset",
+        nargs="+",
+        type=float,
+        metavar=("LZ", "LX"),
+        help="the offset the rederived law assumes (default: the true one)",
+    )
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="write Fig. 4-style panels (PNG)")
 
@@ -154,7 +168,10 @@ def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
     T1, T2 = arguments.switch_times or (None, None)
     wmax = None if arguments.wmax is None else math.radians(arguments.wmax)
     chosen = make_controller(arguments.controller) if arguments.controller else base.controller
-    controller = _given(chosen, k13=k13, k33=k33, v_max=arguments.vmax, omega_max=wmax)
+    assumed = _offset("--assumed-camera-offset", arguments.assumed_camera_offset)
+    controller = _given(
+        chosen, k13=k13, k33=k33, v_max=arguments.vmax, omega_max=wmax, camera_offset=assumed
+    )
     camera = (
         base.camera
         if arguments.focal_length is None
@@ -174,7 +191,17 @@ def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
         seed=arguments.seed,
         duration_s=arguments.duration,
         period_s=arguments.period,
+        camera_offset=_offset("--camera-offset", arguments.camera_offset),
     )
+
+
+def _offset(option: str, values: list[float] | None) -> tuple[float, float] | None:
+    """(forward, lateral) from LZ [LX]."""
+    if values is None:
+        return None
+    if len(values) > 2:
+        raise InputError(f"{option} takes LZ [LX] (1 or 2 numbers), got {len(values)}")
+    return (values[0], values[1] if len(values) == 2 else 0.0)
 
 
 def _given(settings, **changes):

@@ -17,7 +17,7 @@ velocity limits scale (v, omega) together, keeping their ratio (the path's curva
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
@@ -30,7 +30,7 @@ from homovis.control import Command, FrameRecord, register_controller
 from homovis.desired_trajectories import AFTER_T2, DesiredTrajectories, TrajectoryOptions
 from homovis.generated.statuses import STOPPING, Status
 from homovis.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
-from homovis.validation import InputError, require_in_range, require_positive
+from homovis.validation import InputError, require_in_range, require_offset, require_positive
 
 if TYPE_CHECKING:
     from homovis.simulation import SimulationSettings
@@ -53,6 +53,10 @@ class Controller:
     det_relative_threshold: float = 1e-3
     v_max: float = math.inf  # [m/s]; saturation keeps the ratio v / omega
     omega_max: float = math.inf  # [rad/s]
+    # The camera's offset from the axle that the law assumes, (forward l_z, lateral l_x) [m];
+    # None: the simulated world's.  Only the rederived law has an offset-aware form (the
+    # generated ``offset`` model); the published law belongs to eq. (4) and ignores it.
+    camera_offset: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:
@@ -63,6 +67,11 @@ class Controller:
         require_in_range("n_z", self.n_z, -1.0, -1e-6)
         require_positive("d", self.d)
         require_in_range("det_relative_threshold", self.det_relative_threshold, 0.0, 1.0)
+        if self.camera_offset is not None:
+            offset = require_offset("camera_offset", self.camera_offset)
+            object.__setattr__(self, "camera_offset", offset)  # a tuple of floats
+            if self.law == "published" and offset != (0.0, 0.0):
+                raise InputError("the published law has no camera offset (eq. 4 as printed)")
         for name in ("v_max", "omega_max"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
@@ -75,11 +84,23 @@ class Controller:
 
     @property
     def module(self) -> ModuleType:
-        return CONTROL_LAWS[self.law]
+        """The generated model the law is derived from."""
+        return generated.offset if self.parameters else CONTROL_LAWS[self.law]
+
+    @property
+    def parameters(self) -> tuple[float, ...]:
+        """The model constants its generated functions take: (l_x, l_z) off the axle."""
+        if self.law != "rederived" or self.camera_offset in (None, (0.0, 0.0)):
+            return ()
+        forward, lateral = self.camera_offset
+        return (lateral, forward)
 
     def start(self, runs: int, settings: SimulationSettings) -> HomographyTracking:
         """The law's state for a batch of ``runs`` (the controller interface)."""
-        return HomographyTracking(self, settings.trajectory, settings.target_tolerance)
+        law = self
+        if self.camera_offset is None and self.law == "rederived":
+            law = replace(self, camera_offset=settings.camera_offset)  # it knows the world's
+        return HomographyTracking(law, settings.trajectory, settings.target_tolerance)
 
     def auxiliary_inputs(
         self, h13: Any, h33: Any, h13_d: Any, h33_d: Any, h13_d_dot: Any, h33_d_dot: Any
@@ -92,7 +113,7 @@ class Controller:
     ) -> tuple[Any, Any]:
         """(v, omega) = L^-1 nu, eq. (9), without the guard: for CasADi graphs (``xp=casadi``)."""
         det_l, v_scaled, omega_scaled = self.module.control_law_parts(
-            h13, h33, phi, nu13, nu33, self.alpha_x, self.n_z, self.d, xp=xp
+            h13, h33, phi, nu13, nu33, self.alpha_x, self.n_z, self.d, *self.parameters, xp=xp
         )
         return v_scaled / det_l, omega_scaled / det_l
 
@@ -107,10 +128,14 @@ class Controller:
         safe = [np.where(finite, a, 0.0) for a in inputs]
         with np.errstate(all="ignore"):  # overflow of huge inputs is caught below
             det_l, v_scaled, omega_scaled = self.module.control_law_parts(
-                *safe, self.alpha_x, self.n_z, self.d, xp=np
+                *safe, self.alpha_x, self.n_z, self.d, *self.parameters, xp=np
             )
         det_l = np.broadcast_to(det_l, finite.shape)
-        scale = abs(self.module.target_determinant(self.alpha_x, self.n_z, self.d, xp=math))
+        scale = abs(
+            self.module.target_determinant(
+                self.alpha_x, self.n_z, self.d, *self.parameters, xp=math
+            )
+        )
         threshold = self.det_relative_threshold * scale  # |det L| at the target, derived
         with np.errstate(all="ignore"):
             finite = finite & np.isfinite(det_l)

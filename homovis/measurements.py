@@ -23,7 +23,7 @@ from homovis.epipoles import DEFAULT_HYPOTHESES
 from homovis.imaging import View, ViewDraws, take_view
 from homovis.scene import Plane, Scene
 from homovis.streams import RunStreams
-from homovis.truth import epipoles_of_pose, homography_of_pose, target_bearing
+from homovis.truth import camera_pose, epipoles_of_pose, homography_of_pose, target_bearing
 from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX, Measurement, measure_views
 
 MIN_PLANE_MATCHES = 4
@@ -56,10 +56,13 @@ class Outputs:
 class ExactMeasurement:
     """Noise-free outputs computed from the pose (no camera image)."""
 
-    def __init__(self, camera: Camera, plane: Plane) -> None:
-        self.camera, self.plane = camera, plane
+    def __init__(
+        self, camera: Camera, plane: Plane, camera_offset: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
+        self.camera, self.plane, self.camera_offset = camera, plane, camera_offset
 
-    def __call__(self, pose: np.ndarray) -> Outputs:
+    def __call__(self, axle_pose: np.ndarray) -> Outputs:
+        pose = camera_pose(axle_pose, self.camera_offset)  # what the camera sees from
         H = homography_of_pose(pose, self.camera, self.plane)
         ones = np.ones(pose.shape[:-1])
         return Outputs(
@@ -93,8 +96,10 @@ class ImageMeasurement:
         outlier_fraction: float = 0.0,
         parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
         bad_frames: tuple[int, ...] = (),
+        camera_offset: tuple[float, float] = (0.0, 0.0),
     ) -> None:
         self.camera, self.scene, self.alpha_x = camera, scene, alpha_x_assumed
+        self.camera_offset = camera_offset
         self.sigma, self.estimator, self.outliers = sigma_px, estimator, outlier_fraction
         self.parallax_floor_px = parallax_floor_px
         self.bad_frames = frozenset(bad_frames)
@@ -111,8 +116,8 @@ class ImageMeasurement:
         self._has_phi_t = np.zeros(runs, bool)  # a run has had a phi_t from its epipoles
         self._frame = 0
 
-    def __call__(self, pose: np.ndarray) -> Outputs:
-        view, hypotheses = self._view(pose)
+    def __call__(self, axle_pose: np.ndarray) -> Outputs:
+        view, hypotheses = self._view(camera_pose(axle_pose, self.camera_offset))
         plane_ok = (view.plane_visible & self.target.plane_visible).sum(-1) >= MIN_PLANE_MATCHES
         off_seen = (view.offplane_visible & self.target.offplane_visible).sum(-1)
         usable = plane_ok & (off_seen >= MIN_OFFPLANE_MATCHES)

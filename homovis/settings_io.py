@@ -52,7 +52,7 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
     if "controller" in values:
         record = {key: _number(item) for key, item in values["controller"].items()}
         values["controller"] = controller_from_record(record)
-    for name in ("bad_frames", "target_tolerance"):
+    for name in ("bad_frames", "target_tolerance", "camera_offset"):
         if values.get(name) is not None:
             values[name] = tuple(values[name])
     return SimulationSettings(**values)

@@ -38,6 +38,7 @@ from homovis.validation import (
     require_finite,
     require_in_range,
     require_nonnegative,
+    require_offset,
     require_positive,
 )
 from homovis.vision import DEFAULT_PARALLAX_FLOOR_PX
@@ -59,6 +60,7 @@ class SimulationSettings:
     controller: ControllerSettings = field(default_factory=Controller)
     trajectory: TrajectoryOptions = field(default_factory=TrajectoryOptions)
     world: str = "rigid"
+    camera_offset: tuple[float, float] = (0.0, 0.0)  # (forward l_z, lateral l_x) [m], true
     measurement: str = "image"
     sigma_px: float = 0.0
     seed: int = 0
@@ -89,6 +91,8 @@ class SimulationSettings:
             raise InputError(f"measurement must be one of {MEASUREMENTS}, got {self.measurement!r}")
         require_nonnegative("sigma_px", self.sigma_px)
         require_count("seed", self.seed, 0)
+        offset = require_offset("camera_offset", self.camera_offset)
+        object.__setattr__(self, "camera_offset", offset)  # a tuple of floats
         require_count("scene_seed", self.scene_seed, 0)
         require_positive("duration_s", self.duration_s)
         require_in_range("period_s", self.period_s, 1e-4, self.duration_s)
@@ -284,7 +288,7 @@ def _start_poses(starts: np.ndarray | tuple[float, float, float]) -> np.ndarray:
 def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, ...]):
     """The measurement of the settings: exact, or images with every run's own streams."""
     if settings.measurement == "exact":
-        return ExactMeasurement(settings.camera, scene.plane)
+        return ExactMeasurement(settings.camera, scene.plane, settings.camera_offset)
     return ImageMeasurement(
         settings.camera,
         scene,
@@ -296,4 +300,5 @@ def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, .
         settings.outlier_fraction,
         settings.parallax_floor_px,
         settings.bad_frames,
+        settings.camera_offset,
     )

@@ -7,8 +7,20 @@ from typing import Any
 import numpy as np
 
 from homovis.camera import Camera
-from homovis.generated import homography
+from homovis.generated import homography, offset
 from homovis.scene import Plane
+
+
+def camera_pose(pose: np.ndarray, camera_offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """The camera's pose (c_x, c_z, phi) for the robot's axle pose (..., 3), with the camera
+    ``camera_offset`` = (forward l_z, lateral l_x) [m] from the axle (generated
+    ``offset.camera_centre``); the pose itself when the camera is on the axle."""
+    forward, lateral = camera_offset
+    if forward == 0 and lateral == 0:
+        return np.asarray(pose, dtype=float)
+    pose = np.asarray(pose, dtype=float)
+    c_x, c_z = offset.camera_centre(pose[..., 0], pose[..., 1], pose[..., 2], lateral, forward)
+    return np.stack([c_x, c_z, pose[..., 2]], -1)
 
 
 def homography_of_pose(pose: np.ndarray, camera: Camera, plane: Plane) -> np.ndarray:

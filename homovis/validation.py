@@ -57,6 +57,16 @@ def require_count(name: str, value: int, minimum: int) -> int:
     return int(value)
 
 
+def require_offset(name: str, value: Any) -> tuple[float, float]:
+    """A camera offset (forward, lateral) [m]: two finite numbers, each within 5 m."""
+    array = require_finite(name, value)
+    if array.shape != (2,) or np.any(np.abs(array) > 5.0):
+        raise InputError(
+            f"{name} must be (forward, lateral) in metres, each in [-5, 5], got {value!r}"
+        )
+    return float(array[0]), float(array[1])
+
+
 def require_points(name: str, value: Any) -> np.ndarray:
     """Pixel coordinates of shape (..., n, 2), finite."""
     array = require_finite(name, value)
