@@ -266,6 +266,12 @@ def _camera_functions(model: KinematicModel) -> tuple[FunctionSpec, ...]:
             (x, z, phi, alpha_x, n_z, d, *model.parameters),
             tuple(zip(("h13", "h33"), lin.model_outputs(model), strict=True)),
         ),
+        FunctionSpec(
+            "state_from_outputs",
+            "(x, z) of the state from (h13, h33, phi): identities (7) for this model.",
+            (h13, h33, phi, alpha_x, n_z, d, *model.parameters),
+            tuple((s.name, lin.pose_from_outputs(model)[s]) for s in (x, z)),
+        ),
     )
 
 

@@ -155,7 +155,13 @@ class Controller:
 class HomographyTracking:
     """The paper's law over a batch of runs: desired trajectories (Section IV-C) tracked by
     eqs. (9)-(10).  After T2 a run within ``target_tolerance`` (|h13| [px], |h33 - 1|) stops
-    with TARGET_REACHED."""
+    with TARGET_REACHED.
+
+    A law that assumes a camera off the axle steers by the bearing of the *axle*, not of the
+    camera: the trajectories steer the heading towards phi_t, and only the axle moves along
+    the heading.  The axle's position comes from (h13, h33, phi) by identities (7) of the
+    offset model (``generated.offset.state_from_outputs``, with the assumed n_z / d and
+    offset); the camera's own bearing (the epipoles) is used otherwise."""
 
     def __init__(
         self,
@@ -168,7 +174,9 @@ class HomographyTracking:
         self.target_tolerance = target_tolerance
 
     def step(self, frame: FrameRecord) -> Command:
-        goal = self.desired.update(frame.t, frame.h13, frame.h33, frame.phi_t, frame.period_s)
+        goal = self.desired.update(
+            frame.t, frame.h13, frame.h33, self._bearing(frame), frame.period_s
+        )
         nu13, nu33 = self.controller.auxiliary_inputs(
             frame.h13, frame.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
         )
@@ -183,6 +191,16 @@ class HomographyTracking:
             status = np.where(reached, Status.TARGET_REACHED, status)
             v, omega = np.where(reached, 0.0, v), np.where(reached, 0.0, omega)
         return Command(v, omega, status, goal.phase, {"h13_d": goal.h13, "h33_d": goal.h33})
+
+    def _bearing(self, frame: FrameRecord) -> np.ndarray:
+        """phi_t the trajectories steer by: the camera's, or the axle's for an offset camera."""
+        law = self.controller
+        if not law.parameters:
+            return frame.phi_t
+        x, z = law.module.state_from_outputs(
+            frame.h13, frame.h33, frame.phi, law.alpha_x, law.n_z, law.d, *law.parameters
+        )
+        return -np.arctan(x / z)
 
 
 for _law in CONTROL_LAWS:

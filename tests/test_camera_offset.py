@@ -54,26 +54,40 @@ def test_the_aware_law_linearizes_the_offset_camera_and_the_unaware_does_not(ass
         assert gap.max() > 1e-3  # the axle model misreads how the camera moves
 
 
-def test_a_30_cm_forward_offset_defeats_the_papers_design_even_when_the_law_knows_it():
-    """One measured fact (exact measurements, 100 s): with the camera 0.3 m ahead of the axle
-    the loop stops 2.8-4.3 cm from the target from three paper starts and fails from
-    (5, -15, 35 deg), whether or not the law knows the offset; the trajectories steer the
-    camera's bearing, but it is the axle that moves along the heading."""
-    starts = starts_array(PAPER_STARTS)
-    aware = simulate(
-        starts,
-        SimulationSettings(
-            controller=Controller(law="rederived"), measurement="exact", camera_offset=FORWARD
-        ),
+# Measured final position errors [m] from the paper's four starts, exact measurements, 100 s,
+# camera 0.3 m ahead of the axle (docs/adding-a-model.md quotes them); bounded within 2x.
+AWARE = (1.8e-4, 1.68e-2, 3e-5, 2.65e-3)
+UNAWARE = (2.84e-2, 3.17e-2, 0.524, 4.31e-2)
+
+
+@pytest.mark.parametrize(("assumed", "measured"), [(None, AWARE), ((0.0, 0.0), UNAWARE)])
+def test_a_30_cm_forward_offset_with_and_without_the_law_knowing_it(assumed, measured):
+    """Aware (the offset model's L and the axle's bearing): three starts within 3 mm, one
+    at 1.7 cm; unaware (the axle-camera law): 2.8-4.3 cm, and 0.52 m from (5, -15, 35 deg)."""
+    settings = SimulationSettings(
+        controller=Controller(law="rederived", camera_offset=assumed),
+        measurement="exact",
+        camera_offset=FORWARD,
     )
-    error = aware.final_position_error_m
-    near = [0, 1, 3]
-    assert (error[near] > 0.028 / 2).all() and (error[near] < 0.043 * 2).all()
-    assert error[2] > 0.5  # (5, -15, 35 deg): 1.86 m
-    on_axle = simulate(
+    error = simulate(starts_array(PAPER_STARTS), settings).final_position_error_m
+    for got, expected in zip(error, measured, strict=True):
+        assert expected / 2 < got < 2 * expected
+
+
+def test_on_the_axle_nothing_changes():
+    starts = starts_array(PAPER_STARTS)
+    plain = simulate(
         starts, SimulationSettings(controller=Controller(law="rederived"), measurement="exact")
     )
-    assert on_axle.final_position_error_m.max() < 1e-3
+    zero = simulate(
+        starts,
+        SimulationSettings(
+            controller=Controller(law="rederived", camera_offset=(0.0, 0.0)),
+            measurement="exact",
+            camera_offset=(0.0, 0.0),
+        ),
+    )
+    np.testing.assert_array_equal(plain.pose, zero.pose)
 
 
 def test_the_cli_takes_the_true_and_the_assumed_offsets(capsys):

@@ -5,7 +5,7 @@
 
 import numpy as _numpy
 
-__all__ = ('state_derivative', 'output_rates', 'decoupling_matrix', 'decoupling_determinant_pose', 'control_law_parts', 'target_determinant', 'singularity_condition', 'camera_centre', 'controlled_outputs', 'lyapunov_rate')
+__all__ = ('state_derivative', 'output_rates', 'decoupling_matrix', 'decoupling_determinant_pose', 'control_law_parts', 'target_determinant', 'singularity_condition', 'camera_centre', 'controlled_outputs', 'state_from_outputs', 'lyapunov_rate')
 
 # Output names of each function, in the order it returns them.
 OUTPUTS = {
@@ -18,6 +18,7 @@ OUTPUTS = {
     'singularity_condition': ('condition',),
     'camera_centre': ('c_x', 'c_z'),
     'controlled_outputs': ('h13', 'h33'),
+    'state_from_outputs': ('x', 'z'),
     'lyapunov_rate': ('V_dot',),
 }
 
@@ -237,6 +238,33 @@ def controlled_outputs(x, z, phi, alpha_x, n_z, d, l_x, l_z, xp=_numpy):
     h13 = alpha_x * tmp0 * (tmp1 + d * tmp2 - tmp1 * tmp3 - tmp2 * tmp6 + tmp4 * x + tmp5 * z)
     h33 = tmp0 * (tmp6 + d * tmp3 + tmp1 * tmp2 - tmp3 * tmp6 + tmp4 * z - tmp5 * x)
     return h13, h33
+
+
+def state_from_outputs(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, xp=_numpy):
+    """(x, z) of the state from (h13, h33, phi): identities (7) for this model.
+
+    Arguments:
+        h13: homography entry h13 [px]
+        h33: homography entry h33 [-]
+        phi: heading of the current camera relative to the target [rad]
+        alpha_x: horizontal focal length [px]
+        n_z: scene-plane normal, z component (< 0 for a plane in front)
+        d: scene-plane distance from the target optical centre [m]
+        l_x: lateral offset of the camera from the axle centre, robot frame [m]
+        l_z: forward offset of the camera from the axle centre, robot frame [m]
+        xp: namespace of sin/cos/... (numpy, math or casadi)
+
+    Returns:
+        (x, z)
+    """
+    tmp0 = xp.sin(phi)
+    tmp1 = xp.cos(phi)
+    tmp2 = d / n_z
+    tmp3 = h33 * tmp2
+    tmp4 = h13 * tmp2 / alpha_x
+    x = l_x - l_x * tmp1 + l_z * tmp0 - tmp0 * tmp3 + tmp1 * tmp4
+    z = l_z - tmp2 - l_x * tmp0 - l_z * tmp1 + tmp0 * tmp4 + tmp1 * tmp3
+    return x, z
 
 
 def lyapunov_rate(z, phi, v, omega, z_d, phi_d, z_d_dot, phi_d_dot, xp=_numpy):
