@@ -99,6 +99,7 @@ EXPECTED_FILES = [
     "region_of_attraction.csv",
     "image_tracks.png",
     "sweep_runs.csv",
+    "camera_offset.csv",
 ]
 
 
@@ -118,6 +119,7 @@ def test_reproduce_quick_writes_every_figure_table_and_the_report(quick_run):
         "Lyapunov",
         "Region of attraction",
         "Wrong matches",
+        "A camera 0.3 m ahead of the axle",
     ):
         assert title in report, title
 

@@ -110,13 +110,18 @@ def attraction(
     measurement: str,
     sigma_px: float = 0.0,
     first_seed: int = 0,
+    camera_offset: tuple[float, float] = (0.0, 0.0),
 ) -> Attraction:
     """Run every start together with any registered controller (its name or its settings) and
     classify it; start i has noise seed ``first_seed + i`` (so a grid split into chunks gives
-    each start the seed of its index in the grid)."""
+    each start the seed of its index in the grid).  ``camera_offset`` is the world's."""
     chosen = make_controller(controller) if isinstance(controller, str) else controller
     settings = SimulationSettings(
-        controller=chosen, measurement=measurement, sigma_px=sigma_px, seed=first_seed
+        controller=chosen,
+        measurement=measurement,
+        sigma_px=sigma_px,
+        seed=first_seed,
+        camera_offset=camera_offset,
     )
     result = simulate(starts, settings)
     arrays = [
