@@ -67,7 +67,7 @@ def main() -> None:
     )
     print("| model | case | generated | lambdify (unsimplified) | speed-up |")
     print("|---|---|---|---|---|")
-    for model in MODELS:
+    for model in (m for m in MODELS if m.in_paper):  # the laws the runtime compares
         module = generated.MODELS[model.name]
         exprs = unsimplified_control_law(model)
         lambdified_math = sp.lambdify(ARGS, exprs, modules="math")
