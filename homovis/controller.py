@@ -30,7 +30,13 @@ from homovis.control import Command, FrameRecord, register_controller
 from homovis.desired_trajectories import AFTER_T2, DesiredTrajectories, TrajectoryOptions
 from homovis.generated.statuses import STOPPING, Status
 from homovis.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
-from homovis.validation import InputError, require_in_range, require_offset, require_positive
+from homovis.validation import (
+    InputError,
+    require_in_range,
+    require_nonnegative,
+    require_offset,
+    require_positive,
+)
 
 if TYPE_CHECKING:
     from homovis.simulation import SimulationSettings
@@ -57,6 +63,9 @@ class Controller:
     # None: the simulated world's.  Only the rederived law has an offset-aware form (the
     # generated ``offset`` model); the published law belongs to eq. (4) and ignores it.
     camera_offset: tuple[float, float] | None = None
+    # With an offset, the axle's bearing -atan(x/z) is held within this distance of the
+    # target [m], where it turns fast (docs/adding-a-model.md: 0 m leaves 1.7 cm from one start)
+    axle_bearing_hold_m: float = 0.05
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:
@@ -72,6 +81,7 @@ class Controller:
             object.__setattr__(self, "camera_offset", offset)  # a tuple of floats
             if self.law == "published" and offset != (0.0, 0.0):
                 raise InputError("the published law has no camera offset (eq. 4 as printed)")
+        require_nonnegative("axle_bearing_hold_m", self.axle_bearing_hold_m)
         for name in ("v_max", "omega_max"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
@@ -172,6 +182,7 @@ class HomographyTracking:
         self.controller = controller
         self.desired = DesiredTrajectories(trajectory, controller.alpha_x)
         self.target_tolerance = target_tolerance
+        self._held_bearing: np.ndarray | None = None
 
     def step(self, frame: FrameRecord) -> Command:
         goal = self.desired.update(
@@ -200,7 +211,13 @@ class HomographyTracking:
         x, z = law.module.state_from_outputs(
             frame.h13, frame.h33, frame.phi, law.alpha_x, law.n_z, law.d, *law.parameters
         )
-        return -np.arctan(x / z)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bearing = -np.arctan(x / z)
+        if self._held_bearing is not None:  # near the target: keep the last bearing
+            near = np.hypot(x, z) < law.axle_bearing_hold_m
+            bearing = np.where(near, self._held_bearing, bearing)
+        self._held_bearing = bearing
+        return bearing
 
 
 for _law in CONTROL_LAWS:
