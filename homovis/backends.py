@@ -24,6 +24,7 @@ def argument_names(function: Callable[..., Any]) -> tuple[str, ...]:
     return tuple(p for p in inspect.signature(function).parameters if p != "xp")
 
 
+@functools.cache
 def output_names(function: Callable[..., Any]) -> tuple[str, ...]:
     """Names of the outputs, from the ``OUTPUTS`` table of the generated module."""
     module = inspect.getmodule(function)
@@ -35,6 +36,13 @@ def output_names(function: Callable[..., Any]) -> tuple[str, ...]:
 def as_tuple(outputs: Any) -> tuple:
     """A generated function's return value as a tuple of outputs."""
     return outputs if isinstance(outputs, tuple) else (outputs,)
+
+
+def call_named(function: Callable[..., Any], values: dict[str, Any], xp: Any = np) -> dict:
+    """Call a generated function with its arguments taken by name from ``values``; its
+    outputs by name."""
+    outputs = function(*[values[name] for name in argument_names(function)], xp=xp)
+    return dict(zip(output_names(function), as_tuple(outputs), strict=True))
 
 
 def evaluate(function: Callable[..., Any], *args: Any) -> np.ndarray:

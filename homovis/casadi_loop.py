@@ -25,7 +25,7 @@ import casadi
 import numpy as np
 
 from homovis import generated
-from homovis.backends import argument_names
+from homovis.backends import call_named
 from homovis.controller import Controller
 from homovis.generated import trajectories as formulas
 from homovis.generated.phase_logic import PHASES, PhaseSpec
@@ -108,9 +108,9 @@ class _Loop:
         namespace = {**captured, "t": self.time, "phi_t": self.phi_t, "T1": o.T1, "T2": o.T2}
         if o.g_t_source == "current":
             namespace["g_t"] = formulas.path_gain(self.phi_t, alpha, o.k_t, xp=casadi)[0]
-        outputs = _outputs(spec.function, namespace)
+        outputs = call_named(getattr(formulas, spec.function), namespace, xp=casadi)
         if fallback and spec.fallback is not None:  # see homovis.desired_trajectories
-            alternative = _outputs(spec.fallback.function, namespace)
+            alternative = call_named(getattr(formulas, spec.fallback.function), namespace, casadi)
             outputs.update({name: alternative[name] for name in spec.fallback.replaces})
         return outputs["h13_d"], outputs["h33_d"], outputs.get("h13_d_dt", 0.0), outputs["h33_d_dt"]
 
@@ -274,14 +274,6 @@ def _joined(pieces: list, failure: str | None) -> ContinuousResult:
     return ContinuousResult(
         t, paths, series[:, 0], series[:, 1], series[:, 2], series[:, 3], phase_of, failure
     )
-
-
-def _outputs(function_name: str, namespace: dict) -> dict:
-    """A generated trajectory function called with CasADi symbols, outputs by name."""
-    function = getattr(formulas, function_name)
-    arguments = [namespace[name] for name in argument_names(function)]
-    values = function(*arguments, xp=casadi)
-    return dict(zip(formulas.OUTPUTS[function_name], values, strict=True))
 
 
 def _grid(begin: float, end: float, period: float) -> np.ndarray:

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from homovis.backends import argument_names
+from homovis.backends import argument_names, call_named
 from homovis.generated import trajectories as formulas
 from homovis.generated.phase_logic import PHASES
 from homovis.validation import InputError, require_positive
@@ -176,13 +176,7 @@ class DesiredTrajectories:
         if "g_t" in argument_names(function):
             bearing = namespace["phi_t_0"] if o.g_t_source == "initial" else namespace["phi_t"]
             namespace["g_t"], g_t_dphi_t = formulas.path_gain(bearing, self.alpha_x, o.k_t)
-        out = dict(
-            zip(
-                formulas.OUTPUTS[function_name],
-                function(*[namespace[a] for a in argument_names(function)]),
-                strict=True,
-            )
-        )
+        out = call_named(function, namespace)
         if "h13_d_dt" in out:
             h13_rate = out["h13_d_dt"]
             if "h13_d_dg_t" in out and o.g_t_source == "current":

@@ -18,7 +18,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from homovis.angles import wrap_angle
-from homovis.camera import Camera
+from homovis.camera import DEFAULT_ALPHA_X_PX, Camera
 from homovis.control import (
     CONTROLLERS,
     Command,
@@ -293,7 +293,7 @@ def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, .
         settings.camera,
         scene,
         # the focal length the controller assumes; the package camera's for one that has none
-        getattr(settings.controller, "alpha_x", Camera.from_focal_length().alpha_x),
+        getattr(settings.controller, "alpha_x", DEFAULT_ALPHA_X_PX),
         RunStreams(seeds),
         settings.sigma_px,
         settings.estimator,

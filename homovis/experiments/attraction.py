@@ -11,12 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homovis.camera import Camera
 from homovis.control import ControllerSettings, make_controller
 from homovis.imaging import take_view
 from homovis.measurements import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
-from homovis.scene import make_scene
 from homovis.simulation import SimulationSettings, simulate
+from homovis.truth import camera_pose
 
 
 def start_grid(
@@ -35,13 +34,12 @@ AHEAD = start_grid()  # 500 starts, target ahead (z < 0)
 BEHIND = start_grid(z_m=(5.0, 25.0), counts=(5, 5, 5))  # 125 starts, target behind (z > 0)
 
 
-def scene_in_view(
-    starts: np.ndarray, camera: Camera | None = None, scene_seed: int = 0
-) -> np.ndarray:
-    """True where the start sees enough of the target scene for H and the epipoles."""
-    camera = camera or Camera.from_focal_length()
-    scene = make_scene(camera, seed=scene_seed)
-    view = take_view(camera, scene, starts)
+def scene_in_view(starts: np.ndarray, settings: SimulationSettings | None = None) -> np.ndarray:
+    """True where the start sees enough of the scene of ``settings`` (default settings) for H
+    and the epipoles, from where its camera is (the offset from the axle included)."""
+    settings = settings or SimulationSettings()
+    pose = camera_pose(starts, settings.camera_offset)
+    view = take_view(settings.camera, settings.scene(), pose)
     return (view.plane_visible.sum(-1) >= MIN_PLANE_MATCHES) & (
         view.offplane_visible.sum(-1) >= MIN_OFFPLANE_MATCHES
     )
@@ -135,7 +133,7 @@ def attraction(
     ]
     # desired outputs too, unless the controller tracks none (then they are NaN throughout)
     arrays += [a for a in (result.h13_d, result.h33_d) if not np.isnan(a).all()]
-    in_view = scene_in_view(starts)
+    in_view = scene_in_view(starts, settings)
     statuses = [
         name if seen else "scene_not_in_view"
         for name, seen in zip(result.final_status, in_view, strict=True)
