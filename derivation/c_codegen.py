@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
+from derivation import baselines
 from derivation import linearization as lin
 from derivation.kinematics import MODELS
 from derivation.perception import controlled_outputs
@@ -163,6 +164,10 @@ def _functions() -> list[CFunction]:
                 (("det_l", det_l), ("v_scaled", v_scaled), ("omega_scaled", omega_scaled)),
             ),
         ]
+    functions += [
+        CFunction(f"homovis_{name}", summary, arguments, outputs)
+        for name, summary, arguments, outputs in baselines.emitted_functions()
+    ]
     return functions
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import sympy as sp
 
+from derivation import baselines
 from derivation import linearization as lin
 from derivation.c_codegen import generate_c
 from derivation.kinematics import MODELS, KinematicModel
@@ -339,8 +340,23 @@ def _trajectories_module() -> ModuleSpec:
     )
 
 
+def _baselines_module() -> ModuleSpec:
+    return ModuleSpec(
+        name="baselines",
+        summary="The baseline controllers' expressions: the polar-coordinate regulator of "
+        "Aicardi et al. (1995) and the epipole steering (derivation/baselines.py).",
+        sources=("baselines.py",),
+        functions=tuple(FunctionSpec(*f) for f in baselines.emitted_functions()),
+    )
+
+
 def module_specs() -> tuple[ModuleSpec, ...]:
-    return (_homography_module(), *(model_module(m) for m in MODELS), _trajectories_module())
+    return (
+        _homography_module(),
+        *(model_module(m) for m in MODELS),
+        _trajectories_module(),
+        _baselines_module(),
+    )
 
 
 def derivation_sources_hash() -> str:

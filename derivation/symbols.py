@@ -60,6 +60,18 @@ k_t = sp.Symbol("k_t", positive=True)
 # Desired values of the outputs, as arguments of the Lyapunov references.
 h13_d, h33_d = sp.symbols("h13_d h33_d", real=True)
 
+# Baseline controllers (derivation/baselines.py).  Polar coordinates of the pose
+# (Aicardi et al. 1995): distance rho [m] to the target, alpha [rad] the target's bearing
+# relative to the heading, psi [rad] the bearing of the target from the robot in the target
+# frame (0 on the target's optical axis, behind it); the regulator's gains.
+rho = sp.Symbol("rho", positive=True)
+alpha, psi = sp.symbols("alpha psi", real=True)
+k_rho, k_alpha, h_psi = sp.symbols("k_rho k_alpha h_psi", positive=True)
+# Epipole angles arctan(e_x / alpha_x) of the current (a_c) and target (a_t) epipoles [rad],
+# the epipole steering's gains and the feature-error speed gain.
+a_c, a_t = sp.symbols("a_c a_t", real=True)
+k_c, k_s, lambda_t, k_v, k_phi = sp.symbols("k_c k_s lambda_t k_v k_phi", positive=True)
+
 # What each symbol is, with its unit: the docstrings of every generated function use these.
 SYMBOL_DOCS: dict[sp.Symbol, str] = {
     x: "lateral position of the current camera (of the axle, with a camera offset) [m]",
@@ -99,6 +111,19 @@ SYMBOL_DOCS: dict[sp.Symbol, str] = {
     phi_t_T1: "phi_t measured at the switch t = T1 [rad]",
     h13_d: "desired h13 [px]",
     h33_d: "desired h33 [-]",
+    rho: "distance from the target, sqrt(x^2 + z^2) [m]",
+    alpha: "bearing of the target relative to the heading, psi - phi wrapped [rad]",
+    psi: "bearing of the target from the robot, atan2(x, -z) [rad] (0: on the target axis)",
+    k_rho: "regulator distance gain (gamma of Aicardi et al.) [1/s]",
+    k_alpha: "regulator bearing gain (k of Aicardi et al.) [1/s]",
+    h_psi: "regulator weight of psi in V (h of Aicardi et al.) [-]",
+    a_c: "current epipole angle arctan(e_cx / alpha_x) [rad]",
+    a_t: "target epipole angle arctan(e_tx / alpha_x) [rad]",
+    k_c: "turn-in-place gain on a_c [1/s]",
+    k_s: "epipole steering gain [1/s]",
+    lambda_t: "weight of the target epipole in the steering output [-]",
+    k_v: "speed gain on the feature error h33 - 1 [m/s]",
+    k_phi: "final-rotation gain on phi [1/s]",
 }
 # Every documented symbol by its name.
 SYMBOLS: dict[str, sp.Symbol] = {symbol.name: symbol for symbol in SYMBOL_DOCS}

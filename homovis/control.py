@@ -67,6 +67,8 @@ class Command:
     status: np.ndarray  # Status codes (OK, or why the command is (0, 0))
     phase: np.ndarray  # the controller's own phase number per run (0: waiting)
     desired: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. h13_d, h33_d, recorded
+    # anything else per run the simulation records as a (K, R) series (e.g. wrong_solution)
+    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 class ControllerState(Protocol):

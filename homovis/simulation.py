@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
+import homovis.controllers  # noqa: F401 - registers every built-in controller
 from homovis.angles import wrap_angle
 from homovis.camera import DEFAULT_ALPHA_X_PX, Camera
 from homovis.control import (
@@ -142,6 +143,8 @@ class SimulationResult:
     status: np.ndarray  # (K, R) Status codes
     epipoles_reliable: np.ndarray
     fraction_in_view: np.ndarray
+    # the controller's own per-frame records (Command.diagnostics), (K, R) each
+    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def final_pose(self) -> np.ndarray:
@@ -211,6 +214,7 @@ def simulate(
     start_frame = np.full(runs, -1)
     latency = settings.latency_frames
     frames: list = []
+    diagnostics: dict[str, np.ndarray] = {}
     for k in tqdm(range(steps + 1), desc="closed loop", disable=not progress):
         poses[k] = pose
         frames.append(measure(pose))
@@ -221,7 +225,11 @@ def simulate(
         start_frame = np.where((start_frame < 0) & valid, processed, start_frame)
         t = np.where(start_frame >= 0, (processed - start_frame) * dt, -1.0)
         record = _frame_record(seen, processed, t, dt, poses[max(processed, 0)])
-        v, omega, status, desired = _applied(controller.step(record), record)
+        command = controller.step(record)
+        v, omega, status, desired = _applied(command, record)
+        for name, value in command.diagnostics.items():
+            diagnostics.setdefault(name, np.zeros((steps + 1, runs), np.asarray(value).dtype))
+            diagnostics[name][k] = value
         values: tuple[Any, ...] = (v, omega, seen.h13, seen.h33, *desired, seen.phi, seen.phi_t)
         values += (status, seen.epipoles_reliable, seen.fraction_in_view)
         for name, value in zip(SERIES, values, strict=True):
@@ -233,7 +241,9 @@ def simulate(
     series["status"] = series["status"].astype(int)
     series["epipoles_reliable"] = series["epipoles_reliable"].astype(bool)
     times = np.arange(steps + 1) * dt
-    return SimulationResult(settings, seeds, scene, start_frame, times, poses, **series)
+    return SimulationResult(
+        settings, seeds, scene, start_frame, times, poses, **series, diagnostics=diagnostics
+    )
 
 
 def _frame_record(

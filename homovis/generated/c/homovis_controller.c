@@ -133,6 +133,56 @@ void homovis_offset_control_law_parts(double h13, double h33, double phi, double
     *omega_scaled = -n_z*nu13*tmp2;
 }
 
+void homovis_polar_coordinates(double x, double z, double phi, double *rho, double *alpha, double *psi)
+{
+    const double tmp0 = atan2(x, -z);
+    const double tmp1 = phi - tmp0;
+    *rho = sqrt((x*x) + (z*z));
+    *alpha = atan2(-sin(tmp1), cos(tmp1));
+    *psi = tmp0;
+}
+
+void homovis_aicardi_law(double rho, double alpha, double psi, double k_rho, double k_alpha, double h_psi, double *v, double *omega)
+{
+    const double tmp0 = k_rho*cos(alpha);
+    *v = rho*tmp0;
+    *omega = alpha*k_alpha + tmp0*(alpha + h_psi*psi)*sin(alpha)/alpha;
+}
+
+void homovis_aicardi_lyapunov(double rho, double alpha, double psi, double k_rho, double k_alpha, double h_psi, double *V, double *V_dot)
+{
+    const double tmp0 = (alpha*alpha);
+    const double tmp1 = (rho*rho);
+    *V = (1.0/2.0)*h_psi*(psi*psi) + (1.0/2.0)*tmp0 + (1.0/2.0)*tmp1;
+    *V_dot = -k_alpha*tmp0 - k_rho*tmp1*((cos(alpha))*(cos(alpha)));
+}
+
+void homovis_epipole_angles(double x, double z, double phi, double *a_c, double *a_t)
+{
+    const double tmp0 = cos(phi);
+    const double tmp1 = sin(phi);
+    *a_c = atan((tmp0*x + tmp1*z)/(tmp0*z - tmp1*x));
+    *a_t = atan(x/z);
+}
+
+void homovis_epipolar_turn(double a_c, double k_c, double *v, double *omega)
+{
+    *v = 0;
+    *omega = -a_c*k_c;
+}
+
+void homovis_epipolar_drive(double a_c, double a_t, double h33, double k_s, double lambda_t, double k_v, double *v, double *omega)
+{
+    *v = k_v*(h33 - 1);
+    *omega = -k_s*(a_c + a_t*lambda_t);
+}
+
+void homovis_epipolar_rotate(double phi, double k_phi, double *v, double *omega)
+{
+    *v = 0;
+    *omega = -k_phi*phi;
+}
+
 static int is_finite_value(double value) { return isfinite(value) != 0; }
 
 homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,

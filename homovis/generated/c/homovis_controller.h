@@ -93,6 +93,27 @@ void homovis_offset_target_determinant(double alpha_x, double n_z, double d, dou
 /* (det L, det L v, det L omega) of eq. (9), offset model. */
 void homovis_offset_control_law_parts(double h13, double h33, double phi, double nu13, double nu33, double alpha_x, double n_z, double d, double l_x, double l_z, double *det_l, double *v_scaled, double *omega_scaled);
 
+/* (rho, alpha, psi) of the pose (Aicardi et al. 1995), alpha wrapped to (-pi, pi]. */
+void homovis_polar_coordinates(double x, double z, double phi, double *rho, double *alpha, double *psi);
+
+/* (v, omega) of the polar-coordinate regulator (0/0 at alpha = 0 exactly, where sin(alpha) / alpha -> 1). */
+void homovis_aicardi_law(double rho, double alpha, double psi, double k_rho, double k_alpha, double h_psi, double *v, double *omega);
+
+/* V = (rho^2 + alpha^2 + h psi^2) / 2 and its rate along the regulated loop. */
+void homovis_aicardi_lyapunov(double rho, double alpha, double psi, double k_rho, double k_alpha, double h_psi, double *V, double *V_dot);
+
+/* (a_c, a_t): arctan(e_x / alpha_x) of the current and target epipoles. */
+void homovis_epipole_angles(double x, double z, double phi, double *a_c, double *a_t);
+
+/* (v, omega) of the epipolar scheme's phase 1: turn in place until the current epipole is centred. */
+void homovis_epipolar_turn(double a_c, double k_c, double *v, double *omega);
+
+/* (v, omega) of the epipolar scheme's phase 2: speed from the feature error h33 - 1, steering on s = a_c + lambda a_t. */
+void homovis_epipolar_drive(double a_c, double a_t, double h33, double k_s, double lambda_t, double k_v, double *v, double *omega);
+
+/* (v, omega) of the epipolar scheme's phase 3: rotate in place to the final heading. */
+void homovis_epipolar_rotate(double phi, double k_phi, double *v, double *omega);
+
 /* Set the switch times and clear the captured values.  Returns HOMOVIS_BAD_ARGUMENT
    unless 0 < T1 < T2, k_t > 0 and phi_t_min > 0. */
 homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,

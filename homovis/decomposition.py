@@ -1,0 +1,84 @@
+"""The camera pose from a homography by OpenCV's decomposition (for the ``decomposition`` baseline).
+
+``cv2.decomposeHomographyMat`` (Malis & Vargas' analytical method) gives up to four
+(R, t/d, n) solutions of H = K (R + t n'ᵀ / d) K⁻¹, where H maps target pixels to current
+pixels, X_current = R X_target + t, and n' = -n is the plane normal in OpenCV's sign
+(n'ᵀ X = d; this package writes nᵀ X + d = 0).  The solution is chosen in two steps:
+
+1. where plane matches are given, ``cv2.filterHomographyDecompByVisibleRefpoints`` keeps the
+   solutions that put every inlier point in front of both cameras;
+2. among those, the one whose normal is closest to the controller's plane estimate.
+
+The pose follows from the chosen solution: the heading phi = atan2(R_13, R_11) (a rotation
+about the vertical axis) and the camera centre c = -Rᵀ t d in the target frame, so the
+metric scale comes from the estimate of d.  A controller that decomposes H is therefore
+given n and d, more than the paper's law (which uses n_z / d only).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Decomposition:
+    """The pose from one H, and the candidates it was chosen from."""
+
+    pose: np.ndarray  # (3,) x [m], z [m], phi [rad]; NaN if H could not be decomposed
+    candidates: np.ndarray  # (m, 3) every solution's pose, in OpenCV's order
+    chosen: int  # index of ``pose`` among the candidates (-1: none)
+
+
+def candidate_poses(
+    H: np.ndarray, alpha_x: float, plane_distance: float
+) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """(poses (m, 3), normals (m, 3) in OpenCV's sign, rotations) of every solution of ``H``."""
+    K = np.diag([alpha_x, alpha_x, 1.0])
+    _, rotations, translations, normals = cv2.decomposeHomographyMat(H, K)
+    poses = []
+    for R, t in zip(rotations, translations, strict=True):
+        centre = -R.T @ t.ravel() * plane_distance
+        poses.append((centre[0], centre[2], np.arctan2(R[0, 2], R[0, 0])))
+    return np.array(poses), np.array([n.ravel() for n in normals]), list(rotations)
+
+
+def decompose(
+    H: np.ndarray,
+    alpha_x: float,
+    plane_normal: tuple[float, float, float],
+    plane_distance: float,
+    target_px: np.ndarray | None = None,
+    current_px: np.ndarray | None = None,
+) -> Decomposition:
+    """The pose of the current camera from ``H`` (centred pixels, h22 = 1), chosen as the
+    module docstring says; ``target_px``/``current_px`` (n, 2) are H's inlier plane matches."""
+    if not np.isfinite(H).all():
+        return Decomposition(np.full(3, np.nan), np.empty((0, 3)), -1)
+    poses, normals, rotations = candidate_poses(H, alpha_x, plane_distance)
+    keep = np.arange(len(poses))
+    if target_px is not None and current_px is not None and len(target_px) >= 4:
+        keep = _visible(rotations, normals, target_px, current_px, alpha_x)
+        if not keep.size:  # no solution passes (noise): fall back to the normal alone
+            keep = np.arange(len(poses))
+    expected = -np.asarray(plane_normal, dtype=float)  # OpenCV's sign
+    best = keep[int(np.argmax(normals[keep] @ expected))]
+    return Decomposition(poses[best], poses, int(best))
+
+
+def _visible(
+    rotations: list[np.ndarray],
+    normals: np.ndarray,
+    target_px: np.ndarray,
+    current_px: np.ndarray,
+    alpha_x: float,
+) -> np.ndarray:
+    """Indices of the solutions that keep the points in front of both cameras (OpenCV)."""
+    before = (target_px / alpha_x).astype(np.float32).reshape(-1, 1, 2)
+    after = (current_px / alpha_x).astype(np.float32).reshape(-1, 1, 2)
+    found = cv2.filterHomographyDecompByVisibleRefpoints(
+        rotations, list(normals.reshape(-1, 3, 1)), before, after
+    )
+    return np.zeros(0, int) if found is None else np.asarray(found, dtype=int).ravel()
