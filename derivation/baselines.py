@@ -76,7 +76,10 @@ def polar_coordinates() -> dict[sp.Symbol, sp.Expr]:
 def _rate(expression: sp.Expr) -> sp.Expr:
     """d/dt of a function of the pose along the rigid model."""
     return sum(
-        (sp.diff(expression, s) * rate for s, rate in zip((x, z, phi), RIGID.state_derivative)),
+        (
+            sp.diff(expression, s) * rate
+            for s, rate in zip((x, z, phi), RIGID.state_derivative, strict=True)
+        ),
         sp.Integer(0),
     )
 
@@ -104,7 +107,9 @@ def in_pose(expression: sp.Expr) -> sp.Expr:
 def aicardi_law() -> tuple[sp.Expr, sp.Expr]:
     """(v, omega) of the polar-coordinate regulator."""
     linear = k_rho * rho * sp.cos(alpha)
-    angular = k_alpha * alpha + k_rho * sp.sin(alpha) * sp.cos(alpha) / alpha * (alpha + h_psi * psi)
+    angular = k_alpha * alpha + k_rho * sp.sin(alpha) * sp.cos(alpha) / alpha * (
+        alpha + h_psi * psi
+    )
     return linear, angular
 
 
@@ -119,7 +124,9 @@ def aicardi_lyapunov_rate() -> sp.Expr:
     linear, angular = aicardi_law()
     rates = [r.subs({v: linear, omega: angular}) for r in polar_kinematics_textbook()]
     V = aicardi_lyapunov()
-    raw = sum((sp.diff(V, s) * r for s, r in zip((rho, alpha, psi), rates)), sp.Integer(0))
+    raw = sum(
+        (sp.diff(V, s) * r for s, r in zip((rho, alpha, psi), rates, strict=True)), sp.Integer(0)
+    )
     return sp.simplify(sp.expand(raw))
 
 

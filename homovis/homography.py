@@ -106,6 +106,46 @@ class RobustFit:
     inliers: np.ndarray  # (n,) bool
 
 
+def _opencv_fit(
+    target_px: np.ndarray,
+    current_px: np.ndarray,
+    method: str,
+    threshold_px: float,
+    max_iterations: int,
+    confidence: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """OpenCV's robust H and its inliers (n,) bool for one frame (points (n, 2))."""
+    if method not in ROBUST_METHODS:
+        raise InputError(f"method must be one of {sorted(ROBUST_METHODS)}, got {method!r}")
+    p1, p2, _ = _matches(target_px, current_px, None)
+    if p1.ndim != 2:
+        raise InputError(f"robust fits take one frame, shape (n, 2); got {p1.shape}")
+    H, inliers = cv2.findHomography(
+        p1, p2, ROBUST_METHODS[method], threshold_px, maxIters=max_iterations, confidence=confidence
+    )
+    if H is None:
+        raise DegenerateMatchesError(f"OpenCV found no homography ({method}) for {len(p1)} matches")
+    return H, inliers.ravel().astype(bool)
+
+
+def robust_inliers(
+    target_px: np.ndarray,
+    current_px: np.ndarray,
+    method: str = "usac",
+    threshold_px: float = 2.0,
+    max_iterations: int = 2000,
+    confidence: float = 0.999,
+) -> np.ndarray:
+    """The inliers (n,) bool of OpenCV's robust fit for one frame; at least 4, or
+    DegenerateMatchesError.  ``homovis.vision`` refits H to them for all frames at once."""
+    _, inliers = _opencv_fit(
+        target_px, current_px, method, threshold_px, max_iterations, confidence
+    )
+    if inliers.sum() < 4:
+        raise DegenerateMatchesError(f"OpenCV kept {int(inliers.sum())} inliers; 4 are needed")
+    return inliers
+
+
 def find_homography_robust(
     target_px: np.ndarray,
     current_px: np.ndarray,
@@ -121,22 +161,13 @@ def find_homography_robust(
     them by ``dlt``: OpenCV's own final estimate is accurate to about 1e-6 relative
     even on exact matches, the DLT to machine precision.
     """
-    if method not in ROBUST_METHODS:
-        raise InputError(f"method must be one of {sorted(ROBUST_METHODS)}, got {method!r}")
-    p1, p2, _ = _matches(target_px, current_px, None)
-    if p1.ndim != 2:
-        raise InputError(f"find_homography_robust takes one frame, shape (n, 2); got {p1.shape}")
-    H, inliers = cv2.findHomography(
-        p1, p2, ROBUST_METHODS[method], threshold_px, maxIters=max_iterations, confidence=confidence
-    )
-    if H is None:
-        raise DegenerateMatchesError(f"OpenCV found no homography ({method}) for {len(p1)} matches")
-    inliers = inliers.ravel().astype(bool)
-    if refine:
-        if inliers.sum() < 4:
-            raise DegenerateMatchesError(f"OpenCV kept {int(inliers.sum())} inliers; 4 are needed")
-        return RobustFit(dlt(p1[inliers], p2[inliers]), inliers)
-    return RobustFit(normalize_by_h22(H), inliers)
+    options = (method, threshold_px, max_iterations, confidence)
+    if not refine:
+        H, inliers = _opencv_fit(target_px, current_px, *options)
+        return RobustFit(normalize_by_h22(H), inliers)
+    inliers = robust_inliers(target_px, current_px, *options)
+    p1, p2 = np.asarray(target_px, dtype=float), np.asarray(current_px, dtype=float)
+    return RobustFit(dlt(p1[inliers], p2[inliers]), inliers)
 
 
 def _matches(

@@ -122,7 +122,9 @@ class PoseRegulation:
         """Each run's axle pose from its H, and whether the chosen solution is the wrong one."""
         law = self.regulator
         poses, wrong = np.full((len(frame.h13), 3), np.nan), np.zeros(len(frame.h13), bool)
-        truth = None if frame.true_pose is None else camera_pose(frame.true_pose, self.camera_offset)
+        truth = (
+            None if frame.true_pose is None else camera_pose(frame.true_pose, self.camera_offset)
+        )
         for run in np.flatnonzero(frame.started):
             target, current = _inlier_matches(frame, run)
             found = decompose(frame.H[run], law.alpha_x, law.plane_normal, law.d, target, current)

@@ -23,7 +23,7 @@ import numpy as np
 
 from homovis.angles import angles_from_epipoles, phi_from_trace
 from homovis.epipoles import Epipoles, estimate_epipoles, parallax
-from homovis.homography import dlt, dlt_planar, find_homography_robust, planar_residual
+from homovis.homography import dlt, dlt_planar, planar_residual, robust_inliers
 from homovis.imaging import View
 from homovis.validation import InputError, require_nonnegative, require_positive
 
@@ -159,14 +159,12 @@ def _masked(
 def _robust(
     p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, threshold_px: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """OpenCV per frame (it has no batch API), on the valid matches only."""
-    batch = p1.shape[:-2]
+    """OpenCV's inliers per frame (it has no batch API), on the valid matches only; then H
+    refitted to every frame's inliers by one batched DLT."""
     flat1, flat2 = p1.reshape(-1, *p1.shape[-2:]), p2.reshape(-1, *p2.shape[-2:])
     flat_valid = valid.reshape(-1, valid.shape[-1])
-    H = np.empty((len(flat1), 3, 3))
     inliers = np.zeros(flat_valid.shape, bool)
     for k, (a, b, m) in enumerate(zip(flat1, flat2, flat_valid, strict=True)):
-        fit = find_homography_robust(a[m], b[m], threshold_px=threshold_px)
-        H[k] = fit.H
-        inliers[k, np.flatnonzero(m)[fit.inliers]] = True
-    return H.reshape(batch + (3, 3)), inliers.reshape(valid.shape)
+        inliers[k, np.flatnonzero(m)[robust_inliers(a[m], b[m], threshold_px=threshold_px)]] = True
+    inliers = inliers.reshape(valid.shape)
+    return dlt(p1, p2, inliers), inliers
