@@ -21,6 +21,8 @@ import numpy as np
 from homovis.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.control import CONTROLLERS, make_controller
 from homovis.controller import Controller
+from homovis.experiments.comparison import COMPARED
+from homovis.run_metrics import run_metrics
 from homovis.settings_io import json_safe, load_settings
 from homovis.simulation import MEASUREMENTS, SimulationResult, SimulationSettings, simulate
 from homovis.validation import InputError
@@ -148,8 +150,9 @@ def _reproduce_parser(commands) -> None:
         "--controllers",
         nargs="+",
         metavar="NAME",
-        default=("published", "rederived"),
-        help="registered controllers whose region of attraction is mapped (published rederived)",
+        default=COMPARED,
+        help="registered controllers compared on the region-of-attraction grids and the noise "
+        f"sweep (default: {' '.join(COMPARED)})",
     )
 
 
@@ -258,7 +261,7 @@ def summarize_run(result: SimulationResult, run: int = 0) -> dict:
         "max_tracking_error_h13_px": _finite_or_none(tracking_h13[run]),
         "max_tracking_error_h33": _finite_or_none(tracking_h33[run]),
         "min_fraction_in_view": float(result.fraction_in_view[:, run].min()),
-        "seed": result.seeds[run],
+        **run_metrics(result)[run],
         "settings": json_safe(settings),
     }
 

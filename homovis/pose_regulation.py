@@ -104,19 +104,19 @@ class PoseRegulation:
 
     def step(self, frame: FrameRecord) -> Command:
         runs = len(frame.h13)
-        wrong = np.zeros(runs, bool)
+        diagnostics = {}
         if self.regulator.source == "oracle":
             if frame.true_pose is None:
                 raise InputError("the pose-oracle controller needs the true pose (simulation)")
             pose = frame.true_pose
         else:
-            pose, wrong = self._decomposed(frame)
+            pose, diagnostics["wrong_solution"] = self._decomposed(frame)
         finite = np.isfinite(pose).all(-1)
         v, omega = self.regulator.command(np.where(finite[:, None], pose, 0.0))
         status = np.where(finite, Status.OK, Status.BAD_HOMOGRAPHY).astype(int)
         v, omega = np.where(finite, v, 0.0), np.where(finite, omega, 0.0)
         phase = np.ones(runs, int)
-        return Command(v, omega, status, phase, no_desired(runs), {"wrong_solution": wrong})
+        return Command(v, omega, status, phase, no_desired(runs), diagnostics)
 
     def _decomposed(self, frame: FrameRecord) -> tuple[np.ndarray, np.ndarray]:
         """Each run's axle pose from its H, and whether the chosen solution is the wrong one."""

@@ -21,6 +21,7 @@ from tqdm.auto import tqdm
 from homovis.camera import DEFAULT_FOCAL_LENGTH_MM, DEFAULT_PIXEL_PITCH_UM
 from homovis.control import make_controller
 from homovis.controller import Controller
+from homovis.experiments.comparison import COMPARED
 from homovis.experiments.sensitivity import FULL, QUICK, SweepPlan
 from homovis.report_writer import write_section
 from homovis.simulation import CONVERGED_ORIENTATION_DEG, CONVERGED_POSITION_M, SimulationSettings
@@ -32,13 +33,14 @@ def reproduce(
     out: Path | str = "results",
     quick: bool = False,
     executor: Executor | None = None,
-    controllers: tuple[str, ...] = ("published", "rederived"),
+    controllers: tuple[str, ...] = COMPARED,
 ) -> Path:
     """Run everything, write figures, CSV and report.md into ``out``; returns the report path.
 
     Every task of every study goes to ``executor`` (default: a process pool over the cores),
     so the two cores of a small machine stay busy; results are written in a fixed order.
-    ``controllers`` (registered names) are the ones whose region of attraction is mapped.
+    ``controllers`` (registered names) are the ones compared on the region-of-attraction grids
+    and the noise sweep.
     """
     for name in controllers:
         make_controller(name)  # an unknown name is an InputError before anything runs

@@ -41,7 +41,8 @@ def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
     plane, offplane = points_in_view(result)
     in_view = (plane >= MIN_PLANE_MATCHES) & (offplane >= MIN_OFFPLANE_MATCHES)
     steps = np.diff(result.pose[:, :, :2], axis=0)
-    path = np.hypot(steps[..., 0], steps[..., 1]).sum(0)
+    # summed along each run's own contiguous row, so a run's path is the same in any batch
+    path = np.ascontiguousarray(np.hypot(steps[..., 0], steps[..., 1]).T).sum(-1)
     records = []
     for run, seed in enumerate(result.seeds):
         lost = np.flatnonzero(~in_view[:, run])

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
+from homovis.run_metrics import run_metrics
 from homovis.simulation import SimulationSettings, simulate
 from homovis.validation import require_count
 
@@ -102,12 +103,12 @@ def run_point(point: SweepPoint) -> PointSummary:
     names = result.final_status
     runs = [
         {
-            "seed": seed,
             "final_position_error_m": float(position[i]),
             "final_orientation_error_deg": float(orientation[i]),
             "status": names[i],
+            **metrics,
         }
-        for i, seed in enumerate(result.seeds)
+        for i, metrics in enumerate(run_metrics(result))
     ]
     return PointSummary(
         point,

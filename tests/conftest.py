@@ -44,6 +44,20 @@ FIELD_OF_WORK = {
     # acos in the Lyapunov references needs |sin phi_t| <= sqrt((h13_d/alpha_x)^2 + h33_d^2)
     "h13_d": (-300.0, 300.0),
     "h33_d": (0.8, 2.0),
+    # the baselines (derivation/baselines.py): polar coordinates, epipole angles, gains
+    "rho": (0.01, 30.0),
+    "alpha": (-np.pi, np.pi),
+    "psi": (-np.pi, np.pi),
+    "k_rho": (0.01, 1.0),
+    "k_alpha": (0.01, 1.0),
+    "h_psi": (0.1, 5.0),
+    "a_c": (-np.deg2rad(80), np.deg2rad(80)),
+    "a_t": (-np.deg2rad(80), np.deg2rad(80)),
+    "k_c": (0.1, 2.0),
+    "k_s": (0.1, 2.0),
+    "lambda_t": (0.2, 3.0),
+    "k_v": (0.1, 3.0),
+    "k_phi": (0.1, 2.0),
 }
 
 

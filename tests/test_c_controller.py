@@ -251,7 +251,7 @@ def test_python_and_c_share_one_status_table():
 
 
 def _model_kernels():
-    """Every emitted C kernel of a kinematic model, with its Python counterpart."""
+    """Every emitted C kernel of a kinematic model or a baseline, with its Python counterpart."""
     from derivation.c_codegen import _functions
 
     pairs = []
@@ -261,12 +261,16 @@ def _model_kernels():
             if function.name.startswith(prefix):
                 python = getattr(generated.MODELS[model], function.name[len(prefix) :])
                 pairs.append(pytest.param(function, python, id=function.name))
+        baseline = function.name.removeprefix("homovis_")
+        if baseline in generated.baselines.__all__:
+            python = getattr(generated.baselines, baseline)
+            pairs.append(pytest.param(function, python, id=function.name))
     return pairs
 
 
 @pytest.mark.parametrize(("function", "python"), _model_kernels())
 def test_every_model_kernel_in_c_equals_the_generated_python(library, function, python):
-    """Any model added to the derivation is checked here with no new test code."""
+    """Any model or baseline added to the derivation is checked here with no new test code."""
     points = sample([a.name for a in function.arguments], 200, seed=5)
     kernel = getattr(library, function.name)
     kernel.argtypes = [ctypes.c_double] * len(function.arguments) + [

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from concurrent.futures import Future
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -123,13 +123,15 @@ def test_the_papers_laws_are_registered_controllers():
         make_controller("nonexistent")
 
 
-def test_the_reproduce_attraction_study_maps_any_registered_controller():
+def test_the_reproduce_comparison_maps_any_registered_controller():
     from homovis.experiments.sensitivity import QUICK
     from homovis.studies import STUDIES, Config
 
-    study = next(s for s in STUDIES if s.name == "attraction")
-    config = Config(QUICK, True, ("standstill",))
+    study = next(s for s in STUDIES if s.name == "comparison")
+    config = Config(replace(QUICK, noise_px=(0.5,), seeds=2), True, ("standstill",))
     results = [task.function(*task.arguments) for task in study.tasks(config)]
-    [section] = study.sections(results, config)
-    assert [row["controller"] for row in section.rows] == ["standstill", "standstill"]
-    assert all(row["converged_fraction_in_view"] == 0.0 for row in section.rows)
+    attraction, compared = study.sections(results, config)
+    assert [row["controller"] for row in attraction.rows] == ["standstill", "standstill"]
+    assert all(row["converged_fraction_in_view"] == 0.0 for row in attraction.rows)
+    assert [row["controller"] for row in compared.rows] == ["standstill"] * 3
+    assert all(row["converged_fraction"] == 0.0 for row in compared.rows)

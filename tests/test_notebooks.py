@@ -17,6 +17,7 @@ EXPECTED = [
     "05_calibration_and_plane",
     "06_lyapunov_and_singularity",
     "07_sampled_data_design",
+    "08_controllers_compared",
     "10_camera_offset_model",
 ]
 

@@ -15,6 +15,7 @@ from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.sensitivity import QUICK, sweep_points
 from homovis.report_writer import format_cell as _format
 from homovis.simulation import SimulationSettings, simulate
+from homovis.studies import QUICK_COMPARISON_NOISE_PX
 from homovis.sweeps import SweepPoint, run_point, run_sweep
 
 
@@ -100,6 +101,9 @@ EXPECTED_FILES = [
     "image_tracks.png",
     "sweep_runs.csv",
     "camera_offset.csv",
+    "controllers.csv",
+    "controller_runs.csv",
+    "controllers_compared.png",
 ]
 
 
@@ -120,6 +124,7 @@ def test_reproduce_quick_writes_every_figure_table_and_the_report(quick_run):
         "Region of attraction",
         "Wrong matches",
         "A camera 0.3 m ahead of the axle",
+        "Controllers compared",
     ):
         assert title in report, title
 
@@ -127,7 +132,8 @@ def test_reproduce_quick_writes_every_figure_table_and_the_report(quick_run):
 def test_region_of_attraction_has_no_nan(quick_run):
     with (quick_run / "region_of_attraction.csv").open() as handle:
         rows = list(csv.DictReader(handle))
-    assert len(rows) == 4 and all(row["any_nan"] == "False" for row in rows)
+    # every compared controller, exact and image grids
+    assert len(rows) == 10 and all(row["any_nan"] == "False" for row in rows)
 
 
 def _report_table(report: str, title: str) -> list[dict[str, str]]:
@@ -171,3 +177,29 @@ def test_any_sweep_run_replays_alone_from_its_csv_row(quick_run, tmp_path):
     replay = json.loads(out.read_text())
     assert replay["final_position_error_m"] == float(row["final_position_error_m"])
     assert replay["status"] == row["status"]
+
+
+def test_the_comparison_table_is_its_csv_and_every_run_replays(quick_run, tmp_path):
+    with (quick_run / "controllers.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    table = _report_table((quick_run / "report.md").read_text(), "Controllers compared")
+    assert len(table) == len(rows) == 5 * (2 + len(QUICK_COMPARISON_NOISE_PX))
+    for row, cell in zip(rows, table, strict=True):
+        assert (cell["case"], cell["controller"]) == (row["case"], row["controller"])
+        assert cell["converged_fraction"] == _format(float(row["converged_fraction"]))
+    with (quick_run / "controller_runs.csv").open() as handle:
+        runs = list(csv.DictReader(handle))
+    row = next(
+        r
+        for r in runs
+        if r["controller"] == "decomposition" and r["case"].startswith("grid, sigma")
+    )
+    out = tmp_path / "replay.json"
+    arguments = ["simulate", "--settings", str(quick_run / row["settings_file"])]
+    arguments += ["--seed", row["seed"], "--json", str(out), "--start"]
+    arguments += [row["start_x_m"], row["start_z_m"], row["start_phi_deg"]]
+    assert main(arguments) == 0
+    replay = json.loads(out.read_text())
+    assert replay["final_position_error_m"] == float(row["final_position_error_m"])
+    assert replay["path_length_m"] == float(row["path_length_m"])
+    assert replay["controller"] == "decomposition"

@@ -7,14 +7,16 @@ controller failures.  Every time series of every run is checked for NaN.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from homovis.control import ControllerSettings, make_controller
 from homovis.imaging import take_view
 from homovis.measurements import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
-from homovis.simulation import SimulationSettings, simulate
+from homovis.run_metrics import run_metrics
+from homovis.simulation import SimulationResult, SimulationSettings, simulate
 from homovis.truth import camera_pose
 
 
@@ -58,6 +60,8 @@ class Attraction:
     final_position_m: np.ndarray
     statuses: list[str]
     finite: bool  # no NaN or infinity in any time series of any run
+    duration_s: float = 100.0
+    runs: tuple[dict, ...] = ()  # per run: seed, start, final errors, metrics (if asked for)
 
     def summary(self) -> dict[str, object]:
         shown = [s for s, seen in zip(self.statuses, self.in_view, strict=True) if seen]
@@ -96,10 +100,32 @@ def merge(parts: list[Attraction]) -> Attraction:
         np.concatenate([p.final_position_m for p in parts]),
         [s for p in parts for s in p.statuses],
         all(p.finite for p in parts),
+        first.duration_s,
+        tuple(run for p in parts for run in p.runs),
     )
 
 
 ROA_SIGMA_PX = 0.5
+
+
+def attraction_settings(
+    controller: str | ControllerSettings,
+    measurement: str,
+    sigma_px: float = 0.0,
+    first_seed: int = 0,
+    camera_offset: tuple[float, float] = (0.0, 0.0),
+    changes: dict | None = None,
+) -> SimulationSettings:
+    """The settings ``attraction`` runs with (``changes``: any further fields)."""
+    chosen = make_controller(controller) if isinstance(controller, str) else controller
+    settings = SimulationSettings(
+        controller=chosen,
+        measurement=measurement,
+        sigma_px=sigma_px,
+        seed=first_seed,
+        camera_offset=camera_offset,
+    )
+    return replace(settings, **(changes or {}))
 
 
 def attraction(
@@ -109,30 +135,20 @@ def attraction(
     sigma_px: float = 0.0,
     first_seed: int = 0,
     camera_offset: tuple[float, float] = (0.0, 0.0),
+    *,
+    changes: dict | None = None,
+    metrics: bool = False,
 ) -> Attraction:
     """Run every start together with any registered controller (its name or its settings) and
     classify it; start i has noise seed ``first_seed + i`` (so a grid split into chunks gives
-    each start the seed of its index in the grid).  ``camera_offset`` is the world's."""
-    chosen = make_controller(controller) if isinstance(controller, str) else controller
-    settings = SimulationSettings(
-        controller=chosen,
-        measurement=measurement,
-        sigma_px=sigma_px,
-        seed=first_seed,
-        camera_offset=camera_offset,
+    each start the seed of its index in the grid).  ``camera_offset`` is the world's;
+    ``changes`` are further settings (e.g. duration, estimator); ``metrics`` keeps a record of
+    every run (``homovis.run_metrics``)."""
+    settings = attraction_settings(
+        controller, measurement, sigma_px, first_seed, camera_offset, changes
     )
+    chosen = settings.controller
     result = simulate(starts, settings)
-    arrays = [
-        result.pose,
-        result.v,
-        result.omega,
-        result.h13,
-        result.h33,
-        result.phi_measured,
-        result.phi_t_measured,
-    ]
-    # desired outputs too, unless the controller tracks none (then they are NaN throughout)
-    arrays += [a for a in (result.h13_d, result.h33_d) if not np.isnan(a).all()]
     in_view = scene_in_view(starts, settings)
     statuses = [
         name if seen else "scene_not_in_view"
@@ -147,5 +163,49 @@ def attraction(
         result.converged,
         result.final_position_error_m,
         statuses,
-        all(bool(np.isfinite(a).all()) for a in arrays),
+        _finite(result),
+        settings.duration_s,
+        tuple(_run_records(result, statuses)) if metrics else (),
     )
+
+
+def _finite(result: SimulationResult) -> bool:
+    """No NaN or infinity in any time series (the desired outputs unless all NaN: a
+    controller that tracks none)."""
+    arrays = [
+        result.pose,
+        result.v,
+        result.omega,
+        result.h13,
+        result.h33,
+        result.phi_measured,
+        result.phi_t_measured,
+    ]
+    arrays += [a for a in (result.h13_d, result.h33_d) if not np.isnan(a).all()]
+    return all(bool(np.isfinite(a).all()) for a in arrays)
+
+
+def _run_records(result: SimulationResult, statuses: list[str]) -> list[dict]:
+    """Each run's start, final errors, status and metrics."""
+    records = []
+    wrong = result.diagnostics.get("wrong_solution")
+    for run, metrics in enumerate(run_metrics(result)):
+        x, z, phi = result.pose[0, run]
+        first = result.start_frame[run]
+        records.append(
+            {
+                "start_x_m": float(x),
+                "start_z_m": float(z),
+                "start_phi_deg": round(math.degrees(phi), 9),
+                "final_position_error_m": float(result.final_position_error_m[run]),
+                "final_orientation_error_deg": float(result.final_orientation_error_deg[run]),
+                "converged": bool(result.converged[run]),
+                "status": statuses[run],
+                **metrics,
+                # of the frames since the run started (it decomposes H on those)
+                "wrong_solution_fraction": None
+                if wrong is None or first < 0
+                else float(wrong[first:, run].mean()),
+            }
+        )
+    return records

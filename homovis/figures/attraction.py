@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from homovis.experiments.attraction import Attraction
@@ -15,56 +18,64 @@ def attraction_figure(results: list[Attraction]) -> Figure:
     rows = int(np.ceil(len(results) / columns))
     figure = Figure(figsize=(6.2 * columns, 5.2 * rows), layout="constrained")
     axes = np.atleast_1d(figure.subplots(rows, columns, squeeze=False)).ravel()
-    image = None
-    for ax, result in zip(axes, results, strict=False):
-        positions = np.unique(result.starts[:, :2], axis=0)
-        fraction_list, blind_list = [], []
-        for x, z in positions:
-            here = (result.starts[:, 0] == x) & (result.starts[:, 1] == z)
-            seen = here & result.in_view
-            fraction_list.append(result.converged[seen].mean() if seen.any() else np.nan)
-            blind_list.append(bool((here & ~result.in_view).any()))
-        fractions, blind = np.array(fraction_list), np.array(blind_list)
-        image = ax.scatter(
-            positions[:, 0],
-            positions[:, 1],
-            c=fractions,
-            cmap="RdYlGn",
-            vmin=0,
-            vmax=1,
-            s=70,
-            marker="s",
-            edgecolors="k",
-            linewidths=0.3,
-        )
-        ax.scatter(
-            positions[blind, 0],
-            positions[blind, 1],
-            marker="x",
-            color="k",
-            s=25,
-            label="scene not in view for some heading",
-        )
-        ax.plot(0, 0, "k*", ms=12, label="target")
-        summary = result.summary()
-        ax.set_title(
-            f"{result.controller}, {summary['measurement']}: "
-            f"{summary['converged_fraction_in_view']:.0%} of in-view starts converge",
-            fontsize=9,
-        )
-        ax.set_xlabel("start x [m]")
-        ax.set_ylabel("start z [m]")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
+    images = [draw_attraction(ax, result) for ax, result in zip(axes, results, strict=False)]
     for ax in axes[len(results) :]:
         ax.set_visible(False)
-    if image is not None:
-        figure.colorbar(
-            image,
-            ax=axes[: len(results)],
-            label="converged fraction over start headings φ ∈ [-30°, 30°]",
-            shrink=0.8,
-        )
-    figure.suptitle("Region of attraction (converged: within 0.1 m and 1° at t = 100 s)")
+    if images:
+        add_colorbar(figure, images[-1], axes[: len(results)])
+    duration = results[0].duration_s if results else 0.0
+    figure.suptitle(f"Region of attraction (converged: within 0.1 m and 1° at t = {duration:g} s)")
     return figure
+
+
+def add_colorbar(figure: Figure, image: Any, axes: Any) -> None:
+    """The colour scale every attraction panel shares."""
+    figure.colorbar(
+        image, ax=axes, label="converged fraction over start headings φ ∈ [-30°, 30°]", shrink=0.8
+    )
+
+
+def draw_attraction(ax: Axes, result: Attraction, title: str | None = None) -> Any:
+    """One map on ``ax``: each start position coloured by its converged fraction (0 to 1)."""
+    positions = np.unique(result.starts[:, :2], axis=0)
+    fraction_list, blind_list = [], []
+    for x, z in positions:
+        here = (result.starts[:, 0] == x) & (result.starts[:, 1] == z)
+        seen = here & result.in_view
+        fraction_list.append(result.converged[seen].mean() if seen.any() else np.nan)
+        blind_list.append(bool((here & ~result.in_view).any()))
+    fractions, blind = np.array(fraction_list), np.array(blind_list)
+    image = ax.scatter(
+        positions[:, 0],
+        positions[:, 1],
+        c=fractions,
+        cmap="RdYlGn",
+        vmin=0,
+        vmax=1,
+        s=70,
+        marker="s",
+        edgecolors="k",
+        linewidths=0.3,
+    )
+    ax.scatter(
+        positions[blind, 0],
+        positions[blind, 1],
+        marker="x",
+        color="k",
+        s=25,
+        label="scene not in view for some heading",
+    )
+    ax.plot(0, 0, "k*", ms=12, label="target")
+    summary = result.summary()
+    ax.set_title(
+        title
+        or f"{result.controller}, {summary['measurement']}: "
+        f"{summary['converged_fraction_in_view']:.0%} of in-view starts converge",
+        fontsize=9,
+    )
+    ax.set_xlabel("start x [m]")
+    ax.set_ylabel("start z [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="upper right")
+    return image
