@@ -125,7 +125,7 @@ class PoseRegulation:
         truth = (
             None if frame.true_pose is None else camera_pose(frame.true_pose, self.camera_offset)
         )
-        for run in np.flatnonzero(frame.started):
+        for run in map(int, np.flatnonzero(frame.started)):
             target, current = _inlier_matches(frame, run)
             found = decompose(frame.H[run], law.alpha_x, law.plane_normal, law.d, target, current)
             poses[run] = found.pose

@@ -163,8 +163,9 @@ def _robust(
     refitted to every frame's inliers by one batched DLT."""
     flat1, flat2 = p1.reshape(-1, *p1.shape[-2:]), p2.reshape(-1, *p2.shape[-2:])
     flat_valid = valid.reshape(-1, valid.shape[-1])
-    inliers = np.zeros(flat_valid.shape, bool)
+    flat_inliers = np.zeros(flat_valid.shape, bool)
     for k, (a, b, m) in enumerate(zip(flat1, flat2, flat_valid, strict=True)):
-        inliers[k, np.flatnonzero(m)[robust_inliers(a[m], b[m], threshold_px=threshold_px)]] = True
-    inliers = inliers.reshape(valid.shape)
+        chosen = robust_inliers(a[m], b[m], threshold_px=threshold_px)
+        flat_inliers[k, np.flatnonzero(m)[chosen]] = True
+    inliers = flat_inliers.reshape(valid.shape)
     return dlt(p1, p2, inliers), inliers

@@ -211,11 +211,11 @@ def test_run_metrics():
 
 
 def test_a_comparison_run_replays_alone_from_its_record():
-    starts = GRID[::150]
-    runs = comparison.run_case(starts, "epipolar", comparison.CASES["image"], first_seed=5)
-    again = comparison.run_case(starts, "epipolar", comparison.CASES["image"], first_seed=5)
+    starts, case = GRID[::150], comparison.CASES["image"]
+    runs = comparison.run_case(starts, "epipolar", case, first_seed=5, duration_s=30.0)
+    again = comparison.run_case(starts, "epipolar", case, first_seed=5, duration_s=30.0)
     assert runs.runs == again.runs  # same seeds, same records to the last digit
-    settings = comparison.case_settings("epipolar", comparison.CASES["image"])
+    settings = replace(comparison.case_settings("epipolar", case), duration_s=30.0)
     record = runs.runs[2]
     assert record["seed"] == 7
     start = np.array(
