@@ -21,7 +21,7 @@ import numpy as np
 from homovis.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.control import CONTROLLERS, make_controller
 from homovis.controller import Controller
-from homovis.experiments.comparison import COMPARED
+from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
 from homovis.run_metrics import run_metrics
 from homovis.settings_io import json_safe, load_settings
 from homovis.simulation import MEASUREMENTS, SimulationResult, SimulationSettings, simulate
@@ -141,6 +141,12 @@ def _reproduce_parser(commands) -> None:
     )
     parser.add_argument("--out", type=Path, default=Path("results"), metavar="DIR")
     parser.add_argument("--quick", action="store_true", help="fewer seeds and sweep points")
+    parser.add_argument(
+        "--extended",
+        action="store_true",
+        help="the controller comparison's image grid on all 625 starts (default: every "
+        f"{IMAGE_GRID_STEP}th): ten times the comparison's image runs",
+    )
     parser.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -299,7 +305,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             controllers = tuple(arguments.controllers)
             with _executor(arguments.scheduler) as executor:
-                reproduce(arguments.out, arguments.quick, executor, controllers)
+                reproduce(arguments.out, arguments.quick, executor, controllers, arguments.extended)
     except InputError as error:  # anything else is a bug: let its traceback show
         print(f"homovis {arguments.command}: error: {error}", file=sys.stderr)
         return 2

@@ -13,6 +13,14 @@ The pose follows from the chosen solution: the heading phi = atan2(R_13, R_11) (
 about the vertical axis) and the camera centre c = -Rᵀ t d in the target frame, so the
 metric scale comes from the estimate of d.  A controller that decomposes H is therefore
 given n and d, more than the paper's law (which uses n_z / d only).
+
+OpenCV treats H as a pure rotation (one solution, t = 0) when ||HᵀH - I|| < 1e-3 for the
+Euclidean H = K⁻¹ H K scaled to a middle singular value of 1, i.e. for |t| / d below about
+7e-4: 1.1 cm at d = 15 m.  There the decomposition would stop seeing the translation, so the
+pose is taken from the planar-motion form of the same H with the known normal instead:
+H = R_y(phi) + t n'ᵀ / d has row 1 = (0, 1, 0) + t_y n'ᵀ, and its middle column gives
+t_x = H_12 / n'_y, t_z = H_32 / n'_y (exact for planar motion, n'_y != 0), then
+phi = atan2(H_13 - t_x n'_z, H_11 - t_x n'_x).
 """
 
 from __future__ import annotations
@@ -58,6 +66,9 @@ def decompose(
     if not np.isfinite(H).all():
         return Decomposition(np.full(3, np.nan), np.empty((0, 3)), -1)
     poses, normals, rotations = candidate_poses(H, alpha_x, plane_distance)
+    if len(poses) == 1:  # OpenCV's pure rotation: |t| / d below its threshold
+        pose = near_target_pose(H, alpha_x, plane_normal, plane_distance)
+        return Decomposition(pose, pose[None], 0)
     keep = np.arange(len(poses))
     if target_px is not None and current_px is not None and len(target_px) >= 4:
         keep = _visible(rotations, normals, target_px, current_px, alpha_x)
@@ -66,6 +77,22 @@ def decompose(
     expected = -np.asarray(plane_normal, dtype=float)  # OpenCV's sign
     best = keep[int(np.argmax(normals[keep] @ expected))]
     return Decomposition(poses[best], poses, int(best))
+
+
+def near_target_pose(
+    H: np.ndarray, alpha_x: float, plane_normal: tuple[float, float, float], plane_distance: float
+) -> np.ndarray:
+    """The pose from H by the planar-motion form with the known normal (module docstring)."""
+    K = np.diag([alpha_x, alpha_x, 1.0])
+    euclidean = np.linalg.solve(K, H @ K)
+    euclidean = euclidean / np.linalg.svd(euclidean, compute_uv=False)[1]
+    normal = -np.asarray(plane_normal, dtype=float)  # OpenCV's sign, n'ᵀ X = d
+    t_x, t_z = euclidean[0, 1] / normal[1], euclidean[2, 1] / normal[1]
+    phi = np.arctan2(euclidean[0, 2] - t_x * normal[2], euclidean[0, 0] - t_x * normal[0])
+    c, s = np.cos(phi), np.sin(phi)
+    rotation_transposed = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+    centre = -rotation_transposed @ np.array([t_x, 0.0, t_z]) * plane_distance  # c = -Rᵀ t d
+    return np.array([centre[0], centre[2], phi])
 
 
 def _visible(

@@ -27,6 +27,7 @@ from homovis.report_writer import write_section
 from homovis.simulation import CONVERGED_ORIENTATION_DEG, CONVERGED_POSITION_M, SimulationSettings
 from homovis.studies import STUDIES, Config
 from homovis.sweeps import default_workers
+from homovis.validation import InputError
 
 
 def reproduce(
@@ -34,24 +35,28 @@ def reproduce(
     quick: bool = False,
     executor: Executor | None = None,
     controllers: tuple[str, ...] = COMPARED,
+    extended: bool = False,
 ) -> Path:
     """Run everything, write figures, CSV and report.md into ``out``; returns the report path.
 
     Every task of every study goes to ``executor`` (default: a process pool over the cores),
     so the two cores of a small machine stay busy; results are written in a fixed order.
     ``controllers`` (registered names) are the ones compared on the region-of-attraction grids
-    and the noise sweep.
+    and the noise sweep.  ``extended`` runs the comparison's image grid on every start of the
+    full grid (the default: every ``comparison.IMAGE_GRID_STEP``-th); not with ``quick``.
     """
+    if quick and extended:
+        raise InputError("--quick and --extended exclude each other")
     for name in controllers:
         make_controller(name)  # an unknown name is an InputError before anything runs
     if executor is None:
         with ProcessPoolExecutor(max_workers=default_workers()) as pool:
-            return reproduce(out, quick, pool, controllers)
+            return reproduce(out, quick, pool, controllers, extended)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     began = time.perf_counter()
     plan = QUICK if quick else FULL
-    config = Config(plan, quick, tuple(controllers))
+    config = Config(plan, quick, tuple(controllers), extended)
     futures = {
         study.name: [executor.submit(t.function, *t.arguments) for t in study.tasks(config)]
         for study in STUDIES
@@ -61,7 +66,7 @@ def reproduce(
     for study in STUDIES:
         results = [future.result() for future in futures[study.name]]
         sections += [write_section(out, s) for s in study.sections(results, config)]
-    header = _header(plan, quick, time.perf_counter() - began)
+    header = _header(plan, quick, extended, time.perf_counter() - began)
     path = out / "report.md"
     path.write_text("\n".join(header) + "\n" + "\n".join(sections))
     return path
@@ -74,7 +79,7 @@ def _wait(futures: dict[str, list[Future[Any]]]) -> None:
         future.result()
 
 
-def _header(plan: SweepPlan, quick: bool, elapsed: float) -> list[str]:
+def _header(plan: SweepPlan, quick: bool, extended: bool, elapsed: float) -> list[str]:
     """The report's opening: mode, machine, and the defaults (from the dataclasses)."""
     defaults, law, trajectory = SimulationSettings(), Controller(), SimulationSettings().trajectory
     camera, plane = defaults.camera, defaults.plane
@@ -82,7 +87,8 @@ def _header(plan: SweepPlan, quick: bool, elapsed: float) -> list[str]:
     return [
         "# homovis reproduce: report",
         "",
-        f"Mode: **{'quick' if quick else 'full'}** ({plan.seeds} seeds per sweep point"
+        f"Mode: **{'quick' if quick else 'extended' if extended else 'full'}** "
+        f"({plan.seeds} seeds per sweep point"
         + ("; fewer seeds and sweep points than the full run" if quick else "")
         + f"). Wall time {elapsed:.0f} s on {default_workers()} cores, Python "
         f"{platform.python_version()}, NumPy {np.__version__}.",

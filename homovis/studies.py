@@ -41,6 +41,7 @@ class Config:
     plan: SweepPlan
     quick: bool
     controllers: tuple[str, ...] = comparison.COMPARED
+    extended: bool = False  # the comparison's image grid on every start
 
 
 @dataclass(frozen=True)
@@ -335,9 +336,15 @@ def _attraction_grid(quick: bool) -> np.ndarray:
     return grid[:: QUICK_GRID_STEP if quick else 1]
 
 
-def _image_grid(quick: bool) -> np.ndarray:
+def _image_grid_step(config: Config) -> int:
+    if config.extended:
+        return 1
+    return QUICK_IMAGE_GRID_STEP if config.quick else comparison.IMAGE_GRID_STEP
+
+
+def _image_grid(config: Config) -> np.ndarray:
     grid = np.vstack([attraction.AHEAD, attraction.BEHIND])
-    return grid[:: QUICK_IMAGE_GRID_STEP if quick else comparison.IMAGE_GRID_STEP]
+    return grid[:: _image_grid_step(config)]
 
 
 QUICK_COMPARISON_NOISE_PX = (1.0,)  # quick mode compares the controllers at one noise level
@@ -354,7 +361,7 @@ def _comparison_plan(config: Config) -> list[tuple[tuple[str, str, float], Task]
     for controller in config.controllers:
         for key, grid in (
             ("exact", _attraction_grid(config.quick)),
-            ("image", _image_grid(config.quick)),
+            ("image", _image_grid(config)),
         ):
             chunks = np.array_split(grid, 1 if config.quick else 4)
             offsets = np.cumsum([0] + [len(chunk) for chunk in chunks[:-1]])
@@ -413,14 +420,14 @@ def _comparison(results: list, config: Config) -> list[Section]:
         _comparison_file(key): settings_json(comparison.case_settings(key[1], _case(key)))
         for key in runs
     }
-    exact_grid, image_grid = _attraction_grid(config.quick), _image_grid(config.quick)
+    exact_grid, image_grid = _attraction_grid(config.quick), _image_grid(config)
     return [
         Section(
             "Region of attraction",
             f"{len(exact_grid)} starts with exact measurements"
             + (f" (every {QUICK_GRID_STEP}th of the full grid: quick mode)" if config.quick else "")
-            + f", and {len(image_grid)} of them (every "
-            + f"{QUICK_IMAGE_GRID_STEP if config.quick else comparison.IMAGE_GRID_STEP}th) with "
+            + f", and {len(image_grid)} of them (every {_image_grid_step(config)}th; "
+            "`--extended`: all) with "
             "sigma = 0.5 px and 10 % wrong matches through the robust estimator. Grid: target "
             "ahead, x in [-10, 10] m, z in [-25, -5] m, phi in [-30, 30] deg (10 x 10 x 5), and "
             "target behind, z in [5, 25] m (5 x 5 x 5); start i has noise seed i. "

@@ -14,7 +14,7 @@ from derivation import baselines as b
 from derivation.equality import compare
 from homovis.angles import epipole_angle
 from homovis.control import make_controller
-from homovis.decomposition import decompose
+from homovis.decomposition import decompose, near_target_pose
 from homovis.experiments import comparison
 from homovis.experiments.attraction import AHEAD, BEHIND, scene_in_view
 from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
@@ -96,9 +96,9 @@ def test_decomposition_recovers_the_pose_that_produced_H():
             np.testing.assert_allclose(found.pose, pose, atol=1e-9)
 
 
-def test_opencv_reports_a_pure_rotation_within_about_a_centimetre():
-    """The decomposition's limit: OpenCV gives t = 0 once |t| / d is below about 7e-4, so the
-    decomposition controller cannot see the last centimetre at d = 15 m."""
+def test_near_the_target_opencv_sees_a_pure_rotation_and_the_planar_form_takes_over():
+    """OpenCV gives t = 0 once |t| / d is below about 7e-4 (1.1 cm at d = 15 m); without the
+    planar-motion form the decomposition controller stopped 1.08 cm from every paper start."""
     K = np.diag([SETTINGS.camera.alpha_x, SETTINGS.camera.alpha_x, 1.0])
 
     def solutions(depth):
@@ -106,6 +106,17 @@ def test_opencv_reports_a_pure_rotation_within_about_a_centimetre():
         return cv2.decomposeHomographyMat(H, K)[0]
 
     assert solutions(0.012) == 4 and solutions(0.010) == 1
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        pose = rng.uniform([-0.01, -0.01, -0.2], [0.01, 0.01, 0.2])
+        H = homography_of_pose(pose, SETTINGS.camera, SETTINGS.plane)
+        found = decompose(H, SETTINGS.camera.alpha_x, SETTINGS.plane.normal, SETTINGS.plane.d)
+        assert len(found.candidates) == 1  # OpenCV's pure rotation
+        np.testing.assert_allclose(found.pose, pose, atol=1e-12)
+    far = np.array([-5.0, -15.0, 0.1])  # the planar form is exact everywhere, noise-free
+    H = homography_of_pose(far, SETTINGS.camera, SETTINGS.plane)
+    near_form = near_target_pose(H, SETTINGS.camera.alpha_x, SETTINGS.plane.normal, 15.0)
+    np.testing.assert_allclose(near_form, far, atol=1e-9)
 
 
 # --- the controllers ------------------------------------------------------------------------
@@ -118,18 +129,10 @@ def paper_runs(name: str, measurement: str = "exact", **changes) -> object:
     return simulate(starts_array(PAPER_STARTS), settings)
 
 
-@pytest.mark.parametrize("name", ["epipolar", "pose-oracle"])
+@pytest.mark.parametrize("name", ["decomposition", "epipolar", "pose-oracle"])
 def test_baselines_reach_the_target_from_the_papers_starts(name):
     result = paper_runs(name)
     assert result.final_position_error_m.max() <= 0.01
-    assert result.final_orientation_error_deg.max() <= 0.5
-
-
-def test_decomposition_ends_where_opencv_stops_seeing_translation():
-    """Missed target: 1.08 cm instead of 1 cm, from every start (OpenCV's pure-rotation limit,
-    test above); the heading is right."""
-    result = paper_runs("decomposition")
-    assert np.all((result.final_position_error_m > 0.010) & (result.final_position_error_m < 0.012))
     assert result.final_orientation_error_deg.max() <= 0.5
 
 

@@ -203,3 +203,20 @@ def test_the_comparison_table_is_its_csv_and_every_run_replays(quick_run, tmp_pa
     assert replay["final_position_error_m"] == float(row["final_position_error_m"])
     assert replay["path_length_m"] == float(row["path_length_m"])
     assert replay["controller"] == "decomposition"
+
+
+def test_extended_runs_the_comparisons_image_grid_on_every_start():
+    from homovis.experiments.sensitivity import FULL
+    from homovis.studies import STUDIES, Config
+
+    study = next(s for s in STUDIES if s.name == "comparison")
+
+    def image_starts(config):
+        runs = [t for t in study.tasks(config) if t.function.__name__ == "run_case"]
+        image = [t for t in runs if t.arguments[2].key == "image"]
+        return sum(len(t.arguments[0]) for t in image)
+
+    controllers = ("published",)
+    assert image_starts(Config(FULL, False, controllers, extended=True)) == 625
+    assert image_starts(Config(FULL, False, controllers)) == 63
+    assert main(["reproduce", "--quick", "--extended"]) == 2
