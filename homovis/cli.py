@@ -1,4 +1,5 @@
-"""Command line: ``homovis simulate`` (one closed loop), ``homovis reproduce`` (the figures).
+"""Command line: ``homovis simulate`` (one closed loop), ``homovis reproduce`` (the figures),
+``homovis notebooks --html OUT`` (the notebooks as a static site).
 
 Bad input (an ``InputError``) exits with code 2 and a one-line message naming the parameter;
 any other exception is a bug and shows its traceback (exit code 1).
@@ -162,11 +163,24 @@ def _reproduce_parser(commands) -> None:
     )
 
 
+def _notebooks_parser(commands) -> None:
+    parser = commands.add_parser(
+        "notebooks", help="execute every notebook and write them as a static HTML site"
+    )
+    parser.add_argument(
+        "--html", type=Path, required=True, metavar="OUT", help="directory of the site"
+    )
+    parser.add_argument(
+        "--small", action="store_true", help="the notebooks' small budget (a quick check)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="homovis", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _simulate_parser(commands)
     _reproduce_parser(commands)
+    _notebooks_parser(commands)
     return parser
 
 
@@ -300,6 +314,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if arguments.command == "simulate":
             run_simulate(arguments)
+        elif arguments.command == "notebooks":
+            from homovis.notebook_export import export_html
+
+            print(f"wrote {export_html(arguments.html, arguments.small)}")
         else:
             from homovis.reproduce import reproduce
 

@@ -19,7 +19,10 @@ EXPECTED = [
     "07_sampled_data_design",
     "08_controllers_compared",
     "10_camera_offset_model",
+    "12_robustness_and_faults",
 ]
+# What every notebook's first cell says (notebooks/README.md explains the structure).
+OPENING = ("**Question.**", "**Covers.**", "**You will see**", "Full run")
 
 
 def test_every_planned_notebook_exists():
@@ -34,6 +37,57 @@ def test_notebook_is_stored_without_outputs(path):
             assert cell.outputs == [] and cell.execution_count is None, (
                 f"{path.name}: clear outputs"
             )
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_notebook_opens_with_its_question_and_closes_with_try_it(path):
+    notebook = nbformat.read(path, as_version=4)
+    opening = notebook.cells[0]
+    assert opening.cell_type == "markdown"
+    text = " ".join(opening.source.split())  # line breaks as spaces
+    missing = [part for part in OPENING if part not in text]
+    assert not missing, f"{path.name}: the opening cell lacks {missing}"
+    last = [cell for cell in notebook.cells if cell.cell_type == "markdown"][-1]
+    assert last.source.startswith("## Try it"), f"{path.name}: no closing 'Try it' cell"
+
+
+def _is_reading(output) -> bool:
+    """Text that code printed or displayed (not a progress bar, not a figure's repr)."""
+    if output.output_type == "stream":
+        return output.name == "stdout" and bool(output.text.strip())
+    data = output.get("data", {})
+    if "image/png" in data:
+        return False
+    text = data.get("text/plain", "")
+    return "text/markdown" in data or (bool(text) and not text.startswith("<Figure"))
+
+
+def unread_figures(notebook) -> list[int]:
+    """Cells with a figure that no computed text follows before the next figure."""
+    unread, pending = [], None
+    for index, cell in enumerate(notebook.cells):
+        for output in cell.outputs if cell.cell_type == "code" else []:
+            if "image/png" in output.get("data", {}):
+                if pending is not None:
+                    unread.append(pending)
+                pending = index
+            elif pending is not None and _is_reading(output):
+                pending = None
+    return unread + ([] if pending is None else [pending])
+
+
+def test_a_figure_without_a_reading_is_found():
+    figure = nbformat.v4.new_output(
+        "display_data", data={"image/png": "", "text/plain": "<Figure>"}
+    )
+    text = nbformat.v4.new_output("stream", name="stdout", text="median 1.2 cm")
+    bar = nbformat.v4.new_output("stream", name="stderr", text="100%|####|")
+    cells = [
+        nbformat.v4.new_code_cell(outputs=outputs) for outputs in ([figure], [bar], [figure, text])
+    ]
+    assert unread_figures(nbformat.v4.new_notebook(cells=cells)) == [0]
+    cells[1].outputs = [text]
+    assert unread_figures(nbformat.v4.new_notebook(cells=cells)) == []
 
 
 def _figures(notebook) -> int:
@@ -65,3 +119,35 @@ def test_notebook_runs_and_draws_its_figures(path, monkeypatch):
     ]
     assert not errors
     assert _figures(notebook) >= 1, f"{path.name} drew no figure"
+    assert not unread_figures(notebook), (
+        f"{path.name}: no computed reading after the figure of cells {unread_figures(notebook)}"
+    )
+
+
+def test_the_html_export_writes_an_index_and_every_page_with_its_figures(tmp_path):
+    from homovis.notebook_export import export_html
+
+    source = tmp_path / "notebooks"
+    source.mkdir()
+    opening = "# 99 — A test page\n\n**Question.** Does the export work?\n\nFull run: 1 s."
+    cells = [
+        nbformat.v4.new_markdown_cell(opening),
+        nbformat.v4.new_code_cell(
+            "import os\nfrom matplotlib.figure import Figure\n"
+            "figure = Figure()\nfigure.subplots().plot([0, 1])\n"
+            "print(os.environ['HOMOVIS_NOTEBOOK_BUDGET'])\nfigure"
+        ),
+    ]
+    nbformat.write(nbformat.v4.new_notebook(cells=cells), source / "99_page.ipynb")
+    index = export_html(tmp_path / "site", small=True, notebooks_dir=source)
+    page = (tmp_path / "site" / "99_page.html").read_text()
+    assert 'href="99_page.html"' in index.read_text()
+    assert "Does the export work?" in index.read_text()
+    assert "data:image/png;base64" in page and "small" in page
+
+
+def test_exporting_an_empty_directory_is_an_input_error(tmp_path):
+    from homovis.notebook_export import export_html
+
+    with pytest.raises(ValueError, match="no notebooks"):
+        export_html(tmp_path / "site", notebooks_dir=tmp_path)
