@@ -26,11 +26,15 @@ COMPILER = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
 # Without a compiler these tests are skipped on a developer's machine; in CI (CI=true) they
-# run, and fail, so that a missing compiler cannot pass unnoticed.
-pytestmark = pytest.mark.skipif(
-    COMPILER is None and os.environ.get("CI") != "true",
-    reason="no C compiler (cc, gcc or clang) on PATH",
-)
+# run, and fail, so that a missing compiler cannot pass unnoticed.  Its module-scoped
+# fixtures keep the file on one xdist worker (--dist loadgroup).
+pytestmark = [
+    pytest.mark.xdist_group("test_c_controller"),
+    pytest.mark.skipif(
+        COMPILER is None and os.environ.get("CI") != "true",
+        reason="no C compiler (cc, gcc or clang) on PATH",
+    ),
+]
 
 
 class Gains(ctypes.Structure):

@@ -24,6 +24,9 @@ from homovis.simulation import SimulationSettings, simulate
 from homovis.truth import target_bearing
 from homovis.world import step
 
+# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_closed_loop")
+
 LAWS = ("published", "rederived")
 
 

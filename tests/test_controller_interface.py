@@ -123,9 +123,13 @@ def test_the_papers_laws_are_registered_controllers():
         make_controller("nonexistent")
 
 
-def test_the_reproduce_comparison_maps_any_registered_controller():
+def test_the_reproduce_comparison_maps_any_registered_controller(monkeypatch):
+    from homovis import studies
     from homovis.experiments.sensitivity import QUICK
     from homovis.studies import STUDIES, Config
+
+    monkeypatch.setattr(studies, "QUICK_GRID_STEP", 125)  # 5 exact starts: an interface test
+    monkeypatch.setattr(studies, "QUICK_IMAGE_GRID_STEP", 250)  # 3 image starts
 
     study = next(s for s in STUDIES if s.name == "comparison")
     config = Config(replace(QUICK, noise_px=(0.5,), seeds=2), True, ("standstill",))

@@ -14,6 +14,9 @@ from homovis.experiments.closed_loop import FIG4_START
 from homovis.simulation import SimulationSettings
 from homovis.sweeps import SweepPoint, run_sweep
 
+# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_dask")
+
 distributed = pytest.importorskip("dask.distributed")
 
 

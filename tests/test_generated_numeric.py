@@ -15,6 +15,9 @@ from conftest import sample
 from derivation.codegen import module_specs
 from homovis import backends, generated
 
+# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_generated_numeric")
+
 N_POINTS = 1000
 RTOL = 1e-12
 

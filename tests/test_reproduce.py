@@ -12,11 +12,14 @@ import pytest
 
 from homovis.cli import main
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.experiments.sensitivity import QUICK, sweep_points
+from homovis.experiments.sensitivity import FULL, QUICK, sweep_points
 from homovis.report_writer import format_cell as _format
 from homovis.simulation import SimulationSettings, simulate
 from homovis.studies import QUICK_COMPARISON_NOISE_PX
 from homovis.sweeps import SweepPoint, run_point, run_sweep
+
+# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_reproduce")
 
 
 class SubmitOnly:
@@ -67,8 +70,9 @@ def test_sweep_plan_covers_every_figure_for_both_controllers():
     points = sweep_points(QUICK)
     kinds = {(p.sweep, p.settings.controller.name) for p in points}
     assert len(kinds) == 12  # 6 sweeps (noise, focal length, x0, d, n_z, outliers) x 2 laws
-    true_focal = [p.settings.camera.alpha_x for p in points if p.sweep == "focal_length"]
-    np.testing.assert_allclose(sorted(set(true_focal)), [400.0, 600.0, 800.0])  # f / 10 um
+    full = sweep_points(FULL)
+    true_focal = [p.settings.camera.alpha_x for p in full if p.sweep == "focal_length"]
+    np.testing.assert_allclose(sorted(set(true_focal)), [400, 500, 600, 700, 800])  # f / 10 um
     assert all(p.settings.controller.alpha_x == 600.0 for p in points)
 
 

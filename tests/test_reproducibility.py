@@ -13,6 +13,9 @@ from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS, starts_arr
 from homovis.experiments.sensitivity import QUICK, sweep_points
 from homovis.simulation import SimulationSettings, simulate
 
+# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_reproducibility")
+
 START = np.asarray(FIG4_START)
 BLIND_START = (5.0, -15.0, math.radians(-60.0))  # sees none of the scene
 FIVE_STARTS = np.vstack([starts_array(PAPER_STARTS), [[3.0, -12.0, math.radians(-10.0)]]])

@@ -22,6 +22,9 @@ from homovis.scene import Plane, default_normal, make_scene
 from homovis.truth import homography_of_pose, target_bearing
 from homovis.vision import measure, measure_views
 
+# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_vision")
+
 CAMERA = Camera.from_focal_length()
 SCENE = make_scene(CAMERA, seed=1)
 

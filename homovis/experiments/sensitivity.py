@@ -51,12 +51,14 @@ FULL = SweepPlan(
     plane_normal_z=(-0.3, -0.5, -0.69, -0.85, -1.0),
     outlier_fraction=(0.0, 0.1, 0.2, 0.3),
 )
+# Quick mode leaves out the nominal point of each sweep (f = 6 mm, x0 = 0, d = 15 m): at
+# sigma = 0.3 px all three are the same runs, and the noise sweep's neighbours bracket them.
 QUICK = SweepPlan(
     seeds=4,
     noise_px=(0.0, 1.0, 2.0),
-    focal_length_mm=(4.0, 6.0, 8.0),
-    principal_point_px=(-40.0, 0.0, 40.0),
-    plane_distance_m=(5.0, 15.0, 30.0),
+    focal_length_mm=(4.0, 8.0),
+    principal_point_px=(-40.0, 40.0),
+    plane_distance_m=(5.0, 30.0),
     plane_normal_z=(-0.3, -1.0),
     outlier_fraction=(0.3,),
 )
