@@ -1,6 +1,6 @@
 """Run every benchmark and write ``benchmarks/RESULTS.md``.
 
-Run: ``python benchmarks/run_all.py [--skip-full]`` (about 5 minutes; ``--skip-full``
+Run: ``python benchmarks/run_all.py [--skip-full]`` (about 12 minutes; ``--skip-full``
 leaves out the full ``homovis reproduce``).  Each benchmark measures both sides of its
 comparison in the same run; this script only collects their tables, adds the machine and
 the wall time of ``homovis reproduce --quick`` and of the full run.

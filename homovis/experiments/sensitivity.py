@@ -68,7 +68,7 @@ SWEEPS = {
     "principal_point": ("true_x0_px", "Fig. 5 (right): true principal point x0 [px]"),
     "plane_distance": ("estimated_d_m", "Fig. 6: controller's estimate of d [m]"),
     "plane_normal": ("estimated_n_z", "Fig. 6: controller's estimate of n_z [-]"),
-    "outliers": ("outlier_fraction", "Wrong matches (robust path): fraction of matches [-]"),
+    "outliers": ("outlier_fraction", "Wrong matches (robust path): fraction of wrong matches [-]"),
 }
 
 
