@@ -166,6 +166,15 @@ def test_report_numbers_are_the_csv_numbers(quick_run):
         assert cell["median_position_error_m"] == _format(float(row["median_position_error_m"]))
 
 
+def _replay(settings_file, row: dict[str, str], out) -> dict:
+    """``homovis simulate`` of one CSV row (its settings file, seed and start) as JSON."""
+    arguments = ["simulate", "--settings", str(settings_file), "--seed", row["seed"]]
+    arguments += ["--json", str(out), "--start"]
+    arguments += [row["start_x_m"], row["start_z_m"], row["start_phi_deg"]]
+    assert main(arguments) == 0
+    return json.loads(out.read_text())
+
+
 def test_any_sweep_run_replays_alone_from_its_csv_row(quick_run, tmp_path):
     with (quick_run / "sweep_runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
@@ -173,12 +182,7 @@ def test_any_sweep_run_replays_alone_from_its_csv_row(quick_run, tmp_path):
     seeds = [int(r["seed"]) for r in rows if r["sweep"] == "noise" and r["value"] == "1.0"]
     assert len(set(seeds)) == QUICK.seeds  # every run of a point has its own seed
     row = next(r for r in rows if r["sweep"] == "outliers" and r["seed"] == "2")
-    out = tmp_path / "replay.json"
-    arguments = ["simulate", "--settings", str(quick_run / row["settings_file"])]
-    arguments += ["--seed", row["seed"], "--json", str(out), "--start"]
-    arguments += [row["start_x_m"], row["start_z_m"], row["start_phi_deg"]]
-    assert main(arguments) == 0
-    replay = json.loads(out.read_text())
+    replay = _replay(quick_run / row["settings_file"], row, tmp_path / "replay.json")
     assert replay["final_position_error_m"] == float(row["final_position_error_m"])
     assert replay["status"] == row["status"]
 
@@ -198,12 +202,7 @@ def test_the_comparison_table_is_its_csv_and_every_run_replays(quick_run, tmp_pa
         for r in runs
         if r["controller"] == "decomposition" and r["case"].startswith("grid, sigma")
     )
-    out = tmp_path / "replay.json"
-    arguments = ["simulate", "--settings", str(quick_run / row["settings_file"])]
-    arguments += ["--seed", row["seed"], "--json", str(out), "--start"]
-    arguments += [row["start_x_m"], row["start_z_m"], row["start_phi_deg"]]
-    assert main(arguments) == 0
-    replay = json.loads(out.read_text())
+    replay = _replay(quick_run / row["settings_file"], row, tmp_path / "replay.json")
     assert replay["final_position_error_m"] == float(row["final_position_error_m"])
     assert replay["path_length_m"] == float(row["path_length_m"])
     assert replay["controller"] == "decomposition"
