@@ -151,3 +151,12 @@ def test_exporting_an_empty_directory_is_an_input_error(tmp_path):
 
     with pytest.raises(ValueError, match="no notebooks"):
         export_html(tmp_path / "site", notebooks_dir=tmp_path)
+
+
+def test_try_it_runs_the_plain_values_under_the_small_budget():
+    from homovis.notebook_tools import try_it
+
+    calls = []
+    try_it(lambda value=2.0: calls.append(value), True, value=(0.0, 5.0, 1.0))
+    try_it(calls.append, True, otherwise=lambda: calls.append("fixed set"), value=(0.0, 1.0))
+    assert calls == [2.0, "fixed set"]
