@@ -27,7 +27,12 @@ def angles_from_epipoles(
     """(phi, phi_t) from e_c and e_t; phi is wrapped to [-pi/2, pi/2) (a line has no direction)."""
     phi_t = -epipole_angle(target, alpha_x)
     phi = epipole_angle(current, alpha_x) + phi_t
-    return (phi + np.pi / 2) % np.pi - np.pi / 2, phi_t
+    return wrap_half_turn(phi), phi_t
+
+
+def wrap_half_turn(angle: np.ndarray) -> np.ndarray:
+    """``angle`` [rad] modulo pi, in [-pi/2, pi/2): the angle of a line, which has no direction."""
+    return (angle + np.pi / 2) % np.pi - np.pi / 2
 
 
 def phi_from_trace(H: np.ndarray) -> np.ndarray:

@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from homovis.angles import wrap_half_turn
 from homovis.control import Command, FrameRecord, no_desired, register_controller
 from homovis.generated import baselines
 from homovis.generated.statuses import Status
@@ -83,7 +84,7 @@ class EpipolarSteering:
     def step(self, frame: FrameRecord) -> Command:
         c = self.control
         a_t = -frame.phi_t
-        a_c = np.mod(frame.phi - frame.phi_t + np.pi / 2, np.pi) - np.pi / 2
+        a_c = wrap_half_turn(frame.phi - frame.phi_t)
         started = frame.started
         turned = started & (self.phase == TURN) & (np.abs(a_c) < c.turn_tolerance)
         self.phase = np.where(turned, DRIVE, self.phase)
