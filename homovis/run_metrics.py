@@ -60,3 +60,17 @@ def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
             }
         )
     return records
+
+
+def run_records(result: SimulationResult, statuses: list[str] | None = None) -> list[dict]:
+    """Each run's final errors, status (``statuses``, default the result's) and metrics."""
+    statuses = statuses or result.final_status
+    return [
+        {
+            "final_position_error_m": float(result.final_position_error_m[run]),
+            "final_orientation_error_deg": float(result.final_orientation_error_deg[run]),
+            "status": statuses[run],
+            **metrics,
+        }
+        for run, metrics in enumerate(run_metrics(result))
+    ]

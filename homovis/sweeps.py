@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
-from homovis.run_metrics import run_metrics
+from homovis.run_metrics import run_records
 from homovis.simulation import SimulationSettings, simulate
 from homovis.validation import require_count
 
@@ -101,15 +101,7 @@ def run_point(point: SweepPoint) -> PointSummary:
     result = simulate(np.broadcast_to(np.asarray(point.start), (seeds, 3)), point.settings)
     position, orientation = result.final_position_error_m, result.final_orientation_error_deg
     names = result.final_status
-    runs = [
-        {
-            "final_position_error_m": float(position[i]),
-            "final_orientation_error_deg": float(orientation[i]),
-            "status": names[i],
-            **metrics,
-        }
-        for i, metrics in enumerate(run_metrics(result))
-    ]
+    runs = run_records(result)
     return PointSummary(
         point,
         float(np.median(position)),

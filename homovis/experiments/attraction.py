@@ -15,7 +15,7 @@ import numpy as np
 from homovis.control import ControllerSettings, make_controller
 from homovis.imaging import take_view
 from homovis.measurements import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
-from homovis.run_metrics import run_metrics
+from homovis.run_metrics import run_records
 from homovis.simulation import SimulationResult, SimulationSettings, simulate
 from homovis.truth import camera_pose
 
@@ -186,22 +186,19 @@ def _finite(result: SimulationResult) -> bool:
 
 
 def _run_records(result: SimulationResult, statuses: list[str]) -> list[dict]:
-    """Each run's start, final errors, status and metrics."""
-    records = []
+    """Each run's start, whether it converged, its final errors, status and metrics."""
     wrong = result.diagnostics.get("wrong_solution")
-    for run, metrics in enumerate(run_metrics(result)):
+    records = []
+    for run, record in enumerate(run_records(result, statuses)):
         x, z, phi = result.pose[0, run]
         first = result.start_frame[run]
+        start = {"start_x_m": float(x), "start_z_m": float(z)}
+        start["start_phi_deg"] = round(math.degrees(phi), 9)
         records.append(
             {
-                "start_x_m": float(x),
-                "start_z_m": float(z),
-                "start_phi_deg": round(math.degrees(phi), 9),
-                "final_position_error_m": float(result.final_position_error_m[run]),
-                "final_orientation_error_deg": float(result.final_orientation_error_deg[run]),
+                **start,
                 "converged": bool(result.converged[run]),
-                "status": statuses[run],
-                **metrics,
+                **record,
                 # of the frames since the run started (it decomposes H on those)
                 "wrong_solution_fraction": None
                 if wrong is None or first < 0
