@@ -391,11 +391,6 @@ def _comparison_results(results: list, config: Config) -> dict[tuple[str, str, f
     return {key: attraction.merge(parts) for key, parts in merged.items()}
 
 
-def _case_label(key: tuple[str, str, float]) -> str:
-    case, _, sigma = key
-    return comparison.noise_case(sigma).label if case == "noise" else comparison.CASES[case].label
-
-
 def _comparison(results: list, config: Config) -> list[Section]:
     runs = _comparison_results(results, config)
     grids = {
@@ -405,10 +400,10 @@ def _comparison(results: list, config: Config) -> list[Section]:
         for case in ("exact", "image")
     }
     noise = [(sigma, a) for (case, _, sigma), a in runs.items() if case == "noise"]
-    rows = [comparison.summary_row(_case_label(key), a) for key, a in runs.items()]
+    rows = [comparison.summary_row(_case(key).label, a) for key, a in runs.items()]
     every_run = [
         {
-            "case": _case_label(key),
+            "case": _case(key).label,
             "controller": a.controller,
             "settings_file": _comparison_file(key),
             **run,
