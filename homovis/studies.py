@@ -30,7 +30,8 @@ from homovis.settings_io import settings_json
 from homovis.simulation import SimulationResult, SimulationSettings, simulate
 from homovis.sweeps import PointSummary, run_point, settings_file_name
 
-QUICK_GRID_STEP = 20  # quick mode runs every 20th start of the region-of-attraction grid
+# Subsampling steps are prime to the 5 headings of the grid, so every heading is sampled.
+QUICK_GRID_STEP = 21  # quick mode runs every 21st start of the region-of-attraction grid
 
 
 @dataclass(frozen=True)
@@ -328,7 +329,7 @@ def _estimators(results: list, config: Config) -> list[Section]:
 
 # --- region of attraction and the controllers compared ----------------------------------------
 
-QUICK_IMAGE_GRID_STEP = 125  # quick mode: the image grid runs every 125th start (5)
+QUICK_IMAGE_GRID_STEP = 126  # quick mode: the image grid runs every 126th start (5)
 
 
 def _attraction_grid(quick: bool) -> np.ndarray:
@@ -420,7 +421,7 @@ def _comparison(results: list, config: Config) -> list[Section]:
         Section(
             "Region of attraction",
             f"{len(exact_grid)} starts with exact measurements"
-            + (f" (every {QUICK_GRID_STEP}th of the full grid: quick mode)" if config.quick else "")
+            + (f" (every {QUICK_GRID_STEP}st of the full grid: quick mode)" if config.quick else "")
             + f", and {len(image_grid)} of them (every {_image_grid_step(config)}th; "
             "`--extended`: all) with "
             "sigma = 0.5 px and 10 % wrong matches through the robust estimator. Grid: target "

@@ -221,5 +221,15 @@ def test_extended_runs_the_comparisons_image_grid_on_every_start():
 
     controllers = ("published",)
     assert image_starts(Config(FULL, False, controllers, extended=True)) == 625
-    assert image_starts(Config(FULL, False, controllers)) == 63
+    assert image_starts(Config(FULL, False, controllers)) == 57
+
+
+@pytest.mark.parametrize("quick", [False, True])
+def test_the_subsampled_grids_cover_every_heading(quick):
+    from homovis.experiments.sensitivity import FULL
+    from homovis.studies import Config, _attraction_grid, _image_grid
+
+    config = Config(FULL, quick)
+    for grid in (_attraction_grid(quick), _image_grid(config)):
+        assert len(np.unique(np.round(np.degrees(grid[:, 2])))) == 5
     assert main(["reproduce", "--quick", "--extended"]) == 2

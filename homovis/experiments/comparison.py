@@ -27,7 +27,9 @@ from homovis.simulation import SimulationSettings
 
 COMPARED = ("published", "rederived", "decomposition", "epipolar", "pose-oracle")
 DURATION_S = 150.0
-IMAGE_GRID_STEP = 10  # the image grid runs every 10th start of the full grid
+# the image grid runs every 11th start of the full grid: 57 starts, every heading sampled (a
+# step that divides the 5 headings would sample one heading only)
+IMAGE_GRID_STEP = 11
 # What each controller is given beyond the images and alpha_x.
 KNOWS = {
     "published": "n_z / d (one gain)",
