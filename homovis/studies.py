@@ -332,9 +332,13 @@ def _estimators(results: list, config: Config) -> list[Section]:
 QUICK_IMAGE_GRID_STEP = 126  # quick mode: the image grid runs every 126th start (5)
 
 
+def _grid(step: int) -> np.ndarray:
+    """Every ``step``-th start of the region-of-attraction grid (ahead, then behind)."""
+    return np.vstack([attraction.AHEAD, attraction.BEHIND])[::step]
+
+
 def _attraction_grid(quick: bool) -> np.ndarray:
-    grid = np.vstack([attraction.AHEAD, attraction.BEHIND])
-    return grid[:: QUICK_GRID_STEP if quick else 1]
+    return _grid(QUICK_GRID_STEP if quick else 1)
 
 
 def _image_grid_step(config: Config) -> int:
@@ -344,8 +348,7 @@ def _image_grid_step(config: Config) -> int:
 
 
 def _image_grid(config: Config) -> np.ndarray:
-    grid = np.vstack([attraction.AHEAD, attraction.BEHIND])
-    return grid[:: _image_grid_step(config)]
+    return _grid(_image_grid_step(config))
 
 
 QUICK_COMPARISON_NOISE_PX = (1.0,)  # quick mode compares the controllers at one noise level

@@ -105,9 +105,6 @@ def merge(parts: list[Attraction]) -> Attraction:
     )
 
 
-ROA_SIGMA_PX = 0.5
-
-
 def attraction_settings(
     controller: str | ControllerSettings,
     measurement: str,
