@@ -2,8 +2,8 @@
 
 Three estimators, all returning H with h22 = 1:
 
-* ``dlt``: the normalized direct linear transform (Hartley), vectorized over a
-  batch of frames, with a mask of valid matches per frame;
+* ``dlt``: the normalized direct linear transform (Hartley), over a batch of frames,
+  with a mask of valid matches per frame (compiled: ``homovis.frame_kernels``);
 * ``dlt_planar``: the same problem with row 2 fixed to (0, 1, 0) (eq. 2, planar
   motion and y0 = 0): six unknowns, linear least squares;
 * ``find_homography_robust``: OpenCV's ``findHomography`` (USAC/MAGSAC++ by
@@ -21,14 +21,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from homovis import frame_kernels
+from homovis.frame_kernels import H22_TOLERANCE
 from homovis.validation import InputError, require_points
 
-# Smallest |h22| / ||H||_F accepted by the normalization; eq. (3) gives h22 = 1
-# for every pose, so a tiny h22 means the estimate is wrong, not a pose.
-H22_TOLERANCE = 1e-8
-# A DLT system whose second-smallest singular value is below this fraction of the
-# largest has a null space of dimension > 1: collinear or repeated points.
-RANK_TOLERANCE = 1e-10
 ROBUST_METHODS = {"usac": cv2.USAC_MAGSAC, "ransac": cv2.RANSAC}
 
 
@@ -57,7 +53,7 @@ def normalize_by_h22(H: np.ndarray) -> np.ndarray:
 def planar_residual(H: np.ndarray) -> np.ndarray:
     """||row 2 of H - (0, 1, 0)|| for h22-normalized H; shape (...)."""
     H = np.asarray(H, dtype=float)
-    return np.linalg.norm(H[..., 1, :] - np.array([0.0, 1.0, 0.0]), axis=-1)
+    return frame_kernels.planar_residuals(H.reshape(-1, 3, 3)).reshape(H.shape[:-2])
 
 
 def apply(H: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -71,8 +67,7 @@ def dlt(
     target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None = None
 ) -> np.ndarray:
     """Normalized DLT over a batch: points (..., n, 2), mask (..., n) -> H (..., 3, 3), h22 = 1."""
-    A, T1, T2 = _normalized_system(*_matches(target_px, current_px, mask))
-    return _denormalize(_null_vector(A), T1, T2)
+    return _fit(target_px, current_px, mask, planar=False)
 
 
 def dlt_planar(
@@ -85,17 +80,38 @@ def dlt_planar(
     degrees of freedom instead of 8, and three matches suffice.  Valid only when
     the true row 2 is (0, 1, 0): planar motion and y0 = 0.
     """
-    p1, p2, w = _matches(target_px, current_px, mask, minimum=3)
-    A, T1, T2 = _normalized_system(p1, p2, w)
-    # Row 2 of H = T2^-1 H' T1: T2^-1 has row 2 (0, 1/s2, c2y); columns 0 and 2 of it vanish.
-    inverse_row = np.linalg.inv(T2)[..., 1, :]  # (..., 3)
-    constraints = (
-        np.einsum("...k,...l->...kl", inverse_row, np.ones(3))[..., None] * T1[..., None, :, :]
+    return _fit(target_px, current_px, mask, planar=True)
+
+
+def _fit(target_px, current_px, mask, planar: bool) -> np.ndarray:
+    """``frame_kernels.dlt_batch`` on validated matches of any batch shape."""
+    p1, p2, valid = matches(target_px, current_px, mask)
+    batch = p1.shape[:-2]
+    H, codes, infos = frame_kernels.dlt_batch(
+        p1.reshape(-1, *p1.shape[-2:]),
+        p2.reshape(-1, *p2.shape[-2:]),
+        valid.reshape(-1, valid.shape[-1]),
+        planar,
     )
-    constraints = np.stack([constraints[..., 0], constraints[..., 2]], -3)  # (..., 2, 3, 3)
-    constraints = constraints.reshape(constraints.shape[:-2] + (9,))
-    basis = np.swapaxes(np.linalg.svd(constraints)[2][..., 2:, :], -1, -2)  # (..., 9, 7)
-    return _denormalize((basis @ _null_vector(A @ basis)[..., None])[..., 0], T1, T2)
+    raise_failures(codes, infos, minimum=3 if planar else 4)
+    return H.reshape(batch + (3, 3))
+
+
+def raise_failures(codes: np.ndarray, infos: np.ndarray, minimum: int) -> None:
+    """The first failing frame's error (``frame_kernels.FAILURES``); nothing if all are OK."""
+    failed = np.flatnonzero(codes != frame_kernels.OK)
+    if not failed.size:
+        return
+    code, info = int(codes[failed[0]]), float(infos[failed[0]])
+    message = frame_kernels.FAILURES[code].format(
+        minimum=minimum,
+        info=info,
+        rank_tolerance=frame_kernels.RANK_TOLERANCE,
+        h22_tolerance=H22_TOLERANCE,
+        what="offplane" if info else "plane",
+    )
+    error = InputError if code in frame_kernels.INPUT_ERRORS else DegenerateMatchesError
+    raise error(message)
 
 
 @dataclass(frozen=True)
@@ -117,9 +133,11 @@ def _opencv_fit(
     """OpenCV's robust H and its inliers (n,) bool for one frame (points (n, 2))."""
     if method not in ROBUST_METHODS:
         raise InputError(f"method must be one of {sorted(ROBUST_METHODS)}, got {method!r}")
-    p1, p2, _ = _matches(target_px, current_px, None)
+    p1, p2, _ = matches(target_px, current_px, None)
     if p1.ndim != 2:
         raise InputError(f"robust fits take one frame, shape (n, 2); got {p1.shape}")
+    if len(p1) < 4:
+        raise DegenerateMatchesError(f"a robust fit needs at least 4 matches, got {len(p1)}")
     H, inliers = cv2.findHomography(
         p1, p2, ROBUST_METHODS[method], threshold_px, maxIters=max_iterations, confidence=confidence
     )
@@ -170,10 +188,11 @@ def find_homography_robust(
     return RobustFit(dlt(p1[inliers], p2[inliers]), inliers)
 
 
-def _matches(
-    target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None, minimum: int = 4
+def matches(
+    target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Validated points and a 0/1 weight per match; at least ``minimum`` valid matches per frame."""
+    """Validated points (..., n, 2) of equal shapes and their mask (..., n) bool (all True
+    if None).  How many valid, distinct matches an estimator needs, its kernel checks."""
     p1 = require_points("target_px", target_px)
     p2 = require_points("current_px", current_px)
     if p1.shape != p2.shape:
@@ -181,89 +200,8 @@ def _matches(
             f"target_px and current_px must have the same shape, got {p1.shape} and {p2.shape}"
         )
     if mask is None:
-        w = np.ones(p1.shape[:-1])
-    else:
-        m = np.asarray(mask)
-        if m.shape != p1.shape[:-1]:
-            raise InputError(f"mask must have shape {p1.shape[:-1]}, got {m.shape}")
-        w = m.astype(bool).astype(float)
-    fewest = int(w.sum(-1).min()) if w.size else 0
-    if fewest < minimum:
-        raise DegenerateMatchesError(
-            f"this estimator needs at least {minimum} matches, got {fewest}"
-        )
-    for name, points in (("target_px", p1), ("current_px", p2)):
-        distinct = _distinct_count(points, w)
-        if distinct < minimum:
-            raise DegenerateMatchesError(
-                f"{name} has only {distinct} distinct valid points in a frame; "
-                f"at least {minimum} are needed"
-            )
-    return p1, p2, w
-
-
-def _distinct_count(points: np.ndarray, w: np.ndarray) -> int:
-    """Fewest distinct valid points (closer than 1e-9 px counts as the same) over the frames.
-
-    Sorting x + iy (lexicographic) puts repeated points next to each other; masked
-    points get far-apart sentinels so they never look repeated.
-    """
-    sentinel = 1e30 * (1.0 + np.arange(points.shape[-2]))
-    keys = np.where(w > 0, points[..., 0] + 1j * points[..., 1], sentinel)
-    repeated = np.abs(np.diff(np.sort(keys, axis=-1), axis=-1)) < 1e-9
-    return int(((w > 0).sum(-1) - repeated.sum(-1)).min())
-
-
-def hartley_normalization(points: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) similarity taking the valid points' centroid to 0, mean distance to sqrt(2)."""
-    count = w.sum(-1)
-    centroid = (points * w[..., None]).sum(-2) / count[..., None]
-    distance = np.linalg.norm(points - centroid[..., None, :], axis=-1)
-    mean_distance = (distance * w).sum(-1) / count
-    if np.any(mean_distance <= 0):
-        raise DegenerateMatchesError("all matches are at the same pixel")
-    s = np.sqrt(2.0) / mean_distance
-    T = np.zeros(points.shape[:-2] + (3, 3))
-    T[..., 0, 0] = T[..., 1, 1] = s
-    T[..., :2, 2] = -s[..., None] * centroid
-    T[..., 2, 2] = 1.0
-    return T
-
-
-def _normalized_system(
-    p1: np.ndarray, p2: np.ndarray, w: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The DLT matrix A (..., 2n, 9) of the Hartley-normalized matches, with T1 and T2."""
-    T1, T2 = hartley_normalization(p1, w), hartley_normalization(p2, w)
-    q1, q2 = _transform(T1, p1), _transform(T2, p2)
-    u1, v1, u2, v2 = q1[..., 0], q1[..., 1], q2[..., 0], q2[..., 1]
-    zero, one = np.zeros_like(u1), np.ones_like(u1)
-    rows_u = np.stack([u1, v1, one, zero, zero, zero, -u2 * u1, -u2 * v1, -u2], -1)
-    rows_v = np.stack([zero, zero, zero, u1, v1, one, -v2 * u1, -v2 * v1, -v2], -1)
-    A = np.concatenate([rows_u, rows_v], -2) * np.concatenate([w, w], -1)[..., None]
-    return A, T1, T2
-
-
-def _denormalize(h: np.ndarray, T1: np.ndarray, T2: np.ndarray) -> np.ndarray:
-    """H = T2^-1 H' T1 from the 9 entries of H', normalized by h22."""
-    Hn = h.reshape(h.shape[:-1] + (3, 3))
-    return normalize_by_h22(np.linalg.solve(T2, Hn @ T1))
-
-
-def _transform(T: np.ndarray, points: np.ndarray) -> np.ndarray:
-    return points @ np.swapaxes(T[..., :2, :2], -1, -2) + T[..., None, :2, 2]
-
-
-def _null_vector(A: np.ndarray) -> np.ndarray:
-    """Unit h minimizing |A h| for A (..., rows, k); error unless the minimizer is unique."""
-    rows, columns = A.shape[-2:]
-    if rows < columns:  # the reduced SVD would drop the null space
-        A = np.concatenate([A, np.zeros(A.shape[:-2] + (columns - rows, columns))], -2)
-    _, singular, vh = np.linalg.svd(A, full_matrices=False)
-    ratio = singular[..., -2] / singular[..., 0]
-    if np.any(ratio < RANK_TOLERANCE):
-        raise DegenerateMatchesError(
-            "the matches do not determine a homography: points collinear or repeated "
-            f"(relative singular value {float(np.min(ratio)):.2g} < {RANK_TOLERANCE:g})"
-        )
-    return vh[..., -1, :]
+        return p1, p2, np.ones(p1.shape[:-1], bool)
+    valid = np.asarray(mask)
+    if valid.shape != p1.shape[:-1]:
+        raise InputError(f"mask must have shape {p1.shape[:-1]}, got {valid.shape}")
+    return p1, p2, valid.astype(bool)

@@ -21,9 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homovis.angles import angles_from_epipoles, phi_from_trace
-from homovis.epipoles import Epipoles, estimate_epipoles, parallax
-from homovis.homography import dlt, dlt_planar, planar_residual, robust_inliers
+from homovis import frame_kernels
+from homovis.epipoles import (
+    DEFAULT_HYPOTHESES,
+    Epipoles,
+    hypothesis_uniforms,
+    require_offplane_matches,
+)
+from homovis.homography import planar_residual, raise_failures, robust_inliers
 from homovis.imaging import View
 from homovis.validation import InputError, require_nonnegative, require_positive
 
@@ -33,6 +38,7 @@ DEFAULT_PARALLAX_FLOOR_PX = 1e-6
 # Inlier threshold of the epipole fit: this many times the plane RMS residual, at least the floor.
 EPIPOLE_THRESHOLD_TO_NOISE = 3.0
 EPIPOLE_THRESHOLD_FLOOR_PX = 1.0
+EPIPOLE_REFINEMENT_ITERATIONS = 2
 
 
 @dataclass(frozen=True)
@@ -76,30 +82,37 @@ def measure(
     alpha_x = require_positive("alpha_x", alpha_x)
     require_nonnegative("parallax_to_noise", parallax_to_noise)
     require_nonnegative("parallax_floor_px", parallax_floor_px)
-    p1, p2, plane_valid = _masked(target_plane_px, current_plane_px, plane_mask, "plane")
-    q1, q2, off_valid = _masked(target_offplane_px, current_offplane_px, offplane_mask, "offplane")
-
+    p1, p2, plane_valid = _checked(target_plane_px, current_plane_px, plane_mask, "plane")
+    q1, q2, off_valid = _checked(target_offplane_px, current_offplane_px, offplane_mask, "offplane")
+    require_offplane_matches(off_valid)
+    batch = p1.shape[:-2]
+    draws = hypothesis_uniforms(batch, DEFAULT_HYPOTHESES, rng, hypothesis_draws)
     if estimator == "robust":
-        H, inliers = _robust(p1, p2, plane_valid, robust_threshold_px)
+        inliers = _robust(p1, p2, plane_valid, robust_threshold_px)
     else:
-        fit = dlt if estimator == "dlt" else dlt_planar
-        H, inliers = fit(p1, p2, plane_valid), plane_valid
-    residual = np.where(inliers, parallax(H, p1, p2), 0.0)
-    plane_rms = np.sqrt((residual**2).sum(-1) / inliers.sum(-1))
+        inliers = plane_valid
 
-    threshold = np.maximum(EPIPOLE_THRESHOLD_FLOOR_PX, EPIPOLE_THRESHOLD_TO_NOISE * plane_rms)
-    epipoles = estimate_epipoles(
-        H,
-        q1,
-        q2,
-        off_valid,
-        rng=rng,
-        inlier_threshold_px=threshold,
-        hypothesis_draws=hypothesis_draws,
+    def flat(a: np.ndarray) -> np.ndarray:
+        return a.reshape(-1, *a.shape[len(batch) :])
+
+    thresholds = (
+        EPIPOLE_THRESHOLD_TO_NOISE,
+        EPIPOLE_THRESHOLD_FLOOR_PX,
+        float(parallax_to_noise),
+        float(parallax_floor_px),
     )
-    phi_epipolar, phi_t = angles_from_epipoles(epipoles.current, epipoles.target, alpha_x)
-    reliable = epipoles.parallax_px >= np.maximum(parallax_floor_px, parallax_to_noise * plane_rms)
-    phi = np.where(reliable, phi_epipolar, phi_from_trace(H))
+    *estimates, codes, infos = frame_kernels.frame_batch(
+        *(flat(a) for a in (p1, p2, inliers, q1, q2, off_valid)),
+        estimator == "planar",
+        flat(draws),
+        alpha_x,
+        thresholds,
+        EPIPOLE_REFINEMENT_ITERATIONS,
+    )
+    raise_failures(codes, infos, minimum=3 if estimator == "planar" else 4)
+    H, rms, e_c, e_t, parallax_px, off_inliers, phi, phi_t, reliable = (
+        a.reshape(batch + a.shape[1:]) for a in estimates
+    )
     return Measurement(
         H=H,
         h13=H[..., 0, 2],
@@ -107,11 +120,11 @@ def measure(
         phi=phi,
         phi_t=phi_t,
         epipoles_reliable=reliable,
-        parallax_px=epipoles.parallax_px,
-        plane_rms_px=plane_rms,
+        parallax_px=parallax_px,
+        plane_rms_px=rms,
         planar_residual=planar_residual(H),
         plane_inliers=inliers,
-        epipoles=epipoles,
+        epipoles=Epipoles(e_c, e_t, parallax_px, off_inliers),
     )
 
 
@@ -135,10 +148,11 @@ def measure_views(target: View, current: View, alpha_x: float, **options) -> Mea
     )
 
 
-def _masked(
+def _checked(
     target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None, what: str
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Points with masked-out entries replaced by 0 (so NaN of unseen points cannot travel)."""
+    """Pixels (..., n, 2) of equal shapes and their mask (..., n); masked-out entries may
+    hold anything (NaN of unseen points too): the kernel never reads them."""
     p1, p2 = np.asarray(target_px, dtype=float), np.asarray(current_px, dtype=float)
     if p1.shape != p2.shape or p1.ndim < 2 or p1.shape[-1] != 2:
         raise InputError(
@@ -148,24 +162,16 @@ def _masked(
     valid = np.ones(p1.shape[:-1], bool) if mask is None else np.asarray(mask, bool)
     if valid.shape != p1.shape[:-1]:
         raise InputError(f"{what}_mask must have shape {p1.shape[:-1]}, got {valid.shape}")
-    finite = np.isfinite(p1).all(-1) & np.isfinite(p2).all(-1)
-    if np.any(valid & ~finite):
-        raise InputError(f"{what} pixels must be finite where the mask is True")
-    zeros = np.zeros_like(p1)
-    keep = valid[..., None]
-    return np.where(keep, p1, zeros), np.where(keep, p2, zeros), valid
+    return p1, p2, valid
 
 
-def _robust(
-    p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, threshold_px: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """OpenCV's inliers per frame (it has no batch API), on the valid matches only; then H
-    refitted to every frame's inliers by one batched DLT."""
+def _robust(p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, threshold_px: float) -> np.ndarray:
+    """OpenCV's inliers per frame (it has no batch API), on the valid matches only; the
+    kernel then refits H to every frame's inliers."""
     flat1, flat2 = p1.reshape(-1, *p1.shape[-2:]), p2.reshape(-1, *p2.shape[-2:])
     flat_valid = valid.reshape(-1, valid.shape[-1])
     flat_inliers = np.zeros(flat_valid.shape, bool)
     for k, (a, b, m) in enumerate(zip(flat1, flat2, flat_valid, strict=True)):
         chosen = robust_inliers(a[m], b[m], threshold_px=threshold_px)
         flat_inliers[k, np.flatnonzero(m)[chosen]] = True
-    inliers = flat_inliers.reshape(valid.shape)
-    return dlt(p1, p2, inliers), inliers
+    return flat_inliers.reshape(valid.shape)
