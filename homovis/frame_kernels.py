@@ -17,6 +17,9 @@ unit 3-vectors (the sign is arbitrary).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, TypeVar
+
 import numba
 import numpy as np
 
@@ -43,7 +46,12 @@ RANK_TOLERANCE = 1e-10
 # Points closer than this [px] count as one point.
 SAME_POINT_PX = 1e-9
 
-_jit = numba.njit(cache=True, nogil=True)
+_Function = TypeVar("_Function", bound=Callable[..., Any])
+
+
+def _jit(function: _Function) -> _Function:
+    """Compiled in nopython mode, cached on disk (the first import compiles, ~25 s)."""
+    return numba.njit(cache=True, nogil=True)(function)
 
 
 @_jit
