@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from homovis.validation import InputError, require_finite, require_positive
@@ -36,6 +37,29 @@ def rotation(phi: np.ndarray | float) -> np.ndarray:
         [np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1), np.stack([-s, zero, c], -1)],
         -2,
     )
+
+
+@numba.njit(cache=True, nogil=True)
+def _project(
+    points: np.ndarray, poses: np.ndarray, K: np.ndarray, width: float, height: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (F, n, 2) and visibility (F, n) of points (n, 3) from poses (F, 3): the point in
+    the camera frame is R(phi) (P - (x, 0, z)) (eq. 1), its pixel K times it over its depth;
+    NaN and not visible behind the camera (depth <= 1e-9 m)."""
+    pixels = np.full((poses.shape[0], points.shape[0], 2), np.nan)
+    visible = np.zeros((poses.shape[0], points.shape[0]), np.bool_)
+    for f in range(poses.shape[0]):
+        c, s = np.cos(poses[f, 2]), np.sin(poses[f, 2])
+        for k in range(points.shape[0]):
+            rx, ry, rz = points[k, 0] - poses[f, 0], points[k, 1], points[k, 2] - poses[f, 1]
+            x, z = c * rx + s * rz, -s * rx + c * rz
+            if not z > 1e-9:
+                continue
+            u = (K[0, 0] * x + K[0, 1] * ry + K[0, 2] * z) / z
+            v = (K[1, 1] * ry + K[1, 2] * z) / z
+            pixels[f, k, 0], pixels[f, k, 1] = u, v
+            visible[f, k] = abs(u) <= width / 2 and abs(v) <= height / 2
+    return pixels, visible
 
 
 @dataclass(frozen=True)
@@ -96,18 +120,11 @@ class Camera:
             raise InputError(f"points must have shape (n, 3), got {points.shape}")
         if pose.shape[-1:] != (3,):
             raise InputError(f"pose must have shape (..., 3) = (x, z, phi), got {pose.shape}")
-        centre = np.stack([pose[..., 0], np.zeros_like(pose[..., 0]), pose[..., 1]], -1)
-        relative = points - centre[..., None, :]
-        in_camera = relative @ np.swapaxes(rotation(pose[..., 2]), -1, -2)
-        depth = in_camera[..., 2]
-        in_front = depth > 1e-9
-        safe_depth = np.where(in_front, depth, np.nan)
-        pixels = (in_camera @ self.K.T)[..., :2] / safe_depth[..., None]
-        with np.errstate(invalid="ignore"):
-            inside = (np.abs(pixels[..., 0]) <= self.width / 2) & (
-                np.abs(pixels[..., 1]) <= self.height / 2
-            )
-        return pixels, in_front & inside
+        flat = np.ascontiguousarray(pose.reshape(-1, 3))
+        pixels, visible = _project(points, flat, self.K, float(self.width), float(self.height))
+        return pixels.reshape(pose.shape[:-1] + pixels.shape[1:]), visible.reshape(
+            pose.shape[:-1] + visible.shape[1:]
+        )
 
     def back_project(self, pixels: np.ndarray) -> np.ndarray:
         """Rays K^-1 (u, v, 1) of the target camera, shape (..., 3), third component 1."""

@@ -61,22 +61,37 @@ def reproduce(
         study.name: [executor.submit(t.function, *t.arguments) for t in study.tasks(config)]
         for study in STUDIES
     }
-    _wait(futures)
-    sections = []
-    for study in STUDIES:
-        results = [future.result() for future in futures[study.name]]
-        sections += [write_section(out, s) for s in study.sections(results, config)]
+    sections = _written_as_completed(out, futures, config)
     header = _header(plan, quick, extended, time.perf_counter() - began)
     path = out / "report.md"
     path.write_text("\n".join(header) + "\n" + "\n".join(sections))
     return path
 
 
-def _wait(futures: dict[str, list[Future[Any]]]) -> None:
-    """Block on every future with one progress bar."""
+def _written_as_completed(
+    out: Path, futures: dict[str, list[Future[Any]]], config: Config
+) -> list[str]:
+    """Each study's sections written (figures drawn) as soon as all its tasks are done, while
+    later studies still run; one progress bar over every task.  Waits on the tasks in
+    submission order (``result()`` only, so Dask futures work too).  Returns the Markdown
+    of every section in the order of STUDIES."""
+    markdown: dict[str, list[str]] = {}
+
+    def write_finished() -> None:
+        for study in STUDIES:
+            group = futures[study.name]
+            if study.name not in markdown and all(f.done() for f in group):
+                results = [f.result() for f in group]
+                markdown[study.name] = [
+                    write_section(out, s) for s in study.sections(results, config)
+                ]
+
     everything = [f for group in futures.values() for f in group]
     for future in tqdm(everything, desc="homovis reproduce"):
-        future.result()
+        future.result()  # a failed task raises here, with its traceback
+        write_finished()
+    write_finished()  # studies without tasks
+    return [text for study in STUDIES for text in markdown[study.name]]
 
 
 def _header(plan: SweepPlan, quick: bool, extended: bool, elapsed: float) -> list[str]:

@@ -8,6 +8,7 @@ controller failures.  Every time series of every run is checked for NaN.
 from __future__ import annotations
 
 import math
+from concurrent.futures import Executor
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -18,6 +19,7 @@ from homovis.measurements import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
 from homovis.run_metrics import run_records
 from homovis.simulation import SimulationResult, SimulationSettings, simulate
 from homovis.truth import camera_pose
+from homovis.validation import require_count
 
 
 def start_grid(
@@ -34,6 +36,7 @@ def start_grid(
 
 AHEAD = start_grid()  # 500 starts, target ahead (z < 0)
 BEHIND = start_grid(z_m=(5.0, 25.0), counts=(5, 5, 5))  # 125 starts, target behind (z > 0)
+DEFAULT_CHUNK_STARTS = 1000  # starts per task of a large grid (exact: ~100 MB a task)
 
 
 def scene_in_view(starts: np.ndarray, settings: SimulationSettings | None = None) -> np.ndarray:
@@ -164,6 +167,27 @@ def attraction(
         settings.duration_s,
         tuple(_run_records(result, statuses)) if metrics else (),
     )
+
+
+def attraction_in_chunks(
+    starts: np.ndarray,
+    controller: str,
+    measurement: str,
+    sigma_px: float = 0.0,
+    chunk_starts: int = DEFAULT_CHUNK_STARTS,
+    executor: Executor | None = None,
+) -> Attraction:
+    """``attraction`` on a grid of any size, ``chunk_starts`` starts per task (the memory of
+    a task is bounded by the chunk, not the grid), on ``executor`` (anything with
+    ``submit``: a process pool, a Dask client; default: here, one chunk after the other).
+    Start i keeps seed i, so the result does not depend on the chunk size or the executor."""
+    chunk_starts = require_count("chunk_starts", chunk_starts, 1)
+    firsts = range(0, len(starts), chunk_starts)
+    chunks = [(starts[i : i + chunk_starts], controller, measurement, sigma_px, i) for i in firsts]
+    if executor is None:
+        return merge([attraction(*chunk) for chunk in chunks])
+    futures = [executor.submit(attraction, *chunk) for chunk in chunks]
+    return merge([future.result() for future in futures])
 
 
 def _finite(result: SimulationResult) -> bool:
