@@ -68,9 +68,12 @@ def estimate_epipoles(
     batch = valid.shape[:-1]
     threshold = inlier_thresholds(inlier_threshold_px, batch)
     draws = hypothesis_uniforms(batch, hypotheses, rng, hypothesis_draws)
-    flat = [a.reshape(-1, *a.shape[len(batch) :]) for a in (H, p1, p2, valid, threshold, draws)]
+
+    def flat(a: np.ndarray) -> np.ndarray:
+        return a.reshape(-1, *a.shape[len(batch) :])
+
     current, target, median_parallax, inliers, codes = frame_kernels.epipoles_batch(
-        *flat, iterations
+        flat(H), flat(p1), flat(p2), flat(valid), flat(threshold), flat(draws), iterations
     )
     raise_failures(codes, np.zeros(len(codes)), minimum=2)
     return Epipoles(

@@ -54,7 +54,7 @@ _Function = TypeVar("_Function", bound=Callable[..., Any])
 
 def _jit(function: _Function) -> _Function:
     """Compiled in nopython mode, cached on disk (the first import compiles, ~25 s)."""
-    return numba.njit(cache=True, nogil=True)(function)
+    return numba.njit(cache=True, nogil=True)(function)  # type: ignore[return-value]
 
 
 @_jit

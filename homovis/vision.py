@@ -102,7 +102,12 @@ def measure(
         float(parallax_floor_px),
     )
     *estimates, codes, infos = frame_kernels.frame_batch(
-        *(flat(a) for a in (p1, p2, inliers, q1, q2, off_valid)),
+        flat(p1),
+        flat(p2),
+        flat(inliers),
+        flat(q1),
+        flat(q2),
+        flat(off_valid),
         estimator == "planar",
         flat(draws),
         alpha_x,
