@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import cached_property
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
@@ -131,35 +132,34 @@ class Controller:
         self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike, nu13: ArrayLike, nu33: ArrayLike
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(v [m/s], omega [rad/s], Status) per run; (0, 0) wherever the status is not OK."""
-        inputs = np.broadcast_arrays(
-            *(np.asarray(a, dtype=float) for a in (h13, h33, phi, nu13, nu33))
+        inputs = np.stack(
+            np.broadcast_arrays(*(np.asarray(a, float) for a in (h13, h33, phi, nu13, nu33)))
         )
-        finite = np.logical_and.reduce([np.isfinite(a) for a in inputs])
-        safe = [np.where(finite, a, 0.0) for a in inputs]
+        finite = np.isfinite(inputs).all(0)
+        safe = np.where(finite, inputs, 0.0)
         with np.errstate(all="ignore"):  # overflow of huge inputs is caught below
             det_l, v_scaled, omega_scaled = self.module.control_law_parts(
                 *safe, self.alpha_x, self.n_z, self.d, *self.parameters, xp=np
             )
-        det_l = np.broadcast_to(det_l, finite.shape)
-        scale = abs(
-            self.module.target_determinant(
-                self.alpha_x, self.n_z, self.d, *self.parameters, xp=math
-            )
-        )
-        threshold = self.det_relative_threshold * scale  # |det L| at the target, derived
-        with np.errstate(all="ignore"):
             finite = finite & np.isfinite(det_l)
-            regular = finite & (np.abs(det_l) > threshold)
+            regular = finite & (np.abs(det_l) > self._det_threshold)
             divisor = np.where(regular, det_l, 1.0)
-            v = np.where(regular, v_scaled / divisor, 0.0)
-            omega = np.where(regular, omega_scaled / divisor, 0.0)
+            v, omega = v_scaled / divisor, omega_scaled / divisor
         overflow = regular & ~(np.isfinite(v) & np.isfinite(omega))
         finite, regular = finite & ~overflow, regular & ~overflow
         v, omega = np.where(regular, v, 0.0), np.where(regular, omega, 0.0)
         scale = np.maximum(1.0, np.maximum(np.abs(v) / self.v_max, np.abs(omega) / self.omega_max))
-        v, omega = v / scale, omega / scale
         status = np.where(~finite, Status.NON_FINITE, np.where(regular, Status.OK, Status.SINGULAR))
-        return v, omega, status.astype(int)
+        return v / scale, omega / scale, status.astype(int)
+
+    @cached_property
+    def _det_threshold(self) -> float:
+        """|det L| below which the law is singular: the threshold times |det L| at the target
+        (derived: ``target_determinant``)."""
+        at_target = self.module.target_determinant(
+            self.alpha_x, self.n_z, self.d, *self.parameters, xp=math
+        )
+        return self.det_relative_threshold * abs(at_target)
 
 
 class HomographyTracking:

@@ -21,6 +21,7 @@ unit norm (the sign is arbitrary); they may lie at infinity.  The arithmetic is 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,6 +103,14 @@ def require_offplane_matches(valid: np.ndarray) -> None:
         raise InputError("the epipole needs at least 2 valid off-plane matches in every frame")
 
 
+@functools.lru_cache(maxsize=64)
+def _fixed_seed_uniforms(shape: tuple[int, ...]) -> np.ndarray:
+    """``default_rng(0).random(shape)``, made once per shape (read-only)."""
+    draws = np.random.default_rng(0).random(shape)
+    draws.flags.writeable = False
+    return draws
+
+
 def inlier_thresholds(value: float | np.ndarray, batch: tuple[int, ...]) -> np.ndarray:
     """The epipole fit's inlier threshold [px] per frame: finite and > 0."""
     threshold = np.broadcast_to(np.asarray(value, dtype=float), batch)
@@ -120,7 +129,7 @@ def hypothesis_uniforms(
     (default: a fixed seed)."""
     shape = batch + (hypotheses, 2)
     if given is None:
-        return (rng if rng is not None else np.random.default_rng(0)).random(shape)
+        return rng.random(shape) if rng is not None else _fixed_seed_uniforms(shape)
     draws = np.asarray(given, dtype=float)
     if draws.shape != shape:
         raise InputError(f"hypothesis_draws must have shape {shape}, got {draws.shape}")

@@ -395,11 +395,12 @@ def frame_batch(
     plane matches' RMS residual |p2 - H p1|, the epipoles with an inlier threshold of
     max(floor, ratio x RMS), and the angles (``_angles``).  ``thresholds`` is (epipole
     threshold ratio, its floor [px], parallax-to-noise ratio, parallax floor [px]).
-    Masked-out points are ignored (any value, NaN too); a valid non-finite point is code
-    NONFINITE with info 0 (plane) or 1 (off-plane).  Returns H, rms, e_c, e_t, parallax,
+    The target points p1, q1 have F frames or one (shared by every frame).  Masked-out
+    points are ignored (any value, NaN too); a valid non-finite point is code NONFINITE with
+    info 0 (plane) or 1 (off-plane).  Returns H, rms, e_c, e_t, parallax,
     epipole inliers, phi, phi_t, reliable, codes, infos."""
     ratio, floor_px, parallax_to_noise, parallax_floor_px = thresholds
-    frames, m = p1.shape[0], q1.shape[1]
+    frames, m = p2.shape[0], q2.shape[1]
     H = np.full((frames, 3, 3), np.nan)
     rms, parallax = np.full(frames, np.nan), np.full(frames, np.nan)
     current, target = np.full((frames, 3), np.nan), np.full((frames, 3), np.nan)
@@ -408,9 +409,10 @@ def frame_batch(
     reliable = np.zeros(frames, np.bool_)
     codes, infos = np.zeros(frames, np.int64), np.zeros(frames)
     for f in range(frames):
-        a1, ok1 = _masked_copy(p1[f], plane_valid[f])
+        shared = 0 if p1.shape[0] == 1 else f  # one target image for every frame, or one each
+        a1, ok1 = _masked_copy(p1[shared], plane_valid[f])
         a2, ok2 = _masked_copy(p2[f], plane_valid[f])
-        b1, ok3 = _masked_copy(q1[f], off_valid[f])
+        b1, ok3 = _masked_copy(q1[shared], off_valid[f])
         b2, ok4 = _masked_copy(q2[f], off_valid[f])
         if not (ok1 and ok2 and ok3 and ok4):
             codes[f], infos[f] = NONFINITE, 0.0 if not (ok1 and ok2) else 1.0

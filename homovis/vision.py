@@ -75,6 +75,9 @@ def measure(
 ) -> Measurement:
     """Estimate (h13, h33, phi, phi_t) for a batch of frames (see the module docstring).
 
+    Current pixels have shape (..., n, 2) (or (..., m, 2) off the plane); the target's the
+    same, or (n, 2) for one target image shared by every frame.
+
     ``rng`` or ``hypothesis_draws`` pick the epipole fit's hypotheses (``estimate_epipoles``).
     """
     if estimator not in ESTIMATORS:
@@ -85,15 +88,15 @@ def measure(
     p1, p2, plane_valid = _checked(target_plane_px, current_plane_px, plane_mask, "plane")
     q1, q2, off_valid = _checked(target_offplane_px, current_offplane_px, offplane_mask, "offplane")
     require_offplane_matches(off_valid)
-    batch = p1.shape[:-2]
+    batch = p2.shape[:-2]
     draws = hypothesis_uniforms(batch, DEFAULT_HYPOTHESES, rng, hypothesis_draws)
     if estimator == "robust":
         inliers = _robust(p1, p2, plane_valid, robust_threshold_px)
     else:
         inliers = plane_valid
 
-    def flat(a: np.ndarray) -> np.ndarray:
-        return a.reshape(-1, *a.shape[len(batch) :])
+    def flat(a: np.ndarray, trailing: int) -> np.ndarray:  # (frames, ...); a shared target: 1
+        return a.reshape(-1, *a.shape[a.ndim - trailing :])
 
     thresholds = (
         EPIPOLE_THRESHOLD_TO_NOISE,
@@ -102,14 +105,14 @@ def measure(
         float(parallax_floor_px),
     )
     *estimates, codes, infos = frame_kernels.frame_batch(
-        flat(p1),
-        flat(p2),
-        flat(inliers),
-        flat(q1),
-        flat(q2),
-        flat(off_valid),
+        flat(p1, 2),
+        flat(p2, 2),
+        flat(inliers, 1),
+        flat(q1, 2),
+        flat(q2, 2),
+        flat(off_valid, 1),
         estimator == "planar",
-        flat(draws),
+        flat(draws, 2),
         alpha_x,
         thresholds,
         EPIPOLE_REFINEMENT_ITERATIONS,
@@ -138,17 +141,14 @@ def measure_views(target: View, current: View, alpha_x: float, **options) -> Mea
 
     ``target`` may be a single view and ``current`` a batch; ``options`` go to ``measure``.
     """
-    shape = current.plane_px.shape[:-2]
-    plane_valid = np.broadcast_to(target.plane_visible, shape + target.plane_visible.shape[-1:])
-    off_valid = np.broadcast_to(target.offplane_visible, shape + target.offplane_visible.shape[-1:])
     return measure(
-        np.broadcast_to(target.plane_px, current.plane_px.shape),
+        target.plane_px,
         current.plane_px,
-        np.broadcast_to(target.offplane_px, current.offplane_px.shape),
+        target.offplane_px,
         current.offplane_px,
         alpha_x,
-        plane_mask=plane_valid & current.plane_visible,
-        offplane_mask=off_valid & current.offplane_visible,
+        plane_mask=target.plane_visible & current.plane_visible,
+        offplane_mask=target.offplane_visible & current.offplane_visible,
         **options,
     )
 
@@ -156,17 +156,18 @@ def measure_views(target: View, current: View, alpha_x: float, **options) -> Mea
 def _checked(
     target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None, what: str
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pixels (..., n, 2) of equal shapes and their mask (..., n); masked-out entries may
-    hold anything (NaN of unseen points too): the kernel never reads them."""
+    """Current pixels (..., n, 2), target pixels of that shape or (n, 2) (one target image for
+    every frame), and the mask (..., n); masked-out entries may hold anything (NaN of unseen
+    points too): the kernel never reads them."""
     p1, p2 = np.asarray(target_px, dtype=float), np.asarray(current_px, dtype=float)
-    if p1.shape != p2.shape or p1.ndim < 2 or p1.shape[-1] != 2:
+    if p2.ndim < 2 or p2.shape[-1] != 2 or p1.shape not in (p2.shape, p2.shape[-2:]):
         raise InputError(
-            f"{what} target and current pixels must have the same shape (..., n, 2), "
-            f"got {p1.shape} and {p2.shape}"
+            f"{what} target and current pixels must have shapes (..., n, 2), the target's "
+            f"the same or (n, 2); got {p1.shape} and {p2.shape}"
         )
-    valid = np.ones(p1.shape[:-1], bool) if mask is None else np.asarray(mask, bool)
-    if valid.shape != p1.shape[:-1]:
-        raise InputError(f"{what}_mask must have shape {p1.shape[:-1]}, got {valid.shape}")
+    valid = np.ones(p2.shape[:-1], bool) if mask is None else np.asarray(mask, bool)
+    if valid.shape != p2.shape[:-1]:
+        raise InputError(f"{what}_mask must have shape {p2.shape[:-1]}, got {valid.shape}")
     return p1, p2, valid
 
 
@@ -176,7 +177,8 @@ def _robust(p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, threshold_px: flo
     flat1, flat2 = p1.reshape(-1, *p1.shape[-2:]), p2.reshape(-1, *p2.shape[-2:])
     flat_valid = valid.reshape(-1, valid.shape[-1])
     flat_inliers = np.zeros(flat_valid.shape, bool)
-    for k, (a, b, m) in enumerate(zip(flat1, flat2, flat_valid, strict=True)):
+    for k, (b, m) in enumerate(zip(flat2, flat_valid, strict=True)):
+        a = flat1[0 if len(flat1) == 1 else k]  # a shared target image, or one per frame
         chosen = robust_inliers(a[m], b[m], threshold_px=threshold_px)
         flat_inliers[k, np.flatnonzero(m)[chosen]] = True
     return flat_inliers.reshape(valid.shape)
