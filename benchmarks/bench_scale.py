@@ -74,56 +74,71 @@ def sizes(largest: int) -> list[int]:
     return [largest // 100, largest // 10, largest]
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--largest-exact", type=int, default=100_000)
-    parser.add_argument("--largest-image", type=int, default=10_000)
-    arguments = parser.parse_args()
-    rows = []
-    for workers in (1, 2):
-        for measurement, largest in (
-            ("exact", arguments.largest_exact),
-            ("image", arguments.largest_image),
-        ):
-            for count in sizes(largest):
-                rows.append(run_grid(workers, count, measurement))
-    print(
-        f"# Scale benchmark\n\n{platform.machine()}, Python {platform.python_version()}, "
-        f"NumPy {np.__version__}; the paper's law, 100 s runs, random starts in the grid's box; "
-        "local Dask clusters (processes, 1 thread each)\n"
-    )
-    print(
-        "| workers | measurement | starts | chunk | wall time | per start | time per start "
-        "vs the smallest grid | converged (in view) | peak memory of a worker |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|")
+def results(largest_exact: int = 100_000, largest_image: int = 10_000) -> dict:
+    """Every grid size with 1 and 2 workers, and the client's own peak memory."""
+    rows = [
+        run_grid(workers, count, measurement)
+        for workers in (1, 2)
+        for measurement, largest in (("exact", largest_exact), ("image", largest_image))
+        for count in sizes(largest)
+    ]
+    return {"rows": rows, "client_peak_gib": peak_rss_gib()}
+
+
+def worst_peak_gib(measured: dict) -> float:
+    return max(row["worker_peak_gib"] for row in measured["rows"])
+
+
+def report(measured: dict) -> str:
+    rows = measured["rows"]
+    lines = [
+        "# Scale benchmark",
+        "",
+        f"{platform.machine()}, Python {platform.python_version()}, NumPy {np.__version__}; "
+        "the paper's law, 100 s runs, random starts in the grid's box; local Dask clusters "
+        "(processes, 1 thread each)",
+        "",
+        "| workers | measurement | starts | chunk | wall time | per start | per start vs the "
+        "smallest grid | converged (in view) | peak memory of a worker |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for row in rows:
         smallest = next(
             r
             for r in rows
-            if r["workers"] == row["workers"] and r["measurement"] == row["measurement"]
+            if (r["workers"], r["measurement"]) == (row["workers"], row["measurement"])
         )
-        print(
+        lines.append(
             f"| {row['workers']} | {row['measurement']} | {row['starts']:,} | {row['chunk']} | "
             f"{row['wall_s']:.1f} s | {row['per_start_ms']:.2f} ms | "
             f"{row['per_start_ms'] / smallest['per_start_ms']:.2f} | {row['converged']:.1%} | "
             f"{row['worker_peak_gib']:.2f} GiB |"
         )
-    worst = max(row["worker_peak_gib"] for row in rows)
+    worst = worst_peak_gib(measured)
     verdict = "met" if worst <= MEMORY_TARGET_GIB else "missed"
-    print(
-        f"\nLargest peak of any worker: {worst:.2f} GiB (target <= {MEMORY_TARGET_GIB:g} GiB: "
-        f"{verdict}); the client's own peak: {peak_rss_gib():.2f} GiB."
-    )
+    lines += [
+        "",
+        f"Largest peak of any worker: {worst:.2f} GiB (target <= {MEMORY_TARGET_GIB:g} GiB: "
+        f"{verdict}); the client's own peak: {measured['client_peak_gib']:.2f} GiB.",
+    ]
     for measurement in ("exact", "image"):
         one, two = (
-            next(r for r in rows[::-1] if r["workers"] == w and r["measurement"] == measurement)
+            [r for r in rows if (r["workers"], r["measurement"]) == (w, measurement)][-1]
             for w in (1, 2)
         )
-        print(
-            f"Largest {measurement} grid: 2 workers {one['wall_s'] / two['wall_s']:.2f}x faster "
-            "than 1."
+        lines.append(
+            f"Largest {measurement} grid ({one['starts']:,} starts): 2 workers "
+            f"{one['wall_s'] / two['wall_s']:.2f}x faster than 1."
         )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--largest-exact", type=int, default=100_000)
+    parser.add_argument("--largest-image", type=int, default=10_000)
+    arguments = parser.parse_args()
+    print(report(results(arguments.largest_exact, arguments.largest_image)))
 
 
 if __name__ == "__main__":

@@ -17,14 +17,15 @@ from homovis.camera import Camera
 from homovis.experiments.estimation import PAPER_START
 from homovis.imaging import take_view, target_view
 from homovis.scene import make_scene
-from homovis.vision import measure_views
+from homovis.vision import ESTIMATORS, measure_views
 
 
 def median_time(function, number: int, repeat: int = 7) -> float:
     return statistics.median(timeit.repeat(function, number=number, repeat=repeat)) / number
 
 
-def main() -> None:
+def results() -> dict:
+    """Median time per frame [s] of each row, measured in this run, and the match counts."""
     camera = Camera.from_focal_length()
     scene = make_scene(camera, seed=0)
     rng = np.random.default_rng(0)
@@ -33,47 +34,51 @@ def main() -> None:
     seen = current.plane_visible
     p1, p2 = target.plane_px[seen], current.plane_px[seen]
     batch = take_view(camera, scene, np.broadcast_to(PAPER_START, (200, 3)), 0.3, rng)
-
-    rows = [
-        (
-            "cv2.findHomography, least squares (method 0)",
-            lambda: cv2.findHomography(p1, p2, 0),
-            200,
-        ),
-        (
-            "cv2.findHomography, USAC_MAGSAC",
-            lambda: cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, 2.0),
-            200,
-        ),
-    ]
-    for estimator in ("dlt", "planar", "robust"):
-        rows.append(
-            (
-                f"homovis frame: H ({estimator}) + epipoles + angles",
-                lambda e=estimator: measure_views(target, current, camera.alpha_x, estimator=e),
-                200,
-            )
+    rows = {
+        "cv2.findHomography, least squares (method 0)": lambda: cv2.findHomography(p1, p2, 0),
+        "cv2.findHomography, USAC_MAGSAC": lambda: cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, 2.0),
+    }
+    for estimator in ESTIMATORS:
+        rows[frame_row(estimator)] = lambda e=estimator: measure_views(
+            target, current, camera.alpha_x, estimator=e
         )
-    timings = [(name, median_time(f, n)) for name, f, n in rows]
-    batched = median_time(lambda: measure_views(target, batch, camera.alpha_x), 5) / 200
-    reference = timings[0][1]
+    timings = {name: median_time(function, 200) for name, function in rows.items()}
+    timings[BATCHED_ROW] = median_time(lambda: measure_views(target, batch, camera.alpha_x), 5)
+    timings[BATCHED_ROW] /= 200
+    return {"timings": timings, "plane": int(seen.sum()), "offplane": len(scene.offplane_points)}
 
-    print(
-        f"# Vision frame benchmark\n\n{platform.processor() or platform.machine()}, "
-        f"Python {platform.python_version()}, NumPy {np.__version__}, OpenCV {cv2.__version__}\n"
-    )
-    print(
-        f"{int(seen.sum())} plane + {len(scene.offplane_points)} off-plane matches, "
-        "sigma = 0.3 px\n"
-    )
-    print("| what | median per frame | ratio to cv2.findHomography (least squares) |")
-    print("|---|---|---|")
-    for name, seconds in timings:
-        print(f"| {name} | {seconds * 1e3:.3f} ms | {seconds / reference:.1f} |")
-    print(
-        f"| homovis frame (dlt), 200 frames batched, per frame | {batched * 1e3:.3f} ms | "
-        f"{batched / reference:.1f} |"
-    )
+
+def frame_row(estimator: str) -> str:
+    return f"homovis frame: H ({estimator}) + epipoles + angles"
+
+
+BATCHED_ROW = "homovis frame (dlt), 200 frames batched, per frame"
+LEAST_SQUARES_ROW = "cv2.findHomography, least squares (method 0)"
+
+
+def report(measured: dict) -> str:
+    timings = measured["timings"]
+    reference = timings[LEAST_SQUARES_ROW]
+    lines = [
+        "# Vision frame benchmark",
+        "",
+        f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+        f"NumPy {np.__version__}, OpenCV {cv2.__version__}",
+        "",
+        f"{measured['plane']} plane + {measured['offplane']} off-plane matches, sigma = 0.3 px",
+        "",
+        "| what | median per frame | ratio to cv2.findHomography (least squares) |",
+        "|---|---|---|",
+    ]
+    lines += [
+        f"| {name} | {seconds * 1e3:.3f} ms | {seconds / reference:.1f} |"
+        for name, seconds in timings.items()
+    ]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    print(report(results()))
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
 """Run every benchmark and write ``benchmarks/RESULTS.md``.
 
-Run: ``python benchmarks/run_all.py [--skip-full]`` (about 12 minutes; ``--skip-full``
-leaves out the full ``homovis reproduce``).  Each benchmark measures both sides of its
-comparison in the same run; this script only collects their tables, adds the machine and
-the wall time of ``homovis reproduce --quick`` and of the full run.
+Run: ``python benchmarks/run_all.py [--skip-full] [--skip-scale]`` (about 35 minutes, 20 of
+them the scale benchmark; ``--skip-full`` leaves out the full ``homovis reproduce``).  Each
+benchmark measures both sides of its comparison in the same run; this script collects their
+tables, adds the machine and the wall time of ``homovis reproduce --quick`` and of the full
+run, and marks each performance target met or missed with this run's figure.
 """
 
 from __future__ import annotations
@@ -22,13 +23,11 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-BENCHMARKS = [
-    "bench_control_law",
-    "bench_closed_loop_integrators",
-    "bench_vision_frame",
-    "bench_sweep",
-    "bench_c_controller",
-]
+BENCHMARKS = ["bench_control_law", "bench_closed_loop_integrators", "bench_c_controller"]
+# benchmarks whose numbers the targets below use: results() then report(results)
+MEASURED = ["bench_vision_frame", "bench_sweep", "bench_scale"]
+# Before the compiled kernels (run of 2026-12-14, benchmarks/RESULTS.md at commit b276b87):
+BATCHED_FRAME_BEFORE_MS = 0.130
 PROFILE_NOTES = """## Profiling (cProfile) and what it removed
 
 Measured while optimizing, each step against the one before, same machine:
@@ -39,7 +38,9 @@ Measured while optimizing, each step against the one before, same machine:
 | distinct check by sorting x + iy | | 1.11 ms | — |
 | MSAC residual as one matrix product, direct pair sampling, 3x3 `eigh` refit | `np.cross`, `np.linalg.norm` | 1.01 ms | 4.45 s |
 | no `np.cross`/`nanmedian` (masked arrays) in the epipoles, 50 hypotheses | NumPy call overhead | 0.75 ms | 3.6 s |
-| 2 refit iterations instead of 3 (same accuracy to 3 digits), one CVODES call per phase | NumPy call overhead | the vision table above | the sweep table above |
+| 2 refit iterations instead of 3 (same accuracy to 3 digits), one CVODES call per phase | NumPy call overhead | 0.78 ms | 28.4 s (1 at a time), 4.0 s (batched) |
+| the frame compiled with Numba (`homovis/frame_kernels.py`), results equal to the NumPy version's to 7e-13 relative on 1800 frames | the DLT's SVD (25 us), the epipoles' MSAC loop | 0.13 ms | 0.56 s per run, 1.9 s batched |
+| DLT null vector from eigh(A^T A) when well conditioned (2e-12 relative), projection compiled, one shared target image, cached default draws | Python per frame: controller (0.18 ms), measurement wrappers (0.1 ms) | the vision table above | the sweep table above |
 """
 
 
@@ -60,12 +61,76 @@ def reproduce_wall_time(quick: bool) -> float:
         return time.perf_counter() - began
 
 
+def targets(measured: dict, quick: float, full: float | None) -> list[str]:
+    """The performance targets (issue 19) with this run's figures, met or missed."""
+    from bench_scale import worst_peak_gib
+    from bench_vision_frame import BATCHED_ROW, frame_row
+
+    frame = measured["bench_vision_frame"]["timings"]
+    least_squares = frame["cv2.findHomography, least squares (method 0)"]
+    usac = frame["cv2.findHomography, USAC_MAGSAC"]
+    sweep = measured["bench_sweep"]
+    single = sweep["single_s"] / sweep["runs"]
+    scale = measured.get("bench_scale")
+    rows = [
+        (
+            "dlt frame <= 1.5x cv2.findHomography (method 0)",
+            frame[frame_row("dlt")] / least_squares,
+            1.5,
+            "x",
+        ),
+        (
+            "planar frame <= 1.5x cv2.findHomography (method 0)",
+            frame[frame_row("planar")] / least_squares,
+            1.5,
+            "x",
+        ),
+        (
+            "robust frame <= 1.5x cv2.findHomography (USAC_MAGSAC)",
+            frame[frame_row("robust")] / usac,
+            1.5,
+            "x",
+        ),
+        (
+            f"batched dlt frame not slower than before ({BATCHED_FRAME_BEFORE_MS} ms)",
+            frame[BATCHED_ROW] * 1e3,
+            BATCHED_FRAME_BEFORE_MS,
+            " ms",
+        ),
+        ("one 1000-frame image run <= 0.3 s", single, 0.3, " s"),
+        ("20-run batch <= 2 s", sweep["batched_s"], 2.0, " s"),
+        ("`homovis reproduce --quick` <= 30 s", quick, 30.0, " s"),
+    ]
+    if full is not None:
+        rows.append(("`homovis reproduce` <= 120 s", full, 120.0, " s"))
+    if scale is not None:
+        rows.append(("scale: peak memory of a worker <= 2 GiB", worst_peak_gib(scale), 2.0, " GiB"))
+    lines = ["## Targets", "", "| target | this run | |", "|---|---|---|"]
+    for name, value, bound, unit in rows:
+        lines.append(f"| {name} | {value:.3g}{unit} | {'met' if value <= bound else 'missed'} |")
+    return lines
+
+
+def measure_all(skip_scale: bool) -> tuple[list[str], dict]:
+    """Every benchmark's section; the numbers of those the targets use."""
+    sections = [capture(name) for name in BENCHMARKS]
+    measured = {}
+    for name in MEASURED:
+        if name == "bench_scale" and skip_scale:
+            continue
+        module = importlib.import_module(name)
+        measured[name] = module.results()
+        sections.append(module.report(measured[name]).replace("# ", "## ", 1) + "\n")
+    return sections, measured
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--skip-full", action="store_true", help="skip the full homovis reproduce")
+    parser.add_argument("--skip-scale", action="store_true", help="skip the scale benchmark")
     arguments = parser.parse_args()
     sys.path.insert(0, str(HERE))
-    sections = [capture(name) for name in BENCHMARKS]
+    sections, measured = measure_all(arguments.skip_scale)
     quick = reproduce_wall_time(quick=True)
     full = None if arguments.skip_full else reproduce_wall_time(quick=False)
     cpu = platform.processor() or platform.machine()
@@ -77,6 +142,8 @@ def main() -> None:
         "",
         "Rerun: `python benchmarks/run_all.py` (writes this file). Benchmarks are scripts, not "
         "tests; every ratio compares two things measured in the same run.",
+        "",
+        *targets(measured, quick, full),
         "",
         *sections,
         "## homovis reproduce, wall time",
