@@ -1,5 +1,6 @@
 """Command line: ``homovis simulate`` (one closed loop), ``homovis reproduce`` (the figures),
-``homovis notebooks --html OUT`` (the notebooks as a static site).
+``homovis notebooks --html OUT`` (the notebooks as a static site), ``homovis measure`` (the
+front end on two image files).
 
 Bad input (an ``InputError``) exits with code 2 and a one-line message naming the parameter;
 any other exception is a bug and shows its traceback (exit code 1).
@@ -19,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from homovis import measure_cli
 from homovis.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.control import CONTROLLERS, make_controller
 from homovis.controller import Controller
@@ -181,6 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
     _simulate_parser(commands)
     _reproduce_parser(commands)
     _notebooks_parser(commands)
+    measure_cli.add_parser(commands)
     return parser
 
 
@@ -314,6 +317,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if arguments.command == "simulate":
             run_simulate(arguments)
+        elif arguments.command == "measure":
+            measure_cli.run(arguments)
         elif arguments.command == "notebooks":
             from homovis.notebook_export import export_html
 

@@ -112,7 +112,7 @@ class ImageMeasurement:
         self._noise = streams.frame_draws("frames", "normal", (points, 2))
         self._wrong = streams.frame_draws("outliers", "uniform", (points, 3))
         self._hypotheses = streams.frame_draws("epipoles", "uniform", (DEFAULT_HYPOTHESES, 2))
-        self._last = _initial_outputs(runs)
+        self._last = initial_outputs(runs)
         self._has_phi_t = np.zeros(runs, bool)  # a run has had a phi_t from its epipoles
         self._frame = 0
 
@@ -218,7 +218,7 @@ def _split(uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return uniforms[..., 0], uniforms[..., 1:]
 
 
-def _initial_outputs(runs: int) -> Outputs:
+def initial_outputs(runs: int) -> Outputs:
     """What a run reports before its first good frame: H = I, no motion (never tracked: the
     trajectories start at a run's first valid frame)."""
     zeros, unknown = np.zeros(runs), np.full((runs, 3), np.nan)

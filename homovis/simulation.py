@@ -48,7 +48,7 @@ from homovis.world import WORLDS, step
 DEFAULT_PERIOD_S = 0.1  # 10 frames per second
 # STOPS[code] is True for the statuses that come with (0, 0)
 STOPS = np.isin(np.arange(max(Status) + 1), sorted(int(s) for s in STOPPING))
-MEASUREMENTS = ("exact", "image")
+MEASUREMENTS = ("exact", "image", "rendered")
 # A run has converged when it ends this close to the target.
 CONVERGED_POSITION_M = 0.1
 CONVERGED_ORIENTATION_DEG = 1.0
@@ -299,6 +299,13 @@ def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, .
     """The measurement of the settings: exact, or images with every run's own streams."""
     if settings.measurement == "exact":
         return ExactMeasurement(settings.camera, scene.plane, settings.camera_offset)
+    if settings.measurement == "rendered":
+        from homovis.rendered_measurement import RenderedMeasurement
+
+        alpha_x = getattr(settings.controller, "alpha_x", DEFAULT_ALPHA_X_PX)
+        return RenderedMeasurement(
+            settings.camera, scene.plane, alpha_x, RunStreams(seeds), settings.camera_offset
+        )
     return ImageMeasurement(
         settings.camera,
         scene,

@@ -2,7 +2,8 @@
 
 Each run of a batch owns one ``numpy.random.SeedSequence(seed)``, spawned into one
 independent stream per purpose (``PURPOSES``): the target image's noise, every
-current frame's noise, the wrong matches, the epipole fit's random hypotheses.
+current frame's noise, the wrong matches, the epipole fit's random hypotheses (and the
+same for rendered images: their sensor noise and the epipole fit's seed).
 Every frame draws the same amount from each stream, for every point of the scene
 whether it is in view or not, so frame k's draws are a fixed stretch of the stream:
 they do not depend on the batch the run is in, on its position there, on whether
@@ -22,7 +23,16 @@ import numpy as np
 
 from homovis.validation import InputError
 
-PURPOSES = ("target", "frames", "outliers", "epipoles")
+# Appending a purpose leaves the streams before it unchanged (SeedSequence children by index).
+PURPOSES = (
+    "target",
+    "frames",
+    "outliers",
+    "epipoles",
+    "rendered_target",
+    "rendered_frames",
+    "rendered_epipoles",
+)
 BLOCK_FRAMES = 25
 # Numbers buffered per block at most (8 bytes each); fewer frames per block for big batches.
 BLOCK_NUMBERS = 4_000_000

@@ -1,0 +1,312 @@
+"""Two camera images -> (h13, h33, phi, phi_t): features, matching, plane segmentation.
+
+The front end of ``homovis.vision`` is given plane and off-plane matches already
+separated; a camera gives two images.  ``measure_images`` finds them:
+
+1. features and descriptors (OpenCV: SIFT by default, ORB, or any ``cv2.<NAME>_create``
+   the installed OpenCV has — ``DETECTORS``);
+2. matches: nearest neighbours with Lowe's ratio test and, by default, a cross-check
+   (a match is kept only if it is also the target feature's best match back);
+3. the dominant plane: OpenCV's robust homography (USAC/MAGSAC++) on all the unlabelled
+   matches, in pixels centred on the principal point; its inliers are the plane matches;
+4. the rest, through ``homovis.vision.measure``: H refitted to the plane matches by the
+   DLT, normalized by h22, and the epipoles from the remaining matches by MSAC, which
+   separates parallax matches (its inliers) from mismatches (rejected): a mismatch does not
+   pull the epipole;
+5. the angles and statuses exactly as the simulated front end defines them: too few
+   features or matches -> ``too_few_points``; H fits its own inliers badly ->
+   ``bad_homography``; too little parallax -> phi from trace(H) and phi_t not measured
+   (``phi_t_held``: a closed loop holds its last value).
+
+Pixel coordinates are centred on the principal point, by default the image centre
+((W - 1) / 2, (H - 1) / 2 in array coordinates, pixel centres at integers).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from homovis.angles import phi_from_trace
+from homovis.camera import DEFAULT_ALPHA_X_PX
+from homovis.generated.statuses import Status
+from homovis.homography import DegenerateMatchesError, apply, dlt
+from homovis.measurements import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
+from homovis.validation import InputError, require_count, require_in_range, require_positive
+from homovis.vision import measure
+
+DEFAULT_RATIO = 0.75
+DEFAULT_PLANE_THRESHOLD_PX = 2.0
+DEFAULT_MAX_FEATURES = 4000
+# The epipoles count as measured only with at least this many parallax matches, and at least
+# this fraction of all matches: a pure rotation leaves off the plane only the plane's
+# near-threshold points and a few mismatches (about 1 % of the matches in rendered pairs,
+# against 14-45 % with the parallax objects in view), which may happen to meet at a point.
+MIN_PARALLAX_MATCHES = 8
+PLANE_REFITS = 2
+PLANE_NOISE_FACTOR = 3.0
+PLANE_FLOOR_PX = 0.75
+MIN_PARALLAX_FRACTION = 0.05
+
+
+def detectors() -> tuple[str, ...]:
+    """The detector names this OpenCV offers (``cv2.<NAME>_create`` with descriptors)."""
+    names = ("sift", "orb", "akaze", "brisk", "kaze")
+    return tuple(n for n in names if hasattr(cv2, f"{n.upper()}_create"))
+
+
+@dataclass(frozen=True)
+class Features:
+    """Keypoints (array coordinates) and descriptors of one image."""
+
+    points: np.ndarray  # (k, 2)
+    descriptors: np.ndarray | None
+    detector: str
+    shape: tuple[int, int]  # (height, width)
+
+
+@dataclass(frozen=True)
+class ImageMatches:
+    """Matched keypoints of a pair, array coordinates (column, row), and their classes."""
+
+    target_px: np.ndarray  # (k, 2)
+    current_px: np.ndarray  # (k, 2)
+    plane: np.ndarray  # (k,) bool: inliers of the plane's homography
+    parallax: np.ndarray  # (k,) bool: off the plane, through the epipole
+    features: tuple[int, int] = (0, 0)  # keypoints found in the target and current images
+
+    @property
+    def rejected(self) -> np.ndarray:
+        """Neither on the plane nor through the epipole: mismatches."""
+        return ~(self.plane | self.parallax)
+
+    def classified(self, plane: np.ndarray, parallax: np.ndarray) -> ImageMatches:
+        return ImageMatches(self.target_px, self.current_px, plane, parallax, self.features)
+
+
+@dataclass(frozen=True)
+class PairMeasurement:
+    """What ``measure_images`` found; angles in radians, H with h22 = 1 in centred pixels."""
+
+    status: Status
+    H: np.ndarray
+    h13: float
+    h33: float
+    phi: float
+    phi_t: float  # NaN unless the epipoles were measured
+    matches: ImageMatches
+    principal_point: tuple[float, float]  # array coordinates (column, row)
+    epipole_current: np.ndarray | None = None  # homogeneous, centred pixels
+    epipole_target: np.ndarray | None = None
+    plane_rms_px: float = np.nan
+
+    def record(self) -> dict:
+        """The JSON record of ``homovis measure --json``."""
+        m = self.matches
+        return {
+            "status": self.status.name.lower(),
+            "h13": self.h13,
+            "h33": self.h33,
+            "phi_deg": float(np.degrees(self.phi)),
+            "phi_t_deg": float(np.degrees(self.phi_t)),
+            "H": self.H.tolist(),
+            "plane_matches": int(m.plane.sum()),
+            "parallax_matches": int(m.parallax.sum()),
+            "rejected_matches": int(m.rejected.sum()),
+            "features": list(m.features),
+        }
+
+
+def detect(
+    image: np.ndarray, detector: str = "sift", max_features: int = DEFAULT_MAX_FEATURES
+) -> Features:
+    """Keypoints and descriptors of a grey or colour image (the strongest ``max_features``)."""
+    grey = _grey(image, "image")
+    if detector not in detectors():
+        raise InputError(f"detector must be one of {detectors()} (this OpenCV), got {detector!r}")
+    limit = require_count("max_features", max_features, 8)
+    create = getattr(cv2, f"{detector.upper()}_create")
+    extractor = create(limit) if detector in ("sift", "orb") else create()
+    keypoints, descriptors = extractor.detectAndCompute(grey, None)
+    if len(keypoints) > limit:  # detectors without a feature limit of their own
+        strongest = np.argsort([-k.response for k in keypoints])[:limit]
+        keypoints = [keypoints[i] for i in strongest]
+        descriptors = descriptors[strongest]
+    points = np.array([k.pt for k in keypoints], dtype=float).reshape(-1, 2)
+    return Features(points, descriptors, detector, grey.shape)
+
+
+def match(
+    target: Features, current: Features, ratio: float = DEFAULT_RATIO, cross_check: bool = True
+) -> ImageMatches:
+    """Target features matched to current ones: nearest neighbour with Lowe's ratio test, and
+    with ``cross_check`` only where the target feature is also the current one's nearest."""
+    ratio = require_in_range("ratio", ratio, 0.0, 1.0)
+    counts = (len(target.points), len(current.points))
+    if min(counts) < 2 or target.descriptors is None or current.descriptors is None:
+        return ImageMatches(np.zeros((0, 2)), np.zeros((0, 2)), *_unclassified(0), counts)
+    binary = target.descriptors.dtype == np.uint8
+    matcher = cv2.BFMatcher(cv2.NORM_HAMMING if binary else cv2.NORM_L2)
+    pairs = matcher.knnMatch(target.descriptors, current.descriptors, k=2)
+    kept = [p[0] for p in pairs if len(p) == 2 and p[0].distance < ratio * p[1].distance]
+    query = np.array([m.queryIdx for m in kept], dtype=int)
+    train = np.array([m.trainIdx for m in kept], dtype=int)
+    if cross_check and len(kept):
+        back = matcher.match(current.descriptors[train], target.descriptors)
+        mutual = np.array([b.trainIdx for b in back]) == query
+        query, train = query[mutual], train[mutual]
+    return ImageMatches(
+        target.points[query], current.points[train], *_unclassified(len(query)), counts
+    )
+
+
+def measure_images(
+    target_image: np.ndarray | Features,
+    current_image: np.ndarray,
+    alpha_x: float = DEFAULT_ALPHA_X_PX,
+    principal_point: tuple[float, float] | None = None,
+    detector: str = "sift",
+    ratio: float = DEFAULT_RATIO,
+    cross_check: bool = True,
+    plane_threshold_px: float = DEFAULT_PLANE_THRESHOLD_PX,
+    max_features: int = DEFAULT_MAX_FEATURES,
+    rng: np.random.Generator | None = None,
+) -> PairMeasurement:
+    """(h13, h33, phi, phi_t) of the current image relative to the target (module docstring).
+
+    Images are (H, W) grey or (H, W, 3) colour arrays of the same size, uint8 (other dtypes
+    are scaled to 0-255); the target may be given as its ``Features`` (a closed loop detects
+    them once).  ``rng`` picks the epipole fit's hypotheses (default: fixed)."""
+    alpha_x = require_positive("alpha_x", alpha_x)
+    plane_threshold_px = require_positive("plane_threshold_px", plane_threshold_px)
+    current = detect(current_image, detector, max_features)
+    if isinstance(target_image, Features):
+        target = target_image
+        if target.detector != detector:
+            raise InputError(f"the target's features are {target.detector}, not {detector}")
+    else:
+        target = detect(target_image, detector, max_features)
+    if target.shape != current.shape:
+        raise InputError(
+            f"the images must have the same size, got {target.shape[::-1]} and "
+            f"{current.shape[::-1]} (width x height)"
+        )
+    centre = _principal_point(principal_point, target.shape)
+    matches = match(target, current, ratio, cross_check)
+    return measure_matches(matches, alpha_x, centre, plane_threshold_px, rng)
+
+
+def measure_matches(
+    matches: ImageMatches,
+    alpha_x: float,
+    centre: np.ndarray,
+    threshold_px: float = DEFAULT_PLANE_THRESHOLD_PX,
+    rng: np.random.Generator | None = None,
+) -> PairMeasurement:
+    """Plane segmentation, H, epipoles and angles from unlabelled matches (steps 3-5 of the
+    module docstring); ``centre`` is the principal point in array coordinates."""
+    p1, p2 = matches.target_px - centre, matches.current_px - centre
+    point = (float(centre[0]), float(centre[1]))
+    nan = np.nan
+    failed = PairMeasurement(
+        Status.TOO_FEW_POINTS, np.full((3, 3), nan), nan, nan, nan, nan, matches, point
+    )
+    if len(p1) < MIN_PLANE_MATCHES:
+        return failed
+    plane = _plane_matches(p1, p2, threshold_px)
+    if plane.sum() < MIN_PLANE_MATCHES:
+        return failed
+    off = ~plane
+    if off.sum() < MIN_OFFPLANE_MATCHES:  # one homography for every match: no parallax
+        try:
+            H = dlt(p1[plane], p2[plane])
+        except DegenerateMatchesError:
+            return failed
+        held = matches.classified(plane, np.zeros(len(p1), bool))
+        phi = float(phi_from_trace(H))
+        return PairMeasurement(Status.PHI_T_HELD, H, H[0, 2], H[2, 2], phi, np.nan, held, point)
+    estimate = measure(p1[plane], p2[plane], p1[off], p2[off], alpha_x, rng=rng)
+    parallax = np.zeros(len(p1), bool)
+    parallax[np.flatnonzero(off)[estimate.epipoles.inliers]] = True
+    measured = (
+        bool(estimate.epipoles_reliable)
+        and parallax.sum() >= MIN_PARALLAX_MATCHES
+        and parallax.sum() >= MIN_PARALLAX_FRACTION * len(p1)
+    )
+    status = Status.OK if measured else Status.PHI_T_HELD
+    if estimate.plane_rms_px > MAX_PLANE_RMS_PX:
+        status = Status.BAD_HOMOGRAPHY
+    return PairMeasurement(
+        status,
+        estimate.H,
+        float(estimate.h13),
+        float(estimate.h33),
+        float(estimate.phi) if measured else float(phi_from_trace(estimate.H)),
+        float(estimate.phi_t) if measured else np.nan,
+        matches.classified(plane, parallax),
+        point,
+        estimate.epipoles.current,
+        estimate.epipoles.target,
+        float(estimate.plane_rms_px),
+    )
+
+
+def _plane_matches(p1: np.ndarray, p2: np.ndarray, threshold_px: float) -> np.ndarray:
+    """The dominant plane's matches: OpenCV's USAC/MAGSAC++ inliers, then PLANE_REFITS times
+    H refitted by the DLT and the inliers taken again within PLANE_NOISE_FACTOR times their
+    RMS residual (at least PLANE_FLOOR_PX, at most ``threshold_px``): off-plane points that
+    fit within the threshold bias H, and a biased H pushes plane points off the plane."""
+    _, inliers = cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, threshold_px)
+    plane = np.zeros(len(p1), bool) if inliers is None else inliers.ravel().astype(bool)
+    for _ in range(PLANE_REFITS):
+        if plane.sum() < MIN_PLANE_MATCHES:
+            break
+        try:
+            H = dlt(p1[plane], p2[plane])
+        except DegenerateMatchesError:
+            break
+        residual = np.linalg.norm(apply(H, p1) - p2, axis=-1)
+        rms = float(np.sqrt(np.mean(residual[plane] ** 2)))
+        plane = residual < min(threshold_px, max(PLANE_FLOOR_PX, PLANE_NOISE_FACTOR * rms))
+    return plane
+
+
+def _unclassified(count: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros(count, bool), np.zeros(count, bool)
+
+
+def _grey(image: np.ndarray, name: str) -> np.ndarray:
+    """A 2-D uint8 image from grey, RGB or RGBA input; InputError for anything else."""
+    array = np.asarray(image)
+    if array.ndim == 3 and array.shape[-1] in (3, 4):
+        code = cv2.COLOR_RGB2GRAY if array.shape[-1] == 3 else cv2.COLOR_RGBA2GRAY
+        array = cv2.cvtColor(_as_uint8(array, name), code)
+    elif array.ndim != 2:
+        raise InputError(f"{name} must be (H, W) grey or (H, W, 3) colour, got shape {array.shape}")
+    array = _as_uint8(array, name)
+    if min(array.shape) < 16:
+        raise InputError(f"{name} is too small ({array.shape[1]} x {array.shape[0]} px)")
+    return array
+
+
+def _as_uint8(array: np.ndarray, name: str) -> np.ndarray:
+    if array.dtype == np.uint8:
+        return array
+    if array.dtype == bool or not np.issubdtype(array.dtype, np.number):
+        raise InputError(f"{name} must be numeric pixel values, got dtype {array.dtype}")
+    top = 1.0 if np.issubdtype(array.dtype, np.floating) and array.max() <= 1.0 else 255.0
+    if np.issubdtype(array.dtype, np.integer) and array.max() > 255:
+        top = float(np.iinfo(array.dtype).max)
+    return np.clip(np.rint(array * (255.0 / top)), 0, 255).astype(np.uint8)
+
+
+def _principal_point(given: tuple[float, float] | None, shape: tuple[int, ...]) -> np.ndarray:
+    """(column, row) of the principal point; default the image centre."""
+    if given is None:
+        return np.array([(shape[1] - 1) / 2, (shape[0] - 1) / 2])
+    point = np.asarray(given, dtype=float)
+    if point.shape != (2,) or not np.all(np.isfinite(point)):
+        raise InputError(f"principal_point must be two finite numbers (u, v), got {given!r}")
+    return point

@@ -1,0 +1,90 @@
+"""The closed loop on rendered camera images: ``homovis simulate --measurement rendered``.
+
+Each frame renders the world (``homovis.rendering.default_world`` of the scene's plane) from
+every run's camera pose, with mild blur and sensor noise from the run's own stream, and
+measures it against the run's target image through ``homovis.images.measure_images``, the
+function ``homovis measure`` uses: images in, nothing else (no labels, no true pose).  The
+target image is rendered once per run at the target pose, its features detected once.  As
+with simulated images, a frame without a usable H keeps the previous values with its
+status, and phi_t is held while the epipoles are not measured.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from homovis.camera import Camera
+from homovis.generated.statuses import Status
+from homovis.images import Features, PairMeasurement, detect, measure_images
+from homovis.measurements import Outputs, initial_outputs
+from homovis.rendering import default_world, render
+from homovis.scene import Plane
+from homovis.streams import RunStreams
+from homovis.truth import camera_pose
+
+BLUR_SIGMA_PX = 0.5
+NOISE_GREY_LEVELS = 1.0
+
+
+class RenderedMeasurement:
+    """Outputs measured on rendered images (module docstring); one run after the other."""
+
+    def __init__(
+        self,
+        camera: Camera,
+        plane: Plane,
+        alpha_x_assumed: float,
+        streams: RunStreams,
+        camera_offset: tuple[float, float] = (0.0, 0.0),
+    ) -> None:
+        self.camera, self.alpha_x, self.camera_offset = camera, alpha_x_assumed, camera_offset
+        self.world = default_world(plane)
+        shape = (camera.height, camera.width, 3)
+        targets = streams.once("rendered_target", "normal", shape)
+        self.targets: list[Features] = [
+            detect(self._image(np.zeros(3), noise)) for noise in targets
+        ]
+        self._noise = streams.frame_draws("rendered_frames", "normal", shape)
+        self._hypotheses = streams.frame_draws("rendered_epipoles", "uniform", (1,))
+        runs = len(streams.seeds)
+        self._last = initial_outputs(runs)
+        self._has_phi_t = np.zeros(runs, bool)
+
+    def _image(self, pose: np.ndarray, noise: np.ndarray) -> np.ndarray:
+        image = render(self.world, self.camera, pose, blur_sigma_px=BLUR_SIGMA_PX)
+        noisy = image + NOISE_GREY_LEVELS * noise
+        return np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+
+    def __call__(self, axle_pose: np.ndarray) -> Outputs:
+        poses = camera_pose(axle_pose, self.camera_offset)
+        noise, seeds = self._noise.next(), self._hypotheses.next()
+        last = self._last
+        values = [a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t)]  # h13 h33 phi phi_t
+        H, e_c, e_t = last.H.copy(), last.epipole_current.copy(), last.epipole_target.copy()
+        status = np.zeros(len(poses), int)
+        reliable = np.zeros(len(poses), bool)
+        fraction = np.zeros(len(poses))  # of the target's features matched in this frame
+        for run, pose in enumerate(poses):
+            rng = np.random.default_rng(int(seeds[run, 0] * 2**32))
+            result = measure_images(
+                self.targets[run], self._image(pose, noise[run]), self.alpha_x, rng=rng
+            )
+            status[run] = self._take(run, result, values, H, e_c, e_t)
+            reliable[run] = result.status == Status.OK
+            fraction[run] = len(result.matches.target_px) / max(1, len(self.targets[run].points))
+        h13, h33, phi, phi_t = values
+        self._last = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t)
+        return self._last
+
+    def _take(self, run, result: PairMeasurement, values, H, e_c, e_t) -> int:
+        """Copy run's new values in (or keep the previous ones); returns its status."""
+        if result.status in (Status.TOO_FEW_POINTS, Status.BAD_HOMOGRAPHY):
+            return int(result.status)
+        h13, h33, phi, phi_t = values
+        h13[run], h33[run], phi[run], H[run] = result.h13, result.h33, result.phi, result.H
+        if result.status == Status.OK or not self._has_phi_t[run]:
+            phi_t[run] = result.phi_t if np.isfinite(result.phi_t) else phi_t[run]
+            self._has_phi_t[run] |= bool(np.isfinite(result.phi_t))
+        if result.epipole_current is not None:
+            e_c[run], e_t[run] = result.epipole_current, result.epipole_target
+        return int(result.status)

@@ -1,0 +1,109 @@
+"""The compiled frame kernels: the fast DLT path agrees with the SVD, the fallback is taken
+where it should be, a shared target image equals a broadcast one, and a large grid in chunks
+is the same grid."""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from homovis import frame_kernels
+from homovis.camera import Camera
+from homovis.experiments.attraction import AHEAD, attraction, attraction_in_chunks
+from homovis.homography import DegenerateMatchesError, dlt
+from homovis.imaging import take_view, target_view
+from homovis.scene import make_scene
+from homovis.vision import measure
+
+CAMERA = Camera.from_focal_length()
+SCENE = make_scene(CAMERA, seed=0)
+
+
+def _normalized_system(p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    valid = np.ones(len(p1), bool)
+    T1, _ = frame_kernels.hartley(p1, valid)
+    T2, _ = frame_kernels.hartley(p2, valid)
+    return frame_kernels._dlt_rows(p1, p2, valid, T1, T2)
+
+
+def _svd_null_vector(A: np.ndarray) -> np.ndarray:
+    return np.linalg.svd(A)[2][-1]
+
+
+def test_eigh_null_vector_equals_the_svds_on_in_view_frames():
+    rng = np.random.default_rng(3)
+    target = target_view(CAMERA, SCENE, 0.5, rng)
+    poses = np.column_stack(
+        [rng.uniform(-6, 6, 40), rng.uniform(-20, -1, 40), rng.uniform(-0.4, 0.4, 40)]
+    )
+    current = take_view(CAMERA, SCENE, poses, 0.5, rng)
+    checked = 0
+    for frame in range(len(poses)):
+        seen = target.plane_visible & current.plane_visible[frame]
+        if seen.sum() < 8:
+            continue
+        A = _normalized_system(target.plane_px[seen], current.plane_px[frame][seen])
+        h, ratio = frame_kernels._null_vector(A)
+        reference = _svd_null_vector(A)
+        assert ratio >= frame_kernels.WELL_CONDITIONED  # the fast path was taken
+        assert np.abs(h * np.sign(h @ reference) - reference).max() < 1e-11
+        checked += 1
+    assert checked >= 30
+
+
+def test_an_ill_conditioned_system_takes_the_svd_and_collinear_points_are_refused():
+    p1 = np.array([[0.0, 0.0], [100.0, 0.0], [200.0, 1e-3], [300.0, 0.0], [50.0, 1e-3]])
+    p2 = p1 + [3.0, 2.0]
+    A = _normalized_system(p1, p2)
+    h, ratio = frame_kernels._null_vector(A)
+    assert ratio < frame_kernels.WELL_CONDITIONED
+    reference = _svd_null_vector(A)
+    assert np.abs(h * np.sign(h @ reference) - reference).max() < 1e-13  # the SVD path
+    collinear = np.column_stack([np.arange(6.0) * 50, np.zeros(6)])
+    with pytest.raises(DegenerateMatchesError, match="collinear"):
+        dlt(collinear, collinear + [1.0, 0.0])
+
+
+def test_a_shared_target_image_gives_the_same_frames_as_a_broadcast_one():
+    rng = np.random.default_rng(4)
+    target = target_view(CAMERA, SCENE, 0.3, rng)
+    current = take_view(CAMERA, SCENE, np.array([[0.5, -8.0, 0.1], [-1.0, -12.0, -0.2]]), 0.3, rng)
+    masks = {
+        "plane_mask": target.plane_visible & current.plane_visible,
+        "offplane_mask": target.offplane_visible & current.offplane_visible,
+    }
+    for estimator in ("dlt", "robust"):
+        shared = measure(
+            target.plane_px,
+            current.plane_px,
+            target.offplane_px,
+            current.offplane_px,
+            600.0,
+            estimator=estimator,
+            **masks,
+        )
+        broadcast = measure(
+            np.broadcast_to(target.plane_px, current.plane_px.shape),
+            current.plane_px,
+            np.broadcast_to(target.offplane_px, current.offplane_px.shape),
+            current.offplane_px,
+            600.0,
+            estimator=estimator,
+            **masks,
+        )
+        for name in ("H", "phi", "phi_t", "plane_rms_px", "parallax_px"):
+            assert np.array_equal(getattr(shared, name), getattr(broadcast, name)), name
+
+
+def test_a_grid_in_chunks_on_an_executor_is_the_same_grid():
+    starts = AHEAD[::83]  # 7 starts, every heading sampled
+    whole = attraction(starts, "published", "image", 0.5)
+    with ThreadPoolExecutor(2) as pool:
+        chunked = attraction_in_chunks(starts, "published", "image", 0.5, 3, pool)
+    assert np.array_equal(chunked.final_position_m, whole.final_position_m)
+    assert chunked.statuses == whole.statuses
+    assert np.array_equal(chunked.converged, whole.converged)
+    with pytest.raises(ValueError, match="chunk_starts"):
+        attraction_in_chunks(starts, "published", "exact", chunk_starts=0)

@@ -1,0 +1,169 @@
+"""The real-image front end on rendered images: the renderer's geometry, the measurement of
+rendered pairs, a pure rotation, 30 % wrong matches, bad input, a short rendered loop."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+pytest.importorskip("skimage")
+
+from homovis.camera import Camera  # noqa: E402
+from homovis.generated.statuses import Status  # noqa: E402
+from homovis.images import detect, match, measure_images, measure_matches  # noqa: E402
+from homovis.rendering import default_world, face_labels, render  # noqa: E402
+from homovis.simulation import SimulationSettings, simulate  # noqa: E402
+from homovis.truth import homography_of_pose, target_bearing  # noqa: E402
+
+# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group("test_images")
+
+CAMERA = Camera.from_focal_length()
+WORLD = default_world()
+CENTRE = np.array([(CAMERA.width - 1) / 2, (CAMERA.height - 1) / 2])
+# Twice the accuracy the front end is to reach at the median of the field of work (issue 18).
+BOUNDS = {"h13": 0.6, "h33": 1e-3, "phi_deg": 0.2, "phi_t_deg": 0.6}
+
+
+@pytest.fixture(scope="module")
+def target_image() -> np.ndarray:
+    return render(WORLD, CAMERA, np.zeros(3))
+
+
+def _pose(x: float, z: float, phi_deg: float) -> np.ndarray:
+    return np.array([x, z, np.radians(phi_deg)])
+
+
+def _errors(result, pose: np.ndarray) -> dict:
+    truth = homography_of_pose(pose, CAMERA, WORLD.plane)
+    return {
+        "h13": abs(result.h13 - truth[0, 2]),
+        "h33": abs(result.h33 - truth[2, 2]),
+        "phi_deg": abs(np.degrees(result.phi - pose[2])),
+        "phi_t_deg": abs(np.degrees(result.phi_t - target_bearing(pose))),
+    }
+
+
+def _array_homography(pose: np.ndarray) -> np.ndarray:
+    """The plane's homography in array coordinates (target -> current)."""
+    shift = np.array([[1.0, 0.0, CENTRE[0]], [0.0, 1.0, CENTRE[1]], [0.0, 0.0, 1.0]])
+    return shift @ homography_of_pose(pose, CAMERA, WORLD.plane) @ np.linalg.inv(shift)
+
+
+def test_the_rendered_plane_moves_by_its_homography(target_image):
+    """Warping the target image by the plane's H (eq. 3) reproduces the current image on the
+    plane's pixels; a homography 3 px off does not (the check can fail)."""
+    pose = _pose(-3.0, -4.0, 10.0)
+    current = cv2.cvtColor(render(WORLD, CAMERA, pose), cv2.COLOR_RGB2GRAY).astype(float)
+    target = cv2.cvtColor(target_image, cv2.COLOR_RGB2GRAY)
+    plane_in_both = (face_labels(WORLD, CAMERA, pose) == 0) & (
+        cv2.warpPerspective(
+            (face_labels(WORLD, CAMERA, np.zeros(3)) == 0).astype(np.uint8),
+            _array_homography(pose),
+            (CAMERA.width, CAMERA.height),
+            flags=cv2.INTER_NEAREST,
+        )
+        > 0
+    )
+    assert plane_in_both.mean() > 0.3
+    size = (CAMERA.width, CAMERA.height)
+
+    def difference(H: np.ndarray) -> float:
+        warped = cv2.warpPerspective(target, H, size, flags=cv2.INTER_LINEAR).astype(float)
+        return float(np.mean(np.abs(warped - current)[plane_in_both]))
+
+    shifted = np.array([[1.0, 0.0, 3.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    exact, wrong = (
+        difference(_array_homography(pose)),
+        difference(shifted @ _array_homography(pose)),
+    )
+    assert exact < 3.0  # grey levels: resampling only
+    assert wrong > 3 * exact
+
+
+@pytest.mark.parametrize("pose", [(-3.0, -4.0, 10.0), (2.0, -8.0, -11.0), (-5.0, -15.0, 5.0)])
+def test_rendered_pairs_are_measured_within_twice_the_target(target_image, pose):
+    pose = _pose(*pose)
+    result = measure_images(target_image, render(WORLD, CAMERA, pose))
+    assert result.status == Status.OK
+    errors = _errors(result, pose)
+    assert all(errors[name] <= bound for name, bound in BOUNDS.items()), errors
+    labels = face_labels(WORLD, CAMERA, pose)[
+        np.rint(result.matches.current_px[:, 1]).astype(int),
+        np.rint(result.matches.current_px[:, 0]).astype(int),
+    ]
+    assert np.mean(labels[result.matches.plane] == 0) > 0.97  # plane matches are on the plane
+    assert np.mean(labels[result.matches.parallax] > 0) > 0.9  # parallax ones on the panels
+
+
+def test_a_pure_rotation_gives_phi_from_the_trace_and_no_phi_t(target_image):
+    pose = _pose(0.0, 0.0, 3.0)
+    result = measure_images(target_image, render(WORLD, CAMERA, pose))
+    assert result.status == Status.PHI_T_HELD
+    assert np.isnan(result.phi_t)
+    errors = _errors(result, pose)
+    assert errors["phi_deg"] < 0.3  # the trace is ill-conditioned near 0: 0.14 deg measured
+    assert errors["h13"] <= BOUNDS["h13"] and errors["h33"] <= BOUNDS["h33"]
+
+
+def test_thirty_percent_wrong_matches_change_little(target_image):
+    pose = _pose(2.0, -8.0, -11.0)
+    current = render(WORLD, CAMERA, pose)
+    matches = match(detect(target_image), detect(current))
+    clean = measure_matches(matches, 600.0, CENTRE)
+    rng = np.random.default_rng(0)
+    wrong = rng.random(len(matches.current_px)) < 0.3
+    corrupted = matches.current_px.copy()
+    corrupted[wrong] = rng.uniform([0, 0], [CAMERA.width - 1, CAMERA.height - 1], (wrong.sum(), 2))
+    spoiled = measure_matches(
+        type(matches)(matches.target_px, corrupted, matches.plane, matches.parallax), 600.0, CENTRE
+    )
+    assert spoiled.status == Status.OK
+    assert spoiled.matches.rejected[wrong].mean() > 0.9  # the wrong ones are rejected
+    for name, bound in BOUNDS.items():
+        assert _errors(spoiled, pose)[name] <= bound, (
+            name,
+            _errors(spoiled, pose),
+            _errors(clean, pose),
+        )
+
+
+def _measure_cli(*arguments: str) -> subprocess.CompletedProcess:
+    command = [sys.executable, "-m", "homovis.cli", "measure", *arguments]
+    return subprocess.run(command, capture_output=True, text=True, timeout=120)
+
+
+def test_measure_cli_rejects_bad_images_in_one_line(tmp_path, target_image):
+    good = tmp_path / "target.png"
+    cv2.imwrite(str(good), target_image[..., ::-1])
+    small, blank, text = tmp_path / "small.png", tmp_path / "blank.png", tmp_path / "text.png"
+    cv2.imwrite(str(small), np.zeros((100, 120), np.uint8))
+    cv2.imwrite(str(blank), np.zeros((480, 640), np.uint8))
+    text.write_text("not an image")
+    cases = {
+        (str(tmp_path / "missing.png"), str(good)): "no such image file",
+        (str(text), str(good)): "not an image",
+        (str(small), str(good)): "same size",
+        (str(blank), str(blank)): "no features",
+    }
+    for (first, second), message in cases.items():
+        done = _measure_cli(first, second)
+        assert done.returncode == 2, done.stderr
+        assert message in done.stderr and "Traceback" not in done.stderr
+        assert len(done.stderr.strip().splitlines()) == 1
+
+
+def test_a_short_rendered_loop_measures_what_the_camera_sees():
+    settings = SimulationSettings(measurement="rendered", duration_s=4.0)
+    result = simulate(np.array([-3.0, -4.0, np.radians(10.0)]), settings)
+    truth = homography_of_pose(result.pose, CAMERA, WORLD.plane)
+    assert len(result.t) <= 50
+    assert np.all(result.status == Status.OK)
+    assert np.median(np.abs(result.h13 - truth[..., 0, 2])) <= BOUNDS["h13"]
+    assert np.median(np.abs(result.h33 - truth[..., 2, 2])) <= BOUNDS["h33"]
+    phi_t_error = np.degrees(result.phi_t_measured - target_bearing(result.pose))
+    assert np.median(np.abs(phi_t_error)) <= BOUNDS["phi_t_deg"]
