@@ -48,6 +48,7 @@ MIN_PARALLAX_MATCHES = 8
 PLANE_REFITS = 2
 PLANE_NOISE_FACTOR = 3.0
 PLANE_FLOOR_PX = 0.75
+OFF_PLANE_MARGIN = 2.0  # parallax matches are at least this many plane thresholds off H
 MIN_PARALLAX_FRACTION = 0.05
 
 
@@ -215,10 +216,12 @@ def measure_matches(
     )
     if len(p1) < MIN_PLANE_MATCHES:
         return failed
-    plane = _plane_matches(p1, p2, threshold_px)
+    plane, residual = _plane_matches(p1, p2, threshold_px)
     if plane.sum() < MIN_PLANE_MATCHES:
         return failed
-    off = ~plane
+    # off the plane by a clear margin: a match just outside the threshold is more likely a
+    # plane point detected off by a pixel or two than parallax, whose direction it cannot give
+    off = ~plane & (residual >= OFF_PLANE_MARGIN * threshold_px)
     if off.sum() < MIN_OFFPLANE_MATCHES:  # one homography for every match: no parallax
         try:
             H = dlt(p1[plane], p2[plane])
@@ -253,13 +256,19 @@ def measure_matches(
     )
 
 
-def _plane_matches(p1: np.ndarray, p2: np.ndarray, threshold_px: float) -> np.ndarray:
+def _plane_matches(
+    p1: np.ndarray, p2: np.ndarray, threshold_px: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The dominant plane's matches: OpenCV's USAC/MAGSAC++ inliers, then PLANE_REFITS times
     H refitted by the DLT and the inliers taken again within PLANE_NOISE_FACTOR times their
     RMS residual (at least PLANE_FLOOR_PX, at most ``threshold_px``): off-plane points that
-    fit within the threshold bias H, and a biased H pushes plane points off the plane."""
-    _, inliers = cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, threshold_px)
+    fit within the threshold bias H, and a biased H pushes plane points off the plane.
+    Returns the plane mask and every match's residual |p2 - H p1| [px] (inf without an H)."""
+    H, inliers = cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, threshold_px)
     plane = np.zeros(len(p1), bool) if inliers is None else inliers.ravel().astype(bool)
+    residual = np.full(len(p1), np.inf)
+    if H is not None:
+        residual = np.linalg.norm(apply(H, p1) - p2, axis=-1)
     for _ in range(PLANE_REFITS):
         if plane.sum() < MIN_PLANE_MATCHES:
             break
@@ -270,7 +279,7 @@ def _plane_matches(p1: np.ndarray, p2: np.ndarray, threshold_px: float) -> np.nd
         residual = np.linalg.norm(apply(H, p1) - p2, axis=-1)
         rms = float(np.sqrt(np.mean(residual[plane] ** 2)))
         plane = residual < min(threshold_px, max(PLANE_FLOOR_PX, PLANE_NOISE_FACTOR * rms))
-    return plane
+    return plane, residual
 
 
 def _unclassified(count: int) -> tuple[np.ndarray, np.ndarray]:

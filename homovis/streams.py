@@ -54,15 +54,22 @@ class RunStreams:
 
     def __init__(self, seeds: Sequence[int]) -> None:
         self.seeds = tuple(seeds)
-        children = [np.random.SeedSequence(seed).spawn(len(PURPOSES)) for seed in self.seeds]
-        self.generators = {
-            purpose: [np.random.default_rng(child[index]) for child in children]
-            for index, purpose in enumerate(PURPOSES)
-        }
+        self._children = [np.random.SeedSequence(seed).spawn(len(PURPOSES)) for seed in self.seeds]
+        self._generators: dict[str, list[np.random.Generator]] = {}
+
+    def generators(self, purpose: str) -> list[np.random.Generator]:
+        """Every run's generator for ``purpose``, made when first asked for (so a simulation
+        pays only for the streams it uses)."""
+        if purpose not in self._generators:
+            index = PURPOSES.index(purpose)
+            self._generators[purpose] = [
+                np.random.default_rng(child[index]) for child in self._children
+            ]
+        return self._generators[purpose]
 
     def frame_draws(self, purpose: str, kind: str, shape: tuple[int, ...]) -> FrameDraws:
         """Successive per-frame draws of ``kind`` ("normal" or "uniform") for every run."""
-        return FrameDraws(self.generators[purpose], kind, shape)
+        return FrameDraws(self.generators(purpose), kind, shape)
 
     def once(self, purpose: str, kind: str, shape: tuple[int, ...]) -> np.ndarray:
         """One draw per run, (runs, *shape), from a stream used for nothing else."""

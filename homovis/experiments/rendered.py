@@ -1,0 +1,111 @@
+"""How well the real-image front end measures rendered pairs: errors against the truth.
+
+Every pose of a set is rendered (mild blur and sensor noise, colour or grey) and measured
+against the target image by ``homovis.images.measure_images``; its errors in h13, h33, phi
+and phi_t are taken against eq. (3) and the pose.  A pair counts as in the field of work
+when its camera is 1.5-25 m from the target and it sees parallax objects (panels) over at
+least ``MIN_PANEL_FRACTION`` of its image; pairs whose epipoles were not measured
+(``phi_t_held``) are counted and left out of the phi_t figures.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from homovis.camera import Camera
+from homovis.experiments.attraction import AHEAD, start_grid
+from homovis.generated.statuses import Status
+from homovis.images import detect, measure_images
+from homovis.rendering import default_world, face_labels, render
+from homovis.truth import homography_of_pose, target_bearing
+
+BLUR_SIGMA_PX = 0.5
+NOISE_GREY_LEVELS = 2.0
+MIN_PANEL_FRACTION = 0.02
+FIELD_OF_WORK_M = (1.5, 25.0)
+QUANTITIES = ("h13_px", "h33", "phi_deg", "phi_t_deg")
+# The accuracy the front end is to reach at the median (issue 18); p90 within twice that.
+TARGETS = {"h13_px": 0.3, "h33": 5e-4, "phi_deg": 0.1, "phi_t_deg": 0.3}
+
+
+def accuracy_poses() -> np.ndarray:
+    """The region-of-attraction starts with the target ahead (500) and a near grid (x in
+    [-2, 2] m, z in [-5, -1.5] m, phi in [-20, 20] deg, 125 poses)."""
+    near = start_grid(x_m=(-2.0, 2.0), z_m=(-5.0, -1.5), phi_deg=(-20.0, 20.0), counts=(5, 5, 5))
+    return np.concatenate([AHEAD, near])
+
+
+@dataclass(frozen=True)
+class PairError:
+    pose: np.ndarray
+    status: str
+    distance_m: float
+    panel_fraction: float
+    errors: dict  # QUANTITIES -> absolute error (NaN where not measured)
+    matches: tuple[int, int, int]  # plane, parallax, rejected
+
+    @property
+    def in_field_of_work(self) -> bool:
+        low, high = FIELD_OF_WORK_M
+        return low <= self.distance_m <= high and self.panel_fraction >= MIN_PANEL_FRACTION
+
+
+def pair_errors(
+    poses: np.ndarray, detector: str = "sift", grayscale: bool = False, seed: int = 0
+) -> list[PairError]:
+    """Every pose rendered and measured (module docstring); pose k's noise from seed + k."""
+    camera, world = Camera.from_focal_length(), default_world()
+    target = detect(_image(world, camera, np.zeros(3), grayscale, seed - 1), detector)
+    rows = []
+    for k, pose in enumerate(np.asarray(poses, dtype=float)):
+        current = _image(world, camera, pose, grayscale, seed + k)
+        result = measure_images(target, current, detector=detector)
+        truth = homography_of_pose(pose, camera, world.plane)
+        errors = {
+            "h13_px": abs(result.h13 - truth[0, 2]),
+            "h33": abs(result.h33 - truth[2, 2]),
+            "phi_deg": abs(np.degrees(result.phi - pose[2])),
+            "phi_t_deg": abs(np.degrees(result.phi_t - target_bearing(pose))),
+        }
+        m = result.matches
+        rows.append(
+            PairError(
+                pose,
+                result.status.name.lower(),
+                float(np.hypot(pose[0], pose[1])),
+                float(np.mean(face_labels(world, camera, pose) > 0)),
+                errors,
+                (int(m.plane.sum()), int(m.parallax.sum()), int(m.rejected.sum())),
+            )
+        )
+    return rows
+
+
+def summary(rows: list[PairError]) -> dict:
+    """Median and p90 of each error over the pairs in the field of work, with the counts."""
+    chosen = [r for r in rows if r.in_field_of_work]
+    measured = [r for r in chosen if r.status in (Status.OK.name.lower(), "phi_t_held")]
+    out: dict = {
+        "pairs": len(rows),
+        "in_field_of_work": len(chosen),
+        "not_measured": len(chosen) - len(measured),
+        "phi_t_held": sum(r.status == "phi_t_held" for r in chosen),
+    }
+    for name in QUANTITIES:
+        values = np.array(
+            [
+                r.errors[name]
+                for r in measured
+                if not (name == "phi_t_deg" and r.status == "phi_t_held")
+            ]
+        )
+        out[f"{name}_median"] = float(np.median(values)) if values.size else np.nan
+        out[f"{name}_p90"] = float(np.percentile(values, 90)) if values.size else np.nan
+    return out
+
+
+def _image(world, camera, pose, grayscale: bool, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(abs(seed))
+    return render(world, camera, pose, BLUR_SIGMA_PX, NOISE_GREY_LEVELS, rng, grayscale)
