@@ -23,7 +23,12 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-BENCHMARKS = ["bench_control_law", "bench_closed_loop_integrators", "bench_c_controller"]
+BENCHMARKS = [
+    "bench_control_law",
+    "bench_closed_loop_integrators",
+    "bench_c_controller",
+    "bench_rendered_frame",
+]
 # benchmarks whose numbers the targets below use: results() then report(results)
 MEASURED = ["bench_vision_frame", "bench_sweep", "bench_scale"]
 # Before the compiled kernels (run of 2026-12-14, benchmarks/RESULTS.md at commit b276b87):

@@ -40,6 +40,9 @@ from homovis.vision import measure
 DEFAULT_RATIO = 0.75
 DEFAULT_PLANE_THRESHOLD_PX = 2.0
 DEFAULT_MAX_FEATURES = 4000
+# Half OpenCV's default: about twice the features, most of them on small, distant surfaces;
+# on 77 rendered pairs of the field of work the median h33 error fell from 9.1e-4 to 6.0e-4.
+SIFT_CONTRAST_THRESHOLD = 0.02
 # The epipoles count as measured only with at least this many parallax matches, and at least
 # this fraction of all matches: a pure rotation leaves off the plane only the plane's
 # near-threshold points and a few mismatches (about 1 % of the matches in rendered pairs,
@@ -48,7 +51,7 @@ MIN_PARALLAX_MATCHES = 8
 PLANE_REFITS = 2
 PLANE_NOISE_FACTOR = 3.0
 PLANE_FLOOR_PX = 0.75
-OFF_PLANE_MARGIN = 2.0  # parallax matches are at least this many plane thresholds off H
+OFF_PLANE_MARGIN = 2.0  # parallax matches lie at least this many plane thresholds off H
 MIN_PARALLAX_FRACTION = 0.05
 
 
@@ -129,7 +132,10 @@ def detect(
         raise InputError(f"detector must be one of {detectors()} (this OpenCV), got {detector!r}")
     limit = require_count("max_features", max_features, 8)
     create = getattr(cv2, f"{detector.upper()}_create")
-    extractor = create(limit) if detector in ("sift", "orb") else create()
+    if detector == "sift":
+        extractor = create(nfeatures=limit, contrastThreshold=SIFT_CONTRAST_THRESHOLD)
+    else:
+        extractor = create(limit) if detector == "orb" else create()
     keypoints, descriptors = extractor.detectAndCompute(grey, None)
     if len(keypoints) > limit:  # detectors without a feature limit of their own
         strongest = np.argsort([-k.response for k in keypoints])[:limit]
@@ -216,12 +222,12 @@ def measure_matches(
     )
     if len(p1) < MIN_PLANE_MATCHES:
         return failed
-    plane, residual = _plane_matches(p1, p2, threshold_px)
+    plane, residual, plane_threshold = _plane_matches(p1, p2, threshold_px)
     if plane.sum() < MIN_PLANE_MATCHES:
         return failed
     # off the plane by a clear margin: a match just outside the threshold is more likely a
-    # plane point detected off by a pixel or two than parallax, whose direction it cannot give
-    off = ~plane & (residual >= OFF_PLANE_MARGIN * threshold_px)
+    # plane point detected off by a pixel than parallax, whose direction it cannot give
+    off = ~plane & (residual >= OFF_PLANE_MARGIN * plane_threshold)
     if off.sum() < MIN_OFFPLANE_MATCHES:  # one homography for every match: no parallax
         try:
             H = dlt(p1[plane], p2[plane])
@@ -258,15 +264,16 @@ def measure_matches(
 
 def _plane_matches(
     p1: np.ndarray, p2: np.ndarray, threshold_px: float
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, float]:
     """The dominant plane's matches: OpenCV's USAC/MAGSAC++ inliers, then PLANE_REFITS times
     H refitted by the DLT and the inliers taken again within PLANE_NOISE_FACTOR times their
     RMS residual (at least PLANE_FLOOR_PX, at most ``threshold_px``): off-plane points that
     fit within the threshold bias H, and a biased H pushes plane points off the plane.
-    Returns the plane mask and every match's residual |p2 - H p1| [px] (inf without an H)."""
+    Returns the plane mask, every match's residual |p2 - H p1| [px] (inf without an H) and
+    the threshold that chose the mask [px]."""
     H, inliers = cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, threshold_px)
     plane = np.zeros(len(p1), bool) if inliers is None else inliers.ravel().astype(bool)
-    residual = np.full(len(p1), np.inf)
+    residual, threshold = np.full(len(p1), np.inf), threshold_px
     if H is not None:
         residual = np.linalg.norm(apply(H, p1) - p2, axis=-1)
     for _ in range(PLANE_REFITS):
@@ -278,8 +285,9 @@ def _plane_matches(
             break
         residual = np.linalg.norm(apply(H, p1) - p2, axis=-1)
         rms = float(np.sqrt(np.mean(residual[plane] ** 2)))
-        plane = residual < min(threshold_px, max(PLANE_FLOOR_PX, PLANE_NOISE_FACTOR * rms))
-    return plane, residual
+        threshold = min(threshold_px, max(PLANE_FLOOR_PX, PLANE_NOISE_FACTOR * rms))
+        plane = residual < threshold
+    return plane, residual, threshold
 
 
 def _unclassified(count: int) -> tuple[np.ndarray, np.ndarray]:

@@ -45,30 +45,23 @@ PLANE_PHOTOS = (
     "text",
     "cell",
 )
-PANEL_PHOTOS = (
-    "brick",
-    "page",
-    "camera",
-    "microaneurysms",
-    "grass",
-    "gravel",
-    "clock",
-    "horse",
-)
-# Panels (x of the left edge, y of the top edge, depth z) [m], each PANEL_SIZE_M, facing the
-# target between it and the plane (about 20-25 m ahead at the camera's height), spread over
-# the view so that the epipolar lines cross at wide angles.
+# Panels (x of the left edge, y of the top edge, depth z, width, height) [m] and their
+# photographs, facing the target between it and the plane (20-25 m ahead at the camera's
+# height), spread over the view so that the epipolar lines cross at wide angles: eight large
+# ones at 12-16 m, seen from every start, and two small ones at 6-7 m, whose parallax lasts
+# to within a few centimetres of the target (the far ones' falls below a pixel at ~0.3 m).
 PANELS = (
-    (-11.0, -4.0, 15.0),
-    (-7.0, 0.5, 13.0),
-    (-3.0, -5.0, 16.0),
-    (0.5, -1.0, 14.0),
-    (4.0, -4.5, 15.5),
-    (7.5, 0.0, 13.5),
-    (-4.5, 3.5, 12.0),
-    (2.5, 3.0, 12.5),
+    ((-11.0, -4.0, 15.0, 4.0, 3.0), "brick"),
+    ((-7.0, 0.5, 13.0, 4.0, 3.0), "page"),
+    ((-3.0, -5.0, 16.0, 4.0, 3.0), "camera"),
+    ((0.5, -1.0, 14.0, 4.0, 3.0), "microaneurysms"),
+    ((4.0, -4.5, 15.5, 4.0, 3.0), "grass"),
+    ((7.5, 0.0, 13.5, 4.0, 3.0), "gravel"),
+    ((-4.5, 3.5, 12.0, 4.0, 3.0), "clock"),
+    ((2.5, 3.0, 12.5, 4.0, 3.0), "horse"),
+    ((-2.6, 0.6, 6.0, 1.5, 1.2), "stereo_motorcycle"),
+    ((1.2, -1.6, 7.0, 1.5, 1.2), "astronaut, mirrored"),
 )
-PANEL_SIZE_M = (4.0, 3.0)
 
 
 @dataclass(frozen=True)
@@ -108,7 +101,10 @@ def _photo(name: str) -> np.ndarray:
         raise InputError(
             "rendered images need scikit-image: pip install 'homovis[images]'"
         ) from None
-    image = np.asarray(getattr(skimage.data, name)())
+    if name.endswith(", mirrored"):  # a new texture to SIFT (its descriptors are not mirror
+        return _photo(name.removesuffix(", mirrored"))[:, ::-1].copy()  # invariant)
+    image = getattr(skimage.data, name)()
+    image = np.asarray(image[0] if isinstance(image, tuple) else image)  # a stereo pair: left
     if image.dtype == bool:
         image = image.astype(np.uint8) * 255
     if image.ndim == 2:
@@ -128,7 +124,7 @@ def _mosaic(names: tuple[str, ...], columns: int, tile_px: int) -> np.ndarray:
 def default_world(plane: Plane | None = None) -> World:
     """The plane of the simulation (default ``Plane()``) textured over 100 m across and from
     25 m above to 15 m below the target camera (what every start of the grids sees of it), and
-    the four PANELS facing the target."""
+    the PANELS facing the target."""
     plane = plane or Plane()
     n = np.asarray(plane.normal, dtype=float)
     across = np.array([1.0, 0.0, 0.0])  # the plane's trace on the motion plane is along x
@@ -138,9 +134,8 @@ def default_world(plane: Plane | None = None) -> World:
     origin = foot - 50.0 * across + (-25.0 - foot[1]) / down[1] * down
     texture = _mosaic(PLANE_PHOTOS, 4, 768)
     faces = [Face(origin, 100.0 * across, 40.0 / down[1] * down, texture)]
-    width, height = PANEL_SIZE_M
-    for (x, y, z), name in zip(PANELS, PANEL_PHOTOS, strict=True):
-        panel = cv2.resize(_photo(name), (400, 300), interpolation=cv2.INTER_AREA)
+    for (x, y, z, width, height), name in PANELS:
+        panel = cv2.resize(_photo(name), (400, 320), interpolation=cv2.INTER_AREA)
         corner = np.array([x, y, z])
         faces.append(Face(corner, np.array([width, 0.0, 0.0]), np.array([0.0, height, 0.0]), panel))
     return World(tuple(faces), plane)

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from homovis import rendered_study
 from homovis.controller import Controller
 from homovis.experiments import attraction, comparison
 from homovis.experiments import closed_loop as loops
@@ -42,7 +43,7 @@ class Config:
     plan: SweepPlan
     quick: bool
     controllers: tuple[str, ...] = comparison.COMPARED
-    extended: bool = False  # the comparison's image grid on every start
+    extended: bool = False  # the comparison's image grid on every start, the rendered images
 
 
 @dataclass(frozen=True)
@@ -561,6 +562,11 @@ STUDIES = [
     Study("estimators", lambda config: [Task(_estimator_study, (config.quick,))], _estimators),
     Study("comparison", lambda config: [task for _, task in _comparison_plan(config)], _comparison),
     Study("camera_offset", _offset_tasks, _offset),
+    Study(
+        "rendered",
+        lambda config: [Task(f, a) for f, a in rendered_study.calls(config.extended)],
+        lambda results, config: rendered_study.sections(results, config.extended),
+    ),
 ]
 
 

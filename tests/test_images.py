@@ -69,7 +69,7 @@ def test_the_rendered_plane_moves_by_its_homography(target_image):
         )
         > 0
     )
-    assert plane_in_both.mean() > 0.3
+    assert plane_in_both.mean() > 0.2  # enough of the plane seen in both to compare
     size = (CAMERA.width, CAMERA.height)
 
     def difference(H: np.ndarray) -> float:

@@ -19,6 +19,7 @@ EXPECTED = [
     "07_sampled_data_design",
     "08_controllers_compared",
     "10_camera_offset_model",
+    "11_real_images",
     "12_robustness_and_faults",
 ]
 # What every notebook's first cell says (notebooks/README.md explains the structure).

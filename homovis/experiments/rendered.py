@@ -19,6 +19,7 @@ from homovis.experiments.attraction import AHEAD, start_grid
 from homovis.generated.statuses import Status
 from homovis.images import detect, measure_images
 from homovis.rendering import default_world, face_labels, render
+from homovis.simulation import SimulationSettings, simulate
 from homovis.truth import homography_of_pose, target_bearing
 
 BLUR_SIGMA_PX = 0.5
@@ -52,15 +53,20 @@ class PairError:
         return low <= self.distance_m <= high and self.panel_fraction >= MIN_PANEL_FRACTION
 
 
+TARGET_SEED = 1_000_003  # the target image's sensor noise
+
+
 def pair_errors(
-    poses: np.ndarray, detector: str = "sift", grayscale: bool = False, seed: int = 0
+    poses: np.ndarray, detector: str = "sift", grayscale: bool = False, first_index: int = 0
 ) -> list[PairError]:
-    """Every pose rendered and measured (module docstring); pose k's noise from seed + k."""
+    """Every pose rendered and measured (module docstring).  Pose k of the list is pose
+    ``first_index + k`` of the whole set: its sensor noise has that seed, so a set split into
+    chunks gives the same pairs."""
     camera, world = Camera.from_focal_length(), default_world()
-    target = detect(_image(world, camera, np.zeros(3), grayscale, seed - 1), detector)
+    target = detect(_image(world, camera, np.zeros(3), grayscale, TARGET_SEED), detector)
     rows = []
     for k, pose in enumerate(np.asarray(poses, dtype=float)):
-        current = _image(world, camera, pose, grayscale, seed + k)
+        current = _image(world, camera, pose, grayscale, first_index + k)
         result = measure_images(target, current, detector=detector)
         truth = homography_of_pose(pose, camera, world.plane)
         errors = {
@@ -106,6 +112,25 @@ def summary(rows: list[PairError]) -> dict:
     return out
 
 
+def rendered_loop(start: np.ndarray, seed: int = 0) -> dict:
+    """The paper's law closed on rendered images from ``start`` (100 s): the final errors and
+    how often each status came up."""
+    result = simulate(
+        np.asarray(start, dtype=float), SimulationSettings(measurement="rendered", seed=seed)
+    )
+    statuses = np.bincount(result.status[:, 0], minlength=len(Status)) / len(result.t)
+    return {
+        "start": f"({start[0]:g}, {start[1]:g}, {np.degrees(start[2]):.0f} deg)",
+        "final_position_error_cm": float(result.final_position_error_m[0] * 100),
+        "final_orientation_error_deg": float(abs(np.degrees(result.pose[-1, 0, 2]))),
+        "converged": bool(result.converged[0]),
+        "phi_t_held_fraction": float(statuses[Status.PHI_T_HELD]),
+        "no_measurement_fraction": float(
+            statuses[Status.TOO_FEW_POINTS] + statuses[Status.BAD_HOMOGRAPHY]
+        ),
+    }
+
+
 def _image(world, camera, pose, grayscale: bool, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(abs(seed))
+    rng = np.random.default_rng(seed)
     return render(world, camera, pose, BLUR_SIGMA_PX, NOISE_GREY_LEVELS, rng, grayscale)
