@@ -24,7 +24,7 @@ Pixel coordinates are centred on the principal point, by default the image centr
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -164,6 +164,10 @@ def match(
         back = matcher.match(current.descriptors[train], target.descriptors)
         mutual = np.array([b.trainIdx for b in back]) == query
         query, train = query[mutual], train[mutual]
+    # a keypoint found twice (two orientations at one place) would count its match twice
+    pairs = np.column_stack([target.points[query], current.points[train]])
+    _, first = np.unique(np.round(pairs, 3), axis=0, return_index=True)
+    query, train = query[np.sort(first)], train[np.sort(first)]
     return ImageMatches(
         target.points[query], current.points[train], *_unclassified(len(query)), counts
     )
@@ -236,7 +240,10 @@ def measure_matches(
         held = matches.classified(plane, np.zeros(len(p1), bool))
         phi = float(phi_from_trace(H))
         return PairMeasurement(Status.PHI_T_HELD, H, H[0, 2], H[2, 2], phi, np.nan, held, point)
-    estimate = measure(p1[plane], p2[plane], p1[off], p2[off], alpha_x, rng=rng)
+    try:
+        estimate = measure(p1[plane], p2[plane], p1[off], p2[off], alpha_x, rng=rng)
+    except DegenerateMatchesError:  # e.g. the plane's matches on fewer than 4 distinct points
+        return replace(failed, status=Status.BAD_HOMOGRAPHY)
     parallax = np.zeros(len(p1), bool)
     parallax[np.flatnonzero(off)[estimate.epipoles.inliers]] = True
     measured = (
