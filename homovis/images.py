@@ -165,8 +165,8 @@ def match(
         mutual = np.array([b.trainIdx for b in back]) == query
         query, train = query[mutual], train[mutual]
     # a keypoint found twice (two orientations at one place) would count its match twice
-    pairs = np.column_stack([target.points[query], current.points[train]])
-    _, first = np.unique(np.round(pairs, 3), axis=0, return_index=True)
+    located = np.column_stack([target.points[query], current.points[train]])
+    _, first = np.unique(np.round(located, 3), axis=0, return_index=True)
     query, train = query[np.sort(first)], train[np.sort(first)]
     return ImageMatches(
         target.points[query], current.points[train], *_unclassified(len(query)), counts
