@@ -41,11 +41,13 @@ def _pose(x: float, z: float, phi_deg: float) -> np.ndarray:
 
 def _errors(result, pose: np.ndarray) -> dict:
     truth = homography_of_pose(pose, CAMERA, WORLD.plane)
+    with np.errstate(invalid="ignore"):  # at the target itself the bearing is 0 / 0
+        bearing = target_bearing(pose)
     return {
         "h13": abs(result.h13 - truth[0, 2]),
         "h33": abs(result.h33 - truth[2, 2]),
         "phi_deg": abs(np.degrees(result.phi - pose[2])),
-        "phi_t_deg": abs(np.degrees(result.phi_t - target_bearing(pose))),
+        "phi_t_deg": abs(np.degrees(result.phi_t - bearing)),
     }
 
 
@@ -206,3 +208,26 @@ def test_a_degenerate_frame_is_a_status_not_an_exception(target_image, monkeypat
 
     monkeypatch.setattr(images, "measure", refuse)
     assert measure_matches(matches, 600.0, CENTRE).status == Status.BAD_HOMOGRAPHY
+
+
+def test_the_extended_study_reports_each_configuration_with_its_verdicts():
+    from homovis import rendered_study
+    from homovis.experiments.rendered import PairError
+
+    assert rendered_study.calls(False) == []
+    calls = rendered_study.calls(True)
+    assert len(calls) == len(rendered_study.CONFIGURATIONS) * rendered_study.CHUNKS + 5
+
+    def row(error: float) -> PairError:
+        errors = {"h13_px": error, "h33": error * 1e-3, "phi_deg": error / 3, "phi_t_deg": error}
+        return PairError(_pose(1.0, -10.0, 0.0), "ok", 10.0, 0.1, errors, (50, 20, 3))
+
+    good, bad = [row(0.1)], [row(1.0)]  # within every target / beyond them
+    results = [good, good, good, good, bad, bad, bad, bad, good, good, good, good]
+    loop = {"start": "(x)", "final_position_error_cm": 1.0, "converged": True}
+    sections = rendered_study.sections(results + [loop] * 5, True)
+    table = sections[0].rows
+    assert [r["configuration"] for r in table] == list(rendered_study.CONFIGURATIONS)
+    assert "(met)" in table[0]["h13_px median / p90"]
+    assert "(missed)" in table[1]["h13_px median / p90"]
+    assert len(sections[1].rows) == 5

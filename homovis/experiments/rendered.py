@@ -73,7 +73,7 @@ def pair_errors(
             "h13_px": abs(result.h13 - truth[0, 2]),
             "h33": abs(result.h33 - truth[2, 2]),
             "phi_deg": abs(np.degrees(result.phi - pose[2])),
-            "phi_t_deg": abs(np.degrees(result.phi_t - target_bearing(pose))),
+            "phi_t_deg": abs(np.degrees(result.phi_t - _bearing(pose))),
         }
         m = result.matches
         rows.append(
@@ -129,6 +129,12 @@ def rendered_loop(start: np.ndarray, seed: int = 0) -> dict:
             statuses[Status.TOO_FEW_POINTS] + statuses[Status.BAD_HOMOGRAPHY]
         ),
     }
+
+
+def _bearing(pose: np.ndarray) -> float:
+    """-atan(x / z); NaN at the target itself (0 / 0), where no bearing exists."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return float(target_bearing(pose))
 
 
 def _image(world, camera, pose, grayscale: bool, seed: int) -> np.ndarray:
