@@ -51,6 +51,8 @@ MIN_PARALLAX_MATCHES = 8
 PLANE_REFITS = 2
 PLANE_NOISE_FACTOR = 3.0
 PLANE_FLOOR_PX = 0.75
+RIVAL_MATCHES = 0.5
+RIVAL_AREA = 2.0
 OFF_PLANE_MARGIN = 2.0  # parallax matches lie at least this many plane thresholds off H
 MIN_PARALLAX_FRACTION = 0.05
 
@@ -272,14 +274,13 @@ def measure_matches(
 def _plane_matches(
     p1: np.ndarray, p2: np.ndarray, threshold_px: float
 ) -> tuple[np.ndarray, np.ndarray, float]:
-    """The dominant plane's matches: OpenCV's USAC/MAGSAC++ inliers, then PLANE_REFITS times
+    """The dominant plane's matches: ``_dominant_plane``'s inliers, then PLANE_REFITS times
     H refitted by the DLT and the inliers taken again within PLANE_NOISE_FACTOR times their
     RMS residual (at least PLANE_FLOOR_PX, at most ``threshold_px``): off-plane points that
     fit within the threshold bias H, and a biased H pushes plane points off the plane.
     Returns the plane mask, every match's residual |p2 - H p1| [px] (inf without an H) and
     the threshold that chose the mask [px]."""
-    H, inliers = cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, threshold_px)
-    plane = np.zeros(len(p1), bool) if inliers is None else inliers.ravel().astype(bool)
+    H, plane = _dominant_plane(p1, p2, threshold_px)
     residual, threshold = np.full(len(p1), np.inf), threshold_px
     if H is not None:
         residual = np.linalg.norm(apply(H, p1) - p2, axis=-1)
@@ -295,6 +296,49 @@ def _plane_matches(
         threshold = min(threshold_px, max(PLANE_FLOOR_PX, PLANE_NOISE_FACTOR * rms))
         plane = residual < threshold
     return plane, residual, threshold
+
+
+def _dominant_plane(
+    p1: np.ndarray, p2: np.ndarray, threshold_px: float
+) -> tuple[np.ndarray | None, np.ndarray]:
+    """(H, inliers) of the plane that covers the view: OpenCV's largest consensus, unless the
+    largest among the remaining matches has at least RIVAL_MATCHES of its matches (and 8)
+    and its matches span more than RIVAL_AREA times its area in the current image — a
+    textured object in front of the plane can hold the most matches in a small region (a
+    panel at an oblique view, from 15-25 m, in the rendered world)."""
+    first, first_inliers = _usac(p1, p2, threshold_px)
+    rest = np.flatnonzero(~first_inliers)
+    if first is None or len(rest) < MIN_PLANE_MATCHES:
+        return first, first_inliers
+    second, inliers_of_rest = _usac(p1[rest], p2[rest], threshold_px)
+    second_inliers = np.zeros(len(p1), bool)
+    second_inliers[rest[inliers_of_rest]] = True
+    count = int(second_inliers.sum())
+    rival = count >= max(8, RIVAL_MATCHES * first_inliers.sum())
+    if (
+        second is not None
+        and rival
+        and _area(p2[second_inliers]) > RIVAL_AREA * _area(p2[first_inliers])
+    ):
+        return second, second_inliers
+    return first, first_inliers
+
+
+def _usac(p1: np.ndarray, p2: np.ndarray, threshold_px: float):
+    """OpenCV's USAC/MAGSAC++ homography and inliers (None and no inliers if it finds none)."""
+    if len(p1) < MIN_PLANE_MATCHES:
+        return None, np.zeros(len(p1), bool)
+    H, inliers = cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, threshold_px)
+    if H is None or inliers is None:
+        return None, np.zeros(len(p1), bool)
+    return H, inliers.ravel().astype(bool)
+
+
+def _area(points: np.ndarray) -> float:
+    """Area of the convex hull of image points [px^2]."""
+    if len(points) < 3:
+        return 0.0
+    return float(cv2.contourArea(cv2.convexHull(points.astype(np.float32))))
 
 
 def _unclassified(count: int) -> tuple[np.ndarray, np.ndarray]:

@@ -117,7 +117,7 @@ def test_medians_meet_the_targets_for_h13_phi_and_phi_t(field_of_work_summary):
         assert s[f"{name}_median"] <= TARGETS[name], (name, s)
 
 
-@pytest.mark.xfail(strict=True, reason="measured 6e-4 at the median over 77 pairs; target 5e-4")
+@pytest.mark.xfail(strict=True, reason="measured 7.3e-4 at the median over 77 pairs; target 5e-4")
 def test_the_h33_median_meets_its_target(field_of_work_summary):
     assert field_of_work_summary["h33_median"] <= TARGETS["h33"]
 
@@ -231,3 +231,12 @@ def test_the_extended_study_reports_each_configuration_with_its_verdicts():
     assert "(met)" in table[0]["h13_px median / p90"]
     assert "(missed)" in table[1]["h13_px median / p90"]
     assert len(sections[1].rows) == 5
+
+
+def test_an_oblique_view_takes_the_plane_not_the_panel_with_the_most_matches(target_image):
+    """From (5, -15, 35 deg) the largest consensus is a panel plus a few plane points (the
+    paper's law then ran away on rendered images); the plane covers twice its area."""
+    pose = _pose(5.0, -15.0, 35.0)
+    result = measure_images(target_image, render(WORLD, CAMERA, pose))
+    errors = _errors(result, pose)
+    assert errors["h13"] <= BOUNDS["h13"] and errors["h33"] <= BOUNDS["h33"], errors
