@@ -76,7 +76,10 @@ def _simulate_parser(commands) -> None:
     )
     parser.add_argument("--world", choices=WORLDS, help=f"kinematics ({defaults.world})")
     parser.add_argument(
-        "--measurement", choices=MEASUREMENTS, help=f"measurements ({defaults.measurement})"
+        "--measurement",
+        choices=MEASUREMENTS,
+        help=f"measurements ({defaults.measurement}); rendered: rendered camera images through "
+        "the front end of homovis measure, about 0.2 s a frame (needs homovis[images])",
     )
     parser.add_argument(
         "--duration", type=float, metavar="S", help=f"duration [s] ({defaults.duration_s:g})"
