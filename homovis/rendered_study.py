@@ -33,8 +33,8 @@ CHUNKS = 4  # tasks per configuration
 
 
 def loop_starts() -> np.ndarray:
-    """The paper's four starts and the start of Fig. 4."""
-    return np.concatenate([loops.starts_array(loops.PAPER_STARTS), [np.asarray(loops.FIG4_START)]])
+    """The paper's four starts (the start of Fig. 4 among them)."""
+    return loops.starts_array(loops.PAPER_STARTS)
 
 
 def calls(extended: bool) -> list[tuple[Any, tuple]]:
