@@ -151,7 +151,7 @@ def _reproduce_parser(commands) -> None:
         "--extended",
         action="store_true",
         help="the controller comparison's image grid on all 625 starts (default: every "
-        f"{IMAGE_GRID_STEP}th start); it took 1389 s on 2 cores before the front end was compiled",
+        f"{IMAGE_GRID_STEP}th start) and the rendered-image study; one run took 1707 s on 2 cores",
     )
     parser.add_argument(
         "--scheduler",
