@@ -117,7 +117,9 @@ def test_medians_meet_the_targets_for_h13_phi_and_phi_t(field_of_work_summary):
         assert s[f"{name}_median"] <= TARGETS[name], (name, s)
 
 
-@pytest.mark.xfail(strict=True, reason="measured 7.3e-4 at the median over 77 pairs; target 5e-4")
+@pytest.mark.xfail(
+    strict=True, reason="6.7e-4 at the median of 541 pairs (reproduce --extended); target 5e-4"
+)
 def test_the_h33_median_meets_its_target(field_of_work_summary):
     assert field_of_work_summary["h33_median"] <= TARGETS["h33"]
 
