@@ -61,6 +61,17 @@ def read_image(path: Path) -> np.ndarray:
     return image
 
 
+def _strict(value):
+    """The record as strict JSON: NaN (not measured, e.g. phi_t when held) becomes null."""
+    if isinstance(value, dict):
+        return {key: _strict(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_strict(item) for item in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
 def run(arguments: argparse.Namespace) -> dict:
     target, current = read_image(arguments.target), read_image(arguments.current)
     if target.shape[:2] != current.shape[:2]:
@@ -72,7 +83,7 @@ def run(arguments: argparse.Namespace) -> dict:
     result = measure_images(
         target, current, arguments.alpha_x, point, arguments.detector, arguments.ratio
     )
-    if sum(result.matches.features) == 0 or min(result.matches.features) < 2:
+    if min(result.matches.features) < 2:
         raise InputError(
             f"no features to match: {result.matches.features[0]} in the target image, "
             f"{result.matches.features[1]} in the current one (blank images?)"
@@ -85,11 +96,7 @@ def run(arguments: argparse.Namespace) -> dict:
         f"{record['rejected_matches']} rejected"
     )
     if arguments.json:
-        safe = {
-            k: (None if isinstance(v, float) and not np.isfinite(v) else v)
-            for k, v in record.items()
-        }
-        arguments.json.write_text(json.dumps(safe, indent=2) + "\n")
+        arguments.json.write_text(json.dumps(_strict(record), indent=2, allow_nan=False) + "\n")
     if arguments.plot:
         from homovis.figures.matches import matches_figure
 

@@ -242,3 +242,18 @@ def test_an_oblique_view_takes_the_plane_not_the_panel_with_the_most_matches(tar
     result = measure_images(target_image, render(WORLD, CAMERA, pose))
     errors = _errors(result, pose)
     assert errors["h13"] <= BOUNDS["h13"] and errors["h33"] <= BOUNDS["h33"], errors
+
+
+def test_measure_cli_writes_the_record_as_strict_json(tmp_path, target_image):
+    import json
+
+    target, current = tmp_path / "target.png", tmp_path / "current.png"
+    cv2.imwrite(str(target), target_image[..., ::-1])
+    cv2.imwrite(str(current), render(WORLD, CAMERA, _pose(0.0, 0.0, 3.0))[..., ::-1])
+    done = _measure_cli(str(target), str(current), "--json", str(tmp_path / "r.json"))
+    assert done.returncode == 0, done.stderr
+    record = json.loads((tmp_path / "r.json").read_text())  # strict: NaN would not parse back
+    keys = {"h13", "h33", "phi_deg", "phi_t_deg", "H", "status", "plane_matches"}
+    assert keys | {"parallax_matches", "rejected_matches"} <= set(record)
+    assert record["status"] == "phi_t_held" and record["phi_t_deg"] is None  # a pure rotation
+    assert np.asarray(record["H"]).shape == (3, 3) and record["H"][1][1] == 1.0
