@@ -252,8 +252,19 @@ def test_measure_cli_writes_the_record_as_strict_json(tmp_path, target_image):
     cv2.imwrite(str(current), render(WORLD, CAMERA, _pose(0.0, 0.0, 3.0))[..., ::-1])
     done = _measure_cli(str(target), str(current), "--json", str(tmp_path / "r.json"))
     assert done.returncode == 0, done.stderr
-    record = json.loads((tmp_path / "r.json").read_text())  # strict: NaN would not parse back
+    record = json.loads((tmp_path / "r.json").read_text())
     keys = {"h13", "h33", "phi_deg", "phi_t_deg", "H", "status", "plane_matches"}
     assert keys | {"parallax_matches", "rejected_matches"} <= set(record)
     assert record["status"] == "phi_t_held" and record["phi_t_deg"] is None  # a pure rotation
     assert np.asarray(record["H"]).shape == (3, 3) and record["H"][1][1] == 1.0
+
+
+def test_a_record_without_h_is_written_with_nulls_not_nan():
+    from homovis.measure_cli import _strict
+
+    nan = float("nan")
+    assert _strict({"H": [[nan, 1.0]], "phi_t_deg": nan, "status": "x"}) == {
+        "H": [[None, 1.0]],
+        "phi_t_deg": None,
+        "status": "x",
+    }
