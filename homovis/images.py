@@ -4,15 +4,17 @@ The front end of ``homovis.vision`` is given plane and off-plane matches already
 separated; a camera gives two images.  ``measure_images`` finds them:
 
 1. features and descriptors (OpenCV: SIFT by default, ORB, or any ``cv2.<NAME>_create``
-   the installed OpenCV has — ``DETECTORS``);
+   the installed OpenCV has — ``detectors()``);
 2. matches: nearest neighbours with Lowe's ratio test and, by default, a cross-check
    (a match is kept only if it is also the target feature's best match back);
-3. the dominant plane: OpenCV's robust homography (USAC/MAGSAC++) on all the unlabelled
-   matches, in pixels centred on the principal point; its inliers are the plane matches;
+3. the dominant plane, in pixels centred on the principal point: OpenCV's robust
+   homography (USAC/MAGSAC++) on all the unlabelled matches — the consensus that covers
+   the view (``_dominant_plane``) — then DLT refits that take the inliers again within a
+   few times their RMS residual (``_plane_matches``);
 4. the rest, through ``homovis.vision.measure``: H refitted to the plane matches by the
-   DLT, normalized by h22, and the epipoles from the remaining matches by MSAC, which
-   separates parallax matches (its inliers) from mismatches (rejected): a mismatch does not
-   pull the epipole;
+   DLT, normalized by h22, and the epipoles from the matches clearly off the plane by
+   MSAC, which separates parallax matches (its inliers) from mismatches (rejected): a
+   mismatch does not pull the epipole;
 5. the angles and statuses exactly as the simulated front end defines them: too few
    features or matches -> ``too_few_points``; H fits its own inliers badly ->
    ``bad_homography``; too little parallax -> phi from trace(H) and phi_t not measured
@@ -48,13 +50,15 @@ SIFT_CONTRAST_THRESHOLD = 0.02
 # near-threshold points and a few mismatches (about 1 % of the matches in rendered pairs,
 # against 14-45 % with the parallax objects in view), which may happen to meet at a point.
 MIN_PARALLAX_MATCHES = 8
+MIN_PARALLAX_FRACTION = 0.05
+OFF_PLANE_MARGIN = 2.0  # parallax matches lie at least this many plane thresholds off H
+# The plane fit (``_plane_matches``, ``_dominant_plane``): refits, their inlier threshold
+# (this many RMS residuals, at least the floor), and when a second consensus is the plane.
 PLANE_REFITS = 2
 PLANE_NOISE_FACTOR = 3.0
 PLANE_FLOOR_PX = 0.75
 RIVAL_MATCHES = 0.5
 RIVAL_AREA = 2.0
-OFF_PLANE_MARGIN = 2.0  # parallax matches lie at least this many plane thresholds off H
-MIN_PARALLAX_FRACTION = 0.05
 
 
 def detectors() -> tuple[str, ...]:

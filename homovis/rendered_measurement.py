@@ -51,9 +51,9 @@ class RenderedMeasurement:
         self._has_phi_t = np.zeros(runs, bool)
 
     def _image(self, pose: np.ndarray, noise: np.ndarray) -> np.ndarray:
-        image = render(self.world, self.camera, pose, blur_sigma_px=BLUR_SIGMA_PX)
-        noisy = image + NOISE_GREY_LEVELS * noise
-        return np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+        return render(
+            self.world, self.camera, pose, BLUR_SIGMA_PX, NOISE_GREY_LEVELS, noise_draws=noise
+        )
 
     def __call__(self, axle_pose: np.ndarray) -> Outputs:
         poses = camera_pose(axle_pose, self.camera_offset)

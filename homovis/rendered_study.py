@@ -54,10 +54,9 @@ def calls(extended: bool) -> list[tuple[Any, tuple]]:
 def sections(results: list, extended: bool) -> list[Section]:
     if not extended:
         return []
-    per_configuration = len(results[: len(CONFIGURATIONS) * CHUNKS]) // len(CONFIGURATIONS)
     rows_of: dict[str, list[PairError]] = {}
-    for k, label in enumerate(CONFIGURATIONS):
-        parts = results[k * per_configuration : (k + 1) * per_configuration]
+    for k, label in enumerate(CONFIGURATIONS):  # CHUNKS results per configuration, in order
+        parts = results[k * CHUNKS : (k + 1) * CHUNKS]
         rows_of[label] = [row for part in parts for row in part]
     loops_rows = results[len(CONFIGURATIONS) * CHUNKS :]
     table = [_summary_row(label, rows) for label, rows in rows_of.items()]

@@ -149,25 +149,32 @@ def render(
     noise_sigma: float = 0.0,
     rng: np.random.Generator | None = None,
     grayscale: bool = False,
+    noise_draws: np.ndarray | None = None,
 ) -> np.ndarray:
     """The camera's image from ``pose`` (x [m], z [m], phi [rad]): (H, W, 3) uint8 RGB, or
     (H, W) with ``grayscale``; Gaussian blur of ``blur_sigma_px`` and sensor noise of
-    ``noise_sigma`` grey levels (drawn from ``rng``) after compositing."""
+    ``noise_sigma`` grey levels after compositing, times standard normals of the colour
+    image's shape: ``noise_draws`` (a run's own stream) or drawn from ``rng``."""
     pose = require_finite("pose", pose)
     if pose.shape != (3,):
         raise InputError(f"pose must be (x, z, phi), got shape {pose.shape}")
     blur = require_nonnegative("blur_sigma_px", blur_sigma_px)
     noise = require_nonnegative("noise_sigma", noise_sigma)
-    if noise > 0 and rng is None:
-        raise InputError("rng (a numpy.random.Generator) is required when noise_sigma > 0")
+    if noise > 0 and rng is None and noise_draws is None:
+        raise InputError("rng or noise_draws is required when noise_sigma > 0")
     image: np.ndarray = np.zeros((camera.height, camera.width, 3), np.uint8)
     for face in (world.faces[0], *_far_to_near(world.faces[1:], pose)):
         _draw(image, face, camera, pose)
     if blur > 0:
         image = cv2.GaussianBlur(image, (0, 0), blur)
     if noise > 0:
-        noisy = image + noise * rng.standard_normal(image.shape)  # type: ignore[union-attr]
-        image = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+        if noise_draws is None:
+            noise_draws = rng.standard_normal(image.shape)  # type: ignore[union-attr]
+        elif np.shape(noise_draws) != image.shape:
+            raise InputError(
+                f"noise_draws must have shape {image.shape}, got {np.shape(noise_draws)}"
+            )
+        image = np.clip(np.rint(image + noise * noise_draws), 0, 255).astype(np.uint8)
     return cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if grayscale else image
 
 
