@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from derivation import baselines
+from derivation import baselines, extended
 from derivation import linearization as lin
 from derivation.kinematics import MODELS
 from derivation.perception import controlled_outputs
@@ -166,7 +166,10 @@ def _functions() -> list[CFunction]:
         ]
     functions += [
         CFunction(f"homovis_{name}", summary, arguments, outputs)
-        for name, summary, arguments, outputs in baselines.emitted_functions()
+        for name, summary, arguments, outputs in [
+            *baselines.emitted_functions(),
+            *extended.emitted_functions(),
+        ]
     ]
     return functions
 

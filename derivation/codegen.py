@@ -19,7 +19,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from derivation import baselines
+from derivation import baselines, extended
 from derivation import linearization as lin
 from derivation.c_codegen import generate_c
 from derivation.kinematics import MODELS, KinematicModel
@@ -350,12 +350,23 @@ def _baselines_module() -> ModuleSpec:
     )
 
 
+def _extended_module() -> ModuleSpec:
+    return ModuleSpec(
+        name="extended",
+        summary="The wide-basin controller's expressions: de-rotated homography entries, the "
+        "three phases' laws and their Lyapunov functions (derivation/extended.py).",
+        sources=("extended.py",),
+        functions=tuple(FunctionSpec(*f) for f in extended.emitted_functions()),
+    )
+
+
 def module_specs() -> tuple[ModuleSpec, ...]:
     return (
         _homography_module(),
         *(model_module(m) for m in MODELS),
         _trajectories_module(),
         _baselines_module(),
+        _extended_module(),
     )
 
 

@@ -18,6 +18,7 @@ FUNCTION_NAMES: dict[type, str] = {
     sp.cos: "cos",
     sp.tan: "tan",
     sp.atan: "atan",
+    sp.tanh: "tanh",
     sp.atan2: "atan2",
     sp.acos: "acos",
     sp.exp: "exp",
@@ -120,4 +121,9 @@ def _pow(expr: sp.Pow) -> tuple[str, int]:
         return (f"1 / {_wrap(_print(base), _POW)}**{int(-exponent)}", _MUL)
     if exponent.is_Integer:
         return (f"{_wrap(_print(base), _POW + 1)}**{int(exponent)}", _POW)
+    if exponent.is_Rational and exponent.q == 2:  # b**(p/2) = sqrt(b)**p
+        root = f"xp.sqrt({_print(base)[0]})"
+        if exponent < 0:
+            return (f"1 / {root}**{int(-exponent.p)}", _MUL)
+        return (f"{root}**{int(exponent.p)}", _POW)
     raise UnsupportedExpression(f"power with exponent {exponent}: {expr}")

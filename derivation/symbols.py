@@ -72,6 +72,15 @@ k_rho, k_alpha, h_psi = sp.symbols("k_rho k_alpha h_psi", positive=True)
 a_c, a_t = sp.symbols("a_c a_t", real=True)
 k_c, k_s, lambda_t, k_v, k_phi = sp.symbols("k_c k_s lambda_t k_v k_phi", positive=True)
 
+# The wide-basin controller (derivation/extended.py): the speed bound, the heading-rate
+# budget split into the reference's rate omega_f and the correction's omega_c, the
+# cross phase's look-ahead length and heading bound, the home phase's bearing gain kappa,
+# its heading bound phi_lim and depth gain k_z, the final phase's output gains, the
+# heading-tracking gain.
+v_max, omega_f, omega_c = sp.symbols("v_max omega_f omega_c", positive=True)
+ell, phi_max, kappa, phi_lim, k_z = sp.symbols("ell phi_max kappa phi_lim k_z", positive=True)
+k_13, k_33, k_h = sp.symbols("k_13 k_33 k_h", positive=True)
+
 # What each symbol is, with its unit: the docstrings of every generated function use these.
 SYMBOL_DOCS: dict[sp.Symbol, str] = {
     x: "lateral position of the current camera (of the axle, with a camera offset) [m]",
@@ -124,6 +133,17 @@ SYMBOL_DOCS: dict[sp.Symbol, str] = {
     lambda_t: "weight of the target epipole in the steering output [-]",
     k_v: "speed gain on the feature error h33 - 1 [m/s]",
     k_phi: "final-rotation gain on phi [1/s]",
+    v_max: "largest |v| the law commands [m/s]",
+    omega_f: "largest rate of the heading reference, v_max / ell [rad/s]",
+    omega_c: "largest heading correction rate, omega_max - omega_f [rad/s]",
+    ell: "shortest look-ahead length of the cross phase's axis pursuit [m]",
+    phi_max: "largest heading the cross phase asks for [rad]",
+    kappa: "home phase's bearing gain: heading (1 + kappa) phi_t for small angles [-]",
+    phi_lim: "largest heading the home phase asks for [rad]",
+    k_z: "home phase's depth gain [1/s]",
+    k_13: "final phase's gain on h13 [1/s]",
+    k_33: "final phase's gain on h33 - 1 [1/s]",
+    k_h: "heading-tracking gain of the cross and home phases [1/s]",
 }
 # Every documented symbol by its name.
 SYMBOLS: dict[str, sp.Symbol] = {symbol.name: symbol for symbol in SYMBOL_DOCS}

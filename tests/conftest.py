@@ -58,6 +58,18 @@ FIELD_OF_WORK = {
     "lambda_t": (0.2, 3.0),
     "k_v": (0.1, 3.0),
     "k_phi": (0.1, 2.0),
+    # the extended controller (derivation/extended.py)
+    "v_max": (0.1, 1.0),
+    "omega_f": (0.05, 0.3),
+    "omega_c": (0.05, 0.3),
+    "ell": (1.0, 5.0),
+    "phi_max": (0.2, 1.2),
+    "kappa": (0.2, 2.0),
+    "phi_lim": (0.2, 1.2),
+    "k_z": (0.1, 1.0),
+    "k_13": (0.1, 1.0),
+    "k_33": (0.05, 0.5),
+    "k_h": (0.2, 2.0),
 }
 
 

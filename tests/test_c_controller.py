@@ -255,7 +255,8 @@ def test_python_and_c_share_one_status_table():
 
 
 def _model_kernels():
-    """Every emitted C kernel of a kinematic model or a baseline, with its Python counterpart."""
+    """Every emitted C kernel of a kinematic model, a baseline or the extended controller, with
+    its Python counterpart."""
     from derivation.c_codegen import _functions
 
     pairs = []
@@ -265,10 +266,10 @@ def _model_kernels():
             if function.name.startswith(prefix):
                 python = getattr(generated.MODELS[model], function.name[len(prefix) :])
                 pairs.append(pytest.param(function, python, id=function.name))
-        baseline = function.name.removeprefix("homovis_")
-        if baseline in generated.baselines.__all__:
-            python = getattr(generated.baselines, baseline)
-            pairs.append(pytest.param(function, python, id=function.name))
+        name = function.name.removeprefix("homovis_")
+        for module in (generated.baselines, generated.extended):
+            if name in module.__all__:
+                pairs.append(pytest.param(function, getattr(module, name), id=function.name))
     return pairs
 
 

@@ -9,9 +9,10 @@ from homovis.generated import rigid
 from homovis.generated import offset
 from homovis.generated import trajectories
 from homovis.generated import baselines
+from homovis.generated import extended
 
 MODELS = {'printed': printed, 'rigid': rigid, 'offset': offset}
 # Each model's constants, the last arguments of its functions (before xp).
 MODEL_PARAMETERS = {'printed': (), 'rigid': (), 'offset': ('l_x', 'l_z')}
 
-__all__ = ['homography', 'printed', 'rigid', 'offset', 'trajectories', 'baselines', 'MODELS', 'MODEL_PARAMETERS']
+__all__ = ['homography', 'printed', 'rigid', 'offset', 'trajectories', 'baselines', 'extended', 'MODELS', 'MODEL_PARAMETERS']

@@ -183,6 +183,118 @@ void homovis_epipolar_rotate(double phi, double k_phi, double *v, double *omega)
     *omega = -k_phi*phi;
 }
 
+void homovis_derotated_entries(double h13, double h33, double phi, double alpha_x, double *g13, double *g33)
+{
+    const double tmp0 = cos(phi);
+    const double tmp1 = sin(phi);
+    *g13 = -alpha_x*h33*tmp1 + h13*tmp0;
+    *g33 = h33*tmp0 + h13*tmp1/alpha_x;
+}
+
+void homovis_offsets_from_entries(double h13, double h33, double phi, double alpha_x, double n_z, double d, double *x_hat, double *z_hat)
+{
+    const double tmp0 = 1.0/alpha_x;
+    const double tmp1 = cos(phi);
+    const double tmp2 = sin(phi);
+    const double tmp3 = d/n_z;
+    *x_hat = tmp0*tmp3*(-alpha_x*h33*tmp2 + h13*tmp1);
+    *z_hat = tmp3*(h13*tmp0*tmp2 + h33*tmp1 - 1);
+}
+
+void homovis_extended_cross(double h13, double h33, double phi, double alpha_x, double n_z, double d, double v_max, double ell, double phi_max, double omega_c, double k_h, double *v, double *omega, double *phi_d)
+{
+    const double tmp0 = sin(phi);
+    const double tmp1 = -alpha_x*h33*tmp0 + h13*cos(phi);
+    const double tmp2 = (d*d)*(tmp1*tmp1)/((alpha_x*alpha_x)*(n_z*n_z));
+    const double tmp3 = tmp2/((tan(phi_max))*(tan(phi_max)));
+    const double tmp4 = (ell*ell) + tmp3;
+    const double tmp5 = pow(tmp4, -1.0/2.0);
+    const double tmp6 = atan(d*tmp1*tmp5/(alpha_x*n_z));
+    const double tmp7 = phi - tmp6;
+    const double tmp8 = v_max*pow((1.0/2.0)*cos(tmp7) + 1.0/2.0, 4);
+    *v = tmp8;
+    *omega = -omega_c*tanh(k_h*tmp7/omega_c) - tmp0*tmp8*(-tmp3/pow(tmp4, 3.0/2.0) + tmp5)/(tmp2/tmp4 + 1);
+    *phi_d = tmp6;
+}
+
+void homovis_extended_home(double h13, double h33, double phi, double phi_t, double alpha_x, double n_z, double d, double v_max, double omega_f, double omega_c, double k_h, double k_z, double kappa, double phi_lim, double *v, double *omega, double *phi_d)
+{
+    const double tmp0 = tan(phi_t);
+    const double tmp1 = kappa + 1;
+    const double tmp2 = tanh(atan(tmp0*tmp1)/phi_lim);
+    const double tmp3 = phi_lim*tmp2;
+    const double tmp4 = phi - tmp3;
+    const double tmp5 = (tmp1*tmp1);
+    const double tmp6 = cos(phi);
+    const double tmp7 = sin(phi);
+    const double tmp8 = 1.0/alpha_x;
+    const double tmp9 = h13*tmp7*tmp8 + h33*tmp6 - 1;
+    const double tmp10 = (d*d)/(n_z*n_z);
+    const double tmp11 = -alpha_x*h33*tmp7 + h13*tmp6;
+    const double tmp12 = 1.0/(tmp10*(tmp9*tmp9) + tmp10*(tmp11*tmp11)/(alpha_x*alpha_x));
+    const double tmp13 = sqrt(pow(v_max, -2) + tmp12*tmp5/(omega_f*omega_f));
+    const double tmp14 = d/n_z;
+    const double tmp15 = tmp14*tmp9;
+    const double tmp16 = pow((1.0/2.0)*cos(tmp4) + 1.0/2.0, 4)*tanh(k_z*tmp13*tmp15)/tmp13;
+    const double tmp17 = (tmp0*tmp0);
+    *v = -tmp16;
+    *omega = -omega_c*tanh(k_h*tmp4/omega_c) - tmp1*tmp12*tmp16*(1 - (tmp2*tmp2))*(tmp17 + 1)*(tmp11*tmp14*tmp6*tmp8 + tmp15*tmp7)/(tmp17*tmp5 + 1);
+    *phi_d = tmp3;
+}
+
+void homovis_extended_final(double h13, double h33, double alpha_x, double n_z, double d, double k_13, double k_33, double *v, double *omega)
+{
+    const double tmp0 = (alpha_x*alpha_x);
+    const double tmp1 = 1.0/h33;
+    *v = -d*tmp1*((h13*h13)*k_13 + h33*k_33*tmp0*(h33 - 1))/(n_z*tmp0);
+    *omega = -h13*k_13*tmp1/alpha_x;
+}
+
+void homovis_extended_lyapunov_cross(double x, double z, double phi, double v, double omega, double ell, double phi_max, double *V, double *V_dot)
+{
+    (void)z; /* not used by this model */
+    const double tmp0 = (x*x);
+    const double tmp1 = tmp0/((tan(phi_max))*(tan(phi_max)));
+    const double tmp2 = (ell*ell) + tmp1;
+    const double tmp3 = pow(tmp2, -1.0/2.0);
+    const double tmp4 = phi - atan(tmp3*x);
+    *V = (1.0/2.0)*(tmp4*tmp4);
+    *V_dot = omega*tmp4 + tmp4*v*(-tmp1/pow(tmp2, 3.0/2.0) + tmp3)*sin(phi)/(tmp0/tmp2 + 1);
+}
+
+void homovis_extended_lyapunov_home(double x, double z, double phi, double v, double omega, double kappa, double phi_lim, double *V, double *V_dot)
+{
+    const double tmp0 = (z*z);
+    const double tmp1 = 1.0/z;
+    const double tmp2 = kappa + 1;
+    const double tmp3 = tmp2*x;
+    const double tmp4 = tanh(atan(tmp1*tmp3)/phi_lim);
+    const double tmp5 = phi + phi_lim*tmp4;
+    const double tmp6 = 1.0/tmp0;
+    const double tmp7 = tmp5*(1 - (tmp4*tmp4))/((tmp2*tmp2)*tmp6*(x*x) + 1);
+    *V = (1.0/2.0)*tmp0 + (1.0/2.0)*(tmp5*tmp5);
+    *V_dot = omega*tmp5 - tmp1*tmp2*tmp7*v*sin(phi) + v*(-tmp3*tmp6*tmp7 + z)*cos(phi);
+}
+
+void homovis_extended_lyapunov_final(double x, double z, double phi, double v, double omega, double alpha_x, double n_z, double d, double *V, double *V_dot)
+{
+    (void)alpha_x; /* not used by this model */
+    const double tmp0 = cos(phi);
+    const double tmp1 = n_z*x;
+    const double tmp2 = sin(phi);
+    const double tmp3 = d + n_z*z;
+    const double tmp4 = tmp0*tmp1 + tmp2*tmp3;
+    const double tmp5 = pow(d, -2);
+    const double tmp6 = (1.0/2.0)*tmp5;
+    const double tmp7 = 1.0/d;
+    const double tmp8 = tmp1*tmp2;
+    const double tmp9 = tmp7*(tmp0*tmp3 - tmp8) - 1;
+    const double tmp10 = n_z*tmp2;
+    const double tmp11 = tmp7*tmp9;
+    *V = (tmp4*tmp4)*tmp6 + (1.0/2.0)*(tmp9*tmp9);
+    *V_dot = omega*(-tmp11*tmp4 + tmp4*tmp6*(2*tmp0*tmp3 - 2*tmp8)) + tmp0*v*(n_z*tmp0*tmp11 + tmp10*tmp4*tmp5) - tmp2*v*(n_z*tmp0*tmp4*tmp5 - tmp10*tmp11);
+}
+
 static int is_finite_value(double value) { return isfinite(value) != 0; }
 
 homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,

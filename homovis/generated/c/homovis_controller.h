@@ -114,6 +114,30 @@ void homovis_epipolar_drive(double a_c, double a_t, double h33, double k_s, doub
 /* (v, omega) of the epipolar scheme's phase 3: rotate in place to the final heading. */
 void homovis_epipolar_rotate(double phi, double k_phi, double *v, double *omega);
 
+/* (g13, g33): entries of G = K R(phi)^T K^-1 H, alpha_x (n_z/d) x and 1 + (n_z/d) z. */
+void homovis_derotated_entries(double h13, double h33, double phi, double alpha_x, double *g13, double *g33);
+
+/* (x_hat, z_hat): the lateral and depth offsets read from G with the assumed n_z / d. */
+void homovis_offsets_from_entries(double h13, double h33, double phi, double alpha_x, double n_z, double d, double *x_hat, double *z_hat);
+
+/* (v, omega, phi_d) of the extended controller's cross phase. */
+void homovis_extended_cross(double h13, double h33, double phi, double alpha_x, double n_z, double d, double v_max, double ell, double phi_max, double omega_c, double k_h, double *v, double *omega, double *phi_d);
+
+/* (v, omega, phi_d) of the extended controller's home phase. */
+void homovis_extended_home(double h13, double h33, double phi, double phi_t, double alpha_x, double n_z, double d, double v_max, double omega_f, double omega_c, double k_h, double k_z, double kappa, double phi_lim, double *v, double *omega, double *phi_d);
+
+/* (v, omega) of the extended controller's final phase: eq. (9), nu = -k (y - y*). */
+void homovis_extended_final(double h13, double h33, double alpha_x, double n_z, double d, double k_13, double k_33, double *v, double *omega);
+
+/* V of the cross phase at the pose and its rate along the rigid model under (v, omega). */
+void homovis_extended_lyapunov_cross(double x, double z, double phi, double v, double omega, double ell, double phi_max, double *V, double *V_dot);
+
+/* V of the home phase at the pose and its rate along the rigid model under (v, omega). */
+void homovis_extended_lyapunov_home(double x, double z, double phi, double v, double omega, double kappa, double phi_lim, double *V, double *V_dot);
+
+/* V of the final phase at the pose and its rate along the rigid model under (v, omega). */
+void homovis_extended_lyapunov_final(double x, double z, double phi, double v, double omega, double alpha_x, double n_z, double d, double *V, double *V_dot);
+
 /* Set the switch times and clear the captured values.  Returns HOMOVIS_BAD_ARGUMENT
    unless 0 < T1 < T2, k_t > 0 and phi_t_min > 0. */
 homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,

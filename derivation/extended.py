@@ -1,0 +1,270 @@
+"""The wide-basin controller ``extended``: three phases, each an input-output linearization.
+
+The paper's law drives (h13, h33) along references that switch at fixed times.  This
+controller keeps its principle -- the commands come from homography entries and the epipole
+angle phi_t of the same front end, through the inverse of their derived rates; H is never
+decomposed -- and switches phases on image conditions (``homovis.extended``).  Everything
+below is derived for the rigid model (x' = -v sin phi, z' = v cos phi, phi' = omega).
+
+**De-rotated entries.**  With the front end's phi, the homography turned back by the
+rotation, G = K R(phi)^T K^-1 H, has the entries
+
+    g13 = h13 cos(phi) - alpha_x h33 sin(phi) = alpha_x (n_z / d) x,
+    g33 = (h13 / alpha_x) sin(phi) + h33 cos(phi) = 1 + (n_z / d) z,
+
+(derived below from eq. 1 and checked), so x_hat = g13 / (alpha_x n_z / d) and
+z_hat = (g33 - 1) / (n_z / d) are the lateral and depth offsets scaled by the assumed n_z / d,
+the same identities (7) the paper's L is written with.  A wrong n_z / d scales them, it does
+not change their signs.
+
+**Heading tracking (cross and home phases).**  Each phase sets a heading reference phi_d
+and commands omega = phi_d' - omega_c tanh(k_h e / omega_c), e = phi - phi_d, where phi_d'
+is the reference's derived rate along the model.  Then e' = -omega_c tanh(k_h e / omega_c)
+and V_e = e^2 / 2 has V_e' = -omega_c e tanh(k_h e / omega_c) <= 0.  The speed is scaled by
+s(e) = ((1 + cos e) / 2)^4 (1 at e = 0, 1/16 at 90 deg): a robot facing the wrong way turns
+first.  |phi_d'| <= omega_f by the choice of the speed, so |omega| <= omega_f + omega_c.
+
+* **cross**: forward, pursuing the target's optical axis x = 0 at the look-ahead
+  L = sqrt(ell^2 + (x_hat / tan phi_max)^2): phi_d = atan(x_hat / L), |phi_d| < phi_max,
+  |d phi_d / d x| <= 1 / ell, so v = v_max s(e) gives |phi_d'| <= v_max / ell = omega_f.
+  Along it x x' = -v x sin(phi_d) < 0 once e = 0: the lateral offset falls at a rate of at
+  least v sin(min(phi_max, ...)) per metre.  V_cross = e^2 / 2.
+* **home**: towards the target, forward or backwards (v has the sign of -z_hat), steering on
+  the target epipole: phi_d = phi_lim tanh(atan((1 + kappa) tan phi_t) / phi_lim), which
+  for small angles is (1 + kappa) phi_t: then phi_t' = -(kappa v / z) phi_t (the bearing
+  decays in proportion to the distance covered, x ~ |z|^(1 + kappa)).  With phi_t' =
+  v q / rho^2 (q = x cos phi + z sin phi, rho^2 = x^2 + z^2), |phi_d'| <= (1 + kappa) |v| /
+  rho; the speed v = -v_cap tanh(k_z z_hat / v_cap) s(e) with v_cap = (v_max^-2 +
+  ((1 + kappa) / (omega_f rho))^2)^(-1/2) <= min(v_max, omega_f rho / (1 + kappa)) keeps it
+  within omega_f.  V_home = e^2 / 2 + z^2 / 2 (z in m, weight 1 rad^2 / m^2): V_home' =
+  -omega_c e tanh(.) + z v cos(phi) <= 0 wherever |phi| < 90 deg.
+* **final**: the paper's outputs, (h13, h33) -> (0, 1), with eq. (9) of the rigid model:
+  nu13 = -k_13 h13, nu33 = -k_33 (h33 - 1).  V_final = ((h13 / alpha_x)^2 + (h33 - 1)^2) / 2
+  has V_final' = -k_13 (h13 / alpha_x)^2 - k_33 (h33 - 1)^2 (derived).  It needs neither phi
+  nor phi_t, which near the target come from trace(H) and a held epipole; it starts only
+  with |h13| small and |z_hat| short, so its commands are bounded by their values at entry
+  (both outputs decay exponentially).
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import sympy as sp
+
+from derivation import linearization as lin
+from derivation.kinematics import RIGID
+from derivation.perception import calibration_matrix, homography, rotation
+from derivation.symbols import (
+    alpha_x,
+    d,
+    ell,
+    h13,
+    h33,
+    k_13,
+    k_33,
+    k_h,
+    k_z,
+    kappa,
+    n_z,
+    nu13,
+    nu33,
+    omega,
+    omega_c,
+    omega_f,
+    phi,
+    phi_lim,
+    phi_max,
+    phi_t,
+    v,
+    v_max,
+    x,
+    z,
+)
+
+LAMBDA = n_z / d  # the plane's n_z / d, the law's one scene constant
+
+
+def derotated_homography() -> sp.Matrix:
+    """G = K R(phi)^T K^-1 H of the rigid model's H (eq. 1, centred, n_x = 0), simplified."""
+    K = calibration_matrix(centred=True)
+    H = homography(centred=True).subs(sp.Symbol("n_x", real=True), 0)
+    return (K * rotation().T * K.inv() * H).applyfunc(sp.simplify)
+
+
+def derotated_entries() -> tuple[sp.Expr, sp.Expr]:
+    """(g13, g33) in the measured (h13, h33, phi): the entries of G from those of H."""
+    K = calibration_matrix(centred=True)
+    measured = sp.Matrix([[0, 0, h13], [0, 1, 0], [0, 0, h33]])  # only column 3 matters
+    G = K * rotation().T * K.inv() * measured
+    return sp.expand(G[0, 2]), sp.expand(G[2, 2])
+
+
+def offsets_from_entries() -> tuple[sp.Expr, sp.Expr]:
+    """(x_hat, z_hat): g13 / (alpha_x n_z / d) and (g33 - 1) / (n_z / d)."""
+    g13, g33 = derotated_entries()
+    return g13 / (alpha_x * LAMBDA), (g33 - 1) / LAMBDA
+
+
+def _rate(expression: sp.Expr) -> sp.Expr:
+    """d/dt of a function of the pose along the rigid model."""
+    rates = RIGID.state_derivative
+    return sum((sp.diff(expression, s) * r for s, r in zip((x, z, phi), rates, strict=True)), 0)
+
+
+def speed_scale(error: sp.Expr) -> sp.Expr:
+    """s(e) = ((1 + cos e) / 2)^4: full speed when aligned, 1/16 at 90 deg, 0 facing away."""
+    return ((1 + sp.cos(error)) / 2) ** 4
+
+
+def heading_rate(reference: sp.Expr, reference_rate: sp.Expr) -> sp.Expr:
+    """omega = phi_d' - omega_c tanh(k_h (phi - phi_d) / omega_c)."""
+    return reference_rate - omega_c * sp.tanh(k_h * (phi - reference) / omega_c)
+
+
+def look_ahead(lateral: sp.Expr) -> sp.Expr:
+    """L = sqrt(ell^2 + (x / tan phi_max)^2) of the cross phase."""
+    return sp.sqrt(ell**2 + (lateral / sp.tan(phi_max)) ** 2)
+
+
+def cross_reference(lateral: sp.Expr) -> sp.Expr:
+    """phi_d = atan(x / L(x)): the heading towards the axis point L ahead."""
+    return sp.atan(lateral / look_ahead(lateral))
+
+
+@cache
+def cross_law() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(v, omega, phi_d) of the cross phase in measured quantities."""
+    x_hat, _ = offsets_from_entries()
+    reference = cross_reference(x)
+    speed = v_max * speed_scale(phi - reference)
+    reference_rate = sp.diff(reference, x) * RIGID.state_derivative[0].subs(v, speed)
+    turn = heading_rate(reference, reference_rate)
+    measured = {x: x_hat}
+    return tuple(e.subs(measured) for e in (speed, turn, reference))  # type: ignore[return-value]
+
+
+def home_reference(bearing: sp.Expr) -> sp.Expr:
+    """phi_d = phi_lim tanh(atan((1 + kappa) tan phi_t) / phi_lim)."""
+    return phi_lim * sp.tanh(sp.atan((1 + kappa) * sp.tan(bearing)) / phi_lim)
+
+
+def target_bearing() -> sp.Expr:
+    """phi_t = -atan(x / z) of the pose (Section IV-B's line from the robot to the target)."""
+    return -sp.atan(x / z)
+
+
+def speed_cap(distance: sp.Expr) -> sp.Expr:
+    """v_cap = (v_max^-2 + ((1 + kappa) / (omega_f rho))^2)^(-1/2)."""
+    return 1 / sp.sqrt(v_max**-2 + ((1 + kappa) / (omega_f * distance)) ** 2)
+
+
+@cache
+def home_law() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(v, omega, phi_d) of the home phase: phi_t measured, its rate from (x_hat, z_hat)."""
+    x_hat, z_hat = offsets_from_entries()
+    reference = home_reference(phi_t)
+    cap = speed_cap(sp.sqrt(x**2 + z**2))
+    speed = -cap * sp.tanh(k_z * z / cap) * speed_scale(phi - reference)
+    bearing_rate = sp.simplify(_rate(target_bearing()))
+    reference_rate = sp.diff(reference, phi_t) * bearing_rate.subs(v, speed)
+    turn = heading_rate(reference, reference_rate)
+    measured = {x: x_hat, z: z_hat}
+    return tuple(e.subs(measured) for e in (speed, turn, reference))  # type: ignore[return-value]
+
+
+def bearing_rate_claimed() -> sp.Expr:
+    """phi_t' = v q / rho^2 with q = x cos phi + z sin phi, as the module docstring states."""
+    return v * (x * sp.cos(phi) + z * sp.sin(phi)) / (x**2 + z**2)
+
+
+@cache
+def final_law() -> tuple[sp.Expr, sp.Expr]:
+    """(v, omega) of the final phase: eq. (9) of the rigid model with nu = -k (y - y_target)."""
+    det_l, v_scaled, omega_scaled = lin.control_law_parts(RIGID)
+    auxiliary = {nu13: -k_13 * h13, nu33: -k_33 * (h33 - 1)}
+    return tuple(sp.simplify(p.subs(auxiliary) / det_l) for p in (v_scaled, omega_scaled))  # type: ignore[return-value]
+
+
+def lyapunov_functions() -> dict[str, sp.Expr]:
+    """Each phase's V as a function of the pose (references at the true pose)."""
+    h13_of_pose, h33_of_pose = lin.model_outputs(RIGID)
+    return {
+        "cross": (phi - cross_reference(x)) ** 2 / 2,
+        "home": (phi - home_reference(target_bearing())) ** 2 / 2 + z**2 / 2,
+        "final": ((h13_of_pose / alpha_x) ** 2 + (h33_of_pose - 1) ** 2) / 2,
+    }
+
+
+@cache
+def lyapunov_rates() -> dict[str, sp.Expr]:
+    """dV/dt of each phase's V along the rigid model, for any (v, omega)."""
+    return {name: _rate(V) for name, V in lyapunov_functions().items()}
+
+
+def final_lyapunov_rate_claimed() -> sp.Expr:
+    """V_final' = -k_13 (h13 / alpha_x)^2 - k_33 (h33 - 1)^2 under the final law."""
+    return -k_13 * (h13 / alpha_x) ** 2 - k_33 * (h33 - 1) ** 2
+
+
+PHASE_ARGUMENTS = {
+    "cross": (h13, h33, phi, alpha_x, n_z, d, v_max, ell, phi_max, omega_c, k_h),
+    "home": (h13, h33, phi, phi_t, alpha_x, n_z, d, v_max, omega_f, omega_c, k_h, k_z, kappa,
+             phi_lim),
+    "final": (h13, h33, alpha_x, n_z, d, k_13, k_33),
+}
+LYAPUNOV_ARGUMENTS = {
+    "cross": (x, z, phi, v, omega, ell, phi_max),
+    "home": (x, z, phi, v, omega, kappa, phi_lim),
+    "final": (x, z, phi, v, omega, alpha_x, n_z, d),
+}
+
+
+def emitted_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
+    """(name, summary, arguments, named outputs) of each function emitted to Python and C."""
+    g13, g33 = derotated_entries()
+    x_hat, z_hat = offsets_from_entries()
+    laws = {"cross": cross_law(), "home": home_law()}
+    functions = [
+        (
+            "derotated_entries",
+            "(g13, g33): entries of G = K R(phi)^T K^-1 H, alpha_x (n_z/d) x and 1 + (n_z/d) z.",
+            (h13, h33, phi, alpha_x),
+            (("g13", g13), ("g33", g33)),
+        ),
+        (
+            "offsets_from_entries",
+            "(x_hat, z_hat): the lateral and depth offsets read from G with the assumed n_z / d.",
+            (h13, h33, phi, alpha_x, n_z, d),
+            (("x_hat", x_hat), ("z_hat", z_hat)),
+        ),
+    ]
+    functions += [
+        (
+            f"extended_{phase}",
+            f"(v, omega, phi_d) of the extended controller's {phase} phase.",
+            PHASE_ARGUMENTS[phase],
+            tuple(zip(("v", "omega", "phi_d"), laws[phase], strict=True)),
+        )
+        for phase in ("cross", "home")
+    ]
+    functions.append(
+        (
+            "extended_final",
+            "(v, omega) of the extended controller's final phase: eq. (9), nu = -k (y - y*).",
+            PHASE_ARGUMENTS["final"],
+            tuple(zip(("v", "omega"), final_law(), strict=True)),
+        )
+    )
+    rates = lyapunov_rates()
+    functions += [
+        (
+            f"extended_lyapunov_{phase}",
+            f"V of the {phase} phase at the pose and its rate along the rigid model under "
+            "(v, omega).",
+            LYAPUNOV_ARGUMENTS[phase],
+            (("V", V), ("V_dot", rates[phase])),
+        )
+        for phase, V in lyapunov_functions().items()
+    ]
+    return functions
