@@ -24,6 +24,7 @@ from homovis import measure_cli
 from homovis.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.control import CONTROLLERS, make_controller
 from homovis.controller import Controller
+from homovis.extended import DEFAULT_DURATION_S
 from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
 from homovis.run_metrics import run_metrics
 from homovis.settings_io import json_safe, load_settings
@@ -82,7 +83,11 @@ def _simulate_parser(commands) -> None:
         "the front end of homovis measure, about 0.2 s a frame (needs homovis[images])",
     )
     parser.add_argument(
-        "--duration", type=float, metavar="S", help=f"duration [s] ({defaults.duration_s:g})"
+        "--duration",
+        type=float,
+        metavar="S",
+        help=f"duration [s] ({defaults.duration_s:g}; with --controller extended and no "
+        f"--settings: {DEFAULT_DURATION_S:g})",
     )
     parser.add_argument(
         "--period", type=float, metavar="S", help=f"control period [s] ({defaults.period_s:g})"
@@ -218,10 +223,17 @@ def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
         measurement=arguments.measurement,
         sigma_px=arguments.noise,
         seed=arguments.seed,
-        duration_s=arguments.duration,
+        duration_s=_duration(arguments, controller),
         period_s=arguments.period,
         camera_offset=_offset("--camera-offset", arguments.camera_offset),
     )
+
+
+def _duration(arguments: argparse.Namespace, controller: object) -> float | None:
+    """--duration, else the chosen controller's own default when no settings file is given."""
+    if arguments.duration is not None or arguments.settings:
+        return arguments.duration
+    return getattr(controller, "default_duration_s", None)
 
 
 def _offset(option: str, values: list[float] | None) -> tuple[float, float] | None:

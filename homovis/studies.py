@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from homovis import rendered_study
+from homovis import rendered_study, wide_basin_study
 from homovis.controller import Controller
 from homovis.experiments import attraction, comparison
 from homovis.experiments import closed_loop as loops
@@ -561,6 +561,11 @@ STUDIES = [
     ),
     Study("estimators", lambda config: [Task(_estimator_study, (config.quick,))], _estimators),
     Study("comparison", lambda config: [task for _, task in _comparison_plan(config)], _comparison),
+    Study(
+        "wide_basin",
+        lambda config: [Task(f, a) for f, a in wide_basin_study.calls(config.quick, config.extended)],
+        lambda results, config: wide_basin_study.sections(results, config.quick, config.extended),
+    ),
     Study("camera_offset", _offset_tasks, _offset),
     Study(
         "rendered",

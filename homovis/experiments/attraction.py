@@ -163,7 +163,7 @@ def attraction(
         result.converged,
         result.final_position_error_m,
         statuses,
-        _finite(result),
+        all_finite(result),
         settings.duration_s,
         tuple(_run_records(result, statuses)) if metrics else (),
     )
@@ -190,7 +190,7 @@ def attraction_in_chunks(
     return merge([future.result() for future in futures])
 
 
-def _finite(result: SimulationResult) -> bool:
+def all_finite(result: SimulationResult) -> bool:
     """No NaN or infinity in any time series (the desired outputs unless all NaN: a
     controller that tracks none)."""
     arrays = [

@@ -25,7 +25,7 @@ from homovis.experiments.attraction import Attraction, attraction, attraction_se
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.simulation import SimulationSettings
 
-COMPARED = ("published", "rederived", "decomposition", "epipolar", "pose-oracle")
+COMPARED = ("published", "rederived", "extended", "decomposition", "epipolar", "pose-oracle")
 DURATION_S = 150.0
 # the image grid runs every 11th start of the full grid: 57 starts, every heading sampled (a
 # step that divides the 5 headings would sample one heading only)
@@ -34,6 +34,7 @@ IMAGE_GRID_STEP = 11
 KNOWS = {
     "published": "n_z / d (one gain)",
     "rederived": "n_z / d (one gain)",
+    "extended": "n_z / d (one gain)",
     "decomposition": "the plane's n and d (more than the paper's law)",
     "epipolar": "nothing of the plane (h33 - 1 gives the direction of travel)",
     "pose-oracle": "the true pose (no vision)",

@@ -28,11 +28,11 @@ def attraction_figure(results: list[Attraction]) -> Figure:
     return figure
 
 
-def add_colorbar(figure: Figure, image: Any, axes: Any) -> None:
-    """The colour scale every attraction panel shares."""
-    figure.colorbar(
-        image, ax=axes, label="converged fraction over start headings φ ∈ [-30°, 30°]", shrink=0.8
-    )
+def add_colorbar(figure: Figure, image: Any, axes: Any, headings_deg: float = 30.0) -> None:
+    """The colour scale every attraction panel shares (starts with headings up to
+    ``headings_deg`` either way)."""
+    label = f"converged fraction over start headings φ ∈ [-{headings_deg:g}°, {headings_deg:g}°]"
+    figure.colorbar(image, ax=axes, label=label, shrink=0.8)
 
 
 def draw_attraction(ax: Axes, result: Attraction, title: str | None = None) -> Any:

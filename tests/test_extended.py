@@ -1,0 +1,200 @@
+"""The wide-basin controller ``extended``: its derivation, its bounds, its basin, its accuracy."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import sympy as sp
+from conftest import sample
+
+from derivation import extended as e
+from derivation import linearization as lin
+from derivation.equality import compare
+from derivation.kinematics import RIGID
+from derivation.symbols import alpha_x, d, n_z, x, z
+from homovis.cli import build_parser, simulation_settings
+from homovis.control import make_controller
+from homovis.experiments import wide_basin as basin
+from homovis.extended import ExtendedControl
+from homovis.generated import extended as emitted
+from homovis.generated import homography as eq3
+from homovis.simulation import SimulationSettings, simulate
+from homovis.validation import InputError
+
+CONTROL = ExtendedControl()
+LAMBDA = CONTROL.n_z / CONTROL.d
+
+
+# --- derivation ---------------------------------------------------------------------------
+
+
+def test_derotated_entries_are_the_offsets_scaled_by_the_plane():
+    g13, g33 = e.derotated_entries()
+    h13_of_pose, h33_of_pose = lin.model_outputs(RIGID)
+    of_pose = {e.h13: h13_of_pose, e.h33: h33_of_pose}
+    assert sp.simplify(g13.subs(of_pose) - alpha_x * n_z / d * x) == 0
+    assert sp.simplify(g33.subs(of_pose) - (1 + n_z / d * z)) == 0
+    G = e.derotated_homography()  # and they are entries of K R^T K^-1 H
+    assert sp.simplify(G[0, 2] - g13.subs(of_pose)) == 0
+    assert sp.simplify(G[2, 2] - g33.subs(of_pose)) == 0
+
+
+def test_the_bearing_rate_is_derived():
+    verdict = compare(sp.simplify(e._rate(e.target_bearing())), e.bearing_rate_claimed())
+    assert verdict.decided and verdict.equal, verdict
+
+
+def _exact_inputs(n: int, seed: int) -> dict[str, np.ndarray]:
+    """Random poses in the field of work with their exact (h13, h33, phi_t)."""
+    values = sample(["x", "z", "phi"], n, seed)
+    values["h13"], values["h33"] = eq3.controlled_outputs(
+        values["x"], values["z"], values["phi"], CONTROL.alpha_x, CONTROL.n_z, CONTROL.d
+    )
+    values["phi_t"] = -np.arctan(values["x"] / values["z"])
+    return values
+
+
+def test_the_final_phase_makes_its_lyapunov_function_decrease_as_derived():
+    p = _exact_inputs(300, seed=1)
+    c = CONTROL
+    v, omega = emitted.extended_final(p["h13"], p["h33"], c.alpha_x, c.n_z, c.d, c.k_13, c.k_33)
+    _, rate = emitted.extended_lyapunov_final(
+        p["x"], p["z"], p["phi"], v, omega, c.alpha_x, c.n_z, c.d
+    )
+    claimed = -c.k_13 * (p["h13"] / c.alpha_x) ** 2 - c.k_33 * (p["h33"] - 1) ** 2
+    np.testing.assert_allclose(rate, claimed, rtol=1e-9, atol=1e-15)
+
+
+def test_heading_tracking_makes_the_heading_error_decay_as_designed():
+    """V' of the cross and home phases at exact measurements: -omega_c e tanh(k_h e / omega_c)
+    (plus z v cos(phi) at home), which fails if a reference's derived rate is wrong."""
+    p, c = _exact_inputs(300, seed=2), CONTROL
+    v, omega, heading = emitted.extended_cross(
+        p["h13"], p["h33"], p["phi"], c.alpha_x, c.n_z, c.d, c.v_max, c.ell, c.phi_max,
+        c.omega_c, c.k_h,
+    )
+    error = p["phi"] - heading
+    designed = -c.omega_c * error * np.tanh(c.k_h * error / c.omega_c)
+    _, rate = emitted.extended_lyapunov_cross(p["x"], p["z"], p["phi"], v, omega, c.ell, c.phi_max)
+    np.testing.assert_allclose(rate, designed, rtol=1e-9, atol=1e-14)
+    bound = c.phi_ahead
+    v, omega, heading = emitted.extended_home(
+        p["h13"], p["h33"], p["phi"], p["phi_t"], c.alpha_x, c.n_z, c.d, c.v_max, c.omega_f,
+        c.omega_c, c.k_h, c.k_z, c.kappa, bound,
+    )
+    error = p["phi"] - heading
+    designed = -c.omega_c * error * np.tanh(c.k_h * error / c.omega_c) + p["z"] * v * np.cos(
+        p["phi"]
+    )
+    _, rate = emitted.extended_lyapunov_home(p["x"], p["z"], p["phi"], v, omega, c.kappa, bound)
+    np.testing.assert_allclose(rate, designed, rtol=1e-9, atol=1e-14)
+    assert (designed[np.cos(p["phi"]) > 0] <= 1e-12).all()
+
+
+def test_cross_and_home_commands_are_bounded_by_construction():
+    """Any measured values (not only consistent ones): |v| <= v_max, |omega| <= omega_max."""
+    rng = np.random.default_rng(3)
+    n, c = 20000, CONTROL
+    h13, h33 = rng.uniform(-900, 900, n), rng.uniform(0.05, 3.0, n)
+    phi, phi_t = rng.uniform(-1.5, 1.5, n), rng.uniform(-1.5, 1.5, n)
+    cross = emitted.extended_cross(
+        h13, h33, phi, c.alpha_x, c.n_z, c.d, c.v_max, c.ell, c.phi_max, c.omega_c, c.k_h
+    )
+    home = emitted.extended_home(
+        h13, h33, phi, phi_t, c.alpha_x, c.n_z, c.d, c.v_max, c.omega_f, c.omega_c, c.k_h,
+        c.k_z, c.kappa, c.phi_behind,
+    )
+    for v, omega, heading in (cross, home):
+        assert np.abs(v).max() <= c.v_max * (1 + 1e-12)
+        assert np.abs(omega).max() <= c.omega_max * (1 + 1e-12)
+    assert np.abs(cross[2]).max() < c.phi_max and np.abs(home[2]).max() < c.phi_behind
+    # the bound is not vacuous: random inputs use 80 % of the heading-rate budget
+    assert max(np.abs(cross[1]).max(), np.abs(home[1]).max()) > 0.7 * c.omega_max
+
+
+def test_settings_are_validated_with_the_parameter_named():
+    with pytest.raises(InputError, match="v_max / ell"):
+        ExtendedControl(v_max=2.0, ell=1.0)
+    with pytest.raises(InputError, match="kappa"):
+        ExtendedControl(kappa=-1.0)
+    with pytest.raises(InputError, match="phi_behind"):
+        ExtendedControl(phi_behind=math.radians(85))
+
+
+# --- closed loop --------------------------------------------------------------------------
+
+EXACT = replace(basin.grid_settings("extended", "exact"))
+
+
+def test_it_parks_from_the_start_where_the_papers_law_runs_away():
+    start = np.array([-10.0, -13.89, math.radians(15)])
+    paper = simulate(start, replace(EXACT, controller=make_controller("published")))
+    extended = simulate(start, EXACT)
+    assert paper.final_position_error_m[0] > 100.0  # the issue's runaway (2.3 km)
+    assert extended.final_position_error_m[0] < 0.05
+    assert extended.final_orientation_error_deg[0] < 0.5
+
+
+def test_the_papers_four_starts_end_within_1_cm_and_0_1_degrees():
+    errors = basin.paper_start_errors()
+    assert len(errors) == 4
+    for label, (position_m, orientation_deg) in errors.items():
+        assert position_m < 0.01 and orientation_deg < 0.1, label
+
+
+@pytest.mark.parametrize("grid", list(basin.GRIDS))
+def test_exact_basin_bounds_and_lyapunov_on_every_third_start(grid):
+    """The issue's exact-measurement targets on a third of each grid (the report runs all):
+    >= 97 % ahead, >= 90 % behind; no saturation; V' <= 1e-9 on >= 99 % of the frames."""
+    runs = basin.basin_runs(grid, "extended", "exact", step=3)
+    row = basin.summary_row(runs)
+    target = 0.90 if grid.startswith("behind") else 0.97
+    assert row["converged_fraction"] >= target, row["failed_starts"]
+    assert row["saturated_frames_fraction"] <= 1e-3
+    assert row["max_abs_v_m_s"] <= 0.5 + 1e-9 and row["max_abs_omega_deg_s"] <= 20 + 1e-9
+    assert row["lyapunov_within_fraction"] >= 0.99, row["lyapunov_exceptions"]
+    assert not row["any_nan"]
+
+
+def test_the_lyapunov_check_sees_a_law_that_assumes_the_wrong_plane():
+    """With n_z / d off by 40 % the references' rates are wrong and V' > 0 shows up."""
+    wrong = replace(EXACT, controller=ExtendedControl(n_z=-0.41))
+    result = simulate(basin.GRIDS["ahead"][::25], wrong)
+    counts = basin.lyapunov_check(result)
+    assert counts["frames"] > 0
+    assert counts["within"] / counts["frames"] < 0.97
+
+
+def test_image_runs_converge_and_keep_the_scene_on_a_sample():
+    """sigma = 0.5 px, 10 % wrong matches (robust): a 12-start sample of the grid ahead."""
+    runs = basin.basin_runs("ahead ±45°", "extended", "image", step=59)
+    row = basin.summary_row(runs)
+    assert row["in_view_starts"] >= 10
+    assert row["converged_fraction"] >= 0.9, row["failed_starts"]
+    assert row["kept_scene_of_converged"] == 1.0
+    assert row["median_final_error_cm"] < 5.0
+
+
+def test_noise_from_the_fig4_start():
+    """sigma = 0.3 px, 20 seeds: median <= 2 cm, max <= 5 cm (the issue's targets)."""
+    errors = basin.noise_seeds(0.3, 20)
+    assert np.median(errors) <= 0.02 and errors.max() <= 0.05
+
+
+# --- command line ---------------------------------------------------------------------------
+
+
+def test_simulate_runs_the_extended_controller_for_its_own_default_duration(tmp_path):
+    parser = build_parser()
+    start = ["simulate", "--start", "-5", "-15", "5"]
+    chosen = simulation_settings(parser.parse_args([*start, "--controller", "extended"]))
+    assert chosen.duration_s == 150.0
+    given = simulation_settings(
+        parser.parse_args([*start, "--controller", "extended", "--duration", "20"])
+    )
+    assert given.duration_s == 20.0
+    paper = simulation_settings(parser.parse_args(start))
+    assert paper.duration_s == SimulationSettings().duration_s == 100.0
