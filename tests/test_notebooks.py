@@ -18,6 +18,7 @@ EXPECTED = [
     "06_lyapunov_and_singularity",
     "07_sampled_data_design",
     "08_controllers_compared",
+    "09_wide_basin_design",
     "10_camera_offset_model",
     "11_real_images",
     "12_robustness_and_faults",

@@ -12,6 +12,7 @@ import pytest
 
 from homovis.cli import main
 from homovis.experiments.closed_loop import FIG4_START
+from homovis.experiments.comparison import COMPARED
 from homovis.experiments.sensitivity import FULL, QUICK, sweep_points
 from homovis.report_writer import format_cell as _format
 from homovis.simulation import SimulationSettings, simulate
@@ -108,6 +109,9 @@ EXPECTED_FILES = [
     "controllers.csv",
     "controller_runs.csv",
     "controllers_compared.png",
+    "wide_basin.csv",
+    "wide_basin.png",
+    "wide_basin_accuracy.csv",
 ]
 
 
@@ -129,15 +133,26 @@ def test_reproduce_quick_writes_every_figure_table_and_the_report(quick_run):
         "Wrong matches",
         "A camera 0.3 m ahead of the axle",
         "Controllers compared",
+        "Wide basin (extended controller)",
+        "Wide basin: accuracy",
     ):
         assert title in report, title
+
+
+def test_the_wide_basin_section_covers_four_grids_and_both_laws(quick_run):
+    with (quick_run / "wide_basin.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert {row["grid"] for row in rows} == {"ahead", "behind", "ahead ±45°", "behind ±45°"}
+    assert len(rows) == 4 * 3 and all(row["any_nan"] == "False" for row in rows)
+    extended = [r for r in rows if r["controller"] == "extended" and r["measurement"] == "exact"]
+    assert all(float(r["lyapunov_within_fraction"]) >= 0.99 for r in extended)
 
 
 def test_region_of_attraction_has_no_nan(quick_run):
     with (quick_run / "region_of_attraction.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     # every compared controller, exact and image grids
-    assert len(rows) == 10 and all(row["any_nan"] == "False" for row in rows)
+    assert len(rows) == 2 * len(COMPARED) and all(row["any_nan"] == "False" for row in rows)
 
 
 def _report_table(report: str, title: str) -> list[dict[str, str]]:
@@ -191,7 +206,7 @@ def test_the_comparison_table_is_its_csv_and_every_run_replays(quick_run, tmp_pa
     with (quick_run / "controllers.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     table = _report_table((quick_run / "report.md").read_text(), "Controllers compared")
-    assert len(table) == len(rows) == 5 * (2 + len(QUICK_COMPARISON_NOISE_PX))
+    assert len(table) == len(rows) == len(COMPARED) * (2 + len(QUICK_COMPARISON_NOISE_PX))
     for row, cell in zip(rows, table, strict=True):
         assert (cell["case"], cell["controller"]) == (row["case"], row["controller"])
         assert cell["converged_fraction"] == _format(float(row["converged_fraction"]))
