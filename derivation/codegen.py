@@ -25,6 +25,7 @@ from derivation.c_codegen import generate_c
 from derivation.kinematics import MODELS, KinematicModel
 from derivation.lyapunov import lyapunov_function, lyapunov_rate
 from derivation.perception import ENTRY_NAMES, controlled_outputs, homography
+from derivation.extended_phases import python_module as extended_phases_module
 from derivation.phases import python_module as phase_logic_module
 from derivation.printer import to_source
 from derivation.statuses import python_module as statuses_module
@@ -403,6 +404,8 @@ def generate() -> dict[str, str]:
     files[f"{GENERATED_PACKAGE}/statuses.py"] = statuses_module(status_header)
     phase_header = _header(ModuleSpec("phase_logic", "", ("phases.py",), ()))
     files[f"{GENERATED_PACKAGE}/phase_logic.py"] = phase_logic_module(phase_header)
+    switch_header = _header(ModuleSpec("extended_phases", "", ("extended_phases.py",), ()))
+    files[f"{GENERATED_PACKAGE}/extended_phases.py"] = extended_phases_module(switch_header)
     c_sources = "derivation/c_codegen.py and the modules it prints"
     for name, text in generate_c(c_sources).items():
         files[f"{GENERATED_PACKAGE}/c/{name}"] = text

@@ -25,7 +25,8 @@ with the assumed plane constant n_z / d (a gain, as in the paper's L).
 3. **final**: (h13, h33) -> (0, 1) by eq. (9) of the rigid model, which needs neither phi
    nor phi_t (near the target both come from trace(H) and a held epipole and are noisy).
 
-Switches (each needs a condition the other side cannot meet at once: no chattering):
+Switches (each needs a condition the other side cannot meet at once: no chattering; stated
+once in ``derivation/extended_phases.py`` and emitted to Python and C):
 
 * start: home if |phi_t| < ``bearing_home_ahead`` (target ahead, z_hat < 0) or
   ``bearing_home_behind`` (behind), else cross;
@@ -54,6 +55,7 @@ import numpy as np
 from homovis.camera import DEFAULT_ALPHA_X_PX
 from homovis.control import Command, FrameRecord, no_desired, register_controller
 from homovis.generated import extended as laws
+from homovis.generated import extended_phases as switching
 from homovis.generated.statuses import Status
 from homovis.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
 from homovis.validation import InputError, require_in_range, require_positive
@@ -61,7 +63,12 @@ from homovis.validation import InputError, require_in_range, require_positive
 if TYPE_CHECKING:
     from homovis.simulation import SimulationSettings
 
-WAITING, CROSS, HOME, FINAL = 0, 1, 2, 3
+WAITING, CROSS, HOME, FINAL = (
+    switching.WAITING,
+    switching.CROSS,
+    switching.HOME,
+    switching.FINAL,
+)
 PHASE_NAMES = {CROSS: "cross", HOME: "home", FINAL: "final"}
 DEFAULT_DURATION_S = 150.0
 
@@ -138,10 +145,8 @@ class ExtendedSteering:
 
     def step(self, frame: FrameRecord) -> Command:
         c = self.control
-        x_hat, z_hat = laws.offsets_from_entries(
-            frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d
-        )
-        self.phase = np.where(frame.started, self._next_phase(frame, x_hat, z_hat), WAITING)
+        _, z_hat = laws.offsets_from_entries(frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d)
+        self.phase = np.where(frame.started, self._next_phase(frame, z_hat), WAITING)
         v, omega, heading = self._commands(frame, z_hat)
         finite = np.isfinite(v) & np.isfinite(omega)
         v, omega = np.where(finite, v, 0.0), np.where(finite, omega, 0.0)
@@ -152,19 +157,13 @@ class ExtendedSteering:
             v / scale, omega / scale, status, self.phase.copy(), no_desired(len(v)), diagnostics
         )
 
-    def _next_phase(self, frame: FrameRecord, x_hat: np.ndarray, z_hat: np.ndarray) -> np.ndarray:
-        """Each run's phase after this frame's switches (module docstring)."""
-        c, phase = self.control, self.phase
-        bearing = np.abs(frame.phi_t)
-        homing = bearing < np.where(z_hat < 0, c.bearing_home_ahead, c.bearing_home_behind)
-        near = np.abs(z_hat) < c.z_final
-        aligned = np.abs(frame.h13) < c.h13_final
-        room = z_hat < c.z_cap - c.z_room
-        phase = np.where(phase == WAITING, np.where(homing, HOME, CROSS), phase)
-        to_home = (phase == CROSS) & ((homing & (np.abs(z_hat) > 2 * c.z_final)) | (z_hat > c.z_cap))
-        to_cross = (phase == HOME) & room & ((bearing > c.bearing_abort) | (near & ~aligned))
-        phase = np.where(to_home, HOME, np.where(to_cross, CROSS, phase))
-        return np.where((phase == HOME) & near & aligned, FINAL, phase)
+    def _next_phase(self, frame: FrameRecord, z_hat: np.ndarray) -> np.ndarray:
+        """Each run's phase after this frame's switches (the generated rules)."""
+        c = self.control
+        return switching.next_phase(
+            self.phase, frame.h13, frame.phi_t, z_hat, c.bearing_home_ahead,
+            c.bearing_home_behind, c.bearing_abort, c.z_final, c.h13_final, c.z_cap, c.z_room,
+        )
 
     def _commands(
         self, frame: FrameRecord, z_hat: np.ndarray

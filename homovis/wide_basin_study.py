@@ -115,6 +115,7 @@ def _text(mode: str) -> str:
         "in view), the fraction of frames where the last saturation acted, the largest |v| and "
         f"|omega|, and along converged exact runs the fraction of frames with V' <= "
         f"{basin.LYAPUNOV_TOLERANCE:g} for the phase's Lyapunov function (exceptions by phase, at a "
-        f"switch = within {basin.SWITCH_WINDOW_S:g} s of one). Every failed start is listed. "
+        f"switch = within {basin.SWITCH_WINDOW_S:g} s of one). Every start `extended` fails from is "
+        "listed (for the paper's law, their number). "
         "Figure `wide_basin.png`: the -45..45 deg grids."
     )

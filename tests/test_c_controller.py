@@ -16,6 +16,7 @@ from conftest import sample
 
 from homovis import generated
 from homovis.controller import Controller, Status
+from homovis.extended import ExtendedControl
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
 from homovis.simulation import SimulationSettings, simulate
 
@@ -63,6 +64,10 @@ class TrajectoryState(ctypes.Structure):
     )
 
 
+class ExtendedGains(ctypes.Structure):
+    _fields_ = _struct_fields((C_DIR / "homovis_controller.h").read_text(), "homovis_extended_gains")
+
+
 def compile_c(output: Path, *arguments: str) -> None:
     """Compile the generated controller (plus ``arguments``) into ``output``, strict flags."""
     assert COMPILER is not None, "CI=true but no C compiler (cc, gcc or clang) on PATH"
@@ -104,6 +109,13 @@ def library(tmp_path_factory):
         pointer,
     ]
     lib.homovis_trajectory_init.argtypes = [ctypes.POINTER(TrajectoryState), *[double] * 4]
+    lib.homovis_extended_control.argtypes = [
+        ctypes.POINTER(ExtendedGains),
+        ctypes.POINTER(ctypes.c_int),
+        *[double] * 4,
+        pointer,
+        pointer,
+    ]
     return lib
 
 
@@ -116,6 +128,12 @@ def gains_of(controller: Controller) -> Gains:
         controller.d,
         controller.det_relative_threshold,
     )
+
+
+def measured(result, k: int, run: int) -> tuple[float, float, float, float]:
+    """(h13, h33, phi, phi_t) that frame ``k`` of ``run`` gave its controller."""
+    series = (result.h13, result.h33, result.phi_measured, result.phi_t_measured)
+    return tuple(float(s[k, run]) for s in series)  # type: ignore[return-value]
 
 
 def close(a: np.ndarray, b: np.ndarray) -> bool:
@@ -172,10 +190,7 @@ def test_c_controller_replays_the_python_closed_loop(library, law):
                 ctypes.byref(state),
                 int(law == "rederived"),
                 t,
-                result.h13[k, run],
-                result.h33[k, run],
-                result.phi_measured[k, run],
-                result.phi_t_measured[k, run],
+                *measured(result, k, run),
                 ctypes.byref(v),
                 ctypes.byref(omega),
             )
@@ -186,6 +201,37 @@ def test_c_controller_replays_the_python_closed_loop(library, law):
         # a rounding difference in h13_d of 1e-16 * 300 px is large relative to a small omega.
         for column, python in ((0, result.v[:, run]), (1, result.omega[:, run])):
             assert np.abs(commands[:, column] - python).max() <= 1e-12 * np.abs(python).max()
+
+
+def test_c_extended_controller_replays_the_python_closed_loop(library):
+    """Every frame of exact runs from the paper's starts, a start behind the target and the one
+    where the paper's law runs away: the C phase and command equal Python's (1e-12)."""
+    control = ExtendedControl()
+    starts = np.vstack(
+        [list(PAPER_STARTS.values()), [[-5.0, 10.0, math.radians(15)], [-10, -13.89, 0.26]]]
+    )
+    settings = SimulationSettings(controller=control, measurement="exact", duration_s=150.0)
+    result = simulate(starts, settings)
+    gains = ExtendedGains(**{name: getattr(control, name) for name, _ in ExtendedGains._fields_})
+    v, omega, phase = ctypes.c_double(), ctypes.c_double(), ctypes.c_int()
+    for run in range(len(starts)):
+        phase.value = 0
+        commands, phases = np.empty((len(result.t), 2)), np.empty(len(result.t), int)
+        for k in range(len(result.t)):
+            status = library.homovis_extended_control(
+                ctypes.byref(gains),
+                ctypes.byref(phase),
+                *measured(result, k, run),
+                ctypes.byref(v),
+                ctypes.byref(omega),
+            )
+            assert status == Status.OK
+            commands[k], phases[k] = (v.value, omega.value), phase.value
+        assert (phases == result.diagnostics["phase"][:, run]).all()
+        assert set(phases) == {1, 2, 3} or set(phases) == {2, 3}
+        python = np.stack([result.v[:, run], result.omega[:, run]], -1)
+        scale = np.abs(python).max(0)
+        assert (np.abs(commands - python) <= 1e-12 * scale).all()
 
 
 def test_bad_trajectory_settings_are_refused(library):

@@ -138,11 +138,13 @@ def test_it_parks_from_the_start_where_the_papers_law_runs_away():
     assert extended.final_orientation_error_deg[0] < 0.5
 
 
-def test_the_papers_four_starts_end_within_1_cm_and_0_1_degrees():
+def test_the_papers_four_starts_end_within_4_mm_and_0_011_degrees():
+    """The issue asks for 1 cm and 0.1 deg; the report's run gives 1.1-2.0 mm and at most
+    0.0052 deg, bounded here within 2x."""
     errors = basin.paper_start_errors()
     assert len(errors) == 4
     for label, (position_m, orientation_deg) in errors.items():
-        assert position_m < 0.01 and orientation_deg < 0.1, label
+        assert position_m < 0.004 and orientation_deg < 0.011, label
 
 
 @pytest.mark.parametrize("grid", list(basin.GRIDS))

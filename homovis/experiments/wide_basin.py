@@ -219,9 +219,7 @@ def summary_row(runs: BasinRuns) -> dict[str, object]:
         "max_abs_v_m_s": runs.max_abs_v_m_s,
         "max_abs_omega_deg_s": runs.max_abs_omega_deg_s,
         "any_nan": not runs.finite,
-        "failed_starts": "; ".join(
-            f"({x:.2f}, {z:.2f}, {np.degrees(p):.0f}°)" for x, z, p in failed
-        ),
+        "failed_starts": _listed(failed) if runs.controller == "extended" else f"{len(failed)}",
     }
     if runs.lyapunov:
         counts = runs.lyapunov
@@ -230,6 +228,11 @@ def summary_row(runs: BasinRuns) -> dict[str, object]:
             f"{k}={v}" for k, v in counts.items() if k not in ("frames", "within") and v
         )
     return row
+
+
+def _listed(starts: np.ndarray) -> str:
+    """Starts as '(x, z, phi deg); ...' (the study lists every start ``extended`` fails from)."""
+    return "; ".join(f"({x:.2f}, {z:.2f}, {np.degrees(p):.0f}°)" for x, z, p in starts)
 
 
 def paper_start_errors(controller: ControllerSettings | None = None) -> dict[str, tuple]:

@@ -77,5 +77,5 @@ def draw_attraction(ax: Axes, result: Attraction, title: str | None = None) -> A
     ax.set_ylabel("start z [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=7, loc="center right")
     return image

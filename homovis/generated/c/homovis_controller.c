@@ -430,3 +430,58 @@ homovis_status homovis_control(const homovis_gains *gains, homovis_trajectory_st
                            desired[2] - gains->k13 * (h13 - desired[0]),
                            desired[3] - gains->k33 * (h33 - desired[1]), v, omega);
 }
+
+int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, double h13, double phi_t, double z_hat)
+{
+    if (phase == 0 && (((fabs(phi_t) < g->bearing_home_ahead) && (z_hat < 0)) || ((fabs(phi_t) < g->bearing_home_behind) && (z_hat >= 0)))) {
+        phase = 2;
+    }
+    if (phase == 0 && (1)) {
+        phase = 1;
+    }
+    if (phase == 1 && (((((fabs(phi_t) < g->bearing_home_ahead) && (z_hat < 0)) || ((fabs(phi_t) < g->bearing_home_behind) && (z_hat >= 0))) && (fabs(z_hat) > 2*g->z_final)) || (z_hat > g->z_cap))) {
+        phase = 2;
+    }
+    if (phase == 2 && ((((fabs(h13) >= g->h13_final) && (fabs(z_hat) < g->z_final)) || (fabs(phi_t) > g->bearing_abort)) && (z_hat < g->z_cap - g->z_room))) {
+        phase = 1;
+    }
+    if (phase == 2 && ((fabs(h13) < g->h13_final) && (fabs(z_hat) < g->z_final))) {
+        phase = 3;
+    }
+    return phase;
+}
+
+homovis_status homovis_extended_control(const homovis_extended_gains *g, int *phase, double h13,
+                                        double h33, double phi, double phi_t, double *v,
+                                        double *omega)
+{
+    double x_hat, z_hat, heading, scale, omega_f, omega_c, bound;
+    if (g == NULL || phase == NULL || v == NULL || omega == NULL) {
+        return HOMOVIS_BAD_ARGUMENT;
+    }
+    *v = 0.0;
+    *omega = 0.0;
+    omega_f = g->v_max / g->ell;
+    omega_c = g->omega_max - omega_f;
+    homovis_offsets_from_entries(h13, h33, phi, g->alpha_x, g->n_z, g->d, &x_hat, &z_hat);
+    *phase = homovis_extended_next_phase(g, *phase, h13, phi_t, z_hat);
+    if (*phase == 1) {
+        homovis_extended_cross(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->v_max, g->ell,
+                               g->phi_max, omega_c, g->k_h, v, omega, &heading);
+    } else if (*phase == 2) {
+        bound = z_hat < 0.0 ? g->phi_ahead : g->phi_behind;
+        homovis_extended_home(h13, h33, phi, phi_t, g->alpha_x, g->n_z, g->d, g->v_max, omega_f,
+                              omega_c, g->k_h, g->k_z, g->kappa, bound, v, omega, &heading);
+    } else {
+        homovis_extended_final(h13, h33, g->alpha_x, g->n_z, g->d, g->k_13, g->k_33, v, omega);
+    }
+    if (!is_finite_value(*v) || !is_finite_value(*omega)) {
+        *v = 0.0;
+        *omega = 0.0;
+        return HOMOVIS_NON_FINITE;
+    }
+    scale = fmax(1.0, fmax(fabs(*v) / g->v_max, fabs(*omega) / g->omega_max));
+    *v /= scale;
+    *omega /= scale;
+    return HOMOVIS_OK;
+}

@@ -157,4 +157,40 @@ homovis_status homovis_control(const homovis_gains *gains, homovis_trajectory_st
 homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13, double h33,
                                double phi, double nu13, double nu33, double *v, double *omega);
 
+/* The wide-basin controller `extended` (homovis/extended.py), field for field its
+   settings (angles in rad). */
+typedef struct {
+    double alpha_x;  /* focal length the controller assumes [px] */
+    double n_z;  /* plane normal estimate, < 0 */
+    double d;  /* plane distance estimate [m], > 0 */
+    double v_max;  /* largest |v| [m/s] */
+    double omega_max;  /* largest |omega| [rad/s]; omega_f = v_max / ell must be below it */
+    double ell;  /* shortest look-ahead of the cross phase [m] */
+    double phi_max;  /* cross phase's heading bound [rad] */
+    double phi_ahead;  /* home phase's heading bound, driving forward [rad] */
+    double phi_behind;  /* home phase's heading bound, reversing [rad] */
+    double k_h;  /* heading-tracking gain [1/s] */
+    double k_z;  /* home phase's depth gain [1/s] */
+    double kappa;  /* home phase's bearing gain [-] */
+    double k_13;  /* final phase's gain on h13 [1/s] */
+    double k_33;  /* final phase's gain on h33 - 1 [1/s] */
+    double bearing_home_ahead;  /* |phi_t| below which a run homes with the target ahead [rad] */
+    double bearing_home_behind;  /* and with the target behind [rad] */
+    double bearing_abort;  /* |phi_t| above which homing gives way to crossing [rad] */
+    double z_final;  /* |z_hat| within which the final phase may start [m] */
+    double h13_final;  /* |h13| below which the final phase may start [px] */
+    double z_cap;  /* z_hat beyond which crossing stops [m] */
+    double z_room;  /* room ahead a run needs to cross again [m] */
+} homovis_extended_gains;
+
+/* The phase after one frame's switches (0 waiting, 1 cross, 2 home, 3 final). */
+int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, double h13, double phi_t, double z_hat);
+
+/* One step of the extended controller: the phase (0 before the first valid frame)
+   is updated in place; (v, omega) bounded by (v_max, omega_max). */
+homovis_status homovis_extended_control(const homovis_extended_gains *g, int *phase, double h13,
+                                        double h33, double phi, double phi_t, double *v,
+                                        double *omega);
+
+
 #endif /* HOMOVIS_CONTROLLER_H */
