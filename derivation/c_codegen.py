@@ -482,7 +482,9 @@ def generate_c(sources_note: str) -> dict[str, str]:
         + "\n/* Expression kernels, generated from SymPy with CSE. */\n"
         + "\n\n".join(p for p, _ in emitted)
         + "\n"
-        + _HEADER_BOTTOM.replace("@EXTENDED_PROTOTYPES@", _extended_prototypes(next_phase_prototype))
+        + _HEADER_BOTTOM.replace(
+            "@EXTENDED_PROTOTYPES@", _extended_prototypes(next_phase_prototype)
+        )
     )
     source = (
         banner

@@ -22,10 +22,10 @@ import sympy as sp
 from derivation import baselines, extended
 from derivation import linearization as lin
 from derivation.c_codegen import generate_c
+from derivation.extended_phases import python_module as extended_phases_module
 from derivation.kinematics import MODELS, KinematicModel
 from derivation.lyapunov import lyapunov_function, lyapunov_rate
 from derivation.perception import ENTRY_NAMES, controlled_outputs, homography
-from derivation.extended_phases import python_module as extended_phases_module
 from derivation.phases import python_module as phase_logic_module
 from derivation.printer import to_source
 from derivation.statuses import python_module as statuses_module

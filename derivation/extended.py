@@ -209,8 +209,22 @@ def final_lyapunov_rate_claimed() -> sp.Expr:
 
 PHASE_ARGUMENTS = {
     "cross": (h13, h33, phi, alpha_x, n_z, d, v_max, ell, phi_max, omega_c, k_h),
-    "home": (h13, h33, phi, phi_t, alpha_x, n_z, d, v_max, omega_f, omega_c, k_h, k_z, kappa,
-             phi_lim),
+    "home": (
+        h13,
+        h33,
+        phi,
+        phi_t,
+        alpha_x,
+        n_z,
+        d,
+        v_max,
+        omega_f,
+        omega_c,
+        k_h,
+        k_z,
+        kappa,
+        phi_lim,
+    ),
     "final": (h13, h33, alpha_x, n_z, d, k_13, k_33),
 }
 LYAPUNOV_ARGUMENTS = {
@@ -225,7 +239,7 @@ def emitted_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
     g13, g33 = derotated_entries()
     x_hat, z_hat = offsets_from_entries()
     laws = {"cross": cross_law(), "home": home_law()}
-    functions = [
+    functions: list[tuple[str, str, tuple[sp.Symbol, ...], tuple]] = [
         (
             "derotated_entries",
             "(g13, g33): entries of G = K R(phi)^T K^-1 H, alpha_x (n_z/d) x and 1 + (n_z/d) z.",

@@ -24,8 +24,8 @@ from homovis import measure_cli
 from homovis.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.control import CONTROLLERS, make_controller
 from homovis.controller import Controller
-from homovis.extended import DEFAULT_DURATION_S
 from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
+from homovis.extended import DEFAULT_DURATION_S
 from homovis.run_metrics import run_metrics
 from homovis.settings_io import json_safe, load_settings
 from homovis.simulation import MEASUREMENTS, SimulationResult, SimulationSettings, simulate

@@ -152,7 +152,11 @@ class ExtendedSteering:
         v, omega = np.where(finite, v, 0.0), np.where(finite, omega, 0.0)
         scale = np.maximum(1.0, np.maximum(np.abs(v) / c.v_max, np.abs(omega) / c.omega_max))
         status = np.where(finite, Status.OK, Status.NON_FINITE).astype(int)
-        diagnostics = {"saturated": scale > 1.0 + 1e-12, "phi_d": heading, "phase": self.phase.copy()}
+        diagnostics = {
+            "saturated": scale > 1.0 + 1e-12,
+            "phi_d": heading,
+            "phase": self.phase.copy(),
+        }
         return Command(
             v / scale, omega / scale, status, self.phase.copy(), no_desired(len(v)), diagnostics
         )
@@ -161,8 +165,17 @@ class ExtendedSteering:
         """Each run's phase after this frame's switches (the generated rules)."""
         c = self.control
         return switching.next_phase(
-            self.phase, frame.h13, frame.phi_t, z_hat, c.bearing_home_ahead,
-            c.bearing_home_behind, c.bearing_abort, c.z_final, c.h13_final, c.z_cap, c.z_room,
+            self.phase,
+            frame.h13,
+            frame.phi_t,
+            z_hat,
+            c.bearing_home_ahead,
+            c.bearing_home_behind,
+            c.bearing_abort,
+            c.z_final,
+            c.h13_final,
+            c.z_cap,
+            c.z_room,
         )
 
     def _commands(
@@ -172,13 +185,34 @@ class ExtendedSteering:
         c, f = self.control, frame
         with np.errstate(all="ignore"):  # a non-finite command is caught by the caller
             v_cross, omega_cross, heading_cross = laws.extended_cross(
-                f.h13, f.h33, f.phi, c.alpha_x, c.n_z, c.d, c.v_max, c.ell, c.phi_max,
-                c.omega_c, c.k_h,
+                f.h13,
+                f.h33,
+                f.phi,
+                c.alpha_x,
+                c.n_z,
+                c.d,
+                c.v_max,
+                c.ell,
+                c.phi_max,
+                c.omega_c,
+                c.k_h,
             )
             bound = np.where(z_hat < 0, c.phi_ahead, c.phi_behind)
             v_home, omega_home, heading_home = laws.extended_home(
-                f.h13, f.h33, f.phi, f.phi_t, c.alpha_x, c.n_z, c.d, c.v_max, c.omega_f,
-                c.omega_c, c.k_h, c.k_z, c.kappa, bound,
+                f.h13,
+                f.h33,
+                f.phi,
+                f.phi_t,
+                c.alpha_x,
+                c.n_z,
+                c.d,
+                c.v_max,
+                c.omega_f,
+                c.omega_c,
+                c.k_h,
+                c.k_z,
+                c.kappa,
+                bound,
             )
             v_final, omega_final = laws.extended_final(
                 f.h13, f.h33, c.alpha_x, c.n_z, c.d, c.k_13, c.k_33

@@ -563,7 +563,9 @@ STUDIES = [
     Study("comparison", lambda config: [task for _, task in _comparison_plan(config)], _comparison),
     Study(
         "wide_basin",
-        lambda config: [Task(f, a) for f, a in wide_basin_study.calls(config.quick, config.extended)],
+        lambda config: [
+            Task(f, a) for f, a in wide_basin_study.calls(config.quick, config.extended)
+        ],
         lambda results, config: wide_basin_study.sections(results, config.quick, config.extended),
     ),
     Study("camera_offset", _offset_tasks, _offset),

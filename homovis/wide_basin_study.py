@@ -79,8 +79,8 @@ def sections(results: list, quick: bool, extended: bool) -> list[Section]:
         Section(
             "Wide basin: accuracy",
             "The `extended` controller from the paper's four starts (exact measurements) and "
-            f"from the start of Fig. 4 at sigma = {NOISE_PX:g} px (DLT, seeds 0-{NOISE_SEEDS - 1}), "
-            f"{basin.DURATION_S:g} s.",
+            f"from the start of Fig. 4 at sigma = {NOISE_PX:g} px "
+            f"(DLT, seeds 0-{NOISE_SEEDS - 1}), {basin.DURATION_S:g} s.",
             accuracy,
             csv_name="wide_basin_accuracy.csv",
         ),
@@ -114,8 +114,8 @@ def _text(mode: str) -> str:
         "converged (within 0.1 m and 1°), `kept_scene_of_converged` (no frame with too few points "
         "in view), the fraction of frames where the last saturation acted, the largest |v| and "
         f"|omega|, and along converged exact runs the fraction of frames with V' <= "
-        f"{basin.LYAPUNOV_TOLERANCE:g} for the phase's Lyapunov function (exceptions by phase, at a "
-        f"switch = within {basin.SWITCH_WINDOW_S:g} s of one). Every start `extended` fails from is "
-        "listed (for the paper's law, their number). "
+        f"{basin.LYAPUNOV_TOLERANCE:g} for the phase's Lyapunov function (exceptions by phase, "
+        f"at a switch = within {basin.SWITCH_WINDOW_S:g} s of one). Every start `extended` fails "
+        "from is listed (for the paper's law, their number). "
         "Figure `wide_basin.png`: the -45..45 deg grids."
     )

@@ -16,8 +16,8 @@ from conftest import sample
 
 from homovis import generated
 from homovis.controller import Controller, Status
-from homovis.extended import ExtendedControl
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
+from homovis.extended import ExtendedControl
 from homovis.simulation import SimulationSettings, simulate
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -65,7 +65,9 @@ class TrajectoryState(ctypes.Structure):
 
 
 class ExtendedGains(ctypes.Structure):
-    _fields_ = _struct_fields((C_DIR / "homovis_controller.h").read_text(), "homovis_extended_gains")
+    _fields_ = _struct_fields(
+        (C_DIR / "homovis_controller.h").read_text(), "homovis_extended_gains"
+    )
 
 
 def compile_c(output: Path, *arguments: str) -> None:

@@ -73,8 +73,17 @@ def test_heading_tracking_makes_the_heading_error_decay_as_designed():
     (plus z v cos(phi) at home), which fails if a reference's derived rate is wrong."""
     p, c = _exact_inputs(300, seed=2), CONTROL
     v, omega, heading = emitted.extended_cross(
-        p["h13"], p["h33"], p["phi"], c.alpha_x, c.n_z, c.d, c.v_max, c.ell, c.phi_max,
-        c.omega_c, c.k_h,
+        p["h13"],
+        p["h33"],
+        p["phi"],
+        c.alpha_x,
+        c.n_z,
+        c.d,
+        c.v_max,
+        c.ell,
+        c.phi_max,
+        c.omega_c,
+        c.k_h,
     )
     error = p["phi"] - heading
     designed = -c.omega_c * error * np.tanh(c.k_h * error / c.omega_c)
@@ -82,8 +91,20 @@ def test_heading_tracking_makes_the_heading_error_decay_as_designed():
     np.testing.assert_allclose(rate, designed, rtol=1e-9, atol=1e-14)
     bound = c.phi_ahead
     v, omega, heading = emitted.extended_home(
-        p["h13"], p["h33"], p["phi"], p["phi_t"], c.alpha_x, c.n_z, c.d, c.v_max, c.omega_f,
-        c.omega_c, c.k_h, c.k_z, c.kappa, bound,
+        p["h13"],
+        p["h33"],
+        p["phi"],
+        p["phi_t"],
+        c.alpha_x,
+        c.n_z,
+        c.d,
+        c.v_max,
+        c.omega_f,
+        c.omega_c,
+        c.k_h,
+        c.k_z,
+        c.kappa,
+        bound,
     )
     error = p["phi"] - heading
     designed = -c.omega_c * error * np.tanh(c.k_h * error / c.omega_c) + p["z"] * v * np.cos(
@@ -104,10 +125,22 @@ def test_cross_and_home_commands_are_bounded_by_construction():
         h13, h33, phi, c.alpha_x, c.n_z, c.d, c.v_max, c.ell, c.phi_max, c.omega_c, c.k_h
     )
     home = emitted.extended_home(
-        h13, h33, phi, phi_t, c.alpha_x, c.n_z, c.d, c.v_max, c.omega_f, c.omega_c, c.k_h,
-        c.k_z, c.kappa, c.phi_behind,
+        h13,
+        h33,
+        phi,
+        phi_t,
+        c.alpha_x,
+        c.n_z,
+        c.d,
+        c.v_max,
+        c.omega_f,
+        c.omega_c,
+        c.k_h,
+        c.k_z,
+        c.kappa,
+        c.phi_behind,
     )
-    for v, omega, heading in (cross, home):
+    for v, omega, _ in (cross, home):
         assert np.abs(v).max() <= c.v_max * (1 + 1e-12)
         assert np.abs(omega).max() <= c.omega_max * (1 + 1e-12)
     assert np.abs(cross[2]).max() < c.phi_max and np.abs(home[2]).max() < c.phi_behind

@@ -108,17 +108,18 @@ def merge(parts: list[BasinRuns]) -> BasinRuns:
     for p in parts:
         for key, count in p.lyapunov.items():
             lyapunov[key] = lyapunov.get(key, 0) + count
+    arrays = {name: np.concatenate([getattr(p, name) for p in parts]) for name in ARRAYS}
     return BasinRuns(
-        first.grid,
-        first.controller,
-        first.measurement,
-        *(np.concatenate([getattr(p, name) for p in parts]) for name in ARRAYS),
-        sum(p.saturated_frames for p in parts),
-        sum(p.frames for p in parts),
-        max(p.max_abs_v_m_s for p in parts),
-        max(p.max_abs_omega_deg_s for p in parts),
-        lyapunov,
-        all(p.finite for p in parts),
+        grid=first.grid,
+        controller=first.controller,
+        measurement=first.measurement,
+        **arrays,
+        saturated_frames=sum(p.saturated_frames for p in parts),
+        frames=sum(p.frames for p in parts),
+        max_abs_v_m_s=max(p.max_abs_v_m_s for p in parts),
+        max_abs_omega_deg_s=max(p.max_abs_omega_deg_s for p in parts),
+        lyapunov=lyapunov,
+        finite=all(p.finite for p in parts),
     )
 
 
@@ -150,7 +151,8 @@ def kept_scene(result: SimulationResult) -> np.ndarray:
     """Runs none of whose frames had too few points in view (scored from the poses, so exact
     runs are judged by what their camera would have seen)."""
     plane, offplane = points_in_view(result)
-    return ((plane >= MIN_PLANE_MATCHES) & (offplane >= MIN_OFFPLANE_MATCHES)).all(0)
+    in_view = (plane >= MIN_PLANE_MATCHES) & (offplane >= MIN_OFFPLANE_MATCHES)
+    return np.asarray(in_view.all(0))
 
 
 def lyapunov_rates(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
@@ -167,9 +169,7 @@ def lyapunov_rates(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
         rates = {
             CROSS: laws.extended_lyapunov_cross(x, z, phi, v, omega, c.ell, c.phi_max)[1],
             HOME: laws.extended_lyapunov_home(x, z, phi, v, omega, c.kappa, bound)[1],
-            FINAL: laws.extended_lyapunov_final(
-                x, z, phi, v, omega, c.alpha_x, c.n_z, c.d
-            )[1],
+            FINAL: laws.extended_lyapunov_final(x, z, phi, v, omega, c.alpha_x, c.n_z, c.d)[1],
         }
     chosen = [phase == p for p in rates]
     return phase, np.select(chosen, list(rates.values()), np.nan)
@@ -246,8 +246,6 @@ def paper_start_errors(controller: ControllerSettings | None = None) -> dict[str
 
 def noise_seeds(sigma_px: float = 0.3, seeds: int = 20) -> np.ndarray:
     """Final position errors [m] from (-5, -15, 5 deg) at ``sigma_px``, seeds 0..seeds-1 (DLT)."""
-    settings = replace(
-        grid_settings("extended", "exact"), measurement="image", sigma_px=sigma_px
-    )
+    settings = replace(grid_settings("extended", "exact"), measurement="image", sigma_px=sigma_px)
     starts = np.broadcast_to(np.asarray(FIG4_START), (seeds, 3))
     return simulate(starts, settings).final_position_error_m
