@@ -155,8 +155,9 @@ def _reproduce_parser(commands) -> None:
     parser.add_argument(
         "--extended",
         action="store_true",
-        help="the controller comparison's image grid on all 625 starts (default: every "
-        f"{IMAGE_GRID_STEP}th start) and the rendered-image study; one run took 1707 s on 2 cores",
+        help="the image grids of the controller comparison and of the wide basin on every "
+        f"start (default: every {IMAGE_GRID_STEP}th) and the rendered-image study; one run took "
+        "1830 s on 2 cores",
     )
     parser.add_argument(
         "--scheduler",
