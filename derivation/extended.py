@@ -27,12 +27,13 @@ first.  |phi_d'| <= omega_f by the choice of the speed, so |omega| <= omega_f + 
 * **cross**: forward, pursuing the target's optical axis x = 0 at the look-ahead
   L = sqrt(ell^2 + (x_hat / tan phi_max)^2): phi_d = atan(x_hat / L), |phi_d| < phi_max,
   |d phi_d / d x| <= 1 / ell, so v = v_max s(e) gives |phi_d'| <= v_max / ell = omega_f.
-  Along it x x' = -v x sin(phi_d) < 0 once e = 0: the lateral offset falls at a rate of at
-  least v sin(min(phi_max, ...)) per metre.  V_cross = e^2 / 2.
+  Along it x x' = -v x sin(phi_d) < 0 once e = 0: |x| falls by sin|phi_d(x)| per metre
+  driven (by sin(phi_max) while |x| is large).  V_cross = e^2 / 2.
 * **home**: towards the target, forward or backwards (v has the sign of -z_hat), steering on
   the target epipole: phi_d = phi_lim tanh(atan((1 + kappa) tan phi_t) / phi_lim), which
-  for small angles is (1 + kappa) phi_t: then phi_t' = -(kappa v / z) phi_t (the bearing
-  decays in proportion to the distance covered, x ~ |z|^(1 + kappa)).  With phi_t' =
+  for small angles is (1 + kappa) phi_t: then phi_t' = (kappa v / z) phi_t, a decay since v
+  and z have opposite signs (the bearing falls in proportion to the distance covered,
+  phi_t ~ |z|^kappa and x ~ |z|^(1 + kappa)).  With phi_t' =
   v q / rho^2 (q = x cos phi + z sin phi, rho^2 = x^2 + z^2), |phi_d'| <= (1 + kappa) |v| /
   rho; the speed v = -v_cap tanh(k_z z_hat / v_cap) s(e) with v_cap = (v_max^-2 +
   ((1 + kappa) / (omega_f rho))^2)^(-1/2) <= min(v_max, omega_f rho / (1 + kappa)) keeps it

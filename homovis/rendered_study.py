@@ -30,6 +30,7 @@ CONFIGURATIONS = {
     "orb, colour": ("orb", False),
 }
 CHUNKS = 4  # tasks per configuration
+LOOP_CONTROLLERS = ("published", "extended")  # closed on rendered images from each start
 
 
 def loop_starts() -> np.ndarray:
@@ -48,7 +49,8 @@ def calls(extended: bool) -> list[tuple[Any, tuple]]:
         for detector, grey in CONFIGURATIONS.values()
         for index in chunks
     ]
-    return pairs + [(rendered_loop, (start,)) for start in loop_starts()]
+    loops_of = [(rendered_loop, (start, 0, c)) for c in LOOP_CONTROLLERS for start in loop_starts()]
+    return pairs + loops_of
 
 
 def sections(results: list, extended: bool) -> list[Section]:
@@ -68,7 +70,8 @@ def sections(results: list, extended: bool) -> list[Section]:
         "the pose, over the pairs in the field of work (1.5-25 m from the target, panels over "
         "2 % of the image or more). Targets at the median: "
         + ", ".join(f"{name} <= {bound:g}" for name, bound in TARGETS.items())
-        + ", p90 within twice that. Closed loops: the paper's law on rendered images, 100 s."
+        + ", p90 within twice that. Closed loops on rendered images: the paper's law (100 s) and "
+        "`extended` (150 s), one run per start."
     )
     return [
         Section(
@@ -86,7 +89,8 @@ def sections(results: list, extended: bool) -> list[Section]:
         ),
         Section(
             "Closed loops on rendered images",
-            "The paper's law, 100 s, one run per start.",
+            "The paper's law (100 s) and `extended` (its default 150 s), one run per start; "
+            "target 5 cm and 0.5 deg.",
             list(loops_rows),
         ),
     ]

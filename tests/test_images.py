@@ -218,7 +218,9 @@ def test_the_extended_study_reports_each_configuration_with_its_verdicts():
 
     assert rendered_study.calls(False) == []
     calls = rendered_study.calls(True)
-    assert len(calls) == len(rendered_study.CONFIGURATIONS) * rendered_study.CHUNKS + 4
+    loops = 4 * len(rendered_study.LOOP_CONTROLLERS)  # the paper's starts, per controller
+    assert len(calls) == len(rendered_study.CONFIGURATIONS) * rendered_study.CHUNKS + loops
+    assert {arguments[-1] for _, arguments in calls[-loops:]} == {"published", "extended"}
 
     def row(error: float) -> PairError:
         errors = {"h13_px": error, "h33": error * 1e-3, "phi_deg": error / 3, "phi_t_deg": error}
@@ -227,12 +229,12 @@ def test_the_extended_study_reports_each_configuration_with_its_verdicts():
     good, bad = [row(0.1)], [row(1.0)]  # within every target / beyond them
     results = [good, good, good, good, bad, bad, bad, bad, good, good, good, good]
     loop = {"start": "(x)", "final_position_error_cm": 1.0, "converged": True}
-    sections = rendered_study.sections(results + [loop] * 4, True)
+    sections = rendered_study.sections(results + [loop] * loops, True)
     table = sections[0].rows
     assert [r["configuration"] for r in table] == list(rendered_study.CONFIGURATIONS)
     assert "(met)" in table[0]["h13_px median / p90"]
     assert "(missed)" in table[1]["h13_px median / p90"]
-    assert len(sections[1].rows) == 4
+    assert len(sections[1].rows) == loops
 
 
 def test_an_oblique_view_takes_the_plane_not_the_panel_with_the_most_matches(target_image):

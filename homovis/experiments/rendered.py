@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from homovis.camera import Camera
+from homovis.control import make_controller
 from homovis.experiments.attraction import AHEAD, start_grid
 from homovis.generated.statuses import Status
 from homovis.images import detect, measure_images
@@ -112,14 +113,20 @@ def summary(rows: list[PairError]) -> dict:
     return out
 
 
-def rendered_loop(start: np.ndarray, seed: int = 0) -> dict:
-    """The paper's law closed on rendered images from ``start`` (100 s): the final errors and
-    how often each status came up."""
-    result = simulate(
-        np.asarray(start, dtype=float), SimulationSettings(measurement="rendered", seed=seed)
+def rendered_loop(start: np.ndarray, seed: int = 0, controller: str = "published") -> dict:
+    """A registered controller closed on rendered images from ``start`` (the paper's law:
+    100 s; a controller with its own default duration, e.g. ``extended``: that one): the final
+    errors and how often each status came up."""
+    chosen = make_controller(controller)
+    duration = getattr(chosen, "default_duration_s", SimulationSettings().duration_s)
+    settings = SimulationSettings(
+        controller=chosen, measurement="rendered", seed=seed, duration_s=duration
     )
+    result = simulate(np.asarray(start, dtype=float), settings)
     statuses = np.bincount(result.status[:, 0], minlength=len(Status)) / len(result.t)
     return {
+        "controller": controller,
+        "duration_s": duration,
         "start": f"({start[0]:g}, {start[1]:g}, {np.degrees(start[2]):.0f} deg)",
         "final_position_error_cm": float(result.final_position_error_m[0] * 100),
         "final_orientation_error_deg": float(abs(np.degrees(result.pose[-1, 0, 2]))),
