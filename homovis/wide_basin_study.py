@@ -17,10 +17,11 @@ from homovis.report_writer import Section
 
 # Every n-th start of each grid (steps prime to the 5 and 7 headings).
 EXACT_STEP = {"quick": 23, "default": 1, "extended": 1}
-IMAGE_STEP = {"quick": 127, "default": 11, "extended": 1}
+IMAGE_STEP = {"quick": 251, "default": 11, "extended": 1}
 IMAGE_PARTS = {"quick": 1, "default": 1, "extended": 4}
 BATCHES = (("extended", "exact"), ("published", "exact"), ("extended", "image"))
-NOISE_PX, NOISE_SEEDS = 0.3, 20
+NOISE_PX = 0.3
+NOISE_SEEDS = {"quick": 4, "default": 20, "extended": 20}
 
 
 def _mode(quick: bool, extended: bool) -> str:
@@ -44,12 +45,15 @@ def _plan(mode: str) -> list[tuple[tuple[str, str, str], tuple]]:
 
 def calls(quick: bool, extended: bool) -> list[tuple[Any, tuple]]:
     """(function, arguments) of every task."""
-    batches = [(basin.basin_runs, arguments) for _, arguments in _plan(_mode(quick, extended))]
-    return batches + [(basin.paper_start_errors, ()), (basin.noise_seeds, (NOISE_PX, NOISE_SEEDS))]
+    mode = _mode(quick, extended)
+    batches = [(basin.basin_runs, arguments) for _, arguments in _plan(mode)]
+    noise = (basin.noise_seeds, (NOISE_PX, NOISE_SEEDS[mode]))
+    return [*batches, (basin.paper_start_errors, ()), noise]
 
 
 def sections(results: list, quick: bool, extended: bool) -> list[Section]:
     mode = _mode(quick, extended)
+    seeds = NOISE_SEEDS[mode]
     plan = _plan(mode)
     merged: dict[tuple[str, str, str], list] = {}
     for (key, _), result in zip(plan, results[: len(plan)], strict=True):
@@ -63,7 +67,7 @@ def sections(results: list, quick: bool, extended: bool) -> list[Section]:
     ]
     accuracy.append(
         {
-            "case": f"(-5, -15, 5°), sigma {NOISE_PX:g} px, {NOISE_SEEDS} seeds",
+            "case": f"(-5, -15, 5°), sigma {NOISE_PX:g} px, {seeds} seeds",
             "final_error_cm": f"median {100 * np.median(noise):.2f}, max {100 * noise.max():.2f}",
             "final_orientation_deg": "",
         }
@@ -80,7 +84,7 @@ def sections(results: list, quick: bool, extended: bool) -> list[Section]:
             "Wide basin: accuracy",
             "The `extended` controller from the paper's four starts (exact measurements) and "
             f"from the start of Fig. 4 at sigma = {NOISE_PX:g} px "
-            f"(DLT, seeds 0-{NOISE_SEEDS - 1}), {basin.DURATION_S:g} s.",
+            f"(DLT, seeds 0-{seeds - 1}), {basin.DURATION_S:g} s.",
             accuracy,
             csv_name="wide_basin_accuracy.csv",
         ),
