@@ -28,15 +28,21 @@ def copy_root(tmp_path):
     return tmp_path
 
 
-def test_checked_in_code_is_up_to_date_via_the_cli():
+def test_checked_in_code_is_up_to_date_via_the_cli(capsys):
+    """What `python -m derivation --check` runs, in this process (it reuses the derivation's
+    caches instead of deriving everything a second time in a subprocess)."""
+    assert main(["--check"]) == 0, capsys.readouterr()
+
+
+def test_the_derivation_runs_as_a_module():
     result = subprocess.run(
-        [sys.executable, "-m", "derivation", "--check"],
+        [sys.executable, "-m", "derivation", "--help"],
         cwd=REPOSITORY_ROOT,
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=60,
     )
-    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.returncode == 0 and "--check" in result.stdout, result.stderr
 
 
 @pytest.mark.parametrize(
