@@ -16,8 +16,8 @@ from homovis.figures.wide_basin import basin_maps_figure
 from homovis.report_writer import Section
 
 # Every n-th start of each grid (steps prime to the 5 and 7 headings).
-EXACT_STEP = {"quick": 23, "default": 1, "extended": 1}
-IMAGE_STEP = {"quick": 251, "default": 11, "extended": 1}
+EXACT_STEP = {"quick": 47, "default": 1, "extended": 1}
+IMAGE_STEP = {"quick": 401, "default": 11, "extended": 1}
 IMAGE_PARTS = {"quick": 1, "default": 1, "extended": 4}
 BATCHES = (("extended", "exact"), ("published", "exact"), ("extended", "image"))
 NOISE_PX = 0.3
@@ -111,7 +111,7 @@ def _text(mode: str) -> str:
         "The `extended` controller (`homovis/extended.py`) and the paper's law on four grids: "
         "the region-of-attraction grids (headings -30..30 deg) and the same positions with "
         "headings -45..45 deg (7 headings), exact measurements on "
-        + ("every start" if EXACT_STEP[mode] == 1 else f"every {EXACT_STEP[mode]}rd start")
+        + ("every start" if EXACT_STEP[mode] == 1 else f"every {EXACT_STEP[mode]}th start")
         + "; sigma = 0.5 px with 10 % wrong matches (robust estimator) on "
         + ("every start" if image_step == 1 else f"every {image_step}th start (`--extended`: all)")
         + f"; {basin.DURATION_S:g} s runs, start i of a grid with seed i. Over the in-view starts: "

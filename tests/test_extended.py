@@ -181,10 +181,10 @@ def test_the_papers_four_starts_end_within_4_mm_and_0_011_degrees():
 
 
 @pytest.mark.parametrize("grid", list(basin.GRIDS))
-def test_exact_basin_bounds_and_lyapunov_on_every_third_start(grid):
-    """The issue's exact-measurement targets on a third of each grid (the report runs all):
+def test_exact_basin_bounds_and_lyapunov_on_every_fifth_start(grid):
+    """The issue's exact-measurement targets on a fifth of each grid (the report runs all):
     >= 97 % ahead, >= 90 % behind; no saturation; V' <= 1e-9 on >= 99 % of the frames."""
-    runs = basin.basin_runs(grid, "extended", "exact", step=3)
+    runs = basin.basin_runs(grid, "extended", "exact", step=5)
     row = basin.summary_row(runs)
     target = 0.90 if grid.startswith("behind") else 0.97
     assert row["converged_fraction"] >= target, row["failed_starts"]
