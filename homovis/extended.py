@@ -51,6 +51,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from homovis.camera import DEFAULT_ALPHA_X_PX
 from homovis.control import Command, FrameRecord, no_desired, register_controller
@@ -135,6 +136,26 @@ class ExtendedControl:
     def start(self, runs: int, settings: SimulationSettings) -> ExtendedSteering:
         return ExtendedSteering(self, runs)
 
+    def cross(self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike) -> tuple:
+        """(v, omega, phi_d) of the cross phase with these gains (generated)."""
+        return laws.extended_cross(
+            h13, h33, phi, self.alpha_x, self.n_z, self.d, self.v_max, self.ell, self.phi_max,
+            self.omega_c, self.k_h,
+        )  # fmt: skip
+
+    def home(
+        self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike, phi_t: ArrayLike, bound: ArrayLike
+    ) -> tuple:
+        """(v, omega, phi_d) of the home phase with heading bound ``bound`` [rad] (generated)."""
+        return laws.extended_home(
+            h13, h33, phi, phi_t, self.alpha_x, self.n_z, self.d, self.v_max, self.omega_f,
+            self.omega_c, self.k_h, self.k_z, self.kappa, bound,
+        )  # fmt: skip
+
+    def final(self, h13: ArrayLike, h33: ArrayLike) -> tuple:
+        """(v, omega) of the final phase (generated)."""
+        return laws.extended_final(h13, h33, self.alpha_x, self.n_z, self.d, self.k_13, self.k_33)
+
 
 class ExtendedSteering:
     """The phase of each run, advanced by the image conditions of the module docstring."""
@@ -184,39 +205,10 @@ class ExtendedSteering:
         """(v, omega, phi_d) of each run's phase (phi_d NaN in the final phase)."""
         c, f = self.control, frame
         with np.errstate(all="ignore"):  # a non-finite command is caught by the caller
-            v_cross, omega_cross, heading_cross = laws.extended_cross(
-                f.h13,
-                f.h33,
-                f.phi,
-                c.alpha_x,
-                c.n_z,
-                c.d,
-                c.v_max,
-                c.ell,
-                c.phi_max,
-                c.omega_c,
-                c.k_h,
-            )
+            v_cross, omega_cross, heading_cross = c.cross(f.h13, f.h33, f.phi)
             bound = np.where(z_hat < 0, c.phi_ahead, c.phi_behind)
-            v_home, omega_home, heading_home = laws.extended_home(
-                f.h13,
-                f.h33,
-                f.phi,
-                f.phi_t,
-                c.alpha_x,
-                c.n_z,
-                c.d,
-                c.v_max,
-                c.omega_f,
-                c.omega_c,
-                c.k_h,
-                c.k_z,
-                c.kappa,
-                bound,
-            )
-            v_final, omega_final = laws.extended_final(
-                f.h13, f.h33, c.alpha_x, c.n_z, c.d, c.k_13, c.k_33
-            )
+            v_home, omega_home, heading_home = c.home(f.h13, f.h33, f.phi, f.phi_t, bound)
+            v_final, omega_final = c.final(f.h13, f.h33)
         chosen = [self.phase == CROSS, self.phase == HOME, self.phase == FINAL]
         v = np.select(chosen, [v_cross, v_home, v_final], 0.0)
         omega = np.select(chosen, [omega_cross, omega_home, omega_final], 0.0)

@@ -60,7 +60,7 @@ def _exact_inputs(n: int, seed: int) -> dict[str, np.ndarray]:
 def test_the_final_phase_makes_its_lyapunov_function_decrease_as_derived():
     p = _exact_inputs(300, seed=1)
     c = CONTROL
-    v, omega = emitted.extended_final(p["h13"], p["h33"], c.alpha_x, c.n_z, c.d, c.k_13, c.k_33)
+    v, omega = c.final(p["h13"], p["h33"])
     _, rate = emitted.extended_lyapunov_final(
         p["x"], p["z"], p["phi"], v, omega, c.alpha_x, c.n_z, c.d
     )
@@ -72,40 +72,13 @@ def test_heading_tracking_makes_the_heading_error_decay_as_designed():
     """V' of the cross and home phases at exact measurements: -omega_c e tanh(k_h e / omega_c)
     (plus z v cos(phi) at home), which fails if a reference's derived rate is wrong."""
     p, c = _exact_inputs(300, seed=2), CONTROL
-    v, omega, heading = emitted.extended_cross(
-        p["h13"],
-        p["h33"],
-        p["phi"],
-        c.alpha_x,
-        c.n_z,
-        c.d,
-        c.v_max,
-        c.ell,
-        c.phi_max,
-        c.omega_c,
-        c.k_h,
-    )
+    v, omega, heading = c.cross(p["h13"], p["h33"], p["phi"])
     error = p["phi"] - heading
     designed = -c.omega_c * error * np.tanh(c.k_h * error / c.omega_c)
     _, rate = emitted.extended_lyapunov_cross(p["x"], p["z"], p["phi"], v, omega, c.ell, c.phi_max)
     np.testing.assert_allclose(rate, designed, rtol=1e-9, atol=1e-14)
     bound = c.phi_ahead
-    v, omega, heading = emitted.extended_home(
-        p["h13"],
-        p["h33"],
-        p["phi"],
-        p["phi_t"],
-        c.alpha_x,
-        c.n_z,
-        c.d,
-        c.v_max,
-        c.omega_f,
-        c.omega_c,
-        c.k_h,
-        c.k_z,
-        c.kappa,
-        bound,
-    )
+    v, omega, heading = c.home(p["h13"], p["h33"], p["phi"], p["phi_t"], bound)
     error = p["phi"] - heading
     designed = -c.omega_c * error * np.tanh(c.k_h * error / c.omega_c) + p["z"] * v * np.cos(
         p["phi"]
@@ -121,25 +94,8 @@ def test_cross_and_home_commands_are_bounded_by_construction():
     n, c = 20000, CONTROL
     h13, h33 = rng.uniform(-900, 900, n), rng.uniform(0.05, 3.0, n)
     phi, phi_t = rng.uniform(-1.5, 1.5, n), rng.uniform(-1.5, 1.5, n)
-    cross = emitted.extended_cross(
-        h13, h33, phi, c.alpha_x, c.n_z, c.d, c.v_max, c.ell, c.phi_max, c.omega_c, c.k_h
-    )
-    home = emitted.extended_home(
-        h13,
-        h33,
-        phi,
-        phi_t,
-        c.alpha_x,
-        c.n_z,
-        c.d,
-        c.v_max,
-        c.omega_f,
-        c.omega_c,
-        c.k_h,
-        c.k_z,
-        c.kappa,
-        c.phi_behind,
-    )
+    cross = c.cross(h13, h33, phi)
+    home = c.home(h13, h33, phi, phi_t, c.phi_behind)
     for v, omega, _ in (cross, home):
         assert np.abs(v).max() <= c.v_max * (1 + 1e-12)
         assert np.abs(omega).max() <= c.omega_max * (1 + 1e-12)
