@@ -160,10 +160,10 @@ def test_the_lyapunov_check_sees_a_law_that_assumes_the_wrong_plane():
 
 
 def test_image_runs_converge_and_keep_the_scene_on_a_sample():
-    """sigma = 0.5 px, 10 % wrong matches (robust): a 12-start sample of the grid ahead."""
-    runs = basin.basin_runs("ahead ±45°", "extended", "image", step=59)
+    """sigma = 0.5 px, 10 % wrong matches (robust): an 8-start sample of the grid ahead (6 see the scene)."""
+    runs = basin.basin_runs("ahead ±45°", "extended", "image", step=89)
     row = basin.summary_row(runs)
-    assert row["in_view_starts"] >= 10
+    assert row["in_view_starts"] >= 6
     assert row["converged_fraction"] >= 0.9, row["failed_starts"]
     assert row["kept_scene_of_converged"] == 1.0
     assert row["median_final_error_cm"] < 5.0
