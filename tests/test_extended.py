@@ -160,7 +160,8 @@ def test_the_lyapunov_check_sees_a_law_that_assumes_the_wrong_plane():
 
 
 def test_image_runs_converge_and_keep_the_scene_on_a_sample():
-    """sigma = 0.5 px, 10 % wrong matches (robust): an 8-start sample of the grid ahead (6 see the scene)."""
+    """sigma = 0.5 px, 10 % wrong matches (robust): an 8-start sample of the grid ahead, 6 of
+    which see the scene."""
     runs = basin.basin_runs("ahead ±45°", "extended", "image", step=89)
     row = basin.summary_row(runs)
     assert row["in_view_starts"] >= 6
