@@ -127,24 +127,25 @@ def test_it_parks_from_the_start_where_the_papers_law_runs_away():
     assert extended.final_orientation_error_deg[0] < 0.5
 
 
-def test_the_papers_four_starts_end_within_4_mm_and_0_011_degrees():
+def test_the_papers_four_starts_end_within_4_mm_and_0_0104_degrees():
     """The issue asks for 1 cm and 0.1 deg; the report's run gives 1.1-2.0 mm and at most
-    0.0052 deg, bounded here within 2x."""
+    0.0052 deg, bounded here at 2x."""
     errors = basin.paper_start_errors()
     assert len(errors) == 4
     for label, (position_m, orientation_deg) in errors.items():
-        assert position_m < 0.004 and orientation_deg < 0.011, label
+        assert position_m < 0.004 and orientation_deg < 0.0104, label
 
 
 @pytest.mark.parametrize("grid", list(basin.GRIDS))
 def test_exact_basin_bounds_and_lyapunov_on_every_fifth_start(grid):
     """The issue's exact-measurement targets on a fifth of each grid (the report runs all):
-    >= 97 % ahead, >= 90 % behind; no saturation; V' <= 1e-9 on >= 99 % of the frames."""
+    >= 97 % ahead, >= 90 % behind; the last saturation never acts (the report: 0 frames);
+    V' <= 1e-9 on >= 99 % of the frames."""
     runs = basin.basin_runs(grid, "extended", "exact", step=5)
     row = basin.summary_row(runs)
     target = 0.90 if grid.startswith("behind") else 0.97
     assert row["converged_fraction"] >= target, row["failed_starts"]
-    assert row["saturated_frames_fraction"] <= 1e-3
+    assert row["saturated_frames_fraction"] == 0.0
     assert row["max_abs_v_m_s"] <= 0.5 + 1e-9 and row["max_abs_omega_deg_s"] <= 20 + 1e-9
     assert row["lyapunov_within_fraction"] >= 0.99, row["lyapunov_exceptions"]
     assert not row["any_nan"]
