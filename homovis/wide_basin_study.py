@@ -120,6 +120,8 @@ def _text(mode: str) -> str:
         f"|omega|, and along converged exact runs the fraction of frames with V' <= "
         f"{basin.LYAPUNOV_TOLERANCE:g} for the phase's Lyapunov function (exceptions by phase, "
         f"at a switch = within {basin.SWITCH_WINDOW_S:g} s of one). Every start `extended` fails "
-        "from is listed (for the paper's law, their number). "
+        "from is listed with its seed (for the paper's law, their number); it replays alone with "
+        "`homovis simulate --settings comparison_settings/<extended's file of the case> --seed S "
+        "--start X Z PHI`. "
         "Figure `wide_basin.png`: the -45..45 deg grids."
     )

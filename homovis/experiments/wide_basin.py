@@ -53,6 +53,7 @@ class BasinRuns:
     controller: str
     measurement: str
     starts: np.ndarray
+    seeds: np.ndarray  # each start's noise seed: its index in the grid
     in_view: np.ndarray
     converged: np.ndarray
     final_position_error_m: np.ndarray
@@ -88,6 +89,7 @@ def basin_runs(
         controller,
         measurement,
         starts,
+        indices,
         scene_in_view(starts, settings),
         result.converged,
         result.final_position_error_m,
@@ -123,7 +125,7 @@ def merge(parts: list[BasinRuns]) -> BasinRuns:
     )
 
 
-ARRAYS = ("starts", "in_view", "converged", "final_position_error_m", "kept_scene")
+ARRAYS = ("starts", "seeds", "in_view", "converged", "final_position_error_m", "kept_scene")
 
 
 def as_attraction(runs: BasinRuns) -> Attraction:
@@ -201,7 +203,7 @@ def summary_row(runs: BasinRuns) -> dict[str, object]:
     """The study's figures for one batch, over its in-view starts."""
     seen = runs.in_view
     converged = runs.converged & seen
-    failed = runs.starts[seen & ~runs.converged]
+    failed = seen & ~runs.converged
     row: dict[str, object] = {
         "grid": runs.grid,
         "controller": runs.controller,
@@ -219,7 +221,9 @@ def summary_row(runs: BasinRuns) -> dict[str, object]:
         "max_abs_v_m_s": runs.max_abs_v_m_s,
         "max_abs_omega_deg_s": runs.max_abs_omega_deg_s,
         "any_nan": not runs.finite,
-        "failed_starts": _listed(failed) if runs.controller == "extended" else f"{len(failed)}",
+        "failed_starts": _listed(runs.starts[failed], runs.seeds[failed])
+        if runs.controller == "extended"
+        else f"{int(failed.sum())}",
     }
     if runs.lyapunov:
         counts = runs.lyapunov
@@ -230,9 +234,13 @@ def summary_row(runs: BasinRuns) -> dict[str, object]:
     return row
 
 
-def _listed(starts: np.ndarray) -> str:
-    """Starts as '(x, z, phi deg); ...' (the study lists every start ``extended`` fails from)."""
-    return "; ".join(f"({x:.2f}, {z:.2f}, {np.degrees(p):.0f}°)" for x, z, p in starts)
+def _listed(starts: np.ndarray, seeds: np.ndarray) -> str:
+    """Starts as '(x, z, phi deg) seed s; ...' (every start ``extended`` fails from, with the
+    seed that replays it)."""
+    return "; ".join(
+        f"({x:.2f}, {z:.2f}, {np.degrees(p):.0f}°) seed {seed}"
+        for (x, z, p), seed in zip(starts, seeds, strict=True)
+    )
 
 
 def paper_start_errors(controller: ControllerSettings | None = None) -> dict[str, tuple]:
