@@ -73,22 +73,11 @@ def polar_coordinates() -> dict[sp.Symbol, sp.Expr]:
     }
 
 
-def _rate(expression: sp.Expr) -> sp.Expr:
-    """d/dt of a function of the pose along the rigid model."""
-    return sum(
-        (
-            sp.diff(expression, s) * rate
-            for s, rate in zip((x, z, phi), RIGID.state_derivative, strict=True)
-        ),
-        sp.Integer(0),
-    )
-
-
 @cache
 def polar_kinematics() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """(rho', alpha', psi') derived from the pose's rates (functions of x, z, phi, v, omega)."""
     coordinates = polar_coordinates()
-    return tuple(_rate(coordinates[s]) for s in (rho, alpha, psi))  # type: ignore[return-value]
+    return tuple(RIGID.rate(coordinates[s]) for s in (rho, alpha, psi))  # type: ignore[return-value]
 
 
 def polar_kinematics_textbook() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
@@ -144,7 +133,7 @@ def epipole_angles() -> tuple[sp.Expr, sp.Expr]:
 
 def epipole_rates() -> tuple[sp.Expr, sp.Expr]:
     """(a_c', a_t') derived from the pose's rates."""
-    return tuple(_rate(angle) for angle in epipole_angles())  # type: ignore[return-value]
+    return tuple(RIGID.rate(angle) for angle in epipole_angles())  # type: ignore[return-value]
 
 
 def epipole_rates_claimed() -> tuple[sp.Expr, sp.Expr]:
@@ -172,7 +161,7 @@ def steering_lyapunov_rate() -> sp.Expr:
     """V_s' of V_s = s^2 / 2 along the rigid model with omega = -k_s s (functions of the pose)."""
     current, target = epipole_angles()
     s = steering_output().subs({a_c: current, a_t: target})
-    rate = _rate(s**2 / 2).subs(omega, -k_s * s)
+    rate = RIGID.rate(s**2 / 2).subs(omega, -k_s * s)
     return rate
 
 

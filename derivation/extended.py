@@ -67,6 +67,7 @@ from derivation.symbols import (
     k_h,
     k_z,
     kappa,
+    n_x,
     n_z,
     nu13,
     nu33,
@@ -89,7 +90,7 @@ LAMBDA = n_z / d  # the plane's n_z / d, the law's one scene constant
 def derotated_homography() -> sp.Matrix:
     """G = K R(phi)^T K^-1 H of the rigid model's H (eq. 1, centred, n_x = 0), simplified."""
     K = calibration_matrix(centred=True)
-    H = homography(centred=True).subs(sp.Symbol("n_x", real=True), 0)
+    H = homography(centred=True).subs(n_x, 0)
     return (K * rotation().T * K.inv() * H).applyfunc(sp.simplify)
 
 
@@ -105,12 +106,6 @@ def offsets_from_entries() -> tuple[sp.Expr, sp.Expr]:
     """(x_hat, z_hat): g13 / (alpha_x n_z / d) and (g33 - 1) / (n_z / d)."""
     g13, g33 = derotated_entries()
     return g13 / (alpha_x * LAMBDA), (g33 - 1) / LAMBDA
-
-
-def _rate(expression: sp.Expr) -> sp.Expr:
-    """d/dt of a function of the pose along the rigid model."""
-    rates = RIGID.state_derivative
-    return sum((sp.diff(expression, s) * r for s, r in zip((x, z, phi), rates, strict=True)), 0)
 
 
 def speed_scale(error: sp.Expr) -> sp.Expr:
@@ -167,7 +162,7 @@ def home_law() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     reference = home_reference(phi_t)
     cap = speed_cap(sp.sqrt(x**2 + z**2))
     speed = -cap * sp.tanh(k_z * z / cap) * speed_scale(phi - reference)
-    bearing_rate = sp.simplify(_rate(target_bearing()))
+    bearing_rate = sp.simplify(RIGID.rate(target_bearing()))
     reference_rate = sp.diff(reference, phi_t) * bearing_rate.subs(v, speed)
     turn = heading_rate(reference, reference_rate)
     measured = {x: x_hat, z: z_hat}
@@ -200,7 +195,7 @@ def lyapunov_functions() -> dict[str, sp.Expr]:
 @cache
 def lyapunov_rates() -> dict[str, sp.Expr]:
     """dV/dt of each phase's V along the rigid model, for any (v, omega)."""
-    return {name: _rate(V) for name, V in lyapunov_functions().items()}
+    return {name: RIGID.rate(V) for name, V in lyapunov_functions().items()}
 
 
 def final_lyapunov_rate_claimed() -> sp.Expr:

@@ -37,6 +37,11 @@ class KinematicModel:
     parameters: tuple[sp.Symbol, ...] = ()  # constants the model's functions take
     in_paper: bool = True  # the paper prints its equations (the catalogue compares them)
 
+    def rate(self, expression: sp.Expr) -> sp.Expr:
+        """d/dt of a function of the state (x, z, phi) along this model: the chain rule."""
+        pairs = zip((x, z, phi), self.state_derivative, strict=True)
+        return sum((sp.diff(expression, s) * r for s, r in pairs), sp.Integer(0))
+
     @property
     def camera_centre(self) -> tuple[sp.Expr, sp.Expr]:
         """(c_x, c_z): the camera centre in the target camera's frame, from the state: the

@@ -36,10 +36,15 @@ def points_in_view(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(plane), np.concatenate(offplane)
 
 
+def enough_points(plane: np.ndarray, offplane: np.ndarray) -> np.ndarray:
+    """The front end's in-view rule on match counts: 4 plane and 2 off-plane points."""
+    return (np.asarray(plane) >= MIN_PLANE_MATCHES) & (np.asarray(offplane) >= MIN_OFFPLANE_MATCHES)
+
+
 def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
     """One record per run (see the module docstring); names end in their unit."""
     plane, offplane = points_in_view(result)
-    in_view = (plane >= MIN_PLANE_MATCHES) & (offplane >= MIN_OFFPLANE_MATCHES)
+    in_view = enough_points(plane, offplane)
     steps = np.diff(result.pose[:, :, :2], axis=0)
     # summed along each run's own contiguous row, so a run's path is the same in any batch
     path = np.ascontiguousarray(np.hypot(steps[..., 0], steps[..., 1]).T).sum(-1)

@@ -43,7 +43,7 @@ def test_derotated_entries_are_the_offsets_scaled_by_the_plane():
 
 
 def test_the_bearing_rate_is_derived():
-    verdict = compare(sp.simplify(e._rate(e.target_bearing())), e.bearing_rate_claimed())
+    verdict = compare(sp.simplify(RIGID.rate(e.target_bearing())), e.bearing_rate_claimed())
     assert verdict.decided and verdict.equal, verdict
 
 

@@ -15,8 +15,7 @@ import numpy as np
 
 from homovis.control import ControllerSettings, make_controller
 from homovis.imaging import take_view
-from homovis.measurements import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
-from homovis.run_metrics import run_records
+from homovis.run_metrics import enough_points, run_records
 from homovis.simulation import SimulationResult, SimulationSettings, simulate
 from homovis.truth import camera_pose
 from homovis.validation import require_count
@@ -45,9 +44,7 @@ def scene_in_view(starts: np.ndarray, settings: SimulationSettings | None = None
     settings = settings or SimulationSettings()
     pose = camera_pose(starts, settings.camera_offset)
     view = take_view(settings.camera, settings.scene(), pose)
-    return (view.plane_visible.sum(-1) >= MIN_PLANE_MATCHES) & (
-        view.offplane_visible.sum(-1) >= MIN_OFFPLANE_MATCHES
-    )
+    return enough_points(view.plane_visible.sum(-1), view.offplane_visible.sum(-1))
 
 
 @dataclass(frozen=True)

@@ -31,8 +31,7 @@ from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
 from homovis.experiments.comparison import CASES, DURATION_S, case_settings
 from homovis.extended import CROSS, FINAL, HOME, PHASE_NAMES, ExtendedControl
 from homovis.generated import extended as laws
-from homovis.measurements import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
-from homovis.run_metrics import points_in_view
+from homovis.run_metrics import enough_points, points_in_view
 from homovis.simulation import SimulationResult, SimulationSettings, simulate
 
 GRIDS = {
@@ -152,9 +151,7 @@ def as_attraction(runs: BasinRuns) -> Attraction:
 def kept_scene(result: SimulationResult) -> np.ndarray:
     """Runs none of whose frames had too few points in view (scored from the poses, so exact
     runs are judged by what their camera would have seen)."""
-    plane, offplane = points_in_view(result)
-    in_view = (plane >= MIN_PLANE_MATCHES) & (offplane >= MIN_OFFPLANE_MATCHES)
-    return np.asarray(in_view.all(0))
+    return np.asarray(enough_points(*points_in_view(result)).all(0))
 
 
 def lyapunov_rates(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
