@@ -124,6 +124,14 @@ def controller_from_record(record: dict[str, Any]) -> ControllerSettings:
     return CONTROLLERS[name].settings_type(**values)
 
 
+def saturation_scale(
+    v: np.ndarray, omega: np.ndarray, v_max: float, omega_max: float
+) -> np.ndarray:
+    """The factor (>= 1) that (v, omega) are divided by to stay within (v_max, omega_max)
+    with their ratio, the path's curvature, kept."""
+    return np.maximum(1.0, np.maximum(np.abs(v) / v_max, np.abs(omega) / omega_max))
+
+
 def no_desired(runs: int) -> dict[str, np.ndarray]:
     """The desired outputs of a controller that tracks none: NaN."""
     return {"h13_d": np.full(runs, np.nan), "h33_d": np.full(runs, np.nan)}

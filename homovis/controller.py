@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 
 from homovis import generated
 from homovis.camera import DEFAULT_ALPHA_X_PX
-from homovis.control import Command, FrameRecord, register_controller
+from homovis.control import Command, FrameRecord, register_controller, saturation_scale
 from homovis.desired_trajectories import AFTER_T2, DesiredTrajectories, TrajectoryOptions
 from homovis.generated.statuses import STOPPING, Status
 from homovis.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
@@ -148,7 +148,7 @@ class Controller:
         overflow = regular & ~(np.isfinite(v) & np.isfinite(omega))
         finite, regular = finite & ~overflow, regular & ~overflow
         v, omega = np.where(regular, v, 0.0), np.where(regular, omega, 0.0)
-        scale = np.maximum(1.0, np.maximum(np.abs(v) / self.v_max, np.abs(omega) / self.omega_max))
+        scale = saturation_scale(v, omega, self.v_max, self.omega_max)
         status = np.where(~finite, Status.NON_FINITE, np.where(regular, Status.OK, Status.SINGULAR))
         return v / scale, omega / scale, status.astype(int)
 

@@ -54,7 +54,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from homovis.camera import DEFAULT_ALPHA_X_PX
-from homovis.control import Command, FrameRecord, no_desired, register_controller
+from homovis.control import (
+    Command,
+    FrameRecord,
+    no_desired,
+    register_controller,
+    saturation_scale,
+)
 from homovis.generated import extended as laws
 from homovis.generated import extended_phases as switching
 from homovis.generated.statuses import Status
@@ -171,7 +177,7 @@ class ExtendedSteering:
         v, omega, heading = self._commands(frame, z_hat)
         finite = np.isfinite(v) & np.isfinite(omega)
         v, omega = np.where(finite, v, 0.0), np.where(finite, omega, 0.0)
-        scale = np.maximum(1.0, np.maximum(np.abs(v) / c.v_max, np.abs(omega) / c.omega_max))
+        scale = saturation_scale(v, omega, c.v_max, c.omega_max)
         status = np.where(finite, Status.OK, Status.NON_FINITE).astype(int)
         diagnostics = {
             "saturated": scale > 1.0 + 1e-12,
