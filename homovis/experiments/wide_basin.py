@@ -27,8 +27,8 @@ from homovis.experiments.attraction import (
     scene_in_view,
     start_grid,
 )
-from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
-from homovis.experiments.comparison import CASES, DURATION_S, case_settings
+from homovis.experiments.closed_loop import PAPER_STARTS
+from homovis.experiments.comparison import CASES, DURATION_S, case_settings, noise_runs
 from homovis.extended import CROSS, FINAL, HOME, PHASE_NAMES, ExtendedControl
 from homovis.generated import extended as laws
 from homovis.run_metrics import enough_points, points_in_view
@@ -250,7 +250,6 @@ def paper_start_errors(controller: ControllerSettings | None = None) -> dict[str
 
 
 def noise_seeds(sigma_px: float = 0.3, seeds: int = 20) -> np.ndarray:
-    """Final position errors [m] from (-5, -15, 5 deg) at ``sigma_px``, seeds 0..seeds-1 (DLT)."""
-    settings = replace(grid_settings("extended", "exact"), measurement="image", sigma_px=sigma_px)
-    starts = np.broadcast_to(np.asarray(FIG4_START), (seeds, 3))
-    return simulate(starts, settings).final_position_error_m
+    """Final position errors [m] from (-5, -15, 5 deg) at ``sigma_px``, seeds 0..seeds-1 (DLT):
+    the comparison's noise runs of ``extended``."""
+    return noise_runs("extended", sigma_px, seeds).final_position_m
