@@ -36,6 +36,13 @@ from homovis.camera import DEFAULT_ALPHA_X_PX
 from homovis.generated.statuses import Status
 from homovis.homography import DegenerateMatchesError, apply, dlt
 from homovis.measurements import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
+from homovis.plane_alignment import (
+    COUNT_SHIFT_PX,
+    Alignment,
+    refine,
+    target_corners,
+    track,
+)
 from homovis.validation import InputError, require_count, require_in_range, require_positive
 from homovis.vision import measure
 
@@ -57,6 +64,8 @@ OFF_PLANE_MARGIN = 2.0  # parallax matches lie at least this many plane threshol
 PLANE_REFITS = 2
 PLANE_NOISE_FACTOR = 3.0
 PLANE_FLOOR_PX = 0.75
+CANDIDATES = 3  # consensus sets compared on the images for the plane ...
+RIVAL_COUNT = 8  # ... each after the first with at least this many matches
 RIVAL_MATCHES = 0.5
 RIVAL_AREA = 2.0
 
@@ -75,6 +84,8 @@ class Features:
     descriptors: np.ndarray | None
     detector: str
     shape: tuple[int, int]  # (height, width)
+    image: np.ndarray | None = None  # the grey image: the plane's alignment needs it
+    corners: np.ndarray | None = None  # its Shi-Tomasi corners (k, 2), for the alignment
 
 
 @dataclass(frozen=True)
@@ -148,7 +159,7 @@ def detect(
         keypoints = [keypoints[i] for i in strongest]
         descriptors = descriptors[strongest]
     points = np.array([k.pt for k in keypoints], dtype=float).reshape(-1, 2)
-    return Features(points, descriptors, detector, grey.shape)
+    return Features(points, descriptors, detector, grey.shape, grey, target_corners(grey))
 
 
 def match(
@@ -190,8 +201,10 @@ def measure_images(
     plane_threshold_px: float = DEFAULT_PLANE_THRESHOLD_PX,
     max_features: int = DEFAULT_MAX_FEATURES,
     rng: np.random.Generator | None = None,
+    align: bool = True,
 ) -> PairMeasurement:
-    """(h13, h33, phi, phi_t) of the current image relative to the target (module docstring).
+    """(h13, h33, phi, phi_t) of the current image relative to the target (module docstring);
+    ``align``: the plane's H refined on the images (``homovis.plane_alignment``).
 
     Images are (H, W) grey or (H, W, 3) colour arrays of the same size, uint8 (other dtypes
     are scaled to 0-255); the target may be given as its ``Features`` (a closed loop detects
@@ -212,7 +225,8 @@ def measure_images(
         )
     centre = _principal_point(principal_point, target.shape)
     matches = match(target, current, ratio, cross_check)
-    return measure_matches(matches, alpha_x, centre, plane_threshold_px, rng)
+    views = (target, current) if align else None
+    return measure_matches(matches, alpha_x, centre, plane_threshold_px, rng, views)
 
 
 def measure_matches(
@@ -221,9 +235,12 @@ def measure_matches(
     centre: np.ndarray,
     threshold_px: float = DEFAULT_PLANE_THRESHOLD_PX,
     rng: np.random.Generator | None = None,
+    views: tuple[Features, Features] | None = None,
 ) -> PairMeasurement:
     """Plane segmentation, H, epipoles and angles from unlabelled matches (steps 3-5 of the
-    module docstring); ``centre`` is the principal point in array coordinates."""
+    module docstring); ``centre`` is the principal point in array coordinates.  With the
+    ``views`` (target and current features, with their images) the plane is chosen and its
+    H refined on the images (``homovis.plane_alignment``); without, from the matches alone."""
     p1, p2 = matches.target_px - centre, matches.current_px - centre
     point = (float(centre[0]), float(centre[1]))
     nan = np.nan
@@ -232,22 +249,23 @@ def measure_matches(
     )
     if len(p1) < MIN_PLANE_MATCHES:
         return failed
-    plane, residual, plane_threshold = _plane_matches(p1, p2, threshold_px)
+    plane, residual, plane_threshold, fit = _plane(p1, p2, threshold_px, views, centre)
     if plane.sum() < MIN_PLANE_MATCHES:
         return failed
+    fit_target, fit_current = fit if fit is not None else (p1[plane], p2[plane])
     # off the plane by a clear margin: a match just outside the threshold is more likely a
     # plane point detected off by a pixel than parallax, whose direction it cannot give
     off = ~plane & (residual >= OFF_PLANE_MARGIN * plane_threshold)
     if off.sum() < MIN_OFFPLANE_MATCHES:  # one homography for every match: no parallax
         try:
-            H = dlt(p1[plane], p2[plane])
+            H = dlt(fit_target, fit_current)
         except DegenerateMatchesError:
             return failed
         held = matches.classified(plane, np.zeros(len(p1), bool))
         phi = float(phi_from_trace(H))
         return PairMeasurement(Status.PHI_T_HELD, H, H[0, 2], H[2, 2], phi, np.nan, held, point)
     try:
-        estimate = measure(p1[plane], p2[plane], p1[off], p2[off], alpha_x, rng=rng)
+        estimate = measure(fit_target, fit_current, p1[off], p2[off], alpha_x, rng=rng)
     except DegenerateMatchesError:  # e.g. the plane's matches on fewer than 4 distinct points
         return replace(failed, status=Status.BAD_HOMOGRAPHY)
     parallax = np.zeros(len(p1), bool)
@@ -275,8 +293,55 @@ def measure_matches(
     )
 
 
+def _plane(
+    p1: np.ndarray,
+    p2: np.ndarray,
+    threshold_px: float,
+    views: tuple[Features, Features] | None,
+    centre: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, float, tuple[np.ndarray, np.ndarray] | None]:
+    """The plane's matches, every match's residual [px], the threshold that chose them [px]
+    and the points H is to be fitted to: with the views, the consensus whose H aligns the
+    most corners of the images and that H refined on them (``_aligned_plane``); otherwise
+    (or when no consensus aligns) ``_plane_matches`` and its matches."""
+    candidates = _consensus(p1, p2, threshold_px)
+    if views is not None and views[0].image is not None and views[1].image is not None:
+        aligned = _aligned_plane(candidates, views, centre)
+        if aligned is not None:
+            alignment = aligned
+            residual = np.linalg.norm(apply(alignment.H, p1) - p2, axis=-1)
+            chosen = residual < threshold_px
+            rms = float(np.sqrt(np.mean(residual[chosen] ** 2))) if chosen.any() else threshold_px
+            threshold = min(threshold_px, max(PLANE_FLOOR_PX, PLANE_NOISE_FACTOR * rms))
+            fit = (alignment.target_px, alignment.current_px)
+            return residual < threshold, residual, threshold, fit
+    return (*_plane_matches(p1, p2, threshold_px, candidates), None)
+
+
+def _aligned_plane(
+    candidates: list[tuple[np.ndarray, np.ndarray]],
+    views: tuple[Features, Features],
+    centre: np.ndarray,
+) -> Alignment | None:
+    """The candidate H, refined on the images, whose corners cover the most of the view."""
+    target, current = views
+    corners = target.corners if target.corners is not None else target_corners(target.image)
+    refined = [refine(target.image, current.image, corners, centre, H) for H, _ in candidates]
+    found = [r for r in refined if r is not None]
+    if not found:
+        return None
+    coverage = [
+        track(target.image, current.image, corners, centre, r.H).within(COUNT_SHIFT_PX).cells
+        for r in found
+    ]
+    return found[int(np.argmax(coverage))]
+
+
 def _plane_matches(
-    p1: np.ndarray, p2: np.ndarray, threshold_px: float
+    p1: np.ndarray,
+    p2: np.ndarray,
+    threshold_px: float,
+    candidates: list[tuple[np.ndarray, np.ndarray]],
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """The dominant plane's matches: ``_dominant_plane``'s inliers, then PLANE_REFITS times
     H refitted by the DLT and the inliers taken again within PLANE_NOISE_FACTOR times their
@@ -284,7 +349,7 @@ def _plane_matches(
     fit within the threshold bias H, and a biased H pushes plane points off the plane.
     Returns the plane mask, every match's residual |p2 - H p1| [px] (inf without an H) and
     the threshold that chose the mask [px]."""
-    H, plane = _dominant_plane(p1, p2, threshold_px)
+    H, plane = _dominant_plane(p1, p2, candidates)
     residual, threshold = np.full(len(p1), np.inf), threshold_px
     if H is not None:
         residual = np.linalg.norm(apply(H, p1) - p2, axis=-1)
@@ -302,29 +367,41 @@ def _plane_matches(
     return plane, residual, threshold
 
 
-def _dominant_plane(
+def _consensus(
     p1: np.ndarray, p2: np.ndarray, threshold_px: float
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(H, inliers) of OpenCV's largest consensus, then of the largest among the remaining
+    matches while it has at least RIVAL_COUNT of them (at most CANDIDATES in all): the
+    plane's candidates, largest first."""
+    found: list[tuple[np.ndarray, np.ndarray]] = []
+    rest = np.arange(len(p1))
+    while len(found) < CANDIDATES:
+        H, inliers_of_rest = _usac(p1[rest], p2[rest], threshold_px)
+        if H is None or (found and inliers_of_rest.sum() < RIVAL_COUNT):
+            break
+        inliers = np.zeros(len(p1), bool)
+        inliers[rest[inliers_of_rest]] = True
+        found.append((H, inliers))
+        rest = rest[~inliers_of_rest]
+    return found
+
+
+def _dominant_plane(
+    p1: np.ndarray, p2: np.ndarray, candidates: list[tuple[np.ndarray, np.ndarray]]
 ) -> tuple[np.ndarray | None, np.ndarray]:
-    """(H, inliers) of the plane that covers the view: OpenCV's largest consensus, unless the
-    largest among the remaining matches has at least RIVAL_MATCHES of its matches (and 8)
-    and its matches span more than RIVAL_AREA times its area in the current image — a
-    textured object in front of the plane can hold the most matches in a small region (a
-    panel at an oblique view, from 15-25 m, in the rendered world)."""
-    first, first_inliers = _usac(p1, p2, threshold_px)
-    rest = np.flatnonzero(~first_inliers)
-    if first is None or len(rest) < MIN_PLANE_MATCHES:
-        return first, first_inliers
-    second, inliers_of_rest = _usac(p1[rest], p2[rest], threshold_px)
-    second_inliers = np.zeros(len(p1), bool)
-    second_inliers[rest[inliers_of_rest]] = True
-    count = int(second_inliers.sum())
-    rival = count >= max(8, RIVAL_MATCHES * first_inliers.sum())
-    if (
-        second is not None
-        and rival
-        and _area(p2[second_inliers]) > RIVAL_AREA * _area(p2[first_inliers])
-    ):
-        return second, second_inliers
+    """(H, inliers) of the plane that covers the view, from the matches alone: the largest
+    consensus, unless the second has at least RIVAL_MATCHES of its matches and spans more
+    than RIVAL_AREA times its area in the current image — a textured object in front of the
+    plane can hold the most matches in a small region (a panel at an oblique view, from
+    15-25 m, in the rendered world)."""
+    if not candidates:
+        return None, np.zeros(len(p1), bool)
+    first, first_inliers = candidates[0]
+    if len(candidates) > 1:
+        second, second_inliers = candidates[1]
+        rival = second_inliers.sum() >= RIVAL_MATCHES * first_inliers.sum()
+        if rival and _area(p2[second_inliers]) > RIVAL_AREA * _area(p2[first_inliers]):
+            return second, second_inliers
     return first, first_inliers
 
 
