@@ -305,10 +305,11 @@ def _plane(
     most corners of the images and that H refined on them (``_aligned_plane``); otherwise
     (or when no consensus aligns) ``_plane_matches`` and its matches."""
     candidates = _consensus(p1, p2, threshold_px)
-    if views is not None and views[0].image is not None and views[1].image is not None:
-        aligned = _aligned_plane(candidates, views, centre)
-        if aligned is not None:
-            alignment = aligned
+    target, current = views if views is not None else (None, None)
+    if target is not None and current is not None and target.image is not None:
+        corners = target.corners if target.corners is not None else target_corners(target.image)
+        alignment = _aligned_plane(candidates, target.image, current.image, corners, centre)
+        if alignment is not None:
             residual = np.linalg.norm(apply(alignment.H, p1) - p2, axis=-1)
             chosen = residual < threshold_px
             rms = float(np.sqrt(np.mean(residual[chosen] ** 2))) if chosen.any() else threshold_px
@@ -320,19 +321,20 @@ def _plane(
 
 def _aligned_plane(
     candidates: list[tuple[np.ndarray, np.ndarray]],
-    views: tuple[Features, Features],
+    target: np.ndarray,
+    current: np.ndarray | None,
+    corners: np.ndarray,
     centre: np.ndarray,
 ) -> Alignment | None:
-    """The candidate H, refined on the images, whose corners cover the most of the view."""
-    target, current = views
-    corners = target.corners if target.corners is not None else target_corners(target.image)
-    refined = [refine(target.image, current.image, corners, centre, H) for H, _ in candidates]
+    """The candidate H, refined on the grey images, whose corners cover the most of the view."""
+    if current is None:
+        return None
+    refined = [refine(target, current, corners, centre, H) for H, _ in candidates]
     found = [r for r in refined if r is not None]
     if not found:
         return None
     coverage = [
-        track(target.image, current.image, corners, centre, r.H).within(COUNT_SHIFT_PX).cells
-        for r in found
+        track(target, current, corners, centre, r.H).within(COUNT_SHIFT_PX).cells for r in found
     ]
     return found[int(np.argmax(coverage))]
 

@@ -34,9 +34,9 @@ CELL_PX = 32  # the target image is divided into cells of this size ...
 CORNERS_PER_CELL = 4  # ... and its strongest Shi-Tomasi corners in each are tracked
 CORNER_QUALITY = 0.001  # of the strongest corner's score
 CORNER_SPACING_PX = 5.0
-WINDOW_PX = 15  # Lucas-Kanade window
-PYRAMID_LEVELS = 2
-ITERATIONS = 3
+WINDOW_PX = 11  # Lucas-Kanade window
+PYRAMID_LEVELS = 1
+ITERATIONS = 5
 FIRST_SHIFT_PX = 2.0  # a plane corner moves less than this under the matches' H
 NOISE_FACTOR = 3.0  # later thresholds: this many RMS residuals of the fit ...
 FLOOR_PX = 0.3  # ... and at least this
@@ -103,27 +103,36 @@ def track(
 ) -> Track:
     """The corners (array coordinates) tracked from the target into the current image warped
     by H, by pyramidal Lucas-Kanade from where H puts them."""
+    found, tracked = _tracked(target, current, centre, H, corners, corners)
+    current_px = apply(H, found - centre)
+    shift = np.linalg.norm(found - corners, axis=1)
+    return Track(H, corners - centre, current_px, shift, tracked & _seen(current_px, target))
+
+
+def _tracked(target, current, centre, H, start_px, guess_px) -> tuple[np.ndarray, np.ndarray]:
+    """Points of the target image (array coordinates) found by pyramidal Lucas-Kanade in the
+    current image warped by H, ``warped(p) = current(H p)``, from the guesses; and whether
+    they were found."""
     to_array = np.array([[1.0, 0.0, centre[0]], [0.0, 1.0, centre[1]], [0.0, 0.0, 1.0]])
     H_array = to_array @ H @ np.linalg.inv(to_array)
-    size = target.shape[::-1]
     flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
-    warped = cv2.warpPerspective(current, H_array, size, flags=flags)
-    start = corners.astype(np.float32).reshape(-1, 1, 2)
+    warped = cv2.warpPerspective(current, H_array, target.shape[::-1], flags=flags)
     found, status, _ = cv2.calcOpticalFlowPyrLK(
         target,
         warped,
-        start,
-        start.copy(),
+        start_px.astype(np.float32).reshape(-1, 1, 2),
+        guess_px.astype(np.float32).reshape(-1, 1, 2),
         winSize=(WINDOW_PX, WINDOW_PX),
         maxLevel=PYRAMID_LEVELS,
         criteria=_CRITERIA,
         flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
     )
-    found = found.reshape(-1, 2).astype(float)
-    current_px = apply(H, found - centre)
-    seen = np.all(np.abs(current_px) < np.asarray(size) / 2 - WINDOW_PX, axis=1)
-    shift = np.linalg.norm(found - corners, axis=1)
-    return Track(H, corners - centre, current_px, shift, (status.ravel() == 1) & seen)
+    return found.reshape(-1, 2).astype(float), status.ravel() == 1
+
+
+def _seen(current_px: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Centred points whose window lies inside the image."""
+    return np.all(np.abs(current_px) < np.asarray(target.shape[::-1]) / 2 - WINDOW_PX, axis=1)
 
 
 def refine(
