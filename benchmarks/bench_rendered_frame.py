@@ -4,7 +4,8 @@ Run: ``python benchmarks/bench_rendered_frame.py``.  The current image from the 
 Fig. 4 (640 x 480), the target's features detected once (as the closed loop does); medians
 of repeats, all in this run.  The simulated frame is the image front end on projected points
 (``homovis.vision.measure_views``, 100 plane + 40 off-plane points) — what a rendered frame
-replaces.
+replaces.  The frame measured from the matches alone (``align=False``) is the obvious
+alternative to aligning the plane on the images.
 """
 
 from __future__ import annotations
@@ -52,8 +53,14 @@ def results() -> dict:
         "render (warpPerspective per face)": lambda: render(world, camera, pose),
         f"detect: SIFT, at most {DEFAULT_MAX_FEATURES} features": lambda: detect(image),
         "match: ratio test + cross-check": lambda: match(target, current),
-        "estimate: USAC plane, DLT, epipoles, angles": lambda: measure_matches(
-            matches, 600.0, centre
+        "estimate from the matches alone: USAC plane, DLT, epipoles, angles": lambda: (
+            measure_matches(matches, 600.0, centre)
+        ),
+        "estimate with the plane aligned on the images (the default)": lambda: measure_matches(
+            matches, 600.0, centre, views=(target, current)
+        ),
+        "whole frame, matches alone (align=False)": lambda: measure_images(
+            target, render(world, camera, pose), align=False
         ),
         "whole frame (render + measure_images)": lambda: measure_images(
             target, render(world, camera, pose)
@@ -88,10 +95,12 @@ def report(measured: dict) -> str:
         f"| {name} | {seconds * 1e3:.1f} ms | {seconds / whole:.0%} |"
         for name, seconds in timings.items()
     ]
+    alone = timings["whole frame, matches alone (align=False)"]
     lines += [
         "",
         f"A rendered frame costs {whole / simulated:.0f}x a simulated one; a 100 s loop at 10 "
-        f"frames/s about {1000 * whole:.0f} s.",
+        f"frames/s about {1000 * whole:.0f} s. Aligning the plane on the images costs "
+        f"{whole / alone:.2f}x the frame measured from the matches alone.",
     ]
     return "\n".join(lines)
 

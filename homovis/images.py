@@ -8,13 +8,18 @@ separated; a camera gives two images.  ``measure_images`` finds them:
 2. matches: nearest neighbours with Lowe's ratio test and, by default, a cross-check
    (a match is kept only if it is also the target feature's best match back);
 3. the dominant plane, in pixels centred on the principal point: OpenCV's robust
-   homography (USAC/MAGSAC++) on all the unlabelled matches — the consensus that covers
-   the view (``_dominant_plane``) — then DLT refits that take the inliers again within a
-   few times their RMS residual (``_plane_matches``);
-4. the rest, through ``homovis.vision.measure``: H refitted to the plane matches by the
-   DLT, normalized by h22, and the epipoles from the matches clearly off the plane by
-   MSAC, which separates parallax matches (its inliers) from mismatches (rejected): a
-   mismatch does not pull the epipole;
+   homography (USAC/MAGSAC++) on all the unlabelled matches, then on the rest, up to
+   CANDIDATES consensus sets (``_consensus``); each H refined on the images themselves
+   (``homovis.plane_alignment``: Shi-Tomasi corners of the target tracked by Lucas-Kanade
+   into the current image warped by H) and the one whose corners cover the most of the
+   view is the plane; its matches are those within a few times their RMS residual.
+   Without the images (``measure_matches`` given matches only, or ``align=False``) the
+   plane is chosen from the matches (``_dominant_plane``) and refitted to them by the DLT
+   (``_plane_matches``);
+4. the rest, through ``homovis.vision.measure``: H fitted by the DLT to the aligned
+   corners (or to the plane matches), normalized by h22, and the epipoles from the
+   matches clearly off the plane by MSAC, which separates parallax matches (its inliers)
+   from mismatches (rejected): a mismatch does not pull the epipole;
 5. the angles and statuses exactly as the simulated front end defines them: too few
    features or matches -> ``too_few_points``; H fits its own inliers badly ->
    ``bad_homography``; too little parallax -> phi from trace(H) and phi_t not measured

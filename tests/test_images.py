@@ -16,6 +16,7 @@ from homovis.camera import Camera  # noqa: E402
 from homovis.experiments.rendered import TARGETS, accuracy_poses, pair_errors, summary  # noqa: E402
 from homovis.generated.statuses import Status  # noqa: E402
 from homovis.images import detect, match, measure_images, measure_matches  # noqa: E402
+from homovis.plane_alignment import CELL_PX, CORNERS_PER_CELL, refine  # noqa: E402
 from homovis.rendering import default_world, face_labels, render  # noqa: E402
 from homovis.simulation import SimulationSettings, simulate  # noqa: E402
 from homovis.truth import homography_of_pose, target_bearing  # noqa: E402
@@ -90,12 +91,12 @@ def test_the_rendered_plane_moves_by_its_homography(target_image):
 
 @pytest.mark.parametrize("pose", [(-3.0, -4.0, 10.0), (2.0, -8.0, -11.0), (-5.0, -15.0, 5.0)])
 def test_rendered_pairs_are_classified_and_measured(target_image, pose):
-    """h13, phi and phi_t within twice the median targets; h33 is the known miss (below)."""
+    """h13, h33, phi and phi_t within twice the median targets."""
     pose = _pose(*pose)
     result = measure_images(target_image, render(WORLD, CAMERA, pose))
     assert result.status == Status.OK
     errors = _errors(result, pose)
-    assert all(errors[name] <= BOUNDS[name] for name in ("h13", "phi_deg", "phi_t_deg")), errors
+    assert all(errors[name] <= BOUNDS[name] for name in BOUNDS), errors
     labels = face_labels(WORLD, CAMERA, pose)[
         np.rint(result.matches.current_px[:, 1]).astype(int),
         np.rint(result.matches.current_px[:, 0]).astype(int),
@@ -110,18 +111,50 @@ def field_of_work_summary():
     return summary(pair_errors(accuracy_poses()[::53]))
 
 
-def test_medians_meet_the_targets_for_h13_phi_and_phi_t(field_of_work_summary):
+def test_medians_meet_the_targets(field_of_work_summary):
+    """h33's failed (8.4e-4 on these poses) while H was fitted to the matches alone."""
     s = field_of_work_summary
     assert s["in_field_of_work"] >= 8
-    for name in ("h13_px", "phi_deg", "phi_t_deg"):
+    for name in TARGETS:
         assert s[f"{name}_median"] <= TARGETS[name], (name, s)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="6.7e-4 at the median of 541 pairs (reproduce --extended); target 5e-4"
-)
-def test_the_h33_median_meets_its_target(field_of_work_summary):
-    assert field_of_work_summary["h33_median"] <= TARGETS["h33"]
+def test_the_plane_alignment_brings_an_h_pixels_off_to_hundredths(target_image):
+    """From H 1.5 px off in h13 and 0.3 % in h33, the corners tracked in the warped image give
+    it back to 0.016 px and 7e-5 (measured on these two poses); the bounds are twice that."""
+    target = detect(target_image)
+    for pose in (_pose(-5.0, -15.0, 5.0), _pose(2.0, -8.0, -11.0)):
+        truth = homography_of_pose(pose, CAMERA, WORLD.plane)
+        start = truth + np.array(
+            [[0.0, 0.0, 1.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.003 * truth[2, 2]]]
+        )
+        current = detect(render(WORLD, CAMERA, pose))
+        aligned = refine(target.image, current.image, target.corners, CENTRE, start)
+        assert aligned is not None and aligned.count >= 100
+        assert abs(aligned.H[0, 2] - truth[0, 2]) <= 0.03
+        assert abs(aligned.H[2, 2] - truth[2, 2]) <= 1.5e-4
+
+
+def test_target_corners_are_spread_over_the_image(target_image):
+    """At most CORNERS_PER_CELL per cell, and most cells hold one: the textured panels do not
+    take the corners the plane needs."""
+    corners = detect(target_image).corners
+    _, per_cell = np.unique(np.floor(corners / CELL_PX), axis=0, return_counts=True)
+    assert per_cell.max() <= CORNERS_PER_CELL
+    assert len(per_cell) >= 0.8 * (CAMERA.width // CELL_PX) * (CAMERA.height // CELL_PX)
+
+
+def test_the_plane_is_the_consensus_whose_aligned_area_is_largest(target_image):
+    """From (1.1, -20.6, 30 deg) the largest consensus of the matches is a panel and the
+    matches alone (the area rule) keep it: h13 90 px off.  Refined on the images, the plane's
+    candidate aligns the most of the view."""
+    pose = _pose(1.1, -20.6, 30.0)
+    current = render(WORLD, CAMERA, pose)
+    alone = _errors(measure_images(target_image, current, align=False), pose)
+    assert alone["h13"] > 10.0  # the check can fail: the matches alone choose the panel
+    errors = _errors(measure_images(target_image, current), pose)
+    # measured 0.26 px and 1.1e-3: a far, oblique pair, among the worst tenth for h33
+    assert errors["h13"] <= BOUNDS["h13"] and errors["h33"] <= 2.2e-3, errors
 
 
 def test_a_pure_rotation_gives_phi_from_the_trace_and_no_phi_t(target_image):
