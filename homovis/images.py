@@ -127,6 +127,7 @@ class PairMeasurement:
     epipole_current: np.ndarray | None = None  # homogeneous, centred pixels
     epipole_target: np.ndarray | None = None
     plane_rms_px: float = np.nan
+    aligned_corners: int = 0  # corners H was fitted to when aligned on the images
 
     def record(self) -> dict:
         """The JSON record of ``homovis measure --json``."""
@@ -142,6 +143,7 @@ class PairMeasurement:
             "parallax_matches": int(m.parallax.sum()),
             "rejected_matches": int(m.rejected.sum()),
             "features": list(m.features),
+            "aligned_corners": self.aligned_corners,
         }
 
 
@@ -258,6 +260,7 @@ def measure_matches(
     if plane.sum() < MIN_PLANE_MATCHES:
         return failed
     fit_target, fit_current = fit if fit is not None else (p1[plane], p2[plane])
+    aligned = len(fit_target) if fit is not None else 0
     # off the plane by a clear margin: a match just outside the threshold is more likely a
     # plane point detected off by a pixel than parallax, whose direction it cannot give
     off = ~plane & (residual >= OFF_PLANE_MARGIN * plane_threshold)
@@ -268,7 +271,17 @@ def measure_matches(
             return failed
         held = matches.classified(plane, np.zeros(len(p1), bool))
         phi = float(phi_from_trace(H))
-        return PairMeasurement(Status.PHI_T_HELD, H, H[0, 2], H[2, 2], phi, np.nan, held, point)
+        return PairMeasurement(
+            Status.PHI_T_HELD,
+            H,
+            H[0, 2],
+            H[2, 2],
+            phi,
+            np.nan,
+            held,
+            point,
+            aligned_corners=aligned,
+        )
     try:
         estimate = measure(fit_target, fit_current, p1[off], p2[off], alpha_x, rng=rng)
     except DegenerateMatchesError:  # e.g. the plane's matches on fewer than 4 distinct points
@@ -295,6 +308,7 @@ def measure_matches(
         estimate.epipoles.current,
         estimate.epipoles.target,
         float(estimate.plane_rms_px),
+        aligned,
     )
 
 

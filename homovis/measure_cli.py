@@ -43,6 +43,11 @@ def add_parser(commands) -> None:
     parser.add_argument(
         "--ratio", type=float, default=DEFAULT_RATIO, help=f"Lowe's ratio ({DEFAULT_RATIO})"
     )
+    parser.add_argument(
+        "--no-align",
+        action="store_true",
+        help="H from the matches alone, not refined on the images (homovis.plane_alignment)",
+    )
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the record as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="draw the matches (PNG)")
 
@@ -81,7 +86,13 @@ def run(arguments: argparse.Namespace) -> dict:
         )
     point = tuple(arguments.principal_point) if arguments.principal_point else None
     result = measure_images(
-        target, current, arguments.alpha_x, point, arguments.detector, arguments.ratio
+        target,
+        current,
+        arguments.alpha_x,
+        point,
+        arguments.detector,
+        arguments.ratio,
+        align=not arguments.no_align,
     )
     if min(result.matches.features) < 2:
         raise InputError(
@@ -93,7 +104,8 @@ def run(arguments: argparse.Namespace) -> dict:
         f"status {record['status']}: h13 = {record['h13']:.3f} px, h33 = {record['h33']:.5f}, "
         f"phi = {record['phi_deg']:.3f} deg, phi_t = {record['phi_t_deg']:.3f} deg; matches: "
         f"{record['plane_matches']} plane, {record['parallax_matches']} parallax, "
-        f"{record['rejected_matches']} rejected"
+        f"{record['rejected_matches']} rejected; H fitted to {record['aligned_corners']} aligned "
+        "corners"
     )
     if arguments.json:
         arguments.json.write_text(json.dumps(_strict(record), indent=2, allow_nan=False) + "\n")

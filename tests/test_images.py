@@ -112,7 +112,8 @@ def field_of_work_summary():
 
 
 def test_medians_meet_the_targets(field_of_work_summary):
-    """h33's failed (8.4e-4 on these poses) while H was fitted to the matches alone."""
+    """On these 10 pairs: h33 1.2e-3, h13 0.27 px at the median from the matches alone
+    (``align=False``, the front end before the plane alignment); 1.3e-4 and 0.027 px aligned."""
     s = field_of_work_summary
     assert s["in_field_of_work"] >= 8
     for name in TARGETS:
@@ -292,6 +293,10 @@ def test_measure_cli_writes_the_record_as_strict_json(tmp_path, target_image):
     assert keys | {"parallax_matches", "rejected_matches"} <= set(record)
     assert record["status"] == "phi_t_held" and record["phi_t_deg"] is None  # a pure rotation
     assert np.asarray(record["H"]).shape == (3, 3) and record["H"][1][1] == 1.0
+    assert record["aligned_corners"] >= 100  # H refined on the images by default
+    plain = tmp_path / "plain.json"
+    done = _measure_cli(str(target), str(current), "--no-align", "--json", str(plain))
+    assert done.returncode == 0 and json.loads(plain.read_text())["aligned_corners"] == 0
 
 
 def test_a_record_without_h_is_written_with_nulls_not_nan():
