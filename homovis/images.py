@@ -283,7 +283,10 @@ def measure_matches(
             aligned_corners=aligned,
         )
     try:
-        estimate = measure(fit_target, fit_current, p1[off], p2[off], alpha_x, rng=rng)
+        noise = float(np.sqrt(np.mean(residual[plane] ** 2))) if fit is not None else 0.0
+        estimate = measure(
+            fit_target, fit_current, p1[off], p2[off], alpha_x, rng=rng, match_noise_px=noise
+        )
     except DegenerateMatchesError:  # e.g. the plane's matches on fewer than 4 distinct points
         return replace(failed, status=Status.BAD_HOMOGRAPHY)
     parallax = np.zeros(len(p1), bool)

@@ -36,11 +36,12 @@ CORNER_QUALITY = 0.001  # of the strongest corner's score
 CORNER_SPACING_PX = 5.0
 WINDOW_PX = 11  # Lucas-Kanade window
 PYRAMID_LEVELS = 1
-ITERATIONS = 5
-FIRST_SHIFT_PX = 2.0  # a plane corner moves less than this under the matches' H
+ITERATIONS = 4
+FIRST_SHIFT_PX = 8.0  # a plane corner moves less than this under the matches' H ...
+FIRST_FIT_PX = 1.0  # ... and the plane's corners fit one H within this
 NOISE_FACTOR = 3.0  # later thresholds: this many RMS residuals of the fit ...
 FLOOR_PX = 0.3  # ... and at least this
-COUNT_SHIFT_PX = 0.5  # candidates for the plane compared by their corners within this
+COUNT_SHIFT_PX = 1.0  # candidates for the plane compared by their corners within this
 _CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 1e-3)
 
 
@@ -138,17 +139,32 @@ def _seen(current_px: np.ndarray, target: np.ndarray) -> np.ndarray:
 def refine(
     target: np.ndarray, current: np.ndarray, corners: np.ndarray, centre: np.ndarray, H: np.ndarray
 ) -> Alignment | None:
-    """H refined on the images (module docstring); None when fewer than 4 corners align."""
-    limit, best = FIRST_SHIFT_PX, None
+    """H refined on the images (module docstring); None when fewer than 4 corners align.
+    The first pass fits H robustly (USAC/MAGSAC++ within FIRST_FIT_PX) to every corner that
+    moved less than FIRST_SHIFT_PX: a consensus of a few matches can be pixels off, and
+    then corners of the plane and of a panel move alike; later passes refit by the DLT."""
+    first = track(target, current, corners, centre, H).within(FIRST_SHIFT_PX)
+    if first.count < MIN_PLANE_MATCHES:
+        return None
+    H, inliers = cv2.findHomography(
+        first.target_px, first.current_px, cv2.USAC_MAGSAC, FIRST_FIT_PX
+    )
+    if H is None or inliers.sum() < MIN_PLANE_MATCHES:
+        return None
+    best = Alignment(
+        H / H[1, 1], first.target_px[inliers.ravel() > 0], first.current_px[inliers.ravel() > 0]
+    )
+    limit = max(FLOOR_PX, NOISE_FACTOR * best.rms_px)
     for _ in range(ITERATIONS):
-        found = track(target, current, corners, centre, H).within(limit)
+        found = track(target, current, corners, centre, best.H).within(limit)
         if found.count < MIN_PLANE_MATCHES:
             return best
         try:
-            H = dlt(found.target_px, found.current_px)
+            best = Alignment(
+                dlt(found.target_px, found.current_px), found.target_px, found.current_px
+            )
         except DegenerateMatchesError:
             return best
-        best = Alignment(H, found.target_px, found.current_px)
         limit = max(FLOOR_PX, NOISE_FACTOR * best.rms_px)
     return best
 

@@ -72,6 +72,7 @@ def measure(
     parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
     robust_threshold_px: float = 2.0,
     hypothesis_draws: np.ndarray | None = None,
+    match_noise_px: float = 0.0,
 ) -> Measurement:
     """Estimate (h13, h33, phi, phi_t) for a batch of frames (see the module docstring).
 
@@ -79,12 +80,16 @@ def measure(
     same, or (n, 2) for one target image shared by every frame.
 
     ``rng`` or ``hypothesis_draws`` pick the epipole fit's hypotheses (``estimate_epipoles``).
+    ``match_noise_px``: the off-plane matches' noise when the plane points are located better
+    than they are (``homovis.images`` fits H to corners aligned on the images): the epipole
+    and parallax thresholds scale with the larger of it and the plane fit's RMS.
     """
     if estimator not in ESTIMATORS:
         raise InputError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
     alpha_x = require_positive("alpha_x", alpha_x)
     require_nonnegative("parallax_to_noise", parallax_to_noise)
     require_nonnegative("parallax_floor_px", parallax_floor_px)
+    require_nonnegative("match_noise_px", match_noise_px)
     p1, p2, plane_valid = _checked(target_plane_px, current_plane_px, plane_mask, "plane")
     q1, q2, off_valid = _checked(target_offplane_px, current_offplane_px, offplane_mask, "offplane")
     require_offplane_matches(off_valid)
@@ -100,9 +105,9 @@ def measure(
 
     thresholds = (
         EPIPOLE_THRESHOLD_TO_NOISE,
-        EPIPOLE_THRESHOLD_FLOOR_PX,
+        max(EPIPOLE_THRESHOLD_FLOOR_PX, EPIPOLE_THRESHOLD_TO_NOISE * match_noise_px),
         float(parallax_to_noise),
-        float(parallax_floor_px),
+        max(float(parallax_floor_px), parallax_to_noise * match_noise_px),
     )
     *estimates, codes, infos = frame_kernels.frame_batch(
         flat(p1, 2),
