@@ -157,7 +157,7 @@ def _reproduce_parser(commands) -> None:
         action="store_true",
         help="the image grids of the controller comparison and of the wide basin on every "
         f"start (default: every {IMAGE_GRID_STEP}th) and the rendered-image study; one run took "
-        "1830 s on 2 cores",
+        "3541 s on 2 cores",
     )
     parser.add_argument(
         "--scheduler",

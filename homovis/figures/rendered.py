@@ -34,6 +34,6 @@ def accuracy_figure(configurations: dict[str, list[PairError]]) -> Figure:
         ax.set_xscale("log")
         ax.set_xlabel(UNITS[name])
         ax.set_ylabel("fraction of pairs")
-    figure.axes[0].legend(fontsize=8, loc="upper left")
+    figure.axes[0].legend(fontsize=8, loc="lower right")
     figure.suptitle("Rendered pairs in the field of work: error distributions")
     return figure
