@@ -328,7 +328,7 @@ def _plane(
     (or when no consensus aligns) ``_plane_matches`` and its matches."""
     candidates = _consensus(p1, p2, threshold_px)
     target, current = views if views is not None else (None, None)
-    if target is not None and current is not None and target.image is not None:
+    if target and current and target.image is not None and current.image is not None:
         corners = target.corners if target.corners is not None else target_corners(target.image)
         alignment = _aligned_plane(candidates, target.image, current.image, corners, centre)
         if alignment is not None:
@@ -344,13 +344,11 @@ def _plane(
 def _aligned_plane(
     candidates: list[tuple[np.ndarray, np.ndarray]],
     target: np.ndarray,
-    current: np.ndarray | None,
+    current: np.ndarray,
     corners: np.ndarray,
     centre: np.ndarray,
 ) -> Alignment | None:
     """The candidate H, refined on the grey images, whose corners cover the most of the view."""
-    if current is None:
-        return None
     refined = [refine(target, current, corners, centre, H) for H, _ in candidates]
     found = [r for r in refined if r is not None]
     if not found:

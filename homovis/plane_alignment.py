@@ -104,25 +104,26 @@ def track(
 ) -> Track:
     """The corners (array coordinates) tracked from the target into the current image warped
     by H, by pyramidal Lucas-Kanade from where H puts them."""
-    found, tracked = _tracked(target, current, centre, H, corners, corners)
+    found, tracked = _tracked(target, current, centre, H, corners)
     current_px = apply(H, found - centre)
     shift = np.linalg.norm(found - corners, axis=1)
     return Track(H, corners - centre, current_px, shift, tracked & _seen(current_px, target))
 
 
-def _tracked(target, current, centre, H, start_px, guess_px) -> tuple[np.ndarray, np.ndarray]:
-    """Points of the target image (array coordinates) found by pyramidal Lucas-Kanade in the
-    current image warped by H, ``warped(p) = current(H p)``, from the guesses; and whether
-    they were found."""
+def _tracked(target, current, centre, H, corners) -> tuple[np.ndarray, np.ndarray]:
+    """Where pyramidal Lucas-Kanade finds the target's corners (array coordinates) in the
+    current image warped by H, ``warped(p) = current(H p)``, starting from the corners
+    themselves; and whether it found them."""
     to_array = np.array([[1.0, 0.0, centre[0]], [0.0, 1.0, centre[1]], [0.0, 0.0, 1.0]])
     H_array = to_array @ H @ np.linalg.inv(to_array)
     flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
     warped = cv2.warpPerspective(current, H_array, target.shape[::-1], flags=flags)
+    start = corners.astype(np.float32).reshape(-1, 1, 2)
     found, status, _ = cv2.calcOpticalFlowPyrLK(
         target,
         warped,
-        start_px.astype(np.float32).reshape(-1, 1, 2),
-        guess_px.astype(np.float32).reshape(-1, 1, 2),
+        start,
+        start.copy(),
         winSize=(WINDOW_PX, WINDOW_PX),
         maxLevel=PYRAMID_LEVELS,
         criteria=_CRITERIA,
