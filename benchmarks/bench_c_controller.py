@@ -17,7 +17,7 @@ import timeit
 from pathlib import Path
 
 from homovis import generated
-from homovis.controller import Controller
+from homovis.controllers.paper_law import Controller
 
 ROOT = Path(__file__).resolve().parent.parent
 CALLS = 10_000_000

@@ -1,7 +1,7 @@
 """The exact closed loop over 100 s: CasADi (CVODES) vs scipy solve_ivp vs python-control.
 
 Run: ``python benchmarks/bench_closed_loop_integrators.py``.  Same system (the rederived
-law from (-5, -15, 5 deg), phases as in ``homovis.casadi_loop``), same tolerance (1e-10),
+law from (-5, -15, 5 deg), phases as in ``homovis.sim.casadi_loop``), same tolerance (1e-10),
 same output grid (0.1 s); only the time spent integrating is counted, medians of 5 runs,
 and each result is compared with CVODES's.
 """
@@ -18,11 +18,11 @@ import numpy as np
 import scipy
 from scipy.integrate import solve_ivp
 
-from homovis.casadi_loop import TOLERANCE, Phase, cvodes_phase, integrate
-from homovis.control_loop import SOLVE_IVP_METHOD, phase_by_input_output_response
-from homovis.controller import Controller
+from homovis.controllers.paper_law import Controller
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.simulation import SimulationSettings
+from homovis.sim.casadi_loop import TOLERANCE, Phase, cvodes_phase, integrate
+from homovis.sim.nlsys_loop import SOLVE_IVP_METHOD, phase_by_input_output_response
+from homovis.sim.simulation import SimulationSettings
 
 
 def phase_by_solve_ivp(phase: Phase, grid: np.ndarray, pose: np.ndarray):

@@ -3,7 +3,7 @@
 Run: ``python benchmarks/bench_rendered_frame.py``.  The current image from the start of
 Fig. 4 (640 x 480), the target's features detected once (as the closed loop does); medians
 of repeats, all in this run.  The simulated frame is the image front end on projected points
-(``homovis.vision.measure_views``, 100 plane + 40 off-plane points) — what a rendered frame
+(``homovis.vision.frame.measure_views``, 100 plane + 40 off-plane points) — what a rendered frame
 replaces.  The frame measured from the matches alone (``align=False``) is the obvious
 alternative to aligning the plane on the images.
 """
@@ -17,13 +17,13 @@ import time
 import cv2
 import numpy as np
 
-from homovis.camera import Camera
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.images import DEFAULT_MAX_FEATURES, detect, match, measure_images, measure_matches
-from homovis.imaging import take_view, target_view
-from homovis.rendering import default_world, render
-from homovis.scene import make_scene
-from homovis.vision import measure_views
+from homovis.images.pair import DEFAULT_MAX_FEATURES, detect, match, measure_images, measure_matches
+from homovis.images.rendering import default_world, render
+from homovis.model.camera import Camera
+from homovis.model.scene import make_scene
+from homovis.model.views import take_view, target_view
+from homovis.vision.frame import measure_views
 
 REPEATS = 15
 

@@ -53,7 +53,7 @@ def run_grid(workers: int, count: int, measurement: str) -> dict:
         ) as cluster,
         Client(cluster) as client,
     ):
-        client.run(lambda: __import__("homovis.simulation"))  # imports (and kernels) loaded
+        client.run(lambda: __import__("homovis.sim.simulation"))  # imports (and kernels) loaded
         began = time.perf_counter()
         result = attraction_in_chunks(starts, "published", measurement, sigma, chunk, client)
         elapsed = time.perf_counter() - began

@@ -14,7 +14,7 @@ from dataclasses import replace
 import numpy as np
 
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.simulation import SimulationSettings, simulate
+from homovis.sim.simulation import SimulationSettings, simulate
 
 
 def results(runs: int = 20) -> dict:

@@ -13,11 +13,11 @@ import timeit
 import cv2
 import numpy as np
 
-from homovis.camera import Camera
 from homovis.experiments.estimation import PAPER_START
-from homovis.imaging import take_view, target_view
-from homovis.scene import make_scene
-from homovis.vision import ESTIMATORS, measure_views
+from homovis.model.camera import Camera
+from homovis.model.scene import make_scene
+from homovis.model.views import take_view, target_view
+from homovis.vision.frame import ESTIMATORS, measure_views
 
 
 def median_time(function, number: int, repeat: int = 7) -> float:

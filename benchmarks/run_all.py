@@ -44,7 +44,7 @@ Measured while optimizing, each step against the one before, same machine:
 | MSAC residual as one matrix product, direct pair sampling, 3x3 `eigh` refit | `np.cross`, `np.linalg.norm` | 1.01 ms | 4.45 s |
 | no `np.cross`/`nanmedian` (masked arrays) in the epipoles, 50 hypotheses | NumPy call overhead | 0.75 ms | 3.6 s |
 | 2 refit iterations instead of 3 (same accuracy to 3 digits), one CVODES call per phase | NumPy call overhead | 0.78 ms | 28.4 s (1 at a time), 4.0 s (batched) |
-| the frame compiled with Numba (`homovis/frame_kernels.py`), results equal to the NumPy version's to 7e-13 relative on 1800 frames | the DLT's SVD (25 us), the epipoles' MSAC loop | 0.13 ms | 0.56 s per run, 1.9 s batched |
+| the frame compiled with Numba (`homovis/vision/kernels.py`), results equal to the NumPy version's to 7e-13 relative on 1800 frames | the DLT's SVD (25 us), the epipoles' MSAC loop | 0.13 ms | 0.56 s per run, 1.9 s batched |
 | DLT null vector from eigh(A^T A) when well conditioned (2e-12 relative), projection compiled, one shared target image, cached default draws | Python per frame: controller (0.18 ms), measurement wrappers (0.1 ms) | the vision table above | the sweep table above |
 """
 
@@ -61,7 +61,7 @@ def capture(module_name: str) -> str:
 def reproduce_wall_time(quick: bool) -> float:
     with tempfile.TemporaryDirectory() as out:
         began = time.perf_counter()
-        command = [sys.executable, "-m", "homovis.cli", "reproduce", "--out", out]
+        command = [sys.executable, "-m", "homovis.cli.main", "reproduce", "--out", out]
         subprocess.run(command + (["--quick"] if quick else []), check=True, capture_output=True)
         return time.perf_counter() - began
 

@@ -20,7 +20,7 @@ at each instant, so k_rho may vary in time (the runtime takes k_rho = min(k_rho,
 to bound |v| by v_max without losing V' <= 0).  With V' = 0 only at alpha = 0, rho cos
 alpha = 0, LaSalle's argument in the paper gives convergence to rho = alpha = psi = 0.
 
-**Epipole angles** a = arctan(e_x / alpha_x) (``homovis.angles``): the target epipole e_t = K c
+**Epipole angles** a = arctan(e_x / alpha_x) (``homovis.core.angles``): the target epipole e_t = K c
 gives a_t = arctan(x / z) = -phi_t; the current epipole e_c = -K R c gives a_c =
 arctan((x cos phi + z sin phi) / (z cos phi - x sin phi)) = phi + a_t (mod pi).  Along the
 unicycle a_t' = -v q / rho^2 and a_c' = omega + a_t', with q = x cos phi + z sin phi,
@@ -148,7 +148,7 @@ def steering_output() -> sp.Expr:
 
 
 def epipolar_laws() -> dict[str, tuple[sp.Expr, sp.Expr]]:
-    """(v, omega) of the epipolar scheme's three phases (``homovis.epipolar``)."""
+    """(v, omega) of the epipolar scheme's three phases (``homovis.controllers.epipolar``)."""
     return {
         "turn": (sp.Integer(0), -k_c * a_c),
         "drive": (k_v * (h33 - 1), -k_s * steering_output()),

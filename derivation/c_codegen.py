@@ -448,11 +448,11 @@ homovis_status homovis_extended_control(const homovis_extended_gains *g, int *ph
 
 
 def _extended_prototypes(next_phase_prototype: str) -> str:
-    """The extended controller's gains struct and entry points (homovis/extended.py)."""
+    """The extended controller's gains struct and entry points (homovis/controllers/extended.py)."""
     fields = "".join(f"    double {name};  /* {doc} */\n" for name, doc in EXTENDED_GAINS)
     return (
-        "/* The wide-basin controller `extended` (homovis/extended.py), field for field its\n"
-        "   settings (angles in rad). */\n"
+        "/* The wide-basin controller `extended` (homovis.controllers.extended), field for field\n"
+        "   its settings (angles in rad). */\n"
         f"typedef struct {{\n{fields}}} homovis_extended_gains;\n\n"
         + next_phase_prototype
         + "\n\n/* One step of the extended controller: the phase (0 before the first valid frame)\n"

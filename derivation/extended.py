@@ -3,7 +3,8 @@
 The paper's law drives (h13, h33) along references that switch at fixed times.  This
 controller keeps its principle -- the commands come from homography entries and the epipole
 angle phi_t of the same front end, through the inverse of their derived rates; H is never
-decomposed -- and switches phases on image conditions (``homovis.extended``).  Everything
+decomposed -- and switches phases on image conditions
+(``homovis.controllers.extended``).  Everything
 below is derived for the rigid model (x' = -v sin phi, z' = v cos phi, phi' = omega).
 
 **De-rotated entries.**  With the front end's phi, the homography turned back by the

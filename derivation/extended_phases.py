@@ -1,6 +1,7 @@
 """The extended controller's switching rules, stated once and emitted to Python and C.
 
-The rules (``homovis/extended.py`` explains each) are an ordered list of (from, to, condition):
+The rules (``homovis.controllers.extended`` explains each) are an ordered list of
+(from, to, condition):
 each frame, every rule in turn moves a run in phase ``from`` whose condition holds to phase
 ``to``.  Conditions are SymPy booleans over the measured h13, phi_t, z_hat and the
 thresholds; ``python -m derivation`` prints them into ``homovis.generated.extended_phases``

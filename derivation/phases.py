@@ -2,7 +2,7 @@
 
 Every implementation reads this description: ``python -m derivation`` emits it as the data
 table ``homovis/generated/phase_logic.py`` (read by the NumPy trajectories of
-``homovis.desired_trajectories`` and by the CasADi loop) and as the body of the C function
+``homovis.controllers.trajectories`` and by the CasADi loop) and as the body of the C function
 ``homovis_desired``.  Nothing else states when a phase begins or what it captures.
 
 Rules shared by every implementation (time t counts from a run's first valid frame):

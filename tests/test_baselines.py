@@ -12,18 +12,18 @@ import sympy as sp
 
 from derivation import baselines as b
 from derivation.equality import compare
-from homovis.angles import epipole_angle
-from homovis.control import make_controller
-from homovis.decomposition import decompose, near_target_pose
+from homovis.controllers.registry import make_controller
+from homovis.core.angles import epipole_angle
 from homovis.experiments import comparison
 from homovis.experiments.attraction import AHEAD, BEHIND, scene_in_view
 from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
 from homovis.generated import baselines as emitted
 from homovis.generated.statuses import Status
-from homovis.imaging import take_view
-from homovis.run_metrics import run_metrics
-from homovis.simulation import SimulationSettings, _measurement, simulate
-from homovis.truth import epipoles_of_pose, homography_of_pose
+from homovis.model.truth import epipoles_of_pose, homography_of_pose
+from homovis.model.views import take_view
+from homovis.sim.run_metrics import run_metrics
+from homovis.sim.simulation import SimulationSettings, _measurement, simulate
+from homovis.vision.decomposition import decompose, near_target_pose
 
 SETTINGS = SimulationSettings()
 GRID = np.vstack([AHEAD, BEHIND])
@@ -153,14 +153,14 @@ def test_decomposition_picks_the_wrong_solution_on_some_noisy_frames():
 
 
 def test_the_pose_oracle_needs_a_true_pose():
-    state = make_controller("pose-oracle").start(1, SETTINGS)
+    state = make_controller("pose-oracle").start(1, SETTINGS.control_context())
     frame = simulate_frame()
     with pytest.raises(ValueError, match="true pose"):
         state.step(replace(frame, true_pose=None))
 
 
 def simulate_frame():
-    from homovis.simulation import _frame_record
+    from homovis.sim.simulation import _frame_record
 
     outputs = _measurement(SETTINGS, SETTINGS.scene(), (0,))(np.array([[-5.0, -15.0, 0.1]]))
     return _frame_record(outputs, 0, np.zeros(1), 0.1, np.array([[-5.0, -15.0, 0.1]]))
@@ -232,7 +232,7 @@ def test_a_comparison_run_replays_alone_from_its_record():
 def test_every_baseline_runs_from_the_cli_and_its_record_has_the_metrics(name, tmp_path):
     import json
 
-    from homovis.cli import main
+    from homovis.cli.main import main
 
     out = tmp_path / "run.json"
     arguments = ["simulate", "--controller", name, "--start", "-5", "-15", "5"]

@@ -15,10 +15,10 @@ import pytest
 from conftest import sample
 
 from homovis import generated
-from homovis.controller import Controller, Status
+from homovis.controllers.extended import ExtendedControl
+from homovis.controllers.paper_law import Controller, Status
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
-from homovis.extended import ExtendedControl
-from homovis.simulation import SimulationSettings, simulate
+from homovis.sim.simulation import SimulationSettings, simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 C_DIR = ROOT / "homovis" / "generated" / "c"
@@ -261,7 +261,7 @@ def test_c_example_reaches_the_python_final_pose(tmp_path, law):
 
 def test_c_phase_2_fallback_equals_python(library):
     """|phi_t(T1)| below phi_t_min: both decay h13_d with the generated fallback phase."""
-    from homovis.desired_trajectories import DesiredTrajectories, TrajectoryOptions
+    from homovis.controllers.trajectories import DesiredTrajectories, TrajectoryOptions
 
     controller = Controller(law="rederived")
     desired = DesiredTrajectories(TrajectoryOptions(), controller.alpha_x)

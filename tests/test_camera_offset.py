@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from homovis.camera import Camera, rotation
-from homovis.cli import main
-from homovis.controller import Controller
+from homovis.cli.main import main
+from homovis.controllers.paper_law import Controller
 from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
-from homovis.scene import Plane
-from homovis.simulation import SimulationSettings, simulate
-from homovis.truth import camera_pose, homography_of_pose
-from homovis.world import step
+from homovis.model.camera import Camera, rotation
+from homovis.model.scene import Plane
+from homovis.model.truth import camera_pose, homography_of_pose
+from homovis.model.world import step
+from homovis.sim.simulation import SimulationSettings, simulate
 
 FORWARD = (0.3, 0.0)  # (l_z, l_x) [m]
 

@@ -9,10 +9,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from homovis import generated
-from homovis.casadi_loop import integrate
-from homovis.cli import main
-from homovis.controller import Controller, Status
-from homovis.desired_trajectories import DesiredTrajectories, TrajectoryOptions
+from homovis.cli.main import main
+from homovis.controllers.paper_law import Controller, Status
+from homovis.controllers.trajectories import DesiredTrajectories, TrajectoryOptions
 from homovis.experiments.closed_loop import (
     FIG4_START,
     PAPER_STARTS,
@@ -20,9 +19,10 @@ from homovis.experiments.closed_loop import (
     printed_vs_rigid,
     starts_array,
 )
-from homovis.simulation import SimulationSettings, simulate
-from homovis.truth import target_bearing
-from homovis.world import step
+from homovis.model.truth import target_bearing
+from homovis.model.world import step
+from homovis.sim.casadi_loop import integrate
+from homovis.sim.simulation import SimulationSettings, simulate
 
 # module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
 pytestmark = pytest.mark.xdist_group("test_closed_loop")

@@ -9,20 +9,16 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pytest
 
-from homovis.cli import main
-from homovis.control import (
-    CONTROLLERS,
-    Command,
-    FrameRecord,
-    make_controller,
-    register_controller,
-)
-from homovis.controller import Controller, Status
+from homovis.cli.main import main
+from homovis.controllers.interface import Command, ControlContext, FrameRecord
+from homovis.controllers.paper_law import Controller, Status
+from homovis.controllers.registry import make_controller, register_controller, registered
 from homovis.experiments.attraction import attraction
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.settings_io import load_settings, settings_json
-from homovis.simulation import SimulationSettings, simulate
-from homovis.sweeps import SweepPoint, run_sweep
+from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.sim.settings_io import load_settings, settings_json
+from homovis.sim.simulation import SimulationSettings, simulate
+from homovis.sim.sweeps import SweepPoint, run_sweep
 
 START = np.asarray(FIG4_START)
 
@@ -35,8 +31,11 @@ class Standstill:
     """Commands (0, 0) forever; remembers how many frames it saw."""
 
     name: str = "standstill"
+    default_duration_s: float = 10.0
+    alpha_x: float = DEFAULT_ALPHA_X_PX
+    n_z_over_d: float | None = None
 
-    def start(self, runs: int, settings: SimulationSettings) -> _StandstillState:
+    def start(self, runs: int, context: ControlContext) -> _StandstillState:
         return _StandstillState(runs)
 
 
@@ -79,10 +78,8 @@ def test_the_controller_sees_the_frames_and_the_true_pose_in_simulation():
     seen = []
 
     @dataclass(frozen=True)
-    class Spy:
-        name: str = "standstill"
-
-        def start(self, runs, settings):
+    class Spy(Standstill):
+        def start(self, runs, context):
             state = _StandstillState(runs)
             original = state.step
 
@@ -104,7 +101,7 @@ def test_the_controller_sees_the_frames_and_the_true_pose_in_simulation():
 
 
 def test_the_registry_serves_the_cli_and_the_settings_files(tmp_path):
-    assert {"published", "rederived", "standstill"} <= set(CONTROLLERS)
+    assert {"published", "rederived", "standstill"} <= set(registered())
     settings = SimulationSettings(controller=make_controller("standstill"), duration_s=1.0)
     path = tmp_path / "settings.json"
     path.write_text(settings_json(settings))
@@ -124,9 +121,9 @@ def test_the_papers_laws_are_registered_controllers():
 
 
 def test_the_reproduce_comparison_maps_any_registered_controller(monkeypatch):
-    from homovis import studies
     from homovis.experiments.sensitivity import QUICK
-    from homovis.studies import STUDIES, Config
+    from homovis.studies import catalogue as studies
+    from homovis.studies.catalogue import STUDIES, Config
 
     monkeypatch.setattr(studies, "QUICK_GRID_STEP", 125)  # 5 exact starts: an interface test
     monkeypatch.setattr(studies, "QUICK_IMAGE_GRID_STEP", 250)  # 3 image starts

@@ -11,8 +11,8 @@ from dataclasses import replace
 import pytest
 
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.simulation import SimulationSettings
-from homovis.sweeps import SweepPoint, run_sweep
+from homovis.sim.simulation import SimulationSettings
+from homovis.sim.sweeps import SweepPoint, run_sweep
 
 # module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
 pytestmark = pytest.mark.xdist_group("test_dask")
@@ -83,7 +83,7 @@ def test_a_worker_dying_mid_sweep_loses_and_duplicates_no_point(client):
 
 
 def test_the_cli_connects_to_a_scheduler_by_address(client):
-    from homovis.cli import _executor
+    from homovis.cli.main import _executor
 
     sweep = points(2, 5.0)
     with _executor(client.scheduler.address) as remote:

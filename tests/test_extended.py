@@ -15,14 +15,14 @@ from derivation import linearization as lin
 from derivation.equality import compare
 from derivation.kinematics import RIGID
 from derivation.symbols import alpha_x, d, n_z, x, z
-from homovis.cli import build_parser, simulation_settings
-from homovis.control import make_controller
+from homovis.cli.main import build_parser, simulation_settings
+from homovis.controllers.extended import ExtendedControl
+from homovis.controllers.registry import make_controller
+from homovis.core.validation import InputError
 from homovis.experiments import wide_basin as basin
-from homovis.extended import ExtendedControl
 from homovis.generated import extended as emitted
 from homovis.generated import homography as eq3
-from homovis.simulation import SimulationSettings, simulate
-from homovis.validation import InputError
+from homovis.sim.simulation import SimulationSettings, simulate
 
 CONTROL = ExtendedControl()
 LAMBDA = CONTROL.n_z / CONTROL.d

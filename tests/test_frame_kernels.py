@@ -9,13 +9,13 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from homovis import frame_kernels
-from homovis.camera import Camera
 from homovis.experiments.attraction import AHEAD, attraction, attraction_in_chunks
-from homovis.homography import DegenerateMatchesError, dlt
-from homovis.imaging import take_view, target_view
-from homovis.scene import make_scene
-from homovis.vision import measure
+from homovis.model.camera import Camera
+from homovis.model.scene import make_scene
+from homovis.model.views import take_view, target_view
+from homovis.vision import kernels
+from homovis.vision.frame import measure
+from homovis.vision.homography import DegenerateMatchesError, dlt
 
 CAMERA = Camera.from_focal_length()
 SCENE = make_scene(CAMERA, seed=0)
@@ -23,9 +23,9 @@ SCENE = make_scene(CAMERA, seed=0)
 
 def _normalized_system(p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
     valid = np.ones(len(p1), bool)
-    T1, _ = frame_kernels.hartley(p1, valid)
-    T2, _ = frame_kernels.hartley(p2, valid)
-    return frame_kernels._dlt_rows(p1, p2, valid, T1, T2)
+    T1, _ = kernels.hartley(p1, valid)
+    T2, _ = kernels.hartley(p2, valid)
+    return kernels._dlt_rows(p1, p2, valid, T1, T2)
 
 
 def _svd_null_vector(A: np.ndarray) -> np.ndarray:
@@ -45,9 +45,9 @@ def test_eigh_null_vector_equals_the_svds_on_in_view_frames():
         if seen.sum() < 8:
             continue
         A = _normalized_system(target.plane_px[seen], current.plane_px[frame][seen])
-        h, ratio = frame_kernels._null_vector(A)
+        h, ratio = kernels._null_vector(A)
         reference = _svd_null_vector(A)
-        assert ratio >= frame_kernels.WELL_CONDITIONED  # the fast path was taken
+        assert ratio >= kernels.WELL_CONDITIONED  # the fast path was taken
         assert np.abs(h * np.sign(h @ reference) - reference).max() < 1e-11
         checked += 1
     assert checked >= 30
@@ -57,8 +57,8 @@ def test_an_ill_conditioned_system_takes_the_svd_and_collinear_points_are_refuse
     p1 = np.array([[0.0, 0.0], [100.0, 0.0], [200.0, 1e-3], [300.0, 0.0], [50.0, 1e-3]])
     p2 = p1 + [3.0, 2.0]
     A = _normalized_system(p1, p2)
-    h, ratio = frame_kernels._null_vector(A)
-    assert ratio < frame_kernels.WELL_CONDITIONED
+    h, ratio = kernels._null_vector(A)
+    assert ratio < kernels.WELL_CONDITIONED
     reference = _svd_null_vector(A)
     assert np.abs(h * np.sign(h @ reference) - reference).max() < 1e-13  # the SVD path
     collinear = np.column_stack([np.arange(6.0) * 50, np.zeros(6)])

@@ -13,7 +13,8 @@ import sympy as sp
 from conftest import sample
 
 from derivation.codegen import module_specs
-from homovis import backends, generated
+from homovis import generated
+from homovis.core import backends
 
 # module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
 pytestmark = pytest.mark.xdist_group("test_generated_numeric")

@@ -12,14 +12,14 @@ import pytest
 
 pytest.importorskip("skimage")
 
-from homovis.camera import Camera  # noqa: E402
 from homovis.experiments.rendered import TARGETS, accuracy_poses, pair_errors, summary  # noqa: E402
 from homovis.generated.statuses import Status  # noqa: E402
-from homovis.images import detect, match, measure_images, measure_matches  # noqa: E402
-from homovis.plane_alignment import CELL_PX, CORNERS_PER_CELL, refine  # noqa: E402
-from homovis.rendering import default_world, face_labels, render  # noqa: E402
-from homovis.simulation import SimulationSettings, simulate  # noqa: E402
-from homovis.truth import homography_of_pose, target_bearing  # noqa: E402
+from homovis.images.pair import detect, match, measure_images, measure_matches  # noqa: E402
+from homovis.images.plane_alignment import CELL_PX, CORNERS_PER_CELL, refine  # noqa: E402
+from homovis.images.rendering import default_world, face_labels, render  # noqa: E402
+from homovis.model.camera import Camera  # noqa: E402
+from homovis.model.truth import homography_of_pose, target_bearing  # noqa: E402
+from homovis.sim.simulation import SimulationSettings, simulate  # noqa: E402
 
 # module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
 pytestmark = pytest.mark.xdist_group("test_images")
@@ -191,7 +191,7 @@ def test_thirty_percent_wrong_matches_change_little(target_image):
 
 
 def _measure_cli(*arguments: str) -> subprocess.CompletedProcess:
-    command = [sys.executable, "-m", "homovis.cli", "measure", *arguments]
+    command = [sys.executable, "-m", "homovis.cli.main", "measure", *arguments]
     return subprocess.run(command, capture_output=True, text=True, timeout=120)
 
 
@@ -231,8 +231,8 @@ def test_a_degenerate_frame_is_a_status_not_an_exception(target_image, monkeypat
     """Found in a rendered loop: the plane's matches on 3 distinct points made the DLT raise
     and ended the run.  Now duplicate matches are dropped, and a frame the estimators refuse
     is BAD_HOMOGRAPHY."""
-    import homovis.images as images
-    from homovis.homography import DegenerateMatchesError
+    import homovis.images.pair as images
+    from homovis.vision.homography import DegenerateMatchesError
 
     current = render(WORLD, CAMERA, _pose(2.0, -8.0, -11.0))
     matches = match(detect(target_image), detect(current))
@@ -247,8 +247,8 @@ def test_a_degenerate_frame_is_a_status_not_an_exception(target_image, monkeypat
 
 
 def test_the_extended_study_reports_each_configuration_with_its_verdicts():
-    from homovis import rendered_study
     from homovis.experiments.rendered import PairError
+    from homovis.studies import rendered as rendered_study
 
     assert rendered_study.calls(False) == []
     calls = rendered_study.calls(True)
@@ -300,7 +300,7 @@ def test_measure_cli_writes_the_record_as_strict_json(tmp_path, target_image):
 
 
 def test_a_record_without_h_is_written_with_nulls_not_nan():
-    from homovis.measure_cli import _strict
+    from homovis.cli.measure import _strict
 
     nan = float("nan")
     assert _strict({"H": [[nan, 1.0]], "phi_t_deg": nan, "status": "x"}) == {

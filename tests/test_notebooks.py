@@ -127,7 +127,7 @@ def test_notebook_runs_and_draws_its_figures(path, monkeypatch):
 
 
 def test_the_html_export_writes_an_index_and_every_page_with_its_figures(tmp_path):
-    from homovis.notebook_export import export_html
+    from homovis.cli.notebooks import export_html
 
     source = tmp_path / "notebooks"
     source.mkdir()
@@ -149,14 +149,14 @@ def test_the_html_export_writes_an_index_and_every_page_with_its_figures(tmp_pat
 
 
 def test_exporting_an_empty_directory_is_an_input_error(tmp_path):
-    from homovis.notebook_export import export_html
+    from homovis.cli.notebooks import export_html
 
     with pytest.raises(ValueError, match="no notebooks"):
         export_html(tmp_path / "site", notebooks_dir=tmp_path)
 
 
 def test_try_it_runs_the_plain_values_under_the_small_budget():
-    from homovis.notebook_tools import try_it
+    from homovis.figures.interactive import try_it
 
     calls = []
     try_it(lambda value=2.0: calls.append(value), True, value=(0.0, 5.0, 1.0))

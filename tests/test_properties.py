@@ -9,14 +9,14 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from homovis.camera import Camera
-from homovis.controller import Controller, Status
-from homovis.desired_trajectories import DesiredTrajectories, TrajectoryOptions
-from homovis.homography import DegenerateMatchesError, apply, dlt, dlt_planar
-from homovis.imaging import take_view, target_view
-from homovis.scene import Plane, make_scene
-from homovis.truth import homography_of_pose
-from homovis.vision import measure_views
+from homovis.controllers.paper_law import Controller, Status
+from homovis.controllers.trajectories import DesiredTrajectories, TrajectoryOptions
+from homovis.model.camera import Camera
+from homovis.model.scene import Plane, make_scene
+from homovis.model.truth import homography_of_pose
+from homovis.model.views import take_view, target_view
+from homovis.vision.frame import measure_views
+from homovis.vision.homography import DegenerateMatchesError, apply, dlt, dlt_planar
 
 CAMERA = Camera.from_focal_length()
 SCENE = make_scene(CAMERA, seed=2)

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from homovis.cli import main
-from homovis.controller import Controller, Status
+from homovis.cli.main import main
+from homovis.controllers.paper_law import Controller, Status
 from homovis.experiments.attraction import AHEAD, BEHIND, attraction, scene_in_view
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.faults import bad_input_cases
-from homovis.simulation import SimulationSettings, simulate
+from homovis.sim.simulation import SimulationSettings, simulate
 
 START = np.asarray(FIG4_START)
 
@@ -98,7 +98,7 @@ def test_a_bug_in_the_cli_is_not_reported_as_bad_input(monkeypatch):
     def broken(*args, **kwargs):
         raise ValueError("an internal bug, not the user's input")
 
-    monkeypatch.setattr("homovis.cli.simulate", broken)
+    monkeypatch.setattr("homovis.cli.main.simulate", broken)
     with pytest.raises(ValueError, match="internal bug"):
         main(["simulate", "--start", "-5", "-15", "5"])
 

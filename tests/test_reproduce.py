@@ -10,14 +10,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from homovis.cli import main
+from homovis.cli.main import main
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.comparison import COMPARED
 from homovis.experiments.sensitivity import FULL, QUICK, sweep_points
-from homovis.report_writer import format_cell as _format
-from homovis.simulation import SimulationSettings, simulate
-from homovis.studies import QUICK_COMPARISON_NOISE_PX
-from homovis.sweeps import SweepPoint, run_point, run_sweep
+from homovis.sim.simulation import SimulationSettings, simulate
+from homovis.sim.sweeps import SweepPoint, run_point, run_sweep
+from homovis.studies.catalogue import QUICK_COMPARISON_NOISE_PX
+from homovis.studies.report import format_cell as _format
 
 # module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
 pytestmark = pytest.mark.xdist_group("test_reproduce")
@@ -225,7 +225,7 @@ def test_the_comparison_table_is_its_csv_and_every_run_replays(quick_run, tmp_pa
 
 def test_extended_runs_the_comparisons_image_grid_on_every_start():
     from homovis.experiments.sensitivity import FULL
-    from homovis.studies import STUDIES, Config
+    from homovis.studies.catalogue import STUDIES, Config
 
     study = next(s for s in STUDIES if s.name == "comparison")
 
@@ -242,7 +242,7 @@ def test_extended_runs_the_comparisons_image_grid_on_every_start():
 @pytest.mark.parametrize("quick", [False, True])
 def test_the_subsampled_grids_cover_every_heading(quick):
     from homovis.experiments.sensitivity import FULL
-    from homovis.studies import Config, _attraction_grid, _image_grid
+    from homovis.studies.catalogue import Config, _attraction_grid, _image_grid
 
     config = Config(FULL, quick)
     for grid in (_attraction_grid(quick), _image_grid(config)):

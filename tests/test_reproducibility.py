@@ -8,10 +8,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from homovis.controller import Status
+from homovis.controllers.paper_law import Status
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS, starts_array
 from homovis.experiments.sensitivity import QUICK, sweep_points
-from homovis.simulation import SimulationSettings, simulate
+from homovis.sim.simulation import SimulationSettings, simulate
 
 # module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
 pytestmark = pytest.mark.xdist_group("test_reproducibility")

@@ -16,7 +16,7 @@ for info in pkgutil.walk_packages(homovis.__path__, "homovis."):
         continue
     importlib.import_module(info.name)
 from homovis import generated
-from homovis.backends import casadi_function
+from homovis.core.backends import casadi_function
 print(generated.rigid.control_law_parts(100.0, 1.1, 0.1, 1.0, 0.2, 600.0, -0.69, 15.0))
 print(casadi_function(generated.printed.decoupling_matrix))
 assert "sympy" not in {m.split(".")[0] for m in sys.modules if sys.modules[m] is not None}

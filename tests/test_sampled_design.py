@@ -5,11 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from homovis.casadi_loop import integrate
-from homovis.control_loop import phase_by_input_output_response
-from homovis.controller import Controller
-from homovis.experiments.closed_loop import FIG4_START
-from homovis.sampled_design import (
+from homovis.controllers.paper_law import Controller
+from homovis.controllers.sampled_design import (
     closed_form_bound,
     design_gains,
     gain_for_time_constant,
@@ -17,7 +14,10 @@ from homovis.sampled_design import (
     spectral_radius,
     stability_map,
 )
-from homovis.simulation import SimulationSettings, simulate
+from homovis.experiments.closed_loop import FIG4_START
+from homovis.sim.casadi_loop import integrate
+from homovis.sim.nlsys_loop import phase_by_input_output_response
+from homovis.sim.simulation import SimulationSettings, simulate
 
 
 @pytest.mark.parametrize("period", [1 / 30, 1 / 15, 0.1, 0.2])

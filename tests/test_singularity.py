@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from homovis import generated
-from homovis.singularity import FIELD_OF_WORK, TARGET_BEHIND, scan
+from homovis.controllers.singularity import FIELD_OF_WORK, TARGET_BEHIND, scan
 
 
 @pytest.mark.parametrize("model", ["printed", "rigid"])

@@ -9,7 +9,7 @@ from conftest import sample
 
 from derivation.symbols import T1, T2, alpha_x, g_t, h13_0, h13_T1, h33_0, k_t, phi_t, phi_t_T1, t
 from derivation.trajectories import path_gain, phase_1, phase_2
-from homovis.desired_trajectories import DesiredTrajectories, TrajectoryOptions
+from homovis.controllers.trajectories import DesiredTrajectories, TrajectoryOptions
 from homovis.generated import homography, trajectories
 
 

@@ -5,10 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from homovis.angles import angles_from_epipoles, epipole_angle, phi_from_trace
-from homovis.camera import Camera, rotation
+from homovis.core.angles import angles_from_epipoles, epipole_angle, phi_from_trace
 from homovis.experiments.estimation import constrained_vs_general, estimation_errors, summarize
-from homovis.homography import (
+from homovis.model.camera import Camera, rotation
+from homovis.model.scene import Plane, default_normal, make_scene
+from homovis.model.truth import homography_of_pose, target_bearing
+from homovis.model.views import take_view, target_view
+from homovis.vision.frame import measure, measure_views
+from homovis.vision.homography import (
     DegenerateMatchesError,
     apply,
     dlt,
@@ -17,10 +21,6 @@ from homovis.homography import (
     normalize_by_h22,
     planar_residual,
 )
-from homovis.imaging import take_view, target_view
-from homovis.scene import Plane, default_normal, make_scene
-from homovis.truth import homography_of_pose, target_bearing
-from homovis.vision import measure, measure_views
 
 # module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
 pytestmark = pytest.mark.xdist_group("test_vision")
@@ -337,7 +337,7 @@ def test_bad_plane_and_scene_raise():
 
 
 def test_plane_rms_residual_of_a_normal_frame_is_about_1_6_sigma():
-    """The figure quoted beside MAX_PLANE_RMS_PX in homovis/measurements.py."""
+    """The figure quoted beside MAX_PLANE_RMS_PX in homovis/vision/limits.py."""
     rng = np.random.default_rng(3)
     poses = np.broadcast_to(np.array([-5.0, -15.0, np.deg2rad(5.0)]), (300, 3))
     estimate = measure_views(
@@ -349,7 +349,7 @@ def test_plane_rms_residual_of_a_normal_frame_is_about_1_6_sigma():
 
 
 def test_the_default_assumed_focal_length_is_the_default_cameras():
-    from homovis.camera import DEFAULT_ALPHA_X_PX
-    from homovis.controller import Controller
+    from homovis.controllers.paper_law import Controller
+    from homovis.model.camera import DEFAULT_ALPHA_X_PX
 
     assert Controller().alpha_x == DEFAULT_ALPHA_X_PX == pytest.approx(CAMERA.alpha_x, rel=1e-12)

@@ -13,7 +13,7 @@
 
 #include "homovis_controller.h"
 
-/* Exact zero-order hold over dt (as homovis.world.step): velocity at the mid-step heading,
+/* Exact zero-order hold over dt (as homovis.model.world.step): velocity at the mid-step heading,
    v scaled by sin(omega dt / 2) / (omega dt / 2). */
 static void step_rigid(double pose[3], double v, double omega, double dt)
 {

@@ -1,1 +1,5 @@
-"""Experiments: each module runs one study and returns plain data (figures: ``homovis.figures``)."""
+"""Experiments: each module runs one study and returns plain data (figures: ``homovis.figures``).
+
+Import rule: ``experiments`` imports ``sim`` and every layer below it; never ``figures``,
+``studies`` or ``cli``.
+"""

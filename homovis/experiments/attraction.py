@@ -13,12 +13,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from homovis.control import ControllerSettings, make_controller
-from homovis.imaging import take_view
-from homovis.run_metrics import enough_points, run_records
-from homovis.simulation import SimulationResult, SimulationSettings, simulate
-from homovis.truth import camera_pose
-from homovis.validation import require_count
+from homovis.controllers.interface import ControllerSettings
+from homovis.controllers.registry import make_controller
+from homovis.core.validation import require_count
+from homovis.model.truth import camera_pose
+from homovis.model.views import take_view
+from homovis.sim.run_metrics import enough_points, run_records
+from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
 
 
 def start_grid(
@@ -140,7 +141,7 @@ def attraction(
     classify it; start i has noise seed ``first_seed + i`` (so a grid split into chunks gives
     each start the seed of its index in the grid).  ``camera_offset`` is the world's;
     ``changes`` are further settings (e.g. duration, estimator); ``metrics`` keeps a record of
-    every run (``homovis.run_metrics``)."""
+    every run (``homovis.sim.run_metrics``)."""
     settings = attraction_settings(
         controller, measurement, sigma_px, first_seed, camera_offset, changes
     )

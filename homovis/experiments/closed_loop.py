@@ -1,7 +1,7 @@
 """Closed-loop experiments (Sections IV-C, V): Fig. 3, Fig. 4 a-g, printed vs rigid, options.
 
 Every function returns data; ``homovis.figures.closed_loop`` draws it and
-``homovis.reproduce`` writes it into the report.
+``homovis.studies.reproduce`` writes it into the report.
 """
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ from typing import Any
 
 import numpy as np
 
-from homovis.casadi_loop import integrate
-from homovis.controller import Controller
-from homovis.desired_trajectories import G_T_SOURCES, PHI_T_RATES, TrajectoryOptions
-from homovis.simulation import SimulationResult, SimulationSettings, simulate
+from homovis.controllers.paper_law import Controller
+from homovis.controllers.trajectories import G_T_SOURCES, PHI_T_RATES, TrajectoryOptions
+from homovis.sim.casadi_loop import integrate
+from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
 
 
 def degrees_pose(x: float, z: float, phi_deg: float) -> tuple[float, float, float]:

@@ -3,7 +3,7 @@
 Every controller runs in the same simulated world (camera, field of view, scene), from the
 same starts, for the same 150 s, and with image measurements from the same noise and wrong
 matches: a run's draws depend on its seed, the frame and the point only
-(``homovis.streams``), never on the controller.  The paper's law keeps its T1 = 40 s,
+(``homovis.core.streams``), never on the controller.  The paper's law keeps its T1 = 40 s,
 T2 = 80 s.  Three cases:
 
 * the region-of-attraction grid (target ahead and behind) with exact measurements;
@@ -12,7 +12,7 @@ T2 = 80 s.  Three cases:
 * the Fig. 4(h) noise sweep from (-5, -15, 5 deg), DLT, ``seeds`` seeds per sigma.
 
 Starts that do not see the scene are left out of every fraction (``scene_in_view``); a run
-loses the scene at its first frame with too few matches in view (``homovis.run_metrics``).
+loses the scene at its first frame with too few matches in view (``homovis.sim.run_metrics``).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 
 from homovis.experiments.attraction import Attraction, attraction, attraction_settings
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.simulation import SimulationSettings
+from homovis.sim.simulation import SimulationSettings
 
 COMPARED = ("published", "rederived", "extended", "decomposition", "epipolar", "pose-oracle")
 DURATION_S = 150.0

@@ -2,7 +2,7 @@
 
 Every trial takes a fresh noisy target image and a fresh noisy current image of
 the same scene from the same pose, and compares h13, h33, phi and phi_t from
-``homovis.vision`` with their exact values (eq. 3 and the pose).
+``homovis.vision.frame`` with their exact values (eq. 3 and the pose).
 """
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
-from homovis.camera import Camera
-from homovis.imaging import take_view
-from homovis.scene import Scene, make_scene
-from homovis.truth import homography_of_pose, target_bearing
-from homovis.validation import require_count
-from homovis.vision import measure_views
+from homovis.core.validation import require_count
+from homovis.model.camera import Camera
+from homovis.model.scene import Scene, make_scene
+from homovis.model.truth import homography_of_pose, target_bearing
+from homovis.model.views import take_view
+from homovis.vision.frame import measure_views
 
 QUANTITIES = ("h13", "h33", "phi", "phi_t")
 PAPER_START = (-5.0, -15.0, np.deg2rad(5.0))  # Fig. 4, (x [m], z [m], phi [rad])

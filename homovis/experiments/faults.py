@@ -10,13 +10,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from homovis.camera import Camera
-from homovis.controller import Controller, Status
-from homovis.desired_trajectories import TrajectoryOptions
+from homovis.controllers.paper_law import Controller, Status
+from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.homography import dlt, normalize_by_h22
-from homovis.scene import Plane, make_scene
-from homovis.simulation import SimulationSettings, simulate
+from homovis.model.camera import Camera
+from homovis.model.scene import Plane, make_scene
+from homovis.sim.simulation import SimulationSettings, simulate
+from homovis.vision.homography import dlt, normalize_by_h22
 
 
 def _raises(action: Callable[[], object]) -> str:
@@ -29,7 +29,7 @@ def _raises(action: Callable[[], object]) -> str:
 
 def _cli(*arguments: str) -> str:
     done = subprocess.run(
-        [sys.executable, "-m", "homovis.cli", *arguments], capture_output=True, text=True
+        [sys.executable, "-m", "homovis.cli.main", *arguments], capture_output=True, text=True
     )
     lines = done.stderr.strip().splitlines()
     return f"exit {done.returncode}, {len(lines)} line: `{lines[-1] if lines else ''}`"

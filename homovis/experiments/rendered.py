@@ -1,7 +1,7 @@
 """How well the real-image front end measures rendered pairs: errors against the truth.
 
 Every pose of a set is rendered (mild blur and sensor noise, colour or grey) and measured
-against the target image by ``homovis.images.measure_images``; its errors in h13, h33, phi
+against the target image by ``homovis.images.pair.measure_images``; its errors in h13, h33, phi
 and phi_t are taken against eq. (3) and the pose.  A pair counts as in the field of work
 when its camera is 1.5-25 m from the target and it sees parallax objects (panels) over at
 least ``MIN_PANEL_FRACTION`` of its image; pairs whose epipoles were not measured
@@ -14,14 +14,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homovis.camera import Camera
-from homovis.control import make_controller
+from homovis.controllers.registry import make_controller
 from homovis.experiments.attraction import AHEAD, start_grid
 from homovis.generated.statuses import Status
-from homovis.images import detect, measure_images
-from homovis.rendering import default_world, face_labels, render
-from homovis.simulation import SimulationSettings, simulate
-from homovis.truth import homography_of_pose, target_bearing
+from homovis.images.pair import detect, measure_images
+from homovis.images.rendering import default_world, face_labels, render
+from homovis.model.camera import Camera
+from homovis.model.truth import homography_of_pose, target_bearing
+from homovis.sim.simulation import SimulationSettings, simulate
 
 BLUR_SIGMA_PX = 0.5
 NOISE_GREY_LEVELS = 2.0
@@ -118,7 +118,7 @@ def rendered_loop(start: np.ndarray, seed: int = 0, controller: str = "published
     100 s; a controller with its own default duration, e.g. ``extended``: that one): the final
     errors and how often each status came up."""
     chosen = make_controller(controller)
-    duration = getattr(chosen, "default_duration_s", SimulationSettings().duration_s)
+    duration = chosen.default_duration_s
     settings = SimulationSettings(
         controller=chosen, measurement="rendered", seed=seed, duration_s=duration
     )

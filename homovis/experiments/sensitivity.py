@@ -20,11 +20,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from homovis.camera import Camera
-from homovis.controller import Controller
+from homovis.controllers.paper_law import Controller
 from homovis.experiments.closed_loop import FIG4_START, LAWS
-from homovis.simulation import SimulationSettings
-from homovis.sweeps import SweepPoint
+from homovis.model.camera import Camera
+from homovis.sim.simulation import SimulationSettings
+from homovis.sim.sweeps import SweepPoint
 
 SWEEP_SIGMA_PX = 0.3
 

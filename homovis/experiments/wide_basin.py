@@ -5,7 +5,7 @@ Grids: the region-of-attraction grids (target ahead, 500 starts; behind, 125; he
 -30..30 deg) and the same positions with headings -45..45 deg (7 headings: 700 and 175
 starts).  Runs last the comparison's 150 s, with exact measurements or with sigma = 0.5 px and
 10 % wrong matches through the robust estimator, start i of a grid with seed i.  A run keeps
-the scene if none of its frames has too few points in view (``homovis.run_metrics``; image
+the scene if none of its frames has too few points in view (``homovis.sim.run_metrics``; image
 runs stop on such a frame).  Along converged exact runs, each frame's V' is the derived rate
 of the phase's Lyapunov function (``homovis.generated.extended``) at the true pose under the
 applied command; the frames where it exceeds ``LYAPUNOV_TOLERANCE`` are located by phase and
@@ -18,7 +18,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from homovis.control import ControllerSettings, make_controller
+from homovis.controllers.extended import CROSS, FINAL, HOME, PHASE_NAMES, ExtendedControl
+from homovis.controllers.interface import ControllerSettings
+from homovis.controllers.registry import make_controller
 from homovis.experiments.attraction import (
     AHEAD,
     BEHIND,
@@ -29,10 +31,9 @@ from homovis.experiments.attraction import (
 )
 from homovis.experiments.closed_loop import PAPER_STARTS
 from homovis.experiments.comparison import CASES, DURATION_S, case_settings, noise_runs
-from homovis.extended import CROSS, FINAL, HOME, PHASE_NAMES, ExtendedControl
 from homovis.generated import extended as laws
-from homovis.run_metrics import enough_points, points_in_view
-from homovis.simulation import SimulationResult, SimulationSettings, simulate
+from homovis.sim.run_metrics import enough_points, points_in_view
+from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
 
 GRIDS = {
     "ahead": AHEAD,

@@ -1,1 +1,6 @@
-"""Matplotlib figures, one module per family; each takes study data and returns a Figure."""
+"""Figures: Matplotlib figures, one module per family; each takes study data and returns a
+Figure (``interactive`` holds the notebooks' "Try it" controls).
+
+Import rule: ``figures`` imports ``experiments`` and every layer below it; never ``studies``
+or ``cli``.
+"""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from homovis.simulation import SimulationResult
+from homovis.sim.simulation import SimulationResult
 
 # (label, result, run index within the result's batch)
 Run = tuple[str, SimulationResult, int]

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from homovis.camera import Camera
-from homovis.homography import apply
-from homovis.imaging import View
-from homovis.vision import Measurement
+from homovis.model.camera import Camera
+from homovis.model.views import View
+from homovis.vision.frame import Measurement
+from homovis.vision.homography import apply
 
 
 def views_figure(camera: Camera, target: View, current: View, estimate: Measurement) -> Figure:

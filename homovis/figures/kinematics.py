@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from homovis import generated
-from homovis.truth import target_bearing
+from homovis.model.truth import target_bearing
 
 
 def optical_axis_figure(pose: tuple[float, float, float] | None = None) -> Figure:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from matplotlib.figure import Figure
 
-from homovis.casadi_loop import V_DOT_TOLERANCE, ContinuousResult
+from homovis.sim.casadi_loop import V_DOT_TOLERANCE, ContinuousResult
 
 
 def lyapunov_figure(

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from homovis.homography import apply
-from homovis.images import PairMeasurement
+from homovis.images.pair import PairMeasurement
+from homovis.vision.homography import apply
 
 CLASSES = (("plane", "tab:green", "on the plane"), ("parallax", "tab:orange", "parallax"))
 

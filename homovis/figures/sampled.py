@@ -6,7 +6,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter, ScalarFormatter
 
-from homovis.sampled_design import PAPER_GAINS, largest_stable_gain, step_response
+from homovis.controllers.sampled_design import PAPER_GAINS, largest_stable_gain, step_response
 
 
 def stability_map_figure(

@@ -5,7 +5,7 @@ from __future__ import annotations
 from matplotlib.figure import Figure
 
 from homovis.experiments.sensitivity import SWEEPS
-from homovis.sweeps import PointSummary
+from homovis.sim.sweeps import PointSummary
 
 STYLES = {"published": ("o-", "tab:blue"), "rederived": ("s--", "tab:orange")}
 # The value each sweep's parameter has when nothing is wrong (drawn as a dotted line).

@@ -157,8 +157,8 @@ homovis_status homovis_control(const homovis_gains *gains, homovis_trajectory_st
 homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13, double h33,
                                double phi, double nu13, double nu33, double *v, double *omega);
 
-/* The wide-basin controller `extended` (homovis/extended.py), field for field its
-   settings (angles in rad). */
+/* The wide-basin controller `extended` (homovis.controllers.extended), field for field
+   its settings (angles in rad). */
 typedef struct {
     double alpha_x;  /* focal length the controller assumes [px] */
     double n_z;  /* plane normal estimate, < 0 */

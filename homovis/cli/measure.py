@@ -1,0 +1,116 @@
+"""``homovis measure TARGET_IMAGE CURRENT_IMAGE``: the front end on two image files."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from homovis.core.validation import InputError
+from homovis.images.pair import DEFAULT_RATIO, detectors, measure_images
+from homovis.model.camera import DEFAULT_ALPHA_X_PX
+
+
+def add_parser(commands) -> None:
+    parser = commands.add_parser(
+        "measure",
+        help="measure h13, h33, phi and phi_t between two images",
+        description="Features, matches, the dominant plane, epipoles and angles from two "
+        "images of the same size (homovis.images.pair.measure_images).",
+    )
+    parser.add_argument("target", type=Path, metavar="TARGET_IMAGE")
+    parser.add_argument("current", type=Path, metavar="CURRENT_IMAGE")
+    parser.add_argument(
+        "--alpha-x",
+        type=float,
+        default=DEFAULT_ALPHA_X_PX,
+        metavar="PX",
+        help=f"focal length in pixels (default {DEFAULT_ALPHA_X_PX:g})",
+    )
+    parser.add_argument(
+        "--principal-point",
+        nargs=2,
+        type=float,
+        metavar=("U", "V"),
+        help="principal point, column and row [px] (default: the image centre)",
+    )
+    parser.add_argument(
+        "--detector", choices=detectors(), default="sift", help="feature detector (sift)"
+    )
+    parser.add_argument(
+        "--ratio", type=float, default=DEFAULT_RATIO, help=f"Lowe's ratio ({DEFAULT_RATIO})"
+    )
+    parser.add_argument(
+        "--no-align",
+        action="store_true",
+        help="H from the matches alone, not refined on the images (homovis.images.plane_alignment)",
+    )
+    parser.add_argument("--json", type=Path, metavar="FILE", help="write the record as JSON")
+    parser.add_argument("--plot", type=Path, metavar="FILE", help="draw the matches (PNG)")
+
+
+def read_image(path: Path) -> np.ndarray:
+    """An image file as RGB (or grey) uint8; InputError if missing or not an image."""
+    if not path.is_file():
+        raise InputError(f"no such image file: {path}")
+    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if image is None:
+        raise InputError(f"not an image OpenCV can read: {path}")
+    if image.ndim == 3:
+        image = cv2.cvtColor(
+            image, cv2.COLOR_BGRA2RGB if image.shape[2] == 4 else cv2.COLOR_BGR2RGB
+        )
+    return image
+
+
+def _strict(value):
+    """The record as strict JSON: NaN (not measured, e.g. phi_t when held) becomes null."""
+    if isinstance(value, dict):
+        return {key: _strict(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_strict(item) for item in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def run(arguments: argparse.Namespace) -> dict:
+    target, current = read_image(arguments.target), read_image(arguments.current)
+    if target.shape[:2] != current.shape[:2]:
+        raise InputError(
+            f"the images must have the same size, got {target.shape[1]} x {target.shape[0]} and "
+            f"{current.shape[1]} x {current.shape[0]} px"
+        )
+    point = tuple(arguments.principal_point) if arguments.principal_point else None
+    result = measure_images(
+        target,
+        current,
+        arguments.alpha_x,
+        point,
+        arguments.detector,
+        arguments.ratio,
+        align=not arguments.no_align,
+    )
+    if min(result.matches.features) < 2:
+        raise InputError(
+            f"no features to match: {result.matches.features[0]} in the target image, "
+            f"{result.matches.features[1]} in the current one (blank images?)"
+        )
+    record = result.record()
+    print(
+        f"status {record['status']}: h13 = {record['h13']:.3f} px, h33 = {record['h33']:.5f}, "
+        f"phi = {record['phi_deg']:.3f} deg, phi_t = {record['phi_t_deg']:.3f} deg; matches: "
+        f"{record['plane_matches']} plane, {record['parallax_matches']} parallax, "
+        f"{record['rejected_matches']} rejected; H fitted to {record['aligned_corners']} aligned "
+        "corners"
+    )
+    if arguments.json:
+        arguments.json.write_text(json.dumps(_strict(record), indent=2, allow_nan=False) + "\n")
+    if arguments.plot:
+        from homovis.figures.matches import matches_figure
+
+        matches_figure(target, current, result).savefig(arguments.plot, dpi=110)
+    return record

@@ -1,0 +1,114 @@
+"""The epipole-based baseline: align with the target's axis on the epipoles, approach on the
+homography's scale error, rotate to the final heading.
+
+A scheme of the family of Mariottini, Oriolo and Prattichizzo ("Image-based visual servoing
+for nonholonomic mobile robots using epipolar geometry", IEEE Trans. Robotics 23(1):87-100,
+2007): their first step zeros the epipoles with an approximate input-output linearization,
+which aligns the robot with the target's optical axis, and their second translates along it on
+the image features.  The published scheme needs no scene structure; here the epipoles come
+from the same plane-parallax estimator as the paper's law, and the steps are:
+
+1. **turn** (v = 0, omega = -k_c a_c) until the current epipole is centred, |a_c| < the turn
+   tolerance: the robot faces the target camera's centre;
+2. **drive** (v = k_v (h33 - 1) clipped to v_max, omega = -k_s (a_c + lambda a_t)) until
+   |h33 - 1| < the h33 tolerance: the steering turns the robot across the line to the
+   target (a_c = -lambda a_t) so that the target epipole a_t, the robot's bearing from the
+   target's axis, decays while the robot approaches; h33 - 1 = (n_z / d) z on the target's
+   axis, so its sign also makes the robot reverse towards a target behind it;
+3. **rotate** (v = 0, omega = -k_phi phi) to the final heading, phi from the front end
+   (from trace(H) once the epipoles are unreliable).
+
+The epipole angles are a_t = -phi_t and a_c = phi - phi_t (mod pi), from the front end's
+angles (``homovis.core.angles``), so the values the front end holds near the target are the ones
+used.  The laws are derived and emitted (``derivation/baselines.py``, whose docstring gives
+the steering's Lyapunov argument: s = a_c + lambda a_t is ultimately bounded, not zeroed,
+since the distance to the target is unknown to an epipole scheme).  Phases only advance.
+Epipoles are defined up to sign: a target straight behind looks like a target straight ahead,
+which this scheme cannot tell apart (the report's target-behind grid shows the cost).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from homovis.controllers.interface import (
+    Command,
+    ControlContext,
+    FrameRecord,
+    guarded_commands,
+    no_desired,
+)
+from homovis.core.angles import wrap_half_turn
+from homovis.core.validation import require_positive
+from homovis.generated import baselines
+from homovis.model.camera import DEFAULT_ALPHA_X_PX
+
+TURN, DRIVE, ROTATE = 1, 2, 3
+
+
+@dataclass(frozen=True)
+class EpipolarControl:
+    """Gains and switching tolerances of the epipolar scheme."""
+
+    k_c: float = 0.5  # turn gain [1/s]
+    k_s: float = 0.5  # steering gain [1/s]
+    lambda_t: float = 1.0  # weight of the target epipole in the steering output [-]
+    k_v: float = 1.5  # speed per unit of h33 - 1 [m/s]
+    k_phi: float = 0.5  # final-rotation gain [1/s]
+    v_max: float = 0.5  # [m/s]
+    turn_tolerance: float = math.radians(1.0)  # |a_c| that ends the turn [rad]
+    h33_tolerance: float = 2e-4  # |h33 - 1| that ends the approach
+    alpha_x: float = DEFAULT_ALPHA_X_PX  # the focal length its front end assumes [px]
+    default_duration_s: float = 150.0  # [s]: at 100 s it is still 0.18 m short of the target
+
+    def __post_init__(self) -> None:
+        for name in ("k_c", "k_s", "lambda_t", "k_v", "k_phi", "v_max", "alpha_x"):
+            require_positive(name, getattr(self, name))
+        require_positive("turn_tolerance", self.turn_tolerance)
+        require_positive("h33_tolerance", self.h33_tolerance)
+        require_positive("default_duration_s", self.default_duration_s)
+
+    @property
+    def name(self) -> str:
+        """The registry name."""
+        return "epipolar"
+
+    @property
+    def n_z_over_d(self) -> None:
+        """It assumes no plane constant (it acts on the epipoles and h33 - 1 alone)."""
+        return None
+
+    def start(self, runs: int, context: ControlContext) -> EpipolarSteering:
+        return EpipolarSteering(self, runs)
+
+
+class EpipolarSteering:
+    """The scheme's phase per run, advanced by the image conditions of the module docstring."""
+
+    def __init__(self, control: EpipolarControl, runs: int) -> None:
+        self.control = control
+        self.phase = np.full(runs, TURN)
+
+    def step(self, frame: FrameRecord) -> Command:
+        c = self.control
+        a_t = -frame.phi_t
+        a_c = wrap_half_turn(frame.phi - frame.phi_t)
+        started = frame.started
+        turned = started & (self.phase == TURN) & (np.abs(a_c) < c.turn_tolerance)
+        self.phase = np.where(turned, DRIVE, self.phase)
+        arrived = started & (self.phase == DRIVE) & (np.abs(frame.h33 - 1.0) < c.h33_tolerance)
+        self.phase = np.where(arrived, ROTATE, self.phase)
+        v_turn, omega_turn = baselines.epipolar_turn(a_c, c.k_c)
+        v_drive, omega_drive = baselines.epipolar_drive(
+            a_c, a_t, frame.h33, c.k_s, c.lambda_t, c.k_v
+        )
+        v_rotate, omega_rotate = baselines.epipolar_rotate(frame.phi, c.k_phi)
+        chosen = [self.phase == TURN, self.phase == DRIVE]
+        v = np.select(chosen, [v_turn, np.clip(v_drive, -c.v_max, c.v_max)], v_rotate)
+        omega = np.select(chosen, [omega_turn, omega_drive], omega_rotate)
+        v, omega, status = guarded_commands(v, omega)
+        runs = len(frame.h13)
+        return Command(v, omega, status, np.where(started, self.phase, 0), no_desired(runs))

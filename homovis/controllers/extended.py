@@ -1,0 +1,222 @@
+"""The wide-basin controller ``extended``: cross to the target's axis, home on it, finish on H.
+
+The paper's law switches its references at fixed times (T1 = 40 s, T2 = 80 s) whatever the
+start, divides by a small phi_t(T1), never reverses and lets the commands grow without bound;
+it converges from 44 % of the region-of-attraction starts that see the scene.  This law keeps
+its principle -- commands from homography entries and the epipole angle phi_t of the same
+front end through the inverse of their derived rates, no decomposition of H -- in three
+phases chosen by image conditions.  Its expressions, their rates and each phase's Lyapunov
+function are derived in ``derivation/extended.py`` (whose docstring has the argument) and
+emitted to ``homovis.generated.extended`` and the C library.
+
+Measured from the frame: h13, h33, phi, phi_t and the de-rotated entries
+g13 = h13 cos phi - alpha_x h33 sin phi and g33 = (h13 / alpha_x) sin phi + h33 cos phi, i.e.
+the lateral and depth offsets x_hat = g13 / (alpha_x n_z / d), z_hat = (g33 - 1) / (n_z / d)
+with the assumed plane constant n_z / d (a gain, as in the paper's L).
+
+1. **cross** (forward): pursue the target's optical axis x = 0 with |heading| < ``phi_max``.
+   Used when the target's bearing |phi_t| is too large to home on directly: driving forward
+   towards the axis keeps the scene (which lies along that axis) ahead of the camera, and a
+   robot that reaches the axis past the target then backs onto it.
+2. **home**: towards the target, forwards or backwards (the sign of v is that of -z_hat),
+   heading (1 + kappa) phi_t so that the bearing decays with the distance covered; heading
+   bound ``phi_ahead`` forwards, ``phi_behind`` backwards (a reversing robot that turns far
+   from the axis loses the scene).
+3. **final**: (h13, h33) -> (0, 1) by eq. (9) of the rigid model, which needs neither phi
+   nor phi_t (near the target both come from trace(H) and a held epipole and are noisy).
+
+Switches (each needs a condition the other side cannot meet at once: no chattering; stated
+once in ``derivation/extended_phases.py`` and emitted to Python and C):
+
+* start: home if |phi_t| < ``bearing_home_ahead`` (target ahead, z_hat < 0) or
+  ``bearing_home_behind`` (behind), else cross;
+* cross -> home: the same bearing condition with |z_hat| > 2 ``z_final`` (not at the
+  target), or z_hat > ``z_cap`` (so far past the target that the scene is close);
+* home -> cross: the robot has room ahead (z_hat < ``z_cap`` - ``z_room``) and either
+  |phi_t| > ``bearing_abort`` (the bearing grew: homing cannot finish) or it is within
+  ``z_final`` of the target's depth but |h13| >= ``h13_final`` (it arrives misaligned);
+* home -> final: |z_hat| < ``z_final`` and |h13| < ``h13_final``.  Final is the last phase.
+
+Bounded commands by construction: |v| <= v_max and |omega| <= omega_f + omega_c = omega_max in
+cross and home (omega_f = v_max / ell is the largest rate of their heading references); the
+final phase starts with |h13| < ``h13_final`` and |z_hat| < ``z_final``, where its commands
+are below the bounds and then decay.  A last ratio-keeping saturation catches what the design
+does not (noise, a wrong n_z / d); the frames where it acts are recorded (``saturated``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from homovis.controllers.interface import (
+    Command,
+    ControlContext,
+    FrameRecord,
+    guarded_commands,
+    no_desired,
+    saturation_scale,
+)
+from homovis.core.validation import InputError, require_in_range, require_positive
+from homovis.generated import extended as laws
+from homovis.generated import extended_phases as switching
+from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
+
+WAITING, CROSS, HOME, FINAL = (
+    switching.WAITING,
+    switching.CROSS,
+    switching.HOME,
+    switching.FINAL,
+)
+PHASE_NAMES = {CROSS: "cross", HOME: "home", FINAL: "final"}
+DEFAULT_DURATION_S = 150.0
+
+
+@dataclass(frozen=True)
+class ExtendedControl:
+    """Bounds, gains and switching thresholds of the wide-basin law (angles in rad)."""
+
+    alpha_x: float = DEFAULT_ALPHA_X_PX  # the focal length it assumes [px]
+    n_z: float = DEFAULT_PLANE_NORMAL_Z  # its estimate of the plane (n_z / d only)
+    d: float = DEFAULT_PLANE_DISTANCE_M
+    v_max: float = 0.5  # [m/s]
+    omega_max: float = math.radians(20.0)  # [rad/s]
+    ell: float = 3.0  # shortest look-ahead of the axis pursuit [m]; omega_f = v_max / ell
+    phi_max: float = math.radians(40.0)  # cross phase's heading bound
+    phi_ahead: float = math.radians(40.0)  # home phase's heading bound, driving forward
+    phi_behind: float = math.radians(25.0)  # and reversing
+    k_h: float = 1.0  # heading-tracking gain [1/s]
+    k_z: float = 0.3  # home phase's depth gain [1/s]
+    kappa: float = 1.0  # home phase's bearing gain [-]
+    k_13: float = 0.5  # final phase's gains [1/s]
+    k_33: float = 0.15
+    bearing_home_ahead: float = math.radians(15.0)
+    bearing_home_behind: float = math.radians(6.0)
+    bearing_abort: float = math.radians(35.0)
+    z_final: float = 2.0  # [m]
+    h13_final: float = 20.0  # [px]
+    z_cap: float = 14.0  # [m] in front of the target
+    z_room: float = 3.0  # [m]
+    default_duration_s: float = DEFAULT_DURATION_S  # what `homovis simulate` runs by default
+
+    def __post_init__(self) -> None:
+        require_positive("alpha_x", self.alpha_x)
+        require_in_range("n_z", self.n_z, -1.0, -1e-6)
+        for name in ("d", "v_max", "omega_max", "ell", "k_h", "k_z", "kappa", "k_13", "k_33"):
+            require_positive(name, getattr(self, name))
+        for name in ("phi_max", "phi_ahead", "phi_behind"):
+            require_in_range(name, getattr(self, name), 1e-3, math.radians(80.0))
+        require_in_range("bearing_home_ahead", self.bearing_home_ahead, 0.0, self.bearing_abort)
+        require_in_range("bearing_home_behind", self.bearing_home_behind, 0.0, self.bearing_abort)
+        require_in_range("bearing_abort", self.bearing_abort, 0.0, math.pi / 2)
+        for name in ("z_final", "h13_final", "z_cap", "z_room", "default_duration_s"):
+            require_positive(name, getattr(self, name))
+        if self.omega_f >= self.omega_max:
+            raise InputError(
+                f"v_max / ell must be < omega_max (the heading references' rate leaves room "
+                f"for correction), got {self.omega_f:.4g} >= {self.omega_max:.4g} rad/s"
+            )
+
+    @property
+    def name(self) -> str:
+        """The registry name."""
+        return "extended"
+
+    @property
+    def n_z_over_d(self) -> float:
+        """The plane constant it assumes [1/m] (its one scene constant)."""
+        return self.n_z / self.d
+
+    @property
+    def omega_f(self) -> float:
+        """Largest rate of the cross and home heading references [rad/s]."""
+        return self.v_max / self.ell
+
+    @property
+    def omega_c(self) -> float:
+        """Largest heading correction [rad/s]: what omega_max leaves."""
+        return self.omega_max - self.omega_f
+
+    def start(self, runs: int, context: ControlContext) -> ExtendedSteering:
+        return ExtendedSteering(self, runs)
+
+    def cross(self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike) -> tuple:
+        """(v, omega, phi_d) of the cross phase with these gains (generated)."""
+        return laws.extended_cross(
+            h13, h33, phi, self.alpha_x, self.n_z, self.d, self.v_max, self.ell, self.phi_max,
+            self.omega_c, self.k_h,
+        )  # fmt: skip
+
+    def home(
+        self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike, phi_t: ArrayLike, bound: ArrayLike
+    ) -> tuple:
+        """(v, omega, phi_d) of the home phase with heading bound ``bound`` [rad] (generated)."""
+        return laws.extended_home(
+            h13, h33, phi, phi_t, self.alpha_x, self.n_z, self.d, self.v_max, self.omega_f,
+            self.omega_c, self.k_h, self.k_z, self.kappa, bound,
+        )  # fmt: skip
+
+    def final(self, h13: ArrayLike, h33: ArrayLike) -> tuple:
+        """(v, omega) of the final phase (generated)."""
+        return laws.extended_final(h13, h33, self.alpha_x, self.n_z, self.d, self.k_13, self.k_33)
+
+
+class ExtendedSteering:
+    """The phase of each run, advanced by the image conditions of the module docstring."""
+
+    def __init__(self, control: ExtendedControl, runs: int) -> None:
+        self.control = control
+        self.phase = np.full(runs, WAITING)
+
+    def step(self, frame: FrameRecord) -> Command:
+        c = self.control
+        _, z_hat = laws.offsets_from_entries(frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d)
+        self.phase = np.where(frame.started, self._next_phase(frame, z_hat), WAITING)
+        v, omega, heading = self._commands(frame, z_hat)
+        v, omega, status = guarded_commands(v, omega)
+        scale = saturation_scale(v, omega, c.v_max, c.omega_max)
+        diagnostics = {
+            "saturated": scale > 1.0 + 1e-12,
+            "phi_d": heading,
+            "phase": self.phase.copy(),
+        }
+        return Command(
+            v / scale, omega / scale, status, self.phase.copy(), no_desired(len(v)), diagnostics
+        )
+
+    def _next_phase(self, frame: FrameRecord, z_hat: np.ndarray) -> np.ndarray:
+        """Each run's phase after this frame's switches (the generated rules)."""
+        c = self.control
+        return switching.next_phase(
+            self.phase,
+            frame.h13,
+            frame.phi_t,
+            z_hat,
+            c.bearing_home_ahead,
+            c.bearing_home_behind,
+            c.bearing_abort,
+            c.z_final,
+            c.h13_final,
+            c.z_cap,
+            c.z_room,
+        )
+
+    def _commands(
+        self, frame: FrameRecord, z_hat: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(v, omega, phi_d) of each run's phase (phi_d NaN in the final phase)."""
+        c, f = self.control, frame
+        with np.errstate(all="ignore"):  # a non-finite command is caught by the caller
+            v_cross, omega_cross, heading_cross = c.cross(f.h13, f.h33, f.phi)
+            bound = np.where(z_hat < 0, c.phi_ahead, c.phi_behind)
+            v_home, omega_home, heading_home = c.home(f.h13, f.h33, f.phi, f.phi_t, bound)
+            v_final, omega_final = c.final(f.h13, f.h33)
+        chosen = [self.phase == CROSS, self.phase == HOME, self.phase == FINAL]
+        v = np.select(chosen, [v_cross, v_home, v_final], 0.0)
+        omega = np.select(chosen, [omega_cross, omega_home, omega_final], 0.0)
+        heading = np.select(chosen[:2], [heading_cross, heading_home], np.nan)
+        return v, omega, heading

@@ -1,0 +1,186 @@
+"""The controller contract: what a controller is told, what it declares, what it returns.
+
+A controller is two small objects:
+
+* its **settings**, a frozen dataclass that declares what the loop must know of it — its
+  registry ``name``, its ``default_duration_s``, the focal length ``alpha_x`` it assumes
+  (the image front end measures with it) and the plane constant ``n_z_over_d`` it assumes
+  (None if it uses none) — and has ``start(runs, context) -> state``.  ``context`` is a
+  ``ControlContext``: the control period, the trajectory options, the target tolerance and
+  the camera offset, nothing else of the simulation.
+* its **state** for a batch of runs, with one method ``step(frame) -> Command``: what it
+  captured at the start, its phase, its filters.
+
+Each frame the loop hands the state a ``FrameRecord`` (everything the vision front end
+measured, the time since each run's first valid frame and, in simulation only, the true pose
+for oracle baselines) and applies the ``Command``.  The loop, not the controller, stops a
+run whose frame has a stopping status or that has not started.
+
+Adding a controller = one module with its settings and state classes, an entry in the
+registry (``homovis.controllers.registry``: ``register_controller`` at run time, or the
+entry-point group ``homovis.controllers`` of an installed package), and its tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from homovis.controllers.trajectories import TrajectoryOptions
+from homovis.core.validation import require_offset, require_positive
+from homovis.generated.statuses import Status
+
+
+@dataclass(frozen=True)
+class FrameRecord:
+    """One processed frame for a batch of runs; arrays have the runs first."""
+
+    frame: int  # index of the processed frame
+    t: np.ndarray  # (R,) time since each run's first valid frame [s]; negative before it
+    period_s: float  # control period [s]
+    h13: np.ndarray  # (R,) [px], h22 = 1
+    h33: np.ndarray  # (R,)
+    phi: np.ndarray  # (R,) [rad]
+    phi_t: np.ndarray  # (R,) [rad]
+    status: np.ndarray  # (R,) the frame's Status codes
+    epipoles_reliable: np.ndarray  # (R,) bool
+    H: np.ndarray  # (R, 3, 3) estimated homography, h22 = 1 (NaN where not estimated)
+    epipole_current: np.ndarray  # (R, 3) homogeneous, unit norm (NaN where not estimated)
+    epipole_target: np.ndarray  # (R, 3)
+    plane_inliers: np.ndarray | None  # (R, n) bool: the plane matches H was fitted to
+    target_plane_px: np.ndarray | None  # (R, n, 2) the plane matches in the target image
+    current_plane_px: np.ndarray | None  # (R, n, 2) and in this frame (NaN: not in view)
+    true_pose: np.ndarray | None = None  # (R, 3) (x, z, phi): simulation only, for oracles
+
+    @property
+    def started(self) -> np.ndarray:
+        """Runs that have had a valid frame (their controllers run)."""
+        return self.t >= 0
+
+
+@dataclass(frozen=True)
+class Command:
+    """What a controller's ``step`` returns, per run."""
+
+    v: np.ndarray  # [m/s]
+    omega: np.ndarray  # [rad/s]
+    status: np.ndarray  # Status codes (OK, or why the command is (0, 0))
+    phase: np.ndarray  # the controller's own phase number per run (0: waiting)
+    desired: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. h13_d, h33_d, recorded
+    # anything else per run the simulation records as a (K, R) series (e.g. wrong_solution)
+    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ControlContext:
+    """What the loop tells a controller when it starts a batch of runs.
+
+    Parameters
+    ----------
+    period_s : float
+        Control period [s]: one frame, one command.
+    trajectory : TrajectoryOptions
+        The Section IV-C trajectory options, for controllers that track them.
+    target_tolerance : tuple of float or None
+        (|h13| [px], |h33 - 1|) below which a tracking controller stops after T2; None:
+        never.
+    camera_offset : tuple of float
+        The camera's true position on the robot, (forward l_z, lateral l_x) [m] from the
+        axle, for controllers that assume the world's offset.
+    """
+
+    period_s: float = 0.1
+    trajectory: TrajectoryOptions = field(default_factory=TrajectoryOptions)
+    target_tolerance: tuple[float, float] | None = None
+    camera_offset: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        require_positive("period_s", self.period_s)
+        object.__setattr__(
+            self, "camera_offset", require_offset("camera_offset", self.camera_offset)
+        )
+
+
+class ControllerState(Protocol):
+    """A controller's state for a batch of runs: one command per frame."""
+
+    def step(self, frame: FrameRecord) -> Command:
+        """The command for this frame, from its measurements (see ``FrameRecord``)."""
+        ...
+
+
+@runtime_checkable
+class ControllerSettings(Protocol):
+    """What every controller declares (as fields or properties) and how it starts."""
+
+    @property
+    def name(self) -> str:
+        """Its registry key."""
+        ...
+
+    @property
+    def default_duration_s(self) -> float:
+        """How long a run lasts when the user does not say [s]."""
+        ...
+
+    @property
+    def alpha_x(self) -> float:
+        """The focal length it assumes [px]; the image front end measures with it."""
+        ...
+
+    @property
+    def n_z_over_d(self) -> float | None:
+        """The plane constant n_z / d it assumes [1/m]; None if it uses none."""
+        ...
+
+    def start(self, runs: int, context: ControlContext) -> ControllerState:
+        """Its state for ``runs`` runs that share the clock."""
+        ...
+
+
+def saturation_scale(
+    v: np.ndarray, omega: np.ndarray, v_max: float, omega_max: float
+) -> np.ndarray:
+    """The factor (>= 1) that (v, omega) are divided by to stay within (v_max, omega_max)
+    with their ratio, the path's curvature, kept."""
+    return np.maximum(1.0, np.maximum(np.abs(v) / v_max, np.abs(omega) / omega_max))
+
+
+def no_desired(runs: int) -> dict[str, np.ndarray]:
+    """The desired outputs of a controller that tracks none: NaN."""
+    return {"h13_d": np.full(runs, np.nan), "h33_d": np.full(runs, np.nan)}
+
+
+def guarded_commands(
+    v: np.ndarray,
+    omega: np.ndarray,
+    inputs_valid: np.ndarray | None = None,
+    invalid_status: int = Status.NON_FINITE,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The one finite-command guard: (0, 0) wherever a command cannot be trusted.
+
+    Parameters
+    ----------
+    v, omega : numpy.ndarray
+        (R,) the commands as computed [m/s], [rad/s].
+    inputs_valid : numpy.ndarray of bool, optional
+        (R,) whether the command's inputs were valid (e.g. a pose was decomposed); all
+        valid when None.
+    invalid_status : int
+        The status of a run whose inputs were not valid.
+
+    Returns
+    -------
+    v, omega : numpy.ndarray
+        The commands, 0 where not finite or not valid.
+    status : numpy.ndarray of int
+        ``OK``; ``invalid_status`` where the inputs were not valid; ``NON_FINITE`` where
+        the inputs were valid but a command is not finite.
+    """
+    finite = np.isfinite(v) & np.isfinite(omega)
+    valid = np.ones(finite.shape, bool) if inputs_valid is None else inputs_valid
+    status = np.where(valid, np.where(finite, Status.OK, Status.NON_FINITE), invalid_status)
+    usable = finite & valid
+    return np.where(usable, v, 0.0), np.where(usable, omega, 0.0), status.astype(int)

@@ -1,0 +1,229 @@
+"""The input-output linearizing controller, eqs. (8)-(10), in two versions from the same derivation.
+
+* ``published``: L of eq. (8) as printed, i.e. derived from the kinematics of eq. (4)
+  (``homovis.generated.printed``);
+* ``rederived``: the same law derived from the rigid model, a camera looking along
+  the robot's heading (``homovis.generated.rigid``).
+
+The law needs alpha_x, the measured h13, h33 and phi, and the plane's n_z / d, a
+constant the user supplies as an estimate (Section IV-B: a gain).  The inverse of
+L is applied in closed form from (det L, det L v, det L omega), so the singularity
+guard is explicit: where |det L| falls below ``det_relative_threshold`` times its
+value at the target (alpha_x |n_z| / d), or an input is not finite, the command
+is (0, 0) with a status saying why.  The controller never returns NaN.  Optional
+velocity limits scale (v, omega) together, keeping their ratio (the path's curvature).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import cached_property
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from homovis import generated
+from homovis.controllers.interface import (
+    Command,
+    ControlContext,
+    FrameRecord,
+    saturation_scale,
+)
+from homovis.controllers.trajectories import AFTER_T2, DesiredTrajectories, TrajectoryOptions
+from homovis.core.validation import (
+    InputError,
+    require_in_range,
+    require_nonnegative,
+    require_offset,
+    require_positive,
+)
+from homovis.generated.statuses import STOPPING, Status
+from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
+
+__all__ = ["CONTROL_LAWS", "STOPPING", "Controller", "Status"]
+
+CONTROL_LAWS: dict[str, ModuleType] = {"published": generated.printed, "rederived": generated.rigid}
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Gains and model knowledge of the controller (paper defaults: k13 = 1, k33 = 0.2)."""
+
+    law: str = "published"
+    k13: float = 1.0
+    k33: float = 0.2
+    alpha_x: float = DEFAULT_ALPHA_X_PX  # the focal length it assumes [px]
+    n_z: float = DEFAULT_PLANE_NORMAL_Z  # its estimate of the plane (eq. 8 uses n_z / d only)
+    d: float = DEFAULT_PLANE_DISTANCE_M
+    det_relative_threshold: float = 1e-3
+    v_max: float = math.inf  # [m/s]; saturation keeps the ratio v / omega
+    omega_max: float = math.inf  # [rad/s]
+    # The camera's offset from the axle that the law assumes, (forward l_z, lateral l_x) [m];
+    # None: the simulated world's.  Only the rederived law has an offset-aware form (the
+    # generated ``offset`` model); the published law belongs to eq. (4) and ignores it.
+    camera_offset: tuple[float, float] | None = None
+    # With an offset, the axle's bearing -atan(x/z) is held within this distance of the
+    # target [m], where it turns fast (docs/adding-a-model.md: 0 m leaves 1.7 cm from one start)
+    axle_bearing_hold_m: float = 0.05
+    default_duration_s: float = 100.0  # the paper's runs [s]
+
+    def __post_init__(self) -> None:
+        if self.law not in CONTROL_LAWS:
+            raise InputError(f"law must be one of {sorted(CONTROL_LAWS)}, got {self.law!r}")
+        require_positive("k13", self.k13)
+        require_positive("k33", self.k33)
+        require_positive("alpha_x", self.alpha_x)
+        require_in_range("n_z", self.n_z, -1.0, -1e-6)
+        require_positive("d", self.d)
+        require_in_range("det_relative_threshold", self.det_relative_threshold, 0.0, 1.0)
+        if self.camera_offset is not None:
+            offset = require_offset("camera_offset", self.camera_offset)
+            object.__setattr__(self, "camera_offset", offset)  # a tuple of floats
+            if self.law == "published" and offset != (0.0, 0.0):
+                raise InputError("the published law has no camera offset (eq. 4 as printed)")
+        require_nonnegative("axle_bearing_hold_m", self.axle_bearing_hold_m)
+        require_positive("default_duration_s", self.default_duration_s)
+        for name in ("v_max", "omega_max"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise InputError(f"{name} must be > 0 (inf for no limit), got {value!r}")
+
+    @property
+    def name(self) -> str:
+        """The registry name: the law."""
+        return self.law
+
+    @property
+    def n_z_over_d(self) -> float:
+        """The plane constant of eq. (8) it assumes [1/m]."""
+        return self.n_z / self.d
+
+    @property
+    def module(self) -> ModuleType:
+        """The generated model the law is derived from."""
+        return generated.offset if self.parameters else CONTROL_LAWS[self.law]
+
+    @property
+    def parameters(self) -> tuple[float, ...]:
+        """The model constants its generated functions take: (l_x, l_z) off the axle."""
+        if self.law != "rederived" or self.camera_offset in (None, (0.0, 0.0)):
+            return ()
+        forward, lateral = self.camera_offset
+        return (lateral, forward)
+
+    def start(self, runs: int, context: ControlContext) -> HomographyTracking:
+        """The law's state for a batch of ``runs`` (the controller interface)."""
+        law = self
+        if self.camera_offset is None and self.law == "rederived":
+            law = replace(self, camera_offset=context.camera_offset)  # it knows the world's
+        return HomographyTracking(law, context.trajectory, context.target_tolerance)
+
+    def auxiliary_inputs(
+        self, h13: Any, h33: Any, h13_d: Any, h33_d: Any, h13_d_dot: Any, h33_d_dot: Any
+    ) -> tuple[Any, Any]:
+        """(nu13, nu33) of eq. (10); plain arithmetic, so NumPy arrays and CasADi graphs work."""
+        return h13_d_dot - self.k13 * (h13 - h13_d), h33_d_dot - self.k33 * (h33 - h33_d)
+
+    def unguarded(
+        self, h13: Any, h33: Any, phi: Any, nu13: Any, nu33: Any, xp: Any
+    ) -> tuple[Any, Any]:
+        """(v, omega) = L^-1 nu, eq. (9), without the guard: for CasADi graphs (``xp=casadi``)."""
+        det_l, v_scaled, omega_scaled = self.module.control_law_parts(
+            h13, h33, phi, nu13, nu33, self.alpha_x, self.n_z, self.d, *self.parameters, xp=xp
+        )
+        return v_scaled / det_l, omega_scaled / det_l
+
+    def command(
+        self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike, nu13: ArrayLike, nu33: ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(v [m/s], omega [rad/s], Status) per run; (0, 0) wherever the status is not OK."""
+        inputs = np.stack(
+            np.broadcast_arrays(*(np.asarray(a, float) for a in (h13, h33, phi, nu13, nu33)))
+        )
+        finite = np.isfinite(inputs).all(0)
+        safe = np.where(finite, inputs, 0.0)
+        with np.errstate(all="ignore"):  # overflow of huge inputs is caught below
+            det_l, v_scaled, omega_scaled = self.module.control_law_parts(
+                *safe, self.alpha_x, self.n_z, self.d, *self.parameters, xp=np
+            )
+            finite = finite & np.isfinite(det_l)
+            regular = finite & (np.abs(det_l) > self._det_threshold)
+            divisor = np.where(regular, det_l, 1.0)
+            v, omega = v_scaled / divisor, omega_scaled / divisor
+        overflow = regular & ~(np.isfinite(v) & np.isfinite(omega))
+        finite, regular = finite & ~overflow, regular & ~overflow
+        v, omega = np.where(regular, v, 0.0), np.where(regular, omega, 0.0)
+        scale = saturation_scale(v, omega, self.v_max, self.omega_max)
+        status = np.where(~finite, Status.NON_FINITE, np.where(regular, Status.OK, Status.SINGULAR))
+        return v / scale, omega / scale, status.astype(int)
+
+    @cached_property
+    def _det_threshold(self) -> float:
+        """|det L| below which the law is singular: the threshold times |det L| at the target
+        (derived: ``target_determinant``)."""
+        at_target = self.module.target_determinant(
+            self.alpha_x, self.n_z, self.d, *self.parameters, xp=math
+        )
+        return self.det_relative_threshold * abs(at_target)
+
+
+class HomographyTracking:
+    """The paper's law over a batch of runs: desired trajectories (Section IV-C) tracked by
+    eqs. (9)-(10).  After T2 a run within ``target_tolerance`` (|h13| [px], |h33 - 1|) stops
+    with TARGET_REACHED.
+
+    A law that assumes a camera off the axle steers by the bearing of the *axle*, not of the
+    camera: the trajectories steer the heading towards phi_t, and only the axle moves along
+    the heading.  The axle's position comes from (h13, h33, phi) by identities (7) of the
+    offset model (``generated.offset.state_from_outputs``, with the assumed n_z / d and
+    offset); the camera's own bearing (the epipoles) is used otherwise."""
+
+    def __init__(
+        self,
+        controller: Controller,
+        trajectory: TrajectoryOptions,
+        target_tolerance: tuple[float, float] | None,
+    ) -> None:
+        self.controller = controller
+        self.desired = DesiredTrajectories(trajectory, controller.alpha_x)
+        self.target_tolerance = target_tolerance
+        self._held_bearing: np.ndarray | None = None
+
+    def step(self, frame: FrameRecord) -> Command:
+        goal = self.desired.update(
+            frame.t, frame.h13, frame.h33, self._bearing(frame), frame.period_s
+        )
+        nu13, nu33 = self.controller.auxiliary_inputs(
+            frame.h13, frame.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
+        )
+        v, omega, status = self.controller.command(frame.h13, frame.h33, frame.phi, nu13, nu33)
+        if self.target_tolerance is not None:
+            h13_tolerance, h33_tolerance = self.target_tolerance
+            reached = (
+                (goal.phase == AFTER_T2)
+                & (np.abs(frame.h13) < h13_tolerance)
+                & (np.abs(frame.h33 - 1.0) < h33_tolerance)
+            )
+            status = np.where(reached, Status.TARGET_REACHED, status)
+            v, omega = np.where(reached, 0.0, v), np.where(reached, 0.0, omega)
+        return Command(v, omega, status, goal.phase, {"h13_d": goal.h13, "h33_d": goal.h33})
+
+    def _bearing(self, frame: FrameRecord) -> np.ndarray:
+        """phi_t the trajectories steer by: the camera's, or the axle's for an offset camera."""
+        law = self.controller
+        if not law.parameters:
+            return frame.phi_t
+        x, z = law.module.state_from_outputs(
+            frame.h13, frame.h33, frame.phi, law.alpha_x, law.n_z, law.d, *law.parameters
+        )
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bearing = -np.arctan(x / z)
+        if self._held_bearing is not None:  # near the target: keep the last bearing
+            near = np.hypot(x, z) < law.axle_bearing_hold_m
+            bearing = np.where(near, self._held_bearing, bearing)
+        self._held_bearing = bearing
+        return bearing

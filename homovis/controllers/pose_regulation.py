@@ -1,0 +1,168 @@
+"""Pose-based baselines: the polar-coordinate regulator of Aicardi et al. on a pose from H, or
+on the true pose.
+
+* ``decomposition``: each frame's H (the same front end as the paper's law) is decomposed by
+  OpenCV (``homovis.vision.decomposition``) with the controller's K and full plane estimate (n, d),
+  giving the camera pose (x, z, phi);
+* ``pose-oracle``: the same regulator fed the true pose (simulation only), which separates
+  what is lost to vision from what is lost to control.
+
+The regulator (Aicardi, Casalino, Bicchi, Balestrino, IEEE Robotics & Automation Magazine
+2(1):27-35, 1995), derived in ``derivation/baselines.py`` and emitted to
+``homovis.generated.baselines``: from the polar coordinates (rho, alpha, psi) of the pose,
+v = k rho cos(alpha), omega = k_alpha alpha + k (sin(alpha) cos(alpha) / alpha)(alpha + h psi),
+with V = (rho^2 + alpha^2 + h psi^2) / 2 and V' = -k rho^2 cos(alpha)^2 - k_alpha alpha^2 <= 0
+for any k > 0 at each instant.  The runtime takes k = min(k_rho, v_max / rho), so |v| <= v_max
+by construction and V' <= 0 still holds.  The regulator drives forward or backward (the sign
+of cos alpha), so a target behind is reached by turning around or reversing.
+
+With a camera off the axle (the world's offset, ``SimulationSettings.camera_offset``), the
+decomposed camera pose is moved to the axle (generated ``offset.camera_centre``) before
+regulating: the unicycle's kinematics hold for the axle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from homovis.controllers.interface import (
+    Command,
+    ControlContext,
+    FrameRecord,
+    guarded_commands,
+    no_desired,
+)
+from homovis.core.angles import wrap_angle
+from homovis.core.validation import InputError, require_finite, require_positive
+from homovis.generated import baselines, offset
+from homovis.generated.statuses import Status
+from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, default_normal
+from homovis.model.truth import camera_pose
+from homovis.vision.decomposition import decompose
+
+SOURCES = {"decomposition": "decomposition", "oracle": "pose-oracle"}
+# A chosen solution counts as the wrong one when its pose is this far from the candidate
+# closest to the true pose (near the target the candidates coincide: no ambiguity to count).
+WRONG_SOLUTION_M = 0.05
+WRONG_SOLUTION_RAD = math.radians(2.0)
+
+
+@dataclass(frozen=True)
+class PoseRegulator:
+    """Gains of the regulator, where its pose comes from, and what it knows of the camera."""
+
+    source: str = "decomposition"  # "decomposition" (from H) or "oracle" (the true pose)
+    k_rho: float = 0.1  # [1/s]
+    k_alpha: float = 0.3  # [1/s]
+    h_psi: float = 2.0  # [-]
+    v_max: float = 0.5  # [m/s]: k_rho is lowered to v_max / rho far from the target
+    alpha_x: float = DEFAULT_ALPHA_X_PX  # the focal length it assumes [px]
+    plane_normal: tuple[float, float, float] = field(default_factory=default_normal)
+    d: float = DEFAULT_PLANE_DISTANCE_M  # its estimate of the plane distance [m]
+    default_duration_s: float = 150.0  # [s]: at 100 s it ends 0.8-3.3 cm off
+
+    def __post_init__(self) -> None:
+        if self.source not in SOURCES:
+            raise InputError(f"source must be one of {sorted(SOURCES)}, got {self.source!r}")
+        for name in ("k_rho", "k_alpha", "h_psi", "v_max", "alpha_x", "d", "default_duration_s"):
+            require_positive(name, getattr(self, name))
+        normal = require_finite("plane_normal", self.plane_normal)
+        if normal.shape != (3,) or not math.isclose(float(np.linalg.norm(normal)), 1.0):
+            raise InputError(f"plane_normal must be a unit 3-vector, got {self.plane_normal!r}")
+        object.__setattr__(self, "plane_normal", tuple(float(n) for n in normal))
+
+    @property
+    def name(self) -> str:
+        """The registry name: ``decomposition`` or ``pose-oracle``."""
+        return SOURCES[self.source]
+
+    @property
+    def n_z_over_d(self) -> float | None:
+        """The plane constant its decomposition assumes [1/m]; None for the oracle."""
+        return None if self.source == "oracle" else self.plane_normal[2] / self.d
+
+    def start(self, runs: int, context: ControlContext) -> PoseRegulation:
+        return PoseRegulation(self, context.camera_offset)
+
+    def command(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(v, omega) of the regulator at the poses (R, 3), from the emitted expressions."""
+        rho, alpha, psi = baselines.polar_coordinates(pose[:, 0], pose[:, 1], pose[:, 2])
+        # at the target (a decomposition that reports a pure rotation) psi is undefined: take
+        # the target's axis, psi = 0, so the regulator only turns to the heading
+        at_target = rho == 0.0
+        psi = np.where(at_target, 0.0, psi)
+        alpha = np.where(at_target, wrap_angle(-pose[:, 2]), alpha)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gain = np.minimum(self.k_rho, self.v_max / rho)
+        # sin(alpha) / alpha -> 1 at alpha = 0: any tiny alpha gives that limit in floating point
+        alpha = np.where(alpha == 0.0, np.finfo(float).tiny, alpha)
+        return baselines.aicardi_law(rho, alpha, psi, gain, self.k_alpha, self.h_psi)
+
+
+class PoseRegulation:
+    """The regulator over a batch of runs; records how often the decomposition picks a
+    solution other than the one closest to the truth (``wrong_solution``)."""
+
+    def __init__(self, regulator: PoseRegulator, camera_offset: tuple[float, float]) -> None:
+        self.regulator = regulator
+        self.camera_offset = camera_offset
+
+    def step(self, frame: FrameRecord) -> Command:
+        runs = len(frame.h13)
+        diagnostics = {}
+        if self.regulator.source == "oracle":
+            if frame.true_pose is None:
+                raise InputError("the pose-oracle controller needs the true pose (simulation)")
+            pose = frame.true_pose
+        else:
+            pose, diagnostics["wrong_solution"] = self._decomposed(frame)
+        finite = np.isfinite(pose).all(-1)
+        v, omega = self.regulator.command(np.where(finite[:, None], pose, 0.0))
+        v, omega, status = guarded_commands(v, omega, finite, Status.BAD_HOMOGRAPHY)
+        phase = np.ones(runs, int)
+        return Command(v, omega, status, phase, no_desired(runs), diagnostics)
+
+    def _decomposed(self, frame: FrameRecord) -> tuple[np.ndarray, np.ndarray]:
+        """Each run's axle pose from its H, and whether the chosen solution is the wrong one."""
+        law = self.regulator
+        poses, wrong = np.full((len(frame.h13), 3), np.nan), np.zeros(len(frame.h13), bool)
+        truth = (
+            None if frame.true_pose is None else camera_pose(frame.true_pose, self.camera_offset)
+        )
+        for run in map(int, np.flatnonzero(frame.started)):
+            target, current = _inlier_matches(frame, run)
+            found = decompose(frame.H[run], law.alpha_x, law.plane_normal, law.d, target, current)
+            poses[run] = found.pose
+            if truth is not None and found.chosen >= 0:
+                wrong[run] = _is_wrong(found.candidates, found.chosen, truth[run])
+        return self._axle(poses), wrong
+
+    def _axle(self, camera: np.ndarray) -> np.ndarray:
+        """The axle pose under a camera pose, for the world's camera offset."""
+        forward, lateral = self.camera_offset
+        if forward == 0 and lateral == 0:
+            return camera
+        zeros = np.zeros(len(camera))
+        moved_x, moved_z = offset.camera_centre(zeros, zeros, camera[:, 2], lateral, forward)
+        return np.stack([camera[:, 0] - moved_x, camera[:, 1] - moved_z, camera[:, 2]], -1)
+
+
+def _inlier_matches(frame: FrameRecord, run: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The plane matches H of ``run`` was fitted to (None without images)."""
+    if frame.plane_inliers is None or frame.target_plane_px is None:
+        return None, None
+    assert frame.current_plane_px is not None
+    used = frame.plane_inliers[run]
+    return frame.target_plane_px[run][used], frame.current_plane_px[run][used]
+
+
+def _is_wrong(candidates: np.ndarray, chosen: int, true_pose: np.ndarray) -> bool:
+    """Whether ``chosen`` is far from the candidate nearest the true pose (see the constants)."""
+    distance = np.hypot(*(candidates[:, :2] - true_pose[:2]).T)
+    nearest = candidates[int(np.argmin(distance))]
+    off = candidates[chosen] - nearest
+    return bool(np.hypot(off[0], off[1]) > WRONG_SOLUTION_M or abs(off[2]) > WRONG_SOLUTION_RAD)

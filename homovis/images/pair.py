@@ -1,0 +1,484 @@
+"""Two camera images -> (h13, h33, phi, phi_t): features, matching, plane segmentation.
+
+The front end of ``homovis.vision.frame`` is given plane and off-plane matches already
+separated; a camera gives two images.  ``measure_images`` finds them:
+
+1. features and descriptors (OpenCV: SIFT by default, ORB, or any ``cv2.<NAME>_create``
+   the installed OpenCV has — ``detectors()``);
+2. matches: nearest neighbours with Lowe's ratio test and, by default, a cross-check
+   (a match is kept only if it is also the target feature's best match back);
+3. the dominant plane, in pixels centred on the principal point: OpenCV's robust
+   homography (USAC/MAGSAC++) on all the unlabelled matches, then on the rest, up to
+   CANDIDATES consensus sets (``_consensus``); each H refined on the images themselves
+   (``homovis.images.plane_alignment``: Shi-Tomasi corners of the target tracked by Lucas-Kanade
+   into the current image warped by H) and the one whose corners cover the most of the
+   view is the plane; its matches are those within a few times their RMS residual.
+   Without the images (``measure_matches`` given matches only, or ``align=False``) the
+   plane is chosen from the matches (``_dominant_plane``) and refitted to them by the DLT
+   (``_plane_matches``);
+4. the rest, through ``homovis.vision.frame.measure``: H fitted by the DLT to the aligned
+   corners (or to the plane matches), normalized by h22, and the epipoles from the
+   matches clearly off the plane by MSAC, which separates parallax matches (its inliers)
+   from mismatches (rejected): a mismatch does not pull the epipole;
+5. the angles and statuses exactly as the simulated front end defines them: too few
+   features or matches -> ``too_few_points``; H fits its own inliers badly ->
+   ``bad_homography``; too little parallax -> phi from trace(H) and phi_t not measured
+   (``phi_t_held``: a closed loop holds its last value).
+
+Pixel coordinates are centred on the principal point, by default the image centre
+((W - 1) / 2, (H - 1) / 2 in array coordinates, pixel centres at integers).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import cv2
+import numpy as np
+
+from homovis.core.angles import phi_from_trace
+from homovis.core.validation import InputError, require_count, require_in_range, require_positive
+from homovis.generated.statuses import Status
+from homovis.images.plane_alignment import (
+    COUNT_SHIFT_PX,
+    Alignment,
+    refine,
+    target_corners,
+    track,
+)
+from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.vision.frame import measure
+from homovis.vision.homography import DegenerateMatchesError, apply, dlt
+from homovis.vision.limits import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
+
+DEFAULT_RATIO = 0.75
+DEFAULT_PLANE_THRESHOLD_PX = 2.0
+DEFAULT_MAX_FEATURES = 4000
+# Half OpenCV's default: about twice the features, most of them on small, distant surfaces;
+# on 77 rendered pairs of the field of work the median h33 error fell from 9.1e-4 to 6.0e-4.
+SIFT_CONTRAST_THRESHOLD = 0.02
+# The epipoles count as measured only with at least this many parallax matches, and at least
+# this fraction of all matches: a pure rotation leaves off the plane only the plane's
+# near-threshold points and a few mismatches (about 1 % of the matches in rendered pairs,
+# against 14-45 % with the parallax objects in view), which may happen to meet at a point.
+MIN_PARALLAX_MATCHES = 8
+MIN_PARALLAX_FRACTION = 0.05
+OFF_PLANE_MARGIN = 2.0  # parallax matches lie at least this many plane thresholds off H
+# The plane fit (``_plane_matches``, ``_dominant_plane``): refits, their inlier threshold
+# (this many RMS residuals, at least the floor), and when a second consensus is the plane.
+PLANE_REFITS = 2
+PLANE_NOISE_FACTOR = 3.0
+PLANE_FLOOR_PX = 0.75
+CANDIDATES = 3  # consensus sets compared on the images for the plane ...
+RIVAL_COUNT = 8  # ... each after the first with at least this many matches
+RIVAL_MATCHES = 0.5
+RIVAL_AREA = 2.0
+
+
+def detectors() -> tuple[str, ...]:
+    """The detector names this OpenCV offers (``cv2.<NAME>_create`` with descriptors)."""
+    names = ("sift", "orb", "akaze", "brisk", "kaze")
+    return tuple(n for n in names if hasattr(cv2, f"{n.upper()}_create"))
+
+
+@dataclass(frozen=True)
+class Features:
+    """Keypoints (array coordinates) and descriptors of one image."""
+
+    points: np.ndarray  # (k, 2)
+    descriptors: np.ndarray | None
+    detector: str
+    shape: tuple[int, int]  # (height, width)
+    image: np.ndarray | None = None  # the grey image: the plane's alignment needs it
+    corners: np.ndarray | None = None  # its Shi-Tomasi corners (k, 2), for the alignment
+
+
+@dataclass(frozen=True)
+class ImageMatches:
+    """Matched keypoints of a pair, array coordinates (column, row), and their classes."""
+
+    target_px: np.ndarray  # (k, 2)
+    current_px: np.ndarray  # (k, 2)
+    plane: np.ndarray  # (k,) bool: inliers of the plane's homography
+    parallax: np.ndarray  # (k,) bool: off the plane, through the epipole
+    features: tuple[int, int] = (0, 0)  # keypoints found in the target and current images
+
+    @property
+    def rejected(self) -> np.ndarray:
+        """Neither on the plane nor through the epipole: mismatches."""
+        return ~(self.plane | self.parallax)
+
+    def classified(self, plane: np.ndarray, parallax: np.ndarray) -> ImageMatches:
+        return ImageMatches(self.target_px, self.current_px, plane, parallax, self.features)
+
+
+@dataclass(frozen=True)
+class PairMeasurement:
+    """What ``measure_images`` found; angles in radians, H with h22 = 1 in centred pixels."""
+
+    status: Status
+    H: np.ndarray
+    h13: float
+    h33: float
+    phi: float
+    phi_t: float  # NaN unless the epipoles were measured
+    matches: ImageMatches
+    principal_point: tuple[float, float]  # array coordinates (column, row)
+    epipole_current: np.ndarray | None = None  # homogeneous, centred pixels
+    epipole_target: np.ndarray | None = None
+    plane_rms_px: float = np.nan
+    aligned_corners: int = 0  # corners H was fitted to when aligned on the images
+
+    def record(self) -> dict:
+        """The JSON record of ``homovis measure --json``."""
+        m = self.matches
+        return {
+            "status": self.status.name.lower(),
+            "h13": self.h13,
+            "h33": self.h33,
+            "phi_deg": float(np.degrees(self.phi)),
+            "phi_t_deg": float(np.degrees(self.phi_t)),
+            "H": self.H.tolist(),
+            "plane_matches": int(m.plane.sum()),
+            "parallax_matches": int(m.parallax.sum()),
+            "rejected_matches": int(m.rejected.sum()),
+            "features": list(m.features),
+            "aligned_corners": self.aligned_corners,
+        }
+
+
+def detect(
+    image: np.ndarray, detector: str = "sift", max_features: int = DEFAULT_MAX_FEATURES
+) -> Features:
+    """Keypoints and descriptors of a grey or colour image (the strongest ``max_features``)."""
+    grey = _grey(image, "image")
+    if detector not in detectors():
+        raise InputError(f"detector must be one of {detectors()} (this OpenCV), got {detector!r}")
+    limit = require_count("max_features", max_features, 8)
+    create = getattr(cv2, f"{detector.upper()}_create")
+    if detector == "sift":
+        extractor = create(nfeatures=limit, contrastThreshold=SIFT_CONTRAST_THRESHOLD)
+    else:
+        extractor = create(limit) if detector == "orb" else create()
+    keypoints, descriptors = extractor.detectAndCompute(grey, None)
+    if len(keypoints) > limit:  # detectors without a feature limit of their own
+        strongest = np.argsort([-k.response for k in keypoints])[:limit]
+        keypoints = [keypoints[i] for i in strongest]
+        descriptors = descriptors[strongest]
+    points = np.array([k.pt for k in keypoints], dtype=float).reshape(-1, 2)
+    return Features(points, descriptors, detector, grey.shape, grey, target_corners(grey))
+
+
+def match(
+    target: Features, current: Features, ratio: float = DEFAULT_RATIO, cross_check: bool = True
+) -> ImageMatches:
+    """Target features matched to current ones: nearest neighbour with Lowe's ratio test, and
+    with ``cross_check`` only where the target feature is also the current one's nearest."""
+    ratio = require_in_range("ratio", ratio, 0.0, 1.0)
+    counts = (len(target.points), len(current.points))
+    if min(counts) < 2 or target.descriptors is None or current.descriptors is None:
+        return ImageMatches(np.zeros((0, 2)), np.zeros((0, 2)), *_unclassified(0), counts)
+    binary = target.descriptors.dtype == np.uint8
+    matcher = cv2.BFMatcher(cv2.NORM_HAMMING if binary else cv2.NORM_L2)
+    pairs = matcher.knnMatch(target.descriptors, current.descriptors, k=2)
+    kept = [p[0] for p in pairs if len(p) == 2 and p[0].distance < ratio * p[1].distance]
+    query = np.array([m.queryIdx for m in kept], dtype=int)
+    train = np.array([m.trainIdx for m in kept], dtype=int)
+    if cross_check and len(kept):
+        back = matcher.match(current.descriptors[train], target.descriptors)
+        mutual = np.array([b.trainIdx for b in back]) == query
+        query, train = query[mutual], train[mutual]
+    # a keypoint found twice (two orientations at one place) would count its match twice
+    located = np.column_stack([target.points[query], current.points[train]])
+    _, first = np.unique(np.round(located, 3), axis=0, return_index=True)
+    query, train = query[np.sort(first)], train[np.sort(first)]
+    return ImageMatches(
+        target.points[query], current.points[train], *_unclassified(len(query)), counts
+    )
+
+
+def measure_images(
+    target_image: np.ndarray | Features,
+    current_image: np.ndarray,
+    alpha_x: float = DEFAULT_ALPHA_X_PX,
+    principal_point: tuple[float, float] | None = None,
+    detector: str = "sift",
+    ratio: float = DEFAULT_RATIO,
+    cross_check: bool = True,
+    plane_threshold_px: float = DEFAULT_PLANE_THRESHOLD_PX,
+    max_features: int = DEFAULT_MAX_FEATURES,
+    rng: np.random.Generator | None = None,
+    align: bool = True,
+) -> PairMeasurement:
+    """(h13, h33, phi, phi_t) of the current image relative to the target (module docstring);
+    ``align``: the plane's H refined on the images (``homovis.images.plane_alignment``).
+
+    Images are (H, W) grey or (H, W, 3) colour arrays of the same size, uint8 (other dtypes
+    are scaled to 0-255); the target may be given as its ``Features`` (a closed loop detects
+    them once).  ``rng`` picks the epipole fit's hypotheses (default: fixed)."""
+    alpha_x = require_positive("alpha_x", alpha_x)
+    plane_threshold_px = require_positive("plane_threshold_px", plane_threshold_px)
+    current = detect(current_image, detector, max_features)
+    if isinstance(target_image, Features):
+        target = target_image
+        if target.detector != detector:
+            raise InputError(f"the target's features are {target.detector}, not {detector}")
+    else:
+        target = detect(target_image, detector, max_features)
+    if target.shape != current.shape:
+        raise InputError(
+            f"the images must have the same size, got {target.shape[::-1]} and "
+            f"{current.shape[::-1]} (width x height)"
+        )
+    centre = _principal_point(principal_point, target.shape)
+    matches = match(target, current, ratio, cross_check)
+    views = (target, current) if align else None
+    return measure_matches(matches, alpha_x, centre, plane_threshold_px, rng, views)
+
+
+def measure_matches(
+    matches: ImageMatches,
+    alpha_x: float,
+    centre: np.ndarray,
+    threshold_px: float = DEFAULT_PLANE_THRESHOLD_PX,
+    rng: np.random.Generator | None = None,
+    views: tuple[Features, Features] | None = None,
+) -> PairMeasurement:
+    """Plane segmentation, H, epipoles and angles from unlabelled matches (steps 3-5 of the
+    module docstring); ``centre`` is the principal point in array coordinates.  With the
+    ``views`` (target and current features, with their images) the plane is chosen and its
+    H refined on the images (``homovis.images.plane_alignment``); without, from the matches
+    alone."""
+    p1, p2 = matches.target_px - centre, matches.current_px - centre
+    point = (float(centre[0]), float(centre[1]))
+    nan = np.nan
+    failed = PairMeasurement(
+        Status.TOO_FEW_POINTS, np.full((3, 3), nan), nan, nan, nan, nan, matches, point
+    )
+    if len(p1) < MIN_PLANE_MATCHES:
+        return failed
+    plane, residual, plane_threshold, fit = _plane(p1, p2, threshold_px, views, centre)
+    if plane.sum() < MIN_PLANE_MATCHES:
+        return failed
+    fit_target, fit_current = fit if fit is not None else (p1[plane], p2[plane])
+    aligned = len(fit_target) if fit is not None else 0
+    # off the plane by a clear margin: a match just outside the threshold is more likely a
+    # plane point detected off by a pixel than parallax, whose direction it cannot give
+    off = ~plane & (residual >= OFF_PLANE_MARGIN * plane_threshold)
+    if off.sum() < MIN_OFFPLANE_MATCHES:  # one homography for every match: no parallax
+        try:
+            H = dlt(fit_target, fit_current)
+        except DegenerateMatchesError:
+            return failed
+        held = matches.classified(plane, np.zeros(len(p1), bool))
+        phi = float(phi_from_trace(H))
+        return PairMeasurement(
+            Status.PHI_T_HELD,
+            H,
+            H[0, 2],
+            H[2, 2],
+            phi,
+            np.nan,
+            held,
+            point,
+            aligned_corners=aligned,
+        )
+    try:
+        noise = float(np.sqrt(np.mean(residual[plane] ** 2))) if fit is not None else 0.0
+        estimate = measure(
+            fit_target, fit_current, p1[off], p2[off], alpha_x, rng=rng, match_noise_px=noise
+        )
+    except DegenerateMatchesError:  # e.g. the plane's matches on fewer than 4 distinct points
+        return replace(failed, status=Status.BAD_HOMOGRAPHY)
+    parallax = np.zeros(len(p1), bool)
+    parallax[np.flatnonzero(off)[estimate.epipoles.inliers]] = True
+    measured = (
+        bool(estimate.epipoles_reliable)
+        and parallax.sum() >= MIN_PARALLAX_MATCHES
+        and parallax.sum() >= MIN_PARALLAX_FRACTION * len(p1)
+    )
+    status = Status.OK if measured else Status.PHI_T_HELD
+    if estimate.plane_rms_px > MAX_PLANE_RMS_PX:
+        status = Status.BAD_HOMOGRAPHY
+    return PairMeasurement(
+        status,
+        estimate.H,
+        float(estimate.h13),
+        float(estimate.h33),
+        float(estimate.phi) if measured else float(phi_from_trace(estimate.H)),
+        float(estimate.phi_t) if measured else np.nan,
+        matches.classified(plane, parallax),
+        point,
+        estimate.epipoles.current,
+        estimate.epipoles.target,
+        float(estimate.plane_rms_px),
+        aligned,
+    )
+
+
+def _plane(
+    p1: np.ndarray,
+    p2: np.ndarray,
+    threshold_px: float,
+    views: tuple[Features, Features] | None,
+    centre: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, float, tuple[np.ndarray, np.ndarray] | None]:
+    """The plane's matches, every match's residual [px], the threshold that chose them [px]
+    and the points H is to be fitted to: with the views, the consensus whose H aligns the
+    most corners of the images and that H refined on them (``_aligned_plane``); otherwise
+    (or when no consensus aligns) ``_plane_matches`` and its matches."""
+    candidates = _consensus(p1, p2, threshold_px)
+    target, current = views if views is not None else (None, None)
+    if target and current and target.image is not None and current.image is not None:
+        corners = target.corners if target.corners is not None else target_corners(target.image)
+        alignment = _aligned_plane(candidates, target.image, current.image, corners, centre)
+        if alignment is not None:
+            residual = np.linalg.norm(apply(alignment.H, p1) - p2, axis=-1)
+            chosen = residual < threshold_px
+            rms = float(np.sqrt(np.mean(residual[chosen] ** 2))) if chosen.any() else threshold_px
+            threshold = min(threshold_px, max(PLANE_FLOOR_PX, PLANE_NOISE_FACTOR * rms))
+            fit = (alignment.target_px, alignment.current_px)
+            return residual < threshold, residual, threshold, fit
+    return (*_plane_matches(p1, p2, threshold_px, candidates), None)
+
+
+def _aligned_plane(
+    candidates: list[tuple[np.ndarray, np.ndarray]],
+    target: np.ndarray,
+    current: np.ndarray,
+    corners: np.ndarray,
+    centre: np.ndarray,
+) -> Alignment | None:
+    """The candidate H, refined on the grey images, whose corners cover the most of the view."""
+    refined = [refine(target, current, corners, centre, H) for H, _ in candidates]
+    found = [r for r in refined if r is not None]
+    if not found:
+        return None
+    coverage = [
+        track(target, current, corners, centre, r.H).within(COUNT_SHIFT_PX).cells for r in found
+    ]
+    return found[int(np.argmax(coverage))]
+
+
+def _plane_matches(
+    p1: np.ndarray,
+    p2: np.ndarray,
+    threshold_px: float,
+    candidates: list[tuple[np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """The dominant plane's matches: ``_dominant_plane``'s inliers, then PLANE_REFITS times
+    H refitted by the DLT and the inliers taken again within PLANE_NOISE_FACTOR times their
+    RMS residual (at least PLANE_FLOOR_PX, at most ``threshold_px``): off-plane points that
+    fit within the threshold bias H, and a biased H pushes plane points off the plane.
+    Returns the plane mask, every match's residual |p2 - H p1| [px] (inf without an H) and
+    the threshold that chose the mask [px]."""
+    H, plane = _dominant_plane(p1, p2, candidates)
+    residual, threshold = np.full(len(p1), np.inf), threshold_px
+    if H is not None:
+        residual = np.linalg.norm(apply(H, p1) - p2, axis=-1)
+    for _ in range(PLANE_REFITS):
+        if plane.sum() < MIN_PLANE_MATCHES:
+            break
+        try:
+            H = dlt(p1[plane], p2[plane])
+        except DegenerateMatchesError:
+            break
+        residual = np.linalg.norm(apply(H, p1) - p2, axis=-1)
+        rms = float(np.sqrt(np.mean(residual[plane] ** 2)))
+        threshold = min(threshold_px, max(PLANE_FLOOR_PX, PLANE_NOISE_FACTOR * rms))
+        plane = residual < threshold
+    return plane, residual, threshold
+
+
+def _consensus(
+    p1: np.ndarray, p2: np.ndarray, threshold_px: float
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(H, inliers) of OpenCV's largest consensus, then of the largest among the remaining
+    matches while it has at least RIVAL_COUNT of them (at most CANDIDATES in all): the
+    plane's candidates, largest first."""
+    found: list[tuple[np.ndarray, np.ndarray]] = []
+    rest = np.arange(len(p1))
+    while len(found) < CANDIDATES:
+        H, inliers_of_rest = _usac(p1[rest], p2[rest], threshold_px)
+        if H is None or (found and inliers_of_rest.sum() < RIVAL_COUNT):
+            break
+        inliers = np.zeros(len(p1), bool)
+        inliers[rest[inliers_of_rest]] = True
+        found.append((H, inliers))
+        rest = rest[~inliers_of_rest]
+    return found
+
+
+def _dominant_plane(
+    p1: np.ndarray, p2: np.ndarray, candidates: list[tuple[np.ndarray, np.ndarray]]
+) -> tuple[np.ndarray | None, np.ndarray]:
+    """(H, inliers) of the plane that covers the view, from the matches alone: the largest
+    consensus, unless the second has at least RIVAL_MATCHES of its matches and spans more
+    than RIVAL_AREA times its area in the current image — a textured object in front of the
+    plane can hold the most matches in a small region (a panel at an oblique view, from
+    15-25 m, in the rendered world)."""
+    if not candidates:
+        return None, np.zeros(len(p1), bool)
+    first, first_inliers = candidates[0]
+    if len(candidates) > 1:
+        second, second_inliers = candidates[1]
+        rival = second_inliers.sum() >= RIVAL_MATCHES * first_inliers.sum()
+        if rival and _area(p2[second_inliers]) > RIVAL_AREA * _area(p2[first_inliers]):
+            return second, second_inliers
+    return first, first_inliers
+
+
+def _usac(p1: np.ndarray, p2: np.ndarray, threshold_px: float):
+    """OpenCV's USAC/MAGSAC++ homography and inliers (None and no inliers if it finds none)."""
+    if len(p1) < MIN_PLANE_MATCHES:
+        return None, np.zeros(len(p1), bool)
+    H, inliers = cv2.findHomography(p1, p2, cv2.USAC_MAGSAC, threshold_px)
+    if H is None or inliers is None:
+        return None, np.zeros(len(p1), bool)
+    return H, inliers.ravel().astype(bool)
+
+
+def _area(points: np.ndarray) -> float:
+    """Area of the convex hull of image points [px^2]."""
+    if len(points) < 3:
+        return 0.0
+    return float(cv2.contourArea(cv2.convexHull(points.astype(np.float32))))
+
+
+def _unclassified(count: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros(count, bool), np.zeros(count, bool)
+
+
+def _grey(image: np.ndarray, name: str) -> np.ndarray:
+    """A 2-D uint8 image from grey, RGB or RGBA input; InputError for anything else."""
+    array = np.asarray(image)
+    if array.ndim == 3 and array.shape[-1] in (3, 4):
+        code = cv2.COLOR_RGB2GRAY if array.shape[-1] == 3 else cv2.COLOR_RGBA2GRAY
+        array = cv2.cvtColor(_as_uint8(array, name), code)
+    elif array.ndim != 2:
+        raise InputError(f"{name} must be (H, W) grey or (H, W, 3) colour, got shape {array.shape}")
+    array = _as_uint8(array, name)
+    if min(array.shape) < 16:
+        raise InputError(f"{name} is too small ({array.shape[1]} x {array.shape[0]} px)")
+    return array
+
+
+def _as_uint8(array: np.ndarray, name: str) -> np.ndarray:
+    if array.dtype == np.uint8:
+        return array
+    if array.dtype == bool or not np.issubdtype(array.dtype, np.number):
+        raise InputError(f"{name} must be numeric pixel values, got dtype {array.dtype}")
+    top = 1.0 if np.issubdtype(array.dtype, np.floating) and array.max() <= 1.0 else 255.0
+    if np.issubdtype(array.dtype, np.integer) and array.max() > 255:
+        top = float(np.iinfo(array.dtype).max)
+    return np.clip(np.rint(array * (255.0 / top)), 0, 255).astype(np.uint8)
+
+
+def _principal_point(given: tuple[float, float] | None, shape: tuple[int, ...]) -> np.ndarray:
+    """(column, row) of the principal point; default the image centre."""
+    if given is None:
+        return np.array([(shape[1] - 1) / 2, (shape[0] - 1) / 2])
+    point = np.asarray(given, dtype=float)
+    if point.shape != (2,) or not np.all(np.isfinite(point)):
+        raise InputError(f"principal_point must be two finite numbers (u, v), got {given!r}")
+    return point

@@ -1,0 +1,247 @@
+"""Rendered camera images of a textured world: the dominant plane and panels in front of it.
+
+The world is a set of textured planar quadrilaterals in the target frame (metres): the
+dominant plane (the scene's ``Plane``, n^T X + d = 0) covered by a mosaic of photographs,
+and a few upright panels between it and the target, each with its own photograph, which
+give the off-plane matches their parallax.  A camera at pose (x, z, phi) sees a quad
+through the homography from texture pixels to image pixels,
+``K R(phi) [e_u / W_t, e_v / H_t, P_0 - c]`` (eq. 1 applied to the quad's plane), so each
+face is one ``cv2.warpPerspective``; faces are drawn far to near (no face of this world
+crosses another; the plane first, as it is behind every panel), each masked by its
+outline clipped to the half-space in front of the camera.  Optional Gaussian blur and
+sensor noise follow.
+
+Image coordinates: the camera's pixel (u, v), centred on the principal point, is column
+u + (W - 1) / 2 and row v + (H - 1) / 2 of the array (pixel centres at integers, as
+OpenCV's); ``homovis.images.pair`` uses the same convention by default.
+
+The photographs are scikit-image's bundled samples (``skimage.data``, loaded offline).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from homovis.core.validation import InputError, require_finite, require_nonnegative
+from homovis.model.camera import Camera
+from homovis.model.scene import Plane
+
+NEAR_M = 0.05  # faces are clipped to depths beyond this [m]
+PLANE_PHOTOS = (
+    "astronaut",
+    "coffee",
+    "chelsea",
+    "rocket",
+    "hubble_deep_field",
+    "retina",
+    "immunohistochemistry",
+    "logo",
+    "moon",
+    "coins",
+    "text",
+    "cell",
+)
+# Panels (x of the left edge, y of the top edge, depth z, width, height) [m] and their
+# photographs, facing the target between it and the plane (20-25 m ahead at the camera's
+# height), spread over the view so that the epipolar lines cross at wide angles: eight large
+# ones at 12-16 m, seen from every start, and two small ones at 6-7 m, whose parallax lasts
+# to within a few centimetres of the target (the far ones' falls below a pixel at ~0.3 m).
+PANELS = (
+    ((-11.0, -4.0, 15.0, 4.0, 3.0), "brick"),
+    ((-7.0, 0.5, 13.0, 4.0, 3.0), "page"),
+    ((-3.0, -5.0, 16.0, 4.0, 3.0), "camera"),
+    ((0.5, -1.0, 14.0, 4.0, 3.0), "microaneurysms"),
+    ((4.0, -4.5, 15.5, 4.0, 3.0), "grass"),
+    ((7.5, 0.0, 13.5, 4.0, 3.0), "gravel"),
+    ((-4.5, 3.5, 12.0, 4.0, 3.0), "clock"),
+    ((2.5, 3.0, 12.5, 4.0, 3.0), "horse"),
+    ((-2.6, 0.6, 6.0, 1.5, 1.2), "stereo_motorcycle"),
+    ((1.2, -1.6, 7.0, 1.5, 1.2), "astronaut, mirrored"),
+)
+
+
+@dataclass(frozen=True)
+class Face:
+    """A textured quadrilateral: corner ``origin`` and edge vectors [m] in the target frame;
+    texture pixel (s, t) sits at origin + s / W_t * u_edge + t / H_t * v_edge."""
+
+    origin: np.ndarray  # (3,)
+    u_edge: np.ndarray  # (3,), along the texture's columns
+    v_edge: np.ndarray  # (3,), along its rows
+    texture: np.ndarray  # (H_t, W_t, 3) uint8
+
+    def corners(self) -> np.ndarray:
+        """(4, 3) corners in order around the face."""
+        o, u, v = self.origin, self.u_edge, self.v_edge
+        return np.array([o, o + u, o + u + v, o + v])
+
+
+@dataclass(frozen=True)
+class World:
+    """Faces to render; the plane face first."""
+
+    faces: tuple[Face, ...]
+    plane: Plane
+
+
+def photo(name: str) -> np.ndarray:
+    """A bundled scikit-image photograph as (H, W, 3) uint8 RGB."""
+    return _photo(name).copy()
+
+
+@functools.cache
+def _photo(name: str) -> np.ndarray:
+    try:
+        import skimage.data
+    except ImportError:
+        raise InputError(
+            "rendered images need scikit-image: pip install 'homovis[images]'"
+        ) from None
+    if name.endswith(", mirrored"):  # a new texture to SIFT (its descriptors are not mirror
+        return _photo(name.removesuffix(", mirrored"))[:, ::-1].copy()  # invariant)
+    image = getattr(skimage.data, name)()
+    image = np.asarray(image[0] if isinstance(image, tuple) else image)  # a stereo pair: left
+    if image.dtype == bool:
+        image = image.astype(np.uint8) * 255
+    if image.ndim == 2:
+        image = np.repeat(image[..., None], 3, axis=-1)
+    return np.ascontiguousarray(image[..., :3].astype(np.uint8))
+
+
+def _mosaic(names: tuple[str, ...], columns: int, tile_px: int) -> np.ndarray:
+    """The photographs side by side, ``columns`` per row, each resized to a square tile."""
+    tiles = [
+        cv2.resize(_photo(name), (tile_px, tile_px), interpolation=cv2.INTER_AREA) for name in names
+    ]
+    rows = [np.concatenate(tiles[i : i + columns], axis=1) for i in range(0, len(tiles), columns)]
+    return np.concatenate(rows, axis=0)
+
+
+def default_world(plane: Plane | None = None) -> World:
+    """The plane of the simulation (default ``Plane()``) textured over 100 m across and from
+    25 m above to 15 m below the target camera (what every start of the grids sees of it), and
+    the PANELS facing the target."""
+    plane = plane or Plane()
+    n = np.asarray(plane.normal, dtype=float)
+    across = np.array([1.0, 0.0, 0.0])  # the plane's trace on the motion plane is along x
+    down = np.cross(n, across)  # in the plane, perpendicular to x ...
+    down *= 1.0 if down[1] > 0 else -1.0  # ... and pointing down (y grows downwards)
+    foot = -plane.d * n  # the plane's point nearest to the target camera
+    origin = foot - 50.0 * across + (-25.0 - foot[1]) / down[1] * down
+    texture = _mosaic(PLANE_PHOTOS, 4, 768)
+    faces = [Face(origin, 100.0 * across, 40.0 / down[1] * down, texture)]
+    for (x, y, z, width, height), name in PANELS:
+        panel = cv2.resize(_photo(name), (400, 320), interpolation=cv2.INTER_AREA)
+        corner = np.array([x, y, z])
+        faces.append(Face(corner, np.array([width, 0.0, 0.0]), np.array([0.0, height, 0.0]), panel))
+    return World(tuple(faces), plane)
+
+
+def render(
+    world: World,
+    camera: Camera,
+    pose: np.ndarray | tuple[float, float, float],
+    blur_sigma_px: float = 0.0,
+    noise_sigma: float = 0.0,
+    rng: np.random.Generator | None = None,
+    grayscale: bool = False,
+    noise_draws: np.ndarray | None = None,
+) -> np.ndarray:
+    """The camera's image from ``pose`` (x [m], z [m], phi [rad]): (H, W, 3) uint8 RGB, or
+    (H, W) with ``grayscale``; Gaussian blur of ``blur_sigma_px`` and sensor noise of
+    ``noise_sigma`` grey levels after compositing, times standard normals of the colour
+    image's shape: ``noise_draws`` (a run's own stream) or drawn from ``rng``."""
+    pose = require_finite("pose", pose)
+    if pose.shape != (3,):
+        raise InputError(f"pose must be (x, z, phi), got shape {pose.shape}")
+    blur = require_nonnegative("blur_sigma_px", blur_sigma_px)
+    noise = require_nonnegative("noise_sigma", noise_sigma)
+    if noise > 0 and rng is None and noise_draws is None:
+        raise InputError("rng or noise_draws is required when noise_sigma > 0")
+    image: np.ndarray = np.zeros((camera.height, camera.width, 3), np.uint8)
+    for face in (world.faces[0], *_far_to_near(world.faces[1:], pose)):
+        _draw(image, face, camera, pose)
+    if blur > 0:
+        image = cv2.GaussianBlur(image, (0, 0), blur)
+    if noise > 0:
+        if noise_draws is None:
+            noise_draws = rng.standard_normal(image.shape)  # type: ignore[union-attr]
+        elif np.shape(noise_draws) != image.shape:
+            raise InputError(
+                f"noise_draws must have shape {image.shape}, got {np.shape(noise_draws)}"
+            )
+        image = np.clip(np.rint(image + noise * noise_draws), 0, 255).astype(np.uint8)
+    return cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if grayscale else image
+
+
+def face_labels(world: World, camera: Camera, pose: np.ndarray) -> np.ndarray:
+    """(H, W) int: the index in ``world.faces`` of the face each pixel shows (-1: none), drawn
+    exactly as ``render`` draws the faces (for checks and for labelling matches)."""
+    pose = require_finite("pose", pose)
+    labels = np.zeros((camera.height, camera.width, 3), np.uint8)
+    index = {id(face): k for k, face in enumerate(world.faces)}
+    for face in (world.faces[0], *_far_to_near(world.faces[1:], pose)):
+        flat = np.full_like(face.texture, index[id(face)] + 1)
+        _draw(labels, Face(face.origin, face.u_edge, face.v_edge, flat), camera, pose)
+    return labels[..., 0].astype(int) - 1
+
+
+def _in_camera(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Target-frame points (..., 3) in the camera frame of ``pose``: R(phi) (P - c), eq. (1)."""
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    rx, ry, rz = points[..., 0] - pose[0], points[..., 1], points[..., 2] - pose[1]
+    return np.stack([c * rx + s * rz, ry, -s * rx + c * rz], -1)
+
+
+def _far_to_near(faces: tuple[Face, ...], pose: np.ndarray) -> list[Face]:
+    """The panels in the order they are drawn: the farthest centre first."""
+    depth = [float(_in_camera(face.corners().mean(0), pose)[2]) for face in faces]
+    return [faces[k] for k in np.argsort(depth)[::-1]]
+
+
+def _array_from_camera(camera: Camera) -> np.ndarray:
+    """Pixel (u, v) centred on the principal point -> array column and row."""
+    return np.array(
+        [[1.0, 0.0, (camera.width - 1) / 2], [0.0, 1.0, (camera.height - 1) / 2], [0.0, 0.0, 1.0]]
+    )
+
+
+def _draw(image: np.ndarray, face: Face, camera: Camera, pose: np.ndarray) -> None:
+    """Composite one face into ``image`` (in place), masked by its clipped outline."""
+    outline = _clipped(_in_camera(face.corners(), pose))
+    if len(outline) < 3:
+        return
+    to_array = _array_from_camera(camera) @ camera.K
+    projected = outline @ to_array.T
+    polygon = projected[:, :2] / projected[:, 2:3]
+    height, width = face.texture.shape[:2]
+    axes = np.column_stack(
+        [
+            _in_camera(face.origin + face.u_edge, pose) - _in_camera(face.origin, pose),
+            _in_camera(face.origin + face.v_edge, pose) - _in_camera(face.origin, pose),
+            _in_camera(face.origin, pose),
+        ]
+    )
+    texture_to_image = to_array @ axes @ np.diag([1.0 / width, 1.0 / height, 1.0])
+    size = (image.shape[1], image.shape[0])
+    warped = cv2.warpPerspective(face.texture, texture_to_image, size, flags=cv2.INTER_LINEAR)
+    mask = np.zeros(image.shape[:2], np.uint8)
+    cv2.fillPoly(mask, [np.round(polygon * 16).astype(np.int32)], 255, cv2.LINE_AA, shift=4)
+    inside = mask > 127
+    image[inside] = warped[inside]
+
+
+def _clipped(corners: np.ndarray) -> np.ndarray:
+    """The polygon (k, 3) in the camera frame clipped to depth >= NEAR_M (Sutherland-Hodgman)."""
+    kept = []
+    for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+        a_in, b_in = a[2] >= NEAR_M, b[2] >= NEAR_M
+        if a_in:
+            kept.append(a)
+        if a_in != b_in:
+            kept.append(a + (NEAR_M - a[2]) / (b[2] - a[2]) * (b - a))
+    return np.array(kept).reshape(-1, 3)

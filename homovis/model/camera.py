@@ -1,0 +1,133 @@
+"""Pinhole camera on the robot: intrinsics K, pose (x, z, phi), projection with visibility.
+
+Conventions (Section II, eq. 1): the target camera is ``K[I|0]``; the current
+camera at pose ``(x, z, phi)`` is ``K[R|t]`` with ``t = -R c``, ``c = (x, 0, z)``
+and ``R`` the rotation by ``phi`` about the y axis.  Pixel coordinates are
+measured from the image centre (u to the right, v down), so the principal point
+``(x0, y0)`` of K is its offset from the centre; eq. (3) assumes ``x0 = y0 = 0``.
+
+The paper gives f = 6 mm and a 640 x 480 image but not the pixel pitch; the
+defaults below (10 um pixels, so alpha_x = 600 px) are the one place where that
+choice is made.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from homovis.core.validation import InputError, require_finite, require_positive
+
+DEFAULT_FOCAL_LENGTH_MM = 6.0
+DEFAULT_PIXEL_PITCH_UM = 10.0
+DEFAULT_IMAGE_SIZE_PX = (640, 480)
+# The focal length in pixels a controller assumes by default: f / pitch of the defaults above
+# (the camera's own alpha_x is that quotient in floating point, 600 px to 1e-15).
+DEFAULT_ALPHA_X_PX = 600.0
+
+
+def rotation(phi: np.ndarray | float) -> np.ndarray:
+    """R(phi) of eq. (1), shape ``phi.shape + (3, 3)``."""
+    phi = np.asarray(phi, dtype=float)
+    c, s = np.cos(phi), np.sin(phi)
+    zero, one = np.zeros_like(phi), np.ones_like(phi)
+    return np.stack(
+        [np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1), np.stack([-s, zero, c], -1)],
+        -2,
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def _project(
+    points: np.ndarray, poses: np.ndarray, K: np.ndarray, width: float, height: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (F, n, 2) and visibility (F, n) of points (n, 3) from poses (F, 3): the point in
+    the camera frame is R(phi) (P - (x, 0, z)) (eq. 1), its pixel K times it over its depth;
+    NaN and not visible behind the camera (depth <= 1e-9 m)."""
+    pixels = np.full((poses.shape[0], points.shape[0], 2), np.nan)
+    visible = np.zeros((poses.shape[0], points.shape[0]), np.bool_)
+    for f in range(poses.shape[0]):
+        c, s = np.cos(poses[f, 2]), np.sin(poses[f, 2])
+        for k in range(points.shape[0]):
+            rx, ry, rz = points[k, 0] - poses[f, 0], points[k, 1], points[k, 2] - poses[f, 1]
+            x, z = c * rx + s * rz, -s * rx + c * rz
+            if not z > 1e-9:
+                continue
+            u = (K[0, 0] * x + K[0, 1] * ry + K[0, 2] * z) / z
+            v = (K[1, 1] * ry + K[1, 2] * z) / z
+            pixels[f, k, 0], pixels[f, k, 1] = u, v
+            visible[f, k] = abs(u) <= width / 2 and abs(v) <= height / 2
+    return pixels, visible
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Intrinsics in pixels and the image size; the same camera takes target and current images."""
+
+    alpha_x: float
+    alpha_y: float
+    x0: float = 0.0
+    y0: float = 0.0
+    skew: float = 0.0
+    width: int = DEFAULT_IMAGE_SIZE_PX[0]
+    height: int = DEFAULT_IMAGE_SIZE_PX[1]
+
+    def __post_init__(self) -> None:
+        require_positive("alpha_x", self.alpha_x)
+        require_positive("alpha_y", self.alpha_y)
+        require_finite("x0", self.x0)
+        require_finite("y0", self.y0)
+        require_finite("skew", self.skew)
+        require_positive("width", self.width)
+        require_positive("height", self.height)
+
+    @classmethod
+    def from_focal_length(
+        cls,
+        focal_length_mm: float = DEFAULT_FOCAL_LENGTH_MM,
+        pixel_pitch_um: float = DEFAULT_PIXEL_PITCH_UM,
+        image_size_px: tuple[int, int] = DEFAULT_IMAGE_SIZE_PX,
+        x0: float = 0.0,
+        y0: float = 0.0,
+    ) -> Camera:
+        """Square pixels: alpha_x = alpha_y = f / pitch."""
+        f = require_positive("focal_length_mm", focal_length_mm)
+        pitch = require_positive("pixel_pitch_um", pixel_pitch_um)
+        alpha = f * 1e-3 / (pitch * 1e-6)
+        return cls(alpha, alpha, x0, y0, 0.0, int(image_size_px[0]), int(image_size_px[1]))
+
+    @property
+    def K(self) -> np.ndarray:  # noqa: N802 - the calibration matrix is K everywhere
+        return np.array(
+            [[self.alpha_x, self.skew, self.x0], [0.0, self.alpha_y, self.y0], [0.0, 0.0, 1.0]]
+        )
+
+    def project(
+        self, points: np.ndarray, pose: np.ndarray | tuple[float, float, float] = (0.0, 0.0, 0.0)
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels of 3-D target-frame points seen from ``pose``; and which are visible.
+
+        ``points`` has shape (n, 3); ``pose`` (x, z, phi) has shape (..., 3).
+        Returns pixels of shape (..., n, 2) and a boolean mask (..., n): in front
+        of the camera and inside the image.  Points behind the camera get NaN pixels
+        and False in the mask, so they can never pass for measurements.
+        """
+        points = require_finite("points", points)
+        pose = require_finite("pose", pose)
+        if points.ndim != 2 or points.shape[1] != 3:
+            raise InputError(f"points must have shape (n, 3), got {points.shape}")
+        if pose.shape[-1:] != (3,):
+            raise InputError(f"pose must have shape (..., 3) = (x, z, phi), got {pose.shape}")
+        flat = np.ascontiguousarray(pose.reshape(-1, 3))
+        pixels, visible = _project(points, flat, self.K, float(self.width), float(self.height))
+        return pixels.reshape(pose.shape[:-1] + pixels.shape[1:]), visible.reshape(
+            pose.shape[:-1] + visible.shape[1:]
+        )
+
+    def back_project(self, pixels: np.ndarray) -> np.ndarray:
+        """Rays K^-1 (u, v, 1) of the target camera, shape (..., 3), third component 1."""
+        pixels = require_finite("pixels", pixels)
+        homogeneous = np.concatenate([pixels, np.ones(pixels.shape[:-1] + (1,))], -1)
+        return np.linalg.solve(self.K, homogeneous[..., None])[..., 0]

@@ -1,0 +1,75 @@
+"""Exact values of what the vision front end estimates, from the generated eq. (3) and the pose."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from homovis.generated import homography, offset
+from homovis.model.camera import Camera
+from homovis.model.scene import Plane
+
+
+def camera_pose(pose: np.ndarray, camera_offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """The camera's pose (c_x, c_z, phi) for the robot's axle pose (..., 3), with the camera
+    ``camera_offset`` = (forward l_z, lateral l_x) [m] from the axle (generated
+    ``offset.camera_centre``); the pose itself when the camera is on the axle."""
+    forward, lateral = camera_offset
+    if forward == 0 and lateral == 0:
+        return np.asarray(pose, dtype=float)
+    pose = np.asarray(pose, dtype=float)
+    c_x, c_z = offset.camera_centre(pose[..., 0], pose[..., 1], pose[..., 2], lateral, forward)
+    return np.stack([c_x, c_z, pose[..., 2]], -1)
+
+
+def homography_of_pose(pose: np.ndarray, camera: Camera, plane: Plane) -> np.ndarray:
+    """H(x, z, phi) of eq. (1), normalized by h22, for a general K: shape (..., 3, 3)."""
+    pose = np.asarray(pose, dtype=float)
+    entries = np.stack(
+        np.broadcast_arrays(
+            *homography_entries(pose[..., 0], pose[..., 1], pose[..., 2], camera, plane)
+        ),
+        -1,
+    )
+    return entries.reshape(entries.shape[:-1] + (3, 3))
+
+
+def homography_entries(
+    x: Any, z: Any, phi: Any, camera: Camera, plane: Plane, xp: Any = np
+) -> tuple:
+    """The nine entries of H (eq. 1, h22 = 1) for this camera and plane; ``xp`` as in generated code
+    (NumPy arrays, or CasADi symbols with ``xp=casadi``)."""
+    return homography.homography_matrix(
+        x,
+        z,
+        phi,
+        camera.alpha_x,
+        camera.alpha_y,
+        camera.x0,
+        camera.y0,
+        camera.skew,
+        *plane.normal,
+        plane.d,
+        xp=xp,
+    )
+
+
+def epipoles_of_pose(pose: np.ndarray, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """(e_c, e_t), unit homogeneous (..., 3): the target centre seen from the pose, K t = -K R c,
+    and the pose's centre seen from the target, K c (NaN at the target itself)."""
+    pose = np.asarray(pose, dtype=float)
+    x, z, phi = pose[..., 0], pose[..., 1], pose[..., 2]
+    c, s = np.cos(phi), np.sin(phi)
+    zero = np.zeros_like(x)
+    centre = np.stack([x, zero, z], -1)
+    current = -np.stack([c * x + s * z, zero, c * z - s * x], -1)  # -R c
+    pair = (current @ camera.K.T, centre @ camera.K.T)
+    with np.errstate(invalid="ignore"):
+        return tuple(e / np.linalg.norm(e, axis=-1, keepdims=True) for e in pair)  # type: ignore[return-value]
+
+
+def target_bearing(pose: np.ndarray) -> np.ndarray:
+    """phi_t = -arctan(x / z): the heading at which the robot faces the target (Section IV-C)."""
+    pose = np.asarray(pose, dtype=float)
+    return -np.arctan(pose[..., 0] / pose[..., 1])

@@ -1,0 +1,95 @@
+"""The closed loop on rendered camera images: ``homovis simulate --measurement rendered``.
+
+Each frame renders the world (``homovis.images.rendering.default_world`` of the scene's plane) from
+every run's camera pose, with mild blur and sensor noise from the run's own stream, and
+measures it against the run's target image through ``homovis.images.pair.measure_images``, the
+function ``homovis measure`` uses: images in, nothing else (no labels, no true pose).  The
+target image is rendered once per run at the target pose, its features detected once.  As
+with simulated images, a frame without a usable H keeps the previous values with its
+status, and phi_t is held while the epipoles are not measured.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from homovis.core.streams import RunStreams
+from homovis.generated.statuses import Status
+from homovis.images.pair import Features, detect, measure_images
+from homovis.images.rendering import default_world, render
+from homovis.model.camera import Camera
+from homovis.model.scene import Plane
+from homovis.model.truth import camera_pose
+from homovis.sim.frame_outputs import Outputs, hold_last_values, initial_outputs
+
+BLUR_SIGMA_PX = 0.5
+NOISE_GREY_LEVELS = 1.0
+
+
+class RenderedMeasurement:
+    """Outputs measured on rendered images (module docstring); one run after the other."""
+
+    def __init__(
+        self,
+        camera: Camera,
+        plane: Plane,
+        alpha_x_assumed: float,
+        streams: RunStreams,
+        camera_offset: tuple[float, float] = (0.0, 0.0),
+    ) -> None:
+        self.camera, self.alpha_x, self.camera_offset = camera, alpha_x_assumed, camera_offset
+        self.world = default_world(plane)
+        shape = (camera.height, camera.width, 3)
+        targets = streams.once("rendered_target", "normal", shape)
+        self.targets: list[Features] = [
+            detect(self._image(np.zeros(3), noise)) for noise in targets
+        ]
+        self._noise = streams.frame_draws("rendered_frames", "normal", shape)
+        self._hypotheses = streams.frame_draws("rendered_epipoles", "uniform", (1,))
+        runs = len(streams.seeds)
+        self._last = initial_outputs(runs)
+        self._has_phi_t = np.zeros(runs, bool)
+
+    def _image(self, pose: np.ndarray, noise: np.ndarray) -> np.ndarray:
+        return render(
+            self.world, self.camera, pose, BLUR_SIGMA_PX, NOISE_GREY_LEVELS, noise_draws=noise
+        )
+
+    def __call__(self, axle_pose: np.ndarray) -> Outputs:
+        poses = camera_pose(axle_pose, self.camera_offset)
+        noise, seeds = self._noise.next(), self._hypotheses.next()
+        last = self._last
+        h13, h33, phi, phi_t = (a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t))
+        H, e_c, e_t = last.H.copy(), last.epipole_current.copy(), last.epipole_target.copy()
+        status = np.zeros(len(poses), int)
+        measured = np.zeros(len(poses), bool)
+        fraction = np.zeros(len(poses))  # of the target's features matched in this frame
+        for run, pose in enumerate(poses):
+            rng = np.random.default_rng(int(seeds[run, 0] * 2**32))
+            result = measure_images(
+                self.targets[run], self._image(pose, noise[run]), self.alpha_x, rng=rng
+            )
+            status[run] = int(result.status)
+            measured[run] = result.status not in (Status.TOO_FEW_POINTS, Status.BAD_HOMOGRAPHY)
+            fraction[run] = len(result.matches.target_px) / max(1, len(self.targets[run].points))
+            if measured[run]:
+                h13[run], h33[run], phi[run] = result.h13, result.h33, result.phi
+                H[run], phi_t[run] = result.H, result.phi_t
+            if measured[run] and result.epipole_current is not None:
+                e_c[run], e_t[run] = result.epipole_current, result.epipole_target
+        reliable = status == Status.OK
+        fresh = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t)
+        held = hold_last_values(last, fresh, measured, self._has_phi_t)
+        self._last = Outputs(
+            held.h13,
+            held.h33,
+            held.phi,
+            held.phi_t,
+            status,  # the front end's own: it says PHI_T_HELD itself
+            reliable,
+            fraction,
+            held.H,
+            held.epipole_current,
+            held.epipole_target,
+        )
+        return self._last

@@ -1,0 +1,81 @@
+"""What a run cost and whether it kept the scene: the metrics every run record carries.
+
+Per run of a ``SimulationResult``: the largest |v| and |omega|, the path length, the
+duration, the fraction of frames that see the scene, the fewest matches in view over the run,
+and the frame at which it first lost the scene.  "In view" is the rule of the image front end
+(``homovis.sim.sources``): at least 4 plane and 2 off-plane points seen in both the target
+image and the frame.  It is evaluated from the poses, so a run with exact measurements (which
+never loses anything) is scored by what its camera would have seen; for image runs it is the
+same as counting the frames whose status is not ``too_few_points`` (tests check this).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from homovis.model.truth import camera_pose
+from homovis.model.views import take_view
+from homovis.sim.simulation import SimulationResult
+from homovis.vision.limits import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
+
+FRAMES_PER_CHUNK = 100  # frames imaged at once (memory: chunk x runs x points)
+
+
+def points_in_view(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
+    """(plane, off-plane) matches in view per frame and run, (K, R) each."""
+    settings, scene = result.settings, result.scene
+    target = take_view(settings.camera, scene, np.zeros(3))
+    plane, offplane = [], []
+    for first in range(0, len(result.t), FRAMES_PER_CHUNK):
+        poses = camera_pose(result.pose[first : first + FRAMES_PER_CHUNK], settings.camera_offset)
+        view = take_view(settings.camera, scene, poses)
+        plane.append((view.plane_visible & target.plane_visible).sum(-1))
+        offplane.append((view.offplane_visible & target.offplane_visible).sum(-1))
+    return np.concatenate(plane), np.concatenate(offplane)
+
+
+def enough_points(plane: np.ndarray, offplane: np.ndarray) -> np.ndarray:
+    """The front end's in-view rule on match counts: 4 plane and 2 off-plane points."""
+    return (np.asarray(plane) >= MIN_PLANE_MATCHES) & (np.asarray(offplane) >= MIN_OFFPLANE_MATCHES)
+
+
+def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
+    """One record per run (see the module docstring); names end in their unit."""
+    plane, offplane = points_in_view(result)
+    in_view = enough_points(plane, offplane)
+    steps = np.diff(result.pose[:, :, :2], axis=0)
+    # summed along each run's own contiguous row, so a run's path is the same in any batch
+    path = np.ascontiguousarray(np.hypot(steps[..., 0], steps[..., 1]).T).sum(-1)
+    records = []
+    for run, seed in enumerate(result.seeds):
+        lost = np.flatnonzero(~in_view[:, run])
+        records.append(
+            {
+                "controller": result.settings.controller.name,
+                "seed": seed,
+                "max_abs_v_m_s": float(np.abs(result.v[:, run]).max()),
+                "max_abs_omega_deg_s": math.degrees(float(np.abs(result.omega[:, run]).max())),
+                "path_length_m": float(path[run]),
+                "duration_s": float(result.t[-1]),
+                "scene_in_view_fraction": float(in_view[:, run].mean()),
+                "min_points_in_view": int((plane[:, run] + offplane[:, run]).min()),
+                "lost_scene_at_s": float(result.t[lost[0]]) if lost.size else None,
+            }
+        )
+    return records
+
+
+def run_records(result: SimulationResult, statuses: list[str] | None = None) -> list[dict]:
+    """Each run's final errors, status (``statuses``, default the result's) and metrics."""
+    statuses = statuses or result.final_status
+    return [
+        {
+            "final_position_error_m": float(result.final_position_error_m[run]),
+            "final_orientation_error_deg": float(result.final_orientation_error_deg[run]),
+            "status": statuses[run],
+            **metrics,
+        }
+        for run, metrics in enumerate(run_metrics(result))
+    ]

@@ -1,0 +1,81 @@
+"""Simulation settings as strict JSON and back, so that any run can be replayed from a file.
+
+``settings_json`` writes ``SimulationSettings.describe()`` with infinite limits as the string
+"inf" (strict JSON has no infinity); ``settings_from_dict`` rebuilds the nested dataclasses
+from such a record; ``load_settings`` reads a file written by either ``settings_json`` or
+``homovis simulate --json`` (its "settings" entry).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+from homovis.controllers.registry import controller_from_record
+from homovis.controllers.trajectories import TrajectoryOptions
+from homovis.core.validation import InputError
+from homovis.model.camera import Camera
+from homovis.model.scene import Plane
+from homovis.sim.simulation import SimulationSettings
+
+NESTED = {"trajectory": TrajectoryOptions, "camera": Camera, "plane": Plane}
+
+
+def json_safe(value: Any) -> Any:
+    """Plain data as strict JSON values: tuples become lists, infinities the string "inf"."""
+    if isinstance(value, dict):
+        return {key: json_safe(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(item) for item in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value
+
+
+def settings_json(settings: SimulationSettings) -> str:
+    """The settings as an indented strict-JSON document."""
+    return json.dumps(json_safe(settings.describe()), indent=2, allow_nan=False) + "\n"
+
+
+def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
+    """``SimulationSettings`` from ``describe()`` output, also after a JSON round trip."""
+    values = dict(record)
+    unknown = set(values) - {f.name for f in fields(SimulationSettings)}
+    if unknown:
+        raise InputError(f"settings has unknown entries {sorted(unknown)}")
+    for name, kind in NESTED.items():
+        if name in values:
+            values[name] = kind(**{key: _number(item) for key, item in values[name].items()})
+    if "controller" in values:
+        record = {key: _number(item) for key, item in values["controller"].items()}
+        values["controller"] = controller_from_record(record)
+    for name in ("bad_frames", "target_tolerance", "camera_offset"):
+        if values.get(name) is not None:
+            values[name] = tuple(values[name])
+    return SimulationSettings(**values)
+
+
+def load_settings(path: Path | str) -> SimulationSettings:
+    """Settings from a JSON file (a settings record, or a ``homovis simulate --json`` record)."""
+    try:
+        record = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise InputError(f"cannot read settings file {str(path)!r}: {error}") from None
+    if isinstance(record, dict) and isinstance(record.get("settings"), dict):
+        record = record["settings"]
+    if not isinstance(record, dict):
+        raise InputError(f"settings file {str(path)!r} does not hold a settings record")
+    try:
+        return settings_from_dict(record)
+    except TypeError as error:
+        raise InputError(f"settings file {str(path)!r}: {error}") from None
+
+
+def _number(value: Any) -> Any:
+    """Undo ``json_safe`` for one value ("inf" back to infinity, lists back to tuples)."""
+    if isinstance(value, str) and value in ("inf", "-inf"):
+        return float(value)
+    return tuple(value) if isinstance(value, list) else value

@@ -1,0 +1,335 @@
+"""The sampled closed loop of Fig. 2: image -> measurements -> trajectories -> (v, omega) -> robot.
+
+``simulate`` runs a batch of runs that share the clock (one start pose each) and
+returns their time series.  Each control period (default 0.1 s: a 10 frames/s
+camera) the world is imaged, the controller computes (v, omega) from eqs. (9)-(10)
+and the robot moves by the chosen world model with the command held (exact
+zero-order hold).  A run whose command is not OK stops for that period and
+continues from the next frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from homovis.controllers.interface import (
+    Command,
+    ControlContext,
+    ControllerSettings,
+    FrameRecord,
+    no_desired,
+)
+from homovis.controllers.paper_law import STOPPING, Controller, Status
+from homovis.controllers.registry import controller_names, controller_record, is_registered
+from homovis.controllers.trajectories import TrajectoryOptions
+from homovis.core.angles import wrap_angle
+from homovis.core.streams import RunStreams, require_seeds
+from homovis.core.validation import (
+    InputError,
+    require_count,
+    require_finite,
+    require_in_range,
+    require_nonnegative,
+    require_offset,
+    require_positive,
+)
+from homovis.model.camera import Camera
+from homovis.model.scene import (
+    DEFAULT_OFFPLANE_POINTS,
+    DEFAULT_PLANE_POINTS,
+    Plane,
+    Scene,
+    make_scene,
+)
+from homovis.model.world import WORLDS, step
+from homovis.sim.frame_outputs import Outputs
+from homovis.sim.sources import ExactMeasurement, ImageMeasurement
+from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX
+
+DEFAULT_PERIOD_S = 0.1  # 10 frames per second
+# STOPS[code] is True for the statuses that come with (0, 0)
+STOPS = np.isin(np.arange(max(Status) + 1), sorted(int(s) for s in STOPPING))
+MEASUREMENTS = ("exact", "image", "rendered")
+# A run has converged when it ends this close to the target.
+CONVERGED_POSITION_M = 0.1
+CONVERGED_ORIENTATION_DEG = 1.0
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """Everything a closed-loop run depends on besides the start pose."""
+
+    controller: ControllerSettings = field(default_factory=Controller)
+    trajectory: TrajectoryOptions = field(default_factory=TrajectoryOptions)
+    world: str = "rigid"
+    camera_offset: tuple[float, float] = (0.0, 0.0)  # (forward l_z, lateral l_x) [m], true
+    measurement: str = "image"
+    sigma_px: float = 0.0
+    seed: int = 0
+    duration_s: float = 100.0
+    period_s: float = DEFAULT_PERIOD_S
+    estimator: str = "dlt"
+    outlier_fraction: float = 0.0
+    parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX  # below it, phi from trace(H)
+    latency_frames: int = 0  # frames between taking an image and applying its command
+    bad_frames: tuple[int, ...] = ()  # frames whose matches are all wrong (fault injection)
+    # (|h13| [px], |h33 - 1|) below which the robot stops after T2 (None: never)
+    target_tolerance: tuple[float, float] | None = None
+    camera: Camera = field(default_factory=Camera.from_focal_length)
+    plane: Plane = field(default_factory=Plane)
+    scene_seed: int = 0
+    plane_points: int = DEFAULT_PLANE_POINTS
+    offplane_points: int = DEFAULT_OFFPLANE_POINTS
+
+    def __post_init__(self) -> None:
+        if not is_registered(self.controller):
+            raise InputError(
+                f"controller must be a registered controller's settings ({controller_names()}), "
+                f"got {self.controller!r}"
+            )
+        if self.world not in WORLDS:
+            raise InputError(f"world must be one of {WORLDS}, got {self.world!r}")
+        if self.measurement not in MEASUREMENTS:
+            raise InputError(f"measurement must be one of {MEASUREMENTS}, got {self.measurement!r}")
+        require_nonnegative("sigma_px", self.sigma_px)
+        require_count("seed", self.seed, 0)
+        offset = require_offset("camera_offset", self.camera_offset)
+        object.__setattr__(self, "camera_offset", offset)  # a tuple of floats
+        require_count("scene_seed", self.scene_seed, 0)
+        require_positive("duration_s", self.duration_s)
+        require_in_range("period_s", self.period_s, 1e-4, self.duration_s)
+        require_in_range("outlier_fraction", self.outlier_fraction, 0.0, 0.9)
+        require_nonnegative("parallax_floor_px", self.parallax_floor_px)
+        require_count("latency_frames", self.latency_frames, 0)
+        require_count("plane_points", self.plane_points, 4)
+        require_count("offplane_points", self.offplane_points, 4)
+        if self.target_tolerance is not None:
+            for name, value in zip(("h13", "h33"), self.target_tolerance, strict=True):
+                require_positive(f"target_tolerance ({name})", value)
+
+    def scene(self) -> Scene:
+        """The scene's 3-D points: drawn from ``scene_seed`` through the package's default
+        camera, whatever camera images them, so a calibration sweep changes only the camera."""
+        return make_scene(
+            Camera.from_focal_length(),
+            self.plane,
+            self.plane_points,
+            self.offplane_points,
+            seed=self.scene_seed,
+        )
+
+    def control_context(self) -> ControlContext:
+        """What the controller is told of these settings when it starts."""
+        return ControlContext(
+            self.period_s, self.trajectory, self.target_tolerance, self.camera_offset
+        )
+
+    def describe(self) -> dict:
+        """The settings as plain data (for JSON and reports); the controller with its name."""
+        return {**asdict(self), "controller": controller_record(self.controller)}
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Time series of a batch of runs: arrays are (steps + 1, runs, ...) with time first."""
+
+    settings: SimulationSettings
+    seeds: tuple[int, ...]  # run i's noise seed
+    scene: Scene  # the 3-D points every run imaged
+    start_frame: np.ndarray  # (R,) frame at which each run's trajectories started (-1: never)
+    t: np.ndarray  # (K,)
+    pose: np.ndarray  # (K, R, 3): x [m], z [m], phi [rad]
+    v: np.ndarray  # (K, R) [m/s], the command held over [t_k, t_k+1)
+    omega: np.ndarray  # (K, R) [rad/s]
+    h13: np.ndarray  # measured
+    h33: np.ndarray
+    h13_d: np.ndarray
+    h33_d: np.ndarray
+    phi_measured: np.ndarray
+    phi_t_measured: np.ndarray
+    status: np.ndarray  # (K, R) Status codes
+    epipoles_reliable: np.ndarray
+    fraction_in_view: np.ndarray
+    # the controller's own per-frame records (Command.diagnostics), (K, R) each
+    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def final_pose(self) -> np.ndarray:
+        return self.pose[-1]
+
+    @property
+    def final_position_error_m(self) -> np.ndarray:
+        return np.hypot(self.pose[-1, :, 0], self.pose[-1, :, 1])
+
+    @property
+    def final_orientation_error_deg(self) -> np.ndarray:
+        """|phi| at the end, wrapped to [0, 180] deg (a full turn is no error)."""
+        return np.rad2deg(np.abs(wrap_angle(self.pose[-1, :, 2])))
+
+    @property
+    def converged(self) -> np.ndarray:
+        return (self.final_position_error_m <= CONVERGED_POSITION_M) & (
+            self.final_orientation_error_deg <= CONVERGED_ORIENTATION_DEG
+        )
+
+    @property
+    def final_status(self) -> list[str]:
+        """'converged', 'not_converged', or the most frequent fault of a run that did not."""
+        names = []
+        for run in range(self.pose.shape[1]):
+            faults = self.status[:, run][self.status[:, run] != Status.OK]
+            if self.converged[run]:
+                names.append("converged")
+            elif faults.size:
+                names.append(Status(int(np.bincount(faults).argmax())).name.lower())
+            else:
+                names.append("not_converged")
+        return names
+
+    def tracking_error(self) -> tuple[np.ndarray, np.ndarray]:
+        """Largest |h13 - h13_d| [px] and |h33 - h33_d| per run."""
+        return np.abs(self.h13 - self.h13_d).max(0), np.abs(self.h33 - self.h33_d).max(0)
+
+
+def simulate(
+    starts: np.ndarray | tuple[float, float, float],
+    settings: SimulationSettings | None = None,
+    *,
+    seeds: Sequence[int] | None = None,
+    scene: Scene | None = None,
+    progress: bool = False,
+) -> SimulationResult:
+    """Run the closed loop from each start pose (x [m], z [m], phi [rad]); shape (3,) or (R, 3).
+
+    Run i draws its noise from its own seed, ``seeds[i]`` (default ``settings.seed + i``), so it
+    is the same run alone or in any batch.  Each run's trajectories start at its first valid
+    frame (until then it stands still with that frame's status); T1 and T2 count from there.
+    """
+    settings = settings or SimulationSettings()
+    pose = _start_poses(starts)
+    runs = pose.shape[0]
+    seeds = require_seeds(
+        range(settings.seed, settings.seed + runs) if seeds is None else seeds, runs
+    )
+    scene = scene or settings.scene()
+    measure = _measurement(settings, scene, seeds)
+    controller = settings.controller.start(runs, settings.control_context())
+    steps = int(round(settings.duration_s / settings.period_s))
+    dt = settings.duration_s / steps
+    series = {name: np.zeros((steps + 1, runs)) for name in SERIES}
+    poses = np.zeros((steps + 1, runs, 3))
+    start_frame = np.full(runs, -1)
+    latency = settings.latency_frames
+    frames: list = []
+    diagnostics: dict[str, np.ndarray] = {}
+    for k in tqdm(range(steps + 1), desc="closed loop", disable=not progress):
+        poses[k] = pose
+        frames.append(measure(pose))
+        # The frame taken ``latency`` periods ago is the one processed now.
+        processed = k - latency
+        seen = frames[max(processed, 0)]
+        valid = ~STOPS[seen.status] & (processed >= 0)
+        start_frame = np.where((start_frame < 0) & valid, processed, start_frame)
+        t = np.where(start_frame >= 0, (processed - start_frame) * dt, -1.0)
+        record = _frame_record(seen, processed, t, dt, poses[max(processed, 0)])
+        command = controller.step(record)
+        v, omega, status, desired = _applied(command, record)
+        for name, value in command.diagnostics.items():
+            diagnostics.setdefault(name, np.zeros((steps + 1, runs), np.asarray(value).dtype))
+            diagnostics[name][k] = value
+        values: tuple[Any, ...] = (v, omega, seen.h13, seen.h33, *desired, seen.phi, seen.phi_t)
+        values += (status, seen.epipoles_reliable, seen.fraction_in_view)
+        for name, value in zip(SERIES, values, strict=True):
+            series[name][k] = value
+        if k < steps:
+            pose = step(settings.world, pose, v, omega, dt)
+        if processed >= 0:
+            frames[processed] = None  # processed: keep only the frames still in the pipeline
+    series["status"] = series["status"].astype(int)
+    series["epipoles_reliable"] = series["epipoles_reliable"].astype(bool)
+    times = np.arange(steps + 1) * dt
+    return SimulationResult(
+        settings, seeds, scene, start_frame, times, poses, **series, diagnostics=diagnostics
+    )
+
+
+def _frame_record(
+    seen: Outputs, frame: int, t: np.ndarray, period_s: float, true_pose: np.ndarray
+) -> FrameRecord:
+    """What the controller is given: the frame's measurements, its time, the true pose."""
+    measured = {name: getattr(seen, name) for name in FRAME_FIELDS}
+    return FrameRecord(max(frame, 0), t, period_s, **measured, true_pose=true_pose.copy())
+
+
+# The measurement fields a frame record carries (all of Outputs but the fraction in view).
+FRAME_FIELDS = tuple(f.name for f in fields(Outputs) if f.name != "fraction_in_view")
+
+
+def _applied(command: Command, frame: FrameRecord) -> tuple:
+    """(v, omega, status, (h13_d, h33_d)) as applied: a run that has not started or whose
+    frame has a stopping status gets (0, 0) and the frame's status; otherwise the command's
+    status if it is not OK (then its command is (0, 0)), else the frame's (e.g. PHI_T_HELD)."""
+    blocked = STOPS[frame.status] | ~frame.started
+    status = np.where(command.status != Status.OK, command.status, frame.status)
+    status = np.where(blocked, frame.status, status)
+    v, omega = np.where(blocked, 0.0, command.v), np.where(blocked, 0.0, command.omega)
+    desired = command.desired or no_desired(len(frame.h13))
+    return v, omega, status, (desired["h13_d"], desired["h33_d"])
+
+
+SERIES = (
+    "v",
+    "omega",
+    "h13",
+    "h33",
+    "h13_d",
+    "h33_d",
+    "phi_measured",
+    "phi_t_measured",
+    "status",
+    "epipoles_reliable",
+    "fraction_in_view",
+)
+
+
+def _start_poses(starts: np.ndarray | tuple[float, float, float]) -> np.ndarray:
+    """Start poses as an (R, 3) float array, validated."""
+    array = require_finite("starts", starts)
+    if array.shape[-1:] != (3,) or array.ndim > 2:
+        raise InputError(
+            f"starts must have shape (3,) or (runs, 3) = (x, z, phi), got {array.shape}"
+        )
+    return np.atleast_2d(array).astype(float)
+
+
+def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, ...]):
+    """The measurement of the settings: exact, or images with every run's own streams."""
+    if settings.measurement == "exact":
+        return ExactMeasurement(settings.camera, scene.plane, settings.camera_offset)
+    if settings.measurement == "rendered":
+        from homovis.sim.rendered_source import RenderedMeasurement
+
+        return RenderedMeasurement(
+            settings.camera,
+            scene.plane,
+            settings.controller.alpha_x,
+            RunStreams(seeds),
+            settings.camera_offset,
+        )
+    return ImageMeasurement(
+        settings.camera,
+        scene,
+        settings.controller.alpha_x,  # the focal length the controller assumes
+        RunStreams(seeds),
+        settings.sigma_px,
+        settings.estimator,
+        settings.outlier_fraction,
+        settings.parallax_floor_px,
+        settings.bad_frames,
+        settings.camera_offset,
+    )

@@ -1,0 +1,197 @@
+"""What the controller is told each frame: (h13, h33, phi, phi_t), exact or from simulated images.
+
+* ``ExactMeasurement``: h13, h33 from eq. (3) (generated) with the true camera and
+  plane, phi and phi_t from the pose: the loop without vision.
+* ``ImageMeasurement``: the true camera images the scene (noise sigma, optional
+  wrong matches), the vision front end estimates everything with the focal length
+  the controller assumes.  The target image is taken once per run, with its own
+  noise.  When the epipoles are unreliable (too little parallax, near the target)
+  phi comes from trace(H) and phi_t is held at its last reliable value; a run
+  whose frame has fewer than 4 plane or 2 off-plane matches in view gets the
+  status TOO_FEW_POINTS and its previous values.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from homovis.core.streams import RunStreams
+from homovis.generated.statuses import Status
+from homovis.model.camera import Camera
+from homovis.model.scene import Plane, Scene
+from homovis.model.truth import camera_pose, epipoles_of_pose, homography_of_pose, target_bearing
+from homovis.model.views import View, ViewDraws, take_view
+from homovis.sim.frame_outputs import Outputs, hold_last_values, initial_outputs
+from homovis.vision.epipoles import DEFAULT_HYPOTHESES
+from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX, Measurement, measure_views
+from homovis.vision.limits import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
+
+
+class ExactMeasurement:
+    """Noise-free outputs computed from the pose (no camera image)."""
+
+    def __init__(
+        self, camera: Camera, plane: Plane, camera_offset: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
+        self.camera, self.plane, self.camera_offset = camera, plane, camera_offset
+
+    def __call__(self, axle_pose: np.ndarray) -> Outputs:
+        pose = camera_pose(axle_pose, self.camera_offset)  # what the camera sees from
+        H = homography_of_pose(pose, self.camera, self.plane)
+        ones = np.ones(pose.shape[:-1])
+        return Outputs(
+            H[..., 0, 2],
+            H[..., 2, 2],
+            pose[..., 2].copy(),
+            target_bearing(pose),
+            np.full(pose.shape[:-1], Status.OK, int),
+            ones.astype(bool),
+            ones,
+            H,
+            *epipoles_of_pose(pose, self.camera),
+        )
+
+
+class ImageMeasurement:
+    """Outputs estimated from simulated images of ``scene`` (see the module docstring).
+
+    Every run draws its noise, wrong matches and epipole hypotheses from its own streams
+    (``homovis.core.streams``), in the same amount every frame.
+    """
+
+    def __init__(
+        self,
+        camera: Camera,
+        scene: Scene,
+        alpha_x_assumed: float,
+        streams: RunStreams,
+        sigma_px: float = 0.0,
+        estimator: str = "dlt",
+        outlier_fraction: float = 0.0,
+        parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
+        bad_frames: tuple[int, ...] = (),
+        camera_offset: tuple[float, float] = (0.0, 0.0),
+    ) -> None:
+        self.camera, self.scene, self.alpha_x = camera, scene, alpha_x_assumed
+        self.camera_offset = camera_offset
+        self.sigma, self.estimator, self.outliers = sigma_px, estimator, outlier_fraction
+        self.parallax_floor_px = parallax_floor_px
+        self.bad_frames = frozenset(bad_frames)
+        points = len(scene.plane_points) + len(scene.offplane_points)
+        runs = len(streams.seeds)
+        target_noise = streams.once("target", "normal", (points, 2)) if sigma_px > 0 else None
+        self.target = take_view(
+            camera, scene, np.zeros((runs, 3)), sigma_px, draws=ViewDraws(target_noise)
+        )
+        self._noise = streams.frame_draws("frames", "normal", (points, 2))
+        self._wrong = streams.frame_draws("outliers", "uniform", (points, 3))
+        self._hypotheses = streams.frame_draws("epipoles", "uniform", (DEFAULT_HYPOTHESES, 2))
+        self._last = initial_outputs(runs)
+        self._has_phi_t = np.zeros(runs, bool)  # a run has had a phi_t from its epipoles
+        self._frame = 0
+
+    def __call__(self, axle_pose: np.ndarray) -> Outputs:
+        view, hypotheses = self._view(camera_pose(axle_pose, self.camera_offset))
+        plane_ok = (view.plane_visible & self.target.plane_visible).sum(-1) >= MIN_PLANE_MATCHES
+        off_seen = (view.offplane_visible & self.target.offplane_visible).sum(-1)
+        usable = plane_ok & (off_seen >= MIN_OFFPLANE_MATCHES)
+        last = self._last
+        h13, h33, phi, phi_t = (a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t))
+        H, e_c, e_t = last.H.copy(), last.epipole_current.copy(), last.epipole_target.copy()
+        inliers = np.zeros(view.plane_visible.shape, bool)
+        reliable = np.zeros(len(usable), bool)
+        measured = np.zeros(len(usable), bool)
+        status = np.where(usable, Status.OK, Status.TOO_FEW_POINTS).astype(int)
+        for chosen, estimate in self._estimates(np.flatnonzero(usable), view, hypotheses):
+            if estimate is None:
+                status[chosen] = Status.BAD_HOMOGRAPHY
+                continue
+            good = (
+                np.isfinite(estimate.H).all(axis=(-2, -1))
+                & (estimate.plane_rms_px <= MAX_PLANE_RMS_PX)
+                & np.isfinite(estimate.phi)
+                & np.isfinite(estimate.phi_t)
+            )
+            status[chosen[~good]] = Status.BAD_HOMOGRAPHY
+            keep = chosen[good]
+            measured[keep] = True
+            h13[keep], h33[keep] = estimate.h13[good], estimate.h33[good]
+            phi[keep], phi_t[keep] = estimate.phi[good], estimate.phi_t[good]
+            H[keep], inliers[keep] = estimate.H[good], estimate.plane_inliers[good]
+            e_c[keep] = estimate.epipoles.current[good]
+            e_t[keep] = estimate.epipoles.target[good]
+            reliable[keep] = estimate.epipoles_reliable[good]
+        fraction = view.fraction_in_view
+        fresh = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t)
+        held = hold_last_values(last, fresh, measured, self._has_phi_t)
+        status[held.phi_t_held] = Status.PHI_T_HELD
+        self._last = Outputs(
+            held.h13,
+            held.h33,
+            held.phi,
+            held.phi_t,
+            status,
+            reliable,
+            fraction,
+            held.H,
+            held.epipole_current,
+            held.epipole_target,
+            inliers,
+            self.target.plane_px,
+            view.plane_px,
+        )
+        return self._last
+
+    def _view(self, pose: np.ndarray) -> tuple[View, np.ndarray]:
+        """This frame's image from every run's pose, and its epipole hypotheses' draws."""
+        wrong = 1.0 if self._frame in self.bad_frames else self.outliers  # fault injection
+        self._frame += 1
+        noise = self._noise.next() if self.sigma > 0 else None
+        uniforms = self._wrong.next() if self.outliers > 0 or self.bad_frames else None
+        draws = ViewDraws(noise, *((None, None) if uniforms is None else _split(uniforms)))
+        view = take_view(
+            self.camera, self.scene, pose, self.sigma, draws=draws, outlier_fraction=wrong
+        )
+        return view, self._hypotheses.next()
+
+    def _estimates(self, chosen: np.ndarray, view: View, hypotheses: np.ndarray):
+        """(runs, Measurement or None) for the usable runs: all at once, or one by one if a
+        frame of the batch cannot be estimated (so one bad run does not stop the others)."""
+        if not chosen.size:
+            return
+        try:
+            yield chosen, self._measure(chosen, view, hypotheses)
+            return
+        except ValueError:
+            pass
+        for run in chosen:
+            single = np.array([run])
+            try:
+                yield single, self._measure(single, view, hypotheses)
+            except ValueError:
+                yield single, None
+
+    def _measure(self, runs: np.ndarray, view: View, hypotheses: np.ndarray) -> Measurement:
+        return measure_views(
+            _subset(self.target, runs),
+            _subset(view, runs),
+            self.alpha_x,
+            estimator=self.estimator,
+            parallax_floor_px=self.parallax_floor_px,
+            hypothesis_draws=hypotheses[runs],
+        )
+
+
+def _split(uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(which match is wrong, where it lands) from (..., points, 3) uniforms."""
+    return uniforms[..., 0], uniforms[..., 1:]
+
+
+def _subset(view, index: np.ndarray):
+    """The runs ``index`` of a batched View."""
+    return type(view)(
+        view.plane_px[index],
+        view.offplane_px[index],
+        view.plane_visible[index],
+        view.offplane_visible[index],
+    )

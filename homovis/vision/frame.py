@@ -1,0 +1,189 @@
+"""One frame of the vision front end (Fig. 2): matches -> H -> epipoles -> (h13, h33, phi, phi_t).
+
+``measure`` takes target/current pixels of the plane matches and of the off-plane
+matches, with masks of the valid ones (points out of view carry any value,
+including NaN, and must be masked), batched over frames.  It estimates H with
+the chosen estimator, the epipoles by plane parallax and the angles, and says per
+frame whether phi came from the epipoles or from trace(H).
+
+The switch to trace(H) is decided by the data, not by a fixed distance: the
+epipoles are used while the median parallax of the off-plane matches is at least
+``parallax_to_noise`` times the RMS residual of the plane matches under H (the
+image noise as this frame shows it), and at least ``parallax_floor_px``.  With
+noise-free pixels that keeps the epipoles down to sub-millimetre distances, so
+the lateral correction never stops early (see docs/design-notes.md §4 and the closed-loop tests).
+The epipoles' inlier threshold scales with the same noise estimate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from homovis.core.validation import InputError, require_nonnegative, require_positive
+from homovis.model.views import View
+from homovis.vision import kernels
+from homovis.vision.epipoles import (
+    DEFAULT_HYPOTHESES,
+    Epipoles,
+    hypothesis_uniforms,
+    require_offplane_matches,
+)
+from homovis.vision.homography import planar_residual, raise_failures, robust_inliers
+
+ESTIMATORS = ("dlt", "planar", "robust")
+DEFAULT_PARALLAX_TO_NOISE = 3.0
+DEFAULT_PARALLAX_FLOOR_PX = 1e-6
+# Inlier threshold of the epipole fit: this many times the plane RMS residual, at least the floor.
+EPIPOLE_THRESHOLD_TO_NOISE = 3.0
+EPIPOLE_THRESHOLD_FLOOR_PX = 1.0
+EPIPOLE_REFINEMENT_ITERATIONS = 2
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the controller gets from one frame; every field has the batch shape (...) first."""
+
+    H: np.ndarray  # (..., 3, 3), h22 = 1
+    h13: np.ndarray
+    h33: np.ndarray
+    phi: np.ndarray  # rad
+    phi_t: np.ndarray  # rad, from the epipoles (ill-conditioned when not epipoles_reliable)
+    epipoles_reliable: np.ndarray  # bool: phi from the epipoles (True) or from trace(H) (False)
+    parallax_px: np.ndarray  # median parallax of the off-plane matches
+    plane_rms_px: np.ndarray  # RMS residual |p2 - H p1| of the plane matches used for H
+    planar_residual: np.ndarray  # ||row 2 of H - (0, 1, 0)||
+    plane_inliers: np.ndarray  # (..., n) bool: plane matches H was fitted to
+    epipoles: Epipoles
+
+
+def measure(
+    target_plane_px: np.ndarray,
+    current_plane_px: np.ndarray,
+    target_offplane_px: np.ndarray,
+    current_offplane_px: np.ndarray,
+    alpha_x: float,
+    plane_mask: np.ndarray | None = None,
+    offplane_mask: np.ndarray | None = None,
+    estimator: str = "dlt",
+    rng: np.random.Generator | None = None,
+    parallax_to_noise: float = DEFAULT_PARALLAX_TO_NOISE,
+    parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
+    robust_threshold_px: float = 2.0,
+    hypothesis_draws: np.ndarray | None = None,
+    match_noise_px: float = 0.0,
+) -> Measurement:
+    """Estimate (h13, h33, phi, phi_t) for a batch of frames (see the module docstring).
+
+    Current pixels have shape (..., n, 2) (or (..., m, 2) off the plane); the target's the
+    same, or (n, 2) for one target image shared by every frame.
+
+    ``rng`` or ``hypothesis_draws`` pick the epipole fit's hypotheses (``estimate_epipoles``).
+    ``match_noise_px``: the off-plane matches' noise when the plane points are located better
+    than they are (``homovis.images.pair`` fits H to corners aligned on the images): the epipole
+    and parallax thresholds scale with the larger of it and the plane fit's RMS.
+    """
+    if estimator not in ESTIMATORS:
+        raise InputError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
+    alpha_x = require_positive("alpha_x", alpha_x)
+    require_nonnegative("parallax_to_noise", parallax_to_noise)
+    require_nonnegative("parallax_floor_px", parallax_floor_px)
+    require_nonnegative("match_noise_px", match_noise_px)
+    p1, p2, plane_valid = _checked(target_plane_px, current_plane_px, plane_mask, "plane")
+    q1, q2, off_valid = _checked(target_offplane_px, current_offplane_px, offplane_mask, "offplane")
+    require_offplane_matches(off_valid)
+    batch = p2.shape[:-2]
+    draws = hypothesis_uniforms(batch, DEFAULT_HYPOTHESES, rng, hypothesis_draws)
+    if estimator == "robust":
+        inliers = _robust(p1, p2, plane_valid, robust_threshold_px)
+    else:
+        inliers = plane_valid
+
+    def flat(a: np.ndarray, trailing: int) -> np.ndarray:  # (frames, ...); a shared target: 1
+        return a.reshape(-1, *a.shape[a.ndim - trailing :])
+
+    thresholds = (
+        EPIPOLE_THRESHOLD_TO_NOISE,
+        max(EPIPOLE_THRESHOLD_FLOOR_PX, EPIPOLE_THRESHOLD_TO_NOISE * match_noise_px),
+        float(parallax_to_noise),
+        max(float(parallax_floor_px), parallax_to_noise * match_noise_px),
+    )
+    *estimates, codes, infos = kernels.frame_batch(
+        flat(p1, 2),
+        flat(p2, 2),
+        flat(inliers, 1),
+        flat(q1, 2),
+        flat(q2, 2),
+        flat(off_valid, 1),
+        estimator == "planar",
+        flat(draws, 2),
+        alpha_x,
+        thresholds,
+        EPIPOLE_REFINEMENT_ITERATIONS,
+    )
+    raise_failures(codes, infos, minimum=3 if estimator == "planar" else 4)
+    H, rms, e_c, e_t, parallax_px, off_inliers, phi, phi_t, reliable = (
+        a.reshape(batch + a.shape[1:]) for a in estimates
+    )
+    return Measurement(
+        H=H,
+        h13=H[..., 0, 2],
+        h33=H[..., 2, 2],
+        phi=phi,
+        phi_t=phi_t,
+        epipoles_reliable=reliable,
+        parallax_px=parallax_px,
+        plane_rms_px=rms,
+        planar_residual=planar_residual(H),
+        plane_inliers=inliers,
+        epipoles=Epipoles(e_c, e_t, parallax_px, off_inliers),
+    )
+
+
+def measure_views(target: View, current: View, alpha_x: float, **options) -> Measurement:
+    """``measure`` on simulated views: a match is valid where both images see the point.
+
+    ``target`` may be a single view and ``current`` a batch; ``options`` go to ``measure``.
+    """
+    return measure(
+        target.plane_px,
+        current.plane_px,
+        target.offplane_px,
+        current.offplane_px,
+        alpha_x,
+        plane_mask=target.plane_visible & current.plane_visible,
+        offplane_mask=target.offplane_visible & current.offplane_visible,
+        **options,
+    )
+
+
+def _checked(
+    target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None, what: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Current pixels (..., n, 2), target pixels of that shape or (n, 2) (one target image for
+    every frame), and the mask (..., n); masked-out entries may hold anything (NaN of unseen
+    points too): the kernel never reads them."""
+    p1, p2 = np.asarray(target_px, dtype=float), np.asarray(current_px, dtype=float)
+    if p2.ndim < 2 or p2.shape[-1] != 2 or p1.shape not in (p2.shape, p2.shape[-2:]):
+        raise InputError(
+            f"{what} target and current pixels must have shapes (..., n, 2), the target's "
+            f"the same or (n, 2); got {p1.shape} and {p2.shape}"
+        )
+    valid = np.ones(p2.shape[:-1], bool) if mask is None else np.asarray(mask, bool)
+    if valid.shape != p2.shape[:-1]:
+        raise InputError(f"{what}_mask must have shape {p2.shape[:-1]}, got {valid.shape}")
+    return p1, p2, valid
+
+
+def _robust(p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, threshold_px: float) -> np.ndarray:
+    """OpenCV's inliers per frame (it has no batch API), on the valid matches only; the
+    kernel then refits H to every frame's inliers."""
+    flat1, flat2 = p1.reshape(-1, *p1.shape[-2:]), p2.reshape(-1, *p2.shape[-2:])
+    flat_valid = valid.reshape(-1, valid.shape[-1])
+    flat_inliers = np.zeros(flat_valid.shape, bool)
+    for k, (b, m) in enumerate(zip(flat2, flat_valid, strict=True)):
+        a = flat1[0 if len(flat1) == 1 else k]  # a shared target image, or one per frame
+        chosen = robust_inliers(a[m], b[m], threshold_px=threshold_px)
+        flat_inliers[k, np.flatnonzero(m)[chosen]] = True
+    return flat_inliers.reshape(valid.shape)

@@ -1,0 +1,207 @@
+"""Estimating H (``p_current ~ H p_target``) from matches, normalized by h22 as in eq. (2).
+
+Three estimators, all returning H with h22 = 1:
+
+* ``dlt``: the normalized direct linear transform (Hartley), over a batch of frames,
+  with a mask of valid matches per frame (compiled: ``homovis.vision.kernels``);
+* ``dlt_planar``: the same problem with row 2 fixed to (0, 1, 0) (eq. 2, planar
+  motion and y0 = 0): six unknowns, linear least squares;
+* ``find_homography_robust``: OpenCV's ``findHomography`` (USAC/MAGSAC++ by
+  default, or RANSAC) for matches with outliers.  OpenCV fixes h33 = 1, which
+  would hide one of the two controlled outputs; the result is renormalized by h22.
+
+``planar_residual`` measures how far row 2 is from (0, 1, 0): zero for planar
+motion with y0 = 0, so it flags a tilted camera or a wrong calibration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from homovis.core.validation import InputError, require_points
+from homovis.vision import kernels
+from homovis.vision.kernels import H22_TOLERANCE
+
+ROBUST_METHODS = {"usac": cv2.USAC_MAGSAC, "ransac": cv2.RANSAC}
+
+
+class DegenerateMatchesError(ValueError):
+    """The matches do not determine a homography (too few, collinear or repeated)."""
+
+
+def normalize_by_h22(H: np.ndarray) -> np.ndarray:
+    """H / h22 for a matrix or a stack (..., 3, 3); ``ValueError`` if h22 is (nearly) zero."""
+    H = np.asarray(H, dtype=float)
+    if H.shape[-2:] != (3, 3):
+        raise InputError(f"H must have shape (..., 3, 3), got {H.shape}")
+    if not np.all(np.isfinite(H)):
+        raise InputError("H must be finite")
+    h22 = H[..., 1, 1]
+    scale = np.linalg.norm(H, axis=(-2, -1))
+    bad = np.abs(h22) <= H22_TOLERANCE * scale
+    if np.any(bad):
+        worst = float(np.min(np.abs(h22) / np.where(scale > 0, scale, 1.0)))
+        raise InputError(
+            f"H cannot be normalized by h22: |h22|/||H|| = {worst:.3g} <= {H22_TOLERANCE:g}"
+        )
+    return H / h22[..., None, None]
+
+
+def planar_residual(H: np.ndarray) -> np.ndarray:
+    """||row 2 of H - (0, 1, 0)|| for h22-normalized H; shape (...)."""
+    H = np.asarray(H, dtype=float)
+    return kernels.planar_residuals(H.reshape(-1, 3, 3)).reshape(H.shape[:-2])
+
+
+def apply(H: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """H applied to pixels: (..., 3, 3) and (..., n, 2) -> (..., n, 2)."""
+    homogeneous = np.concatenate([points, np.ones(points.shape[:-1] + (1,))], -1)
+    mapped = homogeneous @ np.swapaxes(H, -1, -2)
+    return mapped[..., :2] / mapped[..., 2:3]
+
+
+def dlt(
+    target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None = None
+) -> np.ndarray:
+    """Normalized DLT over a batch: points (..., n, 2), mask (..., n) -> H (..., 3, 3), h22 = 1."""
+    return _fit(target_px, current_px, mask, planar=False)
+
+
+def dlt_planar(
+    target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None = None
+) -> np.ndarray:
+    """Normalized DLT constrained to planar motion: row 2 of H is (0, h22, 0) (eq. 2).
+
+    The two constraints h21 = h23 = 0 are linear in the entries of the normalized
+    homography ``H' = T2 H T1^-1``, so the DLT is solved on their null space: 6
+    degrees of freedom instead of 8, and three matches suffice.  Valid only when
+    the true row 2 is (0, 1, 0): planar motion and y0 = 0.
+    """
+    return _fit(target_px, current_px, mask, planar=True)
+
+
+def _fit(target_px, current_px, mask, planar: bool) -> np.ndarray:
+    """``kernels.dlt_batch`` on validated matches of any batch shape."""
+    p1, p2, valid = matches(target_px, current_px, mask)
+    batch = p1.shape[:-2]
+    H, codes, infos = kernels.dlt_batch(
+        p1.reshape(-1, *p1.shape[-2:]),
+        p2.reshape(-1, *p2.shape[-2:]),
+        valid.reshape(-1, valid.shape[-1]),
+        planar,
+    )
+    raise_failures(codes, infos, minimum=3 if planar else 4)
+    return H.reshape(batch + (3, 3))
+
+
+def raise_failures(codes: np.ndarray, infos: np.ndarray, minimum: int) -> None:
+    """The first failing frame's error (``kernels.FAILURES``); nothing if all are OK."""
+    failed = np.flatnonzero(codes != kernels.OK)
+    if not failed.size:
+        return
+    code, info = int(codes[failed[0]]), float(infos[failed[0]])
+    message = kernels.FAILURES[code].format(
+        minimum=minimum,
+        info=info,
+        rank_tolerance=kernels.RANK_TOLERANCE,
+        h22_tolerance=H22_TOLERANCE,
+        what="offplane" if info else "plane",
+    )
+    error = InputError if code in kernels.INPUT_ERRORS else DegenerateMatchesError
+    raise error(message)
+
+
+@dataclass(frozen=True)
+class RobustFit:
+    """Result of ``find_homography_robust`` for one frame."""
+
+    H: np.ndarray  # (3, 3), h22 = 1
+    inliers: np.ndarray  # (n,) bool
+
+
+def _opencv_fit(
+    target_px: np.ndarray,
+    current_px: np.ndarray,
+    method: str,
+    threshold_px: float,
+    max_iterations: int,
+    confidence: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """OpenCV's robust H and its inliers (n,) bool for one frame (points (n, 2))."""
+    if method not in ROBUST_METHODS:
+        raise InputError(f"method must be one of {sorted(ROBUST_METHODS)}, got {method!r}")
+    p1, p2, _ = matches(target_px, current_px, None)
+    if p1.ndim != 2:
+        raise InputError(f"robust fits take one frame, shape (n, 2); got {p1.shape}")
+    if len(p1) < 4:
+        raise DegenerateMatchesError(f"a robust fit needs at least 4 matches, got {len(p1)}")
+    H, inliers = cv2.findHomography(
+        p1, p2, ROBUST_METHODS[method], threshold_px, maxIters=max_iterations, confidence=confidence
+    )
+    if H is None:
+        raise DegenerateMatchesError(f"OpenCV found no homography ({method}) for {len(p1)} matches")
+    return H, inliers.ravel().astype(bool)
+
+
+def robust_inliers(
+    target_px: np.ndarray,
+    current_px: np.ndarray,
+    method: str = "usac",
+    threshold_px: float = 2.0,
+    max_iterations: int = 2000,
+    confidence: float = 0.999,
+) -> np.ndarray:
+    """The inliers (n,) bool of OpenCV's robust fit for one frame; at least 4, or
+    DegenerateMatchesError.  ``homovis.vision.frame`` refits H to them for all frames at once."""
+    _, inliers = _opencv_fit(
+        target_px, current_px, method, threshold_px, max_iterations, confidence
+    )
+    if inliers.sum() < 4:
+        raise DegenerateMatchesError(f"OpenCV kept {int(inliers.sum())} inliers; 4 are needed")
+    return inliers
+
+
+def find_homography_robust(
+    target_px: np.ndarray,
+    current_px: np.ndarray,
+    method: str = "usac",
+    threshold_px: float = 2.0,
+    max_iterations: int = 2000,
+    confidence: float = 0.999,
+    refine: bool = True,
+) -> RobustFit:
+    """OpenCV's robust fit for one frame (points (n, 2)), renormalized by h22.
+
+    With ``refine`` (default) OpenCV only selects the inliers and H is re-fitted to
+    them by ``dlt``: OpenCV's own final estimate is accurate to about 1e-6 relative
+    even on exact matches, the DLT to machine precision.
+    """
+    options = (method, threshold_px, max_iterations, confidence)
+    if not refine:
+        H, inliers = _opencv_fit(target_px, current_px, *options)
+        return RobustFit(normalize_by_h22(H), inliers)
+    inliers = robust_inliers(target_px, current_px, *options)
+    p1, p2 = np.asarray(target_px, dtype=float), np.asarray(current_px, dtype=float)
+    return RobustFit(dlt(p1[inliers], p2[inliers]), inliers)
+
+
+def matches(
+    target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Validated points (..., n, 2) of equal shapes and their mask (..., n) bool (all True
+    if None).  How many valid, distinct matches an estimator needs, its kernel checks."""
+    p1 = require_points("target_px", target_px)
+    p2 = require_points("current_px", current_px)
+    if p1.shape != p2.shape:
+        raise InputError(
+            f"target_px and current_px must have the same shape, got {p1.shape} and {p2.shape}"
+        )
+    if mask is None:
+        return p1, p2, np.ones(p1.shape[:-1], bool)
+    valid = np.asarray(mask)
+    if valid.shape != p1.shape[:-1]:
+        raise InputError(f"mask must have shape {p1.shape[:-1]}, got {valid.shape}")
+    return p1, p2, valid.astype(bool)

@@ -1,0 +1,439 @@
+"""Compiled kernels of one vision frame (Numba): H by the normalized DLT (eq. 2), the
+epipoles by plane parallax (Appendix A), frame by frame over a batch.
+
+These are the only implementations: ``homovis.vision.homography.dlt``/``dlt_planar``,
+``homovis.vision.epipoles.estimate_epipoles`` and ``homovis.vision.frame.measure`` validate their
+inputs and call them.  A frame the maths cannot handle is not an exception here (a
+compiled loop cannot stop half-way through a batch cleanly): every kernel returns a
+failure code per frame, with one number for the message (``FAILURES``), and the
+Python wrappers raise for it.  NumPy's per-call overhead (about 200 small operations a
+frame) was what made a frame cost 7x ``cv2.findHomography``; the arithmetic is the
+same, written as loops over the matches.
+
+Conventions: points are pixels (n, 2) with a boolean mask of valid matches per frame;
+H maps target to current pixels, ``p_current ~ H p_target``; epipoles are homogeneous
+unit 3-vectors (the sign is arbitrary).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numba
+import numpy as np
+
+from homovis.core.angles import epipole_x_angle, phi_from_trace_and_h13, wrap_half_turn
+
+OK, TOO_FEW, REPEATED, COINCIDENT, RANK_DEFICIENT, H22_ZERO, NONFINITE = range(7)
+FAILURES = {
+    TOO_FEW: "this estimator needs at least {minimum} matches, got {info:.0f}",
+    REPEATED: "the matches have only {info:.0f} distinct valid points in a frame; "
+    "at least {minimum} are needed",
+    COINCIDENT: "all matches are at the same pixel",
+    RANK_DEFICIENT: "the matches do not determine a homography: points collinear or repeated "
+    "(relative singular value {info:.2g} < {rank_tolerance:g})",
+    H22_ZERO: "H cannot be normalized by h22: |h22|/||H|| = {info:.3g} <= {h22_tolerance:g}",
+    NONFINITE: "{what} pixels must be finite where the mask is True",
+}
+INPUT_ERRORS = (H22_ZERO, NONFINITE)  # reported as InputError; the rest as degenerate matches
+# Smallest |h22| / ||H||_F accepted by the normalization; eq. (3) gives h22 = 1
+# for every pose, so a tiny h22 means the estimate is wrong, not a pose.
+H22_TOLERANCE = 1e-8
+# A DLT system whose second-smallest singular value is below this fraction of the
+# largest has a null space of dimension > 1: collinear or repeated points.
+RANK_TOLERANCE = 1e-10
+# A normalized DLT system with this second-smallest / largest singular value or more is solved
+# by the eigenvectors of A^T A (measured on 2000 random in-view frames: 0.06 at the least).
+WELL_CONDITIONED = 1e-2
+# Points closer than this [px] count as one point.
+SAME_POINT_PX = 1e-9
+
+_Function = TypeVar("_Function", bound=Callable[..., Any])
+
+
+def _jit(function: _Function) -> _Function:
+    """Compiled in nopython mode, cached on disk (the first import compiles, ~25 s)."""
+    return numba.njit(cache=True, nogil=True)(function)  # type: ignore[return-value]
+
+
+@_jit
+def distinct_points(points: np.ndarray, valid: np.ndarray) -> int:
+    """Number of distinct valid points (closer than SAME_POINT_PX counts as one)."""
+    index = np.flatnonzero(valid)
+    ordered = index[np.argsort(points[index, 0], kind="mergesort")]
+    repeated = np.zeros(len(ordered), np.bool_)
+    for a in range(len(ordered)):
+        b = a + 1
+        while b < len(ordered) and points[ordered[b], 0] - points[ordered[a], 0] < SAME_POINT_PX:
+            dx = points[ordered[b], 0] - points[ordered[a], 0]
+            dy = points[ordered[b], 1] - points[ordered[a], 1]
+            if not repeated[b] and np.hypot(dx, dy) < SAME_POINT_PX:
+                repeated[b] = True
+            b += 1
+    return len(ordered) - int(repeated.sum())
+
+
+@_jit
+def hartley(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, bool]:
+    """(T, ok): the similarity taking the valid points' centroid to 0 and their mean
+    distance from it to sqrt(2); ok is False when all valid points coincide."""
+    count = 0.0
+    cx = cy = 0.0
+    for k in range(points.shape[0]):
+        if valid[k]:
+            count += 1.0
+            cx += points[k, 0]
+            cy += points[k, 1]
+    cx, cy = cx / count, cy / count
+    mean_distance = 0.0
+    for k in range(points.shape[0]):
+        if valid[k]:
+            mean_distance += np.hypot(points[k, 0] - cx, points[k, 1] - cy)
+    mean_distance /= count
+    T = np.eye(3)
+    if not mean_distance > 0:
+        return T, False
+    s = np.sqrt(2.0) / mean_distance
+    T[0, 0] = T[1, 1] = s
+    T[0, 2], T[1, 2] = -s * cx, -s * cy
+    return T, True
+
+
+@_jit
+def similarity_inverse(T: np.ndarray) -> np.ndarray:
+    """T^-1 of a Hartley similarity diag(s, s, 1) with a translation, in closed form."""
+    inverse = np.eye(3)
+    inverse[0, 0] = inverse[1, 1] = 1.0 / T[0, 0]
+    inverse[0, 2], inverse[1, 2] = -T[0, 2] / T[0, 0], -T[1, 2] / T[0, 0]
+    return inverse
+
+
+@_jit
+def _dlt_rows(p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, T1, T2) -> np.ndarray:
+    """The DLT matrix (max(2n, 9), 9) of the valid Hartley-normalized matches (zero rows pad)."""
+    count = int(valid.sum())
+    A = np.zeros((max(2 * count, 9), 9))
+    row = 0
+    for k in range(p1.shape[0]):
+        if not valid[k]:
+            continue
+        u1 = T1[0, 0] * p1[k, 0] + T1[0, 2]
+        v1 = T1[1, 1] * p1[k, 1] + T1[1, 2]
+        u2 = T2[0, 0] * p2[k, 0] + T2[0, 2]
+        v2 = T2[1, 1] * p2[k, 1] + T2[1, 2]
+        A[row, 0], A[row, 1], A[row, 2] = u1, v1, 1.0
+        A[row, 6], A[row, 7], A[row, 8] = -u2 * u1, -u2 * v1, -u2
+        A[row + 1, 3], A[row + 1, 4], A[row + 1, 5] = u1, v1, 1.0
+        A[row + 1, 6], A[row + 1, 7], A[row + 1, 8] = -v2 * u1, -v2 * v1, -v2
+        row += 2
+    return A
+
+
+@_jit
+def _null_vector(A: np.ndarray) -> tuple[np.ndarray, float]:
+    """(unit h minimizing |A h|, second-smallest / largest singular value) for rows >= columns.
+
+    From the eigenvectors of A^T A when the system is well conditioned (that ratio at least
+    WELL_CONDITIONED: the eigenvector's error, about eps / ratio^2, stays below 1e-12; three
+    times faster than the SVD); otherwise from the SVD of A, which resolves the ratio down to
+    RANK_TOLERANCE."""
+    values, vectors = np.linalg.eigh(A.T @ A)
+    if values[1] >= WELL_CONDITIONED**2 * values[-1]:
+        return vectors[:, 0].copy(), np.sqrt(values[1] / values[-1])
+    _, singular, vh = np.linalg.svd(A, full_matrices=False)
+    return vh[-1].copy(), singular[-2] / singular[0]
+
+
+@_jit
+def _planar_basis(T1: np.ndarray, T2: np.ndarray) -> np.ndarray:
+    """(9, 7) basis of the normalized H' whose H = T2^-1 H' T1 has h21 = h23 = 0 (eq. 2)."""
+    inverse_row = similarity_inverse(T2)[1]
+    constraints = np.zeros((2, 9))
+    for r, column in enumerate((0, 2)):
+        for k in range(3):
+            for m in range(3):
+                constraints[r, 3 * k + m] = inverse_row[k] * T1[m, column]
+    vh = np.linalg.svd(constraints)[2]
+    return vh[2:].T.copy()
+
+
+@_jit
+def dlt_frame(
+    p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, planar: bool
+) -> tuple[np.ndarray, int, float]:
+    """(H with h22 = 1, failure code, number for its message) of one frame's valid matches;
+    ``planar`` fixes row 2 of H to (0, h22, 0) on the null space of those two constraints."""
+    H = np.full((3, 3), np.nan)
+    minimum = 3 if planar else 4
+    count = int(valid.sum())
+    if count < minimum:
+        return H, TOO_FEW, float(count)
+    distinct = min(distinct_points(p1, valid), distinct_points(p2, valid))
+    if distinct < minimum:
+        return H, REPEATED, float(distinct)
+    T1, ok1 = hartley(p1, valid)
+    T2, ok2 = hartley(p2, valid)
+    if not (ok1 and ok2):
+        return H, COINCIDENT, 0.0
+    A = _dlt_rows(p1, p2, valid, T1, T2)
+    if planar:
+        basis = _planar_basis(T1, T2)
+        x, ratio = _null_vector(A @ basis)
+        h = basis @ x
+    else:
+        h, ratio = _null_vector(A)
+    if ratio < RANK_TOLERANCE:
+        return H, RANK_DEFICIENT, ratio
+    H = similarity_inverse(T2) @ h.reshape(3, 3) @ T1
+    scale = np.sqrt((H**2).sum())
+    if not np.abs(H[1, 1]) > H22_TOLERANCE * scale:
+        return H, H22_ZERO, np.abs(H[1, 1]) / scale if scale > 0 else 0.0
+    return H / H[1, 1], OK, 0.0
+
+
+@_jit
+def dlt_batch(
+    p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, planar: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``dlt_frame`` over frames: (F, n, 2), (F, n, 2), (F, n) -> H (F, 3, 3), codes, infos."""
+    frames = p1.shape[0]
+    H = np.empty((frames, 3, 3))
+    codes, infos = np.zeros(frames, np.int64), np.zeros(frames)
+    for f in range(frames):
+        H[f], codes[f], infos[f] = dlt_frame(p1[f], p2[f], valid[f], planar)
+    return H, codes, infos
+
+
+@_jit
+def mapped_points(H: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """H p for pixels (n, 2) -> (n, 2)."""
+    out = np.empty_like(points)
+    for k in range(points.shape[0]):
+        x, y = points[k, 0], points[k, 1]
+        w = H[2, 0] * x + H[2, 1] * y + H[2, 2]
+        out[k, 0] = (H[0, 0] * x + H[0, 1] * y + H[0, 2]) / w
+        out[k, 1] = (H[1, 0] * x + H[1, 1] * y + H[1, 2]) / w
+    return out
+
+
+@_jit
+def transfer_distances(H: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """|p2 - H p1| per match [px] (the parallax of an off-plane match)."""
+    mapped = mapped_points(H, p1)
+    return np.hypot(p2[:, 0] - mapped[:, 0], p2[:, 1] - mapped[:, 1])
+
+
+@_jit
+def _join_norm(x: float, y: float, e0: float, e1: float, e2: float) -> float:
+    """|first two components of (x, y, 1) x e|: the length of the normal of their line."""
+    a, b = y * e2 - e1, e0 - x * e2
+    return np.sqrt(a * a + b * b)
+
+
+@_jit
+def _line_residuals(e0, e1, e2, mapped: np.ndarray, lines: np.ndarray, out: np.ndarray) -> None:
+    """Into ``out``: distance of p2 from the line through H p1 and e, per match:
+    |e . (p2 x H p1)| over the normal length of (H p1) x e (1 where that vanishes)."""
+    for k in range(lines.shape[0]):
+        norm = _join_norm(mapped[k, 0], mapped[k, 1], e0, e1, e2)
+        numerator = np.abs(e0 * lines[k, 0] + e1 * lines[k, 1] + e2 * lines[k, 2])
+        out[k] = numerator / (norm if norm > 0 else 1.0)
+
+
+@_jit
+def _msac(
+    lines: np.ndarray, mapped: np.ndarray, usable: np.ndarray, threshold: float, draws
+) -> tuple[np.ndarray, np.ndarray]:
+    """(epipole, inliers) of the best of the hypotheses: pairs of distinct usable lines,
+    two different positions among the first ``count`` of the usable-first order, picked by
+    the draws (K, 2) in [0, 1); cost sum of min(residual, threshold)^2 over usable lines
+    (the first lowest cost wins, a NaN cost before any number, as ``np.argmin``)."""
+    order = np.argsort(~usable, kind="mergesort")
+    count = max(int(usable.sum()), 2)
+    best, best_cost, found_nan = np.zeros(3), np.inf, False
+    residual, best_residual = np.empty(lines.shape[0]), np.zeros(lines.shape[0])
+    for k in range(draws.shape[0]):
+        i = int(np.floor(draws[k, 0] * count))
+        j = int(np.floor(draws[k, 1] * (count - 1)))
+        j += j >= i
+        a, b = lines[order[i]], lines[order[j]]
+        e0, e1, e2 = a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+        _line_residuals(e0, e1, e2, mapped, lines, residual)
+        cost = 0.0
+        for m in range(lines.shape[0]):
+            if usable[m]:
+                cost += min(residual[m], threshold) ** 2
+        if not found_nan and (cost < best_cost or np.isnan(cost)):  # np.argmin's order
+            best[0], best[1], best[2], best_cost = e0, e1, e2, cost
+            best_residual[:] = residual
+            found_nan = np.isnan(cost)
+    inliers = usable & (best_residual < threshold)
+    if inliers.sum() < 2:
+        inliers = usable.copy()
+    return best, inliers
+
+
+@_jit
+def _refit(current, lines, mapped, seen, inliers, iterations: int) -> tuple[np.ndarray, bool]:
+    """The inliers' least-squares epipole: iteratively reweighted least squares on
+    e . line = 0, each line weighted by 1 / the spread of its two points from e, in
+    Hartley-normalized coordinates of both point sets (in pixels the unit-norm solution is
+    biased).  ok is False when all inlier points coincide."""
+    T, ok = hartley(np.concatenate((seen, mapped)), np.concatenate((inliers, inliers)))
+    if not ok:
+        return current, False
+    inverse = similarity_inverse(T)
+    normalized = lines @ inverse
+    floor = 0.0
+    for k in range(lines.shape[0]):
+        floor = max(floor, np.sqrt(lines[k, 0] ** 2 + lines[k, 1] ** 2 + lines[k, 2] ** 2))
+    floor *= 1e-12
+    normal = np.empty((3, 3))
+    for _ in range(iterations):
+        normal[:] = 0.0
+        e0, e1, e2 = current[0], current[1], current[2]
+        for k in range(lines.shape[0]):
+            if not inliers[k]:
+                continue
+            spread = np.hypot(
+                _join_norm(mapped[k, 0], mapped[k, 1], e0, e1, e2),
+                _join_norm(seen[k, 0], seen[k, 1], e0, e1, e2),
+            )
+            weight = 1.0 / max(spread, floor) ** 2
+            for r in range(3):
+                for c in range(3):
+                    normal[r, c] += weight * normalized[k, r] * normalized[k, c]
+        current = inverse @ np.linalg.eigh(normal)[1][:, 0]
+        current = current / np.sqrt((current**2).sum())
+    return current, True
+
+
+@_jit
+def masked_median(values: np.ndarray, valid: np.ndarray) -> float:
+    """Median of the valid entries; NaN if there are none."""
+    chosen = np.sort(values[valid])
+    count = len(chosen)
+    if count == 0:
+        return np.nan
+    return 0.5 * (chosen[(count - 1) // 2] + chosen[count // 2])
+
+
+@_jit
+def epipoles_frame(H, q1, q2, valid, threshold: float, draws, iterations: int):
+    """(e_c, e_t, median parallax [px], inliers, failure code) of one frame (Appendix A):
+    lines through p2 and H p1 meet at e_c; MSAC over pairs, then the refit; e_t ~ H^-1 e_c."""
+    mapped = mapped_points(H, q1)
+    lines = np.empty((q1.shape[0], 3))
+    lines[:, 0] = q2[:, 1] - mapped[:, 1]
+    lines[:, 1] = mapped[:, 0] - q2[:, 0]
+    lines[:, 2] = q2[:, 0] * mapped[:, 1] - q2[:, 1] * mapped[:, 0]
+    usable = valid & (np.hypot(lines[:, 0], lines[:, 1]) > 0)
+    current, inliers = _msac(lines, mapped, usable, threshold, draws)
+    current, ok = _refit(current, lines, mapped, q2, inliers, iterations)
+    target = np.linalg.solve(H, current)
+    target = target / np.sqrt((target**2).sum())
+    parallax = np.hypot(q2[:, 0] - mapped[:, 0], q2[:, 1] - mapped[:, 1])
+    return current, target, masked_median(parallax, valid), inliers, OK if ok else COINCIDENT
+
+
+@_jit
+def epipoles_batch(H, q1, q2, valid, thresholds, draws, iterations: int):
+    """``epipoles_frame`` over frames (leading axis F) -> e_c, e_t (F, 3), parallax (F,),
+    inliers (F, m), codes (F,)."""
+    frames, m = q1.shape[0], q1.shape[1]
+    current, target = np.empty((frames, 3)), np.empty((frames, 3))
+    parallax, inliers = np.empty(frames), np.zeros((frames, m), np.bool_)
+    codes = np.zeros(frames, np.int64)
+    for f in range(frames):
+        current[f], target[f], parallax[f], inliers[f], codes[f] = epipoles_frame(
+            H[f], q1[f], q2[f], valid[f], thresholds[f], draws[f], iterations
+        )
+    return current, target, parallax, inliers, codes
+
+
+@_jit
+def _masked_copy(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, bool]:
+    """(points with the masked-out entries set to 0, all valid entries finite)."""
+    out = np.zeros_like(points)
+    finite = True
+    for k in range(points.shape[0]):
+        if valid[k]:
+            out[k] = points[k]
+            finite = finite and np.isfinite(points[k, 0]) and np.isfinite(points[k, 1])
+    return out, finite
+
+
+@_jit
+def planar_residuals(H: np.ndarray) -> np.ndarray:
+    """||row 2 of H - (0, 1, 0)|| per frame of H (F, 3, 3), h22-normalized."""
+    out = np.empty(H.shape[0])
+    for f in range(H.shape[0]):
+        out[f] = np.sqrt(H[f, 1, 0] ** 2 + (H[f, 1, 1] - 1.0) ** 2 + H[f, 1, 2] ** 2)
+    return out
+
+
+@_jit
+def _angles(H, e_c, e_t, parallax_px, rms, alpha_x, parallax_to_noise, parallax_floor_px):
+    """(phi, phi_t, reliable) of one frame: phi_t = -arctan(e_tx / alpha_x) and phi from the
+    epipoles while the parallax is at least max(floor, parallax_to_noise x plane RMS),
+    else from trace(H) with the sign of h13 (``homovis.core.angles``)."""
+    phi_t = -epipole_x_angle(e_t[0], e_t[2], alpha_x)
+    reliable = parallax_px >= max(parallax_floor_px, parallax_to_noise * rms)
+    if reliable:
+        phi = wrap_half_turn(epipole_x_angle(e_c[0], e_c[2], alpha_x) + phi_t)
+    else:
+        phi = phi_from_trace_and_h13(H[0, 0] + H[1, 1] + H[2, 2], H[0, 2])
+    return phi, phi_t, reliable
+
+
+@_jit
+def frame_batch(
+    p1, p2, plane_valid, q1, q2, off_valid, planar, draws, alpha_x, thresholds, iterations
+):
+    """The front end over frames (leading axis F): H (``dlt_frame`` on ``plane_valid``), the
+    plane matches' RMS residual |p2 - H p1|, the epipoles with an inlier threshold of
+    max(floor, ratio x RMS), and the angles (``_angles``).  ``thresholds`` is (epipole
+    threshold ratio, its floor [px], parallax-to-noise ratio, parallax floor [px]).
+    The target points p1, q1 have F frames or one (shared by every frame).  Masked-out
+    points are ignored (any value, NaN too); a valid non-finite point is code NONFINITE with
+    info 0 (plane) or 1 (off-plane).  Returns H, rms, e_c, e_t, parallax,
+    epipole inliers, phi, phi_t, reliable, codes, infos."""
+    ratio, floor_px, parallax_to_noise, parallax_floor_px = thresholds
+    frames, m = p2.shape[0], q2.shape[1]
+    H = np.full((frames, 3, 3), np.nan)
+    rms, parallax = np.full(frames, np.nan), np.full(frames, np.nan)
+    current, target = np.full((frames, 3), np.nan), np.full((frames, 3), np.nan)
+    phi, phi_t = np.full(frames, np.nan), np.full(frames, np.nan)
+    inliers = np.zeros((frames, m), np.bool_)
+    reliable = np.zeros(frames, np.bool_)
+    codes, infos = np.zeros(frames, np.int64), np.zeros(frames)
+    for f in range(frames):
+        shared = 0 if p1.shape[0] == 1 else f  # one target image for every frame, or one each
+        a1, ok1 = _masked_copy(p1[shared], plane_valid[f])
+        a2, ok2 = _masked_copy(p2[f], plane_valid[f])
+        b1, ok3 = _masked_copy(q1[shared], off_valid[f])
+        b2, ok4 = _masked_copy(q2[f], off_valid[f])
+        if not (ok1 and ok2 and ok3 and ok4):
+            codes[f], infos[f] = NONFINITE, 0.0 if not (ok1 and ok2) else 1.0
+            continue
+        H[f], codes[f], infos[f] = dlt_frame(a1, a2, plane_valid[f], planar)
+        if codes[f] != OK:
+            continue
+        residual = transfer_distances(H[f], a1, a2)[plane_valid[f]]
+        rms[f] = np.sqrt((residual**2).sum() / len(residual))
+        threshold = max(floor_px, ratio * rms[f])
+        current[f], target[f], parallax[f], inliers[f], codes[f] = epipoles_frame(
+            H[f], b1, b2, off_valid[f], threshold, draws[f], iterations
+        )
+        phi[f], phi_t[f], reliable[f] = _angles(
+            H[f],
+            current[f],
+            target[f],
+            parallax[f],
+            rms[f],
+            alpha_x,
+            parallax_to_noise,
+            parallax_floor_px,
+        )
+    return H, rms, current, target, parallax, inliers, phi, phi_t, reliable, codes, infos
