@@ -371,11 +371,21 @@ def module_specs() -> tuple[ModuleSpec, ...]:
     )
 
 
+def spec_table(modules: tuple[ModuleSpec, ...]) -> dict[str, dict[str, FunctionSpec]]:
+    """``{module name: {function name: spec}}`` of the emitted modules (what C picks from)."""
+    return {m.name: {f.name: f for f in m.functions} for m in modules}
+
+
 def derivation_sources_hash() -> str:
-    """SHA-256 over the derivation's own Python sources, in a fixed order."""
+    """SHA-256 over the derivation's own sources (Python and the C templates), in a fixed
+    order."""
     digest = hashlib.sha256()
-    for path in sorted(DERIVATION_DIR.glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    paths = sorted(DERIVATION_DIR.glob("*.py")) + sorted(
+        (DERIVATION_DIR / "templates").glob("*.j2")
+    )
+    for path in paths:
+        digest.update(path.relative_to(DERIVATION_DIR).as_posix().encode() + b"\0")
+        digest.update(path.read_bytes() + b"\0")
     return digest.hexdigest()
 
 
@@ -407,7 +417,7 @@ def generate() -> dict[str, str]:
     switch_header = _header(ModuleSpec("extended_phases", "", ("extended_phases.py",), ()))
     files[f"{GENERATED_PACKAGE}/extended_phases.py"] = extended_phases_module(switch_header)
     c_sources = "derivation/c_codegen.py and the modules it prints"
-    for name, text in generate_c(c_sources).items():
+    for name, text in generate_c(c_sources, spec_table(modules)).items():
         files[f"{GENERATED_PACKAGE}/c/{name}"] = text
     manifest = {
         "generator": "python -m derivation",

@@ -139,23 +139,15 @@ def python_source() -> str:
     return "\n".join(lines) + "\n"
 
 
-def c_source(printer: sp.printing.c.C99CodePrinter) -> tuple[str, str]:
-    """(prototype, definition) of ``homovis_extended_next_phase`` on the gains struct."""
+def c_rules(printer: sp.printing.c.C99CodePrinter) -> list[dict[str, object]]:
+    """The rules for the C ``homovis_extended_next_phase`` (its template writes the function):
+    each rule's phases and its condition printed in C on the gains struct ``g``."""
     fields = {s: sp.Symbol(f"g->{s.name}", real=True) for s in THRESHOLDS}
-    signature = (
-        "int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, "
-        "double h13, double phi_t, double z_hat)"
-    )
-    body = []
-    for rule in rules():
-        condition = _condition(rule.condition.subs(fields), printer.doprint, c=True)
-        body.append(f"    if (phase == {rule.source} && ({condition})) {{")
-        body.append(f"        phase = {rule.target};")
-        body.append("    }")
-    definition = signature + "\n{\n" + "\n".join(body) + "\n    return phase;\n}"
-    prototype = (
-        "/* The phase after one frame's switches (0 waiting, 1 cross, 2 home, 3 final). */\n"
-        + signature
-        + ";"
-    )
-    return prototype, definition
+    return [
+        {
+            "source": rule.source,
+            "target": rule.target,
+            "condition": _condition(rule.condition.subs(fields), printer.doprint, c=True),
+        }
+        for rule in rules()
+    ]

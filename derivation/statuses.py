@@ -1,4 +1,5 @@
-"""The status codes of a command: one table, emitted to Python (an ``IntEnum``) and to C (an enum).
+"""The status codes of a command: one table, emitted to Python (an ``IntEnum``) and to C (an enum,
+written by ``derivation/templates/homovis_controller.h.j2``).
 
 A status says why a command is what it is.  ``stops`` marks the statuses that come with the
 command (0, 0); a run continues with the next frame either way.
@@ -43,16 +44,4 @@ def python_module(header: str) -> str:
         + '    """Why a command is what it is; those in ``STOPPING`` come with (0, 0)."""\n\n'
         + members
         + f"\n\n\nSTOPPING = frozenset(\n    {{\n{stopping}    }}\n)\n"
-    )
-
-
-def c_enum() -> str:
-    """The same table as a C enum, ``homovis_status``."""
-    lines = [f"    HOMOVIS_{s.name} = {s.code}, /* {s.meaning} */" for s in STATUSES]
-    lines[-1] = lines[-1].replace(", /*", "  /*", 1)
-    stopping = "".join(f"\n   {s.name}" for s in STATUSES if s.stops)
-    return (
-        "/* Status of a command (derivation/statuses.py: the codes of Python's Status).\n"
-        f"   These come with the command (0, 0):{stopping} */\n"
-        "typedef enum {\n" + "\n".join(lines) + "\n} homovis_status;\n"
     )

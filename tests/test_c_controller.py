@@ -305,10 +305,11 @@ def test_python_and_c_share_one_status_table():
 def _model_kernels():
     """Every emitted C kernel of a kinematic model, a baseline or the extended controller, with
     its Python counterpart."""
-    from derivation.c_codegen import _functions
+    from derivation.c_codegen import c_functions
+    from derivation.codegen import module_specs, spec_table
 
     pairs = []
-    for function in _functions():
+    for function in c_functions(spec_table(module_specs())):
         for model in generated.MODELS:
             prefix = f"homovis_{model}_"
             if function.name.startswith(prefix):
@@ -324,13 +325,13 @@ def _model_kernels():
 @pytest.mark.parametrize(("function", "python"), _model_kernels())
 def test_every_model_kernel_in_c_equals_the_generated_python(library, function, python):
     """Any model or baseline added to the derivation is checked here with no new test code."""
-    points = sample([a.name for a in function.arguments], 200, seed=5)
+    points = sample(list(function.arguments), 200, seed=5)
     kernel = getattr(library, function.name)
     kernel.argtypes = [ctypes.c_double] * len(function.arguments) + [
         ctypes.POINTER(ctypes.c_double)
     ] * len(function.outputs)
     for i in range(200):
-        arguments = [points[a.name][i] for a in function.arguments]
+        arguments = [points[a][i] for a in function.arguments]
         outputs = [ctypes.c_double() for _ in function.outputs]
         kernel(*arguments, *[ctypes.byref(o) for o in outputs])
         expected = np.atleast_1d(np.array(python(*arguments, xp=math), dtype=float))

@@ -100,8 +100,12 @@ def test_the_checked_in_manifest_describes_the_checked_in_files():
         assert hashlib.sha256((REPOSITORY_ROOT / path).read_bytes()).hexdigest() == digest, path
     assert manifest["sympy_version"] == sympy.__version__
     sources = hashlib.sha256()
-    for path in sorted((REPOSITORY_ROOT / "derivation").glob("*.py")):
-        sources.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    derivation = REPOSITORY_ROOT / "derivation"
+    covered = sorted(derivation.glob("*.py")) + sorted((derivation / "templates").glob("*.j2"))
+    assert any(path.suffix == ".j2" for path in covered)  # the C templates count
+    for path in covered:
+        sources.update(path.relative_to(derivation).as_posix().encode() + b"\0")
+        sources.update(path.read_bytes() + b"\0")
     assert manifest["derivation_sources_sha256"] == sources.hexdigest()
 
 
