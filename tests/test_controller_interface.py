@@ -122,7 +122,7 @@ def test_the_papers_laws_are_registered_controllers():
 
 def test_the_reproduce_comparison_maps_any_registered_controller(monkeypatch):
     from homovis.experiments.sensitivity import QUICK
-    from homovis.studies import catalogue as studies
+    from homovis.studies import comparison as studies
     from homovis.studies.catalogue import STUDIES, Config
 
     monkeypatch.setattr(studies, "QUICK_GRID_STEP", 125)  # 5 exact starts: an interface test

@@ -248,10 +248,15 @@ def test_a_degenerate_frame_is_a_status_not_an_exception(target_image, monkeypat
 
 def test_the_extended_study_reports_each_configuration_with_its_verdicts():
     from homovis.experiments.rendered import PairError
+    from homovis.experiments.sensitivity import QUICK
     from homovis.studies import rendered as rendered_study
+    from homovis.studies.study import Config
 
-    assert rendered_study.calls(False) == []
-    calls = rendered_study.calls(True)
+    assert rendered_study.tasks(Config(QUICK, False)) == []
+    calls = [
+        (task.function, task.arguments)
+        for task in rendered_study.tasks(Config(QUICK, False, extended=True))
+    ]
     loops = 4 * len(rendered_study.LOOP_CONTROLLERS)  # the paper's starts, per controller
     assert len(calls) == len(rendered_study.CONFIGURATIONS) * rendered_study.CHUNKS + loops
     assert {arguments[-1] for _, arguments in calls[-loops:]} == {"published", "extended"}
@@ -263,7 +268,9 @@ def test_the_extended_study_reports_each_configuration_with_its_verdicts():
     good, bad = [row(0.1)], [row(1.0)]  # within every target / beyond them
     results = [good, good, good, good, bad, bad, bad, bad, good, good, good, good]
     loop = {"start": "(x)", "final_position_error_cm": 1.0, "converged": True}
-    sections = rendered_study.sections(results + [loop] * loops, True)
+    sections = rendered_study.sections(
+        results + [loop] * loops, Config(QUICK, False, extended=True)
+    )
     table = sections[0].rows
     assert [r["configuration"] for r in table] == list(rendered_study.CONFIGURATIONS)
     assert "(met)" in table[0]["h13_px median / p90"]

@@ -16,7 +16,7 @@ from homovis.experiments.comparison import COMPARED
 from homovis.experiments.sensitivity import FULL, QUICK, sweep_points
 from homovis.sim.simulation import SimulationSettings, simulate
 from homovis.sim.sweeps import SweepPoint, run_point, run_sweep
-from homovis.studies.catalogue import QUICK_COMPARISON_NOISE_PX
+from homovis.studies.comparison import QUICK_COMPARISON_NOISE_PX
 from homovis.studies.report import format_cell as _format
 
 # module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
@@ -242,9 +242,10 @@ def test_extended_runs_the_comparisons_image_grid_on_every_start():
 @pytest.mark.parametrize("quick", [False, True])
 def test_the_subsampled_grids_cover_every_heading(quick):
     from homovis.experiments.sensitivity import FULL
-    from homovis.studies.catalogue import Config, _attraction_grid, _image_grid
+    from homovis.studies.comparison import attraction_grid, image_grid
+    from homovis.studies.study import Config
 
     config = Config(FULL, quick)
-    for grid in (_attraction_grid(quick), _image_grid(config)):
+    for grid in (attraction_grid(quick), image_grid(config)):
         assert len(np.unique(np.round(np.degrees(grid[:, 2])))) == 5
     assert main(["reproduce", "--quick", "--extended"]) == 2

@@ -32,15 +32,25 @@ PAPER_GAINS = {"k13": 1.0, "k33": 0.2}  # [1/s], Section V
 SMALLEST_GAIN_T = 1e-6
 
 
-def continuous_error_loop(gain: float) -> ct.TransferFunction:
-    """e' = -k e as the closed loop of k/s with unit feedback (reference to output)."""
-    return ct.feedback(ct.tf([require_positive("gain", gain)], [1.0, 0.0]), 1)
-
-
 def sampled_error_loop(
     gain: float, period_s: float, latency_frames: int = 0
 ) -> ct.TransferFunction:
-    """The same loop sampled at ``period_s`` with a zero-order hold and n frames of latency."""
+    """The tracking-error loop e' = -k e (k/s with unit feedback), sampled with a zero-order hold.
+
+    Parameters
+    ----------
+    gain : float
+        The tracking gain k [1/s] (k13 or k33 of eq. 10).
+    period_s : float
+        Control period T [s].
+    latency_frames : int
+        Frames between taking an image and applying its command.
+
+    Returns
+    -------
+    control.TransferFunction
+        The discrete closed loop from reference to output.
+    """
     gain = require_positive("gain", gain)
     period = require_positive("period_s", period_s)
     n = require_count("latency_frames", latency_frames, 0)

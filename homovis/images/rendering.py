@@ -88,13 +88,9 @@ class World:
     plane: Plane
 
 
-def photo(name: str) -> np.ndarray:
-    """A bundled scikit-image photograph as (H, W, 3) uint8 RGB."""
-    return _photo(name).copy()
-
-
 @functools.cache
 def _photo(name: str) -> np.ndarray:
+    """A bundled scikit-image photograph as (H, W, 3) uint8 RGB (cached: never modify it)."""
     try:
         import skimage.data
     except ImportError:

@@ -2,12 +2,10 @@
 accuracy on rendered pairs per detector, and closed loops on rendered images.
 
 Only with ``--extended`` (it takes tens of minutes: a rendered frame costs about 0.2 s).
-``calls`` gives the tasks as (function, arguments); ``sections`` reports them.
+A study of ``homovis reproduce`` (``homovis.studies.study``: ``tasks`` and ``sections``).
 """
 
 from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 
@@ -23,6 +21,7 @@ from homovis.experiments.rendered import (
 )
 from homovis.figures.rendered import accuracy_figure
 from homovis.studies.report import Section
+from homovis.studies.study import Config, Task
 
 CONFIGURATIONS = {
     "sift, colour": ("sift", False),
@@ -38,23 +37,26 @@ def loop_starts() -> np.ndarray:
     return loops.starts_array(loops.PAPER_STARTS)
 
 
-def calls(extended: bool) -> list[tuple[Any, tuple]]:
-    """(function, arguments) of every task; none unless ``extended``."""
-    if not extended:
+def tasks(config: Config) -> list[Task]:
+    """Every task; none unless ``config.extended``."""
+    if not config.extended:
         return []
     poses = accuracy_poses()
     chunks = np.array_split(np.arange(len(poses)), CHUNKS)
     pairs = [
-        (pair_errors, (poses[index], detector, grey, int(index[0])))
+        Task(pair_errors, (poses[index], detector, grey, int(index[0])))
         for detector, grey in CONFIGURATIONS.values()
         for index in chunks
     ]
-    loops_of = [(rendered_loop, (start, 0, c)) for c in LOOP_CONTROLLERS for start in loop_starts()]
+    loops_of = [
+        Task(rendered_loop, (start, 0, c)) for c in LOOP_CONTROLLERS for start in loop_starts()
+    ]
     return pairs + loops_of
 
 
-def sections(results: list, extended: bool) -> list[Section]:
-    if not extended:
+def sections(results: list, config: Config) -> list[Section]:
+    """The accuracy table per detector and the closed loops (only with ``--extended``)."""
+    if not config.extended:
         return []
     rows_of: dict[str, list[PairError]] = {}
     for k, label in enumerate(CONFIGURATIONS):  # CHUNKS results per configuration, in order

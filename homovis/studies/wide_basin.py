@@ -2,7 +2,7 @@
 grids next to the paper's law's, its commands, its Lyapunov functions along the runs, its
 accuracy from the paper's starts and under noise (``homovis.experiments.wide_basin``).
 
-``calls`` gives the tasks as (function, arguments); ``sections`` reports them.
+A study of ``homovis reproduce`` (``homovis.studies.study``: ``tasks`` and ``sections``).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 from homovis.experiments import wide_basin as basin
 from homovis.figures.wide_basin import basin_maps_figure
 from homovis.studies.report import Section
+from homovis.studies.study import Config, Task
 
 # Every n-th start of each grid (steps prime to the 5 and 7 headings).
 EXACT_STEP = {"quick": 47, "default": 1, "extended": 1}
@@ -43,16 +44,17 @@ def _plan(mode: str) -> list[tuple[tuple[str, str, str], tuple]]:
     return plan
 
 
-def calls(quick: bool, extended: bool) -> list[tuple[Any, tuple]]:
-    """(function, arguments) of every task."""
-    mode = _mode(quick, extended)
-    batches = [(basin.basin_runs, arguments) for _, arguments in _plan(mode)]
-    noise = (basin.noise_seeds, (NOISE_PX, NOISE_SEEDS[mode]))
-    return [*batches, (basin.paper_start_errors, ()), noise]
+def tasks(config: Config) -> list[Task]:
+    """Every task: the grids' batches, the paper's starts, the noise seeds."""
+    mode = _mode(config.quick, config.extended)
+    batches = [Task(basin.basin_runs, arguments) for _, arguments in _plan(mode)]
+    noise = Task(basin.noise_seeds, (NOISE_PX, NOISE_SEEDS[mode]))
+    return [*batches, Task(basin.paper_start_errors), noise]
 
 
-def sections(results: list, quick: bool, extended: bool) -> list[Section]:
-    mode = _mode(quick, extended)
+def sections(results: list, config: Config) -> list[Section]:
+    """The basin table and maps, the commands, the Lyapunov check, the accuracy."""
+    mode = _mode(config.quick, config.extended)
     seeds = NOISE_SEEDS[mode]
     plan = _plan(mode)
     merged: dict[tuple[str, str, str], list] = {}
