@@ -17,7 +17,7 @@ from homovis.experiments.estimation import PAPER_START
 from homovis.model.camera import Camera
 from homovis.model.scene import make_scene
 from homovis.model.views import take_view, target_view
-from homovis.vision.frame import ESTIMATORS, measure_views
+from homovis.vision.frame import ESTIMATORS, FrontEndOptions, measure_views
 
 
 def median_time(function, number: int, repeat: int = 7) -> float:
@@ -40,7 +40,7 @@ def results() -> dict:
     }
     for estimator in ESTIMATORS:
         rows[frame_row(estimator)] = lambda e=estimator: measure_views(
-            target, current, camera.alpha_x, estimator=e
+            target, current, camera.alpha_x, FrontEndOptions(e)
         )
     timings = {name: median_time(function, 200) for name, function in rows.items()}
     timings[BATCHED_ROW] = median_time(lambda: measure_views(target, batch, camera.alpha_x), 5)

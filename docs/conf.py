@@ -45,6 +45,29 @@ numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_validation_checks: set[str] = set()
 
+
+def _compiled_ufuncs() -> dict[str, list[str]]:
+    """Public Numba ufuncs per module: autosummary lists functions and classes only, so the
+    module template names these itself."""
+    import importlib
+    import pkgutil
+
+    import numba.np.ufunc.dufunc
+
+    import homovis
+
+    found: dict[str, list[str]] = {}
+    for info in pkgutil.walk_packages(homovis.__path__, "homovis."):
+        module = importlib.import_module(info.name)
+        for name, value in vars(module).items():
+            is_ufunc = isinstance(value, numba.np.ufunc.dufunc.DUFunc)
+            if is_ufunc and not name.startswith("_") and value.__module__ == info.name:
+                found.setdefault(info.name, []).append(name)
+    return found
+
+
+autosummary_context = {"ufuncs": _compiled_ufuncs()}
+
 # --- the notebooks -----------------------------------------------------------------------
 BUDGET = os.environ.get("HOMOVIS_DOCS_EXECUTE", "off")
 if BUDGET not in ("off", "small", "full"):

@@ -190,6 +190,12 @@ def _notebooks_parser(commands) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``homovis`` command's parser, every subcommand included.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     parser = _Parser(prog="homovis", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _simulate_parser(commands)
@@ -200,7 +206,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
-    """The run's settings: --settings FILE (or the defaults), then every option given."""
+    """The run's settings: ``--settings FILE`` (or the defaults), then every option given.
+
+    Parameters
+    ----------
+    arguments : argparse.Namespace
+        ``homovis simulate``'s parsed arguments.
+
+    Returns
+    -------
+    SimulationSettings
+
+    Raises
+    ------
+    InputError
+        For an option the chosen controller does not have, or a value out of range.
+    """
     base = load_settings(arguments.settings) if arguments.settings else DEFAULTS
     k13, k33 = arguments.gains or (None, None)
     T1, T2 = arguments.switch_times or (None, None)
@@ -263,6 +284,18 @@ def _given(settings, **changes):
 
 
 def run_simulate(arguments: argparse.Namespace) -> dict:
+    """``homovis simulate``: one closed loop; prints the final pose, writes the JSON record and
+    the panels if asked.
+
+    Parameters
+    ----------
+    arguments : argparse.Namespace
+
+    Returns
+    -------
+    dict
+        The run's record (``summarize_run``).
+    """
     x, z, phi_deg = arguments.start
     if not all(math.isfinite(value) for value in arguments.start):
         raise InputError(f"--start must be three finite numbers, got {arguments.start}")
@@ -286,7 +319,19 @@ def run_simulate(arguments: argparse.Namespace) -> dict:
 
 
 def summarize_run(result: SimulationResult, run: int = 0) -> dict:
-    """The JSON record of one run: final state, errors, convergence, status and settings."""
+    """The JSON record of one run: final state, errors, convergence, status and settings.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    run : int
+        Which run of the batch.
+
+    Returns
+    -------
+    dict
+        Strict JSON values; angles in degrees.
+    """
     x, z, phi = (float(value) for value in result.final_pose[run])
     tracking_h13, tracking_h33 = result.tracking_error()
     settings = replace(result.settings, seed=result.seeds[run]).describe()
@@ -333,6 +378,18 @@ def _finite_or_none(value: float) -> float | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``homovis`` command.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default: the command line).
+
+    Returns
+    -------
+    int
+        0 on success, 2 for bad input (one line on standard error); a bug raises.
+    """
     parser = build_parser()
     arguments = parser.parse_args(argv)
     try:

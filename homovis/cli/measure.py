@@ -15,6 +15,12 @@ from homovis.model.camera import DEFAULT_ALPHA_X_PX
 
 
 def add_parser(commands) -> None:
+    """Add ``homovis measure`` to the subcommands.
+
+    Parameters
+    ----------
+    commands : argparse subparsers
+    """
     parser = commands.add_parser(
         "measure",
         help="measure h13, h33, phi and phi_t between two images",
@@ -53,7 +59,22 @@ def add_parser(commands) -> None:
 
 
 def read_image(path: Path) -> np.ndarray:
-    """An image file as RGB (or grey) uint8; InputError if missing or not an image."""
+    """An image file as RGB (or grey) uint8.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W, 3) or (H, W).
+
+    Raises
+    ------
+    InputError
+        If the file is missing or not an image.
+    """
     if not path.is_file():
         raise InputError(f"no such image file: {path}")
     image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
@@ -78,6 +99,18 @@ def _strict(value):
 
 
 def run(arguments: argparse.Namespace) -> dict:
+    """``homovis measure``: the front end on two image files; prints the measurement and writes
+    its record and figure if asked.
+
+    Parameters
+    ----------
+    arguments : argparse.Namespace
+
+    Returns
+    -------
+    dict
+        The record (``PairMeasurement.record``).
+    """
     target, current = read_image(arguments.target), read_image(arguments.current)
     if target.shape[:2] != current.shape[:2]:
         raise InputError(

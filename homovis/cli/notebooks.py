@@ -24,7 +24,19 @@ BUDGET_VARIABLE = "HOMOVIS_NOTEBOOK_BUDGET"
 
 @dataclass(frozen=True)
 class Page:
-    """One exported notebook."""
+    """One exported notebook.
+
+    Parameters
+    ----------
+    stem : str
+        Its file name without suffix.
+    title : str
+        Its first heading.
+    question : str
+        The question its first cell states.
+    seconds : float
+        How long it took to execute [s].
+    """
 
     stem: str
     title: str
@@ -33,8 +45,27 @@ class Page:
 
 
 def export_html(out: Path, small: bool = False, notebooks_dir: Path = NOTEBOOKS_DIR) -> Path:
-    """Execute every notebook of ``notebooks_dir`` and write ``out``/<name>.html and
-    ``out``/index.html; returns the index's path."""
+    """Execute every notebook and write it as a static HTML page, with an index.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The site's folder.
+    small : bool
+        The notebooks' small budget (a quick check, not the full experiments).
+    notebooks_dir : pathlib.Path
+        Where the notebooks are (a source checkout's ``notebooks/``).
+
+    Returns
+    -------
+    pathlib.Path
+        ``out/index.html``.
+
+    Raises
+    ------
+    InputError
+        Without the ``notebooks`` extra or without notebooks.
+    """
     try:
         import nbformat
         from nbclient import NotebookClient

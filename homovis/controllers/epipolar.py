@@ -51,7 +51,32 @@ TURN, DRIVE, ROTATE = 1, 2, 3
 
 @dataclass(frozen=True)
 class EpipolarControl:
-    """Gains and switching tolerances of the epipolar scheme."""
+    """Gains and switching tolerances of the epipolar scheme (module docstring).
+
+    Parameters
+    ----------
+    k_c : float
+        Turn gain [1/s].
+    k_s : float
+        Steering gain [1/s].
+    lambda_t : float
+        Weight of the target epipole in the steering output [-].
+    k_v : float
+        Speed per unit of h33 - 1 [m/s].
+    k_phi : float
+        Final-rotation gain [1/s].
+    v_max : float
+        Speed limit [m/s].
+    turn_tolerance : float
+        |a_c| that ends the turn [rad].
+    h33_tolerance : float
+        |h33 - 1| that ends the approach [-].
+    alpha_x : float
+        The focal length its front end assumes [px].
+    default_duration_s : float
+        Run length unless told [s]; at 100 s it is still 0.18 m short of the target from
+        (-10, -25, -5 deg).
+    """
 
     k_c: float = 0.5  # turn gain [1/s]
     k_s: float = 0.5  # steering gain [1/s]
@@ -82,17 +107,51 @@ class EpipolarControl:
         return None
 
     def start(self, runs: int, context: ControlContext) -> EpipolarSteering:
+        """The scheme's state for a batch of runs (the controller contract).
+
+        Parameters
+        ----------
+        runs : int
+            Runs that share the clock.
+        context : ControlContext
+            What the loop tells the controller (it needs none of it).
+
+        Returns
+        -------
+        EpipolarSteering
+        """
         return EpipolarSteering(self, runs)
 
 
 class EpipolarSteering:
-    """The scheme's phase per run, advanced by the image conditions of the module docstring."""
+    """The scheme's phase per run, advanced by the image conditions of the module docstring.
+
+    Parameters
+    ----------
+    control : EpipolarControl
+        The gains.
+    runs : int
+        Runs that share the clock.
+    """
 
     def __init__(self, control: EpipolarControl, runs: int) -> None:
         self.control = control
         self.phase = np.full(runs, TURN)
 
     def step(self, frame: FrameRecord) -> Command:
+        """One frame's commands.
+
+        Parameters
+        ----------
+        frame : FrameRecord
+            The frame's measurements.
+
+        Returns
+        -------
+        Command
+            Phase 1 turn, 2 drive, 3 rotate; (0, 0) and ``NON_FINITE`` where a command is not
+            finite.
+        """
         c = self.control
         a_t = -frame.phi_t
         a_c = wrap_half_turn(frame.phi - frame.phi_t)

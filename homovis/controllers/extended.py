@@ -78,7 +78,47 @@ DEFAULT_DURATION_S = 150.0
 
 @dataclass(frozen=True)
 class ExtendedControl:
-    """Bounds, gains and switching thresholds of the wide-basin law (angles in rad)."""
+    """Bounds, gains and switching thresholds of the wide-basin law (module docstring).
+
+    Parameters
+    ----------
+    alpha_x : float
+        The focal length it assumes [px].
+    n_z, d : float
+        Its estimate of the plane (only n_z / d is used) [-], [m].
+    v_max : float
+        Speed bound [m/s].
+    omega_max : float
+        Turn-rate bound [rad/s]; must exceed omega_f = v_max / ell.
+    ell : float
+        Shortest look-ahead of the axis pursuit [m].
+    phi_max : float
+        The cross phase's heading bound [rad].
+    phi_ahead, phi_behind : float
+        The home phase's heading bound driving forward, and reversing [rad].
+    k_h : float
+        Heading-tracking gain [1/s].
+    k_z : float
+        The home phase's depth gain [1/s].
+    kappa : float
+        The home phase's bearing gain [-].
+    k_13, k_33 : float
+        The final phase's gains [1/s].
+    bearing_home_ahead, bearing_home_behind : float
+        |phi_t| below which a run homes with the target ahead, behind [rad].
+    bearing_abort : float
+        |phi_t| above which homing gives way to crossing [rad].
+    z_final : float
+        |z_hat| within which the final phase may start [m].
+    h13_final : float
+        |h13| below which the final phase may start [px].
+    z_cap : float
+        z_hat beyond which crossing stops [m].
+    z_room : float
+        Room ahead a run needs to cross again [m].
+    default_duration_s : float
+        Run length unless told [s].
+    """
 
     alpha_x: float = DEFAULT_ALPHA_X_PX  # the focal length it assumes [px]
     n_z: float = DEFAULT_PLANE_NORMAL_Z  # its estimate of the plane (n_z / d only)
@@ -142,10 +182,34 @@ class ExtendedControl:
         return self.omega_max - self.omega_f
 
     def start(self, runs: int, context: ControlContext) -> ExtendedSteering:
+        """The law's state for a batch of runs (the controller contract).
+
+        Parameters
+        ----------
+        runs : int
+            Runs that share the clock.
+        context : ControlContext
+            What the loop tells the controller (it needs none of it).
+
+        Returns
+        -------
+        ExtendedSteering
+        """
         return ExtendedSteering(self, runs)
 
     def cross(self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike) -> tuple:
-        """(v, omega, phi_d) of the cross phase with these gains (generated)."""
+        """The cross phase's law with these gains (generated ``extended_cross``).
+
+        Parameters
+        ----------
+        h13, h33, phi : array_like
+            Measured [px], [-], [rad].
+
+        Returns
+        -------
+        tuple
+            (v [m/s], omega [rad/s], phi_d [rad]).
+        """
         return laws.extended_cross(
             h13, h33, phi, self.alpha_x, self.n_z, self.d, self.v_max, self.ell, self.phi_max,
             self.omega_c, self.k_h,
@@ -154,25 +218,69 @@ class ExtendedControl:
     def home(
         self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike, phi_t: ArrayLike, bound: ArrayLike
     ) -> tuple:
-        """(v, omega, phi_d) of the home phase with heading bound ``bound`` [rad] (generated)."""
+        """The home phase's law with heading bound ``bound`` (generated ``extended_home``).
+
+        Parameters
+        ----------
+        h13, h33, phi, phi_t : array_like
+            Measured [px], [-], [rad], [rad].
+        bound : array_like
+            The heading bound [rad]: ``phi_ahead`` or ``phi_behind``.
+
+        Returns
+        -------
+        tuple
+            (v [m/s], omega [rad/s], phi_d [rad]).
+        """
         return laws.extended_home(
             h13, h33, phi, phi_t, self.alpha_x, self.n_z, self.d, self.v_max, self.omega_f,
             self.omega_c, self.k_h, self.k_z, self.kappa, bound,
         )  # fmt: skip
 
     def final(self, h13: ArrayLike, h33: ArrayLike) -> tuple:
-        """(v, omega) of the final phase (generated)."""
+        """The final phase's law: eq. (9) with nu = -k (y - y*) (generated ``extended_final``).
+
+        Parameters
+        ----------
+        h13, h33 : array_like
+            Measured [px], [-].
+
+        Returns
+        -------
+        tuple
+            (v [m/s], omega [rad/s]).
+        """
         return laws.extended_final(h13, h33, self.alpha_x, self.n_z, self.d, self.k_13, self.k_33)
 
 
 class ExtendedSteering:
-    """The phase of each run, advanced by the image conditions of the module docstring."""
+    """The phase of each run, advanced by the image conditions of the module docstring.
+
+    Parameters
+    ----------
+    control : ExtendedControl
+        The gains and thresholds.
+    runs : int
+        Runs that share the clock.
+    """
 
     def __init__(self, control: ExtendedControl, runs: int) -> None:
         self.control = control
         self.phase = np.full(runs, WAITING)
 
     def step(self, frame: FrameRecord) -> Command:
+        """One frame's commands: the phase switches, then the phase's law, bounded.
+
+        Parameters
+        ----------
+        frame : FrameRecord
+            The frame's measurements.
+
+        Returns
+        -------
+        Command
+            Diagnostics ``saturated``, ``phi_d`` and ``phase`` per run.
+        """
         c = self.control
         _, z_hat = laws.offsets_from_entries(frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d)
         self.phase = np.where(frame.started, self._next_phase(frame, z_hat), WAITING)

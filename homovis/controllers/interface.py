@@ -35,7 +35,36 @@ from homovis.generated.statuses import Status
 
 @dataclass(frozen=True)
 class FrameRecord:
-    """One processed frame for a batch of runs; arrays have the runs first."""
+    """One processed frame for a batch of R runs; arrays have the runs first.
+
+    Parameters
+    ----------
+    frame : int
+        Index of the processed frame.
+    t : numpy.ndarray
+        (R,) time since each run's first valid frame [s]; negative before it.
+    period_s : float
+        Control period [s].
+    h13, h33 : numpy.ndarray
+        (R,) [px], [-], h22 = 1.
+    phi, phi_t : numpy.ndarray
+        (R,) [rad].
+    status : numpy.ndarray of int
+        (R,) the frame's ``Status`` codes.
+    epipoles_reliable : numpy.ndarray of bool
+        (R,).
+    H : numpy.ndarray
+        (R, 3, 3) estimated homography, h22 = 1 (NaN where not estimated).
+    epipole_current, epipole_target : numpy.ndarray
+        (R, 3) homogeneous, unit norm (NaN where not estimated).
+    plane_inliers : numpy.ndarray of bool or None
+        (R, n) the plane matches H was fitted to.
+    target_plane_px, current_plane_px : numpy.ndarray or None
+        (R, n, 2) the plane matches in the target image and this frame [px] (NaN: not in
+        view).
+    true_pose : numpy.ndarray or None
+        (R, 3) (x [m], z [m], phi [rad]): in simulation only, for oracles.
+    """
 
     frame: int  # index of the processed frame
     t: np.ndarray  # (R,) time since each run's first valid frame [s]; negative before it
@@ -56,13 +85,29 @@ class FrameRecord:
 
     @property
     def started(self) -> np.ndarray:
-        """Runs that have had a valid frame (their controllers run)."""
+        """(R,) bool: the runs that have had a valid frame (their controllers run)."""
         return self.t >= 0
 
 
 @dataclass(frozen=True)
 class Command:
-    """What a controller's ``step`` returns, per run."""
+    """What a controller's ``step`` returns, per run.
+
+    Parameters
+    ----------
+    v : numpy.ndarray
+        (R,) speed [m/s].
+    omega : numpy.ndarray
+        (R,) turn rate [rad/s].
+    status : numpy.ndarray of int
+        (R,) ``OK``, or why the command is (0, 0).
+    phase : numpy.ndarray of int
+        (R,) the controller's own phase number (0: waiting).
+    desired : dict
+        Desired outputs to record, e.g. ``h13_d``, ``h33_d``; empty: NaN.
+    diagnostics : dict
+        Anything else per run the simulation records as a (K, R) series.
+    """
 
     v: np.ndarray  # [m/s]
     omega: np.ndarray  # [rad/s]
@@ -104,16 +149,50 @@ class ControlContext:
 
 
 class ControllerState(Protocol):
-    """A controller's state for a batch of runs: one command per frame."""
+    """A controller's state for a batch of runs: one command per frame.
+
+    Methods
+    -------
+    step(frame)
+        The ``Command`` for this ``FrameRecord``.
+    """
 
     def step(self, frame: FrameRecord) -> Command:
-        """The command for this frame, from its measurements (see ``FrameRecord``)."""
+        """The command for this frame.
+
+        Parameters
+        ----------
+        frame : FrameRecord
+            The frame's measurements.
+
+        Returns
+        -------
+        Command
+        """
         ...
 
 
 @runtime_checkable
 class ControllerSettings(Protocol):
-    """What every controller declares (as fields or properties) and how it starts."""
+    """What every controller declares (as fields or properties) and how it starts.
+
+    Attributes
+    ----------
+    name : str
+        Its registry key.
+    default_duration_s : float
+        How long a run lasts when the user does not say [s].
+    alpha_x : float
+        The focal length it assumes [px]; the image front end measures with it.
+    n_z_over_d : float or None
+        The plane constant n_z / d it assumes [1/m]; None if it uses none.
+
+    Methods
+    -------
+    start(runs, context)
+        Its ``ControllerState`` for ``runs`` runs that share the clock, told the
+        ``ControlContext``.
+    """
 
     @property
     def name(self) -> str:
@@ -136,20 +215,53 @@ class ControllerSettings(Protocol):
         ...
 
     def start(self, runs: int, context: ControlContext) -> ControllerState:
-        """Its state for ``runs`` runs that share the clock."""
+        """Its state for ``runs`` runs that share the clock.
+
+        Parameters
+        ----------
+        runs : int
+        context : ControlContext
+
+        Returns
+        -------
+        ControllerState
+        """
         ...
 
 
 def saturation_scale(
     v: np.ndarray, omega: np.ndarray, v_max: float, omega_max: float
 ) -> np.ndarray:
-    """The factor (>= 1) that (v, omega) are divided by to stay within (v_max, omega_max)
-    with their ratio, the path's curvature, kept."""
+    """The factor (>= 1) that (v, omega) are divided by to stay within (v_max, omega_max) with
+    their ratio, the path's curvature, kept.
+
+    Parameters
+    ----------
+    v, omega : numpy.ndarray
+        Commands [m/s], [rad/s].
+    v_max, omega_max : float
+        Bounds [m/s], [rad/s] (inf: none).
+
+    Returns
+    -------
+    numpy.ndarray
+        The factor per run.
+    """
     return np.maximum(1.0, np.maximum(np.abs(v) / v_max, np.abs(omega) / omega_max))
 
 
 def no_desired(runs: int) -> dict[str, np.ndarray]:
-    """The desired outputs of a controller that tracks none: NaN."""
+    """The desired outputs of a controller that tracks none.
+
+    Parameters
+    ----------
+    runs : int
+
+    Returns
+    -------
+    dict
+        ``h13_d`` and ``h33_d``, NaN for every run.
+    """
     return {"h13_d": np.full(runs, np.nan), "h33_d": np.full(runs, np.nan)}
 
 

@@ -51,7 +51,30 @@ CONTROL_LAWS: dict[str, ModuleType] = {"published": generated.printed, "rederive
 
 @dataclass(frozen=True)
 class Controller:
-    """Gains and model knowledge of the controller (paper defaults: k13 = 1, k33 = 0.2)."""
+    """Gains and model knowledge of the paper's law, eqs. (8)-(10) (module docstring).
+
+    Parameters
+    ----------
+    law : str
+        ``published`` (L of eq. 8 as printed) or ``rederived`` (from the rigid model).
+    k13, k33 : float
+        Tracking gains of eq. (10) [1/s] (paper: 1 and 0.2).
+    alpha_x : float
+        The focal length it assumes [px].
+    n_z, d : float
+        Its estimate of the plane (eq. 8 uses n_z / d only) [-], [m].
+    det_relative_threshold : float
+        The guard: |det L| below this fraction of its value at the target stops [-].
+    v_max, omega_max : float
+        Saturation [m/s], [rad/s]; inf for none; the ratio v / omega is kept.
+    camera_offset : tuple of float or None
+        (forward l_z, lateral l_x) [m] of the camera the rederived law assumes; None: the
+        simulated world's.  The published law belongs to eq. (4) and refuses an offset.
+    axle_bearing_hold_m : float
+        With an offset, the axle's bearing is held within this distance of the target [m].
+    default_duration_s : float
+        Run length unless told [s] (the paper's 100 s).
+    """
 
     law: str = "published"
     k13: float = 1.0
@@ -116,7 +139,19 @@ class Controller:
         return (lateral, forward)
 
     def start(self, runs: int, context: ControlContext) -> HomographyTracking:
-        """The law's state for a batch of ``runs`` (the controller interface)."""
+        """The law's state for a batch of runs (the controller contract).
+
+        Parameters
+        ----------
+        runs : int
+            Runs that share the clock.
+        context : ControlContext
+            The trajectory options, the target tolerance and the world's camera offset.
+
+        Returns
+        -------
+        HomographyTracking
+        """
         law = self
         if self.camera_offset is None and self.law == "rederived":
             law = replace(self, camera_offset=context.camera_offset)  # it knows the world's
@@ -125,13 +160,43 @@ class Controller:
     def auxiliary_inputs(
         self, h13: Any, h33: Any, h13_d: Any, h33_d: Any, h13_d_dot: Any, h33_d_dot: Any
     ) -> tuple[Any, Any]:
-        """(nu13, nu33) of eq. (10); plain arithmetic, so NumPy arrays and CasADi graphs work."""
+        """(nu13, nu33) of eq. (10); plain arithmetic, so NumPy arrays and CasADi graphs work.
+
+        Parameters
+        ----------
+        h13, h33 : array_like
+            Measured [px], [-].
+        h13_d, h33_d : array_like
+            Desired [px], [-].
+        h13_d_dot, h33_d_dot : array_like
+            Their rates [px/s], [1/s].
+
+        Returns
+        -------
+        tuple
+            (nu13 [px/s], nu33 [1/s]).
+        """
         return h13_d_dot - self.k13 * (h13 - h13_d), h33_d_dot - self.k33 * (h33 - h33_d)
 
     def unguarded(
         self, h13: Any, h33: Any, phi: Any, nu13: Any, nu33: Any, xp: Any
     ) -> tuple[Any, Any]:
-        """(v, omega) = L^-1 nu, eq. (9), without the guard: for CasADi graphs (``xp=casadi``)."""
+        """(v, omega) = L^-1 nu, eq. (9), without the guard: for CasADi graphs (``xp=casadi``).
+
+        Parameters
+        ----------
+        h13, h33, phi : array_like
+            Measured [px], [-], [rad].
+        nu13, nu33 : array_like
+            Auxiliary inputs [px/s], [1/s].
+        xp : module
+            ``numpy``, ``math`` or ``casadi``.
+
+        Returns
+        -------
+        tuple
+            (v [m/s], omega [rad/s]).
+        """
         det_l, v_scaled, omega_scaled = self.module.control_law_parts(
             h13, h33, phi, nu13, nu33, self.alpha_x, self.n_z, self.d, *self.parameters, xp=xp
         )
@@ -140,7 +205,24 @@ class Controller:
     def command(
         self, h13: ArrayLike, h33: ArrayLike, phi: ArrayLike, nu13: ArrayLike, nu33: ArrayLike
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(v [m/s], omega [rad/s], Status) per run; (0, 0) wherever the status is not OK."""
+        """The guarded law, eq. (9): (v, omega) per run, (0, 0) wherever the status is not OK.
+
+        Parameters
+        ----------
+        h13, h33, phi : array_like
+            Measured [px], [-], [rad].
+        nu13, nu33 : array_like
+            Auxiliary inputs [px/s], [1/s].
+
+        Returns
+        -------
+        v : numpy.ndarray
+            [m/s].
+        omega : numpy.ndarray
+            [rad/s].
+        status : numpy.ndarray of int
+            ``OK``, ``SINGULAR`` or ``NON_FINITE``.
+        """
         inputs = np.stack(
             np.broadcast_arrays(*(np.asarray(a, float) for a in (h13, h33, phi, nu13, nu33)))
         )
@@ -172,15 +254,25 @@ class Controller:
 
 
 class HomographyTracking:
-    """The paper's law over a batch of runs: desired trajectories (Section IV-C) tracked by
+    """The paper's law over a batch of runs: the desired trajectories (Section IV-C) tracked by
     eqs. (9)-(10).  After T2 a run within ``target_tolerance`` (|h13| [px], |h33 - 1|) stops
-    with TARGET_REACHED.
+    with ``TARGET_REACHED``.
 
     A law that assumes a camera off the axle steers by the bearing of the *axle*, not of the
     camera: the trajectories steer the heading towards phi_t, and only the axle moves along
     the heading.  The axle's position comes from (h13, h33, phi) by identities (7) of the
     offset model (``generated.offset.state_from_outputs``, with the assumed n_z / d and
-    offset); the camera's own bearing (the epipoles) is used otherwise."""
+    offset); the camera's own bearing (the epipoles) is used otherwise.
+
+    Parameters
+    ----------
+    controller : Controller
+        The law.
+    trajectory : TrajectoryOptions
+        The trajectory options.
+    target_tolerance : tuple of float or None
+        (|h13| [px], |h33 - 1|), or None.
+    """
 
     def __init__(
         self,
@@ -194,6 +286,18 @@ class HomographyTracking:
         self._held_bearing: np.ndarray | None = None
 
     def step(self, frame: FrameRecord) -> Command:
+        """One frame's commands.
+
+        Parameters
+        ----------
+        frame : FrameRecord
+            The frame's measurements.
+
+        Returns
+        -------
+        Command
+            With the desired ``h13_d``, ``h33_d``.
+        """
         goal = self.desired.update(
             frame.t, frame.h13, frame.h33, self._bearing(frame), frame.period_s
         )

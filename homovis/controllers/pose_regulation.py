@@ -53,7 +53,29 @@ WRONG_SOLUTION_RAD = math.radians(2.0)
 
 @dataclass(frozen=True)
 class PoseRegulator:
-    """Gains of the regulator, where its pose comes from, and what it knows of the camera."""
+    """The polar-coordinate regulator of Aicardi et al. (1995): its gains, where its pose comes
+    from, and what it knows of the camera.
+
+    Parameters
+    ----------
+    source : str
+        ``decomposition`` (the pose from OpenCV's decomposition of H) or ``oracle`` (the true
+        pose).
+    k_rho, k_alpha : float
+        Gains [1/s].
+    h_psi : float
+        Weight of the final heading [-].
+    v_max : float
+        Speed bound [m/s]: k_rho is lowered to v_max / rho far from the target.
+    alpha_x : float
+        The focal length it assumes [px].
+    plane_normal : tuple of float
+        The plane's unit normal, as known to the decomposition.
+    d : float
+        Its estimate of the plane distance [m].
+    default_duration_s : float
+        Run length unless told [s]; at 100 s it ends 0.8-3.3 cm off.
+    """
 
     source: str = "decomposition"  # "decomposition" (from H) or "oracle" (the true pose)
     k_rho: float = 0.1  # [1/s]
@@ -86,10 +108,34 @@ class PoseRegulator:
         return None if self.source == "oracle" else self.plane_normal[2] / self.d
 
     def start(self, runs: int, context: ControlContext) -> PoseRegulation:
+        """The regulator's state for a batch of runs (the controller contract).
+
+        Parameters
+        ----------
+        runs : int
+            Runs that share the clock.
+        context : ControlContext
+            The world's camera offset is used.
+
+        Returns
+        -------
+        PoseRegulation
+        """
         return PoseRegulation(self, context.camera_offset)
 
     def command(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(v, omega) of the regulator at the poses (R, 3), from the emitted expressions."""
+        """(v, omega) of the regulator at the poses, from the emitted expressions.
+
+        Parameters
+        ----------
+        pose : numpy.ndarray
+            (R, 3) axle poses x [m], z [m], phi [rad].
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (v [m/s], omega [rad/s]).
+        """
         rho, alpha, psi = baselines.polar_coordinates(pose[:, 0], pose[:, 1], pose[:, 2])
         # at the target (a decomposition that reports a pure rotation) psi is undefined: take
         # the target's axis, psi = 0, so the regulator only turns to the heading
@@ -104,14 +150,34 @@ class PoseRegulator:
 
 
 class PoseRegulation:
-    """The regulator over a batch of runs; records how often the decomposition picks a
-    solution other than the one closest to the truth (``wrong_solution``)."""
+    """The regulator over a batch of runs; records how often the decomposition picks a solution
+    other than the one closest to the truth (``wrong_solution``).
+
+    Parameters
+    ----------
+    regulator : PoseRegulator
+        The gains.
+    camera_offset : tuple of float
+        The camera's (forward, lateral) offset from the axle [m].
+    """
 
     def __init__(self, regulator: PoseRegulator, camera_offset: tuple[float, float]) -> None:
         self.regulator = regulator
         self.camera_offset = camera_offset
 
     def step(self, frame: FrameRecord) -> Command:
+        """One frame's commands.
+
+        Parameters
+        ----------
+        frame : FrameRecord
+            The frame's measurements (its H, or the true pose for the oracle).
+
+        Returns
+        -------
+        Command
+            (0, 0) and ``BAD_HOMOGRAPHY`` where no pose was decomposed.
+        """
         runs = len(frame.h13)
         diagnostics = {}
         if self.regulator.source == "oracle":

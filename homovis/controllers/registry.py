@@ -61,7 +61,14 @@ _PLUGINS_LOADED = False
 
 
 def registered() -> dict[str, Registered]:
-    """Every registered controller by name: built-in, installed packages', run-time ones."""
+    """Every registered controller: built-in, installed packages' (entry points, loaded on the
+    first call), and those registered at run time.
+
+    Returns
+    -------
+    dict
+        Name -> ``Registered``.
+    """
     global _PLUGINS_LOADED
     if not _PLUGINS_LOADED:
         _PLUGINS_LOADED = True
@@ -71,7 +78,13 @@ def registered() -> dict[str, Registered]:
 
 
 def controller_names() -> list[str]:
-    """The registered controllers' names, sorted."""
+    """The registered controllers' names.
+
+    Returns
+    -------
+    list of str
+        Sorted.
+    """
     return sorted(registered())
 
 
@@ -114,19 +127,54 @@ def make_controller(name: str, **options: Any) -> ControllerSettings:
 
 
 def controller_record(controller: ControllerSettings) -> dict[str, Any]:
-    """The settings as plain data with their registry name (for JSON)."""
+    """The settings as plain data with their registry name (for JSON).
+
+    Parameters
+    ----------
+    controller : ControllerSettings
+
+    Returns
+    -------
+    dict
+        ``name`` and every field.
+    """
     values = {f.name: getattr(controller, f.name) for f in fields(controller)}  # type: ignore[arg-type]
     return {"name": controller.name, **values}
 
 
 def controller_from_record(record: dict[str, Any]) -> ControllerSettings:
-    """The inverse of ``controller_record``."""
+    """The inverse of ``controller_record``.
+
+    Parameters
+    ----------
+    record : dict
+        ``name`` and fields.
+
+    Returns
+    -------
+    ControllerSettings
+
+    Raises
+    ------
+    InputError
+        If the name is not registered.
+    """
     values = dict(record)
     return _entry(values.pop("name", None)).settings_type(**values)
 
 
 def is_registered(controller: object) -> bool:
-    """Whether ``controller`` is the settings of a registered controller."""
+    """Whether ``controller`` is the settings of a registered controller (its name is
+    registered and it is of that entry's type).
+
+    Parameters
+    ----------
+    controller : object
+
+    Returns
+    -------
+    bool
+    """
     if not isinstance(controller, ControllerSettings):
         return False
     entry = registered().get(controller.name)

@@ -60,18 +60,61 @@ def sampled_error_loop(
 
 
 def spectral_radius(gain: float, period_s: float, latency_frames: int = 0) -> float:
-    """Largest |pole| of the sampled loop: < 1 is stable."""
+    """The largest |pole| of the sampled tracking loop: below 1 it is stable.
+
+    Parameters
+    ----------
+    gain : float
+        k [1/s].
+    period_s : float
+        Control period T [s].
+    latency_frames : int
+        Frames of latency n.
+
+    Returns
+    -------
+    float
+    """
     return float(np.max(np.abs(ct.poles(sampled_error_loop(gain, period_s, latency_frames)))))
 
 
 def closed_form_bound(period_s: float, latency_frames: int = 0) -> float:
-    """Largest stable k [1/s] of z^(n+1) - z^n + k T: 2 sin(pi / (2 (2n + 1))) / T."""
+    """The largest stable k of z^(n+1) - z^n + k T, in closed form: 2 sin(pi / (2 (2n + 1))) / T.
+
+    Parameters
+    ----------
+    period_s : float
+        T [s].
+    latency_frames : int
+        n.
+
+    Returns
+    -------
+    float
+        [1/s].
+    """
     n = require_count("latency_frames", latency_frames, 0)
     return 2.0 * math.sin(math.pi / (2 * (2 * n + 1))) / require_positive("period_s", period_s)
 
 
 def largest_stable_gain(period_s: float, latency_frames: int = 0, rtol: float = 1e-10) -> float:
-    """The stability bound from python-control's poles: k where the spectral radius reaches 1."""
+    """The stability bound from python-control's poles: the k where the spectral radius
+    reaches 1.
+
+    Parameters
+    ----------
+    period_s : float
+        T [s].
+    latency_frames : int
+        n.
+    rtol : float
+        Relative tolerance of the bisection.
+
+    Returns
+    -------
+    float
+        [1/s].
+    """
     upper = 2.0 / period_s  # the n = 0 bound; latency only lowers it
     return brentq(
         lambda k: spectral_radius(k, period_s, latency_frames) - 1.0,
@@ -82,7 +125,22 @@ def largest_stable_gain(period_s: float, latency_frames: int = 0, rtol: float = 
 
 
 def fastest_gain(period_s: float, latency_frames: int = 0) -> tuple[float, float]:
-    """(k, spectral radius) of the gain that makes the sampled loop decay fastest."""
+    """The gain that makes the sampled loop decay fastest.
+
+    Parameters
+    ----------
+    period_s : float
+        T [s].
+    latency_frames : int
+        n.
+
+    Returns
+    -------
+    gain : float
+        [1/s].
+    radius : float
+        Its spectral radius [-].
+    """
     bound = largest_stable_gain(period_s, latency_frames)
     best = minimize_scalar(
         lambda k: spectral_radius(k, period_s, latency_frames),
@@ -96,9 +154,27 @@ def fastest_gain(period_s: float, latency_frames: int = 0) -> tuple[float, float
 def gain_for_time_constant(
     time_constant_s: float, period_s: float, latency_frames: int = 0
 ) -> float:
-    """The k whose dominant discrete pole is exp(-T / tau): decay like e' = -e / tau.
+    """The k whose dominant discrete pole is exp(-T / tau): the sampled loop decays like
+    e' = -e / tau.
 
-    ``ValueError`` if that is faster than the period and latency allow.
+    Parameters
+    ----------
+    time_constant_s : float
+        tau [s].
+    period_s : float
+        T [s].
+    latency_frames : int
+        n.
+
+    Returns
+    -------
+    float
+        [1/s].
+
+    Raises
+    ------
+    InputError
+        If that is faster than the period and latency allow.
     """
     tau = require_positive("time_constant_s", time_constant_s)
     target = math.exp(-period_s / tau)
@@ -118,7 +194,21 @@ def gain_for_time_constant(
 
 @dataclass(frozen=True)
 class GainDesign:
-    """Gains for one (period, latency) and what they achieve."""
+    """Gains for one (period, latency) and what they achieve.
+
+    Parameters
+    ----------
+    period_s : float
+        T [s].
+    latency_frames : int
+        n.
+    k13, k33 : float
+        The gains [1/s].
+    bound : float
+        The largest stable gain [1/s].
+    radius13, radius33 : float
+        The dominant |pole| of each loop [-].
+    """
 
     period_s: float
     latency_frames: int
@@ -134,8 +224,21 @@ def design_gains(
 ) -> GainDesign:
     """k13, k33 whose sampled loops decay with the given continuous time constants.
 
-    The defaults (1 s, 5 s) are the paper's k13 = 1, k33 = 0.2 read as time constants:
-    at a high frame rate with no latency the design returns the paper's gains.
+    The defaults (1 s, 5 s) are the paper's k13 = 1, k33 = 0.2 read as time constants: at a
+    high frame rate with no latency the design returns the paper's gains.
+
+    Parameters
+    ----------
+    period_s : float
+        T [s].
+    latency_frames : int
+        n.
+    time_constants_s : tuple of float
+        (tau13, tau33) [s].
+
+    Returns
+    -------
+    GainDesign
     """
     k13 = gain_for_time_constant(time_constants_s[0], period_s, latency_frames)
     k33 = gain_for_time_constant(time_constants_s[1], period_s, latency_frames)
@@ -153,7 +256,20 @@ def design_gains(
 def stability_map(
     frame_rates_hz: tuple[float, ...] = (10.0, 15.0, 30.0), latencies: tuple[int, ...] = (0, 1, 2)
 ) -> list[dict[str, float]]:
-    """Largest stable gain per (frame rate, latency), with the paper's gains' margins."""
+    """The largest stable gain per (frame rate, latency), with the paper's gains' margins.
+
+    Parameters
+    ----------
+    frame_rates_hz : tuple of float
+        [Hz].
+    latencies : tuple of int
+        [frames].
+
+    Returns
+    -------
+    list of dict
+        One row per pair.
+    """
     rows = []
     for rate in frame_rates_hz:
         for n in latencies:
@@ -172,7 +288,26 @@ def stability_map(
 
 
 def step_response(gain: float, period_s: float, latency_frames: int, duration_s: float):
-    """python-control step response of the sampled loop (time [s], output)."""
+    """python-control's step response of the sampled loop.
+
+    Parameters
+    ----------
+    gain : float
+        k [1/s].
+    period_s : float
+        T [s].
+    latency_frames : int
+        n.
+    duration_s : float
+        [s].
+
+    Returns
+    -------
+    time : numpy.ndarray
+        [s].
+    output : numpy.ndarray
+        The loop's output [-].
+    """
     response = ct.step_response(
         sampled_error_loop(gain, period_s, latency_frames),
         T=np.arange(0.0, duration_s + period_s / 2, period_s),

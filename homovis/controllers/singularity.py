@@ -7,7 +7,7 @@ a grid and reports the smallest |det L| relative to its value at the target,
 and every grid point where det L has the opposite sign of that value (a sign
 change means det L crossed zero between the target and that pose).
 
-Run ``python -m homovis.controllers.singularity`` for the table quoted in the README.
+Run ``python -m homovis.controllers.singularity`` for the table quoted in docs/derivation.md.
 """
 
 from __future__ import annotations
@@ -23,7 +23,17 @@ ALPHA_X = 600.0  # det L scales with alpha_x; the sign and its zero set do not d
 
 @dataclass(frozen=True)
 class Region:
-    """A box of robot poses; x is sampled as -z tan(phi_t) so |x| <= |z| tan(phi_t_max)."""
+    """A box of robot poses; x is sampled as -z tan(phi_t), so |x| <= |z| tan(phi_t_max).
+
+    Parameters
+    ----------
+    name : str
+        Its label in the table.
+    z_m : tuple of float
+        (smallest, largest) depth z [m].
+    phi_max_deg, phi_t_max_deg : float
+        Largest |phi| and |phi_t| [deg].
+    """
 
     name: str
     z_m: tuple[float, float]
@@ -33,6 +43,27 @@ class Region:
 
 @dataclass(frozen=True)
 class Scan:
+    """det L over one region for one model, over every plane of the scan.
+
+    Parameters
+    ----------
+    model : str
+        The kinematic model.
+    region : str
+        The region's name.
+    points : int
+        Grid poses scanned: those in front of the plane, summed over the planes.
+    min_relative_det : float
+        Min over the grid of det L / det L(target) [-].
+    opposite_sign : int
+        Grid points where det L has the opposite sign of det L(target).
+    first_crossing : float
+        Min of |z| |n_z| / d over those points (NaN if none): how far towards the plane the
+        first sign change lies [-].
+    worst_pose : tuple of float
+        (x [m], z [m], phi [deg], n_z, d [m]) at the minimum.
+    """
+
     model: str
     region: str
     points: int  # grid poses scanned: those in front of the plane, summed over the planes
@@ -49,7 +80,23 @@ PLANES = [(n_z, d) for n_z in (-1.0, -0.69, -0.3) for d in (5.0, 15.0, 30.0)]
 
 
 def scan(model: str, region: Region, resolution: int = 81, planes=PLANES) -> Scan:
-    """Evaluate det L over the region for each plane (n_z, d); see the module docstring."""
+    """Evaluate det L over the region for each plane (n_z, d) (module docstring).
+
+    Parameters
+    ----------
+    model : str
+        ``printed`` or ``rigid``.
+    region : Region
+        The poses.
+    resolution : int
+        Grid points per axis.
+    planes : list of tuple
+        (n_z, d [m]) of each plane.
+
+    Returns
+    -------
+    Scan
+    """
     module = generated.MODELS[model]
     z = np.linspace(*region.z_m, 2 * resolution)
     phi = np.deg2rad(np.linspace(-region.phi_max_deg, region.phi_max_deg, resolution))
@@ -87,6 +134,7 @@ def scan(model: str, region: Region, resolution: int = 81, planes=PLANES) -> Sca
 
 
 def main() -> None:
+    """Print the table of ``python -m homovis.controllers.singularity`` (docs/derivation.md)."""
     print(
         "| model | region | grid poses in front of the plane | min det L / det L(target) |"
         " points past det L = 0 |"

@@ -36,7 +36,24 @@ PHI_T_RATES = ("none", "filtered", "finite_difference")
 
 @dataclass(frozen=True)
 class TrajectoryOptions:
-    """Section IV-C settings; defaults are the paper's (T1 = 40 s, T2 = 80 s, k_t = 1.5)."""
+    """The Section IV-C settings; the defaults are the paper's.
+
+    Parameters
+    ----------
+    T1, T2 : float
+        Phase switch times [s], 0 < T1 < T2 (paper: 40 and 80).
+    k_t : float
+        Path curvature of g_t = alpha_x sin(k_t phi_t) [-] (paper: 1.5).
+    g_t_source : str
+        ``initial`` (g_t from phi_t(0)) or ``current`` (re-evaluated each frame).
+    phi_t_rate : str
+        How the phi_t-driven part of dh13_d/dt is obtained: ``none``, ``filtered`` or
+        ``finite_difference`` (module docstring).
+    rate_filter_time_s : float
+        Time constant of the ``filtered`` rate [s].
+    phi_t_min_rad : float
+        Below this |phi_t(T1)| phase 2 decays h13_d instead [rad].
+    """
 
     T1: float = 40.0
     T2: float = 80.0
@@ -62,7 +79,17 @@ class TrajectoryOptions:
 
 @dataclass(frozen=True)
 class Desired:
-    """Desired outputs and their rates at one instant, one entry per run."""
+    """Desired outputs and their rates at one instant, one entry per run.
+
+    Parameters
+    ----------
+    h13, h33 : numpy.ndarray
+        (R,) [px], [-].
+    h13_dot, h33_dot : numpy.ndarray
+        (R,) [px/s], [1/s].
+    phase : numpy.ndarray of int
+        (R,) 0 not started, 1 (t <= T1), 2 (T1 < t <= T2), 3 (t > T2).
+    """
 
     h13: np.ndarray
     h33: np.ndarray
@@ -78,13 +105,16 @@ AFTER_T2 = PHASES[-1].number  # holding H = I
 class DesiredTrajectories:
     """Stateful generator of (h13_d, h33_d) and their rates for runs that share the clock.
 
-    Call ``update(t, h13, h33, phi_t, dt)`` once per control period with the measured
-    values and each run's own time ``t`` since its first valid frame (negative for a run
-    that has not started: it gets phase 0 and its measured values as the goal).  Runs may
-    start at different frames.  When each phase runs, what it captures on entering and
-    which generated formulas it follows come from ``homovis.generated.phase_logic`` (the one
-    description, ``derivation/phases.py``); this class adds the options of
-    ``TrajectoryOptions`` (where g_t comes from, how the phi_t rate is estimated).
+    When each phase runs, what it captures on entering and which generated formulas it
+    follows come from ``homovis.generated.phase_logic`` (the one description,
+    ``derivation/phases.py``); this class adds the options of ``TrajectoryOptions``.
+
+    Parameters
+    ----------
+    options : TrajectoryOptions
+        The options.
+    alpha_x : float
+        The focal length of g_t [px].
     """
 
     def __init__(self, options: TrajectoryOptions, alpha_x: float) -> None:
@@ -96,6 +126,22 @@ class DesiredTrajectories:
     def update(
         self, t: np.ndarray | float, h13: np.ndarray, h33: np.ndarray, phi_t: np.ndarray, dt: float
     ) -> Desired:
+        """The desired outputs for this period; call once per control period.
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            (R,) each run's time since its first valid frame [s] (negative for a run that has not
+            started: it gets phase 0 and its measured values as the goal).
+        h13, h33, phi_t : numpy.ndarray
+            (R,) the measured values [px], [-], [rad].
+        dt : float
+            The control period [s].
+
+        Returns
+        -------
+        Desired
+        """
         h13, h33, phi_t = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (h13, h33, phi_t))
         t = np.broadcast_to(np.asarray(t, dtype=float), h13.shape)
         c = self._captured or self._empty(h13.shape)

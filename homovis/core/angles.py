@@ -21,26 +21,82 @@ _ufunc = numba.vectorize(["float64(float64, float64, float64)"], cache=True)
 
 @_ufunc
 def epipole_x_angle(e_x: float, e_z: float, alpha_x: float) -> float:
-    """arctan(e_x / e_z / alpha_x) of a homogeneous epipole, also at infinity (e_z = 0)."""
+    """arctan(e_x / e_z / alpha_x) of a homogeneous epipole, also at infinity (e_z = 0).
+
+    A NumPy ufunc compiled with Numba (it broadcasts).
+
+    Parameters
+    ----------
+    e_x, e_z : float
+        The epipole's first and third homogeneous coordinates [px, -].
+    alpha_x : float
+        Focal length [px].
+
+    Returns
+    -------
+    float
+        The angle [rad], in (-pi/2, pi/2].
+    """
     sign = -1.0 if e_z < 0 else 1.0
     return np.arctan2(sign * e_x, alpha_x * abs(e_z))
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
 def wrap_half_turn(angle: float) -> float:
-    """``angle`` [rad] modulo pi, in [-pi/2, pi/2): the angle of a line, which has no direction."""
+    """An angle modulo pi: the angle of a line, which has no direction.
+
+    A NumPy ufunc compiled with Numba (it broadcasts).
+
+    Parameters
+    ----------
+    angle : float
+        [rad].
+
+    Returns
+    -------
+    float
+        ``angle`` modulo pi, in [-pi/2, pi/2) [rad].
+    """
     return (angle + np.pi / 2) % np.pi - np.pi / 2
 
 
 @numba.vectorize(["float64(float64, float64)"], cache=True)
 def phi_from_trace_and_h13(trace: float, h13: float) -> float:
-    """phi from trace(H) = 1 + 2 cos phi (clipped to [-1, 1]), with the sign of h13."""
+    """phi from trace(H) = 1 + 2 cos phi (the pure-rotation case), with the sign of h13.
+
+    A NumPy ufunc compiled with Numba (it broadcasts).
+
+    Parameters
+    ----------
+    trace : float
+        trace(H) of H normalized by h22 [-]; clipped so that cos phi lies in [-1, 1].
+    h13 : float
+        H's entry (1, 3) [px]: its sign is the sign of phi.
+
+    Returns
+    -------
+    float
+        phi [rad], in [-pi, pi].
+    """
     cos_phi = min(max((trace - 1.0) / 2.0, -1.0), 1.0)
     return (-1.0 if h13 < 0 else 1.0) * np.arccos(cos_phi)
 
 
 def epipole_angle(epipole: np.ndarray, alpha_x: float) -> np.ndarray:
-    """arctan(e_x / alpha_x) for homogeneous epipoles (..., 3), also at infinity (e_3 = 0)."""
+    """arctan(e_x / alpha_x) of homogeneous epipoles, also at infinity (e_3 = 0).
+
+    Parameters
+    ----------
+    epipole : numpy.ndarray
+        (..., 3) homogeneous epipoles [px, px, -] (any scale and sign).
+    alpha_x : float
+        Focal length [px].
+
+    Returns
+    -------
+    numpy.ndarray
+        (...) the angles [rad].
+    """
     e = np.asarray(epipole, dtype=float)
     return epipole_x_angle(e[..., 0], e[..., 2], float(alpha_x))
 
@@ -48,18 +104,55 @@ def epipole_angle(epipole: np.ndarray, alpha_x: float) -> np.ndarray:
 def angles_from_epipoles(
     current: np.ndarray, target: np.ndarray, alpha_x: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(phi, phi_t) from e_c and e_t; phi is wrapped to [-pi/2, pi/2) (a line has no direction)."""
+    """(phi, phi_t) from the current and target epipoles (Appendix A).
+
+    Parameters
+    ----------
+    current, target : numpy.ndarray
+        (..., 3) homogeneous epipoles e_c and e_t, principal point at the origin.
+    alpha_x : float
+        Focal length [px].
+
+    Returns
+    -------
+    phi : numpy.ndarray
+        (...) the heading [rad], wrapped to [-pi/2, pi/2) (a line has no direction).
+    phi_t : numpy.ndarray
+        (...) the bearing of the target seen from the robot [rad].
+    """
     phi_t = -epipole_angle(target, alpha_x)
     phi = epipole_angle(current, alpha_x) + phi_t
     return wrap_half_turn(phi), phi_t
 
 
 def phi_from_trace(H: np.ndarray) -> np.ndarray:
-    """phi from trace(H) = 1 + 2 cos phi, sign from h13; H (..., 3, 3) normalized by h22."""
+    """phi from trace(H) = 1 + 2 cos phi, with the sign of h13 (exact for a pure rotation).
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (..., 3, 3) homographies normalized by h22.
+
+    Returns
+    -------
+    numpy.ndarray
+        (...) phi [rad].
+    """
     H = np.asarray(H, dtype=float)
     return phi_from_trace_and_h13(np.trace(H, axis1=-2, axis2=-1), H[..., 0, 2])
 
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
-    """``angle`` [rad] wrapped to (-pi, pi]."""
+    """An angle wrapped to (-pi, pi].
+
+    Parameters
+    ----------
+    angle : float or numpy.ndarray
+        [rad].
+
+    Returns
+    -------
+    numpy.ndarray
+        The wrapped angle [rad], same shape.
+    """
     return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)

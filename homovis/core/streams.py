@@ -12,7 +12,7 @@ of a batch alone with its seed replays it exactly.
 
 Draws are taken in blocks of frames (one call per run and block, not per frame);
 NumPy's generators fill an array in the order of single draws, so the block size
-changes nothing (``tests/test_reproducibility.py``).
+changes nothing (``tests/sim/test_reproducibility.py``).
 """
 
 from __future__ import annotations
@@ -39,7 +39,25 @@ BLOCK_NUMBERS = 4_000_000
 
 
 def require_seeds(seeds: Sequence[int], runs: int) -> tuple[int, ...]:
-    """One non-negative integer seed per run."""
+    """One non-negative integer seed per run, checked.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        The runs' noise seeds.
+    runs : int
+        How many runs there are.
+
+    Returns
+    -------
+    tuple of int
+        The seeds.
+
+    Raises
+    ------
+    InputError
+        If the count differs from ``runs`` or a seed is not an integer >= 0.
+    """
     values = tuple(seeds)
     if len(values) != runs:
         raise InputError(f"seeds must have one entry per run ({runs}), got {len(values)}")
@@ -50,7 +68,13 @@ def require_seeds(seeds: Sequence[int], runs: int) -> tuple[int, ...]:
 
 
 class RunStreams:
-    """The per-purpose generators of every run of a batch."""
+    """The per-purpose random generators of every run of a batch (module docstring).
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        One seed per run; run i's draws depend on ``seeds[i]`` alone.
+    """
 
     def __init__(self, seeds: Sequence[int]) -> None:
         self.seeds = tuple(seeds)
@@ -58,8 +82,19 @@ class RunStreams:
         self._generators: dict[str, list[np.random.Generator]] = {}
 
     def generators(self, purpose: str) -> list[np.random.Generator]:
-        """Every run's generator for ``purpose``, made when first asked for (so a simulation
-        pays only for the streams it uses)."""
+        """Every run's generator for ``purpose``, made when first asked for (a simulation pays
+        only for the streams it uses).
+
+        Parameters
+        ----------
+        purpose : str
+            One of ``PURPOSES``.
+
+        Returns
+        -------
+        list of numpy.random.Generator
+            One per run.
+        """
         if purpose not in self._generators:
             index = PURPOSES.index(purpose)
             self._generators[purpose] = [
@@ -68,16 +103,53 @@ class RunStreams:
         return self._generators[purpose]
 
     def frame_draws(self, purpose: str, kind: str, shape: tuple[int, ...]) -> FrameDraws:
-        """Successive per-frame draws of ``kind`` ("normal" or "uniform") for every run."""
+        """Successive per-frame draws for every run.
+
+        Parameters
+        ----------
+        purpose : str
+            One of ``PURPOSES``.
+        kind : str
+            ``normal`` (standard normals) or ``uniform`` (in [0, 1)).
+        shape : tuple of int
+            The shape of one run's draws per frame.
+
+        Returns
+        -------
+        FrameDraws
+            ``next()`` gives the next frame's draws.
+        """
         return FrameDraws(self.generators(purpose), kind, shape)
 
     def once(self, purpose: str, kind: str, shape: tuple[int, ...]) -> np.ndarray:
-        """One draw per run, shape ``(runs, *shape)``, from a stream used for nothing else."""
+        """One draw per run from a stream used for nothing else.
+
+        Parameters
+        ----------
+        purpose, kind, shape
+            As for ``frame_draws``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(runs, *shape)``.
+        """
         return self.frame_draws(purpose, kind, shape).next()
 
 
 class FrameDraws:
-    """Standard normals or uniforms in [0, 1) of a fixed shape per run and frame."""
+    """Standard normals or uniforms in [0, 1) of a fixed shape per run and frame, drawn in
+    blocks of frames (the block size changes no number).
+
+    Parameters
+    ----------
+    generators : list of numpy.random.Generator
+        One per run.
+    kind : str
+        ``normal`` or ``uniform``.
+    shape : tuple of int
+        One run's draws per frame.
+    """
 
     def __init__(
         self, generators: list[np.random.Generator], kind: str, shape: tuple[int, ...]
@@ -91,7 +163,13 @@ class FrameDraws:
         self._next = 0
 
     def next(self) -> np.ndarray:
-        """The next frame's draws, shape ``(runs, *shape)``."""
+        """The next frame's draws.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(runs, *shape)``.
+        """
         if self._next == self._buffer.shape[1]:
             size = (self.block,) + self.shape
             draw = "standard_normal" if self.kind == "normal" else "random"

@@ -13,11 +13,34 @@ class InputError(ValueError):
 
     Only this error means "the user asked for something invalid" (the CLI exits 2 with one
     line); any other exception is a bug and keeps its traceback.
+
+    Parameters
+    ----------
+    message : str
+        What was wrong: the parameter's name, the allowed range and the value given.
     """
 
 
 def require_finite(name: str, value: Any) -> np.ndarray:
-    """``value`` as a float array; ``ValueError`` if any entry is NaN or infinite."""
+    """``value`` as a float array, checked finite.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : array_like
+        Numbers of any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``value`` as float.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not numeric, or an entry is NaN or infinite.
+    """
     array = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(array)):
         raise InputError(f"{name} must be finite, got {_show(value)}")
@@ -25,7 +48,25 @@ def require_finite(name: str, value: Any) -> np.ndarray:
 
 
 def require_positive(name: str, value: float) -> float:
-    """A finite number > 0."""
+    """A finite number > 0.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : float
+        The number, in the parameter's own unit.
+
+    Returns
+    -------
+    float
+        ``value``.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not a finite number > 0.
+    """
     number = _scalar(name, value)
     if not number > 0:
         raise InputError(f"{name} must be > 0, got {number!r}")
@@ -33,7 +74,25 @@ def require_positive(name: str, value: float) -> float:
 
 
 def require_nonnegative(name: str, value: float) -> float:
-    """A finite number >= 0."""
+    """A finite number >= 0.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : float
+        The number, in the parameter's own unit.
+
+    Returns
+    -------
+    float
+        ``value``.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not a finite number >= 0.
+    """
     number = _scalar(name, value)
     if not number >= 0:
         raise InputError(f"{name} must be >= 0, got {number!r}")
@@ -41,7 +100,27 @@ def require_nonnegative(name: str, value: float) -> float:
 
 
 def require_in_range(name: str, value: float, low: float, high: float) -> float:
-    """A finite number in the closed interval [low, high]."""
+    """A finite number in the closed interval [low, high].
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : float
+        The number, in the parameter's own unit.
+    low, high : float
+        The allowed interval, same unit.
+
+    Returns
+    -------
+    float
+        ``value``.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not finite or lies outside [low, high].
+    """
     number = _scalar(name, value)
     if not low <= number <= high:
         raise InputError(f"{name} must be in [{low}, {high}], got {number!r}")
@@ -49,7 +128,27 @@ def require_in_range(name: str, value: float, low: float, high: float) -> float:
 
 
 def require_count(name: str, value: int, minimum: int) -> int:
-    """An integer >= minimum."""
+    """An integer >= ``minimum`` (booleans are not counts).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : int
+        The count.
+    minimum : int
+        The smallest allowed count.
+
+    Returns
+    -------
+    int
+        ``value``.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not an integer, or is below ``minimum``.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
     if value < minimum:
@@ -58,7 +157,25 @@ def require_count(name: str, value: int, minimum: int) -> int:
 
 
 def require_offset(name: str, value: Any) -> tuple[float, float]:
-    """A camera offset (forward, lateral) [m]: two finite numbers, each within 5 m."""
+    """A camera offset on the robot: two finite numbers, each within 5 m.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : sequence of float
+        (forward l_z, lateral l_x) from the axle [m].
+
+    Returns
+    -------
+    tuple of float
+        (forward, lateral) [m].
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not two finite numbers within 5 m.
+    """
     array = require_finite(name, value)
     if array.shape != (2,) or np.any(np.abs(array) > 5.0):
         raise InputError(
@@ -68,7 +185,25 @@ def require_offset(name: str, value: Any) -> tuple[float, float]:
 
 
 def require_points(name: str, value: Any) -> np.ndarray:
-    """Pixel coordinates of shape (..., n, 2), finite."""
+    """Pixel coordinates, checked.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : array_like
+        (..., n, 2) pixel coordinates [px].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``value`` as float, shape (..., n, 2).
+
+    Raises
+    ------
+    InputError
+        If the shape is not (..., n, 2) or an entry is not finite.
+    """
     array = require_finite(name, value)
     if array.ndim < 2 or array.shape[-1] != 2:
         raise InputError(f"{name} must have shape (..., n, 2), got shape {array.shape}")

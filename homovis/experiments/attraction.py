@@ -28,7 +28,22 @@ def start_grid(
     phi_deg: tuple[float, float] = (-30.0, 30.0),
     counts: tuple[int, int, int] = (10, 10, 5),
 ) -> np.ndarray:
-    """A regular grid of starts (x [m], z [m], phi [rad]), shape (n, 3)."""
+    """A regular grid of start poses.
+
+    Parameters
+    ----------
+    x_m, z_m : tuple of float
+        (smallest, largest) x and z [m].
+    phi_deg : tuple of float
+        (smallest, largest) heading [deg].
+    counts : tuple of int
+        Values along x, z and phi.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3) x [m], z [m], phi [rad].
+    """
     xs, zs, phis = (np.linspace(*r, n) for r, n in zip((x_m, z_m, phi_deg), counts, strict=True))
     grid = np.stack(np.meshgrid(xs, zs, np.deg2rad(phis), indexing="ij"), -1)
     return grid.reshape(-1, 3)
@@ -40,8 +55,21 @@ DEFAULT_CHUNK_STARTS = 1000  # starts per task of a large grid (exact: ~100 MB a
 
 
 def scene_in_view(starts: np.ndarray, settings: SimulationSettings | None = None) -> np.ndarray:
-    """True where the start sees enough of the scene of ``settings`` (default settings) for H
-    and the epipoles, from where its camera is (the offset from the axle included)."""
+    """Where a start sees enough of the scene for H and the epipoles, from where its camera is
+    (the offset from the axle included).
+
+    Parameters
+    ----------
+    starts : numpy.ndarray
+        (n, 3) axle poses x [m], z [m], phi [rad].
+    settings : SimulationSettings, optional
+        The scene, camera and offset (default settings).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        (n,).
+    """
     settings = settings or SimulationSettings()
     pose = camera_pose(starts, settings.camera_offset)
     view = take_view(settings.camera, settings.scene(), pose)
@@ -50,7 +78,33 @@ def scene_in_view(starts: np.ndarray, settings: SimulationSettings | None = None
 
 @dataclass(frozen=True)
 class Attraction:
-    """Outcome of every start of a grid for one controller and measurement."""
+    """The outcome of every start of a grid for one controller and measurement.
+
+    Parameters
+    ----------
+    controller : str
+        Its registry name.
+    measurement : str
+        ``exact``, ``image`` or ``rendered``.
+    sigma_px : float
+        Pixel noise [px].
+    starts : numpy.ndarray
+        (n, 3) x [m], z [m], phi [rad].
+    in_view : numpy.ndarray of bool
+        (n,) whether each start sees the scene.
+    converged : numpy.ndarray of bool
+        (n,).
+    final_position_m : numpy.ndarray
+        (n,) final position error [m].
+    statuses : list of str
+        Each run's final status (``scene_not_in_view`` for blind starts).
+    finite : bool
+        No NaN or infinity in any time series of any run.
+    duration_s : float
+        Run length [s].
+    runs : tuple of dict
+        Per run: seed, start, final errors and metrics (when asked for).
+    """
 
     controller: str  # its registry name
     measurement: str
@@ -65,6 +119,12 @@ class Attraction:
     runs: tuple[dict, ...] = ()  # per run: seed, start, final errors, metrics (if asked for)
 
     def summary(self) -> dict[str, object]:
+        """The grid's figures: converged shares over all and over in-view starts.
+
+        Returns
+        -------
+        dict
+        """
         shown = [s for s, seen in zip(self.statuses, self.in_view, strict=True) if seen]
         counts = {name: shown.count(name) for name in sorted(set(shown))}
         return {
@@ -89,7 +149,16 @@ class Attraction:
 
 
 def merge(parts: list[Attraction]) -> Attraction:
-    """One Attraction from the results of consecutive chunks of a grid."""
+    """One ``Attraction`` from the results of consecutive chunks of a grid.
+
+    Parameters
+    ----------
+    parts : list of Attraction
+
+    Returns
+    -------
+    Attraction
+    """
     first = parts[0]
     return Attraction(
         first.controller,
@@ -114,7 +183,27 @@ def attraction_settings(
     camera_offset: tuple[float, float] = (0.0, 0.0),
     changes: dict | None = None,
 ) -> SimulationSettings:
-    """The settings ``attraction`` runs with (``changes``: any further fields)."""
+    """The settings ``attraction`` runs with.
+
+    Parameters
+    ----------
+    controller : str or ControllerSettings
+        A registered controller's name or settings.
+    measurement : str
+        ``exact``, ``image`` or ``rendered``.
+    sigma_px : float
+        Pixel noise [px].
+    first_seed : int
+        Start i has noise seed ``first_seed + i``.
+    camera_offset : tuple of float
+        The world's camera offset [m].
+    changes : dict, optional
+        Any further ``SimulationSettings`` fields.
+
+    Returns
+    -------
+    SimulationSettings
+    """
     chosen = make_controller(controller) if isinstance(controller, str) else controller
     settings = SimulationSettings(
         controller=chosen,
@@ -137,11 +226,24 @@ def attraction(
     changes: dict | None = None,
     metrics: bool = False,
 ) -> Attraction:
-    """Run every start together with any registered controller (its name or its settings) and
-    classify it; start i has noise seed ``first_seed + i`` (so a grid split into chunks gives
-    each start the seed of its index in the grid).  ``camera_offset`` is the world's;
-    ``changes`` are further settings (e.g. duration, estimator); ``metrics`` keeps a record of
-    every run (``homovis.sim.run_metrics``)."""
+    """Run every start together with any registered controller, and classify each.
+
+    Start i has noise seed ``first_seed + i`` (so a grid split into chunks gives each start
+    the seed of its index in the grid).
+
+    Parameters
+    ----------
+    starts : numpy.ndarray
+        (n, 3) x [m], z [m], phi [rad].
+    controller, measurement, sigma_px, first_seed, camera_offset, changes
+        As for ``attraction_settings``.
+    metrics : bool
+        Keep a record of every run (``homovis.sim.run_metrics``).
+
+    Returns
+    -------
+    Attraction
+    """
     settings = attraction_settings(
         controller, measurement, sigma_px, first_seed, camera_offset, changes
     )
@@ -175,10 +277,26 @@ def attraction_in_chunks(
     chunk_starts: int = DEFAULT_CHUNK_STARTS,
     executor: Executor | None = None,
 ) -> Attraction:
-    """``attraction`` on a grid of any size, ``chunk_starts`` starts per task (the memory of
-    a task is bounded by the chunk, not the grid), on ``executor`` (anything with
-    ``submit``: a process pool, a Dask client; default: here, one chunk after the other).
-    Start i keeps seed i, so the result does not depend on the chunk size or the executor."""
+    """``attraction`` on a grid of any size, ``chunk_starts`` starts per task (a task's memory
+    is bounded by the chunk, not the grid).  Start i keeps seed i, so the result does not
+    depend on the chunk size or the executor.
+
+    Parameters
+    ----------
+    starts : numpy.ndarray
+        (n, 3) x [m], z [m], phi [rad].
+    controller, measurement, sigma_px
+        As for ``attraction``.
+    chunk_starts : int
+        Starts per task.
+    executor : concurrent.futures.Executor, optional
+        Anything with ``submit`` (a process pool, a Dask client); default: here, one chunk
+        after the other.
+
+    Returns
+    -------
+    Attraction
+    """
     chunk_starts = require_count("chunk_starts", chunk_starts, 1)
     firsts = range(0, len(starts), chunk_starts)
     chunks = [(starts[i : i + chunk_starts], controller, measurement, sigma_px, i) for i in firsts]
@@ -189,8 +307,17 @@ def attraction_in_chunks(
 
 
 def all_finite(result: SimulationResult) -> bool:
-    """No NaN or infinity in any time series (the desired outputs unless all NaN: a
-    controller that tracks none)."""
+    """No NaN or infinity in any time series (the desired outputs unless all NaN: a controller
+    that tracks none).
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    bool
+    """
     arrays = [
         result.pose,
         result.v,

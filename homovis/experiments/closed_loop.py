@@ -18,7 +18,20 @@ from homovis.sim.simulation import SimulationResult, SimulationSettings, simulat
 
 
 def degrees_pose(x: float, z: float, phi_deg: float) -> tuple[float, float, float]:
-    """A pose given with its heading in degrees, as (x [m], z [m], phi [rad])."""
+    """A pose given with its heading in degrees.
+
+    Parameters
+    ----------
+    x, z : float
+        [m].
+    phi_deg : float
+        [deg].
+
+    Returns
+    -------
+    tuple of float
+        (x [m], z [m], phi [rad]).
+    """
     return (x, z, float(np.deg2rad(phi_deg)))
 
 
@@ -33,18 +46,55 @@ LAWS = ("published", "rederived")
 
 
 def starts_array(starts: dict[str, tuple[float, float, float]]) -> np.ndarray:
+    """Named start poses as an array.
+
+    Parameters
+    ----------
+    starts : dict
+        Label -> (x [m], z [m], phi [rad]).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3), in the dict's order.
+    """
     return np.array(list(starts.values()))
 
 
 def fig3(settings: SimulationSettings | None = None) -> SimulationResult:
-    """The three starts of Fig. 3 in one batch (default: published law, rigid world, exact)."""
+    """The three starts of Fig. 3 in one batch.
+
+    Parameters
+    ----------
+    settings : SimulationSettings, optional
+        Default: the published law, rigid world, exact measurements.
+
+    Returns
+    -------
+    SimulationResult
+    """
     return simulate(starts_array(FIG3_STARTS), settings or SimulationSettings(measurement="exact"))
 
 
 def fig4(
     sigma_px: float = 0.3, seed: int = 1, law: str = "published"
 ) -> tuple[SimulationResult, SimulationResult]:
-    """Fig. 4 a-g: the paper's start with noise-free images and with noise sigma."""
+    """Fig. 4 a-g: the paper's start with noise-free images and with noise.
+
+    Parameters
+    ----------
+    sigma_px : float
+        Pixel noise of the noisy run [px].
+    seed : int
+        Its noise seed.
+    law : str
+        ``published`` or ``rederived``.
+
+    Returns
+    -------
+    tuple of SimulationResult
+        (noise-free, noisy).
+    """
     base = SimulationSettings(controller=Controller(law=law), measurement="image")
     clean = simulate(np.asarray(FIG4_START), base)
     noisy = simulate(np.asarray(FIG4_START), replace(base, sigma_px=sigma_px, seed=seed))
@@ -53,7 +103,23 @@ def fig4(
 
 @dataclass(frozen=True)
 class OutcomeRow:
-    """Final errors of a group of runs."""
+    """Final errors of a group of runs.
+
+    Parameters
+    ----------
+    label : str
+        The group's label.
+    runs : int
+        How many runs.
+    median_position_m, max_position_m : float
+        [m].
+    median_orientation_deg, max_orientation_deg : float
+        [deg].
+    converged_fraction : float
+        [-].
+    statuses : dict
+        Final status -> number of runs.
+    """
 
     label: str
     runs: int
@@ -66,6 +132,18 @@ class OutcomeRow:
 
 
 def outcome(label: str, result: SimulationResult) -> OutcomeRow:
+    """The final errors of a batch of runs.
+
+    Parameters
+    ----------
+    label : str
+        The row's label.
+    result : SimulationResult
+
+    Returns
+    -------
+    OutcomeRow
+    """
     position, orientation = result.final_position_error_m, result.final_orientation_error_deg
     names = result.final_status
     return OutcomeRow(
@@ -89,7 +167,29 @@ def noisy_seeds(
     start: tuple[float, float, float] = FIG4_START,
     progress: bool = False,
 ) -> SimulationResult:
-    """``seeds`` runs from one start with independent image noise, advancing together."""
+    """``seeds`` runs from one start with independent image noise, advancing together.
+
+    Parameters
+    ----------
+    sigma_px : float
+        Pixel noise [px].
+    seeds : int
+        Runs (seeds ``seed`` to ``seed + seeds - 1``).
+    law : str
+        ``published`` or ``rederived``.
+    seed : int
+        The first seed.
+    trajectory : TrajectoryOptions, optional
+        Default: the paper's.
+    start : tuple of float
+        x [m], z [m], phi [rad] (default: Fig. 4's).
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    SimulationResult
+    """
     settings = SimulationSettings(
         controller=Controller(law=law),
         measurement="image",
@@ -101,7 +201,18 @@ def noisy_seeds(
 
 
 def printed_vs_rigid(measurement: str = "exact") -> dict[tuple[str, str], SimulationResult]:
-    """Both laws in both worlds from the paper's four starts."""
+    """Both laws in both worlds from the paper's four starts.
+
+    Parameters
+    ----------
+    measurement : str
+        ``exact`` or ``image``.
+
+    Returns
+    -------
+    dict
+        (law, world) -> SimulationResult.
+    """
     return {
         (law, world): simulate(
             starts_array(PAPER_STARTS),
@@ -118,7 +229,23 @@ def trajectory_option_outcomes(
     g_t_source: str, phi_t_rate: str, sigma_px: float = 0.3, seeds: int = 20, law: str = "published"
 ) -> list[OutcomeRow]:
     """One (g_t source, phi_t rate) choice (docs/design-notes.md §3): noise-free from the
-    paper's four starts, and ``seeds`` noisy runs from the Fig. 4 start."""
+    paper's four starts, and ``seeds`` noisy runs from the Fig. 4 start.
+
+    Parameters
+    ----------
+    g_t_source, phi_t_rate : str
+        ``TrajectoryOptions`` values.
+    sigma_px : float
+        Pixel noise of the noisy runs [px].
+    seeds : int
+        Noisy runs.
+    law : str
+        ``published`` or ``rederived``.
+
+    Returns
+    -------
+    list of OutcomeRow
+    """
     options = TrajectoryOptions(g_t_source=g_t_source, phi_t_rate=phi_t_rate)
     label = f"g_t {g_t_source}, phi_t rate {phi_t_rate}"
     clean = simulate(
@@ -136,7 +263,22 @@ TRAJECTORY_CHOICES = [(g, r) for g in G_T_SOURCES for r in PHI_T_RATES]
 
 
 def lyapunov_check(law: str, start_label: str, duration_s: float = 100.0) -> dict:
-    """CasADi closed loop (exact measurements) from one paper start: the V-dot summary."""
+    """The CasADi closed loop (exact measurements) from one paper start: the V-dot summary.
+
+    Parameters
+    ----------
+    law : str
+        ``published`` or ``rederived``.
+    start_label : str
+        A key of ``PAPER_STARTS``.
+    duration_s : float
+        [s].
+
+    Returns
+    -------
+    dict
+        ``ContinuousResult.lyapunov_summary`` with the law and start.
+    """
     settings = SimulationSettings(
         controller=Controller(law=law), measurement="exact", duration_s=duration_s
     )

@@ -43,7 +43,25 @@ KNOWS = {
 
 @dataclass(frozen=True)
 class Case:
-    """What the runs of a comparison case measure with."""
+    """What the runs of a comparison case measure with.
+
+    Parameters
+    ----------
+    key : str
+        Its identifier (file names).
+    label : str
+        Its description in tables.
+    short : str
+        For figure titles.
+    measurement : str
+        ``exact`` or ``image``.
+    sigma_px : float
+        Pixel noise [px].
+    estimator : str
+        ``dlt``, ``planar`` or ``robust``.
+    outlier_fraction : float
+        Share of wrong matches [-].
+    """
 
     key: str
     label: str
@@ -69,7 +87,17 @@ CASES = {
 
 
 def noise_case(sigma_px: float) -> Case:
-    """The Fig. 4(h) point at ``sigma_px`` (image measurements, DLT)."""
+    """The Fig. 4(h) point at ``sigma_px`` (image measurements, DLT).
+
+    Parameters
+    ----------
+    sigma_px : float
+        [px].
+
+    Returns
+    -------
+    Case
+    """
     label = f"Fig. 4(h) start, sigma {sigma_px:g} px"
     return Case(f"noise_{sigma_px:g}", label, f"σ {sigma_px:g} px", "image", sigma_px)
 
@@ -83,7 +111,18 @@ def _changes(case: Case, duration_s: float = DURATION_S) -> dict[str, object]:
 
 
 def case_settings(controller: str, case: Case) -> SimulationSettings:
-    """The settings of a case's runs (seed 0: run i of a grid chunk has first_seed + i)."""
+    """The settings of a case's runs (seed 0: run i of a grid chunk has first_seed + i).
+
+    Parameters
+    ----------
+    controller : str
+        A registered controller.
+    case : Case
+
+    Returns
+    -------
+    SimulationSettings
+    """
     return attraction_settings(controller, case.measurement, case.sigma_px, changes=_changes(case))
 
 
@@ -94,8 +133,23 @@ def run_case(
     first_seed: int = 0,
     duration_s: float = DURATION_S,
 ) -> Attraction:
-    """The runs of one controller from ``starts`` (start i has seed first_seed + i); the
-    comparison's duration unless ``duration_s`` says otherwise (a notebook's small budget)."""
+    """The runs of one controller from ``starts`` (start i has seed ``first_seed + i``).
+
+    Parameters
+    ----------
+    starts : numpy.ndarray
+        (n, 3) x [m], z [m], phi [rad].
+    controller : str
+        A registered controller.
+    case : Case
+    first_seed : int
+    duration_s : float
+        Run length [s]: the comparison's unless a notebook's small budget says otherwise.
+
+    Returns
+    -------
+    Attraction
+    """
     return attraction(
         starts,
         controller,
@@ -110,13 +164,37 @@ def run_case(
 def noise_runs(
     controller: str, sigma_px: float, seeds: int, duration_s: float = DURATION_S
 ) -> Attraction:
-    """``seeds`` runs from the Fig. 4 start at ``sigma_px`` (seeds 0 to seeds - 1)."""
+    """``seeds`` runs from the Fig. 4 start at ``sigma_px`` (seeds 0 to seeds - 1).
+
+    Parameters
+    ----------
+    controller : str
+    sigma_px : float
+        [px].
+    seeds : int
+    duration_s : float
+        [s].
+
+    Returns
+    -------
+    Attraction
+    """
     starts = np.broadcast_to(np.asarray(FIG4_START), (seeds, 3))
     return run_case(starts, controller, noise_case(sigma_px), duration_s=duration_s)
 
 
 def summary_row(case_label: str, runs: Attraction) -> dict[str, object]:
-    """The comparison's figures for one controller and case, over its in-view starts."""
+    """The comparison's figures for one controller and case, over its in-view starts.
+
+    Parameters
+    ----------
+    case_label : str
+    runs : Attraction
+
+    Returns
+    -------
+    dict
+    """
     seen = [run for run, in_view in zip(runs.runs, runs.in_view, strict=True) if in_view]
     position = np.array([run["final_position_error_m"] for run in seen])
     path = np.array([run["path_length_m"] for run in seen])

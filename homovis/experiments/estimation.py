@@ -17,7 +17,7 @@ from homovis.model.camera import Camera
 from homovis.model.scene import Scene, make_scene
 from homovis.model.truth import homography_of_pose, target_bearing
 from homovis.model.views import take_view
-from homovis.vision.frame import measure_views
+from homovis.vision.frame import FrontEndOptions, measure_views
 
 QUANTITIES = ("h13", "h33", "phi", "phi_t")
 PAPER_START = (-5.0, -15.0, np.deg2rad(5.0))  # Fig. 4, (x [m], z [m], phi [rad])
@@ -25,7 +25,19 @@ PAPER_START = (-5.0, -15.0, np.deg2rad(5.0))  # Fig. 4, (x [m], z [m], phi [rad]
 
 @dataclass(frozen=True)
 class ErrorSummary:
-    """Bias (mean error) and spread (standard deviation) per quantity, over ``trials``."""
+    """Bias (mean error), spread (standard deviation) and RMS of each quantity over ``trials``.
+
+    Parameters
+    ----------
+    sigma_px : float
+        Pixel noise [px].
+    estimator : str
+    outlier_fraction : float
+        [-].
+    trials : int
+    bias, spread, rms : dict
+        Quantity (``h13`` [px], ``h33`` [-], ``phi``, ``phi_t`` [rad]) -> value.
+    """
 
     sigma_px: float
     estimator: str
@@ -46,7 +58,27 @@ def estimation_errors(
     camera: Camera | None = None,
     scene: Scene | None = None,
 ) -> dict[str, np.ndarray]:
-    """Estimated minus exact value of each quantity, one entry per trial."""
+    """Estimated minus exact value of each quantity, one entry per trial.
+
+    Parameters
+    ----------
+    pose : tuple of float
+        x [m], z [m], phi [rad] (default: the paper's Fig. 4 start).
+    sigma_px : float
+        [px].
+    trials : int
+    estimator : str
+    outlier_fraction : float
+        [-].
+    seed : int
+    camera : Camera, optional
+    scene : Scene, optional
+
+    Returns
+    -------
+    dict
+        Quantity -> (trials,) errors.
+    """
     trials = require_count("trials", trials, 1)
     camera = camera or Camera.from_focal_length()
     scene = scene or make_scene(camera, seed=seed)
@@ -57,7 +89,8 @@ def estimation_errors(
     current = take_view(
         camera, scene, np.broadcast_to(start, (trials, 3)), sigma_px, rng, outlier_fraction
     )
-    estimate = measure_views(target, current, camera.alpha_x, estimator=estimator, rng=rng)
+    options = FrontEndOptions(estimator)
+    estimate = measure_views(target, current, camera.alpha_x, options, rng=rng)
     H = homography_of_pose(start, camera, scene.plane)
     exact = {"h13": H[0, 2], "h33": H[2, 2], "phi": start[2], "phi_t": target_bearing(start)}
     return {q: getattr(estimate, q) - exact[q] for q in QUANTITIES}
@@ -66,7 +99,19 @@ def estimation_errors(
 def summarize(
     errors: dict[str, np.ndarray], sigma_px: float, estimator: str, outlier_fraction: float
 ) -> ErrorSummary:
-    """Bias, spread and RMS of each quantity's error."""
+    """Bias, spread and RMS of each quantity's error.
+
+    Parameters
+    ----------
+    errors : dict
+        From ``estimation_errors``.
+    sigma_px, estimator, outlier_fraction
+        What they were measured with.
+
+    Returns
+    -------
+    ErrorSummary
+    """
     return ErrorSummary(
         sigma_px,
         estimator,
@@ -80,7 +125,17 @@ def summarize(
 
 @dataclass(frozen=True)
 class EstimatorComparison:
-    """General vs planar-motion DLT: against noise (at ``plane_points``) and against point count."""
+    """General vs planar-motion DLT: against noise (at ``plane_points``) and against point count.
+
+    Parameters
+    ----------
+    by_noise : list of ErrorSummary
+    by_point_count : list of tuple
+        (points, ErrorSummary).
+    plane_points : int
+    count_sigma_px : float
+        The noise of the point-count sweep [px].
+    """
 
     by_noise: list[ErrorSummary]
     by_point_count: list[tuple[int, ErrorSummary]]
@@ -97,9 +152,25 @@ def constrained_vs_general(
     seed: int = 0,
     progress: bool = True,
 ) -> EstimatorComparison:
-    """Error of the general DLT and of the planar-motion DLT (row 2 fixed) under noise.
+    """The error of the general DLT and of the planar-motion DLT (row 2 fixed) under noise; both
+    see the same noisy images (same seed), so the difference is theirs.
 
-    Both estimators see the same noisy images (same seed), so the difference is theirs.
+    Parameters
+    ----------
+    sigmas_px : tuple of float
+        [px].
+    point_counts : tuple of int
+    count_sigma_px : float
+        [px].
+    trials : int
+    pose : tuple of float
+        x [m], z [m], phi [rad].
+    seed : int
+    progress : bool
+
+    Returns
+    -------
+    EstimatorComparison
     """
     camera = Camera.from_focal_length()
     scene = make_scene(camera, seed=seed)

@@ -1,5 +1,5 @@
 """Every bad-input and run-time fault case, run for real; ``python -m homovis.experiments.faults``
-prints the Markdown table quoted in the README (the behaviour column is what happened)."""
+prints the Markdown table quoted in docs/reliability.md (the behaviour column is what happened)."""
 
 from __future__ import annotations
 
@@ -42,7 +42,13 @@ def _statuses(result, run: int = 0) -> str:
 
 
 def bad_input_cases() -> list[tuple[str, str]]:
-    """(case, observed behaviour) for configuration errors at the Python and CLI boundaries."""
+    """Configuration errors at the Python and CLI boundaries, and what happens.
+
+    Returns
+    -------
+    list of tuple of str
+        (case, observed behaviour).
+    """
     return [
         ("T2 <= T1", _raises(lambda: TrajectoryOptions(T1=40.0, T2=30.0))),
         ("T1 <= 0", _raises(lambda: TrajectoryOptions(T1=0.0))),
@@ -76,7 +82,13 @@ def bad_input_cases() -> list[tuple[str, str]]:
 
 
 def fault_cases() -> list[tuple[str, str]]:
-    """(case, observed behaviour) for faults while running."""
+    """Faults while running, and what happens.
+
+    Returns
+    -------
+    list of tuple of str
+        (case, observed behaviour).
+    """
     controller = Controller()
     v, omega, status = controller.command(
         np.array([10.0, np.nan]), np.array([0.0, 1.0]), 0.0, 1.0, 0.01
@@ -152,6 +164,17 @@ def fault_cases() -> list[tuple[str, str]]:
 
 
 def markdown(rows: list[tuple[str, str]]) -> str:
+    """A two-column Markdown table.
+
+    Parameters
+    ----------
+    rows : list of tuple of str
+        (case, observed behaviour).
+
+    Returns
+    -------
+    str
+    """
     lines = ["| case | observed behaviour |", "|---|---|"]
     for case, behaviour in rows:
         cells = [text.replace("|", "\\|") for text in (case, behaviour)]
@@ -160,6 +183,7 @@ def markdown(rows: list[tuple[str, str]]) -> str:
 
 
 def main() -> None:
+    """Print both tables (``python -m homovis.experiments.faults``; docs/reliability.md)."""
     print(
         "Bad input:\n\n"
         + markdown(bad_input_cases())

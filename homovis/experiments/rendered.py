@@ -34,13 +34,36 @@ TARGETS = {"h13_px": 0.3, "h33": 5e-4, "phi_deg": 0.1, "phi_t_deg": 0.3}
 
 def accuracy_poses() -> np.ndarray:
     """The region-of-attraction starts with the target ahead (500) and a near grid (x in
-    [-2, 2] m, z in [-5, -1.5] m, phi in [-20, 20] deg, 125 poses)."""
+    [-2, 2] m, z in [-5, -1.5] m, phi in [-20, 20] deg, 125 poses).
+
+    Returns
+    -------
+    numpy.ndarray
+        (625, 3) x [m], z [m], phi [rad].
+    """
     near = start_grid(x_m=(-2.0, 2.0), z_m=(-5.0, -1.5), phi_deg=(-20.0, 20.0), counts=(5, 5, 5))
     return np.concatenate([AHEAD, near])
 
 
 @dataclass(frozen=True)
 class PairError:
+    """One rendered pair measured against the truth.
+
+    Parameters
+    ----------
+    pose : numpy.ndarray
+        (3,) x [m], z [m], phi [rad].
+    status : str
+    distance_m : float
+        Distance from the target [m].
+    panel_fraction : float
+        Share of the image the panels cover [-].
+    errors : dict
+        Quantity -> absolute error (NaN where not measured).
+    matches : tuple of int
+        (plane, parallax, rejected).
+    """
+
     pose: np.ndarray
     status: str
     distance_m: float
@@ -50,6 +73,7 @@ class PairError:
 
     @property
     def in_field_of_work(self) -> bool:
+        """Whether the pose lies in the field of work (the accuracy targets' set)."""
         low, high = FIELD_OF_WORK_M
         return low <= self.distance_m <= high and self.panel_fraction >= MIN_PANEL_FRACTION
 
@@ -62,7 +86,20 @@ def pair_errors(
 ) -> list[PairError]:
     """Every pose rendered and measured (module docstring).  Pose k of the list is pose
     ``first_index + k`` of the whole set: its sensor noise has that seed, so a set split into
-    chunks gives the same pairs."""
+    chunks gives the same pairs.
+
+    Parameters
+    ----------
+    poses : numpy.ndarray
+        (n, 3).
+    detector : str
+    grayscale : bool
+    first_index : int
+
+    Returns
+    -------
+    list of PairError
+    """
     camera, world = Camera.from_focal_length(), default_world()
     target = detect(_image(world, camera, np.zeros(3), grayscale, TARGET_SEED), detector)
     rows = []
@@ -91,7 +128,16 @@ def pair_errors(
 
 
 def summary(rows: list[PairError]) -> dict:
-    """Median and p90 of each error over the pairs in the field of work, with the counts."""
+    """Median and p90 of each error over the pairs in the field of work, with the counts.
+
+    Parameters
+    ----------
+    rows : list of PairError
+
+    Returns
+    -------
+    dict
+    """
     chosen = [r for r in rows if r.in_field_of_work]
     measured = [r for r in chosen if r.status in (Status.OK.name.lower(), "phi_t_held")]
     out: dict = {
@@ -114,9 +160,21 @@ def summary(rows: list[PairError]) -> dict:
 
 
 def rendered_loop(start: np.ndarray, seed: int = 0, controller: str = "published") -> dict:
-    """A registered controller closed on rendered images from ``start`` (the paper's law:
-    100 s; a controller with its own default duration, e.g. ``extended``: that one): the final
-    errors and how often each status came up."""
+    """A registered controller closed on rendered images from ``start`` (the controller's
+    default duration).
+
+    Parameters
+    ----------
+    start : numpy.ndarray
+        (3,) x [m], z [m], phi [rad].
+    seed : int
+    controller : str
+
+    Returns
+    -------
+    dict
+        The final errors and how often each status came up.
+    """
     chosen = make_controller(controller)
     duration = chosen.default_duration_s
     settings = SimulationSettings(

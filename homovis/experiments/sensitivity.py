@@ -31,7 +31,24 @@ SWEEP_SIGMA_PX = 0.3
 
 @dataclass(frozen=True)
 class SweepPlan:
-    """Values of each sweep and the number of seeds per point."""
+    """The values of each sweep and the seeds per point.
+
+    Parameters
+    ----------
+    seeds : int
+    noise_px : tuple of float
+        [px].
+    focal_length_mm : tuple of float
+        True focal lengths [mm] (the controller assumes 6 mm).
+    principal_point_px : tuple of float
+        Principal-point offsets [px].
+    plane_distance_m : tuple of float
+        The d the controller assumes [m].
+    plane_normal_z : tuple of float
+        The n_z it assumes [-].
+    outlier_fraction : tuple of float
+        [-].
+    """
 
     seeds: int
     noise_px: tuple[float, ...]
@@ -73,7 +90,18 @@ SWEEPS = {
 
 
 def sweep_points(plan: SweepPlan, seed: int = 0) -> list[SweepPoint]:
-    """Every point of every sweep, for both controllers."""
+    """Every point of every sweep, for both laws.
+
+    Parameters
+    ----------
+    plan : SweepPlan
+    seed : int
+        The first noise seed.
+
+    Returns
+    -------
+    list of SweepPoint
+    """
     points = []
     for law in LAWS:
         law_controller = Controller(law=law)

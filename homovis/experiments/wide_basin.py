@@ -47,7 +47,33 @@ SWITCH_WINDOW_S = 1.0  # an exception this soon after a switch is counted as at 
 
 @dataclass(frozen=True)
 class BasinRuns:
-    """What the study keeps of one batch of runs (one grid, controller and measurement)."""
+    """What the study keeps of one batch of runs (one grid, controller and measurement).
+
+    Parameters
+    ----------
+    grid, controller, measurement : str
+    starts : numpy.ndarray
+        (n, 3) x [m], z [m], phi [rad].
+    seeds : numpy.ndarray
+        Each start's noise seed: its index in the grid.
+    in_view, converged : numpy.ndarray of bool
+    final_position_error_m : numpy.ndarray
+        [m].
+    kept_scene : numpy.ndarray of bool
+        No frame with too few points in view.
+    saturated_frames : int
+        Frames where the last saturation acted (``extended`` only).
+    frames : int
+        Frames of started runs.
+    max_abs_v_m_s : float
+        [m/s].
+    max_abs_omega_deg_s : float
+        [deg/s].
+    lyapunov : dict
+        Frames checked, within tolerance, exceptions by place.
+    finite : bool
+        No NaN or infinity in any time series.
+    """
 
     grid: str
     controller: str
@@ -67,7 +93,17 @@ class BasinRuns:
 
 
 def grid_settings(controller: str, measurement: str) -> SimulationSettings:
-    """The comparison's settings of a case: 150 s, robust estimator with wrong matches."""
+    """The comparison's settings of a case: 150 s, the robust estimator with wrong matches.
+
+    Parameters
+    ----------
+    controller : str
+    measurement : str
+
+    Returns
+    -------
+    SimulationSettings
+    """
     return case_settings(controller, CASES[measurement])
 
 
@@ -75,7 +111,17 @@ def basin_runs(
     grid: str, controller: str, measurement: str, step: int = 1, part: int = 0, parts: int = 1
 ) -> BasinRuns:
     """Part ``part`` of ``parts`` of every ``step``-th start of ``GRIDS[grid]`` (start i of the
-    grid keeps seed i, so the parts merge into the whole: ``merge``)."""
+    grid keeps seed i, so the parts merge into the whole: ``merge``).
+
+    Parameters
+    ----------
+    grid, controller, measurement : str
+    step, part, parts : int
+
+    Returns
+    -------
+    BasinRuns
+    """
     indices = np.array_split(np.arange(0, len(GRIDS[grid]), step), parts)[part]
     starts = GRIDS[grid][indices]
     settings = grid_settings(controller, measurement)
@@ -104,7 +150,16 @@ def basin_runs(
 
 
 def merge(parts: list[BasinRuns]) -> BasinRuns:
-    """One batch from consecutive parts of the same grid, controller and measurement."""
+    """One batch from consecutive parts of the same grid, controller and measurement.
+
+    Parameters
+    ----------
+    parts : list of BasinRuns
+
+    Returns
+    -------
+    BasinRuns
+    """
     first = parts[0]
     lyapunov: dict[str, int] = {}
     for p in parts:
@@ -129,7 +184,16 @@ ARRAYS = ("starts", "seeds", "in_view", "converged", "final_position_error_m", "
 
 
 def as_attraction(runs: BasinRuns) -> Attraction:
-    """The batch as an ``Attraction`` (for the region-of-attraction maps)."""
+    """The batch as an ``Attraction`` (for the region-of-attraction maps).
+
+    Parameters
+    ----------
+    runs : BasinRuns
+
+    Returns
+    -------
+    Attraction
+    """
     statuses = [
         "converged" if c else ("not_converged" if seen else "scene_not_in_view")
         for c, seen in zip(runs.converged, runs.in_view, strict=True)
@@ -151,13 +215,35 @@ def as_attraction(runs: BasinRuns) -> Attraction:
 
 def kept_scene(result: SimulationResult) -> np.ndarray:
     """Runs none of whose frames had too few points in view (scored from the poses, so exact
-    runs are judged by what their camera would have seen)."""
+    runs are judged by what their camera would have seen).
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        (R,).
+    """
     return np.asarray(enough_points(*points_in_view(result)).all(0))
 
 
 def lyapunov_rates(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
-    """(phase, V') per frame and run of an ``extended`` result, V' of the frame's phase at the
-    true pose under the applied command (NaN where no phase runs)."""
+    """The phase and V' per frame and run of an ``extended`` result: V' of the frame's phase at
+    the true pose under the applied command (NaN where no phase runs).
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    phase : numpy.ndarray of int
+        (K, R).
+    rate : numpy.ndarray
+        (K, R).
+    """
     control = result.settings.controller
     if not isinstance(control, ExtendedControl):
         raise TypeError(f"the Lyapunov check needs an extended run, got {control.name!r}")
@@ -177,7 +263,16 @@ def lyapunov_rates(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
 
 def lyapunov_check(result: SimulationResult) -> dict[str, int]:
     """Frames of converged runs checked, within tolerance, and the exceptions by phase and by
-    whether they fall within ``SWITCH_WINDOW_S`` of a switch."""
+    whether they fall within ``SWITCH_WINDOW_S`` of a switch.
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    dict
+    """
     if not isinstance(result.settings.controller, ExtendedControl):
         return {}
     phase, rate = lyapunov_rates(result)
@@ -198,7 +293,16 @@ def lyapunov_check(result: SimulationResult) -> dict[str, int]:
 
 
 def summary_row(runs: BasinRuns) -> dict[str, object]:
-    """The study's figures for one batch, over its in-view starts."""
+    """The study's figures for one batch, over its in-view starts.
+
+    Parameters
+    ----------
+    runs : BasinRuns
+
+    Returns
+    -------
+    dict
+    """
     seen = runs.in_view
     converged = runs.converged & seen
     failed = seen & ~runs.converged
@@ -242,7 +346,18 @@ def _listed(starts: np.ndarray, seeds: np.ndarray) -> str:
 
 
 def paper_start_errors(controller: ControllerSettings | None = None) -> dict[str, tuple]:
-    """Final (position [m], orientation [deg]) from the paper's four starts, exact, 150 s."""
+    """Final errors from the paper's four starts, exact measurements, 150 s.
+
+    Parameters
+    ----------
+    controller : ControllerSettings, optional
+        Default ``extended``.
+
+    Returns
+    -------
+    dict
+        Start label -> (position [m], orientation [deg]).
+    """
     chosen = controller or make_controller("extended")
     settings = replace(grid_settings("extended", "exact"), controller=chosen)
     result = simulate(np.array(list(PAPER_STARTS.values())), settings)
@@ -251,6 +366,19 @@ def paper_start_errors(controller: ControllerSettings | None = None) -> dict[str
 
 
 def noise_seeds(sigma_px: float = 0.3, seeds: int = 20) -> np.ndarray:
-    """Final position errors [m] from (-5, -15, 5 deg) at ``sigma_px``, seeds 0..seeds-1 (DLT):
-    the comparison's noise runs of ``extended``."""
+    """Final position errors from (-5, -15, 5 deg): the comparison's noise runs of ``extended``
+    (DLT).
+
+    Parameters
+    ----------
+    sigma_px : float
+        [px].
+    seeds : int
+        Seeds 0 to seeds - 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        (seeds,) [m].
+    """
     return noise_runs("extended", sigma_px, seeds).final_position_m

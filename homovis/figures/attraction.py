@@ -13,7 +13,17 @@ from homovis.experiments.attraction import Attraction
 
 def attraction_figure(results: list[Attraction]) -> Figure:
     """One panel per result: each (x, z) of the grid coloured by the fraction of its headings
-    that converged; crosses where the scene is not in view for some heading."""
+    that converged; crosses where the scene is not in view for some heading.
+
+    Parameters
+    ----------
+    results : list of Attraction
+        One panel each.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     columns = min(len(results), 2)
     rows = int(np.ceil(len(results) / columns))
     figure = Figure(figsize=(6.2 * columns, 5.2 * rows), layout="constrained")
@@ -30,13 +40,36 @@ def attraction_figure(results: list[Attraction]) -> Figure:
 
 def add_colorbar(figure: Figure, image: Any, axes: Any, headings_deg: float = 30.0) -> None:
     """The colour scale every attraction panel shares (starts with headings up to
-    ``headings_deg`` either way)."""
+    ``headings_deg`` either way).
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+    image : matplotlib image
+        A panel's image (its colour map).
+    axes : matplotlib axes
+        The panels the bar serves.
+    headings_deg : float
+        The grid's largest |heading| [deg] (for the label).
+    """
     label = f"converged fraction over start headings φ ∈ [-{headings_deg:g}°, {headings_deg:g}°]"
     figure.colorbar(image, ax=axes, label=label, shrink=0.8)
 
 
 def draw_attraction(ax: Axes, result: Attraction, title: str | None = None) -> Any:
-    """One map on ``ax``: each start position coloured by its converged fraction (0 to 1)."""
+    """One map on ``ax``: each start position coloured by its converged fraction (0 to 1).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    result : Attraction
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib image
+        The map (for ``add_colorbar``).
+    """
     positions = np.unique(result.starts[:, :2], axis=0)
     fraction_list, blind_list = [], []
     for x, z in positions:

@@ -27,6 +27,17 @@ def run_panels_figure(runs: list[Run], thick_first: bool = True) -> Figure:
 
     The first run is drawn thick and the others thin, as in the paper (noise-free
     thick, noisy thin); desired h13 and h33 of the first run are dashed.
+
+    Parameters
+    ----------
+    runs : list of tuple
+        (label, SimulationResult, run index).
+    thick_first : bool
+        Draw the first run thick.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     figure = Figure(figsize=(12, 8), layout="constrained")
     axes = figure.subplots(3, 3).ravel()
@@ -69,7 +80,19 @@ def run_panels_figure(runs: list[Run], thick_first: bool = True) -> Figure:
 
 
 def fig3_figure(result: SimulationResult, labels: list[str]) -> Figure:
-    """Fig. 3: (a) desired h13, (b) desired h33 against time, (c) the paths to the target."""
+    """Fig. 3: (a) desired h13, (b) desired h33 against time, (c) the paths to the target.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The three starts' runs.
+    labels : list of str
+        One per run.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     figure = Figure(figsize=(13, 4.2), layout="constrained")
     axes = figure.subplots(1, 3)
     for i, label in enumerate(labels):
@@ -99,5 +122,16 @@ def fig3_figure(result: SimulationResult, labels: list[str]) -> Figure:
 
 
 def plot_run(result: SimulationResult, run: int = 0) -> Figure:
-    """Fig. 4-style panels (states, commands, h13, h33 and the path) of one run of ``result``."""
+    """Fig. 4-style panels (states, commands, h13, h33 and the path) of one run of ``result``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    run : int
+        Which run of the batch.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     return run_panels_figure([(f"run {run} (seed {result.seeds[run]})", result, run)])

@@ -17,7 +17,19 @@ def comparison_figure(
 ) -> Figure:
     """Top rows: one map per controller for each case in ``maps`` (keyed by a short label;
     same colour scale);
-    bottom: final position and orientation error against sigma (median, band to p90)."""
+    bottom: final position and orientation error against sigma (median, band to p90).
+
+    Parameters
+    ----------
+    maps : dict
+        Short case label -> one Attraction per controller.
+    noise : list of tuple
+        (sigma [px], Attraction) of the noise sweep.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     controllers = [a.controller for a in next(iter(maps.values()))]
     columns = len(controllers)
     figure = Figure(figsize=(3.6 * columns, 3.5 * (len(maps) + 1)), layout="constrained")

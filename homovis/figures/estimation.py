@@ -12,7 +12,16 @@ QUANTITIES = (("h13", "RMS error of $h_{13}$ [px]"), ("h33", "RMS error of $h_{3
 
 
 def constrained_vs_general_figure(study: EstimatorComparison) -> Figure:
-    """RMS error of h13 and h33 against pixel noise (top) and against the number of plane points."""
+    """RMS error of h13 and h33 against pixel noise (top) and against the number of plane points.
+
+    Parameters
+    ----------
+    study : EstimatorComparison
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     figure = Figure(figsize=(10, 7), layout="constrained")
     axes = figure.subplots(2, 2)
     for column, (quantity, label) in enumerate(QUANTITIES):

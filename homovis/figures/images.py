@@ -15,6 +15,18 @@ def views_figure(camera: Camera, target: View, current: View, estimate: Measurem
     """Left: the target image; right: the current image with H p1 and the parallax lines.
 
     ``estimate`` is ``measure_views(target, current, ...)`` for one frame (no batch axis).
+
+    Parameters
+    ----------
+    camera : Camera
+    target, current : View
+        One frame each.
+    estimate : Measurement
+        ``measure_views(target, current, ...)`` for that frame (no batch axis).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     figure = Figure(figsize=(12, 4.8), layout="constrained")
     left, right = figure.subplots(1, 2)
@@ -55,6 +67,17 @@ def image_tracks_figure(camera: Camera, scene, runs: list[tuple[str, np.ndarray]
 
     ``runs`` holds (label, poses (K, 3)); a point's track is drawn while it is in front of
     the camera, and the fraction of points inside the border is given per run.
+
+    Parameters
+    ----------
+    camera : Camera
+    scene : Scene
+    runs : list of tuple
+        (label, poses (K, 3): x [m], z [m], phi [rad]).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     figure = Figure(figsize=(5.6 * len(runs), 4.6), layout="constrained")
     axes = np.atleast_1d(figure.subplots(1, len(runs)))

@@ -16,7 +16,19 @@ def try_it(
     """Controls for ``function``'s keyword arguments — ``(low, high, step)`` for a slider, a
     list for a menu — when ipywidgets is installed and the budget is full; otherwise
     ``otherwise()``, or one call with the function's own defaults (the plain values the cell
-    shows)."""
+    shows).
+
+    Parameters
+    ----------
+    function : callable
+        What the cell calls.
+    small : bool
+        The notebook's small budget (no widgets).
+    otherwise : callable, optional
+        What to call instead of the widgets.
+    **controls
+        Per keyword argument: (low, high, step) for a slider, a list for a menu.
+    """
     try:
         import ipywidgets
     except ImportError:

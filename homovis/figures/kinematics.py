@@ -22,6 +22,15 @@ def optical_axis_figure(pose: tuple[float, float, float] | None = None) -> Figur
     Arrows: the current camera's optical axis R^T e3 = (-sin phi, cos phi), which is the
     rigid model's velocity, and the printed model's velocity (+sin phi, cos phi); the line
     to the target and the bearing phi_t = -atan(x / z).
+
+    Parameters
+    ----------
+    pose : tuple of float, optional
+        x [m], z [m], phi [rad].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     if pose is None:
         pose = (-5.0, -15.0, float(target_bearing(np.array([-5.0, -15.0, 0.0]))))

@@ -10,7 +10,19 @@ from homovis.sim.casadi_loop import V_DOT_TOLERANCE, ContinuousResult
 def lyapunov_figure(
     runs: dict[str, ContinuousResult], switch_times_s: tuple[float, float] = (40.0, 80.0)
 ) -> Figure:
-    """One column per run: V against time (top) and dV/dt (bottom), increases shaded red."""
+    """One column per run: V against time (top) and dV/dt (bottom), increases shaded red.
+
+    Parameters
+    ----------
+    runs : dict
+        Label -> ContinuousResult.
+    switch_times_s : tuple of float
+        (T1, T2) [s], marked.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     figure = Figure(figsize=(4.6 * len(runs), 6.5), layout="constrained")
     axes = figure.subplots(2, len(runs), squeeze=False, sharex="col")
     for column, (label, result) in enumerate(runs.items()):

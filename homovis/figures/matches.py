@@ -16,7 +16,19 @@ def matches_figure(
 ) -> Figure:
     """Left the target image, right the current one; plane matches, parallax matches and
     rejected matches in three colours, the parallax vectors H p1 -> p2 in the current image,
-    and the epipole in each image where it lies near it."""
+    and the epipole in each image where it lies near it.
+
+    Parameters
+    ----------
+    target_image, current_image : numpy.ndarray
+        The pair.
+    result : PairMeasurement
+        ``measure_images`` of the pair.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     height, width = np.asarray(target_image).shape[:2]
     figure = Figure(figsize=(13, 5.2), layout="constrained")
     axes = figure.subplots(1, 2)

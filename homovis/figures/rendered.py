@@ -19,7 +19,17 @@ UNITS = {
 def accuracy_figure(configurations: dict[str, list[PairError]]) -> Figure:
     """Cumulative distribution of each absolute error over the pairs in the field of work,
     one line per configuration (detector, colour or grey; each its own line style, so that
-    configurations with equal errors both show), with the target median marked."""
+    configurations with equal errors both show), with the target median marked.
+
+    Parameters
+    ----------
+    configurations : dict
+        Label -> list of PairError.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     figure = Figure(figsize=(13, 3.6), layout="constrained")
     for ax, name in zip(figure.subplots(1, len(QUANTITIES)), QUANTITIES, strict=True):
         for (label, rows), style in zip(configurations.items(), STYLES, strict=False):

@@ -12,7 +12,19 @@ from homovis.controllers.sampled_design import PAPER_GAINS, largest_stable_gain,
 def stability_map_figure(
     frame_rates_hz: np.ndarray | None = None, latencies: tuple[int, ...] = (0, 1, 2, 3)
 ) -> Figure:
-    """Largest stable gain of e' = -k e sampled at each frame rate, one line per latency."""
+    """Largest stable gain of e' = -k e sampled at each frame rate, one line per latency.
+
+    Parameters
+    ----------
+    frame_rates_hz : numpy.ndarray, optional
+        [Hz].
+    latencies : tuple of int
+        [frames].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     rates = np.geomspace(2.0, 60.0, 40) if frame_rates_hz is None else np.asarray(frame_rates_hz)
     figure = Figure(figsize=(7, 4.8), layout="constrained")
     ax = figure.subplots()
@@ -36,7 +48,19 @@ def stability_map_figure(
 
 
 def step_responses_figure(cases: list[tuple[float, float, int]], duration_s: float = 3.0) -> Figure:
-    """Step responses of the sampled error loop for (gain [1/s], period [s], latency) cases."""
+    """Step responses of the sampled error loop for (gain [1/s], period [s], latency) cases.
+
+    Parameters
+    ----------
+    cases : list of tuple
+        (gain [1/s], period [s], latency [frames]).
+    duration_s : float
+        [s].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     figure = Figure(figsize=(7, 4.2), layout="constrained")
     ax = figure.subplots()
     for gain, period, latency in cases:

@@ -24,6 +24,25 @@ def determinant_maps_figure(
     The zero line of det L is where condition (11) fails (with x = -z tan phi_t); the
     dashed wedge is |phi_t| <= 40 deg with the target ahead, the dotted line the plane's
     depth on the target's axis.
+
+    Parameters
+    ----------
+    headings_deg : tuple of float
+        One column per heading [deg].
+    n_z : float
+        [-].
+    d : float
+        [m].
+    alpha_x : float
+        [px].
+    x_range_m, z_range_m : tuple of float
+        [m].
+    samples : int
+        Grid points per axis.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     x, z = np.meshgrid(np.linspace(*x_range_m, samples), np.linspace(*z_range_m, samples))
     figure = Figure(figsize=(4.2 * len(headings_deg), 7.6), layout="constrained")

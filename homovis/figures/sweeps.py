@@ -21,6 +21,17 @@ def sweep_figure(summaries: list[PointSummary], sweeps: tuple[str, ...], title: 
     """One column per sweep; final position error (top) and orientation error (bottom).
 
     Lines are medians over the seeds, shaded bands reach the 90th percentile.
+
+    Parameters
+    ----------
+    summaries : list of PointSummary
+    sweeps : tuple of str
+        The sweeps to show, one column each.
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     figure = Figure(figsize=(5.2 * len(sweeps), 7), layout="constrained")
     axes = figure.subplots(2, len(sweeps), squeeze=False)

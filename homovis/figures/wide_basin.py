@@ -11,7 +11,17 @@ from homovis.figures.attraction import add_colorbar, draw_attraction
 
 def basin_maps_figure(panels: dict[str, Attraction]) -> Figure:
     """One map per titled panel (e.g. the paper's law, then ``extended`` exact and under
-    noise), side by side with one colour scale."""
+    noise), side by side with one colour scale.
+
+    Parameters
+    ----------
+    panels : dict
+        Title -> Attraction.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     figure = Figure(figsize=(5.0 * len(panels), 5.4), layout="constrained")
     axes = np.atleast_1d(figure.subplots(1, len(panels), squeeze=False)).ravel()
     image = None

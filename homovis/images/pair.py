@@ -47,7 +47,7 @@ from homovis.images.plane_alignment import (
     track,
 )
 from homovis.model.camera import DEFAULT_ALPHA_X_PX
-from homovis.vision.frame import measure
+from homovis.vision.frame import FrontEndOptions, MatchSet, measure
 from homovis.vision.homography import DegenerateMatchesError, apply, dlt
 from homovis.vision.limits import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
 
@@ -76,14 +76,36 @@ RIVAL_AREA = 2.0
 
 
 def detectors() -> tuple[str, ...]:
-    """The detector names this OpenCV offers (``cv2.<NAME>_create`` with descriptors)."""
+    """The feature detectors this OpenCV build offers with descriptors.
+
+    Returns
+    -------
+    tuple of str
+        Lower-case names (``cv2.<NAME>_create`` exists), e.g. ``sift``, ``orb``.
+    """
     names = ("sift", "orb", "akaze", "brisk", "kaze")
     return tuple(n for n in names if hasattr(cv2, f"{n.upper()}_create"))
 
 
 @dataclass(frozen=True)
 class Features:
-    """Keypoints (array coordinates) and descriptors of one image."""
+    """Keypoints and descriptors of one image.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        (k, 2) keypoints in array coordinates (column, row) [px].
+    descriptors : numpy.ndarray or None
+        (k, d) their descriptors.
+    detector : str
+        The detector that found them.
+    shape : tuple of int
+        The image's (height, width) [px].
+    image : numpy.ndarray, optional
+        The grey image: the plane's alignment needs it.
+    corners : numpy.ndarray, optional
+        (c, 2) its Shi-Tomasi corners, for the alignment.
+    """
 
     points: np.ndarray  # (k, 2)
     descriptors: np.ndarray | None
@@ -95,7 +117,19 @@ class Features:
 
 @dataclass(frozen=True)
 class ImageMatches:
-    """Matched keypoints of a pair, array coordinates (column, row), and their classes."""
+    """Matched keypoints of an image pair and their classes.
+
+    Parameters
+    ----------
+    target_px, current_px : numpy.ndarray
+        (k, 2) array coordinates (column, row) [px].
+    plane : numpy.ndarray of bool
+        (k,) inliers of the plane's homography.
+    parallax : numpy.ndarray of bool
+        (k,) off the plane, through the epipole.
+    features : tuple of int
+        Keypoints found in the target and the current image.
+    """
 
     target_px: np.ndarray  # (k, 2)
     current_px: np.ndarray  # (k, 2)
@@ -105,16 +139,58 @@ class ImageMatches:
 
     @property
     def rejected(self) -> np.ndarray:
-        """Neither on the plane nor through the epipole: mismatches."""
+        """The matches neither on the plane nor through the epipole: mismatches.
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            (k,).
+        """
         return ~(self.plane | self.parallax)
 
     def classified(self, plane: np.ndarray, parallax: np.ndarray) -> ImageMatches:
+        """The same matches with new classes.
+
+        Parameters
+        ----------
+        plane, parallax : numpy.ndarray of bool
+            (k,) each.
+
+        Returns
+        -------
+        ImageMatches
+        """
         return ImageMatches(self.target_px, self.current_px, plane, parallax, self.features)
 
 
 @dataclass(frozen=True)
 class PairMeasurement:
-    """What ``measure_images`` found; angles in radians, H with h22 = 1 in centred pixels."""
+    """What ``measure_images`` found.
+
+    Parameters
+    ----------
+    status : Status
+        ``OK``; ``PHI_T_HELD`` when the epipoles were not measured; ``TOO_FEW_POINTS`` or
+        ``BAD_HOMOGRAPHY`` when there is no usable H.
+    H : numpy.ndarray
+        (3, 3) in centred pixels, h22 = 1.
+    h13, h33 : float
+        [px] and [-].
+    phi : float
+        Heading [rad].
+    phi_t : float
+        Bearing of the target [rad]; NaN unless the epipoles were measured.
+    matches : ImageMatches
+        The matches and their classes.
+    principal_point : tuple of float
+        The principal point used, array coordinates (column, row) [px].
+    epipole_current, epipole_target : numpy.ndarray, optional
+        (3,) homogeneous, centred pixels.
+    plane_rms_px : float
+        RMS residual of the plane matches under H [px].
+    aligned_corners : int
+        Corners H was fitted to when aligned on the images (0: from the matches alone).
+    """
 
     status: Status
     H: np.ndarray
@@ -130,7 +206,13 @@ class PairMeasurement:
     aligned_corners: int = 0  # corners H was fitted to when aligned on the images
 
     def record(self) -> dict:
-        """The JSON record of ``homovis measure --json``."""
+        """The JSON record of ``homovis measure --json``.
+
+        Returns
+        -------
+        dict
+            Status, h13, h33, angles in degrees, H, the match counts; strict JSON values.
+        """
         m = self.matches
         return {
             "status": self.status.name.lower(),
@@ -150,7 +232,21 @@ class PairMeasurement:
 def detect(
     image: np.ndarray, detector: str = "sift", max_features: int = DEFAULT_MAX_FEATURES
 ) -> Features:
-    """Keypoints and descriptors of a grey or colour image (the strongest ``max_features``)."""
+    """Keypoints and descriptors of an image (the strongest ``max_features``).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (H, W) grey or (H, W, 3) colour; uint8, or other dtypes scaled to 0-255.
+    detector : str
+        One of ``detectors()``.
+    max_features : int
+        The most keypoints kept.
+
+    Returns
+    -------
+    Features
+    """
     grey = _grey(image, "image")
     if detector not in detectors():
         raise InputError(f"detector must be one of {detectors()} (this OpenCV), got {detector!r}")
@@ -172,8 +268,22 @@ def detect(
 def match(
     target: Features, current: Features, ratio: float = DEFAULT_RATIO, cross_check: bool = True
 ) -> ImageMatches:
-    """Target features matched to current ones: nearest neighbour with Lowe's ratio test, and
-    with ``cross_check`` only where the target feature is also the current one's nearest."""
+    """Target features matched to current ones: the nearest neighbour with Lowe's ratio test.
+
+    Parameters
+    ----------
+    target, current : Features
+        Both images' features (same detector).
+    ratio : float
+        Lowe's ratio: nearest over second nearest below it [-].
+    cross_check : bool
+        Keep a match only where the target feature is also the current one's nearest.
+
+    Returns
+    -------
+    ImageMatches
+        Unclassified (no plane or parallax yet).
+    """
     ratio = require_in_range("ratio", ratio, 0.0, 1.0)
     counts = (len(target.points), len(current.points))
     if min(counts) < 2 or target.descriptors is None or current.descriptors is None:
@@ -210,12 +320,36 @@ def measure_images(
     rng: np.random.Generator | None = None,
     align: bool = True,
 ) -> PairMeasurement:
-    """(h13, h33, phi, phi_t) of the current image relative to the target (module docstring);
-    ``align``: the plane's H refined on the images (``homovis.images.plane_alignment``).
+    """(h13, h33, phi, phi_t) of the current image relative to the target (module docstring).
 
-    Images are (H, W) grey or (H, W, 3) colour arrays of the same size, uint8 (other dtypes
-    are scaled to 0-255); the target may be given as its ``Features`` (a closed loop detects
-    them once).  ``rng`` picks the epipole fit's hypotheses (default: fixed)."""
+    Parameters
+    ----------
+    target_image : numpy.ndarray or Features
+        The target image, (H, W) grey or (H, W, 3) colour, or its ``Features`` (a closed loop
+        detects them once).
+    current_image : numpy.ndarray
+        The current image, the same size.
+    alpha_x : float
+        The focal length assumed [px].
+    principal_point : tuple of float, optional
+        (column, row) [px]; the image centre when None.
+    detector : str
+        One of ``detectors()``.
+    ratio, cross_check
+        As for ``match``.
+    plane_threshold_px : float
+        Inlier threshold of the plane's homography [px].
+    max_features : int
+        The most keypoints per image.
+    rng : numpy.random.Generator, optional
+        Picks the epipole fit's hypotheses (default: fixed).
+    align : bool
+        Refine the plane's H on the images (``homovis.images.plane_alignment``).
+
+    Returns
+    -------
+    PairMeasurement
+    """
     alpha_x = require_positive("alpha_x", alpha_x)
     plane_threshold_px = require_positive("plane_threshold_px", plane_threshold_px)
     current = detect(current_image, detector, max_features)
@@ -245,10 +379,28 @@ def measure_matches(
     views: tuple[Features, Features] | None = None,
 ) -> PairMeasurement:
     """Plane segmentation, H, epipoles and angles from unlabelled matches (steps 3-5 of the
-    module docstring); ``centre`` is the principal point in array coordinates.  With the
-    ``views`` (target and current features, with their images) the plane is chosen and its
-    H refined on the images (``homovis.images.plane_alignment``); without, from the matches
-    alone."""
+    module docstring).
+
+    Parameters
+    ----------
+    matches : ImageMatches
+        The pair's matches.
+    alpha_x : float
+        The focal length assumed [px].
+    centre : numpy.ndarray
+        (2,) the principal point in array coordinates [px].
+    threshold_px : float
+        Inlier threshold of the plane's homography [px].
+    rng : numpy.random.Generator, optional
+        Picks the epipole fit's hypotheses.
+    views : tuple of Features, optional
+        The target and current features with their images: then the plane is chosen and its
+        H refined on the images; without, from the matches alone.
+
+    Returns
+    -------
+    PairMeasurement
+    """
     p1, p2 = matches.target_px - centre, matches.current_px - centre
     point = (float(centre[0]), float(centre[1]))
     nan = np.nan
@@ -286,7 +438,11 @@ def measure_matches(
     try:
         noise = float(np.sqrt(np.mean(residual[plane] ** 2))) if fit is not None else 0.0
         estimate = measure(
-            fit_target, fit_current, p1[off], p2[off], alpha_x, rng=rng, match_noise_px=noise
+            MatchSet(fit_target, fit_current),
+            MatchSet(p1[off], p2[off]),
+            alpha_x,
+            FrontEndOptions(match_noise_px=noise),
+            rng=rng,
         )
     except DegenerateMatchesError:  # e.g. the plane's matches on fewer than 4 distinct points
         return replace(failed, status=Status.BAD_HOMOGRAPHY)

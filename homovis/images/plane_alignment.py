@@ -47,7 +47,17 @@ _CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 1e-3)
 
 @dataclass(frozen=True)
 class Alignment:
-    """The plane's H (centred pixels, h22 = 1) and the corners that fit it."""
+    """The plane's H and the corners that fit it.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3) in centred pixels, h22 = 1.
+    target_px : numpy.ndarray
+        (k, 2) the target corners, centred [px].
+    current_px : numpy.ndarray
+        (k, 2) where they are in the current image, centred [px].
+    """
 
     H: np.ndarray
     target_px: np.ndarray  # (k, 2) centred
@@ -55,6 +65,7 @@ class Alignment:
 
     @property
     def count(self) -> int:
+        """How many corners fit H."""
         return len(self.target_px)
 
     @property
@@ -64,13 +75,25 @@ class Alignment:
 
     @property
     def rms_px(self) -> float:
+        """RMS residual of the corners under H [px]."""
         residual = np.linalg.norm(apply(self.H, self.target_px) - self.current_px, axis=-1)
         return float(np.sqrt(np.mean(residual**2))) if len(residual) else np.nan
 
 
 def target_corners(target: np.ndarray) -> np.ndarray:
-    """Shi-Tomasi corners of a grey target image, array coordinates (k, 2): the strongest
-    CORNERS_PER_CELL in every cell, so that a richly textured object does not take them all."""
+    """Shi-Tomasi corners of a grey target image, the strongest ``CORNERS_PER_CELL`` in every
+    cell, so that a richly textured object does not take them all.
+
+    Parameters
+    ----------
+    target : numpy.ndarray
+        (H, W) uint8 grey image.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k, 2) corners in array coordinates (column, row) [px].
+    """
     size = target.shape[0] * target.shape[1]
     corners = cv2.goodFeaturesToTrack(target, size // 25, CORNER_QUALITY, CORNER_SPACING_PX)
     if corners is None:
@@ -85,7 +108,21 @@ def target_corners(target: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Track:
-    """Target corners tracked into the current image warped by H (centred pixels)."""
+    """Target corners tracked into the current image warped by H.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3) the warp, centred pixels.
+    target_px : numpy.ndarray
+        (k, 2) the corners, centred [px].
+    current_px : numpy.ndarray
+        (k, 2) H(corner + shift), centred [px].
+    shift_px : numpy.ndarray
+        (k,) how far each moved in the warped image [px].
+    tracked : numpy.ndarray of bool
+        (k,) found, and seen inside the current image.
+    """
 
     H: np.ndarray
     target_px: np.ndarray  # (k, 2) the corners
@@ -94,7 +131,17 @@ class Track:
     tracked: np.ndarray  # (k,) bool: found, and seen inside the current image
 
     def within(self, limit_px: float) -> Alignment:
-        """The corners that moved less than ``limit_px``: the plane's, under H."""
+        """The corners that moved less than ``limit_px``: the plane's, under H.
+
+        Parameters
+        ----------
+        limit_px : float
+            [px].
+
+        Returns
+        -------
+        Alignment
+        """
         kept = self.tracked & (self.shift_px < limit_px)
         return Alignment(self.H, self.target_px[kept], self.current_px[kept])
 
@@ -102,8 +149,24 @@ class Track:
 def track(
     target: np.ndarray, current: np.ndarray, corners: np.ndarray, centre: np.ndarray, H: np.ndarray
 ) -> Track:
-    """The corners (array coordinates) tracked from the target into the current image warped
-    by H, by pyramidal Lucas-Kanade from where H puts them."""
+    """Corners tracked from the target into the current image warped by H, by pyramidal
+    Lucas-Kanade from where H puts them.
+
+    Parameters
+    ----------
+    target, current : numpy.ndarray
+        (H, W) uint8 grey images.
+    corners : numpy.ndarray
+        (k, 2) target corners, array coordinates [px].
+    centre : numpy.ndarray
+        (2,) principal point, array coordinates [px].
+    H : numpy.ndarray
+        (3, 3) the warp, centred pixels.
+
+    Returns
+    -------
+    Track
+    """
     found, tracked = _tracked(target, current, centre, H, corners)
     current_px = apply(H, found - centre)
     shift = np.linalg.norm(found - corners, axis=1)
@@ -140,10 +203,22 @@ def _seen(current_px: np.ndarray, target: np.ndarray) -> np.ndarray:
 def refine(
     target: np.ndarray, current: np.ndarray, corners: np.ndarray, centre: np.ndarray, H: np.ndarray
 ) -> Alignment | None:
-    """H refined on the images (module docstring); None when fewer than 4 corners align.
-    The first pass fits H robustly (USAC/MAGSAC++ within FIRST_FIT_PX) to every corner that
-    moved less than FIRST_SHIFT_PX: a consensus of a few matches can be pixels off, and
-    then corners of the plane and of a panel move alike; later passes refit by the DLT."""
+    """H refined on the images (module docstring).
+
+    The first pass fits H robustly (USAC/MAGSAC++ within ``FIRST_FIT_PX``) to every corner
+    that moved less than ``FIRST_SHIFT_PX``: a consensus of a few matches can be pixels off,
+    and then corners of the plane and of a panel move alike; later passes refit by the DLT.
+
+    Parameters
+    ----------
+    target, current, corners, centre, H
+        As for ``track``; H is the starting estimate.
+
+    Returns
+    -------
+    Alignment or None
+        None when fewer than 4 corners align.
+    """
     first = track(target, current, corners, centre, H).within(FIRST_SHIFT_PX)
     if first.count < MIN_PLANE_MATCHES:
         return None

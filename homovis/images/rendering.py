@@ -66,8 +66,20 @@ PANELS = (
 
 @dataclass(frozen=True)
 class Face:
-    """A textured quadrilateral: corner ``origin`` and edge vectors [m] in the target frame;
-    texture pixel (s, t) sits at origin + s / W_t * u_edge + t / H_t * v_edge."""
+    """A textured quadrilateral in the target frame; texture pixel (s, t) sits at
+    origin + s / W_t * u_edge + t / H_t * v_edge.
+
+    Parameters
+    ----------
+    origin : numpy.ndarray
+        (3,) a corner [m].
+    u_edge : numpy.ndarray
+        (3,) the edge along the texture's columns [m].
+    v_edge : numpy.ndarray
+        (3,) the edge along its rows [m].
+    texture : numpy.ndarray
+        (H_t, W_t, 3) uint8.
+    """
 
     origin: np.ndarray  # (3,)
     u_edge: np.ndarray  # (3,), along the texture's columns
@@ -75,14 +87,28 @@ class Face:
     texture: np.ndarray  # (H_t, W_t, 3) uint8
 
     def corners(self) -> np.ndarray:
-        """(4, 3) corners in order around the face."""
+        """The face's corners in order around it.
+
+        Returns
+        -------
+        numpy.ndarray
+            (4, 3) [m].
+        """
         o, u, v = self.origin, self.u_edge, self.v_edge
         return np.array([o, o + u, o + u + v, o + v])
 
 
 @dataclass(frozen=True)
 class World:
-    """Faces to render; the plane face first."""
+    """What ``render`` draws.
+
+    Parameters
+    ----------
+    faces : tuple of Face
+        The plane's face first, then the panels.
+    plane : Plane
+        The scene plane the first face lies on.
+    """
 
     faces: tuple[Face, ...]
     plane: Plane
@@ -118,9 +144,19 @@ def _mosaic(names: tuple[str, ...], columns: int, tile_px: int) -> np.ndarray:
 
 
 def default_world(plane: Plane | None = None) -> World:
-    """The plane of the simulation (default ``Plane()``) textured over 100 m across and from
-    25 m above to 15 m below the target camera (what every start of the grids sees of it), and
-    the PANELS facing the target."""
+    """The plane of the simulation textured over 100 m across and from 25 m above to 15 m below
+    the target camera (what every start of the grids sees of it), and the panels facing the
+    target.
+
+    Parameters
+    ----------
+    plane : Plane, optional
+        The plane (default ``Plane()``).
+
+    Returns
+    -------
+    World
+    """
     plane = plane or Plane()
     n = np.asarray(plane.normal, dtype=float)
     across = np.array([1.0, 0.0, 0.0])  # the plane's trace on the motion plane is along x
@@ -147,10 +183,36 @@ def render(
     grayscale: bool = False,
     noise_draws: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The camera's image from ``pose`` (x [m], z [m], phi [rad]): (H, W, 3) uint8 RGB, or
-    (H, W) with ``grayscale``; Gaussian blur of ``blur_sigma_px`` and sensor noise of
-    ``noise_sigma`` grey levels after compositing, times standard normals of the colour
-    image's shape: ``noise_draws`` (a run's own stream) or drawn from ``rng``."""
+    """The camera's image from ``pose``.
+
+    Gaussian blur and sensor noise are applied after compositing; the noise is
+    ``noise_sigma`` times standard normals of the colour image's shape, ``noise_draws`` (a
+    run's own stream) or drawn from ``rng``.
+
+    Parameters
+    ----------
+    world : World
+        What to draw.
+    camera : Camera
+        The camera.
+    pose : array_like
+        (3,) x [m], z [m], phi [rad].
+    blur_sigma_px : float
+        Gaussian blur [px].
+    noise_sigma : float
+        Sensor noise [grey levels].
+    rng : numpy.random.Generator, optional
+        The noise's source when ``noise_draws`` is None.
+    grayscale : bool
+        Return a grey image.
+    noise_draws : numpy.ndarray, optional
+        (H, W, 3) standard normals.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W, 3) uint8 RGB, or (H, W) with ``grayscale``.
+    """
     pose = require_finite("pose", pose)
     if pose.shape != (3,):
         raise InputError(f"pose must be (x, z, phi), got shape {pose.shape}")
@@ -175,8 +237,23 @@ def render(
 
 
 def face_labels(world: World, camera: Camera, pose: np.ndarray) -> np.ndarray:
-    """(H, W) int: the index in ``world.faces`` of the face each pixel shows (-1: none), drawn
-    exactly as ``render`` draws the faces (for checks and for labelling matches)."""
+    """The face each pixel shows, drawn exactly as ``render`` draws the faces (for checks and
+    for labelling matches).
+
+    Parameters
+    ----------
+    world : World
+        What is drawn.
+    camera : Camera
+        The camera.
+    pose : numpy.ndarray
+        (3,) x [m], z [m], phi [rad].
+
+    Returns
+    -------
+    numpy.ndarray of int
+        (H, W) index in ``world.faces`` (-1: none).
+    """
     pose = require_finite("pose", pose)
     labels = np.zeros((camera.height, camera.width, 3), np.uint8)
     index = {id(face): k for k, face in enumerate(world.faces)}

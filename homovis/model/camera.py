@@ -29,7 +29,18 @@ DEFAULT_ALPHA_X_PX = 600.0
 
 
 def rotation(phi: np.ndarray | float) -> np.ndarray:
-    """R(phi) of eq. (1), shape ``phi.shape + (3, 3)``."""
+    """R(phi) of eq. (1): a rotation by phi about the camera's y axis.
+
+    Parameters
+    ----------
+    phi : float or numpy.ndarray
+        Heading [rad], any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``phi.shape + (3, 3)``.
+    """
     phi = np.asarray(phi, dtype=float)
     c, s = np.cos(phi), np.sin(phi)
     zero, one = np.zeros_like(phi), np.ones_like(phi)
@@ -64,7 +75,20 @@ def _project(
 
 @dataclass(frozen=True)
 class Camera:
-    """Intrinsics in pixels and the image size; the same camera takes target and current images."""
+    """A pinhole camera: intrinsics in pixels and the image size; the same camera takes the
+    target and the current images.
+
+    Parameters
+    ----------
+    alpha_x, alpha_y : float
+        Focal lengths in pixels along the image's x and y axes [px].
+    x0, y0 : float
+        Principal point relative to the image centre [px] (eq. 3 has x0 = y0 = 0).
+    skew : float
+        Skew of the pixel axes [px].
+    width, height : int
+        Image size [px].
+    """
 
     alpha_x: float
     alpha_y: float
@@ -92,7 +116,23 @@ class Camera:
         x0: float = 0.0,
         y0: float = 0.0,
     ) -> Camera:
-        """Square pixels: alpha_x = alpha_y = f / pitch."""
+        """A camera with square pixels: alpha_x = alpha_y = focal length / pixel pitch.
+
+        Parameters
+        ----------
+        focal_length_mm : float
+            Focal length [mm] (default: the paper's 6 mm).
+        pixel_pitch_um : float
+            Pixel size [µm].
+        image_size_px : tuple of int
+            (width, height) [px].
+        x0, y0 : float
+            Principal point relative to the image centre [px].
+
+        Returns
+        -------
+        Camera
+        """
         f = require_positive("focal_length_mm", focal_length_mm)
         pitch = require_positive("pixel_pitch_um", pixel_pitch_um)
         alpha = f * 1e-3 / (pitch * 1e-6)
@@ -100,6 +140,13 @@ class Camera:
 
     @property
     def K(self) -> np.ndarray:  # noqa: N802 - the calibration matrix is K everywhere
+        """The calibration matrix K [px], principal point at the image centre plus (x0, y0).
+
+        Returns
+        -------
+        numpy.ndarray
+            (3, 3).
+        """
         return np.array(
             [[self.alpha_x, self.skew, self.x0], [0.0, self.alpha_y, self.y0], [0.0, 0.0, 1.0]]
         )
@@ -107,12 +154,24 @@ class Camera:
     def project(
         self, points: np.ndarray, pose: np.ndarray | tuple[float, float, float] = (0.0, 0.0, 0.0)
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Pixels of 3-D target-frame points seen from ``pose``; and which are visible.
+        """Pixels of 3-D target-frame points seen from ``pose``, and which are visible.
 
-        ``points`` has shape (n, 3); ``pose`` (x, z, phi) has shape (..., 3).
-        Returns pixels of shape (..., n, 2) and a boolean mask (..., n): in front
-        of the camera and inside the image.  Points behind the camera get NaN pixels
-        and False in the mask, so they can never pass for measurements.
+        Points behind the camera get NaN pixels and False in the mask, so they can never pass
+        for measurements.
+
+        Parameters
+        ----------
+        points : numpy.ndarray
+            (n, 3) points in the target camera's frame [m].
+        pose : array_like
+            (..., 3) camera poses (x [m], z [m], phi [rad]).
+
+        Returns
+        -------
+        pixels : numpy.ndarray
+            (..., n, 2) [px], centred on the principal point.
+        visible : numpy.ndarray of bool
+            (..., n): in front of the camera and inside the image.
         """
         points = require_finite("points", points)
         pose = require_finite("pose", pose)
@@ -127,7 +186,18 @@ class Camera:
         )
 
     def back_project(self, pixels: np.ndarray) -> np.ndarray:
-        """Rays K^-1 (u, v, 1) of the target camera, shape (..., 3), third component 1."""
+        """Rays K^-1 (u, v, 1) of the target camera.
+
+        Parameters
+        ----------
+        pixels : numpy.ndarray
+            (..., 2) pixels [px], centred on the principal point.
+
+        Returns
+        -------
+        numpy.ndarray
+            (..., 3) rays, third component 1.
+        """
         pixels = require_finite("pixels", pixels)
         homogeneous = np.concatenate([pixels, np.ones(pixels.shape[:-1] + (1,))], -1)
         return np.linalg.solve(self.K, homogeneous[..., None])[..., 0]

@@ -34,7 +34,18 @@ DEFAULT_OFFPLANE_POINTS = 40
 
 
 def default_normal(n_z: float = DEFAULT_PLANE_NORMAL_Z) -> tuple[float, float, float]:
-    """(0, -sqrt(1 - n_z^2), n_z), the unit normal described in the module docstring."""
+    """The default plane normal (0, -sqrt(1 - n_z^2), n_z) (module docstring).
+
+    Parameters
+    ----------
+    n_z : float
+        The normal's z component [-] (the paper's -0.69).
+
+    Returns
+    -------
+    tuple of float
+        The unit normal (n_x, n_y, n_z).
+    """
     if not -1.0 <= n_z < 0.0:
         raise InputError(f"n_z must be in [-1, 0) for a plane in front of the target, got {n_z!r}")
     return (0.0, -math.sqrt(1.0 - n_z * n_z), float(n_z))
@@ -42,7 +53,15 @@ def default_normal(n_z: float = DEFAULT_PLANE_NORMAL_Z) -> tuple[float, float, f
 
 @dataclass(frozen=True)
 class Plane:
-    """The plane nᵀX + d = 0 in the target frame (in front of the target camera for n_z < 0)."""
+    """The plane nᵀX + d = 0 in the target frame (in front of the target camera for n_z < 0).
+
+    Parameters
+    ----------
+    normal : tuple of float
+        The unit normal (n_x, n_y, n_z).
+    d : float
+        Distance of the plane from the target camera [m] (the paper's 15 m).
+    """
 
     normal: tuple[float, float, float] = field(default_factory=default_normal)
     d: float = DEFAULT_PLANE_DISTANCE_M
@@ -62,20 +81,35 @@ class Plane:
 
     @property
     def n_x(self) -> float:
+        """The normal's x component [-]."""
         return float(self.normal[0])
 
     @property
     def n_y(self) -> float:
+        """The normal's y component [-]."""
         return float(self.normal[1])
 
     @property
     def n_z(self) -> float:
+        """The normal's z component [-] (eq. 3 uses n_z / d)."""
         return float(self.normal[2])
 
 
 @dataclass(frozen=True)
 class Scene:
-    """3-D points in the target frame and their exact pixels in the target image."""
+    """3-D points in the target frame and their exact pixels in the target image.
+
+    Parameters
+    ----------
+    plane : Plane
+        The plane the ``plane_points`` lie on.
+    plane_points : numpy.ndarray
+        (n, 3) points on the plane [m].
+    offplane_points : numpy.ndarray
+        (m, 3) points off it [m] (their parallax gives the epipoles).
+    target_plane_px, target_offplane_px : numpy.ndarray
+        (n, 2) and (m, 2): their exact pixels in the target image [px].
+    """
 
     plane: Plane
     plane_points: np.ndarray  # (n, 3)
@@ -93,7 +127,27 @@ def make_scene(
     offplane_depth_factor: tuple[float, float] = (0.5, 1.5),
     offplane_min_gap: float = 0.1,
 ) -> Scene:
-    """A reproducible random scene (see the module docstring)."""
+    """A reproducible random scene (module docstring).
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera whose target image the points are drawn in.
+    plane : Plane, optional
+        The plane; the default plane when None.
+    plane_points, offplane_points : int
+        How many points on and off the plane.
+    seed : int
+        The scene's seed: the same seed gives the same points.
+    offplane_depth_factor : tuple of float
+        Off-plane points lie at this factor times the plane's depth on their ray [-] ...
+    offplane_min_gap : float
+        ... at least this far from 1 [-].
+
+    Returns
+    -------
+    Scene
+    """
     plane = plane or Plane()
     n_plane = require_count("plane_points", plane_points, 4)
     n_off = require_count("offplane_points", offplane_points, 4)

@@ -12,9 +12,21 @@ from homovis.model.scene import Plane
 
 
 def camera_pose(pose: np.ndarray, camera_offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
-    """The camera's pose (c_x, c_z, phi) for the robot's axle pose (..., 3), with the camera
-    ``camera_offset`` = (forward l_z, lateral l_x) [m] from the axle (generated
-    ``offset.camera_centre``); the pose itself when the camera is on the axle."""
+    """The camera's pose for the robot's axle pose (generated ``offset.camera_centre``).
+
+    Parameters
+    ----------
+    pose : numpy.ndarray
+        (..., 3) axle poses (x [m], z [m], phi [rad]) in the target camera's frame.
+    camera_offset : tuple of float
+        (forward l_z, lateral l_x) of the camera from the axle [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) camera poses (c_x [m], c_z [m], phi [rad]); ``pose`` itself when the camera
+        is on the axle.
+    """
     forward, lateral = camera_offset
     if forward == 0 and lateral == 0:
         return np.asarray(pose, dtype=float)
@@ -24,7 +36,22 @@ def camera_pose(pose: np.ndarray, camera_offset: tuple[float, float] = (0.0, 0.0
 
 
 def homography_of_pose(pose: np.ndarray, camera: Camera, plane: Plane) -> np.ndarray:
-    """H(x, z, phi) of eq. (1), normalized by h22, for a general K: shape (..., 3, 3)."""
+    """H(x, z, phi) of eq. (1), normalized by h22, for a general K.
+
+    Parameters
+    ----------
+    pose : numpy.ndarray
+        (..., 3) camera poses (x [m], z [m], phi [rad]).
+    camera : Camera
+        Its intrinsics.
+    plane : Plane
+        The scene plane.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3, 3); h13 in [px], h33 [-].
+    """
     pose = np.asarray(pose, dtype=float)
     entries = np.stack(
         np.broadcast_arrays(
@@ -38,8 +65,24 @@ def homography_of_pose(pose: np.ndarray, camera: Camera, plane: Plane) -> np.nda
 def homography_entries(
     x: Any, z: Any, phi: Any, camera: Camera, plane: Plane, xp: Any = np
 ) -> tuple:
-    """The nine entries of H (eq. 1, h22 = 1) for this camera and plane; ``xp`` as in generated code
-    (NumPy arrays, or CasADi symbols with ``xp=casadi``)."""
+    """The nine entries of H (eq. 1, h22 = 1) for this camera and plane.
+
+    Parameters
+    ----------
+    x, z, phi : array_like or casadi.SX
+        Camera pose [m, m, rad].
+    camera : Camera
+        Its intrinsics.
+    plane : Plane
+        The scene plane.
+    xp : module
+        ``numpy`` (arrays) or ``casadi`` (symbols), as in generated code.
+
+    Returns
+    -------
+    tuple
+        (h11, h12, ..., h33), row by row.
+    """
     return homography.homography_matrix(
         x,
         z,
@@ -56,8 +99,22 @@ def homography_entries(
 
 
 def epipoles_of_pose(pose: np.ndarray, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
-    """(e_c, e_t), unit homogeneous (..., 3): the target centre seen from the pose, K t = -K R c,
-    and the pose's centre seen from the target, K c (NaN at the target itself)."""
+    """The true epipoles of a pose.
+
+    Parameters
+    ----------
+    pose : numpy.ndarray
+        (..., 3) camera poses (x [m], z [m], phi [rad]).
+    camera : Camera
+        Its intrinsics.
+
+    Returns
+    -------
+    current : numpy.ndarray
+        (..., 3) e_c, unit homogeneous: the target centre seen from the pose, K t = -K R c.
+    target : numpy.ndarray
+        (..., 3) e_t: the pose's centre seen from the target, K c (NaN at the target itself).
+    """
     pose = np.asarray(pose, dtype=float)
     x, z, phi = pose[..., 0], pose[..., 1], pose[..., 2]
     c, s = np.cos(phi), np.sin(phi)
@@ -70,6 +127,17 @@ def epipoles_of_pose(pose: np.ndarray, camera: Camera) -> tuple[np.ndarray, np.n
 
 
 def target_bearing(pose: np.ndarray) -> np.ndarray:
-    """phi_t = -arctan(x / z): the heading at which the robot faces the target (Section IV-C)."""
+    """phi_t = -arctan(x / z): the heading at which the robot faces the target (Section IV-C).
+
+    Parameters
+    ----------
+    pose : numpy.ndarray
+        (..., 3) poses (x [m], z [m], phi [rad]).
+
+    Returns
+    -------
+    numpy.ndarray
+        (...) phi_t [rad].
+    """
     pose = np.asarray(pose, dtype=float)
     return -np.arctan(pose[..., 0] / pose[..., 1])

@@ -18,7 +18,17 @@ from homovis.model.scene import Scene
 
 @dataclass(frozen=True)
 class View:
-    """Pixels of the plane and off-plane points in one image (batch shape ``...`` first)."""
+    """Pixels of the plane and off-plane points in one image (batch shape ``...`` first).
+
+    Parameters
+    ----------
+    plane_px : numpy.ndarray
+        (..., n, 2) [px], NaN where not visible.
+    offplane_px : numpy.ndarray
+        (..., m, 2) [px].
+    plane_visible, offplane_visible : numpy.ndarray of bool
+        (..., n) and (..., m): inside the image and in front of the camera.
+    """
 
     plane_px: np.ndarray  # (..., n, 2), NaN where not visible
     offplane_px: np.ndarray  # (..., m, 2)
@@ -27,16 +37,31 @@ class View:
 
     @property
     def fraction_in_view(self) -> np.ndarray:
-        """Fraction of all scene points inside the image, per frame."""
+        """The fraction of all scene points inside the image.
+
+        Returns
+        -------
+        numpy.ndarray
+            (...) per frame, in [0, 1].
+        """
         count = self.plane_visible.shape[-1] + self.offplane_visible.shape[-1]
         return (self.plane_visible.sum(-1) + self.offplane_visible.sum(-1)) / count
 
 
 @dataclass(frozen=True)
 class ViewDraws:
-    """The random numbers one image consumes, per scene point (plane points first, then off-plane).
+    """The random numbers one image consumes, per scene point (plane points first, then
+    off-plane); drawn for every point, in view or not, so that an image always consumes the
+    same amount.
 
-    Drawn for every point, in view or not, so that an image always consumes the same amount.
+    Parameters
+    ----------
+    noise : numpy.ndarray, optional
+        (..., n + m, 2) standard normals (times sigma: the noise).
+    wrong : numpy.ndarray, optional
+        (..., n + m) uniforms in [0, 1): a match is wrong where below the wrong fraction.
+    replacement : numpy.ndarray, optional
+        (..., n + m, 2) uniforms: where in the image a wrong match lands.
     """
 
     noise: np.ndarray | None = None  # (..., n + m, 2) standard normals (times sigma: the noise)
@@ -47,7 +72,21 @@ class ViewDraws:
     def from_rng(
         cls, rng: np.random.Generator, shape: tuple[int, ...], noise: bool, outliers: bool
     ) -> ViewDraws:
-        """Draws for an image of ``shape`` = (..., n + m) points from one shared generator."""
+        """Draws for one image from one shared generator.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The generator.
+        shape : tuple of int
+            (..., n + m): the batch and the points.
+        noise, outliers : bool
+            Whether the image has noise, wrong matches.
+
+        Returns
+        -------
+        ViewDraws
+        """
         return cls(
             rng.standard_normal(shape + (2,)) if noise else None,
             rng.random(shape) if outliers else None,
@@ -64,10 +103,28 @@ def take_view(
     outlier_fraction: float = 0.0,
     draws: ViewDraws | None = None,
 ) -> View:
-    """The image of ``scene`` from ``pose`` (..., 3): exact projection, noise, wrong matches.
+    """The image of ``scene`` from ``pose``: exact projection, noise, wrong matches.
 
-    The random numbers come from ``draws`` if given (the simulation's per-run streams),
-    otherwise from ``rng``.
+    Parameters
+    ----------
+    camera : Camera
+        The true camera.
+    scene : Scene
+        The 3-D points.
+    pose : numpy.ndarray
+        (..., 3) camera poses (x [m], z [m], phi [rad]).
+    sigma_px : float
+        Standard deviation of the pixel noise [px].
+    rng : numpy.random.Generator, optional
+        Where the random numbers come from, unless ``draws`` gives them.
+    outlier_fraction : float
+        Share of the matches that are wrong [-].
+    draws : ViewDraws, optional
+        The random numbers (the simulation's per-run streams).
+
+    Returns
+    -------
+    View
     """
     sigma = require_nonnegative("sigma_px", sigma_px)
     outliers = require_in_range("outlier_fraction", outlier_fraction, 0.0, 1.0)
@@ -112,5 +169,15 @@ def _perturbed(
 def target_view(
     camera: Camera, scene: Scene, sigma_px: float = 0.0, rng: np.random.Generator | None = None
 ) -> View:
-    """The target image, from pose (0, 0, 0), with its own noise."""
+    """The target image, from pose (0, 0, 0), with its own noise.
+
+    Parameters
+    ----------
+    camera, scene, sigma_px, rng
+        As for ``take_view``.
+
+    Returns
+    -------
+    View
+    """
     return take_view(camera, scene, np.zeros(3), sigma_px, rng)

@@ -23,7 +23,26 @@ WORLDS = tuple(name for name, constants in generated.MODEL_PARAMETERS.items() if
 
 
 def step(world: str, pose: np.ndarray, v: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
-    """Pose (..., 3) after ``dt`` seconds of constant (v, omega), exactly."""
+    """The pose after ``dt`` seconds of constant (v, omega), exactly (zero-order hold: arcs).
+
+    Parameters
+    ----------
+    world : str
+        The kinematic model the robot moves by (``WORLDS``: ``rigid`` or ``printed``).
+    pose : numpy.ndarray
+        (..., 3) axle poses (x [m], z [m], phi [rad]).
+    v : numpy.ndarray
+        (...) speed [m/s].
+    omega : numpy.ndarray
+        (...) turn rate [rad/s].
+    dt : float
+        Duration [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) the new poses.
+    """
     if world not in WORLDS:
         raise InputError(f"world must be one of {WORLDS}, got {world!r}")
     half_turn = 0.5 * omega * dt

@@ -42,7 +42,23 @@ MAX_STEPS = 100_000  # per output interval; phi_t = -atan(x / z) turns fast near
 
 @dataclass(frozen=True)
 class ContinuousResult:
-    """Solution on the output grid: arrays (K,) or (K, 3); V_dot is dV/dt along the flow."""
+    """The continuous loop's solution on the output grid (K times).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        (K,) [s].
+    pose : numpy.ndarray
+        (K, 3) x [m], z [m], phi [rad].
+    v, omega : numpy.ndarray
+        (K,) [m/s], [rad/s].
+    V, V_dot : numpy.ndarray
+        (K,) the Lyapunov function (12) and dV/dt along the flow (13).
+    phase : numpy.ndarray of int
+        (K,) the trajectory phase.
+    failure : str or None
+        Why the integration stopped before the end, if it did.
+    """
 
     t: np.ndarray
     pose: np.ndarray
@@ -54,8 +70,14 @@ class ContinuousResult:
     failure: str | None = None  # why the integration stopped before the end, if it did
 
     def lyapunov_summary(self) -> dict[str, float | list[tuple[float, float]]]:
-        """Fraction of output times where V does not increase (dV/dt <= V_DOT_TOLERANCE), the
-        largest dV/dt and where it occurs, and the intervals where V increases."""
+        """How V behaves along the run.
+
+        Returns
+        -------
+        dict
+            The fraction of output times where V does not increase (dV/dt <= V_DOT_TOLERANCE), the
+            largest dV/dt, and the intervals where it increases.
+        """
         positive = self.V_dot > V_DOT_TOLERANCE
         intervals, start = [], None
         for k, flag in enumerate(positive):
@@ -145,7 +167,22 @@ class _Loop:
 
 @dataclass(frozen=True)
 class Phase:
-    """One phase of the continuous loop, ready for an integrator."""
+    """One phase of the continuous loop, ready for an integrator.
+
+    Parameters
+    ----------
+    number : int
+        The phase (``homovis.generated.phase_logic``).
+    world : str
+        The kinematic model.
+    values : list of float
+        Numeric values of the phase's parameters.
+    dae : dict
+        ``x`` (pose and time), ``p`` (parameters), ``ode`` (their rates): for
+        ``casadi.integrator``.
+    command : casadi.Function
+        (t, pose, parameters) -> (v, omega): the controller alone.
+    """
 
     number: int
     world: str
@@ -156,7 +193,24 @@ class Phase:
 
 def cvodes_phase(phase: Phase, grid: np.ndarray, pose: np.ndarray) -> tuple[np.ndarray, str | None]:
     """Poses on ``grid`` by CVODES in one call; if CVODES fails, again one output interval per
-    call, to keep what was solved and say where it stopped."""
+    call, to keep what was solved and say where it stopped.
+
+    Parameters
+    ----------
+    phase : Phase
+        The phase to integrate.
+    grid : numpy.ndarray
+        Output times [s].
+    pose : numpy.ndarray
+        (3,) the pose at ``grid[0]``.
+
+    Returns
+    -------
+    poses : numpy.ndarray
+        (len(grid), 3).
+    failure : str or None
+        Why it stopped early, if it did.
+    """
     options = {
         "abstol": TOLERANCE,
         "reltol": TOLERANCE,
@@ -197,11 +251,26 @@ def integrate(
     output_period_s: float = 0.1,
     solve_phase: PhaseSolver = cvodes_phase,
 ) -> ContinuousResult:
-    """Integrate the continuous exact-measurement loop from ``start`` (x, z, phi).
+    """Integrate the continuous exact-measurement loop from ``start``.
 
     The phases and what each captures on entering come from
-    ``homovis.generated.phase_logic``.  ``solve_phase`` integrates one phase (default
-    CVODES; ``homovis.sim.nlsys_loop`` offers python-control's ``input_output_response``).
+    ``homovis.generated.phase_logic``.
+
+    Parameters
+    ----------
+    start : array_like
+        (3,) x [m], z [m], phi [rad].
+    settings : SimulationSettings, optional
+        The controller (the paper's law), trajectory options, world and duration.
+    output_period_s : float
+        Spacing of the output grid [s].
+    solve_phase : callable
+        Integrates one phase: CVODES (default), or ``homovis.sim.nlsys_loop``'s
+        python-control ``input_output_response``.
+
+    Returns
+    -------
+    ContinuousResult
     """
     settings = settings or SimulationSettings(measurement="exact")
     loop = _Loop(settings)

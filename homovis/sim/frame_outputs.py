@@ -15,7 +15,29 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Outputs:
-    """One frame's measurements for a batch of R runs (arrays have the runs first)."""
+    """One frame's measurements for a batch of R runs (arrays have the runs first).
+
+    Parameters
+    ----------
+    h13, h33 : numpy.ndarray
+        (R,) [px], [-], h22 = 1.
+    phi, phi_t : numpy.ndarray
+        (R,) [rad].
+    status : numpy.ndarray of int
+        (R,) ``Status`` codes.
+    epipoles_reliable : numpy.ndarray of bool
+        (R,).
+    fraction_in_view : numpy.ndarray
+        (R,) share of the scene in the image [-].
+    H : numpy.ndarray
+        (R, 3, 3), h22 = 1.
+    epipole_current, epipole_target : numpy.ndarray
+        (R, 3) unit norm (NaN where unknown).
+    plane_inliers : numpy.ndarray of bool, optional
+        (R, n), simulated images only.
+    target_plane_px, current_plane_px : numpy.ndarray, optional
+        (R, n, 2) the plane matches in the target image and this frame [px] (NaN: not seen).
+    """
 
     h13: np.ndarray  # (R,) [px], h22 = 1
     h33: np.ndarray  # (R,)
@@ -34,7 +56,19 @@ class Outputs:
 
 @dataclass(frozen=True)
 class Held:
-    """The values a frame reports after the hold rule, and where phi_t was held."""
+    """The values a frame reports after the hold rule, and where phi_t was held.
+
+    Parameters
+    ----------
+    h13, h33, phi, phi_t : numpy.ndarray
+        (R,) as in ``Outputs``.
+    H : numpy.ndarray
+        (R, 3, 3).
+    epipole_current, epipole_target : numpy.ndarray
+        (R, 3).
+    phi_t_held : numpy.ndarray of bool
+        (R,) measured this frame, phi_t kept from before.
+    """
 
     h13: np.ndarray
     h33: np.ndarray
@@ -88,7 +122,16 @@ def hold_last_values(
 
 def initial_outputs(runs: int) -> Outputs:
     """What a run reports before its first good frame: H = I, no motion (never tracked: the
-    trajectories start at a run's first valid frame)."""
+    trajectories start at a run's first valid frame).
+
+    Parameters
+    ----------
+    runs : int
+
+    Returns
+    -------
+    Outputs
+    """
     zeros, unknown = np.zeros(runs), np.full((runs, 3), np.nan)
     identity = np.broadcast_to(np.eye(3), (runs, 3, 3)).copy()
     flags = zeros.astype(bool)

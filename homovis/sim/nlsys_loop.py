@@ -5,7 +5,8 @@ the robot is an ``nlsys`` with the world's generated kinematics (NumPy), the
 controller a static ``nlsys`` that evaluates the phase's controller (eqs. 9-10 with
 the desired trajectories, the same graph CasADi integrates), and
 ``input_output_response`` (SciPy's ``solve_ivp``) integrates their interconnection.
-Agreement with CVODES is a check of both integrations (``tests/test_sampled_design.py``).
+Agreement with CVODES is a check of both integrations
+(``tests/controllers/test_sampled_design.py``).
 """
 
 from __future__ import annotations
@@ -20,7 +21,18 @@ SOLVE_IVP_METHOD = "LSODA"
 
 
 def robot_system(world: str) -> ct.NonlinearIOSystem:
-    """The unicycle of ``world``: inputs (v, omega), states = outputs (x, z, phi)."""
+    """The unicycle of ``world`` as a python-control system.
+
+    Parameters
+    ----------
+    world : str
+        The kinematic model.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs (v, omega); states = outputs (x, z, phi).
+    """
     model = generated.MODELS[world]
 
     def rate(t, pose, command, params):
@@ -37,7 +49,17 @@ def robot_system(world: str) -> ct.NonlinearIOSystem:
 
 
 def controller_system(phase: Phase) -> ct.NonlinearIOSystem:
-    """The phase's controller as a static system: pose in, (v, omega) out."""
+    """A phase's controller as a static python-control system.
+
+    Parameters
+    ----------
+    phase : Phase
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The pose in, (v, omega) out.
+    """
 
     def command(t, state, pose, params):
         # Non-finite commands become a stop, as in ``Controller.command``.  This also matters
@@ -52,7 +74,16 @@ def controller_system(phase: Phase) -> ct.NonlinearIOSystem:
 
 
 def closed_loop_system(phase: Phase) -> ct.InterconnectedSystem:
-    """Robot and controller connected by signal name; no external inputs."""
+    """Robot and controller connected by signal name; no external inputs.
+
+    Parameters
+    ----------
+    phase : Phase
+
+    Returns
+    -------
+    control.InterconnectedSystem
+    """
     return ct.interconnect(
         [robot_system(phase.world), controller_system(phase)], inputs=[], outputs=["x", "z", "phi"]
     )
@@ -61,7 +92,23 @@ def closed_loop_system(phase: Phase) -> ct.InterconnectedSystem:
 def phase_by_input_output_response(
     phase: Phase, grid: np.ndarray, pose: np.ndarray
 ) -> tuple[np.ndarray, str | None]:
-    """Poses on ``grid`` from ``input_output_response``; a failed solve is reported, not hidden."""
+    """Poses on ``grid`` from ``input_output_response``; a failed solve is reported, not hidden.
+
+    Parameters
+    ----------
+    phase : Phase
+        The phase to integrate.
+    grid : numpy.ndarray
+        Output times [s].
+    pose : numpy.ndarray
+        (3,) the pose at ``grid[0]``.
+
+    Returns
+    -------
+    poses : numpy.ndarray
+        (len(grid), 3).
+    failure : str or None
+    """
     try:
         response = ct.input_output_response(
             closed_loop_system(phase),

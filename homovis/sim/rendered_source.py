@@ -27,7 +27,22 @@ NOISE_GREY_LEVELS = 1.0
 
 
 class RenderedMeasurement:
-    """Outputs measured on rendered images (module docstring); one run after the other."""
+    """Outputs measured on rendered images (module docstring), one run after the other; called
+    with the axle poses (R, 3), it returns that frame's ``Outputs``.
+
+    Parameters
+    ----------
+    camera : Camera
+        The true camera.
+    plane : Plane
+        The scene plane (the rendered world is ``default_world(plane)``).
+    alpha_x_assumed : float
+        The focal length the front end assumes [px].
+    streams : RunStreams
+        The runs' random streams (sensor noise, epipole seeds).
+    camera_offset : tuple of float
+        The camera's (forward l_z, lateral l_x) from the axle [m].
+    """
 
     def __init__(
         self,

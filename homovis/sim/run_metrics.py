@@ -24,7 +24,17 @@ FRAMES_PER_CHUNK = 100  # frames imaged at once (memory: chunk x runs x points)
 
 
 def points_in_view(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
-    """(plane, off-plane) matches in view per frame and run, (K, R) each."""
+    """The plane and off-plane matches in view per frame and run.
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    plane, offplane : numpy.ndarray of int
+        (K, R) each.
+    """
     settings, scene = result.settings, result.scene
     target = take_view(settings.camera, scene, np.zeros(3))
     plane, offplane = [], []
@@ -37,12 +47,31 @@ def points_in_view(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
 
 
 def enough_points(plane: np.ndarray, offplane: np.ndarray) -> np.ndarray:
-    """The front end's in-view rule on match counts: 4 plane and 2 off-plane points."""
+    """The front end's in-view rule on match counts: 4 plane and 2 off-plane points.
+
+    Parameters
+    ----------
+    plane, offplane : numpy.ndarray of int
+        Counts.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+    """
     return (np.asarray(plane) >= MIN_PLANE_MATCHES) & (np.asarray(offplane) >= MIN_OFFPLANE_MATCHES)
 
 
 def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
-    """One record per run (see the module docstring); names end in their unit."""
+    """One record per run (module docstring); every name ends in its unit.
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    list of dict
+    """
     plane, offplane = points_in_view(result)
     in_view = enough_points(plane, offplane)
     steps = np.diff(result.pose[:, :, :2], axis=0)
@@ -68,7 +97,18 @@ def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
 
 
 def run_records(result: SimulationResult, statuses: list[str] | None = None) -> list[dict]:
-    """Each run's final errors, status (``statuses``, default the result's) and metrics."""
+    """Each run's final errors, status and metrics.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    statuses : list of str, optional
+        The final statuses (default the result's).
+
+    Returns
+    -------
+    list of dict
+    """
     statuses = statuses or result.final_status
     return [
         {

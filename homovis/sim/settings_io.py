@@ -25,7 +25,16 @@ NESTED = {"trajectory": TrajectoryOptions, "camera": Camera, "plane": Plane}
 
 
 def json_safe(value: Any) -> Any:
-    """Plain data as strict JSON values: tuples become lists, infinities the string "inf"."""
+    """Plain data as strict JSON values: tuples become lists, infinities the string "inf".
+
+    Parameters
+    ----------
+    value : object
+
+    Returns
+    -------
+    object
+    """
     if isinstance(value, dict):
         return {key: json_safe(item) for key, item in value.items()}
     if isinstance(value, (list, tuple)):
@@ -36,12 +45,35 @@ def json_safe(value: Any) -> Any:
 
 
 def settings_json(settings: SimulationSettings) -> str:
-    """The settings as an indented strict-JSON document."""
+    """The settings as an indented strict-JSON document.
+
+    Parameters
+    ----------
+    settings : SimulationSettings
+
+    Returns
+    -------
+    str
+    """
     return json.dumps(json_safe(settings.describe()), indent=2, allow_nan=False) + "\n"
 
 
 def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
-    """``SimulationSettings`` from ``describe()`` output, also after a JSON round trip."""
+    """``SimulationSettings`` from ``describe()`` output, also after a JSON round trip.
+
+    Parameters
+    ----------
+    record : dict
+
+    Returns
+    -------
+    SimulationSettings
+
+    Raises
+    ------
+    InputError
+        On an unknown controller or a value out of range.
+    """
     values = dict(record)
     unknown = set(values) - {f.name for f in fields(SimulationSettings)}
     if unknown:
@@ -59,7 +91,22 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
 
 
 def load_settings(path: Path | str) -> SimulationSettings:
-    """Settings from a JSON file (a settings record, or a ``homovis simulate --json`` record)."""
+    """Settings from a JSON file.
+
+    Parameters
+    ----------
+    path : path-like
+        A settings record, or a ``homovis simulate --json`` record.
+
+    Returns
+    -------
+    SimulationSettings
+
+    Raises
+    ------
+    InputError
+        If the file cannot be read or does not hold valid settings.
+    """
     try:
         record = json.loads(Path(path).read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:

@@ -48,8 +48,8 @@ from homovis.model.scene import (
 )
 from homovis.model.world import WORLDS, step
 from homovis.sim.frame_outputs import Outputs
-from homovis.sim.sources import ExactMeasurement, ImageMeasurement
-from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX
+from homovis.sim.sources import ExactMeasurement, ImageMeasurement, SimulatedImaging
+from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX, FrontEndOptions
 
 DEFAULT_PERIOD_S = 0.1  # 10 frames per second
 # STOPS[code] is True for the statuses that come with (0, 0)
@@ -62,7 +62,51 @@ CONVERGED_ORIENTATION_DEG = 1.0
 
 @dataclass(frozen=True)
 class SimulationSettings:
-    """Everything a closed-loop run depends on besides the start pose."""
+    """Everything a closed-loop run depends on besides the start pose.
+
+    Parameters
+    ----------
+    controller : ControllerSettings
+        A registered controller's settings (default: the paper's published law).
+    trajectory : TrajectoryOptions
+        The Section IV-C trajectory options.
+    world : str
+        The kinematics the robot moves by: ``rigid`` (derived from the camera) or
+        ``printed`` (eq. 4 as printed).
+    camera_offset : tuple of float
+        The camera's true (forward l_z, lateral l_x) position from the axle [m].
+    measurement : str
+        ``exact`` (no vision), ``image`` (simulated point matches) or ``rendered`` (rendered
+        images through the image front end).
+    sigma_px : float
+        Pixel noise [px].
+    seed : int
+        Run i's noise seed is ``seed + i``.
+    duration_s : float
+        Run length [s].
+    period_s : float
+        Control period [s] (default 0.1 s: a 10 frames/s camera).
+    estimator : str
+        ``dlt``, ``planar`` or ``robust`` (``homovis.vision.frame.FrontEndOptions``).
+    outlier_fraction : float
+        Share of wrong matches [-], in [0, 0.9].
+    parallax_floor_px : float
+        Below this parallax phi comes from trace(H) [px].
+    latency_frames : int
+        Frames between taking an image and applying its command.
+    bad_frames : tuple of int
+        Frames whose matches are all wrong (fault injection).
+    target_tolerance : tuple of float or None
+        (|h13| [px], |h33 - 1|) below which the robot stops after T2; None: never.
+    camera : Camera
+        The true camera.
+    plane : Plane
+        The scene plane.
+    scene_seed : int
+        The scene's seed.
+    plane_points, offplane_points : int
+        Scene points on and off the plane.
+    """
 
     controller: ControllerSettings = field(default_factory=Controller)
     trajectory: TrajectoryOptions = field(default_factory=TrajectoryOptions)
@@ -113,8 +157,13 @@ class SimulationSettings:
                 require_positive(f"target_tolerance ({name})", value)
 
     def scene(self) -> Scene:
-        """The scene's 3-D points: drawn from ``scene_seed`` through the package's default
-        camera, whatever camera images them, so a calibration sweep changes only the camera."""
+        """The scene's 3-D points, drawn from ``scene_seed`` through the package's default camera
+        whatever camera images them (a calibration sweep changes only the camera).
+
+        Returns
+        -------
+        Scene
+        """
         return make_scene(
             Camera.from_focal_length(),
             self.plane,
@@ -124,19 +173,61 @@ class SimulationSettings:
         )
 
     def control_context(self) -> ControlContext:
-        """What the controller is told of these settings when it starts."""
+        """What the controller is told of these settings when it starts.
+
+        Returns
+        -------
+        ControlContext
+        """
         return ControlContext(
             self.period_s, self.trajectory, self.target_tolerance, self.camera_offset
         )
 
     def describe(self) -> dict:
-        """The settings as plain data (for JSON and reports); the controller with its name."""
+        """The settings as plain data, for JSON and reports; the controller with its name.
+
+        Returns
+        -------
+        dict
+        """
         return {**asdict(self), "controller": controller_record(self.controller)}
 
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """Time series of a batch of runs: arrays are (steps + 1, runs, ...) with time first."""
+    """Time series of a batch of R runs over K = steps + 1 frames; arrays have time first.
+
+    Parameters
+    ----------
+    settings : SimulationSettings
+        What the runs were run with.
+    seeds : tuple of int
+        Run i's noise seed.
+    scene : Scene
+        The 3-D points every run imaged.
+    start_frame : numpy.ndarray
+        (R,) the frame at which each run's trajectories started (-1: never).
+    t : numpy.ndarray
+        (K,) time [s].
+    pose : numpy.ndarray
+        (K, R, 3) x [m], z [m], phi [rad] of the axle.
+    v, omega : numpy.ndarray
+        (K, R) the command held over [t_k, t_k+1) [m/s], [rad/s].
+    h13, h33 : numpy.ndarray
+        (K, R) measured [px], [-].
+    h13_d, h33_d : numpy.ndarray
+        (K, R) desired (NaN for a controller that tracks none).
+    phi_measured, phi_t_measured : numpy.ndarray
+        (K, R) [rad].
+    status : numpy.ndarray of int
+        (K, R) ``Status`` codes.
+    epipoles_reliable : numpy.ndarray of bool
+        (K, R).
+    fraction_in_view : numpy.ndarray
+        (K, R) share of the scene points in the image.
+    diagnostics : dict
+        The controller's own per-frame records (``Command.diagnostics``), (K, R) each.
+    """
 
     settings: SimulationSettings
     seeds: tuple[int, ...]  # run i's noise seed
@@ -160,26 +251,36 @@ class SimulationResult:
 
     @property
     def final_pose(self) -> np.ndarray:
+        """(R, 3) the last pose of every run: x [m], z [m], phi [rad]."""
         return self.pose[-1]
 
     @property
     def final_position_error_m(self) -> np.ndarray:
+        """(R,) distance of the last pose from the target [m]."""
         return np.hypot(self.pose[-1, :, 0], self.pose[-1, :, 1])
 
     @property
     def final_orientation_error_deg(self) -> np.ndarray:
-        """|phi| at the end, wrapped to [0, 180] deg (a full turn is no error)."""
+        """(R,) |phi| at the end, wrapped to [0, 180] [deg] (a full turn is no error)."""
         return np.rad2deg(np.abs(wrap_angle(self.pose[-1, :, 2])))
 
     @property
     def converged(self) -> np.ndarray:
+        """(R,) bool: within CONVERGED_POSITION_M and CONVERGED_ORIENTATION_DEG at the end."""
         return (self.final_position_error_m <= CONVERGED_POSITION_M) & (
             self.final_orientation_error_deg <= CONVERGED_ORIENTATION_DEG
         )
 
     @property
     def final_status(self) -> list[str]:
-        """'converged', 'not_converged', or the most frequent fault of a run that did not."""
+        """Each run's outcome.
+
+        Returns
+        -------
+        list of str
+            ``converged``, ``not_converged``, or the most frequent fault of a run that did not
+            converge (a ``Status`` name in lower case).
+        """
         names = []
         for run in range(self.pose.shape[1]):
             faults = self.status[:, run][self.status[:, run] != Status.OK]
@@ -192,7 +293,15 @@ class SimulationResult:
         return names
 
     def tracking_error(self) -> tuple[np.ndarray, np.ndarray]:
-        """Largest |h13 - h13_d| [px] and |h33 - h33_d| per run."""
+        """The largest tracking errors of each run.
+
+        Returns
+        -------
+        h13 : numpy.ndarray
+            (R,) max |h13 - h13_d| [px].
+        h33 : numpy.ndarray
+            (R,) max |h33 - h33_d| [-].
+        """
         return np.abs(self.h13 - self.h13_d).max(0), np.abs(self.h33 - self.h33_d).max(0)
 
 
@@ -204,11 +313,28 @@ def simulate(
     scene: Scene | None = None,
     progress: bool = False,
 ) -> SimulationResult:
-    """Run the closed loop from each start pose (x [m], z [m], phi [rad]); shape (3,) or (R, 3).
+    """Run the sampled closed loop (Fig. 2) from each start pose.
 
-    Run i draws its noise from its own seed, ``seeds[i]`` (default ``settings.seed + i``), so it
-    is the same run alone or in any batch.  Each run's trajectories start at its first valid
-    frame (until then it stands still with that frame's status); T1 and T2 count from there.
+    Run i draws its noise from its own seed, so it is the same run alone or in any batch.
+    Each run's trajectories start at its first valid frame (until then it stands still with
+    that frame's status); T1 and T2 count from there.
+
+    Parameters
+    ----------
+    starts : array_like
+        (3,) or (R, 3) start poses: x [m], z [m], phi [rad].
+    settings : SimulationSettings, optional
+        Default ``SimulationSettings()``.
+    seeds : sequence of int, optional
+        Run i's noise seed (default ``settings.seed + i``).
+    scene : Scene, optional
+        The 3-D points (default ``settings.scene()``).
+    progress : bool
+        Show a progress bar over the frames.
+
+    Returns
+    -------
+    SimulationResult
     """
     settings = settings or SimulationSettings()
     pose = _start_poses(starts)
@@ -321,15 +447,13 @@ def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, .
             RunStreams(seeds),
             settings.camera_offset,
         )
-    return ImageMeasurement(
+    imaging = SimulatedImaging(
         settings.camera,
-        scene,
         settings.controller.alpha_x,  # the focal length the controller assumes
-        RunStreams(seeds),
         settings.sigma_px,
-        settings.estimator,
         settings.outlier_fraction,
-        settings.parallax_floor_px,
         settings.bad_frames,
         settings.camera_offset,
+        FrontEndOptions(settings.estimator, parallax_floor_px=settings.parallax_floor_px),
     )
+    return ImageMeasurement(imaging, scene, RunStreams(seeds))

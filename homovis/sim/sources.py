@@ -13,6 +13,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from homovis.core.streams import RunStreams
@@ -23,12 +25,23 @@ from homovis.model.truth import camera_pose, epipoles_of_pose, homography_of_pos
 from homovis.model.views import View, ViewDraws, take_view
 from homovis.sim.frame_outputs import Outputs, hold_last_values, initial_outputs
 from homovis.vision.epipoles import DEFAULT_HYPOTHESES
-from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX, Measurement, measure_views
+from homovis.vision.frame import DEFAULT_OPTIONS, FrontEndOptions, Measurement, measure_views
 from homovis.vision.limits import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
 
 
 class ExactMeasurement:
-    """Noise-free outputs computed from the pose (no camera image)."""
+    """Noise-free outputs computed from the pose (no camera image): h13, h33 from eq. (3) with
+    the true camera and plane, phi and phi_t from the pose.
+
+    Parameters
+    ----------
+    camera : Camera
+        The true camera.
+    plane : Plane
+        The scene plane.
+    camera_offset : tuple of float
+        The camera's (forward l_z, lateral l_x) from the axle [m].
+    """
 
     def __init__(
         self, camera: Camera, plane: Plane, camera_offset: tuple[float, float] = (0.0, 0.0)
@@ -52,31 +65,60 @@ class ExactMeasurement:
         )
 
 
-class ImageMeasurement:
-    """Outputs estimated from simulated images of ``scene`` (see the module docstring).
+@dataclass(frozen=True)
+class SimulatedImaging:
+    """How the simulated camera images the scene, and how its frames are measured.
 
-    Every run draws its noise, wrong matches and epipole hypotheses from its own streams
-    (``homovis.core.streams``), in the same amount every frame.
+    Parameters
+    ----------
+    camera : Camera
+        The true camera.
+    alpha_x_assumed : float
+        The focal length the front end assumes [px] (the controller's).
+    sigma_px : float
+        Pixel noise of every image point, target image included [px].
+    outlier_fraction : float
+        Share of the matches that are wrong, landing anywhere in the image [-].
+    bad_frames : tuple of int
+        Frames whose matches are all wrong (fault injection).
+    camera_offset : tuple of float
+        The camera's true (forward l_z, lateral l_x) position from the axle [m].
+    options : FrontEndOptions
+        The estimator and thresholds of each frame's measurement.
     """
 
-    def __init__(
-        self,
-        camera: Camera,
-        scene: Scene,
-        alpha_x_assumed: float,
-        streams: RunStreams,
-        sigma_px: float = 0.0,
-        estimator: str = "dlt",
-        outlier_fraction: float = 0.0,
-        parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
-        bad_frames: tuple[int, ...] = (),
-        camera_offset: tuple[float, float] = (0.0, 0.0),
-    ) -> None:
-        self.camera, self.scene, self.alpha_x = camera, scene, alpha_x_assumed
-        self.camera_offset = camera_offset
-        self.sigma, self.estimator, self.outliers = sigma_px, estimator, outlier_fraction
-        self.parallax_floor_px = parallax_floor_px
-        self.bad_frames = frozenset(bad_frames)
+    camera: Camera
+    alpha_x_assumed: float
+    sigma_px: float = 0.0
+    outlier_fraction: float = 0.0
+    bad_frames: tuple[int, ...] = ()
+    camera_offset: tuple[float, float] = (0.0, 0.0)
+    options: FrontEndOptions = DEFAULT_OPTIONS
+
+
+class ImageMeasurement:
+    """Outputs estimated from simulated images of ``scene`` (module docstring).
+
+    Every run draws its noise, wrong matches and epipole hypotheses from its own streams
+    (``homovis.core.streams``), in the same amount every frame.  Called with the axle poses
+    (R, 3), it returns that frame's ``Outputs``.
+
+    Parameters
+    ----------
+    imaging : SimulatedImaging
+        The camera, the noise, the wrong matches and the front end's options.
+    scene : Scene
+        The 3-D points.
+    streams : RunStreams
+        The runs' random streams.
+    """
+
+    def __init__(self, imaging: SimulatedImaging, scene: Scene, streams: RunStreams) -> None:
+        camera, sigma_px = imaging.camera, imaging.sigma_px
+        self.imaging, self.camera, self.scene = imaging, camera, scene
+        self.alpha_x, self.camera_offset = imaging.alpha_x_assumed, imaging.camera_offset
+        self.sigma, self.outliers = sigma_px, imaging.outlier_fraction
+        self.bad_frames = frozenset(imaging.bad_frames)
         points = len(scene.plane_points) + len(scene.offplane_points)
         runs = len(streams.seeds)
         target_noise = streams.once("target", "normal", (points, 2)) if sigma_px > 0 else None
@@ -176,8 +218,7 @@ class ImageMeasurement:
             _subset(self.target, runs),
             _subset(view, runs),
             self.alpha_x,
-            estimator=self.estimator,
-            parallax_floor_px=self.parallax_floor_px,
+            self.imaging.options,
             hypothesis_draws=hypotheses[runs],
         )
 

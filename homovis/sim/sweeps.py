@@ -33,7 +33,23 @@ from homovis.sim.simulation import SimulationSettings, simulate
 
 @dataclass(frozen=True)
 class SweepPoint:
-    """One point of a sweep: what is varied, its value, and the settings of its runs."""
+    """One point of a sweep: what is varied, its value, and the settings of its runs.
+
+    Parameters
+    ----------
+    sweep : str
+        The sweep's name, e.g. ``noise``.
+    parameter : str
+        The varied parameter, e.g. ``sigma_px``.
+    value : float
+        Its value here, in the parameter's unit.
+    settings : SimulationSettings
+        The runs' settings (with ``value`` applied).
+    start : tuple of float
+        The start pose: x [m], z [m], phi [rad].
+    seeds : int
+        How many runs (seeds ``settings.seed`` onwards).
+    """
 
     sweep: str  # e.g. "noise"
     parameter: str  # e.g. "sigma_px"
@@ -45,7 +61,23 @@ class SweepPoint:
 
 @dataclass(frozen=True)
 class PointSummary:
-    """Final errors over the seeds of one point: medians, 90th percentiles, convergence."""
+    """Final errors over the seeds of one point.
+
+    Parameters
+    ----------
+    point : SweepPoint
+        The point.
+    median_position_m, p90_position_m : float
+        Median and 90th percentile of the final position error [m].
+    median_orientation_deg, p90_orientation_deg : float
+        The same for the orientation [deg].
+    converged_fraction : float
+        Share of the runs that converged [-].
+    statuses : dict
+        Final status name -> number of runs.
+    runs : list of dict
+        One record per run: its seed, final errors and status.
+    """
 
     point: SweepPoint
     median_position_m: float
@@ -57,7 +89,12 @@ class PointSummary:
     runs: list[dict[str, object]]  # one record per run: its seed, final errors and status
 
     def run_rows(self) -> list[dict[str, object]]:
-        """One flat record per run, with what replays it: the settings file, seed and start."""
+        """One flat record per run, with what replays it: the settings file, seed and start.
+
+        Returns
+        -------
+        list of dict
+        """
         x, z, phi = self.point.start
         where = {
             "sweep": self.point.sweep,
@@ -72,7 +109,12 @@ class PointSummary:
         return [{**where, **run} for run in self.runs]
 
     def row(self) -> dict[str, object]:
-        """A flat record for CSV files and report tables."""
+        """A flat record of the point for CSV files and report tables.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "sweep": self.point.sweep,
             "parameter": self.point.parameter,
@@ -90,13 +132,31 @@ class PointSummary:
 
 
 def settings_file_name(point: SweepPoint) -> str:
-    """Where the point's settings are written (JSON), relative to the sweep's CSV."""
+    """Where a point's settings are written (JSON), relative to the sweep's CSV.
+
+    Parameters
+    ----------
+    point : SweepPoint
+
+    Returns
+    -------
+    str
+    """
     value = f"{point.value:g}".replace("-", "m")
     return f"sweep_settings/{point.sweep}-{point.settings.controller.name}-{value}.json"
 
 
 def run_point(point: SweepPoint) -> PointSummary:
-    """All runs of one point in one batched closed loop; run i has seed settings.seed + i."""
+    """All runs of one point in one batched closed loop; run i has seed ``settings.seed + i``.
+
+    Parameters
+    ----------
+    point : SweepPoint
+
+    Returns
+    -------
+    PointSummary
+    """
     seeds = require_count("seeds", point.seeds, 1)
     result = simulate(np.broadcast_to(np.asarray(point.start), (seeds, 3)), point.settings)
     position, orientation = result.final_position_error_m, result.final_orientation_error_deg
@@ -115,7 +175,12 @@ def run_point(point: SweepPoint) -> PointSummary:
 
 
 def default_workers() -> int:
-    """Worker processes of the default pool: the cores this process may use."""
+    """Worker processes of the default pool: the cores this process may use.
+
+    Returns
+    -------
+    int
+    """
     return (
         len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     )
@@ -127,7 +192,25 @@ def run_sweep(
     progress: bool = True,
     description: str = "sweep points",
 ) -> list[PointSummary]:
-    """Run every point (on ``executor``, default a process pool) with a progress bar."""
+    """Run every point of a sweep, with a progress bar.
+
+    Parameters
+    ----------
+    points : list of SweepPoint
+        The points.
+    executor : concurrent.futures.Executor, optional
+        Where the points run (any ``submit``-style executor, e.g. a Dask client); default a
+        process pool over ``default_workers()``.
+    progress : bool
+        Show a progress bar.
+    description : str
+        The bar's label.
+
+    Returns
+    -------
+    list of PointSummary
+        In the order of ``points``.
+    """
     if executor is None:
         with ProcessPoolExecutor(max_workers=min(default_workers(), max(len(points), 1))) as pool:
             return run_sweep(points, pool, progress, description)

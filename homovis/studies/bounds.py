@@ -13,11 +13,37 @@ BOUNDS_CASES = [(law, m) for law in loops.LAWS for m in ("exact", "image")]
 
 
 def tasks(config: Config) -> list[Task]:
+    """The study's tasks.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     tasks = [Task(paper_starts, case) for case in BOUNDS_CASES]
     return tasks + [Task(loops.noisy_seeds, (0.3, config.plan.seeds, law, 0)) for law in loops.LAWS]
 
 
 def sections(results: list, config: Config) -> list[Section]:
+    """The study's report sections from its tasks' results.
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
     batches, noisy = results[: len(BOUNDS_CASES)], results[len(BOUNDS_CASES) :]
     rows = [
         outcome_row(loops.outcome(f"{law}, {measurement}, 4 paper starts", result), result)

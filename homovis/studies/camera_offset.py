@@ -25,7 +25,21 @@ OFFSET_LAWS = {
 
 
 def offset_runs(controller: Controller, sigma_px: float, runs: int) -> SimulationResult:
-    """The paper's four starts (noise-free) or ``runs`` seeds from the Fig. 4 start."""
+    """The paper's four starts (noise-free) or ``runs`` seeds from the Fig. 4 start.
+
+    Parameters
+    ----------
+    controller : Controller
+        The law, with the offset it assumes.
+    sigma_px : float
+        Pixel noise [px]; 0 for the four starts.
+    runs : int
+        Seeds when noisy.
+
+    Returns
+    -------
+    SimulationResult
+    """
     starts = (
         loops.starts_array(loops.PAPER_STARTS)
         if sigma_px == 0
@@ -39,6 +53,18 @@ def offset_runs(controller: Controller, sigma_px: float, runs: int) -> Simulatio
 
 
 def tasks(config: Config) -> list[Task]:
+    """The study's tasks.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     grid = attraction_grid(config.quick)
     tasks = []
     for law in OFFSET_LAWS.values():
@@ -49,6 +75,20 @@ def tasks(config: Config) -> list[Task]:
 
 
 def sections(results: list, config: Config) -> list[Section]:
+    """The study's report sections from its tasks' results.
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
     rows = []
     for k, label in enumerate(OFFSET_LAWS):
         exact, noisy, grid = results[3 * k : 3 * k + 3]

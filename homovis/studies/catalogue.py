@@ -35,7 +35,16 @@ __all__ = ["STUDIES", "Config", "Study", "Task"]
 
 @dataclass(frozen=True)
 class Study:
-    """A study's name (its module's), its tasks and how their results become sections."""
+    """A study: its name (its module's), its tasks and how their results become sections.
+
+    Parameters
+    ----------
+    name : str
+    tasks : callable
+        ``tasks(config) -> list of Task``.
+    sections : callable
+        ``sections(results, config) -> list of Section``.
+    """
 
     name: str
     tasks: Callable[[Config], list[Task]]
@@ -43,7 +52,17 @@ class Study:
 
     @classmethod
     def of(cls, module: ModuleType) -> Study:
-        """The study a module of ``homovis.studies`` defines."""
+        """The study a module of ``homovis.studies`` defines.
+
+        Parameters
+        ----------
+        module : module
+            With ``tasks`` and ``sections``.
+
+        Returns
+        -------
+        Study
+        """
         return cls(module.__name__.rsplit(".", 1)[-1], module.tasks, module.sections)
 
 

@@ -24,6 +24,17 @@ def _grid(step: int) -> np.ndarray:
 
 
 def attraction_grid(quick: bool) -> np.ndarray:
+    """The region-of-attraction grid (every ``QUICK_GRID_STEP``-th start in quick mode).
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3) x [m], z [m], phi [rad].
+    """
     return _grid(QUICK_GRID_STEP if quick else 1)
 
 
@@ -34,6 +45,17 @@ def _image_grid_step(config: Config) -> int:
 
 
 def image_grid(config: Config) -> np.ndarray:
+    """The starts the image comparison runs (every n-th of the grid; all with ``--extended``).
+
+    Parameters
+    ----------
+    config : Config
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3) x [m], z [m], phi [rad].
+    """
     return _grid(_image_grid_step(config))
 
 
@@ -82,6 +104,20 @@ def _comparison_results(results: list, config: Config) -> dict[tuple[str, str, f
 
 
 def sections(results: list, config: Config) -> list[Section]:
+    """The study's report sections from its tasks' results.
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
     runs = _comparison_results(results, config)
     grids = {
         comparison.CASES[case].short: [
@@ -157,4 +193,16 @@ def _comparison_file(key: tuple[str, str, float]) -> str:
 
 
 def tasks(config: Config) -> list[Task]:
+    """The study's tasks.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     return [task for _, task in _comparison_plan(config)]

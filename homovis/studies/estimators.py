@@ -13,6 +13,20 @@ from homovis.studies.study import Config, Task
 
 
 def sections(results: list, config: Config) -> list[Section]:
+    """The study's report sections from its tasks' results.
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
     [study] = results
     rows = [
         {
@@ -37,9 +51,30 @@ def sections(results: list, config: Config) -> list[Section]:
 
 
 def estimator_study(quick: bool) -> Any:
-    """The estimator comparison, with fewer trials in quick mode."""
+    """The estimator comparison, with fewer trials in quick mode.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    EstimatorComparison
+    """
     return constrained_vs_general(trials=100 if quick else 500, progress=False)
 
 
 def tasks(config: Config) -> list[Task]:
+    """The study's tasks.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     return [Task(estimator_study, (config.quick,))]

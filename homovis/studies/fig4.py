@@ -12,10 +12,36 @@ from homovis.studies.study import Config, Task
 
 
 def tasks(config: Config) -> list[Task]:
+    """The study's tasks.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     return [Task(loops.fig4, (0.3, 1, law)) for law in loops.LAWS]
 
 
 def sections(results: list, config: Config) -> list[Section]:
+    """The study's report sections from its tasks' results.
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
     rows, figures, series = [], {}, {}
     for law, (clean, noisy) in zip(loops.LAWS, results, strict=True):
         runs = [("noise-free", clean, 0), ("sigma = 0.3 px", noisy, 0)]

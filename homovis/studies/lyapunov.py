@@ -12,6 +12,20 @@ LYAPUNOV_CASES = [(law, label) for law in loops.LAWS for label in loops.PAPER_ST
 
 
 def sections(results: list, config: Config) -> list[Section]:
+    """The study's report sections from its tasks' results.
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
     rows = [
         {
             "controller": law,
@@ -43,4 +57,16 @@ def sections(results: list, config: Config) -> list[Section]:
 
 
 def tasks(config: Config) -> list[Task]:
+    """The study's tasks.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     return [Task(loops.lyapunov_check, case) for case in LYAPUNOV_CASES]

@@ -33,12 +33,29 @@ LOOP_CONTROLLERS = ("published", "extended")  # closed on rendered images from e
 
 
 def loop_starts() -> np.ndarray:
-    """The paper's four starts (the start of Fig. 4 among them)."""
+    """The paper's four starts (the start of Fig. 4 among them).
+
+    Returns
+    -------
+    numpy.ndarray
+        (4, 3) x [m], z [m], phi [rad].
+    """
     return loops.starts_array(loops.PAPER_STARTS)
 
 
 def tasks(config: Config) -> list[Task]:
-    """Every task; none unless ``config.extended``."""
+    """Every task; none unless ``config.extended``.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     if not config.extended:
         return []
     poses = accuracy_poses()
@@ -55,7 +72,20 @@ def tasks(config: Config) -> list[Task]:
 
 
 def sections(results: list, config: Config) -> list[Section]:
-    """The accuracy table per detector and the closed loops (only with ``--extended``)."""
+    """The accuracy table per detector and the closed loops (only with ``--extended``).
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
     if not config.extended:
         return []
     rows_of: dict[str, list[PairError]] = {}

@@ -24,7 +24,27 @@ SeriesRun = tuple[str, SimulationResult, int]  # (label, result, run index)
 
 @dataclass
 class Section:
-    """One section of the report and the files behind it."""
+    """One section of the report and the files behind it.
+
+    Parameters
+    ----------
+    title : str
+        Its heading.
+    text : str
+        What it shows and how it was run (Markdown).
+    rows : list of dict
+        The report's table.
+    csv_name : str, optional
+        Where ``rows`` are written as CSV.
+    figures : dict
+        File name -> matplotlib figure.
+    series : dict
+        File name -> runs written as long-format time series.
+    extra_rows : dict
+        Other CSV files: file name -> rows.
+    files : dict
+        Other text files: relative path -> text.
+    """
 
     title: str
     text: str
@@ -37,7 +57,19 @@ class Section:
 
 
 def write_section(out: Path, section: Section) -> str:
-    """Write the section's files into ``out``; return its Markdown for report.md."""
+    """Write a section's files.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output folder.
+    section : Section
+
+    Returns
+    -------
+    str
+        Its Markdown for report.md.
+    """
     for name, figure in section.figures.items():
         figure.savefig(out / name, dpi=FIGURE_DPI)
     for name, runs in section.series.items():
@@ -73,7 +105,14 @@ SERIES_COLUMNS = (
 
 
 def write_series(path: Path, runs: list[SeriesRun]) -> None:
-    """Long-format time series, one block of rows per (label, result, run index)."""
+    """Long-format time series, one block of rows per (label, result, run index).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+    runs : list of tuple
+        (label, SimulationResult, run index).
+    """
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(SERIES_COLUMNS)
@@ -99,7 +138,13 @@ def write_series(path: Path, runs: list[SeriesRun]) -> None:
 
 
 def write_rows(path: Path, rows: list[dict]) -> None:
-    """Rows as CSV, columns in order of first appearance."""
+    """Rows as CSV, columns in order of first appearance.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+    rows : list of dict
+    """
     names = list(dict.fromkeys(key for row in rows for key in row))
     with path.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=names)
@@ -108,7 +153,16 @@ def write_rows(path: Path, rows: list[dict]) -> None:
 
 
 def format_cell(value: object) -> str:
-    """A table cell: 4 significant digits, scientific notation outside [1e-3, 1e5)."""
+    """A table cell: 4 significant digits, scientific notation outside [1e-3, 1e5).
+
+    Parameters
+    ----------
+    value : object
+
+    Returns
+    -------
+    str
+    """
     if isinstance(value, float | np.floating):
         number = float(value)
         if number == 0 or 1e-3 <= abs(number) < 1e5:
@@ -118,6 +172,16 @@ def format_cell(value: object) -> str:
 
 
 def markdown_table(rows: Iterable[dict]) -> str:
+    """Rows as a Markdown table, columns in order of first appearance.
+
+    Parameters
+    ----------
+    rows : iterable of dict
+
+    Returns
+    -------
+    str
+    """
     rows = list(rows)
     names = list(dict.fromkeys(key for row in rows for key in row))
     lines = ["| " + " | ".join(names) + " |", "|" + "---|" * len(names)]

@@ -41,13 +41,34 @@ def reproduce(
     controllers: tuple[str, ...] = COMPARED,
     extended: bool = False,
 ) -> Path:
-    """Run everything, write figures, CSV and report.md into ``out``; returns the report path.
+    """Run every study; write figures, CSV and report.md.
 
     Every task of every study goes to ``executor`` (default: a process pool over the cores),
     so the two cores of a small machine stay busy; results are written in a fixed order.
-    ``controllers`` (registered names) are the ones compared on the region-of-attraction grids
-    and the noise sweep.  ``extended`` runs the comparison's image grid on every start of the
-    full grid (the default: every ``comparison.IMAGE_GRID_STEP``-th); not with ``quick``.
+
+    Parameters
+    ----------
+    out : path-like
+        The output folder.
+    quick : bool
+        Fewer seeds, points and starts (the report says so).
+    executor : concurrent.futures.Executor, optional
+        Anything with ``submit`` (a Dask client too).
+    controllers : tuple of str
+        Registered controllers compared on the region-of-attraction grids and the noise sweep.
+    extended : bool
+        The comparison's image grid on every start of the full grid (default: every
+        ``IMAGE_GRID_STEP``-th) and the rendered-image study; not with ``quick``.
+
+    Returns
+    -------
+    pathlib.Path
+        The report's path.
+
+    Raises
+    ------
+    InputError
+        For ``quick`` with ``extended``, or an unknown controller, before anything runs.
     """
     if quick and extended:
         raise InputError("--quick and --extended exclude each other")

@@ -10,7 +10,19 @@ from homovis.sim.simulation import SimulationResult, SimulationSettings, simulat
 
 
 def paper_starts(law: str, measurement: str) -> SimulationResult:
-    """One law from the paper's four starts."""
+    """One law from the paper's four starts.
+
+    Parameters
+    ----------
+    law : str
+        ``published`` or ``rederived``.
+    measurement : str
+        ``exact`` or ``image``.
+
+    Returns
+    -------
+    SimulationResult
+    """
     return simulate(
         loops.starts_array(loops.PAPER_STARTS),
         SimulationSettings(controller=Controller(law=law), measurement=measurement),
@@ -18,6 +30,18 @@ def paper_starts(law: str, measurement: str) -> SimulationResult:
 
 
 def run_rows(result: SimulationResult, labels: list[str]) -> list[dict]:
+    """One report row per run: final pose and largest tracking errors.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    labels : list of str
+        One per run.
+
+    Returns
+    -------
+    list of dict
+    """
     tracking_h13, tracking_h33 = result.tracking_error()
     rows = []
     for i, label in enumerate(labels):
@@ -37,6 +61,19 @@ def run_rows(result: SimulationResult, labels: list[str]) -> list[dict]:
 
 
 def outcome_row(row: loops.OutcomeRow, result: SimulationResult) -> dict:
+    """One report row for a group of runs.
+
+    Parameters
+    ----------
+    row : OutcomeRow
+        Its final errors.
+    result : SimulationResult
+        The runs (for the tracking errors).
+
+    Returns
+    -------
+    dict
+    """
     tracking_h13, tracking_h33 = result.tracking_error()
     return {
         "runs": row.label,

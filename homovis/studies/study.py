@@ -1,6 +1,7 @@
 """The convention every study of ``homovis reproduce`` follows.
 
 A study is a module of ``homovis.studies`` with
+
 * ``tasks(config) -> list[Task]``: plain function calls an executor can run anywhere;
 * ``sections(results, config) -> list[Section]``: the report sections (``homovis.studies.report``)
   from the tasks' results, in the order of the tasks.
@@ -23,8 +24,19 @@ QUICK_GRID_STEP = 21  # quick mode runs every 21st start of the region-of-attrac
 
 @dataclass(frozen=True)
 class Config:
-    """What a reproduce run varies: the sweep plan, quick mode, and the controllers whose
-    region of attraction it maps (any registered controllers)."""
+    """What a reproduce run varies.
+
+    Parameters
+    ----------
+    plan : SweepPlan
+        The sweeps' values and seeds.
+    quick : bool
+        Fewer seeds, points and starts.
+    controllers : tuple of str
+        The registered controllers compared on the region-of-attraction grids.
+    extended : bool
+        The image grids on every start, and the rendered-image study.
+    """
 
     plan: SweepPlan
     quick: bool
@@ -34,7 +46,14 @@ class Config:
 
 @dataclass(frozen=True)
 class Task:
-    """One call for an executor: ``function(*arguments)``."""
+    """One call for an executor: ``function(*arguments)``.
+
+    Parameters
+    ----------
+    function : callable
+        A module-level function (picklable).
+    arguments : tuple
+    """
 
     function: Callable[..., Any]
     arguments: tuple = ()

@@ -40,7 +40,22 @@ def _sweep_row(summary: PointSummary) -> dict:
     return row
 
 
-def sections(summaries: list, config: Config) -> list[Section]:
+def sections(results: list, config: Config) -> list[Section]:
+    """The study's report sections from its tasks' results.
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
+    summaries = results
     rows, seeds = [_sweep_row(s) for s in summaries], config.plan.seeds
     sections = []
     for sweep, (_, label) in SWEEPS.items():
@@ -76,4 +91,16 @@ def sections(summaries: list, config: Config) -> list[Section]:
 
 
 def tasks(config: Config) -> list[Task]:
+    """The study's tasks.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     return [Task(run_point, (p,)) for p in sweep_points(config.plan)]

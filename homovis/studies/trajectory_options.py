@@ -10,6 +10,18 @@ from homovis.studies.study import Config, Task
 
 
 def tasks(config: Config) -> list[Task]:
+    """The study's tasks.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     return [
         Task(loops.trajectory_option_outcomes, (g, r, 0.3, config.plan.seeds, "published"))
         for g, r in loops.TRAJECTORY_CHOICES
@@ -18,6 +30,20 @@ def tasks(config: Config) -> list[Task]:
 
 
 def sections(results: list, config: Config) -> list[Section]:
+    """The study's report sections from its tasks' results.
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
     rows = [
         {
             "choice": row.label,

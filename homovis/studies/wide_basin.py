@@ -45,7 +45,18 @@ def _plan(mode: str) -> list[tuple[tuple[str, str, str], tuple]]:
 
 
 def tasks(config: Config) -> list[Task]:
-    """Every task: the grids' batches, the paper's starts, the noise seeds."""
+    """Every task: the grids' batches, the paper's starts, the noise seeds.
+
+    Parameters
+    ----------
+    config : Config
+        What this reproduce run varies (quick mode, the controllers, ``--extended``).
+
+    Returns
+    -------
+    list of Task
+        Plain function calls an executor can run anywhere.
+    """
     mode = _mode(config.quick, config.extended)
     batches = [Task(basin.basin_runs, arguments) for _, arguments in _plan(mode)]
     noise = Task(basin.noise_seeds, (NOISE_PX, NOISE_SEEDS[mode]))
@@ -53,7 +64,20 @@ def tasks(config: Config) -> list[Task]:
 
 
 def sections(results: list, config: Config) -> list[Section]:
-    """The basin table and maps, the commands, the Lyapunov check, the accuracy."""
+    """The basin table and maps, the commands, the Lyapunov check, the accuracy.
+
+    Parameters
+    ----------
+    results : list
+        The tasks' results, in the order of ``tasks(config)``.
+    config : Config
+        The same configuration.
+
+    Returns
+    -------
+    list of Section
+        The study's report sections.
+    """
     mode = _mode(config.quick, config.extended)
     seeds = NOISE_SEEDS[mode]
     plan = _plan(mode)

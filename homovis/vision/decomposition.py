@@ -33,7 +33,17 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Decomposition:
-    """The pose from one H, and the candidates it was chosen from."""
+    """The pose from one H, and the candidates it was chosen from.
+
+    Parameters
+    ----------
+    pose : numpy.ndarray
+        (3,) x [m], z [m], phi [rad] of the current camera; NaN if H could not be decomposed.
+    candidates : numpy.ndarray
+        (m, 3) every solution's pose, in OpenCV's order.
+    chosen : int
+        Index of ``pose`` among the candidates (-1: none).
+    """
 
     pose: np.ndarray  # (3,) x [m], z [m], phi [rad]; NaN if H could not be decomposed
     candidates: np.ndarray  # (m, 3) every solution's pose, in OpenCV's order
@@ -43,7 +53,26 @@ class Decomposition:
 def candidate_poses(
     H: np.ndarray, alpha_x: float, plane_distance: float
 ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
-    """(poses (m, 3), normals (m, 3) in OpenCV's sign, rotations) of every solution of ``H``."""
+    """Every solution of OpenCV's decomposition of ``H``.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3) homography of centred pixels, h22 = 1.
+    alpha_x : float
+        The focal length assumed [px].
+    plane_distance : float
+        The plane distance d assumed [m] (it scales the translation).
+
+    Returns
+    -------
+    poses : numpy.ndarray
+        (m, 3) each solution's (x [m], z [m], phi [rad]).
+    normals : numpy.ndarray
+        (m, 3) each solution's plane normal, in OpenCV's sign.
+    rotations : list of numpy.ndarray
+        Each solution's (3, 3) rotation.
+    """
     K = np.diag([alpha_x, alpha_x, 1.0])
     _, rotations, translations, normals = cv2.decomposeHomographyMat(H, K)
     poses = []
@@ -61,8 +90,26 @@ def decompose(
     target_px: np.ndarray | None = None,
     current_px: np.ndarray | None = None,
 ) -> Decomposition:
-    """The pose of the current camera from ``H`` (centred pixels, h22 = 1), chosen as the
-    module docstring says; ``target_px``/``current_px`` (n, 2) are H's inlier plane matches."""
+    """The pose of the current camera from ``H``, chosen as the module docstring says.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3) homography of centred pixels, h22 = 1.
+    alpha_x : float
+        The focal length assumed [px].
+    plane_normal : tuple of float
+        The plane's unit normal, as known to the controller.
+    plane_distance : float
+        The plane distance d assumed [m].
+    target_px, current_px : numpy.ndarray, optional
+        (n, 2) H's inlier plane matches [px]: they pick the solutions with the points in
+        front of both cameras.
+
+    Returns
+    -------
+    Decomposition
+    """
     if not np.isfinite(H).all():
         return Decomposition(np.full(3, np.nan), np.empty((0, 3)), -1)
     poses, normals, rotations = candidate_poses(H, alpha_x, plane_distance)
@@ -82,7 +129,24 @@ def decompose(
 def near_target_pose(
     H: np.ndarray, alpha_x: float, plane_normal: tuple[float, float, float], plane_distance: float
 ) -> np.ndarray:
-    """The pose from H by the planar-motion form with the known normal (module docstring)."""
+    """The pose from H by the planar-motion form with the known normal (module docstring).
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3), h22 = 1.
+    alpha_x : float
+        The focal length assumed [px].
+    plane_normal : tuple of float
+        The plane's unit normal.
+    plane_distance : float
+        d [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) x [m], z [m], phi [rad].
+    """
     K = np.diag([alpha_x, alpha_x, 1.0])
     euclidean = np.linalg.solve(K, H @ K)
     euclidean = euclidean / np.linalg.svd(euclidean, compute_uv=False)[1]

@@ -36,7 +36,19 @@ DEFAULT_INLIER_THRESHOLD_PX = 1.0
 
 @dataclass(frozen=True)
 class Epipoles:
-    """Per frame (leading batch shape ``...``)."""
+    """The epipoles of a batch of frames (leading batch shape ``...``).
+
+    Parameters
+    ----------
+    current : numpy.ndarray
+        e_c, (..., 3), unit norm (the sign is arbitrary).
+    target : numpy.ndarray
+        e_t ~ H^-1 e_c, (..., 3), unit norm.
+    parallax_px : numpy.ndarray
+        (...) median |p2 - H p1| over the valid off-plane matches [px].
+    inliers : numpy.ndarray of bool
+        (..., m) the matches used in the final intersection.
+    """
 
     current: np.ndarray  # e_c, (..., 3), unit norm
     target: np.ndarray  # e_t ~ H^-1 e_c, (..., 3), unit norm
@@ -55,13 +67,31 @@ def estimate_epipoles(
     refinement_iterations: int = 2,
     hypothesis_draws: np.ndarray | None = None,
 ) -> Epipoles:
-    """Robust e_c and e_t from off-plane matches (..., m, 2) and H (..., 3, 3), h22 = 1
-    (``kernels.epipoles_frame``).
+    """Robust e_c and e_t from off-plane matches and H (``kernels.epipoles_frame``).
 
-    ``inlier_threshold_px`` (a number, or one per frame) is the largest residual of an
-    inlier.  The MSAC pairs are picked by uniforms in [0, 1) of shape (..., hypotheses, 2):
-    ``hypothesis_draws`` if given (the simulation's per-run streams), else drawn from
-    ``rng`` (default: a fixed seed, reproducible).
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (..., 3, 3), h22 = 1.
+    target_px, current_px : numpy.ndarray
+        (..., m, 2) the off-plane matches [px].
+    mask : numpy.ndarray of bool, optional
+        (..., m) the valid matches; all when None.
+    rng : numpy.random.Generator, optional
+        Draws the MSAC pairs unless ``hypothesis_draws`` are given (default: a fixed seed).
+    hypotheses : int
+        MSAC hypotheses per frame.
+    inlier_threshold_px : float or numpy.ndarray
+        The largest residual of an inlier [px], one number or one per frame.
+    refinement_iterations : int
+        Reweighted least-squares passes of the final fit.
+    hypothesis_draws : numpy.ndarray, optional
+        (..., hypotheses, 2) uniforms in [0, 1) that pick the pairs (the simulation's
+        per-run streams).
+
+    Returns
+    -------
+    Epipoles
     """
     H, p1, p2, valid = checked_offplane(H, target_px, current_px, mask)
     hypotheses = require_count("hypotheses", hypotheses, 1)
@@ -88,7 +118,18 @@ def estimate_epipoles(
 def checked_offplane(
     H: np.ndarray, target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The inputs as arrays of matching shapes, with at least 2 valid matches per frame."""
+    """The epipole inputs as arrays of matching shapes, with at least 2 valid matches a frame.
+
+    Parameters
+    ----------
+    H, target_px, current_px, mask
+        As for ``estimate_epipoles``.
+
+    Returns
+    -------
+    H, target_px, current_px : numpy.ndarray
+    valid : numpy.ndarray of bool
+    """
     p1, p2, valid = matches(target_px, current_px, mask)
     H = np.asarray(H, dtype=float)
     if H.shape != p1.shape[:-2] + (3, 3):
@@ -98,7 +139,18 @@ def checked_offplane(
 
 
 def require_offplane_matches(valid: np.ndarray) -> None:
-    """``InputError`` unless every frame of the mask (..., m) has 2 valid off-plane matches."""
+    """Check that every frame has 2 valid off-plane matches.
+
+    Parameters
+    ----------
+    valid : numpy.ndarray of bool
+        (..., m) the valid matches.
+
+    Raises
+    ------
+    InputError
+        If a frame has fewer than 2.
+    """
     if int(valid.sum(-1).min(initial=valid.shape[-1])) < 2:
         raise InputError("the epipole needs at least 2 valid off-plane matches in every frame")
 
@@ -112,7 +164,20 @@ def _fixed_seed_uniforms(shape: tuple[int, ...]) -> np.ndarray:
 
 
 def inlier_thresholds(value: float | np.ndarray, batch: tuple[int, ...]) -> np.ndarray:
-    """The epipole fit's inlier threshold [px] per frame: finite and > 0."""
+    """The epipole fit's inlier threshold per frame, checked finite and > 0.
+
+    Parameters
+    ----------
+    value : float or numpy.ndarray
+        One threshold, or one per frame [px].
+    batch : tuple of int
+        The batch shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``batch`` [px].
+    """
     threshold = np.broadcast_to(np.asarray(value, dtype=float), batch)
     if not np.all(threshold > 0) or not np.all(np.isfinite(threshold)):
         raise InputError(f"inlier_threshold_px must be finite and > 0, got {value!r}")
@@ -125,8 +190,24 @@ def hypothesis_uniforms(
     rng: np.random.Generator | None,
     given: np.ndarray | None,
 ) -> np.ndarray:
-    """The uniforms (..., hypotheses, 2) that pick the MSAC pairs: ``given``, or from ``rng``
-    (default: a fixed seed)."""
+    """The uniforms that pick the MSAC pairs.
+
+    Parameters
+    ----------
+    batch : tuple of int
+        The batch shape.
+    hypotheses : int
+        Pairs per frame.
+    rng : numpy.random.Generator, optional
+        Their source when ``given`` is None (default: a fixed seed).
+    given : numpy.ndarray, optional
+        (..., hypotheses, 2) uniforms in [0, 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., hypotheses, 2).
+    """
     shape = batch + (hypotheses, 2)
     if given is None:
         return rng.random(shape) if rng is not None else _fixed_seed_uniforms(shape)

@@ -1,8 +1,8 @@
 """One frame of the vision front end (Fig. 2): matches -> H -> epipoles -> (h13, h33, phi, phi_t).
 
-``measure`` takes target/current pixels of the plane matches and of the off-plane
-matches, with masks of the valid ones (points out of view carry any value,
-including NaN, and must be masked), batched over frames.  It estimates H with
+``measure`` takes the plane matches and the off-plane matches, batched over frames (each a
+``MatchSet``: target and current pixels and a mask of the valid ones; points out of view
+carry any value, including NaN, and must be masked).  It estimates H with
 the chosen estimator, the epipoles by plane parallax and the angles, and says per
 frame whether phi came from the epipoles or from trace(H).
 
@@ -43,7 +43,31 @@ EPIPOLE_REFINEMENT_ITERATIONS = 2
 
 @dataclass(frozen=True)
 class Measurement:
-    """What the controller gets from one frame; every field has the batch shape (...) first."""
+    """What the controller gets from one frame; every field has the batch shape (...) first.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (..., 3, 3), h22 = 1.
+    h13, h33 : numpy.ndarray
+        H's entries (1, 3) [px] and (3, 3) [-]: the controlled outputs.
+    phi : numpy.ndarray
+        The heading [rad], from the epipoles, or from trace(H) when they are not reliable.
+    phi_t : numpy.ndarray
+        The target's bearing [rad] from the epipoles (ill-conditioned when not
+        ``epipoles_reliable``).
+    epipoles_reliable : numpy.ndarray of bool
+        phi from the epipoles (True) or from trace(H) (False).
+    parallax_px : numpy.ndarray
+        Median parallax of the off-plane matches [px].
+    plane_rms_px : numpy.ndarray
+        RMS residual |p2 - H p1| of the plane matches H was fitted to [px].
+    planar_residual : numpy.ndarray
+        ||row 2 of H - (0, 1, 0)|| [-].
+    plane_inliers : numpy.ndarray of bool
+        (..., n) the plane matches H was fitted to.
+    epipoles : Epipoles
+    """
 
     H: np.ndarray  # (..., 3, 3), h22 = 1
     h13: np.ndarray
@@ -58,40 +82,102 @@ class Measurement:
     epipoles: Epipoles
 
 
+@dataclass(frozen=True)
+class MatchSet:
+    """Matches of one kind (on the plane, or off it) for a batch of frames.
+
+    Parameters
+    ----------
+    target_px : numpy.ndarray
+        (..., n, 2) target-image pixels [px], or (n, 2) for one target image shared by
+        every frame.
+    current_px : numpy.ndarray
+        (..., n, 2) current-image pixels [px].
+    mask : numpy.ndarray of bool, optional
+        (..., n) the valid matches (points out of view may hold any value, NaN included,
+        and must be masked out); all valid when None.
+    """
+
+    target_px: np.ndarray
+    current_px: np.ndarray
+    mask: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class FrontEndOptions:
+    """How ``measure`` estimates one frame.
+
+    Parameters
+    ----------
+    estimator : str
+        ``dlt`` (normalized DLT), ``planar`` (planar-motion DLT, row 2 of H fixed) or
+        ``robust`` (OpenCV's USAC/MAGSAC++, then a DLT refit on its inliers).
+    parallax_to_noise : float
+        The epipoles are used while the off-plane matches' median parallax is at least this
+        many times the plane fit's RMS residual [-].
+    parallax_floor_px : float
+        ... and at least this [px].
+    robust_threshold_px : float
+        The robust estimator's inlier threshold [px].
+    match_noise_px : float
+        The off-plane matches' noise [px] when the plane points are located better than
+        they are (``homovis.images.pair`` fits H to corners aligned on the images): the
+        epipole and parallax thresholds scale with the larger of it and the plane fit's RMS.
+    """
+
+    estimator: str = "dlt"
+    parallax_to_noise: float = DEFAULT_PARALLAX_TO_NOISE
+    parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX
+    robust_threshold_px: float = 2.0
+    match_noise_px: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.estimator not in ESTIMATORS:
+            raise InputError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+        require_nonnegative("parallax_to_noise", self.parallax_to_noise)
+        require_nonnegative("parallax_floor_px", self.parallax_floor_px)
+        require_positive("robust_threshold_px", self.robust_threshold_px)
+        require_nonnegative("match_noise_px", self.match_noise_px)
+
+
+DEFAULT_OPTIONS = FrontEndOptions()
+
+
 def measure(
-    target_plane_px: np.ndarray,
-    current_plane_px: np.ndarray,
-    target_offplane_px: np.ndarray,
-    current_offplane_px: np.ndarray,
+    plane: MatchSet,
+    offplane: MatchSet,
     alpha_x: float,
-    plane_mask: np.ndarray | None = None,
-    offplane_mask: np.ndarray | None = None,
-    estimator: str = "dlt",
+    options: FrontEndOptions = DEFAULT_OPTIONS,
+    *,
     rng: np.random.Generator | None = None,
-    parallax_to_noise: float = DEFAULT_PARALLAX_TO_NOISE,
-    parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
-    robust_threshold_px: float = 2.0,
     hypothesis_draws: np.ndarray | None = None,
-    match_noise_px: float = 0.0,
 ) -> Measurement:
     """Estimate (h13, h33, phi, phi_t) for a batch of frames (see the module docstring).
 
-    Current pixels have shape (..., n, 2) (or (..., m, 2) off the plane); the target's the
-    same, or (n, 2) for one target image shared by every frame.
+    Parameters
+    ----------
+    plane, offplane : MatchSet
+        The plane matches (H is fitted to them) and the off-plane matches (their parallax
+        gives the epipoles, Appendix A).
+    alpha_x : float
+        The focal length the measurement assumes [px].
+    options : FrontEndOptions
+        The estimator and the thresholds.
+    rng, hypothesis_draws
+        What picks the epipole fit's hypotheses (``homovis.vision.epipoles``): a generator,
+        or uniforms of shape (..., hypotheses, 2).
 
-    ``rng`` or ``hypothesis_draws`` pick the epipole fit's hypotheses (``estimate_epipoles``).
-    ``match_noise_px``: the off-plane matches' noise when the plane points are located better
-    than they are (``homovis.images.pair`` fits H to corners aligned on the images): the epipole
-    and parallax thresholds scale with the larger of it and the plane fit's RMS.
+    Returns
+    -------
+    Measurement
+        Every field with the batch shape first; h22 = 1, angles in rad.
     """
-    if estimator not in ESTIMATORS:
-        raise InputError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
     alpha_x = require_positive("alpha_x", alpha_x)
-    require_nonnegative("parallax_to_noise", parallax_to_noise)
-    require_nonnegative("parallax_floor_px", parallax_floor_px)
-    require_nonnegative("match_noise_px", match_noise_px)
-    p1, p2, plane_valid = _checked(target_plane_px, current_plane_px, plane_mask, "plane")
-    q1, q2, off_valid = _checked(target_offplane_px, current_offplane_px, offplane_mask, "offplane")
+    estimator, match_noise_px = options.estimator, options.match_noise_px
+    parallax_to_noise, parallax_floor_px = options.parallax_to_noise, options.parallax_floor_px
+    robust_threshold_px = options.robust_threshold_px
+    p1, p2, plane_valid = _checked(plane, "plane")
+    q1, q2, off_valid = _checked(offplane, "offplane")
     require_offplane_matches(off_valid)
     batch = p2.shape[:-2]
     draws = hypothesis_uniforms(batch, DEFAULT_HYPOTHESES, rng, hypothesis_draws)
@@ -141,30 +227,48 @@ def measure(
     )
 
 
-def measure_views(target: View, current: View, alpha_x: float, **options) -> Measurement:
+def measure_views(
+    target: View,
+    current: View,
+    alpha_x: float,
+    options: FrontEndOptions = DEFAULT_OPTIONS,
+    *,
+    rng: np.random.Generator | None = None,
+    hypothesis_draws: np.ndarray | None = None,
+) -> Measurement:
     """``measure`` on simulated views: a match is valid where both images see the point.
 
-    ``target`` may be a single view and ``current`` a batch; ``options`` go to ``measure``.
+    Parameters
+    ----------
+    target, current : View
+        The target view (one, or one per frame) and the current views (a batch).
+    alpha_x, options, rng, hypothesis_draws
+        As for ``measure``.
+
+    Returns
+    -------
+    Measurement
+        As ``measure`` returns it.
     """
+    plane_seen = target.plane_visible & current.plane_visible
+    offplane_seen = target.offplane_visible & current.offplane_visible
     return measure(
-        target.plane_px,
-        current.plane_px,
-        target.offplane_px,
-        current.offplane_px,
+        MatchSet(target.plane_px, current.plane_px, plane_seen),
+        MatchSet(target.offplane_px, current.offplane_px, offplane_seen),
         alpha_x,
-        plane_mask=target.plane_visible & current.plane_visible,
-        offplane_mask=target.offplane_visible & current.offplane_visible,
-        **options,
+        options,
+        rng=rng,
+        hypothesis_draws=hypothesis_draws,
     )
 
 
-def _checked(
-    target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None, what: str
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _checked(matches: MatchSet, what: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Current pixels (..., n, 2), target pixels of that shape or (n, 2) (one target image for
     every frame), and the mask (..., n); masked-out entries may hold anything (NaN of unseen
     points too): the kernel never reads them."""
-    p1, p2 = np.asarray(target_px, dtype=float), np.asarray(current_px, dtype=float)
+    p1 = np.asarray(matches.target_px, dtype=float)
+    p2 = np.asarray(matches.current_px, dtype=float)
+    mask = matches.mask
     if p2.ndim < 2 or p2.shape[-1] != 2 or p1.shape not in (p2.shape, p2.shape[-2:]):
         raise InputError(
             f"{what} target and current pixels must have shapes (..., n, 2), the target's "

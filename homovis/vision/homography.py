@@ -29,11 +29,33 @@ ROBUST_METHODS = {"usac": cv2.USAC_MAGSAC, "ransac": cv2.RANSAC}
 
 
 class DegenerateMatchesError(ValueError):
-    """The matches do not determine a homography (too few, collinear or repeated)."""
+    """The matches do not determine a homography (too few, collinear or repeated).
+
+    Parameters
+    ----------
+    message : str
+        Which frame, and what was missing.
+    """
 
 
 def normalize_by_h22(H: np.ndarray) -> np.ndarray:
-    """H / h22 for a matrix or a stack (..., 3, 3); ``ValueError`` if h22 is (nearly) zero."""
+    """H / h22.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3) or (..., 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Same shape, h22 = 1.
+
+    Raises
+    ------
+    ValueError
+        If h22 is (nearly) zero.
+    """
     H = np.asarray(H, dtype=float)
     if H.shape[-2:] != (3, 3):
         raise InputError(f"H must have shape (..., 3, 3), got {H.shape}")
@@ -51,13 +73,37 @@ def normalize_by_h22(H: np.ndarray) -> np.ndarray:
 
 
 def planar_residual(H: np.ndarray) -> np.ndarray:
-    """||row 2 of H - (0, 1, 0)|| for h22-normalized H; shape (...)."""
+    """How far H is from planar motion: ||row 2 of H - (0, 1, 0)|| (eq. 2).
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (..., 3, 3), h22 = 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        (...) [-].
+    """
     H = np.asarray(H, dtype=float)
     return kernels.planar_residuals(H.reshape(-1, 3, 3)).reshape(H.shape[:-2])
 
 
 def apply(H: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """H applied to pixels: (..., 3, 3) and (..., n, 2) -> (..., n, 2)."""
+    """H applied to pixels.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (..., 3, 3).
+    points : numpy.ndarray
+        (..., n, 2) [px].
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., n, 2) [px].
+    """
     homogeneous = np.concatenate([points, np.ones(points.shape[:-1] + (1,))], -1)
     mapped = homogeneous @ np.swapaxes(H, -1, -2)
     return mapped[..., :2] / mapped[..., 2:3]
@@ -66,19 +112,47 @@ def apply(H: np.ndarray, points: np.ndarray) -> np.ndarray:
 def dlt(
     target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None = None
 ) -> np.ndarray:
-    """Normalized DLT over a batch: points (..., n, 2), mask (..., n) -> H (..., 3, 3), h22 = 1."""
+    """The normalized DLT over a batch of frames.
+
+    Parameters
+    ----------
+    target_px, current_px : numpy.ndarray
+        (..., n, 2) matches [px].
+    mask : numpy.ndarray of bool, optional
+        (..., n) the valid matches; all when None.
+
+    Returns
+    -------
+    numpy.ndarray
+        H (..., 3, 3), h22 = 1.
+
+    Raises
+    ------
+    DegenerateMatchesError
+        If a frame's valid matches do not determine H.
+    """
     return _fit(target_px, current_px, mask, planar=False)
 
 
 def dlt_planar(
     target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None = None
 ) -> np.ndarray:
-    """Normalized DLT constrained to planar motion: row 2 of H is (0, h22, 0) (eq. 2).
+    """The normalized DLT constrained to planar motion: row 2 of H is (0, h22, 0) (eq. 2).
 
     The two constraints h21 = h23 = 0 are linear in the entries of the normalized
-    homography ``H' = T2 H T1^-1``, so the DLT is solved on their null space: 6
-    degrees of freedom instead of 8, and three matches suffice.  Valid only when
-    the true row 2 is (0, 1, 0): planar motion and y0 = 0.
+    homography ``H' = T2 H T1^-1``, so the DLT is solved on their null space: 6 degrees of
+    freedom instead of 8, and three matches suffice.  Valid only when the true row 2 is
+    (0, 1, 0): planar motion and y0 = 0.
+
+    Parameters
+    ----------
+    target_px, current_px, mask
+        As for ``dlt``.
+
+    Returns
+    -------
+    numpy.ndarray
+        H (..., 3, 3), h22 = 1.
     """
     return _fit(target_px, current_px, mask, planar=True)
 
@@ -98,7 +172,17 @@ def _fit(target_px, current_px, mask, planar: bool) -> np.ndarray:
 
 
 def raise_failures(codes: np.ndarray, infos: np.ndarray, minimum: int) -> None:
-    """The first failing frame's error (``kernels.FAILURES``); nothing if all are OK."""
+    """Raise the first failing frame's error (``kernels.FAILURES``); nothing if all are OK.
+
+    Parameters
+    ----------
+    codes : numpy.ndarray of int
+        (F,) the kernels' failure codes per frame.
+    infos : numpy.ndarray
+        (F,) the number each code's message names.
+    minimum : int
+        The matches the estimator needs (for the message).
+    """
     failed = np.flatnonzero(codes != kernels.OK)
     if not failed.size:
         return
@@ -116,7 +200,15 @@ def raise_failures(codes: np.ndarray, infos: np.ndarray, minimum: int) -> None:
 
 @dataclass(frozen=True)
 class RobustFit:
-    """Result of ``find_homography_robust`` for one frame."""
+    """The result of ``find_homography_robust`` for one frame.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3), h22 = 1.
+    inliers : numpy.ndarray of bool
+        (n,) the matches H was fitted to.
+    """
 
     H: np.ndarray  # (3, 3), h22 = 1
     inliers: np.ndarray  # (n,) bool
@@ -154,8 +246,32 @@ def robust_inliers(
     max_iterations: int = 2000,
     confidence: float = 0.999,
 ) -> np.ndarray:
-    """The inliers (n,) bool of OpenCV's robust fit for one frame; at least 4, or
-    DegenerateMatchesError.  ``homovis.vision.frame`` refits H to them for all frames at once."""
+    """The inliers of OpenCV's robust fit for one frame (``homovis.vision.frame`` refits H to
+    them for all frames at once).
+
+    Parameters
+    ----------
+    target_px, current_px : numpy.ndarray
+        (n, 2) matches [px].
+    method : str
+        ``usac`` (USAC/MAGSAC++) or ``ransac``.
+    threshold_px : float
+        Inlier threshold [px].
+    max_iterations : int
+        OpenCV's iteration limit.
+    confidence : float
+        OpenCV's confidence [-].
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        (n,) at least 4 inliers.
+
+    Raises
+    ------
+    DegenerateMatchesError
+        If OpenCV finds no homography with 4 inliers.
+    """
     _, inliers = _opencv_fit(
         target_px, current_px, method, threshold_px, max_iterations, confidence
     )
@@ -173,11 +289,22 @@ def find_homography_robust(
     confidence: float = 0.999,
     refine: bool = True,
 ) -> RobustFit:
-    """OpenCV's robust fit for one frame (points (n, 2)), renormalized by h22.
+    """OpenCV's robust fit for one frame, renormalized by h22.
 
-    With ``refine`` (default) OpenCV only selects the inliers and H is re-fitted to
-    them by ``dlt``: OpenCV's own final estimate is accurate to about 1e-6 relative
-    even on exact matches, the DLT to machine precision.
+    With ``refine`` (default) OpenCV only selects the inliers and H is re-fitted to them by
+    ``dlt``: OpenCV's own final estimate is accurate to about 1e-6 relative even on exact
+    matches, the DLT to machine precision.
+
+    Parameters
+    ----------
+    target_px, current_px, method, threshold_px, max_iterations, confidence
+        As for ``robust_inliers``.
+    refine : bool
+        Refit H to the inliers by the DLT.
+
+    Returns
+    -------
+    RobustFit
     """
     options = (method, threshold_px, max_iterations, confidence)
     if not refine:
@@ -191,8 +318,21 @@ def find_homography_robust(
 def matches(
     target_px: np.ndarray, current_px: np.ndarray, mask: np.ndarray | None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Validated points (..., n, 2) of equal shapes and their mask (..., n) bool (all True
-    if None).  How many valid, distinct matches an estimator needs, its kernel checks."""
+    """Validated matches of equal shapes and their mask (how many valid, distinct matches an
+    estimator needs, its kernel checks).
+
+    Parameters
+    ----------
+    target_px, current_px : numpy.ndarray
+        (..., n, 2) [px].
+    mask : numpy.ndarray of bool or None
+        (..., n); all valid when None.
+
+    Returns
+    -------
+    target_px, current_px : numpy.ndarray
+    valid : numpy.ndarray of bool
+    """
     p1 = require_points("target_px", target_px)
     p2 = require_points("current_px", current_px)
     if p1.shape != p2.shape:

@@ -59,7 +59,19 @@ def _jit(function: _Function) -> _Function:
 
 @_jit
 def distinct_points(points: np.ndarray, valid: np.ndarray) -> int:
-    """Number of distinct valid points (closer than SAME_POINT_PX counts as one)."""
+    """The number of distinct valid points (closer than ``SAME_POINT_PX`` counts as one).
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        (n, 2) [px].
+    valid : numpy.ndarray of bool
+        (n,).
+
+    Returns
+    -------
+    int
+    """
     index = np.flatnonzero(valid)
     ordered = index[np.argsort(points[index, 0], kind="mergesort")]
     repeated = np.zeros(len(ordered), np.bool_)
@@ -76,8 +88,22 @@ def distinct_points(points: np.ndarray, valid: np.ndarray) -> int:
 
 @_jit
 def hartley(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, bool]:
-    """(T, ok): the similarity taking the valid points' centroid to 0 and their mean
-    distance from it to sqrt(2); ok is False when all valid points coincide."""
+    """Hartley's normalizing similarity of the valid points.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        (n, 2) [px].
+    valid : numpy.ndarray of bool
+        (n,).
+
+    Returns
+    -------
+    T : numpy.ndarray
+        (3, 3): the valid points' centroid to 0, their mean distance from it to sqrt(2).
+    ok : bool
+        False when all valid points coincide.
+    """
     count = 0.0
     cx = cy = 0.0
     for k in range(points.shape[0]):
@@ -102,7 +128,18 @@ def hartley(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, bool]:
 
 @_jit
 def similarity_inverse(T: np.ndarray) -> np.ndarray:
-    """T^-1 of a Hartley similarity diag(s, s, 1) with a translation, in closed form."""
+    """T^-1 of a Hartley similarity (diag(s, s, 1) with a translation), in closed form.
+
+    Parameters
+    ----------
+    T : numpy.ndarray
+        (3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3).
+    """
     inverse = np.eye(3)
     inverse[0, 0] = inverse[1, 1] = 1.0 / T[0, 0]
     inverse[0, 2], inverse[1, 2] = -T[0, 2] / T[0, 0], -T[1, 2] / T[0, 0]
@@ -162,8 +199,26 @@ def _planar_basis(T1: np.ndarray, T2: np.ndarray) -> np.ndarray:
 def dlt_frame(
     p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, planar: bool
 ) -> tuple[np.ndarray, int, float]:
-    """(H with h22 = 1, failure code, number for its message) of one frame's valid matches;
-    ``planar`` fixes row 2 of H to (0, h22, 0) on the null space of those two constraints."""
+    """The normalized DLT of one frame's valid matches.
+
+    Parameters
+    ----------
+    p1, p2 : numpy.ndarray
+        (n, 2) target and current pixels [px].
+    valid : numpy.ndarray of bool
+        (n,).
+    planar : bool
+        Fix row 2 of H to (0, h22, 0), on the null space of those two constraints.
+
+    Returns
+    -------
+    H : numpy.ndarray
+        (3, 3), h22 = 1.
+    code : int
+        0, or the failure code (``FAILURES``).
+    info : float
+        The number the failure's message names.
+    """
     H = np.full((3, 3), np.nan)
     minimum = 3 if planar else 4
     count = int(valid.sum())
@@ -196,7 +251,24 @@ def dlt_frame(
 def dlt_batch(
     p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, planar: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``dlt_frame`` over frames: (F, n, 2), (F, n, 2), (F, n) -> H (F, 3, 3), codes, infos."""
+    """``dlt_frame`` over frames.
+
+    Parameters
+    ----------
+    p1, p2 : numpy.ndarray
+        (F, n, 2) [px].
+    valid : numpy.ndarray of bool
+        (F, n).
+    planar : bool
+        As for ``dlt_frame``.
+
+    Returns
+    -------
+    H : numpy.ndarray
+        (F, 3, 3).
+    codes, infos : numpy.ndarray
+        (F,) each.
+    """
     frames = p1.shape[0]
     H = np.empty((frames, 3, 3))
     codes, infos = np.zeros(frames, np.int64), np.zeros(frames)
@@ -207,7 +279,20 @@ def dlt_batch(
 
 @_jit
 def mapped_points(H: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """H p for pixels (n, 2) -> (n, 2)."""
+    """H p for pixels.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3).
+    points : numpy.ndarray
+        (n, 2) [px].
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 2) [px].
+    """
     out = np.empty_like(points)
     for k in range(points.shape[0]):
         x, y = points[k, 0], points[k, 1]
@@ -219,7 +304,20 @@ def mapped_points(H: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 @_jit
 def transfer_distances(H: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
-    """|p2 - H p1| per match [px] (the parallax of an off-plane match)."""
+    """The transfer distance of each match, the parallax of an off-plane match.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3).
+    p1, p2 : numpy.ndarray
+        (n, 2) target and current pixels [px].
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) distance between p2 and H p1 [px].
+    """
     mapped = mapped_points(H, p1)
     return np.hypot(p2[:, 0] - mapped[:, 0], p2[:, 1] - mapped[:, 1])
 
@@ -311,7 +409,20 @@ def _refit(current, lines, mapped, seen, inliers, iterations: int) -> tuple[np.n
 
 @_jit
 def masked_median(values: np.ndarray, valid: np.ndarray) -> float:
-    """Median of the valid entries; NaN if there are none."""
+    """The median of the valid entries.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        (n,).
+    valid : numpy.ndarray of bool
+        (n,).
+
+    Returns
+    -------
+    float
+        NaN if there are none.
+    """
     chosen = np.sort(values[valid])
     count = len(chosen)
     if count == 0:
@@ -321,8 +432,35 @@ def masked_median(values: np.ndarray, valid: np.ndarray) -> float:
 
 @_jit
 def epipoles_frame(H, q1, q2, valid, threshold: float, draws, iterations: int):
-    """(e_c, e_t, median parallax [px], inliers, failure code) of one frame (Appendix A):
-    lines through p2 and H p1 meet at e_c; MSAC over pairs, then the refit; e_t ~ H^-1 e_c."""
+    """The epipoles of one frame (Appendix A): the lines through p2 and H p1 meet at e_c;
+    MSAC over pairs of lines, then the reweighted refit; e_t ~ H^-1 e_c.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3), h22 = 1.
+    q1, q2 : numpy.ndarray
+        (m, 2) off-plane target and current pixels [px].
+    valid : numpy.ndarray of bool
+        (m,).
+    threshold : float
+        Inlier threshold [px].
+    draws : numpy.ndarray
+        (hypotheses, 2) uniforms that pick the pairs.
+    iterations : int
+        Refit passes.
+
+    Returns
+    -------
+    e_c, e_t : numpy.ndarray
+        (3,) unit homogeneous.
+    parallax : float
+        Median parallax [px].
+    inliers : numpy.ndarray of bool
+        (m,).
+    code : int
+        0, or the failure code.
+    """
     mapped = mapped_points(H, q1)
     lines = np.empty((q1.shape[0], 3))
     lines[:, 0] = q2[:, 1] - mapped[:, 1]
@@ -339,8 +477,26 @@ def epipoles_frame(H, q1, q2, valid, threshold: float, draws, iterations: int):
 
 @_jit
 def epipoles_batch(H, q1, q2, valid, thresholds, draws, iterations: int):
-    """``epipoles_frame`` over frames (leading axis F) -> e_c, e_t (F, 3), parallax (F,),
-    inliers (F, m), codes (F,)."""
+    """``epipoles_frame`` over frames (leading axis F).
+
+    Parameters
+    ----------
+    H, q1, q2, valid, thresholds, draws
+        Those of ``epipoles_frame`` with F frames first (``thresholds`` one per frame).
+    iterations : int
+        Refit passes.
+
+    Returns
+    -------
+    e_c, e_t : numpy.ndarray
+        (F, 3).
+    parallax : numpy.ndarray
+        (F,) [px].
+    inliers : numpy.ndarray of bool
+        (F, m).
+    codes : numpy.ndarray
+        (F,).
+    """
     frames, m = q1.shape[0], q1.shape[1]
     current, target = np.empty((frames, 3)), np.empty((frames, 3))
     parallax, inliers = np.empty(frames), np.zeros((frames, m), np.bool_)
@@ -366,7 +522,18 @@ def _masked_copy(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, boo
 
 @_jit
 def planar_residuals(H: np.ndarray) -> np.ndarray:
-    """||row 2 of H - (0, 1, 0)|| per frame of H (F, 3, 3), h22-normalized."""
+    """||row 2 of H - (0, 1, 0)|| per frame.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (F, 3, 3), h22 = 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        (F,) [-].
+    """
     out = np.empty(H.shape[0])
     for f in range(H.shape[0]):
         out[f] = np.sqrt(H[f, 1, 0] ** 2 + (H[f, 1, 1] - 1.0) ** 2 + H[f, 1, 2] ** 2)
@@ -392,13 +559,41 @@ def frame_batch(
     p1, p2, plane_valid, q1, q2, off_valid, planar, draws, alpha_x, thresholds, iterations
 ):
     """The front end over frames (leading axis F): H (``dlt_frame`` on ``plane_valid``), the
-    plane matches' RMS residual |p2 - H p1|, the epipoles with an inlier threshold of
-    max(floor, ratio x RMS), and the angles (``_angles``).  ``thresholds`` is (epipole
-    threshold ratio, its floor [px], parallax-to-noise ratio, parallax floor [px]).
+    plane matches' RMS residual, the epipoles with an inlier threshold of
+    max(floor, ratio x RMS), and the angles.
+
     The target points p1, q1 have F frames or one (shared by every frame).  Masked-out
     points are ignored (any value, NaN too); a valid non-finite point is code NONFINITE with
-    info 0 (plane) or 1 (off-plane).  Returns H, rms, e_c, e_t, parallax,
-    epipole inliers, phi, phi_t, reliable, codes, infos."""
+    info 0 (plane) or 1 (off-plane).
+
+    Parameters
+    ----------
+    p1, p2 : numpy.ndarray
+        (F or 1, n, 2) and (F, n, 2) plane matches [px].
+    plane_valid : numpy.ndarray of bool
+        (F, n).
+    q1, q2 : numpy.ndarray
+        (F or 1, m, 2) and (F, m, 2) off-plane matches [px].
+    off_valid : numpy.ndarray of bool
+        (F, m).
+    planar : bool
+        The planar-motion DLT.
+    draws : numpy.ndarray
+        (F, hypotheses, 2) uniforms for the epipole fit.
+    alpha_x : float
+        Focal length [px].
+    thresholds : tuple of float
+        (epipole threshold ratio [-], its floor [px], parallax-to-noise ratio [-], parallax
+        floor [px]).
+    iterations : int
+        Epipole refit passes.
+
+    Returns
+    -------
+    tuple
+        H (F, 3, 3), rms (F,) [px], e_c, e_t (F, 3), parallax (F,) [px], epipole inliers
+        (F, m), phi, phi_t (F,) [rad], reliable (F,), codes, infos (F,).
+    """
     ratio, floor_px, parallax_to_noise, parallax_floor_px = thresholds
     frames, m = p2.shape[0], q2.shape[1]
     H = np.full((frames, 3, 3), np.nan)

@@ -1,4 +1,4 @@
-"""The top-level API and the README's Python example."""
+"""The top-level API, the README's Python example and the controller example of the docs."""
 
 from __future__ import annotations
 
@@ -10,7 +10,9 @@ from pathlib import Path
 
 import homovis
 
-README = Path(__file__).parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[2]
+README = ROOT / "README.md"
+ADDING_A_CONTROLLER = ROOT / "docs" / "adding-a-controller.md"
 
 
 def test_every_exported_name_resolves():
@@ -35,8 +37,8 @@ def test_the_readme_example_runs_as_written(tmp_path):
     assert (tmp_path / "run.png").stat().st_size > 10_000
 
 
-def test_the_readme_controller_example_runs_as_written():
-    section = README.read_text().split("## Adding a controller", 1)[1]
+def test_the_docs_controller_example_runs_as_written():
+    section = ADDING_A_CONTROLLER.read_text()
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     code += "\nassert (result.final_pose[0] == [-5.0, -15.0, 0.0]).all()\nprint('ok')\n"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)

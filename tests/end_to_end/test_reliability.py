@@ -72,8 +72,8 @@ def test_region_of_attraction_sample_has_no_nan_and_classifies_blind_starts():
 
 
 def _readme_table(heading: str) -> dict[str, str]:
-    """case -> behaviour of the README's table under the bold ``heading``."""
-    text = (Path(__file__).parents[1] / "README.md").read_text()
+    """case -> behaviour of the reliability page's table under the bold ``heading``."""
+    text = (Path(__file__).resolve().parents[2] / "docs" / "reliability.md").read_text()
     section = text.split(f"**{heading}**", 1)[1].split("\n\n**", 1)[0]
     lines = section.strip().splitlines()
     assert lines[0] == "| case | observed behaviour |"

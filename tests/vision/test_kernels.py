@@ -14,7 +14,7 @@ from homovis.model.camera import Camera
 from homovis.model.scene import make_scene
 from homovis.model.views import take_view, target_view
 from homovis.vision import kernels
-from homovis.vision.frame import measure
+from homovis.vision.frame import FrontEndOptions, MatchSet, measure
 from homovis.vision.homography import DegenerateMatchesError, dlt
 
 CAMERA = Camera.from_focal_length()
@@ -76,21 +76,20 @@ def test_a_shared_target_image_gives_the_same_frames_as_a_broadcast_one():
     }
     for estimator in ("dlt", "robust"):
         shared = measure(
-            target.plane_px,
-            current.plane_px,
-            target.offplane_px,
-            current.offplane_px,
+            MatchSet(target.plane_px, current.plane_px),
+            MatchSet(target.offplane_px, current.offplane_px),
             600.0,
-            estimator=estimator,
+            FrontEndOptions(estimator),
             **masks,
         )
         broadcast = measure(
-            np.broadcast_to(target.plane_px, current.plane_px.shape),
-            current.plane_px,
-            np.broadcast_to(target.offplane_px, current.offplane_px.shape),
-            current.offplane_px,
+            MatchSet(np.broadcast_to(target.plane_px, current.plane_px.shape), current.plane_px),
+            MatchSet(
+                np.broadcast_to(target.offplane_px, current.offplane_px.shape),
+                current.offplane_px,
+            ),
             600.0,
-            estimator=estimator,
+            FrontEndOptions(estimator),
             **masks,
         )
         for name in ("H", "phi", "phi_t", "plane_rms_px", "parallax_px"):

@@ -20,7 +20,7 @@ from homovis.controllers.paper_law import Controller, Status
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
 from homovis.sim.simulation import SimulationSettings, simulate
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 C_DIR = ROOT / "homovis" / "generated" / "c"
 EXAMPLE = ROOT / "examples" / "c" / "closed_loop.c"
 COMPILER = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")

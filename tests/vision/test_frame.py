@@ -11,7 +11,7 @@ from homovis.model.camera import Camera, rotation
 from homovis.model.scene import Plane, default_normal, make_scene
 from homovis.model.truth import homography_of_pose, target_bearing
 from homovis.model.views import take_view, target_view
-from homovis.vision.frame import measure, measure_views
+from homovis.vision.frame import FrontEndOptions, MatchSet, measure, measure_views
 from homovis.vision.homography import (
     DegenerateMatchesError,
     apply,
@@ -114,7 +114,7 @@ def test_noise_free_estimates_equal_the_generated_homography_and_the_pose(estima
     poses = random_poses(240, seed=11)
     target, current = target_view(CAMERA, SCENE), take_view(CAMERA, SCENE, poses)
     assert current.plane_visible.sum(-1).min() >= 8 and current.offplane_visible.sum(-1).min() >= 4
-    estimate = measure_views(target, current, CAMERA.alpha_x, estimator=estimator)
+    estimate = measure_views(target, current, CAMERA.alpha_x, FrontEndOptions(estimator))
     exact = homography_of_pose(poses, CAMERA, SCENE.plane)
     assert relative_error(estimate.H, exact).max() < 1e-9
     assert np.abs(estimate.phi - poses[:, 2]).max() < 1e-9
@@ -301,13 +301,17 @@ def test_measure_rejects_nan_in_valid_matches_and_bad_options():
     view = take_view(CAMERA, SCENE, np.array([-5.0, -15.0, 0.1]))
     target = target_view(CAMERA, SCENE)
     with pytest.raises(ValueError, match="estimator"):
-        measure_views(target, view, 600.0, estimator="magic")
+        measure_views(target, view, 600.0, FrontEndOptions("magic"))
     with pytest.raises(ValueError, match="alpha_x"):
         measure_views(target, view, -1.0)
     current = view.plane_px.copy()
     current[0] = np.nan
     with pytest.raises(ValueError, match="finite where the mask is True"):
-        measure(target.plane_px, current, target.offplane_px, view.offplane_px, 600.0)
+        measure(
+            MatchSet(target.plane_px, current),
+            MatchSet(target.offplane_px, view.offplane_px),
+            600.0,
+        )
 
 
 @pytest.mark.parametrize(
