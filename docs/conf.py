@@ -1,10 +1,11 @@
 """Sphinx configuration of the homovis documentation site.
 
 Build it with ``python -m sphinx -W -b html docs docs/_build/html`` (what CI runs: warnings
-are errors).  The notebooks of ``notebooks/`` are copied in as pages; they are shown as
-stored (without outputs) unless ``HOMOVIS_DOCS_EXECUTE`` is ``small`` or ``full``, which
-executes them with that budget (``homovis notebooks --html OUT`` does this).  Everything
-the pages load is served from the site itself: MathJax comes from the
+are errors).  The notebooks are copied in as pages; they are shown as stored (without
+outputs) unless ``HOMOVIS_DOCS_EXECUTE`` is ``small`` or ``full``, which executes them with
+that budget: ``homovis notebooks --html OUT`` builds the site that way.  Where the
+notebooks come from: ``HOMOVIS_DOCS_NOTEBOOKS`` (default the repository's ``notebooks/``).
+Everything the pages load is served from the site itself: MathJax comes from the
 ``jupyter-server-mathjax`` package, no script from a CDN.
 """
 
@@ -17,7 +18,8 @@ from pathlib import Path
 import jupyter_server_mathjax
 
 DOCS = Path(__file__).resolve().parent
-ROOT = DOCS.parent
+ROOT = Path(os.environ.get("HOMOVIS_DOCS_REPOSITORY", DOCS.parent))
+NOTEBOOKS = Path(os.environ.get("HOMOVIS_DOCS_NOTEBOOKS", ROOT / "notebooks"))
 
 project = "homovis"
 author = "the homovis developers"
@@ -27,18 +29,36 @@ extensions = [
     "myst_nb",
     "numpydoc",
     "sphinx.ext.autodoc",
-    "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
-templates_path = ["_templates"]
-exclude_patterns = ["_build", "_templates", "_static/mathjax/**", "jupyter_execute"]
+exclude_patterns = [
+    "_build",
+    "_included",
+    "_static/mathjax/**",
+    "jupyter_execute",
+]
 myst_enable_extensions = ["dollarmath", "amsmath"]
 myst_heading_anchors = 3
 suppress_warnings = ["myst.header"]  # the notebooks' headings start at their own level
 
 # --- the API reference -------------------------------------------------------------------
-autosummary_generate = True
+# One page per subpackage (docs/api/<subpackage>.rst, written at build time from the code):
+# every module's docstring, then each public class, exception and function it defines, in
+# source order (Numba-compiled functions and ufuncs included).
+API_PACKAGES = (
+    "core",
+    "model",
+    "vision",
+    "images",
+    "controllers",
+    "sim",
+    "experiments",
+    "figures",
+    "studies",
+    "cli",
+    "generated",
+)
 autodoc_typehints = "none"  # numpydoc's Parameters sections say the types and units
 autodoc_member_order = "bysource"
 numpydoc_show_class_members = False
@@ -46,27 +66,51 @@ numpydoc_class_members_toctree = False
 numpydoc_validation_checks: set[str] = set()
 
 
-def _compiled_ufuncs() -> dict[str, list[str]]:
-    """Public Numba ufuncs per module: autosummary lists functions and classes only, so the
-    module template names these itself."""
+def _public_names(module_name: str) -> list[str]:
+    """The public classes and functions a module defines, in source order."""
+    import ast
+    import importlib
+
+    module = importlib.import_module(module_name)
+    tree = ast.parse(Path(module.__file__).read_text())
+    return [
+        node.name
+        for node in tree.body
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and not node.name.startswith("_")
+    ]
+
+
+def _directive(module_name: str, name: str) -> list[str]:
+    import importlib
+
+    value = getattr(importlib.import_module(module_name), name)
+    if isinstance(value, type) and issubclass(value, BaseException):
+        return [f".. autoexception:: {module_name}.{name}", "   :show-inheritance:", ""]
+    if isinstance(value, type):
+        return [f".. autoclass:: {module_name}.{name}", "   :members:", "   :show-inheritance:", ""]
+    return [f".. autofunction:: {module_name}.{name}", ""]
+
+
+def _write_api_pages() -> None:
     import importlib
     import pkgutil
 
-    import numba.np.ufunc.dufunc
+    target = DOCS / "api"
+    shutil.rmtree(target, ignore_errors=True)
+    target.mkdir()
+    for package in API_PACKAGES:
+        name = f"homovis.{package}"
+        lines = [f"``{name}``", "=" * (len(name) + 4), "", f".. automodule:: {name}", ""]
+        path = importlib.import_module(name).__path__
+        for info in sorted(pkgutil.iter_modules(path), key=lambda i: i.name):
+            module = f"{name}.{info.name}"
+            lines += [f"``{module}``", "-" * (len(module) + 4), "", f".. automodule:: {module}", ""]
+            for public in _public_names(module):
+                lines += _directive(module, public)
+        (target / f"{package}.rst").write_text("\n".join(lines))
 
-    import homovis
 
-    found: dict[str, list[str]] = {}
-    for info in pkgutil.walk_packages(homovis.__path__, "homovis."):
-        module = importlib.import_module(info.name)
-        for name, value in vars(module).items():
-            is_ufunc = isinstance(value, numba.np.ufunc.dufunc.DUFunc)
-            if is_ufunc and not name.startswith("_") and value.__module__ == info.name:
-                found.setdefault(info.name, []).append(name)
-    return found
-
-
-autosummary_context = {"ufuncs": _compiled_ufuncs()}
+_write_api_pages()
 
 # --- the notebooks -----------------------------------------------------------------------
 BUDGET = os.environ.get("HOMOVIS_DOCS_EXECUTE", "off")
@@ -80,12 +124,18 @@ if BUDGET != "off":
     os.environ["HOMOVIS_NOTEBOOK_BUDGET"] = BUDGET
 
 
-def _copy_notebooks() -> None:
-    """The notebooks as pages of the site (a build copy; ``notebooks/`` is their home)."""
+def _copy_sources() -> None:
+    """The notebooks as pages of the site, and the files the pages include (build copies;
+    ``notebooks/`` and ``benchmarks/RESULTS.md`` are their homes)."""
     target = DOCS / "notebooks"
-    target.mkdir(exist_ok=True)
-    for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
+    shutil.rmtree(target, ignore_errors=True)
+    target.mkdir()
+    for path in sorted(NOTEBOOKS.glob("*.ipynb")):
         shutil.copyfile(path, target / path.name)
+    included = DOCS / "_included"
+    included.mkdir(exist_ok=True)
+    shutil.copyfile(ROOT / "notebooks" / "README.md", included / "notebooks-readme.md")
+    shutil.copyfile(ROOT / "benchmarks" / "RESULTS.md", included / "results.md")
 
 
 def _copy_mathjax() -> None:
@@ -96,7 +146,7 @@ def _copy_mathjax() -> None:
         shutil.copytree(source, target, dirs_exist_ok=True)
 
 
-_copy_notebooks()
+_copy_sources()
 _copy_mathjax()
 
 # --- the pages ---------------------------------------------------------------------------

@@ -179,7 +179,8 @@ def _reproduce_parser(commands) -> None:
 
 def _notebooks_parser(commands) -> None:
     parser = commands.add_parser(
-        "notebooks", help="execute every notebook and write them as a static HTML site"
+        "notebooks",
+        help="build the documentation site with every notebook executed (static HTML)",
     )
     parser.add_argument(
         "--html", type=Path, required=True, metavar="OUT", help="directory of the site"

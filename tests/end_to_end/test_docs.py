@@ -7,14 +7,15 @@ from __future__ import annotations
 import ast
 import posixpath
 import re
-import subprocess
-import sys
 from pathlib import Path
 
+import nbformat
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "homovis"
+# One worker builds the site once for every test of this file.
+pytestmark = pytest.mark.xdist_group("docs-site")
 
 
 def _module_name(path: Path) -> str:
@@ -35,22 +36,54 @@ def _public_definitions(include_generated: bool) -> list[tuple[str, ast.AST]]:
     return found
 
 
+PAGE_OPENING = "# 99 — A test page\n\n**Question.** Does the site run its notebooks?\n"
+PAGE_CODE = (
+    "%matplotlib inline\nimport os\nfrom matplotlib.figure import Figure\n"
+    "figure = Figure()\nax = figure.subplots()\nax.plot([0, 1])\n"
+    "ax.set_xlabel('t [s]')\nprint('budget', os.environ['HOMOVIS_NOTEBOOK_BUDGET'])\nfigure"
+)
+
+
 @pytest.fixture(scope="module")
-def inventory(tmp_path_factory) -> set[str]:
+def site(tmp_path_factory) -> Path:
+    """The site as ``homovis notebooks --html OUT --small`` builds it (warnings are errors),
+    with one small notebook in place of the twelve (those run in test_notebooks.py)."""
+    from homovis.cli.notebooks import export_html
+
+    notebooks = tmp_path_factory.mktemp("notebooks")
+    cells = [nbformat.v4.new_markdown_cell(PAGE_OPENING), nbformat.v4.new_code_cell(PAGE_CODE)]
+    nbformat.write(nbformat.v4.new_notebook(cells=cells), notebooks / "99_page.ipynb")
+    out = tmp_path_factory.mktemp("site")
+    index = export_html(out, small=True, notebooks_dir=notebooks)
+    assert index == out / "index.html" and index.exists()
+    return out
+
+
+@pytest.fixture(scope="module")
+def inventory(site) -> set[str]:
     """The Python objects the built site documents (its objects.inv)."""
     from sphinx.util.inventory import InventoryFile
 
-    out = tmp_path_factory.mktemp("site")
-    done = subprocess.run(
-        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html"]
-        + ["-d", str(out / "doctrees"), str(ROOT / "docs"), str(out / "html")],
-        capture_output=True,
-        text=True,
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
-    with open(out / "html" / "objects.inv", "rb") as stream:
+    with open(site / "objects.inv", "rb") as stream:
         loaded = InventoryFile.load(stream, "", posixpath.join)
     return {name for kind, entries in loaded.items() if kind.startswith("py:") for name in entries}
+
+
+def test_the_site_renders_each_notebook_executed_with_its_figures(site):
+    page = (site / "notebooks" / "99_page.html").read_text()
+    assert "Does the site run its notebooks?" in page
+    assert "budget small" in page  # executed, with the budget it was asked for
+    images = re.findall(r'<img[^>]+src="([^"]+)"', page)
+    assert images and all((site / "notebooks" / src).resolve().exists() for src in images)
+    assert "99_page" in (site / "notebooks.html").read_text()  # listed, with its time
+
+
+def test_the_site_loads_nothing_from_outside(site):
+    """Offline: every script, style sheet and MathJax come from the site itself."""
+    outside = re.compile(r'(?:src|href)="(?:https?:)?//[^"]+\.(?:js|css)[^"]*"')
+    for page in site.rglob("*.html"):
+        assert not outside.findall(page.read_text()), page
+    assert (site / "_static" / "mathjax" / "MathJax.js").exists()
 
 
 def test_every_public_name_has_a_reference_entry(inventory):

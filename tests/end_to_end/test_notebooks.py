@@ -126,28 +126,6 @@ def test_notebook_runs_and_draws_its_figures(path, monkeypatch):
     )
 
 
-def test_the_html_export_writes_an_index_and_every_page_with_its_figures(tmp_path):
-    from homovis.cli.notebooks import export_html
-
-    source = tmp_path / "notebooks"
-    source.mkdir()
-    opening = "# 99 — A test page\n\n**Question.** Does the export work?\n\nFull run: 1 s."
-    cells = [
-        nbformat.v4.new_markdown_cell(opening),
-        nbformat.v4.new_code_cell(
-            "import os\nfrom matplotlib.figure import Figure\n"
-            "figure = Figure()\nfigure.subplots().plot([0, 1])\n"
-            "print(os.environ['HOMOVIS_NOTEBOOK_BUDGET'])\nfigure"
-        ),
-    ]
-    nbformat.write(nbformat.v4.new_notebook(cells=cells), source / "99_page.ipynb")
-    index = export_html(tmp_path / "site", small=True, notebooks_dir=source)
-    page = (tmp_path / "site" / "99_page.html").read_text()
-    assert 'href="99_page.html"' in index.read_text()
-    assert "Does the export work?" in index.read_text()
-    assert "data:image/png;base64" in page and "small" in page
-
-
 def test_exporting_an_empty_directory_is_an_input_error(tmp_path):
     from homovis.cli.notebooks import export_html
 

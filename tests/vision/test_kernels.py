@@ -70,27 +70,28 @@ def test_a_shared_target_image_gives_the_same_frames_as_a_broadcast_one():
     rng = np.random.default_rng(4)
     target = target_view(CAMERA, SCENE, 0.3, rng)
     current = take_view(CAMERA, SCENE, np.array([[0.5, -8.0, 0.1], [-1.0, -12.0, -0.2]]), 0.3, rng)
-    masks = {
-        "plane_mask": target.plane_visible & current.plane_visible,
-        "offplane_mask": target.offplane_visible & current.offplane_visible,
-    }
+    plane_mask = target.plane_visible & current.plane_visible
+    offplane_mask = target.offplane_visible & current.offplane_visible
     for estimator in ("dlt", "robust"):
         shared = measure(
-            MatchSet(target.plane_px, current.plane_px),
-            MatchSet(target.offplane_px, current.offplane_px),
+            MatchSet(target.plane_px, current.plane_px, plane_mask),
+            MatchSet(target.offplane_px, current.offplane_px, offplane_mask),
             600.0,
             FrontEndOptions(estimator),
-            **masks,
         )
         broadcast = measure(
-            MatchSet(np.broadcast_to(target.plane_px, current.plane_px.shape), current.plane_px),
+            MatchSet(
+                np.broadcast_to(target.plane_px, current.plane_px.shape),
+                current.plane_px,
+                plane_mask,
+            ),
             MatchSet(
                 np.broadcast_to(target.offplane_px, current.offplane_px.shape),
                 current.offplane_px,
+                offplane_mask,
             ),
             600.0,
             FrontEndOptions(estimator),
-            **masks,
         )
         for name in ("H", "phi", "phi_t", "plane_rms_px", "parallax_px"):
             assert np.array_equal(getattr(shared, name), getattr(broadcast, name)), name
