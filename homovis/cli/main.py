@@ -21,9 +21,18 @@ from typing import Any
 import numpy as np
 
 from homovis.cli import measure as measure_cli
+from homovis.cli.boundary import (
+    BAD_INPUT,
+    Parser,
+    checked_output_file,
+    checked_output_folder,
+    exit_codes_epilog,
+    figure_formats,
+)
 from homovis.controllers.interface import ControllerSettings
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.registry import controller_names, make_controller
+from homovis.core.angles import wrap_angle
 from homovis.core.validation import InputError
 from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
 from homovis.model.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
@@ -32,14 +41,6 @@ from homovis.sim.run_metrics import run_metrics
 from homovis.sim.settings_io import json_safe, load_settings
 from homovis.sim.simulation import MEASUREMENTS, SimulationResult, SimulationSettings, simulate
 
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit code 2) instead of usage text."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 DEFAULTS = SimulationSettings()
 
 
@@ -47,6 +48,7 @@ def _simulate_parser(commands) -> None:
     parser = commands.add_parser(
         "simulate",
         help="run one closed loop and print the final pose",
+        epilog=exit_codes_epilog("simulate"),
         description="Run one closed loop. Options left out take their values from --settings "
         "FILE if given, else from the package defaults (shown below).",
     )
@@ -151,7 +153,9 @@ def _simulate_parser(commands) -> None:
 
 def _reproduce_parser(commands) -> None:
     parser = commands.add_parser(
-        "reproduce", help="run the paper's experiments, write figures and report"
+        "reproduce",
+        help="run the paper's experiments, write figures and report",
+        epilog=exit_codes_epilog("reproduce"),
     )
     parser.add_argument("--out", type=Path, default=Path("results"), metavar="DIR")
     parser.add_argument("--quick", action="store_true", help="fewer seeds and sweep points")
@@ -181,6 +185,7 @@ def _notebooks_parser(commands) -> None:
     parser = commands.add_parser(
         "notebooks",
         help="build the documentation site with every notebook executed (static HTML)",
+        epilog=exit_codes_epilog("notebooks"),
     )
     parser.add_argument(
         "--html", type=Path, required=True, metavar="OUT", help="directory of the site"
@@ -197,8 +202,12 @@ def build_parser() -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
     """
-    parser = _Parser(prog="homovis", description=__doc__.splitlines()[0])
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = Parser(
+        prog="homovis",
+        description="homovis: homography-based visual control of nonholonomic robots, from the "
+        "derivation to the closed loop.",
+    )
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     _simulate_parser(commands)
     _reproduce_parser(commands)
     _notebooks_parser(commands)
@@ -300,6 +309,8 @@ def run_simulate(arguments: argparse.Namespace) -> dict:
     x, z, phi_deg = arguments.start
     if not all(math.isfinite(value) for value in arguments.start):
         raise InputError(f"--start must be three finite numbers, got {arguments.start}")
+    checked_output_file("--json", arguments.json)
+    checked_output_file("--plot", arguments.plot, figure_formats())
     settings = simulation_settings(arguments)
     result = simulate(np.array([x, z, math.radians(phi_deg)]), settings)
     summary = summarize_run(result)
@@ -337,11 +348,11 @@ def summarize_run(result: SimulationResult, run: int = 0) -> dict:
     tracking_h13, tracking_h33 = result.tracking_error()
     settings = replace(result.settings, seed=result.seeds[run]).describe()
     return {
-        "final_state": {"x": x, "z": z, "phi_deg": math.degrees(phi)},
+        "final_state": {"x": x, "z": z, "phi_deg": _wrapped_deg(phi)},
         "start_state": {
             "x": float(result.pose[0, run, 0]),
             "z": float(result.pose[0, run, 1]),
-            "phi_deg": math.degrees(float(result.pose[0, run, 2])),
+            "phi_deg": _wrapped_deg(float(result.pose[0, run, 2])),
         },
         "final_position_error_m": float(result.final_position_error_m[run]),
         "final_orientation_error_deg": float(result.final_orientation_error_deg[run]),
@@ -374,6 +385,11 @@ def _executor(scheduler: str | None) -> Iterator[Any]:
         yield client
 
 
+def _wrapped_deg(angle: float) -> float:
+    """A heading [rad] in degrees, wrapped to (-180, 180]."""
+    return math.degrees(float(wrap_angle(angle)))
+
+
 def _finite_or_none(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
@@ -397,20 +413,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         if arguments.command == "simulate":
             run_simulate(arguments)
         elif arguments.command == "measure":
-            measure_cli.run(arguments)
+            return measure_cli.exit_code(measure_cli.run(arguments))
         elif arguments.command == "notebooks":
             from homovis.cli.notebooks import export_html
 
+            checked_output_folder("--html", arguments.html)
             print(f"wrote {export_html(arguments.html, arguments.small)}")
         else:
             from homovis.studies.reproduce import reproduce
+
+            checked_output_folder("--out", arguments.out)
 
             controllers = tuple(arguments.controllers)
             with _executor(arguments.scheduler) as executor:
                 reproduce(arguments.out, arguments.quick, executor, controllers, arguments.extended)
     except InputError as error:  # anything else is a bug: let its traceback show
         print(f"homovis {arguments.command}: error: {error}", file=sys.stderr)
-        return 2
+        return BAD_INPUT
     return 0
 
 

@@ -9,6 +9,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from homovis.cli.boundary import (
+    EXIT_CODES,
+    checked_output_file,
+    exit_codes_epilog,
+    figure_formats,
+)
 from homovis.core.validation import InputError
 from homovis.images.pair import DEFAULT_RATIO, detectors, measure_images
 from homovis.model.camera import DEFAULT_ALPHA_X_PX
@@ -26,6 +32,7 @@ def add_parser(commands) -> None:
         help="measure h13, h33, phi and phi_t between two images",
         description="Features, matches, the dominant plane, epipoles and angles from two "
         "images of the same size (homovis.images.pair.measure_images).",
+        epilog=exit_codes_epilog("measure"),
     )
     parser.add_argument("target", type=Path, metavar="TARGET_IMAGE")
     parser.add_argument("current", type=Path, metavar="CURRENT_IMAGE")
@@ -111,6 +118,8 @@ def run(arguments: argparse.Namespace) -> dict:
     dict
         The record (``PairMeasurement.record``).
     """
+    checked_output_file("--json", arguments.json)
+    checked_output_file("--plot", arguments.plot, figure_formats())
     target, current = read_image(arguments.target), read_image(arguments.current)
     if target.shape[:2] != current.shape[:2]:
         raise InputError(
@@ -147,3 +156,24 @@ def run(arguments: argparse.Namespace) -> dict:
 
         matches_figure(target, current, result).savefig(arguments.plot, dpi=110)
     return record
+
+
+def exit_code(record: dict) -> int:
+    """The exit code of ``homovis measure`` for its record (``EXIT_CODES["measure"]``).
+
+    Parameters
+    ----------
+    record : dict
+        ``PairMeasurement.record()``.
+
+    Returns
+    -------
+    int
+        0 for a valid measurement, 4 when phi_t was not measured, 3 when there is no usable H.
+    """
+    codes = EXIT_CODES["measure"]
+    if record["status"] == "ok":
+        return codes["valid measurement"]
+    if record["status"] == "phi_t_held":
+        return codes["H, h13, h33 and phi measured, phi_t not (no parallax)"]
+    return codes["no valid measurement (no usable H)"]

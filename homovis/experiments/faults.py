@@ -78,6 +78,14 @@ def bad_input_cases() -> list[tuple[str, str]]:
             "CLI: `--settings missing.json`",
             _cli("simulate", "--start", "-5", "-15", "5", "--settings", "missing.json"),
         ),
+        (
+            "CLI: `--json missing/run.json`",
+            _cli("simulate", "--start", "-5", "-15", "5", "--json", "missing/run.json"),
+        ),
+        (
+            "CLI: `--plot run.xyz`",
+            _cli("simulate", "--start", "-5", "-15", "5", "--plot", "run.xyz"),
+        ),
     ]
 
 

@@ -293,8 +293,11 @@ def test_measure_cli_writes_the_record_as_strict_json(tmp_path, target_image):
     target, current = tmp_path / "target.png", tmp_path / "current.png"
     cv2.imwrite(str(target), target_image[..., ::-1])
     cv2.imwrite(str(current), render(WORLD, CAMERA, _pose(0.0, 0.0, 3.0))[..., ::-1])
+    from homovis.cli.boundary import EXIT_CODES
+
+    held = EXIT_CODES["measure"]["H, h13, h33 and phi measured, phi_t not (no parallax)"]
     done = _measure_cli(str(target), str(current), "--json", str(tmp_path / "r.json"))
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == held, done.stderr  # a pure rotation: no parallax, no phi_t
     record = json.loads((tmp_path / "r.json").read_text())
     keys = {"h13", "h33", "phi_deg", "phi_t_deg", "H", "status", "plane_matches"}
     assert keys | {"parallax_matches", "rejected_matches"} <= set(record)
@@ -303,7 +306,7 @@ def test_measure_cli_writes_the_record_as_strict_json(tmp_path, target_image):
     assert record["aligned_corners"] >= 100  # H refined on the images by default
     plain = tmp_path / "plain.json"
     done = _measure_cli(str(target), str(current), "--no-align", "--json", str(plain))
-    assert done.returncode == 0 and json.loads(plain.read_text())["aligned_corners"] == 0
+    assert done.returncode == held and json.loads(plain.read_text())["aligned_corners"] == 0
 
 
 def test_a_record_without_h_is_written_with_nulls_not_nan():
