@@ -39,16 +39,35 @@ from homovis.model.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.model.world import WORLDS
 from homovis.sim.run_metrics import run_metrics
 from homovis.sim.settings_io import json_safe, load_settings
-from homovis.sim.simulation import MEASUREMENTS, SimulationResult, SimulationSettings, simulate
+from homovis.sim.simulation import (
+    BOUNDS,
+    MAX_FRAMES,
+    MAX_START_M,
+    MEASUREMENTS,
+    SimulationResult,
+    SimulationSettings,
+    simulate,
+)
 
 DEFAULTS = SimulationSettings()
+
+
+def _bounds_text() -> str:
+    """The settings' bounds (``homovis.sim.simulation.BOUNDS``) as one help sentence."""
+    bounds = ", ".join(
+        f"{name} in [{low:.10g}, {high:.10g}]" for name, (low, high) in BOUNDS.items()
+    )
+    return (
+        f"Bounds: {bounds}; at most {MAX_FRAMES} frames (duration / period); starts within "
+        f"{MAX_START_M:g} m of the target."
+    )
 
 
 def _simulate_parser(commands) -> None:
     parser = commands.add_parser(
         "simulate",
         help="run one closed loop and print the final pose",
-        epilog=exit_codes_epilog("simulate"),
+        epilog=_bounds_text() + " " + exit_codes_epilog("simulate"),
         description="Run one closed loop. Options left out take their values from --settings "
         "FILE if given, else from the package defaults (shown below).",
     )

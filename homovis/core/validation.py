@@ -41,7 +41,10 @@ def require_finite(name: str, value: Any) -> np.ndarray:
     InputError
         If ``value`` is not numeric, or an entry is NaN or infinite.
     """
-    array = np.asarray(value, dtype=float)
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be numbers, got {value!r}") from None
     if not np.all(np.isfinite(array)):
         raise InputError(f"{name} must be finite, got {_show(value)}")
     return array
@@ -211,6 +214,8 @@ def require_points(name: str, value: Any) -> np.ndarray:
 
 
 def _scalar(name: str, value: Any) -> float:
+    if isinstance(value, (str, bytes, bool, np.bool_)):  # float() would take "0.3" and True
+        raise InputError(f"{name} must be a number, got {value!r}")
     try:
         number = float(value)
     except (TypeError, ValueError):

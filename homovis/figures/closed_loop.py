@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from homovis.core.validation import InputError
 from homovis.sim.simulation import SimulationResult
 
 # (label, result, run index within the result's batch)
@@ -134,4 +135,9 @@ def plot_run(result: SimulationResult, run: int = 0) -> Figure:
     -------
     matplotlib.figure.Figure
     """
+    if not isinstance(result, SimulationResult):
+        raise InputError(f"result must be a SimulationResult, got {type(result).__name__}")
+    runs = result.pose.shape[1]
+    if isinstance(run, bool) or not isinstance(run, (int, np.integer)) or not 0 <= run < runs:
+        raise InputError(f"run must be an integer in [0, {runs - 1}], got {run!r}")
     return run_panels_figure([(f"run {run} (seed {result.seeds[run]})", result, run)])

@@ -140,4 +140,5 @@ def target_bearing(pose: np.ndarray) -> np.ndarray:
         (...) phi_t [rad].
     """
     pose = np.asarray(pose, dtype=float)
-    return -np.arctan(pose[..., 0] / pose[..., 1])
+    with np.errstate(divide="ignore", invalid="ignore"):  # beside the target: +-pi/2; at it: NaN
+        return -np.arctan(pose[..., 0] / pose[..., 1])

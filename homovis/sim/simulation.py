@@ -34,7 +34,6 @@ from homovis.core.validation import (
     require_count,
     require_finite,
     require_in_range,
-    require_nonnegative,
     require_offset,
     require_positive,
 )
@@ -55,6 +54,22 @@ DEFAULT_PERIOD_S = 0.1  # 10 frames per second
 # STOPS[code] is True for the statuses that come with (0, 0)
 STOPS = np.isin(np.arange(max(Status) + 1), sorted(int(s) for s in STOPPING))
 MEASUREMENTS = ("exact", "image", "rendered")
+# What one run can be asked for in bounded time and memory (docs/reliability.md lists them):
+# field -> (smallest, largest), in the field's unit.
+BOUNDS: dict[str, tuple[float, float]] = {
+    "sigma_px": (0.0, 100.0),  # beyond it no frame gives an H
+    "duration_s": (1e-3, 1e5),
+    "period_s": (1e-4, 10.0),
+    "outlier_fraction": (0.0, 0.9),
+    "parallax_floor_px": (0.0, 1e3),
+    "seed": (0, 2**32 - 1),
+    "scene_seed": (0, 2**32 - 1),
+    "latency_frames": (0, 1000),
+    "plane_points": (4, 10_000),
+    "offplane_points": (4, 10_000),
+}
+MAX_FRAMES = 1_000_000  # duration_s / period_s: the time series of one run stay below 1 GB
+MAX_START_M = 1000.0  # |x|, |z| of a start: the scene spans tens of metres
 # A run has converged when it ends this close to the target.
 CONVERGED_POSITION_M = 0.1
 CONVERGED_ORIENTATION_DEG = 1.0
@@ -140,18 +155,22 @@ class SimulationSettings:
             raise InputError(f"world must be one of {WORLDS}, got {self.world!r}")
         if self.measurement not in MEASUREMENTS:
             raise InputError(f"measurement must be one of {MEASUREMENTS}, got {self.measurement!r}")
-        require_nonnegative("sigma_px", self.sigma_px)
-        require_count("seed", self.seed, 0)
+        for name, (low, high) in BOUNDS.items():
+            value = getattr(self, name)
+            if isinstance(low, int) and isinstance(high, int):
+                require_count(name, value, low)
+                if value > high:
+                    raise InputError(f"{name} must be an integer <= {high}, got {value!r}")
+            else:
+                require_in_range(name, value, low, high)
         offset = require_offset("camera_offset", self.camera_offset)
         object.__setattr__(self, "camera_offset", offset)  # a tuple of floats
-        require_count("scene_seed", self.scene_seed, 0)
-        require_positive("duration_s", self.duration_s)
-        require_in_range("period_s", self.period_s, 1e-4, self.duration_s)
-        require_in_range("outlier_fraction", self.outlier_fraction, 0.0, 0.9)
-        require_nonnegative("parallax_floor_px", self.parallax_floor_px)
-        require_count("latency_frames", self.latency_frames, 0)
-        require_count("plane_points", self.plane_points, 4)
-        require_count("offplane_points", self.offplane_points, 4)
+        require_in_range("period_s", self.period_s, BOUNDS["period_s"][0], self.duration_s)
+        if self.duration_s / self.period_s > MAX_FRAMES:
+            raise InputError(
+                f"duration_s / period_s gives {self.duration_s / self.period_s:.0f} frames, "
+                f"more than {MAX_FRAMES}"
+            )
         if self.target_tolerance is not None:
             for name, value in zip(("h13", "h33"), self.target_tolerance, strict=True):
                 require_positive(f"target_tolerance ({name})", value)
@@ -336,7 +355,13 @@ def simulate(
     -------
     SimulationResult
     """
-    settings = settings or SimulationSettings()
+    if settings is None:
+        settings = SimulationSettings()
+    elif not isinstance(settings, SimulationSettings):
+        raise InputError(
+            "settings must be a SimulationSettings (hv.SimulationSettings(**fields), or "
+            f"hv.load_settings(path) for a file), got {type(settings).__name__}"
+        )
     pose = _start_poses(starts)
     runs = pose.shape[0]
     seeds = require_seeds(
@@ -429,6 +454,11 @@ def _start_poses(starts: np.ndarray | tuple[float, float, float]) -> np.ndarray:
     if array.shape[-1:] != (3,) or array.ndim > 2:
         raise InputError(
             f"starts must have shape (3,) or (runs, 3) = (x, z, phi), got {array.shape}"
+        )
+    if np.abs(array[..., :2]).max() > MAX_START_M:
+        raise InputError(
+            f"starts must lie within {MAX_START_M:g} m of the target in x and z, got "
+            f"{np.abs(array[..., :2]).max():.4g} m"
         )
     return np.atleast_2d(array).astype(float)
 

@@ -251,8 +251,11 @@ def test_cli_simulate_writes_the_documented_json(tmp_path, capsys):
     ("arguments", "message"),
     [
         (["--start", "1", "2", "nan"], "--start must be three finite numbers"),
-        (["--start", "-5", "-15", "5", "--noise", "-1"], "sigma_px must be >= 0"),
-        (["--start", "-5", "-15", "5", "--duration", "0"], "duration_s must be > 0"),
+        (["--start", "-5", "-15", "5", "--noise", "-1"], "sigma_px must be in [0.0, 100.0]"),
+        (
+            ["--start", "-5", "-15", "5", "--duration", "0"],
+            "duration_s must be in [0.001, 100000.0]",
+        ),
     ],
 )
 def test_cli_bad_input_exits_2_with_one_line(arguments, message, capsys):
