@@ -114,16 +114,18 @@ class ImageMeasurement:
     """
 
     def __init__(self, imaging: SimulatedImaging, scene: Scene, streams: RunStreams) -> None:
-        camera, sigma_px = imaging.camera, imaging.sigma_px
-        self.imaging, self.camera, self.scene = imaging, camera, scene
-        self.alpha_x, self.camera_offset = imaging.alpha_x_assumed, imaging.camera_offset
-        self.sigma, self.outliers = sigma_px, imaging.outlier_fraction
-        self.bad_frames = frozenset(imaging.bad_frames)
+        self.imaging, self.scene = imaging, scene
+        self._bad_frames = frozenset(imaging.bad_frames)
         points = len(scene.plane_points) + len(scene.offplane_points)
         runs = len(streams.seeds)
-        target_noise = streams.once("target", "normal", (points, 2)) if sigma_px > 0 else None
+        noisy = imaging.sigma_px > 0
+        target_noise = streams.once("target", "normal", (points, 2)) if noisy else None
         self.target = take_view(
-            camera, scene, np.zeros((runs, 3)), sigma_px, draws=ViewDraws(target_noise)
+            imaging.camera,
+            scene,
+            np.zeros((runs, 3)),
+            imaging.sigma_px,
+            draws=ViewDraws(target_noise),
         )
         self._noise = streams.frame_draws("frames", "normal", (points, 2))
         self._wrong = streams.frame_draws("outliers", "uniform", (points, 3))
@@ -133,7 +135,7 @@ class ImageMeasurement:
         self._frame = 0
 
     def __call__(self, axle_pose: np.ndarray) -> Outputs:
-        view, hypotheses = self._view(camera_pose(axle_pose, self.camera_offset))
+        view, hypotheses = self._view(camera_pose(axle_pose, self.imaging.camera_offset))
         plane_ok = (view.plane_visible & self.target.plane_visible).sum(-1) >= MIN_PLANE_MATCHES
         off_seen = (view.offplane_visible & self.target.offplane_visible).sum(-1)
         usable = plane_ok & (off_seen >= MIN_OFFPLANE_MATCHES)
@@ -186,13 +188,15 @@ class ImageMeasurement:
 
     def _view(self, pose: np.ndarray) -> tuple[View, np.ndarray]:
         """This frame's image from every run's pose, and its epipole hypotheses' draws."""
-        wrong = 1.0 if self._frame in self.bad_frames else self.outliers  # fault injection
+        imaging = self.imaging
+        wrong = 1.0 if self._frame in self._bad_frames else imaging.outlier_fraction  # faults
         self._frame += 1
-        noise = self._noise.next() if self.sigma > 0 else None
-        uniforms = self._wrong.next() if self.outliers > 0 or self.bad_frames else None
+        noise = self._noise.next() if imaging.sigma_px > 0 else None
+        draw_wrong = imaging.outlier_fraction > 0 or self._bad_frames
+        uniforms = self._wrong.next() if draw_wrong else None
         draws = ViewDraws(noise, *((None, None) if uniforms is None else _split(uniforms)))
         view = take_view(
-            self.camera, self.scene, pose, self.sigma, draws=draws, outlier_fraction=wrong
+            imaging.camera, self.scene, pose, imaging.sigma_px, draws=draws, outlier_fraction=wrong
         )
         return view, self._hypotheses.next()
 
@@ -217,7 +221,7 @@ class ImageMeasurement:
         return measure_views(
             _subset(self.target, runs),
             _subset(view, runs),
-            self.alpha_x,
+            self.imaging.alpha_x_assumed,
             self.imaging.options,
             hypothesis_draws=hypotheses[runs],
         )

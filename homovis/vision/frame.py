@@ -139,6 +139,25 @@ class FrontEndOptions:
         require_positive("robust_threshold_px", self.robust_threshold_px)
         require_nonnegative("match_noise_px", self.match_noise_px)
 
+    def kernel_thresholds(self) -> tuple[float, float, float, float]:
+        """The thresholds ``kernels.frame_batch`` takes: the epipole inliers' and the parallax
+        test's, each a ratio to the frame's noise and a floor, both scaled by
+        ``match_noise_px`` where the plane points are located better than the matches.
+
+        Returns
+        -------
+        tuple of float
+            (epipole threshold ratio [-], its floor [px], parallax-to-noise ratio [-],
+            parallax floor [px]).
+        """
+        noise = self.match_noise_px
+        return (
+            EPIPOLE_THRESHOLD_TO_NOISE,
+            max(EPIPOLE_THRESHOLD_FLOOR_PX, EPIPOLE_THRESHOLD_TO_NOISE * noise),
+            float(self.parallax_to_noise),
+            max(float(self.parallax_floor_px), self.parallax_to_noise * noise),
+        )
+
 
 DEFAULT_OPTIONS = FrontEndOptions()
 
@@ -173,28 +192,21 @@ def measure(
         Every field with the batch shape first; h22 = 1, angles in rad.
     """
     alpha_x = require_positive("alpha_x", alpha_x)
-    estimator, match_noise_px = options.estimator, options.match_noise_px
-    parallax_to_noise, parallax_floor_px = options.parallax_to_noise, options.parallax_floor_px
-    robust_threshold_px = options.robust_threshold_px
+    estimator = options.estimator
     p1, p2, plane_valid = _checked(plane, "plane")
     q1, q2, off_valid = _checked(offplane, "offplane")
     require_offplane_matches(off_valid)
     batch = p2.shape[:-2]
     draws = hypothesis_uniforms(batch, DEFAULT_HYPOTHESES, rng, hypothesis_draws)
     if estimator == "robust":
-        inliers = _robust(p1, p2, plane_valid, robust_threshold_px)
+        inliers = _robust(p1, p2, plane_valid, options.robust_threshold_px)
     else:
         inliers = plane_valid
 
     def flat(a: np.ndarray, trailing: int) -> np.ndarray:  # (frames, ...); a shared target: 1
         return a.reshape(-1, *a.shape[a.ndim - trailing :])
 
-    thresholds = (
-        EPIPOLE_THRESHOLD_TO_NOISE,
-        max(EPIPOLE_THRESHOLD_FLOOR_PX, EPIPOLE_THRESHOLD_TO_NOISE * match_noise_px),
-        float(parallax_to_noise),
-        max(float(parallax_floor_px), parallax_to_noise * match_noise_px),
-    )
+    thresholds = options.kernel_thresholds()
     *estimates, codes, infos = kernels.frame_batch(
         flat(p1, 2),
         flat(p2, 2),
