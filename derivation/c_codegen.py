@@ -75,7 +75,7 @@ class CFunction:
 
 # Which Python functions the C library carries, under which C name and comment, with which
 # of their outputs (None: all).  The expressions and the argument order are the Python
-# spec's; ``{model}`` stands for each kinematic model.
+# spec's.  (module, function, C name, outputs, comment):
 C_FUNCTIONS: tuple[tuple[str, str, str, tuple[str, ...] | None, str], ...] = (
     (
         "homography",
@@ -112,22 +112,23 @@ C_FUNCTIONS: tuple[tuple[str, str, str, tuple[str, ...] | None, str], ...] = (
         None,
         "Phase 2 when |phi_t(T1)| < phi_t_min: h13_d decays to 0 like h33_d.",
     ),
+)
+# The same for each kinematic model's module, ``{model}`` its name: (function, C name,
+# outputs, comment).
+MODEL_C_FUNCTIONS: tuple[tuple[str, str, tuple[str, ...] | None, str], ...] = (
     (
-        "{model}",
         "state_derivative",
         "homovis_{model}_state_derivative",
         None,
         "(x', z', phi') of the {model} model.",
     ),
     (
-        "{model}",
         "target_determinant",
         "homovis_{model}_target_determinant",
         None,
         "det L at the target (H = I), {model} model: the guard's scale.",
     ),
     (
-        "{model}",
         "control_law_parts",
         "homovis_{model}_control_law_parts",
         None,
@@ -176,23 +177,16 @@ def _emit(name: str, summary: str, spec: _Spec, outputs: Sequence[str] | None) -
 
 def c_functions(modules: Mapping[str, Mapping[str, _Spec]]) -> list[CFunction]:
     """The C library's expression kernels, picked from the Python emitter's specs
-    (``modules[module][function]``) by ``C_FUNCTIONS`` and ``WHOLE_MODULES``."""
-    functions = []
-    for module, function, c_name, outputs, summary in C_FUNCTIONS:
-        if module != "{model}":
-            functions.append(_emit(c_name, summary, modules[module][function], outputs))
+    (``modules[module][function]``) by ``C_FUNCTIONS``, ``MODEL_C_FUNCTIONS`` and
+    ``WHOLE_MODULES``."""
+    functions = [
+        _emit(c_name, summary, modules[module][function], outputs)
+        for module, function, c_name, outputs, summary in C_FUNCTIONS
+    ]
     for model in MODELS:
-        for module, function, c_name, outputs, summary in C_FUNCTIONS:
-            if module == "{model}":
-                spec = modules[model.name][function]
-                functions.append(
-                    _emit(
-                        c_name.format(model=model.name),
-                        summary.format(model=model.name),
-                        spec,
-                        outputs,
-                    )
-                )
+        for function, c_name, outputs, summary in MODEL_C_FUNCTIONS:
+            name, text = c_name.format(model=model.name), summary.format(model=model.name)
+            functions.append(_emit(name, text, modules[model.name][function], outputs))
     for module in WHOLE_MODULES:
         for spec in modules[module].values():
             functions.append(_emit(f"homovis_{spec.name}", spec.summary, spec, None))
