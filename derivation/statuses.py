@@ -25,10 +25,13 @@ STATUSES = (
     StatusCode("TOO_FEW_POINTS", 3, True, "not enough matches in view for H or the epipoles"),
     StatusCode("BAD_HOMOGRAPHY", 4, True, "H could not be estimated, or fits its matches badly"),
     StatusCode(
-        "PHI_T_HELD", 5, False, "too little parallax: phi from trace(H), phi_t held (goes on)"
+        "PHI_T_HELD", 5, False, "too little parallax: phi from H's column 1, phi_t held (goes on)"
     ),
     StatusCode("TARGET_REACHED", 6, True, "after T2, H is the identity within the tolerances"),
     StatusCode("BAD_ARGUMENT", 7, True, "a null pointer or an invalid setting (C): nothing done"),
+    StatusCode(
+        "NEAR_GOAL", 8, False, "near the goal at the first frame: the near-goal manoeuvre drives"
+    ),
 )
 
 

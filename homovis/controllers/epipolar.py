@@ -16,7 +16,7 @@ from the same plane-parallax estimator as the paper's law, and the steps are:
    target's axis, decays while the robot approaches; h33 - 1 = (n_z / d) z on the target's
    axis, so its sign also makes the robot reverse towards a target behind it;
 3. **rotate** (v = 0, omega = -k_phi phi) to the final heading, phi from the front end
-   (from trace(H) once the epipoles are unreliable).
+   (from H's first column once the epipoles are unreliable).
 
 The epipole angles are a_t = -phi_t and a_c = phi - phi_t (mod pi), from the front end's
 angles (``homovis.core.angles``), so the values the front end holds near the target are the ones
@@ -30,7 +30,7 @@ which this scheme cannot tell apart (the report's target-behind grid shows the c
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -41,6 +41,7 @@ from homovis.controllers.interface import (
     guarded_commands,
     no_desired,
 )
+from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.core.angles import wrap_half_turn
 from homovis.core.validation import require_positive
 from homovis.generated import baselines
@@ -76,6 +77,9 @@ class EpipolarControl:
     default_duration_s : float
         Run length unless told [s]; at 100 s it is still 0.18 m short of the target from
         (-10, -25, -5 deg).
+    near_goal : NearGoalManoeuvre or None
+        What it does when it starts near the goal (``homovis.controllers.near_goal``);
+        None: its own law from every start.
     """
 
     k_c: float = 0.5  # turn gain [1/s]
@@ -88,6 +92,7 @@ class EpipolarControl:
     h33_tolerance: float = 2e-4  # |h33 - 1| that ends the approach
     alpha_x: float = DEFAULT_ALPHA_X_PX  # the focal length its front end assumes [px]
     default_duration_s: float = 150.0  # [s]: at 100 s it is still 0.18 m short of the target
+    near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
 
     def __post_init__(self) -> None:
         for name in ("k_c", "k_s", "lambda_t", "k_v", "k_phi", "v_max", "alpha_x"):
@@ -95,6 +100,7 @@ class EpipolarControl:
         require_positive("turn_tolerance", self.turn_tolerance)
         require_positive("h33_tolerance", self.h33_tolerance)
         require_positive("default_duration_s", self.default_duration_s)
+        object.__setattr__(self, "near_goal", checked_manoeuvre(self.near_goal))
 
     @property
     def name(self) -> str:
@@ -137,6 +143,7 @@ class EpipolarSteering:
     def __init__(self, control: EpipolarControl, runs: int) -> None:
         self.control = control
         self.phase = np.full(runs, TURN)
+        self.near_goal = None if control.near_goal is None else control.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:
         """One frame's commands.
@@ -170,4 +177,9 @@ class EpipolarSteering:
         omega = np.select(chosen, [omega_turn, omega_drive], omega_rotate)
         v, omega, status = guarded_commands(v, omega)
         runs = len(frame.h13)
-        return Command(v, omega, status, np.where(started, self.phase, 0), no_desired(runs))
+        command = Command(v, omega, status, np.where(started, self.phase, 0), no_desired(runs))
+        if self.near_goal is None:
+            return command
+        # it assumes no plane: the manoeuvre's own constant scales its pose estimate
+        pose = pose_from_frame(frame, c.alpha_x, self.near_goal.manoeuvre.n_z_over_d_if_unknown)
+        return self.near_goal.apply(frame, pose, command)

@@ -23,7 +23,7 @@ with the assumed plane constant n_z / d (a gain, as in the paper's L).
    bound ``phi_ahead`` forwards, ``phi_behind`` backwards (a reversing robot that turns far
    from the axis loses the scene).
 3. **final**: (h13, h33) -> (0, 1) by eq. (9) of the rigid model, which needs neither phi
-   nor phi_t (near the target both come from trace(H) and a held epipole and are noisy).
+   nor phi_t (near the target both come from H's first column and a held epipole and are noisy).
 
 Switches (each needs a condition the other side cannot meet at once: no chattering; stated
 once in ``derivation/extended_phases.py`` and emitted to Python and C):
@@ -47,7 +47,7 @@ does not (noise, a wrong n_z / d); the frames where it acts are recorded (``satu
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -60,6 +60,7 @@ from homovis.controllers.interface import (
     no_desired,
     saturation_scale,
 )
+from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.core.validation import InputError, require_in_range, require_positive
 from homovis.generated import extended as laws
 from homovis.generated import extended_phases as switching
@@ -118,6 +119,9 @@ class ExtendedControl:
         Room ahead a run needs to cross again [m].
     default_duration_s : float
         Run length unless told [s].
+    near_goal : NearGoalManoeuvre or None
+        What it does when it starts near the goal (``homovis.controllers.near_goal``);
+        None: its own law from every start.
     """
 
     alpha_x: float = DEFAULT_ALPHA_X_PX  # the focal length it assumes [px]
@@ -142,6 +146,7 @@ class ExtendedControl:
     z_cap: float = 14.0  # [m] in front of the target
     z_room: float = 3.0  # [m]
     default_duration_s: float = DEFAULT_DURATION_S  # what `homovis simulate` runs by default
+    near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
 
     def __post_init__(self) -> None:
         require_positive("alpha_x", self.alpha_x)
@@ -155,6 +160,7 @@ class ExtendedControl:
         require_in_range("bearing_abort", self.bearing_abort, 0.0, math.pi / 2)
         for name in ("z_final", "h13_final", "z_cap", "z_room", "default_duration_s"):
             require_positive(name, getattr(self, name))
+        object.__setattr__(self, "near_goal", checked_manoeuvre(self.near_goal))
         if self.omega_f >= self.omega_max:
             raise InputError(
                 f"v_max / ell must be < omega_max (the heading references' rate leaves room "
@@ -267,6 +273,7 @@ class ExtendedSteering:
     def __init__(self, control: ExtendedControl, runs: int) -> None:
         self.control = control
         self.phase = np.full(runs, WAITING)
+        self.near_goal = None if control.near_goal is None else control.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:
         """One frame's commands: the phase switches, then the phase's law, bounded.
@@ -292,9 +299,12 @@ class ExtendedSteering:
             "phi_d": heading,
             "phase": self.phase.copy(),
         }
-        return Command(
+        command = Command(
             v / scale, omega / scale, status, self.phase.copy(), no_desired(len(v)), diagnostics
         )
+        if self.near_goal is None:
+            return command
+        return self.near_goal.apply(frame, pose_from_frame(frame, c.alpha_x, c.n_z_over_d), command)
 
     def _next_phase(self, frame: FrameRecord, z_hat: np.ndarray) -> np.ndarray:
         """Each run's phase after this frame's switches (the generated rules)."""

@@ -17,7 +17,7 @@ velocity limits scale (v, omega) together, keeping their ratio (the path's curva
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from types import ModuleType
 from typing import Any
@@ -32,6 +32,7 @@ from homovis.controllers.interface import (
     FrameRecord,
     saturation_scale,
 )
+from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.controllers.trajectories import AFTER_T2, DesiredTrajectories, TrajectoryOptions
 from homovis.core.validation import (
     InputError,
@@ -74,6 +75,9 @@ class Controller:
         With an offset, the axle's bearing is held within this distance of the target [m].
     default_duration_s : float
         Run length unless told [s] (the paper's 100 s).
+    near_goal : NearGoalManoeuvre or None
+        What it does when it starts near the goal (``homovis.controllers.near_goal``);
+        None: its own law from every start.
     """
 
     law: str = "published"
@@ -90,9 +94,11 @@ class Controller:
     # generated ``offset`` model); the published law belongs to eq. (4) and ignores it.
     camera_offset: tuple[float, float] | None = None
     # With an offset, the axle's bearing -atan(x/z) is held within this distance of the
-    # target [m], where it turns fast (docs/adding-a-model.md: 0 m leaves 1.7 cm from one start)
-    axle_bearing_hold_m: float = 0.05
+    # target [m], where it turns fast (docs/adding-a-model.md: 0 m leaves 1.7 cm from one start;
+    # 5 cm left one of 20 noisy runs 16 cm off)
+    axle_bearing_hold_m: float = 0.1
     default_duration_s: float = 100.0  # the paper's runs [s]
+    near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:
@@ -110,6 +116,7 @@ class Controller:
                 raise InputError("the published law has no camera offset (eq. 4 as printed)")
         require_nonnegative("axle_bearing_hold_m", self.axle_bearing_hold_m)
         require_positive("default_duration_s", self.default_duration_s)
+        object.__setattr__(self, "near_goal", checked_manoeuvre(self.near_goal))
         for name in ("v_max", "omega_max"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
@@ -284,6 +291,7 @@ class HomographyTracking:
         self.desired = DesiredTrajectories(trajectory, controller.alpha_x)
         self.target_tolerance = target_tolerance
         self._held_bearing: np.ndarray | None = None
+        self.near_goal = None if controller.near_goal is None else controller.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:
         """One frame's commands.
@@ -314,7 +322,11 @@ class HomographyTracking:
             )
             status = np.where(reached, Status.TARGET_REACHED, status)
             v, omega = np.where(reached, 0.0, v), np.where(reached, 0.0, omega)
-        return Command(v, omega, status, goal.phase, {"h13_d": goal.h13, "h33_d": goal.h33})
+        command = Command(v, omega, status, goal.phase, {"h13_d": goal.h13, "h33_d": goal.h33})
+        if self.near_goal is None:
+            return command
+        pose = pose_from_frame(frame, self.controller.alpha_x, self.controller.n_z_over_d)
+        return self.near_goal.apply(frame, pose, command)
 
     def _bearing(self, frame: FrameRecord) -> np.ndarray:
         """phi_t the trajectories steer by: the camera's, or the axle's for an offset camera."""

@@ -35,6 +35,7 @@ from homovis.controllers.interface import (
     guarded_commands,
     no_desired,
 )
+from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.core.angles import wrap_angle
 from homovis.core.validation import InputError, require_finite, require_positive
 from homovis.generated import baselines, offset
@@ -75,6 +76,9 @@ class PoseRegulator:
         Its estimate of the plane distance [m].
     default_duration_s : float
         Run length unless told [s]; at 100 s it ends 0.8-3.3 cm off.
+    near_goal : NearGoalManoeuvre or None
+        What it does when it starts near the goal (``homovis.controllers.near_goal``);
+        None: its own law from every start.
     """
 
     source: str = "decomposition"  # "decomposition" (from H) or "oracle" (the true pose)
@@ -86,6 +90,7 @@ class PoseRegulator:
     plane_normal: tuple[float, float, float] = field(default_factory=default_normal)
     d: float = DEFAULT_PLANE_DISTANCE_M  # its estimate of the plane distance [m]
     default_duration_s: float = 150.0  # [s]: at 100 s it ends 0.8-3.3 cm off
+    near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
 
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
@@ -96,6 +101,7 @@ class PoseRegulator:
         if normal.shape != (3,) or not math.isclose(float(np.linalg.norm(normal)), 1.0):
             raise InputError(f"plane_normal must be a unit 3-vector, got {self.plane_normal!r}")
         object.__setattr__(self, "plane_normal", tuple(float(n) for n in normal))
+        object.__setattr__(self, "near_goal", checked_manoeuvre(self.near_goal))
 
     @property
     def name(self) -> str:
@@ -164,6 +170,7 @@ class PoseRegulation:
     def __init__(self, regulator: PoseRegulator, camera_offset: tuple[float, float]) -> None:
         self.regulator = regulator
         self.camera_offset = camera_offset
+        self.near_goal = None if regulator.near_goal is None else regulator.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:
         """One frame's commands.
@@ -180,26 +187,41 @@ class PoseRegulation:
         """
         runs = len(frame.h13)
         diagnostics = {}
-        if self.regulator.source == "oracle":
-            if frame.true_pose is None:
-                raise InputError("the pose-oracle controller needs the true pose (simulation)")
-            pose = frame.true_pose
-        else:
-            pose, diagnostics["wrong_solution"] = self._decomposed(frame)
+        oracle = self.regulator.source == "oracle"
+        true_pose = frame.true_pose
+        if oracle and true_pose is None:
+            raise InputError("the pose-oracle controller needs the true pose (simulation)")
+        near_pose = true_pose if true_pose is not None and oracle else self._planar_pose(frame)
+        parked = np.zeros(runs, bool)
+        if self.near_goal is not None:
+            parked = self.near_goal.driving(frame.started, near_pose)
+        if oracle:
+            pose = near_pose
+        else:  # the manoeuvre's runs need no decomposition
+            pose, diagnostics["wrong_solution"] = self._decomposed(frame, frame.started & ~parked)
         finite = np.isfinite(pose).all(-1)
         v, omega = self.regulator.command(np.where(finite[:, None], pose, 0.0))
-        v, omega, status = guarded_commands(v, omega, finite, Status.BAD_HOMOGRAPHY)
-        phase = np.ones(runs, int)
-        return Command(v, omega, status, phase, no_desired(runs), diagnostics)
+        v, omega, status = guarded_commands(v, omega, finite | parked, Status.BAD_HOMOGRAPHY)
+        command = Command(v, omega, status, np.ones(runs, int), no_desired(runs), diagnostics)
+        if self.near_goal is None:
+            return command
+        return self.near_goal.apply(frame, near_pose, command)
 
-    def _decomposed(self, frame: FrameRecord) -> tuple[np.ndarray, np.ndarray]:
-        """Each run's axle pose from its H, and whether the chosen solution is the wrong one."""
+    def _planar_pose(self, frame: FrameRecord) -> np.ndarray:
+        """The pose the near-goal manoeuvre steers by for the decomposition: the planar estimate
+        from H's entries (near the target the decomposition is ill-conditioned)."""
+        law = self.regulator
+        return pose_from_frame(frame, law.alpha_x, law.plane_normal[2] / law.d)
+
+    def _decomposed(self, frame: FrameRecord, runs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The axle pose of each of ``runs`` from its H (NaN elsewhere), and whether the chosen
+        solution is the wrong one."""
         law = self.regulator
         poses, wrong = np.full((len(frame.h13), 3), np.nan), np.zeros(len(frame.h13), bool)
         truth = (
             None if frame.true_pose is None else camera_pose(frame.true_pose, self.camera_offset)
         )
-        for run in map(int, np.flatnonzero(frame.started)):
+        for run in map(int, np.flatnonzero(runs)):
             target, current = _inlier_matches(frame, run)
             found = decompose(frame.H[run], law.alpha_x, law.plane_normal, law.d, target, current)
             poses[run] = found.pose

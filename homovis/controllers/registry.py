@@ -16,7 +16,7 @@ first time the registry is read.  ``register_controller`` adds one at run time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import asdict, dataclass, fields, is_dataclass
 from importlib.metadata import entry_points
 from typing import Any
 
@@ -139,7 +139,11 @@ def controller_record(controller: ControllerSettings) -> dict[str, Any]:
         ``name`` and every field.
     """
     values = {f.name: getattr(controller, f.name) for f in fields(controller)}  # type: ignore[arg-type]
-    return {"name": controller.name, **values}
+    plain = {
+        name: asdict(value) if is_dataclass(value) and not isinstance(value, type) else value
+        for name, value in values.items()
+    }  # nested settings (a controller's near_goal) as dicts, which its type accepts back
+    return {"name": controller.name, **plain}
 
 
 def controller_from_record(record: dict[str, Any]) -> ControllerSettings:

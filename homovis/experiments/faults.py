@@ -143,7 +143,8 @@ def fault_cases() -> list[tuple[str, str]]:
     rows.append(
         (
             "too little parallax near the target (sigma 0.3 px)",
-            f"{_statuses(noisy)} (phi from trace(H), phi_t held; the command goes on); final error "
+            f"{_statuses(noisy)} (phi from H's first column, phi_t held; the command goes on); "
+            "final error "
             f"{noisy.final_position_error_m[0] * 100:.2f} cm",
         )
     )

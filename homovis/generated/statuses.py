@@ -16,9 +16,10 @@ class Status(IntEnum):
     NON_FINITE = 2  # a measurement or desired value is NaN or infinite
     TOO_FEW_POINTS = 3  # not enough matches in view for H or the epipoles
     BAD_HOMOGRAPHY = 4  # H could not be estimated, or fits its matches badly
-    PHI_T_HELD = 5  # too little parallax: phi from trace(H), phi_t held (goes on)
+    PHI_T_HELD = 5  # too little parallax: phi from H's column 1, phi_t held (goes on)
     TARGET_REACHED = 6  # after T2, H is the identity within the tolerances
     BAD_ARGUMENT = 7  # a null pointer or an invalid setting (C): nothing done
+    NEAR_GOAL = 8  # near the goal at the first frame: the near-goal manoeuvre drives
 
 
 STOPPING = frozenset(

@@ -22,7 +22,7 @@ separated; a camera gives two images.  ``measure_images`` finds them:
    from mismatches (rejected): a mismatch does not pull the epipole;
 5. the angles and statuses exactly as the simulated front end defines them: too few
    features or matches -> ``too_few_points``; H fits its own inliers badly ->
-   ``bad_homography``; too little parallax -> phi from trace(H) and phi_t not measured
+   ``bad_homography``; too little parallax -> phi from H's first column and phi_t not measured
    (``phi_t_held``: a closed loop holds its last value).
 
 Pixel coordinates are centred on the principal point, by default the image centre
@@ -36,7 +36,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from homovis.core.angles import phi_from_trace
+from homovis.core.angles import phi_from_homography
 from homovis.core.validation import InputError, require_count, require_in_range, require_positive
 from homovis.generated.statuses import Status
 from homovis.images.plane_alignment import (
@@ -423,7 +423,7 @@ def measure_matches(
         except DegenerateMatchesError:
             return failed
         held = matches.classified(plane, np.zeros(len(p1), bool))
-        phi = float(phi_from_trace(H))
+        phi = float(phi_from_homography(H, alpha_x))
         return PairMeasurement(
             Status.PHI_T_HELD,
             H,
@@ -461,7 +461,7 @@ def measure_matches(
         estimate.H,
         float(estimate.h13),
         float(estimate.h33),
-        float(estimate.phi) if measured else float(phi_from_trace(estimate.H)),
+        float(estimate.phi) if measured else float(phi_from_homography(estimate.H, alpha_x)),
         float(estimate.phi_t) if measured else np.nan,
         matches.classified(plane, parallax),
         point,

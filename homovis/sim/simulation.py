@@ -106,7 +106,7 @@ class SimulationSettings:
     outlier_fraction : float
         Share of wrong matches [-], in [0, 0.9].
     parallax_floor_px : float
-        Below this parallax phi comes from trace(H) [px].
+        Below this parallax phi comes from H's first column [px].
     latency_frames : int
         Frames between taking an image and applying its command.
     bad_frames : tuple of int
@@ -134,7 +134,7 @@ class SimulationSettings:
     period_s: float = DEFAULT_PERIOD_S
     estimator: str = "dlt"
     outlier_fraction: float = 0.0
-    parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX  # below it, phi from trace(H)
+    parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX  # below it, phi from H's column 1
     latency_frames: int = 0  # frames between taking an image and applying its command
     bad_frames: tuple[int, ...] = ()  # frames whose matches are all wrong (fault injection)
     # (|h13| [px], |h33 - 1|) below which the robot stops after T2 (None: never)

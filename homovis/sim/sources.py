@@ -6,7 +6,7 @@
   wrong matches), the vision front end estimates everything with the focal length
   the controller assumes.  The target image is taken once per run, with its own
   noise.  When the epipoles are unreliable (too little parallax, near the target)
-  phi comes from trace(H) and phi_t is held at its last reliable value; a run
+  phi comes from H's first column and phi_t is held at its last reliable value; a run
   whose frame has fewer than 4 plane or 2 off-plane matches in view gets the
   status TOO_FEW_POINTS and its previous values.
 """

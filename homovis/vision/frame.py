@@ -4,9 +4,9 @@
 ``MatchSet``: target and current pixels and a mask of the valid ones; points out of view
 carry any value, including NaN, and must be masked).  It estimates H with
 the chosen estimator, the epipoles by plane parallax and the angles, and says per
-frame whether phi came from the epipoles or from trace(H).
+frame whether phi came from the epipoles or from H's first column.
 
-The switch to trace(H) is decided by the data, not by a fixed distance: the
+The switch to H's first column is decided by the data, not by a fixed distance: the
 epipoles are used while the median parallax of the off-plane matches is at least
 ``parallax_to_noise`` times the RMS residual of the plane matches under H (the
 image noise as this frame shows it), and at least ``parallax_floor_px``.  With
@@ -52,12 +52,12 @@ class Measurement:
     h13, h33 : numpy.ndarray
         H's entries (1, 3) [px] and (3, 3) [-]: the controlled outputs.
     phi : numpy.ndarray
-        The heading [rad], from the epipoles, or from trace(H) when they are not reliable.
+        The heading [rad], from the epipoles, or from H's first column when they are not reliable.
     phi_t : numpy.ndarray
         The target's bearing [rad] from the epipoles (ill-conditioned when not
         ``epipoles_reliable``).
     epipoles_reliable : numpy.ndarray of bool
-        phi from the epipoles (True) or from trace(H) (False).
+        phi from the epipoles (True) or from H's first column (False).
     parallax_px : numpy.ndarray
         Median parallax of the off-plane matches [px].
     plane_rms_px : numpy.ndarray
@@ -74,7 +74,7 @@ class Measurement:
     h33: np.ndarray
     phi: np.ndarray  # rad
     phi_t: np.ndarray  # rad, from the epipoles (ill-conditioned when not epipoles_reliable)
-    epipoles_reliable: np.ndarray  # bool: phi from the epipoles (True) or from trace(H) (False)
+    epipoles_reliable: np.ndarray  # bool: phi from the epipoles (True) or from H's column 1 (False)
     parallax_px: np.ndarray  # median parallax of the off-plane matches
     plane_rms_px: np.ndarray  # RMS residual |p2 - H p1| of the plane matches used for H
     planar_residual: np.ndarray  # ||row 2 of H - (0, 1, 0)||

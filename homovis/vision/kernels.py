@@ -23,7 +23,7 @@ from typing import Any, TypeVar
 import numba
 import numpy as np
 
-from homovis.core.angles import epipole_x_angle, phi_from_trace_and_h13, wrap_half_turn
+from homovis.core.angles import epipole_x_angle, phi_from_first_column, wrap_half_turn
 
 OK, TOO_FEW, REPEATED, COINCIDENT, RANK_DEFICIENT, H22_ZERO, NONFINITE = range(7)
 FAILURES = {
@@ -544,13 +544,13 @@ def planar_residuals(H: np.ndarray) -> np.ndarray:
 def _angles(H, e_c, e_t, parallax_px, rms, alpha_x, parallax_to_noise, parallax_floor_px):
     """(phi, phi_t, reliable) of one frame: phi_t = -arctan(e_tx / alpha_x) and phi from the
     epipoles while the parallax is at least max(floor, parallax_to_noise x plane RMS),
-    else from trace(H) with the sign of h13 (``homovis.core.angles``)."""
+    else from H's first column (``homovis.core.angles``)."""
     phi_t = -epipole_x_angle(e_t[0], e_t[2], alpha_x)
     reliable = parallax_px >= max(parallax_floor_px, parallax_to_noise * rms)
     if reliable:
         phi = wrap_half_turn(epipole_x_angle(e_c[0], e_c[2], alpha_x) + phi_t)
     else:
-        phi = phi_from_trace_and_h13(H[0, 0] + H[1, 1] + H[2, 2], H[0, 2])
+        phi = phi_from_first_column(H[0, 0], H[2, 0], alpha_x)
     return phi, phi_t, reliable
 
 

@@ -56,19 +56,19 @@ def test_the_aware_law_linearizes_the_offset_camera_and_the_unaware_does_not(ass
 
 # Measured final position errors [m] from the paper's four starts, exact measurements, 100 s,
 # camera 0.3 m ahead of the axle (docs/adding-a-model.md quotes them); bounded within 2x.
-AWARE = (3.3e-4, 1.3e-4, 3e-5, 2.14e-3)  # the axle's bearing held within 5 cm (default)
+AWARE = (1.39e-3, 1.04e-3, 3.1e-5, 2.5e-3)  # the axle's bearing held within 10 cm (default)
 AWARE_NO_HOLD = (1.8e-4, 1.68e-2, 3e-5, 2.65e-3)
 UNAWARE = (2.84e-2, 3.17e-2, 0.524, 4.31e-2)
 
 
 @pytest.mark.parametrize(
     ("assumed", "hold_m", "measured"),
-    [(None, 0.05, AWARE), (None, 0.0, AWARE_NO_HOLD), ((0.0, 0.0), 0.05, UNAWARE)],
+    [(None, 0.1, AWARE), (None, 0.0, AWARE_NO_HOLD), ((0.0, 0.0), 0.1, UNAWARE)],
     ids=["aware", "aware-no-hold", "unaware"],
 )
 def test_a_30_cm_forward_offset_with_and_without_the_law_knowing_it(assumed, hold_m, measured):
-    """Aware (the offset model's L, the axle's bearing, held within 5 cm): every start within
-    2.2 mm; without the hold one start stays 1.7 cm off; unaware (the axle-camera law):
+    """Aware (the offset model's L, the axle's bearing, held within 10 cm): every start within
+    2.5 mm; without the hold one start stays 1.7 cm off; unaware (the axle-camera law):
     2.8-4.3 cm, and 0.52 m from (5, -15, 35 deg)."""
     law = Controller(law="rederived", camera_offset=assumed, axle_bearing_hold_m=hold_m)
     settings = SimulationSettings(

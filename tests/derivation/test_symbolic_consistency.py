@@ -167,3 +167,19 @@ def test_the_offset_camera_centre_is_the_axle_plus_the_turned_offset():
         -2 * l_x,
         -2 * l_z,
     )
+
+
+def test_phi_from_the_first_column_of_h_holds_for_any_translation():
+    """The front end's phi without parallax (``homovis.core.angles.phi_from_first_column``):
+    with the normal in the y-z plane, H's first column is (cos phi, 0, -sin phi / alpha_x)
+    wherever the camera is; the trace identity the front end used before holds at x = z = 0
+    only."""
+    from derivation.perception import homography
+    from derivation.symbols import alpha_x, n_x
+
+    H = homography(centred=True).subs(n_x, 0)
+    assert sp.simplify(H[0, 0] - sp.cos(phi)) == 0
+    assert sp.simplify(H[1, 0]) == 0
+    assert sp.simplify(-alpha_x * H[2, 0] - sp.sin(phi)) == 0
+    trace_error = sp.simplify(H.trace() - (1 + 2 * sp.cos(phi)))
+    assert trace_error != 0 and sp.simplify(trace_error.subs({x: 0, z: 0})) == 0

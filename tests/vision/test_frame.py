@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from homovis.core.angles import angles_from_epipoles, epipole_angle, phi_from_trace
+from homovis.core.angles import angles_from_epipoles, epipole_angle, phi_from_homography
 from homovis.experiments.estimation import constrained_vs_general, estimation_errors, summarize
 from homovis.model.camera import Camera, rotation
 from homovis.model.scene import Plane, default_normal, make_scene
@@ -221,7 +221,7 @@ def test_planar_constraint_helps_with_few_points_only():
 
 
 @pytest.mark.parametrize("phi_deg", [-7.0, 3.0])
-def test_pure_rotation_switches_to_the_trace_with_the_right_sign(phi_deg):
+def test_pure_rotation_switches_to_the_first_column_with_the_right_sign(phi_deg):
     pose = np.array([0.0, 0.0, np.deg2rad(phi_deg)])
     estimate = measure_views(
         target_view(CAMERA, SCENE), take_view(CAMERA, SCENE, pose), CAMERA.alpha_x
@@ -250,9 +250,29 @@ def test_with_noise_the_switch_happens_where_parallax_meets_the_noise():
     assert estimate.epipoles_reliable.tolist() == [False, True]
 
 
-def test_trace_formula_and_epipole_angles_at_infinity():
-    H = homography_of_pose(np.array([0.0, 0.0, -0.4]), CAMERA, SCENE.plane)
-    assert phi_from_trace(H) == pytest.approx(-0.4, abs=1e-12)
+@pytest.mark.parametrize("pose", [(0.0, 0.0, -0.4), (0.1, -0.2, -0.035), (-0.3, 0.3, 0.05)])
+def test_phi_without_parallax_is_exact_whatever_the_translation(pose):
+    # H's first column is K R e_1 / alpha_x for any camera centre (trace(H) = 1 + 2 cos phi
+    # holds for a pure rotation only)
+    H = homography_of_pose(np.array(pose), CAMERA, SCENE.plane)
+    assert phi_from_homography(H, CAMERA.alpha_x) == pytest.approx(pose[2], abs=1e-12)
+
+
+@pytest.mark.parametrize("pose", [(0.1, -0.2, -0.035), (0.02, -0.01, 0.0087)])
+def test_near_the_target_with_noise_phi_comes_from_the_first_column(pose):
+    # 0.3 px hides the parallax; the trace gave phi = 0 at the first pose (2.0 deg off) and
+    # 1.1 deg off at the second; the column's spread at 0.3 px is 0.035 deg
+    rng = np.random.default_rng(3)
+    estimate = measure_views(
+        target_view(CAMERA, SCENE, 0.3, rng),
+        take_view(CAMERA, SCENE, np.array(pose), 0.3, rng),
+        CAMERA.alpha_x,
+    )
+    assert not estimate.epipoles_reliable
+    assert np.degrees(abs(estimate.phi - pose[2])) < 0.15
+
+
+def test_epipole_angles_at_infinity():
     assert epipole_angle(np.array([1.0, 0.0, 0.0]), 600.0) == pytest.approx(np.pi / 2)
     assert epipole_angle(np.array([-3.0, 0.0, -1.0]), 600.0) == pytest.approx(np.arctan(3 / 600))
     # a sideways translation: both epipoles at infinity on the x axis, no rotation

@@ -18,9 +18,10 @@ typedef enum {
     HOMOVIS_NON_FINITE = 2, /* a measurement or desired value is NaN or infinite */
     HOMOVIS_TOO_FEW_POINTS = 3, /* not enough matches in view for H or the epipoles */
     HOMOVIS_BAD_HOMOGRAPHY = 4, /* H could not be estimated, or fits its matches badly */
-    HOMOVIS_PHI_T_HELD = 5, /* too little parallax: phi from trace(H), phi_t held (goes on) */
+    HOMOVIS_PHI_T_HELD = 5, /* too little parallax: phi from H's column 1, phi_t held (goes on) */
     HOMOVIS_TARGET_REACHED = 6, /* after T2, H is the identity within the tolerances */
-    HOMOVIS_BAD_ARGUMENT = 7  /* a null pointer or an invalid setting (C): nothing done */
+    HOMOVIS_BAD_ARGUMENT = 7, /* a null pointer or an invalid setting (C): nothing done */
+    HOMOVIS_NEAR_GOAL = 8  /* near the goal at the first frame: the near-goal manoeuvre drives */
 } homovis_status;
 
 /* Gains and model knowledge (Section IV-B): n_z / d is the user's estimate. */

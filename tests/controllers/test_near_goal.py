@@ -1,0 +1,77 @@
+"""Starts at or near the goal: every built-in controller stays there or parks, with image
+measurements, instead of driving away (``homovis.experiments.near_goal`` has the starts: a
+sample the manoeuvre's gains were not chosen on)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import homovis as hv
+from homovis.controllers.near_goal import NEAR_GOAL_PHASE, NearGoalManoeuvre
+from homovis.controllers.registry import BUILT_IN, make_controller
+from homovis.experiments.near_goal import (
+    fig4_median_m,
+    near_goal_outcome,
+    near_starts,
+    settings_for,
+)
+from homovis.generated.statuses import Status
+from homovis.sim.settings_io import settings_from_dict
+
+NAMES = sorted(entry.name for entry in BUILT_IN)
+STARTS = near_starts(8, seed=2028)  # the goal itself and 7 more
+NOISY_STARTS = near_starts(4, seed=7)[1:]
+SEEDS = 10
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_noise_free_images_from_near_the_goal_end_within_a_centimetre(name):
+    outcome = near_goal_outcome(name, 0.0, STARTS, 1, 0)
+    assert outcome.position_m.max() < 0.01
+    assert outcome.orientation_deg.max() < 0.5
+    # the manoeuvre drove every one of them, said so, and kept the scene in view
+    assert outcome.manoeuvred and outcome.stopped_frames == 0
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_with_noise_near_starts_do_no_worse_than_the_fig4_start(name):
+    reference = fig4_median_m(name, 0.3, SEEDS, 100)
+    outcome = near_goal_outcome(name, 0.3, NOISY_STARTS, SEEDS, 200)
+    assert outcome.position_m.max() < 0.05
+    assert outcome.orientation_deg.max() < 1.0
+    medians = np.median(outcome.position_m, 1)
+    assert (medians <= 1.2 * reference).all(), (medians, reference)
+
+
+def test_without_the_manoeuvre_the_papers_law_drives_away_from_the_goal():
+    # what the issue found, kept as the reason for the manoeuvre: 26 m off from the goal itself
+    result = hv.simulate(np.zeros(3), settings_for("published", 0.0, near_goal=None))
+    assert result.final_position_error_m[0] > 10.0
+
+
+def test_far_starts_are_left_to_the_controller():
+    start = np.array([0.6, -0.2, 0.0])  # outside the 0.5 m region
+    result = hv.simulate(start, settings_for("extended", 0.0))
+    assert not (result.status == Status.NEAR_GOAL).any()
+    assert NEAR_GOAL_PHASE < 0  # no controller's own phase number
+
+
+def test_the_manoeuvre_refuses_settings_it_cannot_follow():
+    with pytest.raises(hv.InputError, match="back_m must exceed radius_m"):
+        NearGoalManoeuvre(radius_m=1.0, back_m=0.5)
+    with pytest.raises(hv.InputError, match="heading_limit_rad"):
+        NearGoalManoeuvre(heading_limit_rad=math.radians(60.0))
+    with pytest.raises(hv.InputError, match="near_goal must be a NearGoalManoeuvre"):
+        make_controller("published", near_goal="on")
+    with pytest.raises(hv.InputError, match=r"near_goal has unknown entries \['radius'\]"):
+        make_controller("extended", near_goal={"radius": 1.0})
+
+
+def test_the_manoeuvre_survives_a_settings_file_round_trip():
+    settings = settings_for("epipolar", 0.0, near_goal=NearGoalManoeuvre(back_m=3.0))
+    again = settings_from_dict(json.loads(hv.settings_json(settings)))
+    assert again == settings and again.controller.near_goal.back_m == 3.0
