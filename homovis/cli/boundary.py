@@ -17,17 +17,20 @@ from pathlib import Path
 from homovis.core.validation import InputError
 
 BAD_INPUT = 2
+VALIDATED = "with --validate: every input valid, nothing run"
 EXIT_CODES: dict[str, dict[str, int]] = {
-    "simulate": {"the run finished": 0, "bad input, one line": BAD_INPUT},
-    "reproduce": {"every study written": 0, "bad input, one line": BAD_INPUT},
+    "simulate": {"the run finished": 0, VALIDATED: 0, "bad input, one line": BAD_INPUT},
+    "reproduce": {"every study written": 0, VALIDATED: 0, "bad input, one line": BAD_INPUT},
     "measure": {
         "valid measurement": 0,
+        VALIDATED: 0,
         "bad input, one line": BAD_INPUT,
         "no valid measurement (no usable H)": 3,
         "H, h13, h33 and phi measured, phi_t not (no parallax)": 4,
     },
-    "notebooks": {"the site was built": 0, "bad input, one line": BAD_INPUT},
+    "notebooks": {"the site was built": 0, VALIDATED: 0, "bad input, one line": BAD_INPUT},
 }
+VALIDATE_HELP = "check every input (values, files, output paths) and exit without running"
 BUG = "any other exit code with a traceback is a bug"
 # argparse takes "-1e1" for an option: it knows negative numbers only as -12 and -1.5.
 NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-inf(inity)?$", re.I)

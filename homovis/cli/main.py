@@ -23,6 +23,7 @@ import numpy as np
 from homovis.cli import measure as measure_cli
 from homovis.cli.boundary import (
     BAD_INPUT,
+    VALIDATE_HELP,
     Parser,
     checked_output_file,
     checked_output_folder,
@@ -32,6 +33,7 @@ from homovis.cli.boundary import (
 from homovis.controllers.interface import ControllerSettings
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.registry import controller_names, make_controller
+from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.core.angles import wrap_angle
 from homovis.core.validation import InputError
 from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
@@ -47,6 +49,7 @@ from homovis.sim.simulation import (
     SimulationResult,
     SimulationSettings,
     simulate,
+    start_poses,
 )
 
 DEFAULTS = SimulationSettings()
@@ -61,6 +64,12 @@ def _bounds_text() -> str:
         f"Bounds: {bounds}; at most {MAX_FRAMES} frames (duration / period); starts within "
         f"{MAX_START_M:g} m of the target."
     )
+
+
+def _bound(settings_type: type, *names: str) -> str:
+    """ "in [low, high]" of fields of a settings class's ``BOUNDS``, for a help text."""
+    bounds = {settings_type.BOUNDS[name] for name in names}  # type: ignore[attr-defined]
+    return "; ".join(f"in [{low:.10g}, {high:.10g}]" for low, high in sorted(bounds))
 
 
 def _simulate_parser(commands) -> None:
@@ -121,30 +130,39 @@ def _simulate_parser(commands) -> None:
         nargs=2,
         type=float,
         metavar=("K13", "K33"),
-        help=f"tracking gains of eq. (10) [1/s] ({controller.k13:g} {controller.k33:g})",
+        help=f"tracking gains of eq. (10) [1/s], {_bound(Controller, 'k13', 'k33')} "
+        f"({controller.k13:g} {controller.k33:g})",
     )
     parser.add_argument(
         "--switch-times",
         nargs=2,
         type=float,
         metavar=("T1", "T2"),
-        help=f"phase switch times of Section IV-C [s] ({trajectory.T1:g} {trajectory.T2:g})",
+        help=f"phase switch times of Section IV-C [s], {_bound(TrajectoryOptions, 'T1', 'T2')}, "
+        f"T1 < T2 ({trajectory.T1:g} {trajectory.T2:g})",
     )
-    parser.add_argument("--kt", type=float, help=f"path curvature k_t ({trajectory.k_t:g})")
+    parser.add_argument(
+        "--kt",
+        type=float,
+        help=f"path curvature k_t, {_bound(TrajectoryOptions, 'k_t')} ({trajectory.k_t:g})",
+    )
     parser.add_argument(
         "--focal-length",
         type=float,
         metavar="MM",
-        help=f"true focal length [mm] ({DEFAULT_FOCAL_LENGTH_MM:g}; the controller assumes "
+        help=f"true focal length [mm], in [0.1, 10000] ({DEFAULT_FOCAL_LENGTH_MM:g}; the "
+        "controller assumes "
         f"alpha_x = {controller.alpha_x:g} px)",
     )
     parser.add_argument("--plane-points", type=int, metavar="N", help=f"({defaults.plane_points})")
     parser.add_argument(
         "--offplane-points", type=int, metavar="N", help=f"({defaults.offplane_points})"
     )
-    parser.add_argument("--vmax", type=float, metavar="M_PER_S", help="speed limit [m/s] (none)")
     parser.add_argument(
-        "--wmax", type=float, metavar="DEG_PER_S", help="turn-rate limit [deg/s] (none)"
+        "--vmax", type=float, metavar="M_PER_S", help="speed limit [m/s], > 0 (none)"
+    )
+    parser.add_argument(
+        "--wmax", type=float, metavar="DEG_PER_S", help="turn-rate limit [deg/s], > 0 (none)"
     )
     parser.add_argument(
         "--latency",
@@ -168,6 +186,7 @@ def _simulate_parser(commands) -> None:
     )
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="write Fig. 4-style panels (PNG)")
+    parser.add_argument("--validate", action="store_true", help=VALIDATE_HELP)
 
 
 def _reproduce_parser(commands) -> None:
@@ -198,6 +217,7 @@ def _reproduce_parser(commands) -> None:
         help="registered controllers compared on the region-of-attraction grids and the noise "
         f"sweep (default: {' '.join(COMPARED)})",
     )
+    parser.add_argument("--validate", action="store_true", help=VALIDATE_HELP)
 
 
 def _notebooks_parser(commands) -> None:
@@ -212,6 +232,7 @@ def _notebooks_parser(commands) -> None:
     parser.add_argument(
         "--small", action="store_true", help="the notebooks' small budget (a quick check)"
     )
+    parser.add_argument("--validate", action="store_true", help=VALIDATE_HELP)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -331,7 +352,13 @@ def run_simulate(arguments: argparse.Namespace) -> dict:
     checked_output_file("--json", arguments.json)
     checked_output_file("--plot", arguments.plot, figure_formats())
     settings = simulation_settings(arguments)
-    result = simulate(np.array([x, z, math.radians(phi_deg)]), settings)
+    start = start_poses(np.array([x, z, math.radians(phi_deg)]))
+    if arguments.validate:
+        print(
+            f"valid: {settings.controller.name} for {settings.duration_s:g} s from {x, z, phi_deg}"
+        )
+        return {}
+    result = simulate(start, settings)
     summary = summarize_run(result)
     print(
         f"final pose: x = {summary['final_state']['x']:+.4f} m, "
@@ -437,19 +464,33 @@ def main(argv: Sequence[str] | None = None) -> int:
             from homovis.cli.notebooks import export_html
 
             checked_output_folder("--html", arguments.html)
-            print(f"wrote {export_html(arguments.html, arguments.small)}")
+            if not arguments.validate:
+                print(f"wrote {export_html(arguments.html, arguments.small)}")
         else:
-            from homovis.studies.reproduce import reproduce
-
-            checked_output_folder("--out", arguments.out)
-
-            controllers = tuple(arguments.controllers)
-            with _executor(arguments.scheduler) as executor:
-                reproduce(arguments.out, arguments.quick, executor, controllers, arguments.extended)
+            run_reproduce(arguments)
     except InputError as error:  # anything else is a bug: let its traceback show
         print(f"homovis {arguments.command}: error: {error}", file=sys.stderr)
         return BAD_INPUT
     return 0
+
+
+def run_reproduce(arguments: argparse.Namespace) -> None:
+    """``homovis reproduce``: every study, figure and the report (``homovis.studies``).
+
+    Parameters
+    ----------
+    arguments : argparse.Namespace
+    """
+    from homovis.studies.reproduce import reproduce
+
+    checked_output_folder("--out", arguments.out)
+    controllers = tuple(arguments.controllers)
+    for name in controllers:
+        make_controller(name)  # an unregistered name is refused before any study starts
+    if arguments.validate:
+        return
+    with _executor(arguments.scheduler) as executor:
+        reproduce(arguments.out, arguments.quick, executor, controllers, arguments.extended)
 
 
 if __name__ == "__main__":

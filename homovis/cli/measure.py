@@ -11,13 +11,14 @@ import numpy as np
 
 from homovis.cli.boundary import (
     EXIT_CODES,
+    VALIDATE_HELP,
     checked_output_file,
     exit_codes_epilog,
     figure_formats,
 )
-from homovis.core.validation import InputError
-from homovis.images.pair import DEFAULT_RATIO, detectors, measure_images
-from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.core.validation import InputError, require_in_range
+from homovis.images.pair import DEFAULT_RATIO, checked_camera, detectors, measure_images
+from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 
 
 def add_parser(commands) -> None:
@@ -41,20 +42,24 @@ def add_parser(commands) -> None:
         type=float,
         default=DEFAULT_ALPHA_X_PX,
         metavar="PX",
-        help=f"focal length in pixels (default {DEFAULT_ALPHA_X_PX:g})",
+        help=f"focal length in pixels, in [{ALPHA_X_BOUND_PX[0]:g}, {ALPHA_X_BOUND_PX[1]:g}] "
+        f"(default {DEFAULT_ALPHA_X_PX:g})",
     )
     parser.add_argument(
         "--principal-point",
         nargs=2,
         type=float,
         metavar=("U", "V"),
-        help="principal point, column and row [px] (default: the image centre)",
+        help="principal point, column and row [px], inside the image (default: its centre)",
     )
     parser.add_argument(
         "--detector", choices=detectors(), default="sift", help="feature detector (sift)"
     )
     parser.add_argument(
-        "--ratio", type=float, default=DEFAULT_RATIO, help=f"Lowe's ratio ({DEFAULT_RATIO})"
+        "--ratio",
+        type=float,
+        default=DEFAULT_RATIO,
+        help=f"Lowe's ratio, in [0, 1] ({DEFAULT_RATIO})",
     )
     parser.add_argument(
         "--no-align",
@@ -63,6 +68,7 @@ def add_parser(commands) -> None:
     )
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the record as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="draw the matches (PNG)")
+    parser.add_argument("--validate", action="store_true", help=VALIDATE_HELP)
 
 
 def read_image(path: Path) -> np.ndarray:
@@ -127,6 +133,11 @@ def run(arguments: argparse.Namespace) -> dict:
             f"{current.shape[1]} x {current.shape[0]} px"
         )
     point = tuple(arguments.principal_point) if arguments.principal_point else None
+    checked_camera(target.shape, arguments.alpha_x, point)
+    require_in_range("ratio", arguments.ratio, 0.0, 1.0)
+    if arguments.validate:
+        print(f"valid: two {target.shape[1]} x {target.shape[0]} px images")
+        return {}
     result = measure_images(
         target,
         current,
@@ -172,6 +183,8 @@ def exit_code(record: dict) -> int:
         0 for a valid measurement, 4 when phi_t was not measured, 3 when there is no usable H.
     """
     codes = EXIT_CODES["measure"]
+    if not record:  # --validate: nothing measured
+        return codes["valid measurement"]
     if record["status"] == "ok":
         return codes["valid measurement"]
     if record["status"] == "phi_t_held":

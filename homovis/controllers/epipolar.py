@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -43,9 +44,9 @@ from homovis.controllers.interface import (
 )
 from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.core.angles import wrap_half_turn
-from homovis.core.validation import require_positive
+from homovis.core.validation import require_bounds
 from homovis.generated import baselines
-from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 
 TURN, DRIVE, ROTATE = 1, 2, 3
 
@@ -94,12 +95,17 @@ class EpipolarControl:
     default_duration_s: float = 150.0  # [s]: at 100 s it is still 0.18 m short of the target
     near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
 
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        **{name: (1e-6, 1e3) for name in ("k_c", "k_s", "lambda_t", "k_v", "k_phi")},
+        "v_max": (1e-6, 100.0),
+        "turn_tolerance": (1e-9, math.pi / 2),
+        "h33_tolerance": (1e-12, 1.0),
+        "alpha_x": ALPHA_X_BOUND_PX,
+        "default_duration_s": (1e-3, 1e5),
+    }
+
     def __post_init__(self) -> None:
-        for name in ("k_c", "k_s", "lambda_t", "k_v", "k_phi", "v_max", "alpha_x"):
-            require_positive(name, getattr(self, name))
-        require_positive("turn_tolerance", self.turn_tolerance)
-        require_positive("h33_tolerance", self.h33_tolerance)
-        require_positive("default_duration_s", self.default_duration_s)
+        require_bounds(self, self.BOUNDS)
         object.__setattr__(self, "near_goal", checked_manoeuvre(self.near_goal))
 
     @property

@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -61,10 +62,10 @@ from homovis.controllers.interface import (
     saturation_scale,
 )
 from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
-from homovis.core.validation import InputError, require_in_range, require_positive
+from homovis.core.validation import InputError, require_bounds, require_in_range
 from homovis.generated import extended as laws
 from homovis.generated import extended_phases as switching
-from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
 
 WAITING, CROSS, HOME, FINAL = (
@@ -148,18 +149,27 @@ class ExtendedControl:
     default_duration_s: float = DEFAULT_DURATION_S  # what `homovis simulate` runs by default
     near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
 
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "alpha_x": ALPHA_X_BOUND_PX,
+        "n_z": (-1.0, -1e-6),
+        "d": (1e-3, 1e4),
+        "v_max": (1e-6, 100.0),
+        "omega_max": (1e-6, 100.0),
+        "ell": (1e-3, 1e3),
+        **{name: (1e-6, 1e3) for name in ("k_h", "k_z", "kappa", "k_13", "k_33")},
+        **{name: (1e-3, math.radians(80.0)) for name in ("phi_max", "phi_ahead", "phi_behind")},
+        "bearing_abort": (0.0, math.pi / 2),
+        "z_final": (1e-6, 1e4),
+        "h13_final": (1e-6, 1e5),
+        "z_cap": (1e-6, 1e4),
+        "z_room": (1e-6, 1e4),
+        "default_duration_s": (1e-3, 1e5),
+    }
+
     def __post_init__(self) -> None:
-        require_positive("alpha_x", self.alpha_x)
-        require_in_range("n_z", self.n_z, -1.0, -1e-6)
-        for name in ("d", "v_max", "omega_max", "ell", "k_h", "k_z", "kappa", "k_13", "k_33"):
-            require_positive(name, getattr(self, name))
-        for name in ("phi_max", "phi_ahead", "phi_behind"):
-            require_in_range(name, getattr(self, name), 1e-3, math.radians(80.0))
+        require_bounds(self, self.BOUNDS)
         require_in_range("bearing_home_ahead", self.bearing_home_ahead, 0.0, self.bearing_abort)
         require_in_range("bearing_home_behind", self.bearing_home_behind, 0.0, self.bearing_abort)
-        require_in_range("bearing_abort", self.bearing_abort, 0.0, math.pi / 2)
-        for name in ("z_final", "h13_final", "z_cap", "z_room", "default_duration_s"):
-            require_positive(name, getattr(self, name))
         object.__setattr__(self, "near_goal", checked_manoeuvre(self.near_goal))
         if self.omega_f >= self.omega_max:
             raise InputError(

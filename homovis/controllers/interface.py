@@ -29,7 +29,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from homovis.controllers.trajectories import TrajectoryOptions
-from homovis.core.validation import require_offset, require_positive
+from homovis.core.validation import InputError, require_offset, require_within
 from homovis.generated.statuses import Status
 
 
@@ -142,7 +142,11 @@ class ControlContext:
     camera_offset: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
-        require_positive("period_s", self.period_s)
+        require_within("period_s", self.period_s, (1e-4, 10.0))
+        if not isinstance(self.trajectory, TrajectoryOptions):
+            raise InputError(
+                f"trajectory must be a TrajectoryOptions, got {type(self.trajectory).__name__}"
+            )
         object.__setattr__(
             self, "camera_offset", require_offset("camera_offset", self.camera_offset)
         )

@@ -47,11 +47,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 
 from homovis.controllers.interface import Command, FrameRecord
-from homovis.core.validation import InputError, require_in_range, require_positive
+from homovis.core.validation import InputError, require_bounds
 from homovis.generated import extended as formulas
 from homovis.generated.statuses import Status
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
@@ -104,15 +105,22 @@ class NearGoalManoeuvre:
     heading_limit_rad: float = math.radians(15.0)
     n_z_over_d_if_unknown: float = DEFAULT_PLANE_NORMAL_Z / DEFAULT_PLANE_DISTANCE_M
 
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "radius_m": (1e-3, 10.0),
+        "heading_rad": (0.0, math.radians(45.0)),
+        "back_m": (1e-3, 100.0),
+        "settle_m": (1e-6, 1.0),
+        "speed_m_s": (1e-3, 10.0),
+        "k_heading": (1e-6, 1e3),
+        "k_z": (1e-6, 1e3),
+        "look_ahead_m": (1e-3, 100.0),
+        "heading_length_m": (1e-3, 100.0),
+        "heading_limit_rad": (1e-3, math.radians(45.0)),
+        "n_z_over_d_if_unknown": (-100.0, -1e-6),
+    }
+
     def __post_init__(self) -> None:
-        for name in ("radius_m", "settle_m", "speed_m_s", "k_heading", "k_z"):
-            require_positive(name, getattr(self, name))
-        for name in ("look_ahead_m", "heading_length_m"):
-            require_in_range(name, getattr(self, name), 1e-3, 100.0)
-        require_in_range("heading_rad", self.heading_rad, 0.0, math.radians(45.0))
-        require_in_range("heading_limit_rad", self.heading_limit_rad, 1e-3, math.radians(45.0))
-        require_in_range("back_m", self.back_m, 0.0, 100.0)
-        require_in_range("n_z_over_d_if_unknown", self.n_z_over_d_if_unknown, -100.0, -1e-6)
+        require_bounds(self, self.BOUNDS)
         if self.back_m <= self.radius_m:
             raise InputError(
                 f"back_m must exceed radius_m = {self.radius_m:g} m (the back leg ends behind "

@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from types import ModuleType
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -34,15 +34,9 @@ from homovis.controllers.interface import (
 )
 from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.controllers.trajectories import AFTER_T2, DesiredTrajectories, TrajectoryOptions
-from homovis.core.validation import (
-    InputError,
-    require_in_range,
-    require_nonnegative,
-    require_offset,
-    require_positive,
-)
+from homovis.core.validation import InputError, require_bounds, require_offset
 from homovis.generated.statuses import STOPPING, Status
-from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
 
 __all__ = ["CONTROL_LAWS", "STOPPING", "Controller", "Status"]
@@ -99,27 +93,30 @@ class Controller:
     axle_bearing_hold_m: float = 0.1
     default_duration_s: float = 100.0  # the paper's runs [s]
     near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "k13": (1e-6, 1e3),
+        "k33": (1e-6, 1e3),
+        "alpha_x": ALPHA_X_BOUND_PX,
+        "n_z": (-1.0, -1e-6),
+        "d": (1e-3, 1e4),
+        "det_relative_threshold": (0.0, 1.0),
+        "axle_bearing_hold_m": (0.0, 100.0),
+        "default_duration_s": (1e-3, 1e5),
+    }
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:
             raise InputError(f"law must be one of {sorted(CONTROL_LAWS)}, got {self.law!r}")
-        require_positive("k13", self.k13)
-        require_positive("k33", self.k33)
-        require_positive("alpha_x", self.alpha_x)
-        require_in_range("n_z", self.n_z, -1.0, -1e-6)
-        require_positive("d", self.d)
-        require_in_range("det_relative_threshold", self.det_relative_threshold, 0.0, 1.0)
+        require_bounds(self, self.BOUNDS)
         if self.camera_offset is not None:
             offset = require_offset("camera_offset", self.camera_offset)
             object.__setattr__(self, "camera_offset", offset)  # a tuple of floats
             if self.law == "published" and offset != (0.0, 0.0):
                 raise InputError("the published law has no camera offset (eq. 4 as printed)")
-        require_nonnegative("axle_bearing_hold_m", self.axle_bearing_hold_m)
-        require_positive("default_duration_s", self.default_duration_s)
         object.__setattr__(self, "near_goal", checked_manoeuvre(self.near_goal))
         for name in ("v_max", "omega_max"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and value > 0):
                 raise InputError(f"{name} must be > 0 (inf for no limit), got {value!r}")
 
     @property

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -37,10 +38,10 @@ from homovis.controllers.interface import (
 )
 from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.core.angles import wrap_angle
-from homovis.core.validation import InputError, require_finite, require_positive
+from homovis.core.validation import InputError, require_bounds, require_finite
 from homovis.generated import baselines, offset
 from homovis.generated.statuses import Status
-from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, default_normal
 from homovis.model.truth import camera_pose
 from homovis.vision.decomposition import decompose
@@ -92,11 +93,18 @@ class PoseRegulator:
     default_duration_s: float = 150.0  # [s]: at 100 s it ends 0.8-3.3 cm off
     near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
 
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        **{name: (1e-6, 1e3) for name in ("k_rho", "k_alpha", "h_psi")},
+        "v_max": (1e-6, 100.0),
+        "alpha_x": ALPHA_X_BOUND_PX,
+        "d": (1e-3, 1e4),
+        "default_duration_s": (1e-3, 1e5),
+    }
+
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
             raise InputError(f"source must be one of {sorted(SOURCES)}, got {self.source!r}")
-        for name in ("k_rho", "k_alpha", "h_psi", "v_max", "alpha_x", "d", "default_duration_s"):
-            require_positive(name, getattr(self, name))
+        require_bounds(self, self.BOUNDS)
         normal = require_finite("plane_normal", self.plane_normal)
         if normal.shape != (3,) or not math.isclose(float(np.linalg.norm(normal)), 1.0):
             raise InputError(f"plane_normal must be a unit 3-vector, got {self.plane_normal!r}")

@@ -164,7 +164,16 @@ def controller_from_record(record: dict[str, Any]) -> ControllerSettings:
         If the name is not registered.
     """
     values = dict(record)
-    return _entry(values.pop("name", None)).settings_type(**values)
+    entry = _entry(values.pop("name", None))
+    known = (
+        {f.name for f in fields(entry.settings_type)}
+        if is_dataclass(entry.settings_type)
+        else set(values)
+    )
+    unknown = set(values) - known
+    if unknown:
+        raise InputError(f"controller {entry.name!r} has no setting {', '.join(sorted(unknown))}")
+    return entry.settings_type(**values)
 
 
 def is_registered(controller: object) -> bool:

@@ -21,12 +21,12 @@ from h13(T1) to 0 with the same zero-slope parabola as h33_d, and the run is fla
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from homovis.core.backends import argument_names, call_named
-from homovis.core.validation import InputError, require_positive
+from homovis.core.validation import InputError, require_bounds, require_positive
 from homovis.generated import trajectories as formulas
 from homovis.generated.phase_logic import PHASES
 
@@ -62,15 +62,18 @@ class TrajectoryOptions:
     phi_t_rate: str = "none"
     rate_filter_time_s: float = 2.0
     phi_t_min_rad: float = 1e-3
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "T1": (1e-3, 1e5),
+        "T2": (1e-3, 1e5),
+        "k_t": (1e-3, 100.0),
+        "rate_filter_time_s": (1e-3, 1e5),
+        "phi_t_min_rad": (1e-9, 1.5),
+    }
 
     def __post_init__(self) -> None:
-        require_positive("T1", self.T1)
-        require_positive("T2", self.T2)
+        require_bounds(self, self.BOUNDS)
         if not self.T2 > self.T1:
             raise InputError(f"T2 must be > T1 = {self.T1}, got {self.T2!r}")
-        require_positive("k_t", self.k_t)
-        require_positive("rate_filter_time_s", self.rate_filter_time_s)
-        require_positive("phi_t_min_rad", self.phi_t_min_rad)
         if self.g_t_source not in G_T_SOURCES:
             raise InputError(f"g_t_source must be one of {G_T_SOURCES}, got {self.g_t_source!r}")
         if self.phi_t_rate not in PHI_T_RATES:

@@ -159,6 +159,58 @@ def require_count(name: str, value: int, minimum: int) -> int:
     return int(value)
 
 
+def require_within(name: str, value: Any, bound: tuple[float, float]) -> float | int:
+    """A value within its documented bound: an integer if both ends are integers, else a
+    finite number in the closed interval.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : object
+        The value, in the parameter's own unit.
+    bound : tuple
+        (low, high), same unit; integers for a count.
+
+    Returns
+    -------
+    float or int
+        ``value``.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is of the wrong type or outside the bound.
+    """
+    low, high = bound
+    if isinstance(low, int) and isinstance(high, int):
+        count = require_count(name, value, low)
+        if count > high:
+            raise InputError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+        return count
+    return require_in_range(name, value, low, high)
+
+
+def require_bounds(settings: Any, bounds: dict[str, tuple[float, float]]) -> None:
+    """Check every field named in ``bounds`` (``require_within``): the one bound check of the
+    settings classes, whose ``BOUNDS`` tables the reliability page lists.
+
+    Parameters
+    ----------
+    settings : object
+        A settings instance.
+    bounds : dict
+        Field name -> (low, high).
+
+    Raises
+    ------
+    InputError
+        Naming the first field of the wrong type or outside its bound.
+    """
+    for name, bound in bounds.items():
+        require_within(name, getattr(settings, name), bound)
+
+
 def require_offset(name: str, value: Any) -> tuple[float, float]:
     """A camera offset on the robot: two finite numbers, each within 5 m.
 

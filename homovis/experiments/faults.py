@@ -56,6 +56,8 @@ def bad_input_cases() -> list[tuple[str, str]]:
         ("k_t <= 0", _raises(lambda: TrajectoryOptions(k_t=-1.0))),
         ("velocity limit <= 0", _raises(lambda: Controller(v_max=0.0))),
         ("focal length <= 0", _raises(lambda: Camera.from_focal_length(0.0))),
+        ("focal length 1e9 mm", _raises(lambda: Camera.from_focal_length(1e9))),
+        ("gain k13 = 1e9", _raises(lambda: Controller(k13=1e9))),
         ("image width <= 0", _raises(lambda: Camera(600.0, 600.0, width=0))),
         ("|n| != 1", _raises(lambda: Plane((0.0, 0.0, -0.5), 15.0))),
         ("d <= 0", _raises(lambda: Plane(d=0.0))),
@@ -66,6 +68,10 @@ def bad_input_cases() -> list[tuple[str, str]]:
         ("CLI: `--start 1 2`", _cli("simulate", "--start", "1", "2")),
         ("CLI: `--start a b c`", _cli("simulate", "--start", "a", "b", "c")),
         ("CLI: `--noise -1`", _cli("simulate", "--start", "-5", "-15", "5", "--noise", "-1")),
+        (
+            "CLI: `--plane-points 100000000`",
+            _cli("simulate", "--start", "-5", "-15", "5", "--plane-points", "100000000"),
+        ),
         (
             "CLI: `--gains 0 0.2`",
             _cli("simulate", "--start", "-5", "-15", "5", "--gains", "0", "0.2"),

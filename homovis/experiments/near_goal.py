@@ -162,19 +162,19 @@ def table(seeds: int = 10) -> str:
     """
     exact_starts, noisy_starts = near_starts(8, seed=2028), near_starts(4, seed=7)[1:]
     lines = [
-        "| controller | σ = 0: worst of 8 starts | σ = 0.3 px: worst of 3 × 10 | "
-        "median per start | Fig. 4(h) median |",
+        "| controller | σ = 0, 8 starts: worst | σ = 0.3 px, 3 starts × 10 seeds: worst | "
+        "median per start | Fig. 4(h) start, 10 seeds: median |",
         "|---|---|---|---|---|",
     ]
     for name in sorted(entry.name for entry in BUILT_IN):
         exact = near_goal_outcome(name, 0.0, exact_starts, 1, 0)
         noisy = near_goal_outcome(name, 0.3, noisy_starts, seeds, 200)
         reference = fig4_median_m(name, 0.3, seeds, 100)
-        medians = ", ".join(f"{m * 100:.2f}" for m in np.median(noisy.position_m, 1))
+        medians = ", ".join(f"{m * 1e3:.3g}" for m in np.median(noisy.position_m, 1))
         lines.append(
-            f"| `{name}` | {exact.position_m.max() * 1e3:.3f} mm, "
-            f"{exact.orientation_deg.max():.4f}° | {noisy.position_m.max() * 100:.2f} cm, "
-            f"{noisy.orientation_deg.max():.3f}° | {medians} cm | {reference * 100:.2f} cm |"
+            f"| `{name}` | {exact.position_m.max() * 1e3:.3g} mm, "
+            f"{exact.orientation_deg.max():.3f}° | {noisy.position_m.max() * 1e3:.3g} mm, "
+            f"{noisy.orientation_deg.max():.3f}° | {medians} mm | {reference * 1e3:.3g} mm |"
         )
     return "\n".join(lines)
 

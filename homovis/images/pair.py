@@ -46,7 +46,7 @@ from homovis.images.plane_alignment import (
     target_corners,
     track,
 )
-from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.vision.frame import FrontEndOptions, MatchSet, measure
 from homovis.vision.homography import DegenerateMatchesError, apply, dlt
 from homovis.vision.limits import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
@@ -350,8 +350,9 @@ def measure_images(
     -------
     PairMeasurement
     """
-    alpha_x = require_positive("alpha_x", alpha_x)
+    alpha_x, centre = checked_camera(np.shape(current_image), alpha_x, principal_point)
     plane_threshold_px = require_positive("plane_threshold_px", plane_threshold_px)
+    require_in_range("ratio", ratio, 0.0, 1.0)
     current = detect(current_image, detector, max_features)
     if isinstance(target_image, Features):
         target = target_image
@@ -364,7 +365,6 @@ def measure_images(
             f"the images must have the same size, got {target.shape[::-1]} and "
             f"{current.shape[::-1]} (width x height)"
         )
-    centre = _principal_point(principal_point, target.shape)
     matches = match(target, current, ratio, cross_check)
     views = (target, current) if align else None
     return measure_matches(matches, alpha_x, centre, plane_threshold_px, rng, views)
@@ -630,11 +630,48 @@ def _as_uint8(array: np.ndarray, name: str) -> np.ndarray:
     return np.clip(np.rint(array * (255.0 / top)), 0, 255).astype(np.uint8)
 
 
+def checked_camera(
+    shape: tuple[int, ...], alpha_x: float, principal_point: tuple[float, float] | None
+) -> tuple[float, np.ndarray]:
+    """The camera ``measure_images`` assumes, checked before any work: the focal length within
+    ``ALPHA_X_BOUND_PX`` and the principal point inside the image.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        The image's shape, (height, width[, channels]).
+    alpha_x : float
+        Focal length [px].
+    principal_point : tuple of float or None
+        (column, row) [px]; None: the image centre.
+
+    Returns
+    -------
+    alpha_x : float
+    centre : numpy.ndarray
+        (2,) the principal point [px].
+
+    Raises
+    ------
+    InputError
+        Naming the value out of range.
+    """
+    alpha_x = require_in_range("alpha_x", alpha_x, *ALPHA_X_BOUND_PX)
+    return alpha_x, _principal_point(principal_point, shape)
+
+
 def _principal_point(given: tuple[float, float] | None, shape: tuple[int, ...]) -> np.ndarray:
-    """(column, row) of the principal point; default the image centre."""
+    """(column, row) of the principal point, inside the image of ``shape``; default its
+    centre."""
     if given is None:
         return np.array([(shape[1] - 1) / 2, (shape[0] - 1) / 2])
     point = np.asarray(given, dtype=float)
     if point.shape != (2,) or not np.all(np.isfinite(point)):
         raise InputError(f"principal_point must be two finite numbers (u, v), got {given!r}")
+    height, width = shape[:2]
+    if not (0 <= point[0] <= width - 1 and 0 <= point[1] <= height - 1):
+        raise InputError(
+            f"principal_point must lie in the image, u in [0, {width - 1}] and v in "
+            f"[0, {height - 1}] px, got ({point[0]:g}, {point[1]:g})"
+        )
     return point

@@ -14,11 +14,12 @@ choice is made.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numba
 import numpy as np
 
-from homovis.core.validation import InputError, require_finite, require_positive
+from homovis.core.validation import InputError, require_bounds, require_finite, require_in_range
 
 DEFAULT_FOCAL_LENGTH_MM = 6.0
 DEFAULT_PIXEL_PITCH_UM = 10.0
@@ -26,6 +27,8 @@ DEFAULT_IMAGE_SIZE_PX = (640, 480)
 # The focal length in pixels a controller assumes by default: f / pitch of the defaults above
 # (the camera's own alpha_x is that quotient in floating point, 600 px to 1e-15).
 DEFAULT_ALPHA_X_PX = 600.0
+# Focal lengths the front end works with [px] (1e5 px: a 100 mm lens on 1 um pixels)
+ALPHA_X_BOUND_PX = (1.0, 1e5)
 
 
 def rotation(phi: np.ndarray | float) -> np.ndarray:
@@ -97,15 +100,18 @@ class Camera:
     skew: float = 0.0
     width: int = DEFAULT_IMAGE_SIZE_PX[0]
     height: int = DEFAULT_IMAGE_SIZE_PX[1]
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "alpha_x": ALPHA_X_BOUND_PX,
+        "alpha_y": ALPHA_X_BOUND_PX,
+        "x0": (-1e4, 1e4),
+        "y0": (-1e4, 1e4),
+        "skew": (-1e4, 1e4),
+        "width": (8, 20_000),
+        "height": (8, 20_000),
+    }
 
     def __post_init__(self) -> None:
-        require_positive("alpha_x", self.alpha_x)
-        require_positive("alpha_y", self.alpha_y)
-        require_finite("x0", self.x0)
-        require_finite("y0", self.y0)
-        require_finite("skew", self.skew)
-        require_positive("width", self.width)
-        require_positive("height", self.height)
+        require_bounds(self, self.BOUNDS)
 
     @classmethod
     def from_focal_length(
@@ -133,8 +139,8 @@ class Camera:
         -------
         Camera
         """
-        f = require_positive("focal_length_mm", focal_length_mm)
-        pitch = require_positive("pixel_pitch_um", pixel_pitch_um)
+        f = require_in_range("focal_length_mm", focal_length_mm, 0.1, 1e4)
+        pitch = require_in_range("pixel_pitch_um", pixel_pitch_um, 0.1, 100.0)
         alpha = f * 1e-3 / (pitch * 1e-6)
         return cls(alpha, alpha, x0, y0, 0.0, int(image_size_px[0]), int(image_size_px[1]))
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from homovis.core.validation import InputError, require_count, require_finite, require_positive
+from homovis.core.validation import InputError, require_count, require_finite, require_within
 from homovis.model.camera import Camera
 
 DEFAULT_PLANE_DISTANCE_M = 15.0
@@ -77,7 +77,7 @@ class Plane:
             )
         if not n[2] < 0:
             raise InputError(f"normal n_z must be < 0 (plane in front of the target), got {n[2]!r}")
-        require_positive("d", self.d)
+        require_within("d", self.d, (1e-3, 1e4))
 
     @property
     def n_x(self) -> float:

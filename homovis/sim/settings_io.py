@@ -80,14 +80,26 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
         raise InputError(f"settings has unknown entries {sorted(unknown)}")
     for name, kind in NESTED.items():
         if name in values:
-            values[name] = kind(**{key: _number(item) for key, item in values[name].items()})
+            values[name] = kind(**_fields(name, values[name], {f.name for f in fields(kind)}))
     if "controller" in values:
-        record = {key: _number(item) for key, item in values["controller"].items()}
-        values["controller"] = controller_from_record(record)
+        values["controller"] = controller_from_record(_fields("controller", values["controller"]))
     for name in ("bad_frames", "target_tolerance", "camera_offset"):
         if values.get(name) is not None:
+            if not isinstance(values[name], (list, tuple)):
+                raise InputError(f"settings entry {name!r} must be a list, got {values[name]!r}")
             values[name] = tuple(values[name])
     return SimulationSettings(**values)
+
+
+def _fields(name: str, entry: Any, known: set[str] | None = None) -> dict[str, Any]:
+    """A nested record's fields, numbers restored; an InputError for anything but a mapping of
+    known fields (``known`` None: any, the controller's type checks them)."""
+    if not isinstance(entry, dict):
+        raise InputError(f"settings entry {name!r} must be a mapping of its fields, got {entry!r}")
+    unknown = set(entry) - known if known is not None else set()
+    if unknown:
+        raise InputError(f"settings entry {name!r} has unknown fields {sorted(unknown)}")
+    return {key: _number(item) for key, item in entry.items()}
 
 
 def load_settings(path: Path | str) -> SimulationSettings:

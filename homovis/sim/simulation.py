@@ -31,11 +31,10 @@ from homovis.core.angles import wrap_angle
 from homovis.core.streams import RunStreams, require_seeds
 from homovis.core.validation import (
     InputError,
-    require_count,
+    require_bounds,
     require_finite,
     require_in_range,
     require_offset,
-    require_positive,
 )
 from homovis.model.camera import Camera
 from homovis.model.scene import (
@@ -48,7 +47,7 @@ from homovis.model.scene import (
 from homovis.model.world import WORLDS, step
 from homovis.sim.frame_outputs import Outputs
 from homovis.sim.sources import ExactMeasurement, ImageMeasurement, SimulatedImaging
-from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX, FrontEndOptions
+from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX, ESTIMATORS, FrontEndOptions
 
 DEFAULT_PERIOD_S = 0.1  # 10 frames per second
 # STOPS[code] is True for the statuses that come with (0, 0)
@@ -155,14 +154,7 @@ class SimulationSettings:
             raise InputError(f"world must be one of {WORLDS}, got {self.world!r}")
         if self.measurement not in MEASUREMENTS:
             raise InputError(f"measurement must be one of {MEASUREMENTS}, got {self.measurement!r}")
-        for name, (low, high) in BOUNDS.items():
-            value = getattr(self, name)
-            if isinstance(low, int) and isinstance(high, int):
-                require_count(name, value, low)
-                if value > high:
-                    raise InputError(f"{name} must be an integer <= {high}, got {value!r}")
-            else:
-                require_in_range(name, value, low, high)
+        require_bounds(self, BOUNDS)
         offset = require_offset("camera_offset", self.camera_offset)
         object.__setattr__(self, "camera_offset", offset)  # a tuple of floats
         require_in_range("period_s", self.period_s, BOUNDS["period_s"][0], self.duration_s)
@@ -172,8 +164,28 @@ class SimulationSettings:
                 f"more than {MAX_FRAMES}"
             )
         if self.target_tolerance is not None:
-            for name, value in zip(("h13", "h33"), self.target_tolerance, strict=True):
-                require_positive(f"target_tolerance ({name})", value)
+            tolerance = require_finite("target_tolerance", self.target_tolerance)
+            if tolerance.shape != (2,) or not (tolerance > 0).all():
+                raise InputError(
+                    "target_tolerance must be None or two numbers > 0 (|h13| [px], |h33 - 1|), "
+                    f"got {self.target_tolerance!r}"
+                )
+        self._check_parts()
+
+    def _check_parts(self) -> None:
+        """The nested settings' types, the estimator and the injected bad frames."""
+        for name, kind in (("trajectory", TrajectoryOptions), ("camera", Camera), ("plane", Plane)):
+            if not isinstance(getattr(self, name), kind):
+                raise InputError(
+                    f"{name} must be a {kind.__name__}, got {type(getattr(self, name)).__name__}"
+                )
+        if self.estimator not in ESTIMATORS:
+            raise InputError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+        frames = self.bad_frames
+        if not isinstance(frames, tuple) or not all(
+            isinstance(k, (int, np.integer)) and not isinstance(k, bool) and k >= 0 for k in frames
+        ):
+            raise InputError(f"bad_frames must be a tuple of frame numbers >= 0, got {frames!r}")
 
     def scene(self) -> Scene:
         """The scene's 3-D points, drawn from ``scene_seed`` through the package's default camera
@@ -362,7 +374,7 @@ def simulate(
             "settings must be a SimulationSettings (hv.SimulationSettings(**fields), or "
             f"hv.load_settings(path) for a file), got {type(settings).__name__}"
         )
-    pose = _start_poses(starts)
+    pose = start_poses(starts)
     runs = pose.shape[0]
     seeds = require_seeds(
         range(settings.seed, settings.seed + runs) if seeds is None else seeds, runs
@@ -448,8 +460,24 @@ SERIES = (
 )
 
 
-def _start_poses(starts: np.ndarray | tuple[float, float, float]) -> np.ndarray:
-    """Start poses as an (R, 3) float array, validated."""
+def start_poses(starts: np.ndarray | tuple[float, float, float]) -> np.ndarray:
+    """Start poses as an (R, 3) float array, validated as ``simulate`` does.
+
+    Parameters
+    ----------
+    starts : array_like
+        (3,) or (R, 3): x [m], z [m], phi [rad].
+
+    Returns
+    -------
+    numpy.ndarray
+        (R, 3).
+
+    Raises
+    ------
+    InputError
+        For a non-finite pose, a wrong shape, or a start farther than ``MAX_START_M``.
+    """
     array = require_finite("starts", starts)
     if array.shape[-1:] != (3,) or array.ndim > 2:
         raise InputError(

@@ -18,10 +18,11 @@ The epipoles' inlier threshold scales with the same noise estimate.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from homovis.core.validation import InputError, require_nonnegative, require_positive
+from homovis.core.validation import InputError, require_bounds, require_positive
 from homovis.model.views import View
 from homovis.vision import kernels
 from homovis.vision.epipoles import (
@@ -130,14 +131,17 @@ class FrontEndOptions:
     parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX
     robust_threshold_px: float = 2.0
     match_noise_px: float = 0.0
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "parallax_to_noise": (0.0, 1e3),
+        "parallax_floor_px": (0.0, 1e3),
+        "robust_threshold_px": (1e-3, 1e3),
+        "match_noise_px": (0.0, 100.0),
+    }
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
             raise InputError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
-        require_nonnegative("parallax_to_noise", self.parallax_to_noise)
-        require_nonnegative("parallax_floor_px", self.parallax_floor_px)
-        require_positive("robust_threshold_px", self.robust_threshold_px)
-        require_nonnegative("match_noise_px", self.match_noise_px)
+        require_bounds(self, self.BOUNDS)
 
     def kernel_thresholds(self) -> tuple[float, float, float, float]:
         """The thresholds ``kernels.frame_batch`` takes: the epipole inliers' and the parallax

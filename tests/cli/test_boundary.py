@@ -4,6 +4,7 @@ numbers, headings printed wrapped, documented exit codes, a whole help line."""
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -108,3 +109,50 @@ def test_the_reliability_page_lists_every_exit_code():
     for command, codes in EXIT_CODES.items():
         for meaning, code in codes.items():
             assert f"| `homovis {command}` | {code} | {meaning} |" in page
+
+
+def _images(tmp_path):
+    import numpy as np
+    from PIL import Image
+
+    noise = (np.random.default_rng(1).random((120, 160)) * 255).astype(np.uint8)
+    Image.fromarray(noise).save(tmp_path / "a.png")
+    Image.fromarray(noise).save(tmp_path / "b.png")
+    return [str(tmp_path / "a.png"), str(tmp_path / "b.png")]
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (["--principal-point", "1e6", "1e6"], "principal_point must lie in the image"),
+        (["--alpha-x", "1e9"], r"alpha_x must be in \[1.0, 100000.0\]"),
+        (["--ratio", "1.5"], r"ratio must be in \[0.0, 1.0\]"),
+    ],
+)
+def test_measure_refuses_a_camera_it_cannot_use_before_detecting(tmp_path, capsys, option, message):
+    # the issue: --principal-point 1e6 1e6 gave status ok with h13 = 930 364 px
+    assert main(["measure", *_images(tmp_path), *option]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and re.search(message, error), error
+
+
+def test_the_issues_absurd_values_are_refused_in_one_line(capsys):
+    common = ["simulate", "--start", "-5", "-15", "5", "--validate"]
+    for extra, name in [
+        (["--plane-points", "100000000"], "plane_points"),  # hung for minutes
+        (["--focal-length", "1e9"], "focal_length_mm"),
+        (["--gains", "1e9", "0.2"], "k13"),
+        (["--latency", "100000"], "latency_frames"),
+    ]:
+        assert main([*common, *extra]) == 2
+        assert name in capsys.readouterr().err
+
+
+def test_validate_checks_without_running(tmp_path, capsys):
+    assert main(["simulate", "--start", "-5", "-15", "5", "--duration", "1e5", "--validate"]) == 0
+    assert capsys.readouterr().out.startswith("valid:")
+    assert main(["measure", *_images(tmp_path), "--validate"]) == 0
+    assert main(["reproduce", "--out", str(tmp_path / "r"), "--validate"]) == 0
+    assert not (tmp_path / "r").exists()  # nothing written
+    assert main(["reproduce", "--controllers", "nobody", "--validate"]) == 2
+    assert main(["notebooks", "--html", str(tmp_path / "site"), "--validate"]) == 0

@@ -10,6 +10,7 @@ import pytest
 
 import homovis as hv
 from homovis.core.validation import InputError
+from homovis.experiments.settings_bounds import BOUNDED_SETTINGS, bound_row
 from homovis.sim.simulation import BOUNDS, SimulationSettings, simulate
 
 
@@ -72,5 +73,7 @@ def test_the_bounds_are_documented_on_the_reliability_page_and_in_the_help(capsy
         main(["simulate", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     for name, (low, high) in BOUNDS.items():
-        assert f"| `{name}` | {low:.10g} | {high:.10g} |" in page
         assert f"{name} in [{low:.10g}, {high:.10g}]" in text
+    for settings_type, bounds in BOUNDED_SETTINGS.items():
+        for name, bound in bounds.items():
+            assert bound_row(settings_type, name, bound) in page

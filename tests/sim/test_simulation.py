@@ -73,8 +73,10 @@ def test_controller_inverts_the_decoupling_matrix():
 
 
 def test_bad_controller_and_trajectory_settings_raise():
-    with pytest.raises(ValueError, match="k13 must be > 0"):
+    with pytest.raises(ValueError, match=r"k13 must be in \[1e-06, 1000.0\]"):
         Controller(k13=0.0)
+    with pytest.raises(ValueError, match="k13 must be a number"):
+        Controller(k13="1")
     with pytest.raises(ValueError, match="law must be one of"):
         Controller(law="magic")
     with pytest.raises(ValueError, match="T2 must be > T1"):

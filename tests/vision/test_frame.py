@@ -337,9 +337,11 @@ def test_measure_rejects_nan_in_valid_matches_and_bad_options():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"alpha_x": 0.0, "alpha_y": 600.0}, "alpha_x must be > 0"),
+        ({"alpha_x": 0.0, "alpha_y": 600.0}, r"alpha_x must be in \[1.0, 100000.0\]"),
+        ({"alpha_x": 1e9, "alpha_y": 600.0}, r"alpha_x must be in \[1.0, 100000.0\]"),
         ({"alpha_x": 600.0, "alpha_y": np.nan}, "alpha_y must be finite"),
-        ({"alpha_x": 600.0, "alpha_y": 600.0, "width": -640}, "width must be > 0"),
+        ({"alpha_x": 600.0, "alpha_y": 600.0, "width": -640}, "width must be an integer >= 8"),
+        ({"alpha_x": 600.0, "alpha_y": 600.0, "width": 640.5}, "width must be an integer"),
     ],
 )
 def test_bad_camera_raises(kwargs, message):
@@ -352,12 +354,14 @@ def test_bad_plane_and_scene_raise():
         Plane((0.0, 0.0, -0.5), 15.0)
     with pytest.raises(ValueError, match="n_z must be < 0"):
         Plane((0.0, 0.0, 1.0), 15.0)
-    with pytest.raises(ValueError, match="d must be > 0"):
+    with pytest.raises(ValueError, match=r"d must be in \[0.001, 10000.0\]"):
         Plane(default_normal(), 0.0)
     with pytest.raises(ValueError, match="plane_points must be an integer >= 4"):
         make_scene(CAMERA, plane_points=3)
-    with pytest.raises(ValueError, match="focal_length_mm must be > 0"):
+    with pytest.raises(ValueError, match=r"focal_length_mm must be in \[0.1, 10000.0\]"):
         Camera.from_focal_length(0.0)
+    with pytest.raises(ValueError, match="focal_length_mm"):  # the 1e9 mm
+        Camera.from_focal_length(1e9)
 
 
 def test_plane_rms_residual_of_a_normal_frame_is_about_1_6_sigma():

@@ -96,7 +96,8 @@ def test_non_positive_or_nan_gains_are_refused(gain):
 @QUICK
 @given(T1=st.floats(0.1, 100.0), shortfall=st.floats(0.0, 100.0))
 def test_t2_not_after_t1_is_refused(T1, shortfall):
-    with pytest.raises(ValueError, match="T2 must be > "):
+    # a T2 below T2's own bound is refused by the bound, any other by the order
+    with pytest.raises(ValueError, match=r"T2 must be (> |in \[)"):
         TrajectoryOptions(T1=T1, T2=T1 - shortfall)
 
 
