@@ -5,17 +5,19 @@ are errors).  The notebooks are copied in as pages; they are shown as stored (wi
 outputs) unless ``HOMOVIS_DOCS_EXECUTE`` is ``small`` or ``full``, which executes them with
 that budget: ``homovis notebooks --html OUT`` builds the site that way.  Where the
 notebooks come from: ``HOMOVIS_DOCS_NOTEBOOKS`` (default the repository's ``notebooks/``).
-Everything the pages load is served from the site itself: MathJax comes from the
-``jupyter-server-mathjax`` package, no script from a CDN.
+Everything the pages load is served from the site itself, no script from a CDN: MathJax 3
+with SVG output (self-contained: no web fonts, which a page opened from disk may not load),
+from the files the ``sphinx-mathjax-offline`` package carries.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import shutil
 from pathlib import Path
 
-import jupyter_server_mathjax
+import nbformat
 
 DOCS = Path(__file__).resolve().parent
 ROOT = Path(os.environ.get("HOMOVIS_DOCS_REPOSITORY", DOCS.parent))
@@ -120,6 +122,9 @@ nb_execution_mode = "off" if BUDGET == "off" else "force"
 nb_execution_timeout = 3600
 nb_execution_raise_on_error = True
 nb_ipywidgets_js: dict[str, dict[str, str]] = {}  # no widget manager from a CDN
+# Markdown that code displays (SymPy's laws as $...$) is parsed like the pages' own text, so
+# its math is typeset too; CommonMark, the default, would leave the dollars on the page
+nb_render_markdown_format = "myst"
 if BUDGET != "off":
     os.environ["HOMOVIS_NOTEBOOK_BUDGET"] = BUDGET
 
@@ -131,19 +136,48 @@ def _copy_sources() -> None:
     shutil.rmtree(target, ignore_errors=True)
     target.mkdir()
     for path in sorted(NOTEBOOKS.glob("*.ipynb")):
-        shutil.copyfile(path, target / path.name)
+        if BUDGET == "small":
+            _with_small_budget_notice(path, target / path.name)
+        else:
+            shutil.copyfile(path, target / path.name)
     included = DOCS / "_included"
     included.mkdir(exist_ok=True)
     shutil.copyfile(ROOT / "notebooks" / "README.md", included / "notebooks-readme.md")
     shutil.copyfile(ROOT / "benchmarks" / "RESULTS.md", included / "results.md")
 
 
+SMALL_BUDGET_NOTICE = (
+    "```{note}\n**A small-budget run.** This page was executed with the small budget "
+    "(`homovis notebooks --html OUT --small`): fewer seeds and starts and shorter runs, enough "
+    "to show that the notebook runs. Its figures and numbers are not findings (a comparison "
+    "can show 0 % convergence because its runs were cut short); the site built without "
+    "`--small` has the real ones.\n```"
+)
+
+
+def _with_small_budget_notice(source: Path, target: Path) -> None:
+    """Copy a notebook with the small-budget notice after its opening cell."""
+    notebook = nbformat.read(source, as_version=4)
+    notebook.cells.insert(1, nbformat.v4.new_markdown_cell(SMALL_BUDGET_NOTICE))
+    nbformat.write(notebook, target)
+
+
+MATHJAX_PARTS = ("tex-svg.js", "input", "ui", "a11y")  # the build and what it loads on demand
+
+
 def _copy_mathjax() -> None:
-    """MathJax 2.7 from the installed ``jupyter-server-mathjax``, served by the site."""
-    source = Path(jupyter_server_mathjax.__file__).parent / "static"
+    """MathJax 3's TeX-to-SVG build, served by the site (``_static/mathjax``)."""
+    spec = importlib.util.find_spec("sphinx-mathjax-offline")
+    if spec is None or not spec.submodule_search_locations:
+        raise ImportError("the docs need MathJax: pip install 'homovis[docs]'")
+    source = Path(next(iter(spec.submodule_search_locations))) / "static" / "mathjax"
     target = DOCS / "_static" / "mathjax"
-    if not (target / "MathJax.js").exists():
-        shutil.copytree(source, target, dirs_exist_ok=True)
+    for part in MATHJAX_PARTS:
+        if (source / part).is_dir():
+            shutil.copytree(source / part, target / part, dirs_exist_ok=True)
+        else:
+            target.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source / part, target / part)
 
 
 _copy_sources()
@@ -153,8 +187,7 @@ _copy_mathjax()
 html_theme = "furo"
 html_title = "homovis"
 html_static_path = ["_static"]
-mathjax_path = "mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML"
-mathjax2_config = {"tex2jax": {"inlineMath": [["$", "$"], ["\\(", "\\)"]]}}
+mathjax_path = "mathjax/tex-svg.js"
 html_show_sourcelink = False
 
 

@@ -67,8 +67,14 @@ def export_html(out: Path, small: bool = False, notebooks_dir: Path = NOTEBOOKS_
         # a copy of the sources, so that a build never writes into the checkout's docs/
         source = Path(scratch) / "docs"
         shutil.copytree(DOCS_DIR, source, ignore=shutil.ignore_patterns(*BUILD_LEFTOVERS))
+        # The kernels talk to the build over this machine's loopback; their one warning, that
+        # TCP is unencrypted, would print once a notebook and bury Sphinx's own messages.
+        profile = Path(scratch) / "ipython" / "profile_default"
+        profile.mkdir(parents=True)
+        (profile / "ipython_kernel_config.py").write_text('c.IPKernelApp.log_level = "ERROR"\n')
         environment = {
             **os.environ,
+            "IPYTHONDIR": str(profile.parent),
             EXECUTE_VARIABLE: "small" if small else "full",
             NOTEBOOKS_VARIABLE: str(Path(notebooks_dir).resolve()),
             REPOSITORY_VARIABLE: str(REPOSITORY),

@@ -172,9 +172,10 @@ def test_image_runs_converge_and_keep_the_scene_on_a_sample():
 
 
 def test_noise_from_the_fig4_start():
-    """sigma = 0.3 px, 20 seeds: median <= 2 cm, max <= 5 cm (the issue's targets)."""
+    """sigma = 0.3 px, 20 seeds: within 2x of docs/wide-basin.md's median 0.68 cm and max
+    1.9 cm (the issue asked for 2 cm and 5 cm; with phi from the trace they were 1.6, 3.5)."""
     errors = basin.noise_seeds(0.3, 20)
-    assert np.median(errors) <= 0.02 and errors.max() <= 0.05
+    assert 0.0034 <= np.median(errors) <= 0.0136 and errors.max() <= 0.038
 
 
 # --- command line ---------------------------------------------------------------------------

@@ -5,8 +5,10 @@ Parameters and Returns sections, and the README is an entry point of at most 200
 from __future__ import annotations
 
 import ast
+import os
 import posixpath
 import re
+import shutil
 from pathlib import Path
 
 import nbformat
@@ -36,9 +38,14 @@ def _public_definitions(include_generated: bool) -> list[tuple[str, ast.AST]]:
     return found
 
 
-PAGE_OPENING = "# 99 — A test page\n\n**Question.** Does the site run its notebooks?\n"
+PAGE_OPENING = (
+    "# 99 — A test page\n\n**Question.** Does the site run its notebooks?\n\n"
+    "The outputs $h_{13}$ and $h_{33}$ of eq. (3).\n"
+)
 PAGE_CODE = (
     "%matplotlib inline\nimport os\nfrom matplotlib.figure import Figure\n"
+    "from IPython.display import Markdown, display\n"
+    "display(Markdown('$v = k_\\\\rho \\\\rho$ from SymPy'))\n"
     "figure = Figure()\nax = figure.subplots()\nax.plot([0, 1])\n"
     "ax.set_xlabel('t [s]')\nprint('budget', os.environ['HOMOVIS_NOTEBOOK_BUDGET'])\nfigure"
 )
@@ -54,9 +61,22 @@ def site(tmp_path_factory) -> Path:
     cells = [nbformat.v4.new_markdown_cell(PAGE_OPENING), nbformat.v4.new_code_cell(PAGE_CODE)]
     nbformat.write(nbformat.v4.new_notebook(cells=cells), notebooks / "99_page.ipynb")
     out = tmp_path_factory.mktemp("site")
-    index = export_html(out, small=True, notebooks_dir=notebooks)
+    log = out.parent / "build-log.txt"
+    with open(log, "w") as sink:  # what the build and its kernels print (file descriptor 2)
+        saved = os.dup(2)
+        os.dup2(sink.fileno(), 2)
+        try:
+            index = export_html(out, small=True, notebooks_dir=notebooks)
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
     assert index == out / "index.html" and index.exists()
     return out
+
+
+def test_the_build_prints_no_kernel_warning(site):
+    # each kernel used to warn that TCP is unencrypted: 12 lines for 12 notebooks
+    assert "without encryption" not in (site.parent / "build-log.txt").read_text()
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +103,56 @@ def test_the_site_loads_nothing_from_outside(site):
     outside = re.compile(r'(?:src|href)="(?:https?:)?//[^"]+\.(?:js|css)[^"]*"')
     for page in site.rglob("*.html"):
         assert not outside.findall(page.read_text()), page
-    assert (site / "_static" / "mathjax" / "MathJax.js").exists()
+    assert (site / "_static" / "mathjax" / "tex-svg.js").exists()
+
+
+def test_a_small_budget_page_says_so(site):
+    page = (site / "notebooks" / "99_page.html").read_text()
+    assert "A small-budget run." in page and "not findings" in page
+    assert "A small-budget run." not in (site / "index.html").read_text()
+
+
+@pytest.fixture(scope="module")
+def offline_browser(tmp_path_factory):
+    """Debian's Chromium through Playwright, in a network namespace of its own (no network)."""
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        message = "the browser test needs Debian's chromium (apt install chromium)"
+        if os.environ.get("HOMOVIS_REQUIRE_BROWSER"):  # .ci/run: a missing browser fails
+            pytest.fail(message)
+        pytest.skip(message)
+    launcher = tmp_path_factory.mktemp("browser") / "chromium-offline"
+    launcher.write_text(f'#!/bin/sh\nexec unshare -n {chromium} "$@"\n')
+    launcher.chmod(0o755)
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=str(launcher), args=["--no-sandbox"])
+        yield browser
+        browser.close()
+
+
+@pytest.mark.parametrize("page", ["notebooks/99_page.html", "index.html", "reliability.html"])
+def test_pages_render_offline_in_a_real_browser(site, offline_browser, page):
+    tab = offline_browser.new_page()
+    outside, failed = [], []
+    tab.on("request", lambda r: r.url.startswith("file://") or outside.append(r.url))
+    tab.on("requestfailed", lambda r: failed.append(r.url))
+    tab.goto((site / page).as_uri())
+    if tab.locator("script[src*='mathjax']").count():  # Sphinx loads MathJax where there is math
+        tab.wait_for_function("window.MathJax && MathJax.startup && MathJax.startup.promise")
+        tab.evaluate("MathJax.startup.promise")  # typesetting done
+    images = tab.evaluate("Array.from(document.images).map(i => i.complete && i.naturalWidth)")
+    styled = tab.evaluate("getComputedStyle(document.body).fontFamily")
+    if page.startswith("notebooks/"):
+        # the two outputs of the text and the law a cell displayed, typeset: no TeX left
+        assert tab.locator("mjx-container").count() >= 3
+        shown = "Array.from(document.querySelectorAll('.cell_output')).map(o => o.innerText)"
+        assert not any("$" in text for text in tab.evaluate(shown))
+        assert images and all(images)  # every figure drawn
+    assert not outside and not failed, (outside, failed)
+    assert "serif" in styled or "sans" in styled or "system-ui" in styled  # the theme's CSS
+    tab.close()
 
 
 def test_every_public_name_has_a_reference_entry(inventory):
