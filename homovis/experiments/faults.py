@@ -41,15 +41,20 @@ def _statuses(result, run: int = 0) -> str:
     return ", ".join(f"{name} × {n}" for name, n in counts.items()) or "none"
 
 
-def bad_input_cases() -> list[tuple[str, str]]:
+def bad_input_cases(command_line: bool = True) -> list[tuple[str, str]]:
     """Configuration errors at the Python and CLI boundaries, and what happens.
+
+    Parameters
+    ----------
+    command_line : bool
+        Include the command-line cases (each starts a Python process: about 2 s).
 
     Returns
     -------
     list of tuple of str
         (case, observed behaviour).
     """
-    return [
+    cases = [
         ("T2 <= T1", _raises(lambda: TrajectoryOptions(T1=40.0, T2=30.0))),
         ("T1 <= 0", _raises(lambda: TrajectoryOptions(T1=0.0))),
         ("gain k13 <= 0", _raises(lambda: Controller(k13=0.0))),
@@ -65,6 +70,13 @@ def bad_input_cases() -> list[tuple[str, str]]:
         ("3 plane points", _raises(lambda: make_scene(Camera.from_focal_length(), plane_points=3))),
         ("start pose with NaN", _raises(lambda: simulate((1.0, math.nan, 0.0)))),
         ("start pose of 2 numbers", _raises(lambda: simulate((1.0, 2.0)))),  # type: ignore[arg-type]
+    ]
+    return cases + _command_line_cases() if command_line else cases
+
+
+def _command_line_cases() -> list[tuple[str, str]]:
+    """The bad inputs of ``homovis simulate``, each run as a user would."""
+    return [
         ("CLI: `--start 1 2`", _cli("simulate", "--start", "1", "2")),
         ("CLI: `--start a b c`", _cli("simulate", "--start", "a", "b", "c")),
         ("CLI: `--noise -1`", _cli("simulate", "--start", "-5", "-15", "5", "--noise", "-1")),
