@@ -187,5 +187,7 @@ class EpipolarSteering:
         if self.near_goal is None:
             return command
         # it assumes no plane: the manoeuvre's own constant scales its pose estimate
-        pose = pose_from_frame(frame, c.alpha_x, self.near_goal.manoeuvre.n_z_over_d_if_unknown)
-        return self.near_goal.apply(frame, pose, command)
+        assumed = self.near_goal.manoeuvre.n_z_over_d_if_unknown
+        return self.near_goal.apply(
+            frame, lambda: pose_from_frame(frame, c.alpha_x, assumed), command
+        )

@@ -314,7 +314,9 @@ class ExtendedSteering:
         )
         if self.near_goal is None:
             return command
-        return self.near_goal.apply(frame, pose_from_frame(frame, c.alpha_x, c.n_z_over_d), command)
+        return self.near_goal.apply(
+            frame, lambda: pose_from_frame(frame, c.alpha_x, c.n_z_over_d), command
+        )
 
     def _next_phase(self, frame: FrameRecord, z_hat: np.ndarray) -> np.ndarray:
         """Each run's phase after this frame's switches (the generated rules)."""

@@ -46,6 +46,7 @@ frame noise in x_hat does not rattle the final heading.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
@@ -57,8 +58,7 @@ from homovis.generated import extended as formulas
 from homovis.generated.statuses import Status
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
 
-UNDECIDED, FAR, BACK, APPROACH, SETTLE = 0, 1, 2, 3, 4
-DRIVING = (BACK, APPROACH, SETTLE)
+UNDECIDED, FAR, BACK, APPROACH, SETTLE = 0, 1, 2, 3, 4  # BACK and after: the manoeuvre drives
 NEAR_GOAL_PHASE = -1  # the phase a command reports while the manoeuvre drives its run
 
 
@@ -201,17 +201,21 @@ class NearGoalParking:
 
     def __init__(self, manoeuvre: NearGoalManoeuvre) -> None:
         self.manoeuvre = manoeuvre
-        self.leg: np.ndarray | None = None  # per run: UNDECIDED, FAR, BACK or APPROACH
+        self.leg: np.ndarray | None = None  # per run: UNDECIDED, FAR, or a driving leg
+        self._every_run_far = False
 
-    def apply(self, frame: FrameRecord, pose: np.ndarray, command: Command) -> Command:
+    def apply(
+        self, frame: FrameRecord, pose_of: Callable[[], np.ndarray], command: Command
+    ) -> Command:
         """The controller's command, with the manoeuvre's wherever a run is near the goal.
 
         Parameters
         ----------
         frame : FrameRecord
             The frame's measurements (its ``started`` decides when a run is classified).
-        pose : numpy.ndarray
-            (R, 3) the estimated pose (x [m], z [m], phi [rad]) the manoeuvre steers by.
+        pose_of : callable
+            Returns the (R, 3) estimated pose (x [m], z [m], phi [rad]) the manoeuvre steers
+            by; called only on frames where a run is classified or driven.
         command : Command
             The controller's own command for this frame.
 
@@ -221,11 +225,10 @@ class NearGoalParking:
             Where the manoeuvre drives: its (v, omega), status ``NEAR_GOAL``, phase
             ``NEAR_GOAL_PHASE`` and NaN desired outputs; elsewhere ``command``.
         """
-        near = self.driving(frame.started, pose)
-        leg = np.asarray(self.leg)
-        if not near.any():
+        near, pose = self._update(frame.started, pose_of)
+        if pose is None or not near.any():
             return command
-        v, omega = self._commands(pose, leg)
+        v, omega = self._commands(pose, np.asarray(self.leg))
         desired = {name: np.where(near, np.nan, value) for name, value in command.desired.items()}
         return Command(
             np.where(near, v, command.v),
@@ -236,7 +239,7 @@ class NearGoalParking:
             command.diagnostics,
         )
 
-    def driving(self, started: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    def driving(self, started: np.ndarray, pose_of: Callable[[], np.ndarray]) -> np.ndarray:
         """The runs the manoeuvre drives this frame (the same answer if asked twice).
 
         A run is classified at its first valid frame; its leg advances as the pose says.
@@ -245,17 +248,30 @@ class NearGoalParking:
         ----------
         started : numpy.ndarray of bool
             (R,) the runs that have had a valid frame.
-        pose : numpy.ndarray
-            (R, 3) the estimated pose (x [m], z [m], phi [rad]).
+        pose_of : callable
+            Returns the (R, 3) estimated pose (x [m], z [m], phi [rad]); not called once every
+            run is decided and none is driven.
 
         Returns
         -------
         numpy.ndarray of bool
             (R,).
         """
+        return self._update(started, pose_of)[0]
+
+    def _update(
+        self, started: np.ndarray, pose_of: Callable[[], np.ndarray]
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """The legs advanced by this frame's pose: (driven runs, the pose or None if unneeded)."""
         m = self.manoeuvre
         if self.leg is None:
             self.leg = np.full(len(started), UNDECIDED)
+        if (
+            self._every_run_far
+            or not ((self.leg >= BACK) | (started & (self.leg == UNDECIDED))).any()
+        ):
+            return np.zeros(len(started), bool), None  # nothing to classify or drive
+        pose = pose_of()
         x, z, phi = pose.T
         with np.errstate(invalid="ignore"):  # a NaN pose is not near
             near = (np.abs(x) <= m.radius_m) & (np.abs(z) <= m.radius_m)
@@ -266,7 +282,8 @@ class NearGoalParking:
         self.leg = np.where(deciding, np.where(near, BACK, FAR), self.leg)
         self.leg = np.where((self.leg == BACK) & behind, APPROACH, self.leg)
         self.leg = np.where((self.leg == APPROACH) & settled, SETTLE, self.leg)
-        return np.isin(self.leg, DRIVING)
+        self._every_run_far = bool((self.leg == FAR).all())  # then no later frame needs a pose
+        return self.leg >= BACK, pose
 
     def _commands(self, pose: np.ndarray, leg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(v [m/s], omega [rad/s]) of each run's leg (any value on other runs)."""

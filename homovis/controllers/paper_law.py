@@ -322,8 +322,10 @@ class HomographyTracking:
         command = Command(v, omega, status, goal.phase, {"h13_d": goal.h13, "h33_d": goal.h33})
         if self.near_goal is None:
             return command
-        pose = pose_from_frame(frame, self.controller.alpha_x, self.controller.n_z_over_d)
-        return self.near_goal.apply(frame, pose, command)
+        law = self.controller
+        return self.near_goal.apply(
+            frame, lambda: pose_from_frame(frame, law.alpha_x, law.n_z_over_d), command
+        )
 
     def _bearing(self, frame: FrameRecord) -> np.ndarray:
         """phi_t the trajectories steer by: the camera's, or the axle's for an offset camera."""

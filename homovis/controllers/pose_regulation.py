@@ -199,12 +199,15 @@ class PoseRegulation:
         true_pose = frame.true_pose
         if oracle and true_pose is None:
             raise InputError("the pose-oracle controller needs the true pose (simulation)")
-        near_pose = true_pose if true_pose is not None and oracle else self._planar_pose(frame)
+
+        def near_pose() -> np.ndarray:
+            return true_pose if true_pose is not None and oracle else self._planar_pose(frame)
+
         parked = np.zeros(runs, bool)
         if self.near_goal is not None:
             parked = self.near_goal.driving(frame.started, near_pose)
         if oracle:
-            pose = near_pose
+            pose = near_pose()
         else:  # the manoeuvre's runs need no decomposition
             pose, diagnostics["wrong_solution"] = self._decomposed(frame, frame.started & ~parked)
         finite = np.isfinite(pose).all(-1)
