@@ -16,8 +16,8 @@ from homovis.cli.boundary import (
     exit_codes_epilog,
     figure_formats,
 )
-from homovis.core.validation import InputError, require_in_range
-from homovis.images.pair import DEFAULT_RATIO, checked_camera, detectors, measure_images
+from homovis.core.validation import InputError
+from homovis.images.pair import DEFAULT_RATIO, checked_options, detectors, measure_images
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 
 
@@ -133,8 +133,7 @@ def run(arguments: argparse.Namespace) -> dict:
             f"{current.shape[1]} x {current.shape[0]} px"
         )
     point = tuple(arguments.principal_point) if arguments.principal_point else None
-    checked_camera(target.shape, arguments.alpha_x, point)
-    require_in_range("ratio", arguments.ratio, 0.0, 1.0)
+    checked_options(target.shape, arguments.alpha_x, point, arguments.ratio)
     if arguments.validate:
         print(f"valid: two {target.shape[1]} x {target.shape[0]} px images")
         return {}

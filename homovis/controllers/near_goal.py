@@ -47,13 +47,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
 from homovis.controllers.interface import Command, FrameRecord
-from homovis.core.validation import InputError, require_bounds
+from homovis.core.validation import InputError, require_bounds, require_known_fields
 from homovis.generated import extended as formulas
 from homovis.generated.statuses import Status
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
@@ -157,9 +157,7 @@ def checked_manoeuvre(value: object) -> NearGoalManoeuvre | None:
     if value is None or isinstance(value, NearGoalManoeuvre):
         return value
     if isinstance(value, dict):
-        unknown = set(value) - {f.name for f in fields(NearGoalManoeuvre)}
-        if unknown:
-            raise InputError(f"near_goal has unknown entries {sorted(unknown)}")
+        require_known_fields("near_goal", value, NearGoalManoeuvre)
         return NearGoalManoeuvre(**value)
     raise InputError(
         "near_goal must be a NearGoalManoeuvre, a dict of its fields or None (off), got "
@@ -225,7 +223,24 @@ class NearGoalParking:
             Where the manoeuvre drives: its (v, omega), status ``NEAR_GOAL``, phase
             ``NEAR_GOAL_PHASE`` and NaN desired outputs; elsewhere ``command``.
         """
-        near, pose = self._update(frame.started, pose_of)
+        return self.override(command, *self.update(frame.started, pose_of))
+
+    def override(self, command: Command, near: np.ndarray, pose: np.ndarray | None) -> Command:
+        """``command`` with the manoeuvre's wherever it drives (``update``'s answer).
+
+        Parameters
+        ----------
+        command : Command
+            The controller's own command for this frame.
+        near : numpy.ndarray of bool
+            (R,) the runs the manoeuvre drives.
+        pose : numpy.ndarray or None
+            (R, 3) the pose ``update`` read, None if it needed none.
+
+        Returns
+        -------
+        Command
+        """
         if pose is None or not near.any():
             return command
         v, omega = self._commands(pose, np.asarray(self.leg))
@@ -239,8 +254,10 @@ class NearGoalParking:
             command.diagnostics,
         )
 
-    def driving(self, started: np.ndarray, pose_of: Callable[[], np.ndarray]) -> np.ndarray:
-        """The runs the manoeuvre drives this frame (the same answer if asked twice).
+    def update(
+        self, started: np.ndarray, pose_of: Callable[[], np.ndarray]
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Advance the legs by this frame's pose: once a frame, before ``override``.
 
         A run is classified at its first valid frame; its leg advances as the pose says.
 
@@ -254,15 +271,11 @@ class NearGoalParking:
 
         Returns
         -------
-        numpy.ndarray of bool
-            (R,).
+        near : numpy.ndarray of bool
+            (R,) the runs the manoeuvre drives this frame.
+        pose : numpy.ndarray or None
+            The pose read, None if none was needed.
         """
-        return self._update(started, pose_of)[0]
-
-    def _update(
-        self, started: np.ndarray, pose_of: Callable[[], np.ndarray]
-    ) -> tuple[np.ndarray, np.ndarray | None]:
-        """The legs advanced by this frame's pose: (driven runs, the pose or None if unneeded)."""
         m = self.manoeuvre
         if self.leg is None:
             self.leg = np.full(len(started), UNDECIDED)

@@ -203,9 +203,9 @@ class PoseRegulation:
         def near_pose() -> np.ndarray:
             return true_pose if true_pose is not None and oracle else self._planar_pose(frame)
 
-        parked = np.zeros(runs, bool)
+        parked, parked_pose = np.zeros(runs, bool), None
         if self.near_goal is not None:
-            parked = self.near_goal.driving(frame.started, near_pose)
+            parked, parked_pose = self.near_goal.update(frame.started, near_pose)
         if oracle:
             pose = near_pose()
         else:  # the manoeuvre's runs need no decomposition
@@ -216,7 +216,7 @@ class PoseRegulation:
         command = Command(v, omega, status, np.ones(runs, int), no_desired(runs), diagnostics)
         if self.near_goal is None:
             return command
-        return self.near_goal.apply(frame, near_pose, command)
+        return self.near_goal.override(command, parked, parked_pose)
 
     def _planar_pose(self, frame: FrameRecord) -> np.ndarray:
         """The pose the near-goal manoeuvre steers by for the decomposition: the planar estimate

@@ -25,7 +25,7 @@ from homovis.controllers.extended import ExtendedControl
 from homovis.controllers.interface import ControllerSettings
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.pose_regulation import SOURCES, PoseRegulator
-from homovis.core.validation import InputError
+from homovis.core.validation import InputError, require_known_fields
 
 ENTRY_POINT_GROUP = "homovis.controllers"
 
@@ -165,14 +165,7 @@ def controller_from_record(record: dict[str, Any]) -> ControllerSettings:
     """
     values = dict(record)
     entry = _entry(values.pop("name", None))
-    known = (
-        {f.name for f in fields(entry.settings_type)}
-        if is_dataclass(entry.settings_type)
-        else set(values)
-    )
-    unknown = set(values) - known
-    if unknown:
-        raise InputError(f"controller {entry.name!r} has no setting {', '.join(sorted(unknown))}")
+    require_known_fields(f"controller {entry.name!r}", values, entry.settings_type)
     return entry.settings_type(**values)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import fields, is_dataclass
 from typing import Any
 
 import numpy as np
@@ -209,6 +210,31 @@ def require_bounds(settings: Any, bounds: dict[str, tuple[float, float]]) -> Non
     """
     for name, bound in bounds.items():
         require_within(name, getattr(settings, name), bound)
+
+
+def require_known_fields(name: str, record: dict[str, Any], settings_type: type) -> None:
+    """A record of a settings dataclass has only that class's fields (a record read back
+    from JSON, say); a type that is not a dataclass checks its own arguments.
+
+    Parameters
+    ----------
+    name : str
+        What the record is, for the message.
+    record : dict
+        Field name -> value.
+    settings_type : type
+        The class the record will construct.
+
+    Raises
+    ------
+    InputError
+        Naming the unknown entries.
+    """
+    if not is_dataclass(settings_type):
+        return
+    unknown = set(record) - {f.name for f in fields(settings_type)}
+    if unknown:
+        raise InputError(f"{name} has unknown entries {sorted(unknown)}")
 
 
 def require_offset(name: str, value: Any) -> tuple[float, float]:

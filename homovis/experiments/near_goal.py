@@ -142,10 +142,8 @@ def fig4_median_m(name: str, sigma_px: float, seeds: int, first_seed: int) -> fl
     -------
     float
     """
-    starts = np.tile(np.asarray(FIG4_START), (seeds, 1))
-    settings = settings_for(name, sigma_px)
-    result = simulate(starts, settings, seeds=range(first_seed, first_seed + seeds))
-    return float(np.median(result.final_position_error_m))
+    start = np.asarray(FIG4_START)[None]
+    return float(np.median(near_goal_outcome(name, sigma_px, start, seeds, first_seed).position_m))
 
 
 def table(seeds: int = 10) -> str:

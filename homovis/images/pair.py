@@ -350,9 +350,8 @@ def measure_images(
     -------
     PairMeasurement
     """
-    alpha_x, centre = checked_camera(np.shape(current_image), alpha_x, principal_point)
+    alpha_x, centre = checked_options(np.shape(current_image), alpha_x, principal_point, ratio)
     plane_threshold_px = require_positive("plane_threshold_px", plane_threshold_px)
-    require_in_range("ratio", ratio, 0.0, 1.0)
     current = detect(current_image, detector, max_features)
     if isinstance(target_image, Features):
         target = target_image
@@ -630,11 +629,14 @@ def _as_uint8(array: np.ndarray, name: str) -> np.ndarray:
     return np.clip(np.rint(array * (255.0 / top)), 0, 255).astype(np.uint8)
 
 
-def checked_camera(
-    shape: tuple[int, ...], alpha_x: float, principal_point: tuple[float, float] | None
+def checked_options(
+    shape: tuple[int, ...],
+    alpha_x: float,
+    principal_point: tuple[float, float] | None,
+    ratio: float,
 ) -> tuple[float, np.ndarray]:
-    """The camera ``measure_images`` assumes, checked before any work: the focal length within
-    ``ALPHA_X_BOUND_PX`` and the principal point inside the image.
+    """What ``measure_images`` is told, checked before any work: the focal length within
+    ``ALPHA_X_BOUND_PX``, the principal point inside the image, Lowe's ratio in [0, 1].
 
     Parameters
     ----------
@@ -644,6 +646,8 @@ def checked_camera(
         Focal length [px].
     principal_point : tuple of float or None
         (column, row) [px]; None: the image centre.
+    ratio : float
+        Lowe's ratio [-].
 
     Returns
     -------
@@ -657,7 +661,9 @@ def checked_camera(
         Naming the value out of range.
     """
     alpha_x = require_in_range("alpha_x", alpha_x, *ALPHA_X_BOUND_PX)
-    return alpha_x, _principal_point(principal_point, shape)
+    centre = _principal_point(principal_point, shape)
+    require_in_range("ratio", ratio, 0.0, 1.0)
+    return alpha_x, centre
 
 
 def _principal_point(given: tuple[float, float] | None, shape: tuple[int, ...]) -> np.ndarray:

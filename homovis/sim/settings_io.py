@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 from homovis.controllers.registry import controller_from_record
 from homovis.controllers.trajectories import TrajectoryOptions
-from homovis.core.validation import InputError
+from homovis.core.validation import InputError, require_known_fields
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.sim.simulation import SimulationSettings
@@ -75,12 +74,10 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
         On an unknown controller or a value out of range.
     """
     values = dict(record)
-    unknown = set(values) - {f.name for f in fields(SimulationSettings)}
-    if unknown:
-        raise InputError(f"settings has unknown entries {sorted(unknown)}")
+    require_known_fields("settings", values, SimulationSettings)
     for name, kind in NESTED.items():
         if name in values:
-            values[name] = kind(**_fields(name, values[name], {f.name for f in fields(kind)}))
+            values[name] = kind(**_fields(name, values[name], kind))
     if "controller" in values:
         values["controller"] = controller_from_record(_fields("controller", values["controller"]))
     for name in ("bad_frames", "target_tolerance", "camera_offset"):
@@ -91,14 +88,13 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
     return SimulationSettings(**values)
 
 
-def _fields(name: str, entry: Any, known: set[str] | None = None) -> dict[str, Any]:
+def _fields(name: str, entry: Any, kind: type | None = None) -> dict[str, Any]:
     """A nested record's fields, numbers restored; an InputError for anything but a mapping of
-    known fields (``known`` None: any, the controller's type checks them)."""
+    ``kind``'s fields (``kind`` None: any, the registry checks the controller's)."""
     if not isinstance(entry, dict):
         raise InputError(f"settings entry {name!r} must be a mapping of its fields, got {entry!r}")
-    unknown = set(entry) - known if known is not None else set()
-    if unknown:
-        raise InputError(f"settings entry {name!r} has unknown fields {sorted(unknown)}")
+    if kind is not None:
+        require_known_fields(f"settings entry {name!r}", entry, kind)
     return {key: _number(item) for key, item in entry.items()}
 
 
