@@ -26,7 +26,7 @@ from sympy.printing.c import C99CodePrinter
 from derivation import extended_phases
 from derivation.kinematics import MODELS
 from derivation.phases import PHASES
-from derivation.statuses import STATUSES
+from derivation.statuses import REDETECT_CAUSES, STATUSES, TRACK_STATES
 from derivation.symbols import SYMBOL_DOCS, SYMBOLS
 
 HEADER_NAME = "homovis_controller.h"
@@ -219,6 +219,8 @@ def generate_c(sources_note: str, modules: Mapping[str, Mapping[str, _Spec]]) ->
         "sources_note": sources_note,
         "sympy_version": sp.__version__,
         "statuses": STATUSES,
+        "track_states": TRACK_STATES,
+        "redetect_causes": REDETECT_CAUSES,
         "phases": PHASES,
         "symbol_docs": {name: SYMBOL_DOCS[symbol] for name, symbol in SYMBOLS.items()},
         "functions": functions,

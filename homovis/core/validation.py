@@ -192,7 +192,9 @@ def require_within(name: str, value: Any, bound: tuple[float, float]) -> float |
     return require_in_range(name, value, low, high)
 
 
-def require_bounds(settings: Any, bounds: dict[str, tuple[float, float]]) -> None:
+def require_bounds(
+    settings: Any, bounds: dict[str, tuple[float, float]], optional: tuple[str, ...] = ()
+) -> None:
     """Check every field named in ``bounds`` (``require_within``): the one bound check of the
     settings classes, whose ``BOUNDS`` tables the reliability page lists.
 
@@ -202,6 +204,8 @@ def require_bounds(settings: Any, bounds: dict[str, tuple[float, float]]) -> Non
         A settings instance.
     bounds : dict
         Field name -> (low, high).
+    optional : tuple of str
+        Fields that may also be None.
 
     Raises
     ------
@@ -209,7 +213,9 @@ def require_bounds(settings: Any, bounds: dict[str, tuple[float, float]]) -> Non
         Naming the first field of the wrong type or outside its bound.
     """
     for name, bound in bounds.items():
-        require_within(name, getattr(settings, name), bound)
+        value = getattr(settings, name)
+        if not (value is None and name in optional):
+            require_within(name, value, bound)
 
 
 def require_known_fields(name: str, record: dict[str, Any], settings_type: type) -> None:

@@ -13,6 +13,7 @@ from homovis.controllers.near_goal import NearGoalManoeuvre
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.pose_regulation import PoseRegulator
 from homovis.controllers.trajectories import TrajectoryOptions
+from homovis.images.tracking import TrackerOptions
 from homovis.model.camera import Camera
 from homovis.sim.simulation import BOUNDS, SimulationSettings
 from homovis.vision.frame import FrontEndOptions
@@ -28,6 +29,7 @@ BOUNDED_SETTINGS: dict[type, dict[str, tuple[float, float]]] = {
     PoseRegulator: PoseRegulator.BOUNDS,
     NearGoalManoeuvre: NearGoalManoeuvre.BOUNDS,
     FrontEndOptions: FrontEndOptions.BOUNDS,
+    TrackerOptions: TrackerOptions.BOUNDS,
 }
 
 

@@ -412,62 +412,136 @@ def measure_matches(
     if plane.sum() < MIN_PLANE_MATCHES:
         return failed
     fit_target, fit_current = fit if fit is not None else (p1[plane], p2[plane])
-    aligned = len(fit_target) if fit is not None else 0
     # off the plane by a clear margin: a match just outside the threshold is more likely a
     # plane point detected off by a pixel than parallax, whose direction it cannot give
     off = ~plane & (residual >= OFF_PLANE_MARGIN * plane_threshold)
-    if off.sum() < MIN_OFFPLANE_MATCHES:  # one homography for every match: no parallax
-        try:
-            H = dlt(fit_target, fit_current)
-        except DegenerateMatchesError:
-            return failed
-        held = matches.classified(plane, np.zeros(len(p1), bool))
-        phi = float(phi_from_homography(H, alpha_x))
-        return PairMeasurement(
-            Status.PHI_T_HELD,
-            H,
-            H[0, 2],
-            H[2, 2],
-            phi,
-            np.nan,
-            held,
-            point,
-            aligned_corners=aligned,
-        )
-    try:
-        noise = float(np.sqrt(np.mean(residual[plane] ** 2))) if fit is not None else 0.0
-        estimate = measure(
-            MatchSet(fit_target, fit_current),
-            MatchSet(p1[off], p2[off]),
-            alpha_x,
-            FrontEndOptions(match_noise_px=noise),
-            rng=rng,
-        )
-    except DegenerateMatchesError:  # e.g. the plane's matches on fewer than 4 distinct points
-        return replace(failed, status=Status.BAD_HOMOGRAPHY)
-    parallax = np.zeros(len(p1), bool)
-    parallax[np.flatnonzero(off)[estimate.epipoles.inliers]] = True
-    measured = (
-        bool(estimate.epipoles_reliable)
-        and parallax.sum() >= MIN_PARALLAX_MATCHES
-        and parallax.sum() >= MIN_PARALLAX_FRACTION * len(p1)
+    noise = float(np.sqrt(np.mean(residual[plane] ** 2))) if fit is not None else 0.0
+    found = estimate_from_pairs(
+        (fit_target, fit_current), (p1[off], p2[off]), alpha_x, noise, len(p1), rng
     )
-    status = Status.OK if measured else Status.PHI_T_HELD
-    if estimate.plane_rms_px > MAX_PLANE_RMS_PX:
-        status = Status.BAD_HOMOGRAPHY
+    if found is None:
+        return failed
+    parallax = np.zeros(len(p1), bool)
+    parallax[np.flatnonzero(off)[found.parallax]] = True
     return PairMeasurement(
-        status,
-        estimate.H,
-        float(estimate.h13),
-        float(estimate.h33),
-        float(estimate.phi) if measured else float(phi_from_homography(estimate.H, alpha_x)),
-        float(estimate.phi_t) if measured else np.nan,
+        found.status,
+        found.H,
+        float(found.H[0, 2]),
+        float(found.H[2, 2]),
+        found.phi,
+        found.phi_t,
         matches.classified(plane, parallax),
         point,
-        estimate.epipoles.current,
-        estimate.epipoles.target,
-        float(estimate.plane_rms_px),
-        aligned,
+        found.epipole_current,
+        found.epipole_target,
+        found.plane_rms_px,
+        len(fit_target) if fit is not None else 0,
+    )
+
+
+@dataclass(frozen=True)
+class PairEstimate:
+    """What the plane's fitted points and the off-plane pairs give (``estimate_from_pairs``).
+
+    Parameters
+    ----------
+    status : Status
+        ``OK``, ``PHI_T_HELD`` or ``BAD_HOMOGRAPHY``.
+    H : numpy.ndarray
+        (3, 3) centred pixels, h22 = 1.
+    phi : float
+        Heading [rad]: from the epipoles when measured, else from H's first column.
+    phi_t : float
+        Bearing of the target [rad]; NaN unless the epipoles were measured.
+    parallax : numpy.ndarray of bool
+        (m,) the off-plane pairs through the epipole.
+    epipole_current, epipole_target : numpy.ndarray or None
+        (3,) homogeneous, centred pixels.
+    plane_rms_px : float
+        RMS residual of the fitted points under H [px] (NaN without parallax).
+    """
+
+    status: Status
+    H: np.ndarray
+    phi: float
+    phi_t: float
+    parallax: np.ndarray
+    epipole_current: np.ndarray | None = None
+    epipole_target: np.ndarray | None = None
+    plane_rms_px: float = np.nan
+
+
+def estimate_from_pairs(
+    fit: tuple[np.ndarray, np.ndarray],
+    offplane: tuple[np.ndarray, np.ndarray],
+    alpha_x: float,
+    noise_px: float,
+    pairs: int,
+    rng: np.random.Generator | None = None,
+) -> PairEstimate | None:
+    """H fitted to the plane's points, the epipoles from the off-plane pairs and the angles,
+    with the statuses of step 5 of the module docstring (the detection path and the tracker
+    share it).
+
+    Parameters
+    ----------
+    fit : tuple of numpy.ndarray
+        (target, current) (k, 2) centred points of the plane H is fitted to [px].
+    offplane : tuple of numpy.ndarray
+        (target, current) (m, 2) centred pairs clearly off the plane [px].
+    alpha_x : float
+        The focal length assumed [px].
+    noise_px : float
+        The plane points' noise, for the epipoles' threshold [px] (0: the floor).
+    pairs : int
+        All pairs of the frame, plane and off-plane: the epipoles count as measured only
+        with at least ``MIN_PARALLAX_FRACTION`` of them through the epipole.
+    rng : numpy.random.Generator, optional
+        Picks the epipole fit's hypotheses.
+
+    Returns
+    -------
+    PairEstimate or None
+        None when no H can be fitted (fewer than 4 distinct points without parallax).
+    """
+    off_target, off_current = offplane
+    none = np.zeros(len(off_target), bool)
+    if len(off_target) < MIN_OFFPLANE_MATCHES:  # one homography for every pair: no parallax
+        try:
+            H = dlt(*fit)
+        except DegenerateMatchesError:
+            return None
+        return PairEstimate(Status.PHI_T_HELD, H, float(phi_from_homography(H, alpha_x)), np.nan, none)
+    try:
+        found = measure(
+            MatchSet(*fit),
+            MatchSet(off_target, off_current),
+            alpha_x,
+            FrontEndOptions(match_noise_px=noise_px),
+            rng=rng,
+        )
+    except DegenerateMatchesError:  # e.g. the plane's points on fewer than 4 distinct places
+        nan = np.full((3, 3), np.nan)
+        return PairEstimate(Status.BAD_HOMOGRAPHY, nan, np.nan, np.nan, none)
+    parallax = none.copy()
+    parallax[found.epipoles.inliers] = True
+    measured = (
+        bool(found.epipoles_reliable)
+        and parallax.sum() >= MIN_PARALLAX_MATCHES
+        and parallax.sum() >= MIN_PARALLAX_FRACTION * pairs
+    )
+    status = Status.OK if measured else Status.PHI_T_HELD
+    if found.plane_rms_px > MAX_PLANE_RMS_PX:
+        status = Status.BAD_HOMOGRAPHY
+    return PairEstimate(
+        status,
+        found.H,
+        float(found.phi) if measured else float(phi_from_homography(found.H, alpha_x)),
+        float(found.phi_t) if measured else np.nan,
+        parallax,
+        found.epipoles.current,
+        found.epipoles.target,
+        float(found.plane_rms_px),
     )
 
 

@@ -42,6 +42,9 @@ FIRST_FIT_PX = 1.0  # ... and the plane's corners fit one H within this
 NOISE_FACTOR = 3.0  # later thresholds: this many RMS residuals of the fit ...
 FLOOR_PX = 0.3  # ... and at least this
 COUNT_SHIFT_PX = 1.0  # candidates for the plane compared by their corners within this
+MIN_BRIGHTNESS_PIXELS = 1000  # brightness matched over at least this many pixels ...
+BRIGHTNESS_GAIN_TOLERANCE = 0.1  # ... and only when the spreads differ by this share ...
+BRIGHTNESS_MEAN_TOLERANCE = 10.0  # ... or the means by this many grey levels
 _CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 1e-3)
 
 
@@ -181,6 +184,8 @@ def _tracked(target, current, centre, H, corners) -> tuple[np.ndarray, np.ndarra
     H_array = to_array @ H @ np.linalg.inv(to_array)
     flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
     warped = cv2.warpPerspective(current, H_array, target.shape[::-1], flags=flags)
+    seen = cv2.warpPerspective(np.full_like(current, 255), H_array, target.shape[::-1], flags=flags)
+    warped = matched_brightness(warped, target, seen == 255)
     start = corners.astype(np.float32).reshape(-1, 1, 2)
     found, status, _ = cv2.calcOpticalFlowPyrLK(
         target,
@@ -193,6 +198,36 @@ def _tracked(target, current, centre, H, corners) -> tuple[np.ndarray, np.ndarra
         flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
     )
     return found.reshape(-1, 2).astype(float), status.ravel() == 1
+
+
+def matched_brightness(image: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """``image`` scaled and offset so that, over ``mask``, its mean and spread are the
+    reference's: Lucas-Kanade assumes constant brightness, and a camera's exposure changes.
+
+    Parameters
+    ----------
+    image, reference : numpy.ndarray
+        (H, W) uint8 grey images of the same scene, aligned where ``mask`` holds.
+    mask : numpy.ndarray of bool
+        (H, W) where both show the same scene.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W) uint8.
+    """
+    if mask.sum() < MIN_BRIGHTNESS_PIXELS:
+        return image
+    mask8 = mask.astype(np.uint8)
+    (mean,), (spread,) = (v.ravel() for v in cv2.meanStdDev(image, mask=mask8))
+    (reference_mean,), (reference_spread,) = (v.ravel() for v in cv2.meanStdDev(reference, mask=mask8))
+    if spread < 1.0:
+        return image
+    gain = reference_spread / spread
+    shifted = abs(reference_mean - mean) >= BRIGHTNESS_MEAN_TOLERANCE
+    if abs(gain - 1.0) < BRIGHTNESS_GAIN_TOLERANCE and not shifted:
+        return image  # the differences of what the two views show, not of their exposure
+    return cv2.convertScaleAbs(image, alpha=gain, beta=reference_mean - gain * mean)
 
 
 def _seen(current_px: np.ndarray, target: np.ndarray) -> np.ndarray:

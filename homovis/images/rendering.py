@@ -31,6 +31,9 @@ from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 
 NEAR_M = 0.05  # faces are clipped to depths beyond this [m]
+# The spread of colour noise after OpenCV's RGB -> grey conversion, per unit per channel:
+# the norm of the luma weights (0.299, 0.587, 0.114).
+GREY_NOISE_SCALE = float(np.hypot(np.hypot(0.299, 0.587), 0.114))
 PLANE_PHOTOS = (
     "astronaut",
     "coffee",
@@ -85,6 +88,17 @@ class Face:
     u_edge: np.ndarray  # (3,), along the texture's columns
     v_edge: np.ndarray  # (3,), along its rows
     texture: np.ndarray  # (H_t, W_t, 3) uint8
+
+    @functools.cached_property
+    def grey_texture(self) -> np.ndarray:
+        """The texture in grey (OpenCV's luma weights), for grey images.
+
+        Returns
+        -------
+        numpy.ndarray
+            (H_t, W_t) uint8.
+        """
+        return cv2.cvtColor(self.texture, cv2.COLOR_RGB2GRAY)
 
     def corners(self) -> np.ndarray:
         """The face's corners in order around it.
@@ -186,8 +200,11 @@ def render(
     """The camera's image from ``pose``.
 
     Gaussian blur and sensor noise are applied after compositing; the noise is
-    ``noise_sigma`` times standard normals of the colour image's shape, ``noise_draws`` (a
-    run's own stream) or drawn from ``rng``.
+    ``noise_sigma`` times standard normals of the image's shape, ``noise_draws`` (a run's own
+    stream) or drawn from ``rng``.  A grey image is drawn from the grey textures directly
+    (three times less work than drawing in colour and converting; the two differ by at most
+    one grey level before noise, ``tests/images/test_rendering.py``), and its noise is
+    scaled by ``GREY_NOISE_SCALE`` so that it has the spread colour noise has once converted.
 
     Parameters
     ----------
@@ -200,13 +217,13 @@ def render(
     blur_sigma_px : float
         Gaussian blur [px].
     noise_sigma : float
-        Sensor noise [grey levels].
+        Sensor noise per colour channel [grey levels].
     rng : numpy.random.Generator, optional
         The noise's source when ``noise_draws`` is None.
     grayscale : bool
         Return a grey image.
     noise_draws : numpy.ndarray, optional
-        (H, W, 3) standard normals.
+        Standard normals, (H, W, 3), or (H, W) with ``grayscale``.
 
     Returns
     -------
@@ -220,7 +237,8 @@ def render(
     noise = require_nonnegative("noise_sigma", noise_sigma)
     if noise > 0 and rng is None and noise_draws is None:
         raise InputError("rng or noise_draws is required when noise_sigma > 0")
-    image: np.ndarray = np.zeros((camera.height, camera.width, 3), np.uint8)
+    shape = (camera.height, camera.width) if grayscale else (camera.height, camera.width, 3)
+    image: np.ndarray = np.zeros(shape, np.uint8)
     for face in (world.faces[0], *_far_to_near(world.faces[1:], pose)):
         _draw(image, face, camera, pose)
     if blur > 0:
@@ -232,8 +250,9 @@ def render(
             raise InputError(
                 f"noise_draws must have shape {image.shape}, got {np.shape(noise_draws)}"
             )
-        image = np.clip(np.rint(image + noise * noise_draws), 0, 255).astype(np.uint8)
-    return cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if grayscale else image
+        spread = noise * (GREY_NOISE_SCALE if grayscale else 1.0)
+        image = np.clip(np.rint(image + spread * noise_draws), 0, 255).astype(np.uint8)
+    return image
 
 
 def face_labels(world: World, camera: Camera, pose: np.ndarray) -> np.ndarray:
@@ -284,14 +303,21 @@ def _array_from_camera(camera: Camera) -> np.ndarray:
 
 
 def _draw(image: np.ndarray, face: Face, camera: Camera, pose: np.ndarray) -> None:
-    """Composite one face into ``image`` (in place), masked by its clipped outline."""
+    """Composite one face into ``image`` (in place), masked by its clipped outline; colour
+    images take the face's texture, grey ones its grey texture.  Only the outline's bounding
+    box is warped."""
     outline = _clipped(_in_camera(face.corners(), pose))
     if len(outline) < 3:
         return
     to_array = _array_from_camera(camera) @ camera.K
     projected = outline @ to_array.T
     polygon = projected[:, :2] / projected[:, 2:3]
-    height, width = face.texture.shape[:2]
+    box = _bounding_box(polygon, image.shape)
+    if box is None:
+        return
+    left, top, right, bottom = box
+    texture = face.texture if image.ndim == 3 else face.grey_texture
+    height, width = texture.shape[:2]
     axes = np.column_stack(
         [
             _in_camera(face.origin + face.u_edge, pose) - _in_camera(face.origin, pose),
@@ -299,13 +325,25 @@ def _draw(image: np.ndarray, face: Face, camera: Camera, pose: np.ndarray) -> No
             _in_camera(face.origin, pose),
         ]
     )
-    texture_to_image = to_array @ axes @ np.diag([1.0 / width, 1.0 / height, 1.0])
-    size = (image.shape[1], image.shape[0])
-    warped = cv2.warpPerspective(face.texture, texture_to_image, size, flags=cv2.INTER_LINEAR)
-    mask = np.zeros(image.shape[:2], np.uint8)
-    cv2.fillPoly(mask, [np.round(polygon * 16).astype(np.int32)], 255, cv2.LINE_AA, shift=4)
+    to_box = np.array([[1.0, 0.0, -left], [0.0, 1.0, -top], [0.0, 0.0, 1.0]])
+    texture_to_box = to_box @ to_array @ axes @ np.diag([1.0 / width, 1.0 / height, 1.0])
+    size = (right - left, bottom - top)
+    warped = cv2.warpPerspective(texture, texture_to_box, size, flags=cv2.INTER_LINEAR)
+    mask = np.zeros((size[1], size[0]), np.uint8)
+    corners = np.round((polygon - [left, top]) * 16).astype(np.int32)
+    cv2.fillPoly(mask, [corners], 255, cv2.LINE_AA, shift=4)
     inside = mask > 127
-    image[inside] = warped[inside]
+    image[top:bottom, left:right][inside] = warped[inside]
+
+
+def _bounding_box(polygon: np.ndarray, shape: tuple[int, ...]) -> tuple[int, int, int, int] | None:
+    """(left, top, right, bottom) of the pixels a polygon (array coordinates) can cover,
+    clipped to the image (right and bottom exclusive); None if it misses the image."""
+    low = np.maximum(np.floor(polygon.min(0)) - 1, 0)
+    high = np.minimum(np.ceil(polygon.max(0)) + 2, [shape[1], shape[0]])
+    if np.any(high <= low):
+        return None
+    return int(low[0]), int(low[1]), int(high[0]), int(high[1])
 
 
 def _clipped(corners: np.ndarray) -> np.ndarray:

@@ -1,22 +1,33 @@
 """The closed loop on rendered camera images: ``homovis simulate --measurement rendered``.
 
 Each frame renders the world (``homovis.images.rendering.default_world`` of the scene's plane) from
-every run's camera pose, with mild blur and sensor noise from the run's own stream, and
-measures it against the run's target image through ``homovis.images.pair.measure_images``, the
-function ``homovis measure`` uses: images in, nothing else (no labels, no true pose).  The
-target image is rendered once per run at the target pose, its features detected once.  As
-with simulated images, a frame without a usable H keeps the previous values with its
-status, and phi_t is held while the epipoles are not measured.
+every run's camera pose, in grey, with mild blur and sensor noise from the run's own stream,
+applies the settings' image faults (``homovis.images.faults``), and measures it against the
+run's target image: by default through the tracking front end
+(``homovis.images.tracking.PlaneTracker``, one per run: it detects on the first frame and
+tracks after), or with ``front_end="detect"`` through ``homovis.images.pair.measure_images``
+on every frame, the function ``homovis measure`` uses.  Images in, nothing else (no labels,
+no true pose).  The target image is rendered once per run at the target pose, its features
+detected once.  As with simulated images, a frame without a usable H keeps the previous
+values with its status, and phi_t is held while the epipoles are not measured.
+
+Each call also leaves the front end's cost per run (``costs_s``, wall time of the
+measurement alone, rendering excluded) and, for the tracker, its per-frame record
+(``front_end``: ``FRONT_END_SERIES``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+import time
+
 from homovis.core.streams import RunStreams
 from homovis.generated.statuses import Status
+from homovis.images.faults import Fault, faulty_image
 from homovis.images.pair import Features, detect, measure_images
 from homovis.images.rendering import default_world, render
+from homovis.images.tracking import PlaneTracker, TrackerOptions
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.model.truth import camera_pose
@@ -24,6 +35,18 @@ from homovis.sim.frame_outputs import Outputs, hold_last_values, initial_outputs
 
 BLUR_SIGMA_PX = 0.5
 NOISE_GREY_LEVELS = 1.0
+FRONT_ENDS = ("track", "detect")
+# The tracker's per-frame record, as (K, R) series of a run: TrackRecord field -> series name.
+FRONT_END_SERIES = {
+    "state": "track_state",
+    "cause": "redetect_cause",
+    "tracked": "points_tracked",
+    "replenished": "points_replenished",
+    "inliers": "inliers",
+    "offplane": "offplane_points",
+    "residual_px": "residual_px",
+    "redetections": "redetections",
+}
 
 
 class RenderedMeasurement:
@@ -42,6 +65,14 @@ class RenderedMeasurement:
         The runs' random streams (sensor noise, epipole seeds).
     camera_offset : tuple of float
         The camera's (forward l_z, lateral l_x) from the axle [m].
+    front_end : str
+        ``track`` (``PlaneTracker``) or ``detect`` (``measure_images`` every frame).
+    tracker : TrackerOptions, optional
+        The tracker's options.
+    faults : tuple of Fault
+        Image faults (``homovis.images.faults``).
+    period_s : float
+        The control period, for the faults' times [s].
     """
 
     def __init__(
@@ -51,28 +82,64 @@ class RenderedMeasurement:
         alpha_x_assumed: float,
         streams: RunStreams,
         camera_offset: tuple[float, float] = (0.0, 0.0),
+        front_end: str = "track",
+        tracker: TrackerOptions | None = None,
+        faults: tuple[Fault, ...] = (),
+        period_s: float = 0.1,
     ) -> None:
         self.camera, self.alpha_x, self.camera_offset = camera, alpha_x_assumed, camera_offset
+        self.front_end, self.faults, self.period_s = front_end, faults, period_s
         self.world = default_world(plane)
-        shape = (camera.height, camera.width, 3)
+        shape = (camera.height, camera.width)
         targets = streams.once("rendered_target", "normal", shape)
         self.targets: list[Features] = [
             detect(self._image(np.zeros(3), noise)) for noise in targets
         ]
+        self.trackers = [PlaneTracker(t, alpha_x_assumed, options=tracker) for t in self.targets]
         self._noise = streams.frame_draws("rendered_frames", "normal", shape)
         self._hypotheses = streams.frame_draws("rendered_epipoles", "uniform", (1,))
         runs = len(streams.seeds)
         self._last = initial_outputs(runs)
         self._has_phi_t = np.zeros(runs, bool)
+        self._frame = 0
+        self.costs_s = np.zeros(runs)
+        self.front_end_record: dict[str, np.ndarray] = {}
 
     def _image(self, pose: np.ndarray, noise: np.ndarray) -> np.ndarray:
         return render(
-            self.world, self.camera, pose, BLUR_SIGMA_PX, NOISE_GREY_LEVELS, noise_draws=noise
+            self.world,
+            self.camera,
+            pose,
+            BLUR_SIGMA_PX,
+            NOISE_GREY_LEVELS,
+            grayscale=True,
+            noise_draws=noise,
         )
 
-    def __call__(self, axle_pose: np.ndarray) -> Outputs:
+    def _measured(self, run: int, image: np.ndarray, rng: np.random.Generator):
+        """One run's frame through the chosen front end, its cost and its track record."""
+        began = time.perf_counter()
+        if self.front_end == "detect":
+            result, record = measure_images(self.targets[run], image, self.alpha_x, rng=rng), None
+        else:
+            tracked = self.trackers[run].measure(image, rng)
+            result, record = tracked.measurement, tracked.track
+        self.costs_s[run] = time.perf_counter() - began
+        if record is not None:
+            for name, series in FRONT_END_SERIES.items():
+                self.front_end_record[series][run] = getattr(record, name)
+        return result
+
+    def __call__(self, axle_pose: np.ndarray, frame: int | None = None) -> Outputs:
         poses = camera_pose(axle_pose, self.camera_offset)
+        frame = self._frame if frame is None else frame
+        self._frame = frame + 1
         noise, seeds = self._noise.next(), self._hypotheses.next()
+        if self.front_end == "track":
+            self.front_end_record = {
+                name: np.zeros(len(poses), float if name == "residual_px" else int)
+                for name in FRONT_END_SERIES.values()
+            }
         last = self._last
         h13, h33, phi, phi_t = (a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t))
         H, e_c, e_t = last.H.copy(), last.epipole_current.copy(), last.epipole_target.copy()
@@ -81,9 +148,8 @@ class RenderedMeasurement:
         fraction = np.zeros(len(poses))  # of the target's features matched in this frame
         for run, pose in enumerate(poses):
             rng = np.random.default_rng(int(seeds[run, 0] * 2**32))
-            result = measure_images(
-                self.targets[run], self._image(pose, noise[run]), self.alpha_x, rng=rng
-            )
+            image = faulty_image(self._image(pose, noise[run]), frame * self.period_s, self.faults)
+            result = self._measured(run, image, rng)
             status[run] = int(result.status)
             measured[run] = result.status not in (Status.TOO_FEW_POINTS, Status.BAD_HOMOGRAPHY)
             fraction[run] = len(result.matches.target_px) / max(1, len(self.targets[run].points))

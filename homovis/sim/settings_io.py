@@ -16,11 +16,17 @@ from typing import Any
 from homovis.controllers.registry import controller_from_record
 from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.core.validation import InputError, require_known_fields
+from homovis.images.tracking import TrackerOptions
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.sim.simulation import SimulationSettings
 
-NESTED = {"trajectory": TrajectoryOptions, "camera": Camera, "plane": Plane}
+NESTED = {
+    "trajectory": TrajectoryOptions,
+    "camera": Camera,
+    "plane": Plane,
+    "tracker": TrackerOptions,
+}
 
 
 def json_safe(value: Any) -> Any:
@@ -85,6 +91,10 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
             if not isinstance(values[name], (list, tuple)):
                 raise InputError(f"settings entry {name!r} must be a list, got {values[name]!r}")
             values[name] = tuple(values[name])
+    if isinstance(values.get("faults"), list):
+        values["faults"] = tuple(
+            tuple(entry) if isinstance(entry, list) else entry for entry in values["faults"]
+        )
     return SimulationSettings(**values)
 
 

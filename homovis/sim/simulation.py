@@ -10,6 +10,7 @@ continues from the next frame.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
@@ -36,6 +37,8 @@ from homovis.core.validation import (
     require_in_range,
     require_offset,
 )
+from homovis.images.faults import IMAGE_FAULTS, faults_from, yaw_jump_rad
+from homovis.images.tracking import TrackerOptions
 from homovis.model.camera import Camera
 from homovis.model.scene import (
     DEFAULT_OFFPLANE_POINTS,
@@ -53,6 +56,7 @@ DEFAULT_PERIOD_S = 0.1  # 10 frames per second
 # STOPS[code] is True for the statuses that come with (0, 0)
 STOPS = np.isin(np.arange(max(Status) + 1), sorted(int(s) for s in STOPPING))
 MEASUREMENTS = ("exact", "image", "rendered")
+FRONT_ENDS = ("track", "detect")  # of rendered images
 # What one run can be asked for in bounded time and memory (docs/reliability.md lists them):
 # field -> (smallest, largest), in the field's unit.
 BOUNDS: dict[str, tuple[float, float]] = {
@@ -66,7 +70,9 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "latency_frames": (0, 1000),
     "plane_points": (4, 10_000),
     "offplane_points": (4, 10_000),
+    "frame_cost_s": (0.0, 10.0),
 }
+MAY_BE_NONE = ("frame_cost_s",)  # bounded fields that may also be None
 MAX_FRAMES = 1_000_000  # duration_s / period_s: the time series of one run stay below 1 GB
 MAX_START_M = 1000.0  # |x|, |z| of a start: the scene spans tens of metres
 # A run has converged when it ends this close to the target.
@@ -110,6 +116,20 @@ class SimulationSettings:
         Frames between taking an image and applying its command.
     bad_frames : tuple of int
         Frames whose matches are all wrong (fault injection).
+    front_end : str
+        For rendered images: ``track`` (the tracking front end,
+        ``homovis.images.tracking``) or ``detect`` (detection on every frame).
+    tracker : TrackerOptions
+        The tracking front end's options.
+    faults : tuple
+        ``(kind, start_s, duration_s)`` entries (``homovis.images.faults``): image faults of
+        rendered images, and ``yaw_jump`` for any measurement.
+    realtime : bool
+        Run as a robot would (``simulate``): each run's front end takes ``frame_cost_s`` (or
+        its measured cost) per frame, its command is applied ceil(cost / period) frames
+        after the image was taken, and frames that arrive while it is busy are dropped.
+    frame_cost_s : float or None
+        The front end's cost per frame in real-time runs [s]; None: measured (wall time).
     target_tolerance : tuple of float or None
         (|h13| [px], |h33 - 1|) below which the robot stops after T2; None: never.
     camera : Camera
@@ -136,6 +156,11 @@ class SimulationSettings:
     parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX  # below it, phi from H's column 1
     latency_frames: int = 0  # frames between taking an image and applying its command
     bad_frames: tuple[int, ...] = ()  # frames whose matches are all wrong (fault injection)
+    front_end: str = "track"  # rendered images: "track" or "detect"
+    tracker: TrackerOptions = field(default_factory=TrackerOptions)
+    faults: tuple = ()  # (kind, start_s, duration_s): homovis.images.faults
+    realtime: bool = False  # commands applied after the front end's cost; busy frames dropped
+    frame_cost_s: float | None = None  # the front end's cost in real time [s]; None: measured
     # (|h13| [px], |h33 - 1|) below which the robot stops after T2 (None: never)
     target_tolerance: tuple[float, float] | None = None
     camera: Camera = field(default_factory=Camera.from_focal_length)
@@ -154,7 +179,20 @@ class SimulationSettings:
             raise InputError(f"world must be one of {WORLDS}, got {self.world!r}")
         if self.measurement not in MEASUREMENTS:
             raise InputError(f"measurement must be one of {MEASUREMENTS}, got {self.measurement!r}")
-        require_bounds(self, BOUNDS)
+        if self.front_end not in FRONT_ENDS:
+            raise InputError(f"front_end must be one of {FRONT_ENDS}, got {self.front_end!r}")
+        if not isinstance(self.realtime, bool):
+            raise InputError(f"realtime must be True or False, got {self.realtime!r}")
+        if self.realtime and self.latency_frames:
+            raise InputError("latency_frames must be 0 with realtime (the cost sets the latency)")
+        faults = faults_from(self.faults)
+        if self.measurement != "rendered" and any(f.kind in IMAGE_FAULTS for f in faults):
+            raise InputError(
+                f"image faults {IMAGE_FAULTS} need measurement='rendered' (use bad_frames "
+                "for simulated images)"
+            )
+        object.__setattr__(self, "faults", tuple((f.kind, f.start_s, f.duration_s) for f in faults))
+        require_bounds(self, BOUNDS, optional=MAY_BE_NONE)
         offset = require_offset("camera_offset", self.camera_offset)
         object.__setattr__(self, "camera_offset", offset)  # a tuple of floats
         require_in_range("period_s", self.period_s, BOUNDS["period_s"][0], self.duration_s)
@@ -174,7 +212,8 @@ class SimulationSettings:
 
     def _check_parts(self) -> None:
         """The nested settings' types, the estimator and the injected bad frames."""
-        for name, kind in (("trajectory", TrajectoryOptions), ("camera", Camera), ("plane", Plane)):
+        nested = (("trajectory", TrajectoryOptions), ("camera", Camera), ("plane", Plane))
+        for name, kind in (*nested, ("tracker", TrackerOptions)):
             if not isinstance(getattr(self, name), kind):
                 raise InputError(
                     f"{name} must be a {kind.__name__}, got {type(getattr(self, name)).__name__}"
@@ -258,6 +297,10 @@ class SimulationResult:
         (K, R) share of the scene points in the image.
     diagnostics : dict
         The controller's own per-frame records (``Command.diagnostics``), (K, R) each.
+    front_end : dict
+        The front end's per-frame record, (K, R) each: ``cost_ms`` (the measurement's wall
+        time [ms], NaN where a real-time run dropped the frame) and, on rendered images with
+        the tracker, ``homovis.sim.rendered_source.FRONT_END_SERIES`` (-1 where dropped).
     """
 
     settings: SimulationSettings
@@ -279,6 +322,8 @@ class SimulationResult:
     fraction_in_view: np.ndarray
     # the controller's own per-frame records (Command.diagnostics), (K, R) each
     diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
+    # the front end's per-frame record: cost [ms] and, for the tracker, its TrackRecord
+    front_end: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def final_pose(self) -> np.ndarray:
@@ -380,44 +425,180 @@ def simulate(
         range(settings.seed, settings.seed + runs) if seeds is None else seeds, runs
     )
     scene = scene or settings.scene()
+    if not settings.realtime:
+        return _run(pose, settings, seeds, scene, progress)
+    alone = [_run(pose[i : i + 1], settings, seeds[i : i + 1], scene, progress) for i in range(runs)]
+    return _joined(alone, settings, seeds, scene)
+
+
+def _run(
+    pose: np.ndarray,
+    settings: SimulationSettings,
+    seeds: tuple[int, ...],
+    scene: Scene,
+    progress: bool,
+) -> SimulationResult:
+    """The loop of ``simulate`` for a batch (one run in real time: its own schedule)."""
+    runs = pose.shape[0]
     measure = _measurement(settings, scene, seeds)
     controller = settings.controller.start(runs, settings.control_context())
     steps = int(round(settings.duration_s / settings.period_s))
     dt = settings.duration_s / steps
-    series = {name: np.zeros((steps + 1, runs)) for name in SERIES}
-    poses = np.zeros((steps + 1, runs, 3))
+    pipeline = (_RealTime if settings.realtime else _Latency)(measure, settings, dt)
+    recorder = _Recorder(steps, runs)
     start_frame = np.full(runs, -1)
-    latency = settings.latency_frames
-    frames: list = []
-    diagnostics: dict[str, np.ndarray] = {}
+    faults = faults_from(settings.faults)
     for k in tqdm(range(steps + 1), desc="closed loop", disable=not progress):
-        poses[k] = pose
-        frames.append(measure(pose))
-        # The frame taken ``latency`` periods ago is the one processed now.
-        processed = k - latency
-        seen = frames[max(processed, 0)]
-        valid = ~STOPS[seen.status] & (processed >= 0)
-        start_frame = np.where((start_frame < 0) & valid, processed, start_frame)
-        t = np.where(start_frame >= 0, (processed - start_frame) * dt, -1.0)
-        record = _frame_record(seen, processed, t, dt, poses[max(processed, 0)])
-        command = controller.step(record)
-        v, omega, status, desired = _applied(command, record)
+        recorder.poses[k] = pose
+        arrived = pipeline.tick(k, pose)
+        recorder.front_end(k, pipeline)
+        if arrived is None:  # real time, the front end busy: the last command is held
+            recorder.hold(k)
+        else:
+            seen, processed = arrived
+            valid = ~STOPS[seen.status] & (processed >= 0)
+            start_frame = np.where((start_frame < 0) & valid, processed, start_frame)
+            t = np.where(start_frame >= 0, (processed - start_frame) * dt, -1.0)
+            record = _frame_record(seen, processed, t, dt, recorder.poses[max(processed, 0)])
+            command = controller.step(record)
+            recorder.write(k, seen, command, _applied(command, record))
+        if k < steps:
+            v, omega = recorder.series["v"][k], recorder.series["omega"][k]
+            pose = step(settings.world, pose, v, omega, dt)
+            pose[:, 2] += yaw_jump_rad(k * dt, dt, faults)
+    return recorder.result(settings, seeds, scene, start_frame, dt)
+
+
+class _Latency:
+    """The front end of the ordinary loop: every frame measured when taken, the frame taken
+    ``latency_frames`` periods ago processed now."""
+
+    def __init__(self, measure, settings: SimulationSettings, dt: float) -> None:
+        self.measure, self.latency = measure, settings.latency_frames
+        self.frames: list = []
+        self.cost_s = np.zeros(0)
+
+    def tick(self, k: int, pose: np.ndarray) -> tuple[Outputs, int]:
+        self.cost_s, outputs = _timed(self.measure, pose, k)
+        self.frames.append(outputs)
+        processed = k - self.latency
+        seen = self.frames[max(processed, 0)]
+        if processed >= 0:
+            self.frames[processed] = None  # processed: keep only the frames still in the pipeline
+        return seen, processed
+
+
+class _RealTime:
+    """One run's front end in real time: it takes a frame when it is free, its result is due
+    max(1, ceil(cost / period)) frames later, and the frames in between are dropped."""
+
+    def __init__(self, measure, settings: SimulationSettings, dt: float) -> None:
+        self.measure, self.fixed_cost, self.dt = measure, settings.frame_cost_s, dt
+        self.pending: tuple[Outputs, int] | None = None
+        self.due = 0
+        self.cost_s = np.zeros(0)
+
+    def tick(self, k: int, pose: np.ndarray) -> tuple[Outputs, int] | None:
+        arrived = self.pending if k == self.due and k > 0 else None
+        self.cost_s = np.zeros(0)  # nothing measured on a dropped frame
+        if k == self.due:
+            measured, outputs = _timed(self.measure, pose, k)
+            self.cost_s = measured if self.fixed_cost is None else np.full(1, self.fixed_cost)
+            periods = int(np.ceil(float(self.cost_s[0]) / self.dt - 1e-9))
+            self.pending, self.due = (outputs, k), k + max(1, periods)
+        if k == 0:  # nothing processed yet: the first frame's values, no command
+            return self.pending[0], -1  # type: ignore[index]
+        return arrived
+
+
+def _timed(measure, pose: np.ndarray, frame: int) -> tuple[np.ndarray, Outputs]:
+    """A source's outputs for this frame and its front end's cost per run [s]: the source's
+    own (``costs_s``: the measurement without the rendering) or the call's wall time."""
+    began = time.perf_counter()
+    outputs = measure(pose, frame)
+    spent = time.perf_counter() - began
+    costs = getattr(measure, "costs_s", None)
+    return (np.full(len(pose), spent) if costs is None else costs.copy()), outputs
+
+
+class _Recorder:
+    """The time series of a batch, written frame by frame."""
+
+    def __init__(self, steps: int, runs: int) -> None:
+        self.series = {name: np.zeros((steps + 1, runs)) for name in SERIES}
+        self.poses = np.zeros((steps + 1, runs, 3))
+        self.diagnostics: dict[str, np.ndarray] = {}
+        self.front_end_series: dict[str, np.ndarray] = {}
+        self.shape = (steps + 1, runs)
+
+    def write(self, k: int, seen: Outputs, command: Command, applied: tuple) -> None:
+        v, omega, status, desired = applied
         for name, value in command.diagnostics.items():
-            diagnostics.setdefault(name, np.zeros((steps + 1, runs), np.asarray(value).dtype))
-            diagnostics[name][k] = value
+            self.diagnostics.setdefault(name, np.zeros(self.shape, np.asarray(value).dtype))
+            self.diagnostics[name][k] = value
         values: tuple[Any, ...] = (v, omega, seen.h13, seen.h33, *desired, seen.phi, seen.phi_t)
         values += (status, seen.epipoles_reliable, seen.fraction_in_view)
         for name, value in zip(SERIES, values, strict=True):
-            series[name][k] = value
-        if k < steps:
-            pose = step(settings.world, pose, v, omega, dt)
-        if processed >= 0:
-            frames[processed] = None  # processed: keep only the frames still in the pipeline
-    series["status"] = series["status"].astype(int)
-    series["epipoles_reliable"] = series["epipoles_reliable"].astype(bool)
-    times = np.arange(steps + 1) * dt
+            self.series[name][k] = value
+
+    def hold(self, k: int) -> None:
+        for table in (self.series, self.diagnostics):
+            for values in table.values():
+                values[k] = values[k - 1]
+
+    def front_end(self, k: int, pipeline) -> None:
+        """The front end's cost [ms] and the tracker's record of the frame taken at k (NaN,
+        or -1 for counts, where it was dropped)."""
+        record = {"cost_ms": pipeline.cost_s * 1e3} if len(pipeline.cost_s) else {}
+        source = getattr(pipeline.measure, "front_end_record", {})
+        if len(pipeline.cost_s):
+            record.update(source)
+        for name in ("cost_ms", *source):
+            if name not in self.front_end_series:
+                dtype = float if name in ("cost_ms", "residual_px") else int
+                self.front_end_series[name] = np.full(self.shape, np.nan if dtype is float else -1, dtype)
+            if name in record:
+                self.front_end_series[name][k] = record[name]
+
+    def result(self, settings, seeds, scene, start_frame, dt: float) -> SimulationResult:
+        series = dict(self.series)
+        series["status"] = series["status"].astype(int)
+        series["epipoles_reliable"] = series["epipoles_reliable"].astype(bool)
+        times = np.arange(self.shape[0]) * dt
+        return SimulationResult(
+            settings,
+            seeds,
+            scene,
+            start_frame,
+            times,
+            self.poses,
+            **series,
+            diagnostics=self.diagnostics,
+            front_end=self.front_end_series,
+        )
+
+
+def _joined(
+    parts: list[SimulationResult], settings: SimulationSettings, seeds: tuple, scene: Scene
+) -> SimulationResult:
+    """Runs simulated one by one as one batch (their series side by side)."""
+    first = parts[0]
+
+    def side_by_side(name: str, table: str | None = None) -> np.ndarray:
+        pick = (lambda r: getattr(r, name)) if table is None else (lambda r: getattr(r, table)[name])
+        return np.concatenate([pick(r) for r in parts], axis=1)
+
+    series = {name: side_by_side(name) for name in SERIES}
     return SimulationResult(
-        settings, seeds, scene, start_frame, times, poses, **series, diagnostics=diagnostics
+        settings,
+        seeds,
+        scene,
+        np.concatenate([r.start_frame for r in parts]),
+        first.t,
+        side_by_side("pose"),
+        **series,
+        diagnostics={name: side_by_side(name, "diagnostics") for name in first.diagnostics},
+        front_end={name: side_by_side(name, "front_end") for name in first.front_end},
     )
 
 
@@ -504,6 +685,10 @@ def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, .
             settings.controller.alpha_x,
             RunStreams(seeds),
             settings.camera_offset,
+            settings.front_end,
+            settings.tracker,
+            faults_from(settings.faults),
+            settings.period_s,
         )
     imaging = SimulatedImaging(
         settings.camera,

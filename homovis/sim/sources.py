@@ -48,7 +48,7 @@ class ExactMeasurement:
     ) -> None:
         self.camera, self.plane, self.camera_offset = camera, plane, camera_offset
 
-    def __call__(self, axle_pose: np.ndarray) -> Outputs:
+    def __call__(self, axle_pose: np.ndarray, frame: int | None = None) -> Outputs:
         pose = camera_pose(axle_pose, self.camera_offset)  # what the camera sees from
         H = homography_of_pose(pose, self.camera, self.plane)
         ones = np.ones(pose.shape[:-1])
@@ -134,7 +134,9 @@ class ImageMeasurement:
         self._has_phi_t = np.zeros(runs, bool)  # a run has had a phi_t from its epipoles
         self._frame = 0
 
-    def __call__(self, axle_pose: np.ndarray) -> Outputs:
+    def __call__(self, axle_pose: np.ndarray, frame: int | None = None) -> Outputs:
+        if frame is not None:  # the loop's frame number (a real-time run drops frames)
+            self._frame = frame
         view, hypotheses = self._view(camera_pose(axle_pose, self.imaging.camera_offset))
         plane_ok = (view.plane_visible & self.target.plane_visible).sum(-1) >= MIN_PLANE_MATCHES
         off_seen = (view.offplane_visible & self.target.offplane_visible).sum(-1)

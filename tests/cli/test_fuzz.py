@@ -27,7 +27,7 @@ from homovis.controllers.registry import controller_names
 from homovis.core.validation import InputError
 from homovis.experiments.settings_bounds import BOUNDED_SETTINGS
 from homovis.sim.settings_io import settings_from_dict
-from homovis.sim.simulation import SimulationSettings
+from homovis.sim.simulation import MAY_BE_NONE, SimulationSettings
 
 FUZZ = settings(
     max_examples=400,
@@ -240,5 +240,7 @@ def test_settings_classes(data):
         return
     for name, (low, high) in bounds.items():  # what was accepted lies within its bounds
         value = getattr(made, name)
+        if value is None and name in MAY_BE_NONE:
+            continue
         assert not isinstance(value, (str, bool)) and math.isfinite(value), (name, value)
         assert low <= value <= high, (name, value)

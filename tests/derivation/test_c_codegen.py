@@ -17,6 +17,7 @@ from conftest import sample
 from homovis import generated
 from homovis.controllers.extended import ExtendedControl
 from homovis.controllers.paper_law import Controller, Status
+from homovis.generated.statuses import RedetectCause, TrackState
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
 from homovis.sim.simulation import SimulationSettings, simulate
 
@@ -295,11 +296,20 @@ def test_c_phase_2_fallback_equals_python(library):
     assert state.fallback_2 == 1 and desired.fallback_active[2].tolist() == [True]
 
 
-def test_python_and_c_share_one_status_table():
+@pytest.mark.parametrize(
+    ("enum_type", "prefix", "table"),
+    [
+        ("homovis_status", "HOMOVIS_", Status),
+        ("homovis_track_state", "HOMOVIS_TRACK_", TrackState),
+        ("homovis_redetect_cause", "HOMOVIS_REDETECT_", RedetectCause),
+    ],
+)
+def test_python_and_c_share_one_status_table(enum_type, prefix, table):
     header = (C_DIR / "homovis_controller.h").read_text()
-    enum = header.split("typedef enum {", 1)[1].split("} homovis_status;", 1)[0]
-    c_codes = {name: int(code) for name, code in re.findall(r"HOMOVIS_([A-Z_]+) = (\d+)", enum)}
-    assert c_codes == {status.name: int(status) for status in Status}
+    before = header.split(f"}} {enum_type};", 1)[0]
+    enum = before.rsplit("typedef enum {", 1)[1]
+    c_codes = {name: int(code) for name, code in re.findall(rf"{prefix}([A-Z_]+) = (\d+)", enum)}
+    assert c_codes == {status.name: int(status) for status in table}
 
 
 def _model_kernels():

@@ -24,6 +24,25 @@ typedef enum {
     HOMOVIS_NEAR_GOAL = 8  /* near the goal at the first frame: the near-goal manoeuvre drives */
 } homovis_status;
 
+/* What the tracking front end did with a frame (derivation/statuses.py: Python's TrackState). */
+typedef enum {
+    HOMOVIS_TRACK_DETECTED = 0, /* the first frame: detected against the target (SIFT, matching, plane) */
+    HOMOVIS_TRACK_TRACKED = 1, /* the plane tracked from the previous frame, corrected on the target image */
+    HOMOVIS_TRACK_REDETECTED = 2, /* tracking degraded (see the cause): detected against the target again */
+    HOMOVIS_TRACK_LOST = 3  /* neither tracking nor detection gave an H: the previous values are held */
+} homovis_track_state;
+
+/* Why the tracking front end detected again (Python's RedetectCause). */
+typedef enum {
+    HOMOVIS_REDETECT_NONE = 0, /* not re-detected */
+    HOMOVIS_REDETECT_FEW_INLIERS = 1, /* too few plane corners tracked or aligned */
+    HOMOVIS_REDETECT_RESIDUAL = 2, /* the corners fit the corrected H badly */
+    HOMOVIS_REDETECT_JUMP = 3, /* the corrected H moves the view far from the tracked prediction */
+    HOMOVIS_REDETECT_PARALLAX = 4, /* the off-plane points were lost while the scene still had parallax */
+    HOMOVIS_REDETECT_PERIODIC = 5, /* the periodic re-detection (every N frames) */
+    HOMOVIS_REDETECT_AFTER_LOSS = 6  /* the previous frame was lost */
+} homovis_redetect_cause;
+
 /* Gains and model knowledge (Section IV-B): n_z / d is the user's estimate. */
 typedef struct {
     double k13;                    /* [1/s], paper: 1 */

@@ -1,0 +1,582 @@
+"""Images at camera rate: detect once against the target, then track the plane frame to frame.
+
+``measure_images`` detects and matches features in every frame and refines the plane on the
+images: about 0.2 s a frame.  A camera sequence changes little from one frame to the next,
+so ``PlaneTracker`` detects once and then, each frame:
+
+1. **tracks** the plane corners of the previous frame and the off-plane points (pyramidal
+   Lucas-Kanade from the previous frame, ``window_px`` and ``levels``), and fits the predicted
+   H (target -> current) to the plane corners robustly (USAC/MAGSAC++);
+2. **corrects** H against the target image itself, so that nothing drifts: up to
+   ``plane_corners`` Shi-Tomasi corners of the target (the previous frame's inliers first,
+   then new ones from the whole target, well spread: the **replenished** points) are tracked
+   from the target into the current image warped by the predicted H
+   (``homovis.images.plane_alignment.track``, one pass), and H is refitted to those that fit
+   one homography (USAC/MAGSAC++, then the DLT on those within ``NOISE_FACTOR`` RMS
+   residuals);
+3. measures the epipoles and the angles from the corrected H and the tracked off-plane
+   points exactly as the detection path does (``homovis.images.pair.estimate_from_pairs``).
+
+It goes back to detection (``measure_images``, the whole pipeline) when tracking degrades:
+fewer than ``min_inliers`` corners fit H; their RMS residual above ``max_residual_px``; the
+corrected H moves a corner of the view more than ``max_jump_px`` from where the tracked
+prediction put it; the off-plane points lost (fewer than ``MIN_PARALLAX_MATCHES``) while the
+last detection had parallax, at most once every ``parallax_gap`` frames; optionally every
+``redetect_every`` frames; and on the frame after a loss.  A frame neither tracking nor
+detection gives an H is ``LOST``: its measurement says so (``too_few_points`` or
+``bad_homography``) and the next frame detects again.
+
+Every frame's ``TrackRecord`` says what happened (``TrackState``, ``RedetectCause``, generated
+from ``derivation/statuses.py`` with their C enums) and counts what the tracker decided.
+The thresholds were measured on rendered sequences (``homovis.experiments.tracking``).
+
+Brightness: Lucas-Kanade assumes constant brightness, and a camera's exposure changes.  Each
+frame is scaled to the previous frame's mean and spread before it is tracked from it, and
+the warped frame to the target's over the part of the view they share before the
+correction (``homovis.images.plane_alignment.matched_brightness``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from homovis.core.validation import InputError, require_bounds
+from homovis.generated.statuses import RedetectCause, Status, TrackState
+from homovis.images.pair import (
+    DEFAULT_PLANE_THRESHOLD_PX,
+    OFF_PLANE_MARGIN,
+    PLANE_FLOOR_PX,
+    Features,
+    ImageMatches,
+    PairMeasurement,
+    _grey,
+    checked_options,
+    detect,
+    estimate_from_pairs,
+    measure_images,
+)
+from homovis.images.plane_alignment import CELL_PX, COUNT_SHIFT_PX, WINDOW_PX, matched_brightness, track
+from homovis.model.camera import DEFAULT_ALPHA_X_PX
+from homovis.vision.homography import DegenerateMatchesError, apply, dlt
+from homovis.vision.limits import MIN_PLANE_MATCHES
+
+NOISE_FACTOR = 3.0  # the corrected H is refitted to corners within this many RMS residuals ...
+FLOOR_PX = 0.3  # ... and at least this
+PREDICTION_FIT_PX = 1.0  # USAC threshold of the predicted and the first corrected fit [px]
+MIN_PARALLAX_POINTS = 8  # fewer tracked off-plane points: the parallax is lost
+ANCHOR_SHIFT_PX = 1.5  # off-plane points corrected on the target image by less than this ...
+ANCHOR_ERROR = 6.0  # ... where their window differs from the target's by less (grey levels)
+BORDER_PX = 12  # points this close to the image border are dropped
+FAILED = (Status.TOO_FEW_POINTS, Status.BAD_HOMOGRAPHY)
+
+
+@dataclass(frozen=True)
+class TrackerOptions:
+    """What the tracker tracks and when it detects again (module docstring).
+
+    Parameters
+    ----------
+    plane_corners : int
+        Target corners aligned per frame.
+    window_px : int
+        Lucas-Kanade window from frame to frame [px] (odd).
+    levels : int
+        Pyramid levels from frame to frame (0: the image only).
+    min_inliers : int
+        Fewer corners fitting H: detect again.
+    max_residual_px : float
+        RMS residual of the corners above this: detect again [px].
+    max_jump_px : float
+        The corrected H moving a corner of the view farther than this from the prediction:
+        detect again [px].
+    parallax_gap : int
+        Frames at least between two re-detections for lost parallax.
+    redetect_every : int
+        Detect every this many frames regardless (0: never).
+    """
+
+    plane_corners: int = 200
+    window_px: int = 21
+    levels: int = 3
+    min_inliers: int = 30
+    max_residual_px: float = 0.5
+    max_jump_px: float = 4.0
+    parallax_gap: int = 20
+    redetect_every: int = 0
+
+    BOUNDS = {
+        "plane_corners": (8, 5000),
+        "window_px": (5, 101),
+        "levels": (0, 6),
+        "min_inliers": (MIN_PLANE_MATCHES, 5000),
+        "max_residual_px": (0.01, 10.0),
+        "max_jump_px": (0.1, 1000.0),
+        "parallax_gap": (1, 100_000),
+        "redetect_every": (0, 100_000),
+    }
+
+    def __post_init__(self) -> None:
+        require_bounds(self, self.BOUNDS)
+        if self.window_px % 2 == 0:
+            raise InputError(f"window_px must be odd, got {self.window_px}")
+        if self.min_inliers > self.plane_corners:
+            raise InputError(
+                f"min_inliers ({self.min_inliers}) must not exceed plane_corners "
+                f"({self.plane_corners})"
+            )
+
+
+@dataclass(frozen=True)
+class TrackRecord:
+    """What the tracker did with one frame.
+
+    Parameters
+    ----------
+    state : TrackState
+        Detected, tracked, re-detected or lost.
+    cause : RedetectCause
+        Why it detected again (``NONE`` otherwise).
+    tracked : int
+        Points carried from the previous frame (plane corners and off-plane points).
+    replenished : int
+        Plane corners aligned this frame that were not tracked in the previous one.
+    inliers : int
+        Corners H was fitted to.
+    offplane : int
+        Off-plane points tracked.
+    residual_px : float
+        RMS residual of the corners under H [px] (NaN when detected).
+    redetections : int
+        Re-detections so far.
+    """
+
+    state: TrackState
+    cause: RedetectCause = RedetectCause.NONE
+    tracked: int = 0
+    replenished: int = 0
+    inliers: int = 0
+    offplane: int = 0
+    residual_px: float = np.nan
+    redetections: int = 0
+
+    def record(self) -> dict:
+        """The record as plain JSON values (state and cause in lower case).
+
+        Returns
+        -------
+        dict
+        """
+        return {
+            "track_state": self.state.name.lower(),
+            "redetect_cause": self.cause.name.lower(),
+            "points_tracked": self.tracked,
+            "points_replenished": self.replenished,
+            "inliers": self.inliers,
+            "offplane_points": self.offplane,
+            "residual_px": None if np.isnan(self.residual_px) else self.residual_px,
+            "redetections": self.redetections,
+        }
+
+
+@dataclass(frozen=True)
+class TrackedFrame:
+    """One frame measured by the tracker: ``measure_images``'s result and the track record.
+
+    Parameters
+    ----------
+    measurement : PairMeasurement
+        As ``measure_images`` gives it.
+    track : TrackRecord
+        What the tracker did.
+    """
+
+    measurement: PairMeasurement
+    track: TrackRecord
+
+    def record(self) -> dict:
+        """``measure --json``'s record with the track record's fields.
+
+        Returns
+        -------
+        dict
+        """
+        return {**self.measurement.record(), **self.track.record()}
+
+
+@dataclass
+class _Track:
+    """The state carried from frame to frame."""
+
+    H: np.ndarray  # (3, 3) target -> current, centred pixels
+    previous: np.ndarray  # the previous frame, grey
+    corners: np.ndarray  # (k,) indices into the target's corner pool: last frame's inliers
+    off_target: np.ndarray  # (m, 2) off-plane points, target image, centred [px]
+    off_current: np.ndarray  # (m, 2) where they were in the previous frame, array coordinates
+    rms_px: float  # the last correction's RMS residual [px]
+    had_parallax: bool  # the last detection found parallax
+    since_detection: int = 0  # frames since the last detection
+    rejected_at: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+
+
+class PlaneTracker:
+    """The tracking front end for one image sequence (module docstring).
+
+    Parameters
+    ----------
+    target : numpy.ndarray or Features
+        The target image, (H, W) grey or (H, W, 3) colour, or its ``Features``.
+    alpha_x : float
+        The focal length assumed [px].
+    principal_point : tuple of float, optional
+        (column, row) [px]; the image centre when None.
+    options : TrackerOptions, optional
+        Thresholds and sizes.
+    detector : str
+        The detector of the detection path (``homovis.images.pair.detectors()``).
+    """
+
+    def __init__(
+        self,
+        target: np.ndarray | Features,
+        alpha_x: float = DEFAULT_ALPHA_X_PX,
+        principal_point: tuple[float, float] | None = None,
+        options: TrackerOptions | None = None,
+        detector: str = "sift",
+    ) -> None:
+        self.target = target if isinstance(target, Features) else detect(target, detector)
+        if self.target.image is None or self.target.corners is None:
+            raise InputError("the target's Features must carry its image and corners (detect)")
+        self.detector = self.target.detector
+        self.alpha_x, self.centre = checked_options(
+            self.target.shape, alpha_x, principal_point, 0.5
+        )
+        self.options = options or TrackerOptions()
+        if not isinstance(self.options, TrackerOptions):
+            raise InputError(f"options must be a TrackerOptions, got {type(options).__name__}")
+        self._order = _spread_order(self.target.corners)
+        self._pool = self.target.corners - self.centre  # centred target corners
+        self._state: _Track | None = None
+        self._frames = 0
+        self.redetections = 0
+
+    def measure(self, image: np.ndarray, rng: np.random.Generator | None = None) -> TrackedFrame:
+        """This frame's measurement and what the tracker did.
+
+        Parameters
+        ----------
+        image : numpy.ndarray
+            The frame, (H, W) grey or (H, W, 3) colour, the target's size.
+        rng : numpy.random.Generator, optional
+            Picks the epipole fit's hypotheses.
+
+        Returns
+        -------
+        TrackedFrame
+        """
+        grey = _grey(image, "image")
+        if grey.shape != self.target.shape:
+            raise InputError(
+                f"the frame must have the target's size {self.target.shape[::-1]}, got "
+                f"{grey.shape[::-1]} (width x height)"
+            )
+        self._frames += 1
+        state, cause = self._state, RedetectCause.NONE
+        if state is None and self._frames > 1:
+            cause = RedetectCause.AFTER_LOSS
+        elif state is not None:
+            every = self.options.redetect_every
+            if every and state.since_detection + 1 >= every:
+                cause = RedetectCause.PERIODIC
+            else:
+                tracked = self._track(grey, state, rng)
+                if isinstance(tracked, TrackedFrame):
+                    return tracked
+                cause = tracked
+        return self._detect(grey, cause, rng)
+
+    def _detect(
+        self, grey: np.ndarray, cause: RedetectCause, rng: np.random.Generator | None
+    ) -> TrackedFrame:
+        """The detection path on this frame; the track restarts from its result."""
+        found = measure_images(self.target, grey, self.alpha_x, _point(self.centre), rng=rng)
+        first = self._frames == 1
+        if not first:
+            self.redetections += 1
+        if found.status in FAILED:
+            self._state = None
+            return TrackedFrame(found, TrackRecord(TrackState.LOST, cause, redetections=self.redetections))
+        matches = found.matches
+        off_target = matches.target_px[matches.parallax] - self.centre
+        off_current = matches.current_px[matches.parallax]
+        aligned = track(self.target.image, grey, self.target.corners, self.centre, found.H)
+        on_plane = aligned.tracked & (aligned.shift_px < COUNT_SHIFT_PX)
+        rejected_at = np.where(on_plane, -(10**9), self._frames)  # retried parallax_gap later
+        self._state = _Track(
+            found.H,
+            grey,
+            self._visible(found.H, np.zeros(0, int), rejected_at),
+            off_target,
+            off_current,
+            found.plane_rms_px if np.isfinite(found.plane_rms_px) else FLOOR_PX / NOISE_FACTOR,
+            bool(matches.parallax.sum() >= 2 * MIN_PARALLAX_POINTS),
+            rejected_at=rejected_at,
+        )
+        state = TrackState.DETECTED if first else TrackState.REDETECTED
+        record = TrackRecord(
+            state,
+            cause,
+            inliers=found.aligned_corners or int(matches.plane.sum()),
+            offplane=len(off_target),
+            redetections=self.redetections,
+        )
+        return TrackedFrame(found, record)
+
+    def _track(
+        self, grey: np.ndarray, state: _Track, rng: np.random.Generator | None
+    ) -> TrackedFrame | RedetectCause:
+        """Steps 1-3 of the module docstring, or why the frame must be detected again."""
+        options = self.options
+        previous = apply(state.H, self._pool[state.corners]) + self.centre
+        points = np.concatenate([previous, state.off_current]).astype(np.float32)
+        matched = matched_brightness(grey, state.previous, np.ones(grey.shape, bool))
+        moved, ok = _lucas_kanade(state.previous, matched, points, options)
+        ok &= _inside(moved, grey.shape)
+        plane_ok, off_ok = ok[: len(previous)], ok[len(previous) :]
+        if plane_ok.sum() < options.min_inliers:
+            return RedetectCause.FEW_INLIERS
+        predicted = _robust_fit(
+            self._pool[state.corners[plane_ok]], moved[: len(previous)][plane_ok] - self.centre
+        )
+        if predicted is None:
+            return RedetectCause.FEW_INLIERS
+        corrected = self._correct(grey, predicted, state)
+        if corrected is None:
+            return RedetectCause.FEW_INLIERS
+        H, inliers, rms = corrected
+        if len(inliers) < options.min_inliers:
+            return RedetectCause.FEW_INLIERS
+        if rms > options.max_residual_px:
+            return RedetectCause.RESIDUAL
+        if _view_shift(H, predicted, grey.shape) > options.max_jump_px:
+            return RedetectCause.JUMP
+        off_target = state.off_target[off_ok]
+        off_current = self._anchored(grey, off_target, moved[len(previous) :][off_ok])
+        if (
+            len(off_target) < MIN_PARALLAX_POINTS
+            and state.had_parallax
+            and state.since_detection + 1 >= options.parallax_gap
+        ):
+            return RedetectCause.PARALLAX
+        measurement, through = self._estimate(H, inliers, rms, off_target, off_current, rng)
+        if measurement.status == Status.OK:  # drop the points the epipole fit rejected
+            off_target, off_current = off_target[through], off_current[through]
+        replenished = int(np.sum(~np.isin(inliers, state.corners)))
+        self._state = _Track(
+            H,
+            grey,
+            inliers,
+            off_target,
+            off_current,
+            rms,
+            state.had_parallax,
+            state.since_detection + 1,
+            state.rejected_at,
+        )
+        record = TrackRecord(
+            TrackState.TRACKED,
+            RedetectCause.NONE,
+            int(ok.sum()),
+            replenished,
+            len(inliers),
+            len(off_target),
+            rms,
+            self.redetections,
+        )
+        return TrackedFrame(measurement, record)
+
+    def _correct(
+        self, grey: np.ndarray, predicted: np.ndarray, state: _Track
+    ) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """H corrected against the target (step 2): the chosen corners tracked from the target
+        into this frame warped by the prediction, H refitted to those that fit; (H, the
+        corners' pool indices, their RMS residual [px]) or None."""
+        chosen = self._visible(predicted, state.corners, state.rejected_at)
+        if len(chosen) < MIN_PLANE_MATCHES:
+            return None
+        found = track(
+            self.target.image, grey, self.target.corners[chosen], self.centre, predicted
+        )
+        kept = found.tracked
+        fitted = _robust_fit(found.target_px[kept], found.current_px[kept])
+        if fitted is None:
+            return None
+        residual = np.linalg.norm(apply(fitted, found.target_px) - found.current_px, axis=1)
+        limit = max(FLOOR_PX, NOISE_FACTOR * state.rms_px)
+        within = kept & (residual < limit)
+        state.rejected_at[chosen[~within]] = self._frames
+        if within.sum() < MIN_PLANE_MATCHES:
+            return None
+        try:
+            H = dlt(found.target_px[within], found.current_px[within])
+        except DegenerateMatchesError:
+            return None
+        residual = np.linalg.norm(apply(H, found.target_px[within]) - found.current_px[within], axis=1)
+        return H, chosen[within], float(np.sqrt(np.mean(residual**2)))
+
+    def _anchored(
+        self, grey: np.ndarray, off_target: np.ndarray, off_current: np.ndarray
+    ) -> np.ndarray:
+        """The off-plane points corrected against the target image where they still look as
+        they do there (near the target, where their parallax is small and drift would count):
+        Lucas-Kanade from the target into this frame, from where they were tracked, kept when
+        it moves a point less than ``ANCHOR_SHIFT_PX`` with a window error below
+        ``ANCHOR_ERROR``."""
+        if not len(off_target):
+            return off_current
+        start = off_current.astype(np.float32).reshape(-1, 1, 2)
+        found, status, error = cv2.calcOpticalFlowPyrLK(
+            self.target.image,
+            grey,
+            (off_target + self.centre).astype(np.float32).reshape(-1, 1, 2),
+            start.copy(),
+            winSize=(WINDOW_PX, WINDOW_PX),
+            maxLevel=0,
+            criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01),
+            flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
+        )
+        found = found.reshape(-1, 2).astype(float)
+        shift = np.linalg.norm(found - off_current, axis=1)
+        good = (status.ravel() == 1) & (shift < ANCHOR_SHIFT_PX) & (error.ravel() < ANCHOR_ERROR)
+        self.anchored = int(good.sum())
+        return np.where(good[:, None], found, off_current)
+
+    def _estimate(
+        self,
+        H: np.ndarray,
+        inliers: np.ndarray,
+        rms: float,
+        off_target: np.ndarray,
+        off_current: np.ndarray,
+        rng: np.random.Generator | None,
+    ) -> tuple[PairMeasurement, np.ndarray]:
+        """Step 3: the measurement from the corrected H's corners and the off-plane points, and
+        which off-plane points pass through the epipole."""
+        corners_target = self._pool[inliers]
+        corners_current = apply(H, corners_target)
+        off_centred = off_current - self.centre
+        residual = np.linalg.norm(apply(H, off_target) - off_centred, axis=1)
+        threshold = min(DEFAULT_PLANE_THRESHOLD_PX, max(PLANE_FLOOR_PX, NOISE_FACTOR * rms))
+        clear = residual >= OFF_PLANE_MARGIN * threshold
+        pairs = len(inliers) + len(off_target)
+        found = estimate_from_pairs(
+            (corners_target, corners_current),
+            (off_target[clear], off_centred[clear]),
+            self.alpha_x,
+            rms,
+            pairs,
+            rng,
+        )
+        through = np.ones(len(off_target), bool)
+        if found is None:  # cannot happen: H was fitted to these corners
+            raise RuntimeError("the corrected H's corners gave no homography")
+        through[np.flatnonzero(clear)[~found.parallax]] = False
+        plane = np.concatenate([np.ones(len(inliers), bool), np.zeros(len(off_target), bool)])
+        parallax = np.concatenate([np.zeros(len(inliers), bool), np.zeros(len(off_target), bool)])
+        parallax[len(inliers) + np.flatnonzero(clear)[found.parallax]] = True
+        matches = ImageMatches(
+            np.concatenate([corners_target, off_target]) + self.centre,
+            np.concatenate([corners_current + self.centre, off_current]),
+            plane,
+            parallax,
+            (len(self.target.points), 0),
+        )
+        measurement = PairMeasurement(
+            found.status,
+            found.H,
+            float(found.H[0, 2]),
+            float(found.H[2, 2]),
+            found.phi,
+            found.phi_t,
+            matches,
+            _point(self.centre),
+            found.epipole_current,
+            found.epipole_target,
+            rms,
+            len(inliers),
+        )
+        return measurement, through
+
+    def _visible(self, H: np.ndarray, previous: np.ndarray, rejected_at: np.ndarray) -> np.ndarray:
+        """Up to ``plane_corners`` pool indices H puts inside the image: the previous inliers
+        first, then the rest in the spread order, leaving out corners rejected in the last
+        ``parallax_gap`` frames."""
+        inside = _inside(apply(H, self._pool) + self.centre, self.target.shape)
+        recent = rejected_at > self._frames - self.options.parallax_gap
+        carried = previous[inside[previous]]
+        fresh = self._order[inside[self._order] & ~recent[self._order]]
+        fresh = fresh[~np.isin(fresh, carried)]
+        return np.concatenate([carried, fresh])[: self.options.plane_corners]
+
+
+def _lucas_kanade(
+    before: np.ndarray, after: np.ndarray, points: np.ndarray, options: TrackerOptions
+) -> tuple[np.ndarray, np.ndarray]:
+    """Points (k, 2) tracked from one frame to the next: where, and whether found."""
+    if not len(points):
+        return np.zeros((0, 2)), np.zeros(0, bool)
+    found, status, _ = cv2.calcOpticalFlowPyrLK(
+        before,
+        after,
+        points.reshape(-1, 1, 2),
+        None,
+        winSize=(options.window_px, options.window_px),
+        maxLevel=options.levels,
+        criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01),
+    )
+    return found.reshape(-1, 2).astype(float), status.ravel() == 1
+
+
+def _robust_fit(target: np.ndarray, current: np.ndarray) -> np.ndarray | None:
+    """USAC/MAGSAC++ H of centred pairs (h22 = 1), or None with too few inliers."""
+    if len(target) < MIN_PLANE_MATCHES:
+        return None
+    H, inliers = cv2.findHomography(target, current, cv2.USAC_MAGSAC, PREDICTION_FIT_PX)
+    if H is None or inliers is None or inliers.sum() < MIN_PLANE_MATCHES:
+        return None
+    return H / H[1, 1]
+
+
+def _view_shift(H: np.ndarray, other: np.ndarray, shape: tuple[int, int]) -> float:
+    """The largest distance between where two homographies put the image's corners [px]."""
+    height, width = shape
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * [(width - 1) / 2, (height - 1) / 2]
+    return float(np.max(np.linalg.norm(apply(H, corners) - apply(other, corners), axis=1)))
+
+
+def _inside(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Array-coordinate points at least ``BORDER_PX`` inside an image of ``shape``."""
+    height, width = shape
+    finite = np.all(np.isfinite(points), axis=1)
+    x, y = np.nan_to_num(points[:, 0]), np.nan_to_num(points[:, 1])
+    inside = (x >= BORDER_PX) & (x <= width - 1 - BORDER_PX)
+    return finite & inside & (y >= BORDER_PX) & (y <= height - 1 - BORDER_PX)
+
+
+def _spread_order(corners: np.ndarray) -> np.ndarray:
+    """The corners' indices ordered so that any prefix is spread over the image: one per cell
+    (in a fixed shuffled order of cells) before any cell's second."""
+    cells = np.floor(corners / CELL_PX).astype(int)
+    _, cell = np.unique(cells, axis=0, return_inverse=True)
+    cell = cell.ravel()
+    rank = np.zeros(len(corners), int)
+    for index in np.unique(cell):
+        rank[cell == index] = np.arange(np.sum(cell == index))
+    shuffled = np.random.default_rng(0).permutation(cell.max() + 1 if len(cell) else 0)
+    return np.lexsort((shuffled[cell] if len(cell) else cell, rank))
+
+
+def _point(centre: np.ndarray) -> tuple[float, float]:
+    return float(centre[0]), float(centre[1])
