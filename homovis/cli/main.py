@@ -37,12 +37,14 @@ from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.core.angles import wrap_angle
 from homovis.core.validation import InputError
 from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
+from homovis.generated.statuses import TrackState
 from homovis.model.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.model.world import WORLDS
 from homovis.sim.run_metrics import run_metrics
 from homovis.sim.settings_io import json_safe, load_settings
 from homovis.sim.simulation import (
     BOUNDS,
+    FRONT_ENDS,
     MAX_FRAMES,
     MAX_START_M,
     MEASUREMENTS,
@@ -110,7 +112,7 @@ def _simulate_parser(commands) -> None:
         "--measurement",
         choices=MEASUREMENTS,
         help=f"measurements ({defaults.measurement}); rendered: rendered camera images through "
-        "the front end of homovis measure, about 0.2 s a frame (needs homovis[images])",
+        "the tracking front end, or --front-end detect (needs homovis[images])",
     )
     parser.add_argument(
         "--duration",
@@ -169,6 +171,25 @@ def _simulate_parser(commands) -> None:
         type=int,
         metavar="FRAMES",
         help=f"frames of latency ({defaults.latency_frames})",
+    )
+    parser.add_argument(
+        "--front-end",
+        choices=FRONT_ENDS,
+        help=f"front end of rendered images ({defaults.front_end}): track (detect once, then "
+        "track the plane) or detect (the detection pipeline on every frame, about 0.2 s)",
+    )
+    parser.add_argument(
+        "--realtime",
+        action="store_true",
+        default=None,
+        help="run as a robot would: a command applies ceil(front-end cost / period) frames "
+        "after its image, frames arriving while the front end is busy are dropped",
+    )
+    parser.add_argument(
+        "--frame-cost",
+        type=float,
+        metavar="S",
+        help="with --realtime, the front end's cost per frame [s] (default: measured, wall time)",
     )
     parser.add_argument(
         "--camera-offset",
@@ -294,6 +315,9 @@ def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
         plane_points=arguments.plane_points,
         offplane_points=arguments.offplane_points,
         latency_frames=arguments.latency,
+        front_end=arguments.front_end,
+        realtime=arguments.realtime,
+        frame_cost_s=arguments.frame_cost,
         world=arguments.world,
         measurement=arguments.measurement,
         sigma_px=arguments.noise,
@@ -409,6 +433,7 @@ def summarize_run(result: SimulationResult, run: int = 0) -> dict:
         "max_tracking_error_h33": _finite_or_none(tracking_h33[run]),
         "min_fraction_in_view": float(result.fraction_in_view[:, run].min()),
         **run_metrics(result)[run],
+        "front_end": _front_end_summary(result, run),
         "settings": json_safe(settings),
     }
 
@@ -429,6 +454,27 @@ def _executor(scheduler: str | None) -> Iterator[Any]:
         raise InputError(f"cannot reach the Dask scheduler {scheduler!r}: {error}") from None
     with client:
         yield client
+
+
+def _front_end_summary(result: SimulationResult, run: int) -> dict:
+    """What the front end did in one run: frames processed and dropped, its cost [ms] (wall
+    time, this machine), and the tracker's re-detections and lost frames."""
+    cost = result.front_end["cost_ms"][:, run]
+    processed = np.isfinite(cost)
+    summary = {
+        "front_end": result.settings.front_end
+        if result.settings.measurement == "rendered"
+        else result.settings.measurement,
+        "frames_processed": int(processed.sum()),
+        "frames_dropped": int((~processed).sum()),
+        "cost_ms_median": float(np.median(cost[processed])),
+        "cost_ms_p99": float(np.percentile(cost[processed], 99)),
+    }
+    if "track_state" in result.front_end:
+        states = result.front_end["track_state"][:, run]
+        summary["redetections"] = int(np.sum(states == TrackState.REDETECTED))
+        summary["lost_frames"] = int(np.sum(states == TrackState.LOST))
+    return summary
 
 
 def _wrapped_deg(angle: float) -> float:

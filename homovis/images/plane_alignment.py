@@ -42,9 +42,14 @@ FIRST_FIT_PX = 1.0  # ... and the plane's corners fit one H within this
 NOISE_FACTOR = 3.0  # later thresholds: this many RMS residuals of the fit ...
 FLOOR_PX = 0.3  # ... and at least this
 COUNT_SHIFT_PX = 1.0  # candidates for the plane compared by their corners within this
-MIN_BRIGHTNESS_PIXELS = 1000  # brightness matched over at least this many pixels ...
-BRIGHTNESS_GAIN_TOLERANCE = 0.1  # ... and only when the spreads differ by this share ...
-BRIGHTNESS_MEAN_TOLERANCE = 10.0  # ... or the means by this many grey levels
+# Exposure (``exposure_gain``): windows with less spread than this [grey levels] are not
+# compared (flat, an occluder, a black frame), at least this many are, in bins of this width
+# of the log ratio; images are matched only when the gain differs from 1 by more than the
+# tolerance.
+MIN_WINDOW_SPREAD = 2.0
+MIN_EXPOSURE_POINTS = 20
+EXPOSURE_BIN = 0.02
+EXPOSURE_TOLERANCE = 0.08
 _CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 1e-3)
 
 
@@ -184,8 +189,7 @@ def _tracked(target, current, centre, H, corners) -> tuple[np.ndarray, np.ndarra
     H_array = to_array @ H @ np.linalg.inv(to_array)
     flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
     warped = cv2.warpPerspective(current, H_array, target.shape[::-1], flags=flags)
-    seen = cv2.warpPerspective(np.full_like(current, 255), H_array, target.shape[::-1], flags=flags)
-    warped = matched_brightness(warped, target, seen == 255)
+    warped = exposure_matched(warped, exposure_gain(target, warped, corners, corners))
     start = corners.astype(np.float32).reshape(-1, 1, 2)
     found, status, _ = cv2.calcOpticalFlowPyrLK(
         target,
@@ -200,34 +204,73 @@ def _tracked(target, current, centre, H, corners) -> tuple[np.ndarray, np.ndarra
     return found.reshape(-1, 2).astype(float), status.ravel() == 1
 
 
-def matched_brightness(image: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """``image`` scaled and offset so that, over ``mask``, its mean and spread are the
-    reference's: Lucas-Kanade assumes constant brightness, and a camera's exposure changes.
+def exposure_gain(
+    reference: np.ndarray, image: np.ndarray, reference_px: np.ndarray, image_px: np.ndarray
+) -> float:
+    """How much brighter ``image`` is than ``reference`` where the same points are seen: the
+    most common ratio of their windows' mean grey levels (a histogram's mode, refined) over
+    the windows with texture in both, so that a flat occluder does not count and a moving
+    object over many of the points moves the mode little.
 
     Parameters
     ----------
-    image, reference : numpy.ndarray
-        (H, W) uint8 grey images of the same scene, aligned where ``mask`` holds.
-    mask : numpy.ndarray of bool
-        (H, W) where both show the same scene.
+    reference, image : numpy.ndarray
+        (H, W) uint8 grey images.
+    reference_px, image_px : numpy.ndarray
+        (k, 2) the same points in each, array coordinates [px].
+
+    Returns
+    -------
+    float
+        The gain (1: the same exposure; also when fewer than ``MIN_EXPOSURE_POINTS`` windows
+        have texture in both to compare).
+    """
+    (mean_ref, spread_ref), (mean, spread) = (
+        _window_statistics(reference, reference_px),
+        _window_statistics(image, image_px),
+    )
+    textured = (spread_ref > MIN_WINDOW_SPREAD) & (spread > MIN_WINDOW_SPREAD)
+    textured &= (mean_ref > MIN_WINDOW_SPREAD) & (mean > MIN_WINDOW_SPREAD)
+    if textured.sum() < MIN_EXPOSURE_POINTS:
+        return 1.0
+    ratios = np.log(mean[textured] / mean_ref[textured])
+    counts, edges = np.histogram(ratios, bins=np.arange(-1.0, 1.0 + 1e-9, EXPOSURE_BIN))
+    mode = edges[np.argmax(counts)] + EXPOSURE_BIN / 2
+    near = np.abs(ratios - mode) < 2 * EXPOSURE_BIN
+    return float(np.exp(np.mean(ratios[near])))
+
+
+def _window_statistics(grey: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mean and the standard deviation of the grey levels in the window around each
+    point (the window clipped to the image)."""
+    half = WINDOW_PX // 2
+    offsets = np.arange(-half, half + 1)
+    column = np.clip(np.rint(points[:, 0]).astype(int)[:, None] + offsets, 0, grey.shape[1] - 1)
+    row = np.clip(np.rint(points[:, 1]).astype(int)[:, None] + offsets, 0, grey.shape[0] - 1)
+    patches = grey[row[:, :, None], column[:, None, :]].astype(float)
+    return patches.mean(axis=(1, 2)), patches.std(axis=(1, 2))
+
+
+def exposure_matched(image: np.ndarray, gain: float) -> np.ndarray:
+    """``image`` divided by ``gain`` where it differs from 1 by more than
+    ``EXPOSURE_TOLERANCE`` (below that the ratios measure what the views show, not the
+    exposure).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (H, W) uint8.
+    gain : float
+        From ``exposure_gain``.
 
     Returns
     -------
     numpy.ndarray
         (H, W) uint8.
     """
-    if mask.sum() < MIN_BRIGHTNESS_PIXELS:
+    if abs(gain - 1.0) < EXPOSURE_TOLERANCE:
         return image
-    mask8 = mask.astype(np.uint8)
-    (mean,), (spread,) = (v.ravel() for v in cv2.meanStdDev(image, mask=mask8))
-    (reference_mean,), (reference_spread,) = (v.ravel() for v in cv2.meanStdDev(reference, mask=mask8))
-    if spread < 1.0:
-        return image
-    gain = reference_spread / spread
-    shifted = abs(reference_mean - mean) >= BRIGHTNESS_MEAN_TOLERANCE
-    if abs(gain - 1.0) < BRIGHTNESS_GAIN_TOLERANCE and not shifted:
-        return image  # the differences of what the two views show, not of their exposure
-    return cv2.convertScaleAbs(image, alpha=gain, beta=reference_mean - gain * mean)
+    return cv2.convertScaleAbs(image, alpha=1.0 / gain)
 
 
 def _seen(current_px: np.ndarray, target: np.ndarray) -> np.ndarray:

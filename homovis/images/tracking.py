@@ -19,7 +19,7 @@ so ``PlaneTracker`` detects once and then, each frame:
 
 It goes back to detection (``measure_images``, the whole pipeline) when tracking degrades:
 fewer than ``min_inliers`` corners fit H; their RMS residual above ``max_residual_px``; the
-corrected H moves a corner of the view more than ``max_jump_px`` from where the tracked
+corrected H moves one of its corners more than ``max_jump_px`` from where the tracked
 prediction put it; the off-plane points lost (fewer than ``MIN_PARALLAX_MATCHES``) while the
 last detection had parallax, at most once every ``parallax_gap`` frames; optionally every
 ``redetect_every`` frames; and on the frame after a loss.  A frame neither tracking nor
@@ -30,10 +30,12 @@ Every frame's ``TrackRecord`` says what happened (``TrackState``, ``RedetectCaus
 from ``derivation/statuses.py`` with their C enums) and counts what the tracker decided.
 The thresholds were measured on rendered sequences (``homovis.experiments.tracking``).
 
-Brightness: Lucas-Kanade assumes constant brightness, and a camera's exposure changes.  Each
-frame is scaled to the previous frame's mean and spread before it is tracked from it, and
-the warped frame to the target's over the part of the view they share before the
-correction (``homovis.images.plane_alignment.matched_brightness``).
+Exposure: Lucas-Kanade assumes constant brightness, and a camera's exposure changes.  Each
+frame whose gain over the previous frame (measured at the points tracked into it) exceeds a
+tolerance is divided by it and tracked again, and the warped frame is divided by its gain
+over the target before the correction
+(``homovis.images.plane_alignment.exposure_gain``: the mode of the window ratios at the
+tracked points, which an occluder over half of them does not move).
 """
 
 from __future__ import annotations
@@ -58,7 +60,15 @@ from homovis.images.pair import (
     estimate_from_pairs,
     measure_images,
 )
-from homovis.images.plane_alignment import CELL_PX, COUNT_SHIFT_PX, WINDOW_PX, matched_brightness, track
+from homovis.images.plane_alignment import (
+    CELL_PX,
+    COUNT_SHIFT_PX,
+    EXPOSURE_TOLERANCE,
+    WINDOW_PX,
+    exposure_gain,
+    exposure_matched,
+    track,
+)
 from homovis.model.camera import DEFAULT_ALPHA_X_PX
 from homovis.vision.homography import DegenerateMatchesError, apply, dlt
 from homovis.vision.limits import MIN_PLANE_MATCHES
@@ -66,6 +76,7 @@ from homovis.vision.limits import MIN_PLANE_MATCHES
 NOISE_FACTOR = 3.0  # the corrected H is refitted to corners within this many RMS residuals ...
 FLOOR_PX = 0.3  # ... and at least this
 PREDICTION_FIT_PX = 1.0  # USAC threshold of the predicted and the first corrected fit [px]
+REJECT_PX = 2.0  # a corner this far off the corrected H is left out for a while [px]
 MIN_PARALLAX_POINTS = 8  # fewer tracked off-plane points: the parallax is lost
 ANCHOR_SHIFT_PX = 1.5  # off-plane points corrected on the target image by less than this ...
 ANCHOR_ERROR = 6.0  # ... where their window differs from the target's by less (grey levels)
@@ -90,8 +101,8 @@ class TrackerOptions:
     max_residual_px : float
         RMS residual of the corners above this: detect again [px].
     max_jump_px : float
-        The corrected H moving a corner of the view farther than this from the prediction:
-        detect again [px].
+        The corrected H moving one of its corners farther than this from where the tracked
+        prediction put it: detect again [px].
     parallax_gap : int
         Frames at least between two re-detections for lost parallax.
     redetect_every : int
@@ -341,8 +352,10 @@ class PlaneTracker:
         options = self.options
         previous = apply(state.H, self._pool[state.corners]) + self.centre
         points = np.concatenate([previous, state.off_current]).astype(np.float32)
-        matched = matched_brightness(grey, state.previous, np.ones(grey.shape, bool))
-        moved, ok = _lucas_kanade(state.previous, matched, points, options)
+        moved, ok = _lucas_kanade(state.previous, grey, points, options)
+        gain = exposure_gain(state.previous, grey, points[ok], moved[ok])
+        if abs(gain - 1.0) >= EXPOSURE_TOLERANCE:  # an exposure step: track again, matched
+            moved, ok = _lucas_kanade(state.previous, exposure_matched(grey, gain), points, options)
         ok &= _inside(moved, grey.shape)
         plane_ok, off_ok = ok[: len(previous)], ok[len(previous) :]
         if plane_ok.sum() < options.min_inliers:
@@ -360,7 +373,7 @@ class PlaneTracker:
             return RedetectCause.FEW_INLIERS
         if rms > options.max_residual_px:
             return RedetectCause.RESIDUAL
-        if _view_shift(H, predicted, grey.shape) > options.max_jump_px:
+        if _largest_shift(H, predicted, self._pool[inliers]) > options.max_jump_px:
             return RedetectCause.JUMP
         off_target = state.off_target[off_ok]
         off_current = self._anchored(grey, off_target, moved[len(previous) :][off_ok])
@@ -401,30 +414,28 @@ class PlaneTracker:
         self, grey: np.ndarray, predicted: np.ndarray, state: _Track
     ) -> tuple[np.ndarray, np.ndarray, float] | None:
         """H corrected against the target (step 2): the chosen corners tracked from the target
-        into this frame warped by the prediction, H refitted to those that fit; (H, the
-        corners' pool indices, their RMS residual [px]) or None."""
+        into this frame warped by the prediction and H refitted to those that fit; (H, the corners' pool indices, their RMS residual [px]) or None.
+        Corners off by more than ``REJECT_PX`` are not chosen again for ``parallax_gap``
+        frames (an occluder, a panel in front)."""
         chosen = self._visible(predicted, state.corners, state.rejected_at)
         if len(chosen) < MIN_PLANE_MATCHES:
             return None
-        found = track(
-            self.target.image, grey, self.target.corners[chosen], self.centre, predicted
-        )
+        found = track(self.target.image, grey, self.target.corners[chosen], self.centre, predicted)
         kept = found.tracked
         fitted = _robust_fit(found.target_px[kept], found.current_px[kept])
         if fitted is None:
             return None
         residual = np.linalg.norm(apply(fitted, found.target_px) - found.current_px, axis=1)
-        limit = max(FLOOR_PX, NOISE_FACTOR * state.rms_px)
-        within = kept & (residual < limit)
-        state.rejected_at[chosen[~within]] = self._frames
+        within = kept & (residual < max(FLOOR_PX, NOISE_FACTOR * state.rms_px))
+        state.rejected_at[chosen[~kept | (residual > REJECT_PX)]] = self._frames
         if within.sum() < MIN_PLANE_MATCHES:
             return None
         try:
             H = dlt(found.target_px[within], found.current_px[within])
         except DegenerateMatchesError:
             return None
-        residual = np.linalg.norm(apply(H, found.target_px[within]) - found.current_px[within], axis=1)
-        return H, chosen[within], float(np.sqrt(np.mean(residual**2)))
+        fit = apply(H, found.target_px[within]) - found.current_px[within]
+        return H, chosen[within], float(np.sqrt(np.mean(np.sum(fit**2, axis=1))))
 
     def _anchored(
         self, grey: np.ndarray, off_target: np.ndarray, off_current: np.ndarray
@@ -549,11 +560,9 @@ def _robust_fit(target: np.ndarray, current: np.ndarray) -> np.ndarray | None:
     return H / H[1, 1]
 
 
-def _view_shift(H: np.ndarray, other: np.ndarray, shape: tuple[int, int]) -> float:
-    """The largest distance between where two homographies put the image's corners [px]."""
-    height, width = shape
-    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * [(width - 1) / 2, (height - 1) / 2]
-    return float(np.max(np.linalg.norm(apply(H, corners) - apply(other, corners), axis=1)))
+def _largest_shift(H: np.ndarray, other: np.ndarray, points: np.ndarray) -> float:
+    """The largest distance between where two homographies put the points [px]."""
+    return float(np.max(np.linalg.norm(apply(H, points) - apply(other, points), axis=1)))
 
 
 def _inside(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

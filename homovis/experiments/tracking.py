@@ -1,0 +1,284 @@
+"""The tracking front end along rendered sequences: accuracy against the truth, faults and
+recovery, closed loops in both timing modes.
+
+``python -m homovis.experiments.tracking`` prints the tables of the vision front end's
+docs page (about 25 minutes on a 2-core machine: it closes 16 rendered 100-150 s loops
+and 30 more from random starts); ``--faults`` prints only the fault table (about 2 minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from homovis.controllers.registry import make_controller
+from homovis.experiments import closed_loop as loops
+from homovis.experiments.attraction import scene_in_view
+from homovis.generated.statuses import Status, TrackState
+from homovis.images.faults import FAULT_KINDS
+from homovis.model.truth import homography_of_pose, target_bearing
+from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
+
+FAULT_START_S = 5.0
+FAULT_DURATIONS_S = {"occlusion": 2.0, "black": 0.5, "brightness": 1.0, "blur": 1.0, "yaw_jump": 0.0}
+FAULT_RUN_S = 15.0
+RECOVERY_S = 1.0  # the tracker is back to tracking this soon after a fault ends
+LIMITED = {"v_max": 0.5, "omega_max": np.radians(30.0)}  # --vmax 0.5 --wmax 30
+RANDOM_STARTS = 30
+RANDOM_SEED = 7
+
+
+def errors(result: SimulationResult, run: int = 0) -> dict[str, np.ndarray]:
+    """Every frame's measurement error against the renderer's truth (eq. 3 and the pose),
+    phi_t only where it was measured this frame (status OK).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run on rendered images.
+    run : int
+        Which run.
+
+    Returns
+    -------
+    dict
+        ``h13_px``, ``h33``, ``phi_deg``, ``phi_t_deg``: (K,) absolute errors (NaN where not
+        measured).
+    """
+    settings = result.settings
+    pose = result.pose[:, run]
+    truth = homography_of_pose(pose, settings.camera, settings.plane)
+    measured = result.status[:, run] != Status.TOO_FEW_POINTS
+    fresh = result.front_end["track_state"][:, run] if "track_state" in result.front_end else None
+    with np.errstate(invalid="ignore", divide="ignore"):
+        bearing = target_bearing(pose)
+    ok = np.isin(result.status[:, run], (Status.OK, Status.NEAR_GOAL))
+    if fresh is not None:
+        ok &= fresh >= 0
+    out = {
+        "h13_px": np.abs(result.h13[:, run] - truth[:, 0, 2]),
+        "h33": np.abs(result.h33[:, run] - truth[:, 2, 2]),
+        "phi_deg": np.degrees(np.abs(result.phi_measured[:, run] - pose[:, 2])),
+        "phi_t_deg": np.degrees(np.abs(result.phi_t_measured[:, run] - bearing)),
+    }
+    out = {name: np.where(measured, value, np.nan) for name, value in out.items()}
+    out["phi_t_deg"] = np.where(ok, out["phi_t_deg"], np.nan)
+    return out
+
+
+@dataclass(frozen=True)
+class FaultOutcome:
+    """One fault along a rendered closed loop.
+
+    Parameters
+    ----------
+    kind : str
+    controller : str
+    states_during : dict
+        Track-state name -> frames during the fault (and the second after a yaw jump).
+    recovered_after_s : float
+        From the fault's end to the first of ten tracked frames in a row [s] (inf: never).
+    max_abs_v, max_abs_omega_deg : float
+        Over the run [m/s], [deg/s].
+    finite : bool
+        No command was NaN or infinite.
+    final_error_cm : float
+        Distance from the target at the end [cm].
+    """
+
+    kind: str
+    controller: str
+    states_during: dict
+    recovered_after_s: float
+    max_abs_v: float
+    max_abs_omega_deg: float
+    finite: bool
+    final_error_cm: float
+
+
+def fault_settings(kind: str, controller: str, duration_s: float = FAULT_RUN_S) -> SimulationSettings:
+    """A rendered closed loop from the start of Fig. 4 with one fault at ``FAULT_START_S``,
+    the controller bounded as ``--vmax 0.5 --wmax 30``.
+
+    Parameters
+    ----------
+    kind : str
+        One of ``FAULT_KINDS``.
+    controller : str
+        A registered controller's name.
+    duration_s : float
+        Run length [s].
+
+    Returns
+    -------
+    SimulationSettings
+    """
+    chosen = make_controller(controller, **LIMITED)
+    fault = (kind, FAULT_START_S, FAULT_DURATIONS_S[kind])
+    return SimulationSettings(
+        controller=chosen, measurement="rendered", duration_s=duration_s, faults=(fault,)
+    )
+
+
+def fault_outcome(kind: str, controller: str, duration_s: float = FAULT_RUN_S) -> FaultOutcome:
+    """Run ``fault_settings`` and say what the tracker and the controller did.
+
+    Parameters
+    ----------
+    kind, controller, duration_s
+        As for ``fault_settings``.
+
+    Returns
+    -------
+    FaultOutcome
+    """
+    if kind not in FAULT_KINDS:
+        raise ValueError(f"kind must be one of {FAULT_KINDS}")
+    result = simulate(np.asarray(loops.FIG4_START), fault_settings(kind, controller, duration_s))
+    return outcome_of(result, kind, controller)
+
+
+def outcome_of(result: SimulationResult, kind: str, controller: str) -> FaultOutcome:
+    """The ``FaultOutcome`` of a run made with ``fault_settings``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    kind, controller : str
+
+    Returns
+    -------
+    FaultOutcome
+    """
+    t, states = result.t, result.front_end["track_state"][:, 0]
+    end = FAULT_START_S + max(FAULT_DURATIONS_S[kind], result.settings.period_s)
+    during = (t >= FAULT_START_S) & (t < end + (1.0 if kind == "yaw_jump" else 0.0))
+    names = {s.name.lower(): int(np.sum(states[during] == s)) for s in TrackState}
+    tracked = states == TrackState.TRACKED
+    run_of_ten = np.convolve(tracked, np.ones(10), "full")[: len(tracked)] >= 10
+    back = np.flatnonzero(run_of_ten & (t >= end))
+    recovered = float(t[back[0] - 9] - end) if len(back) else np.inf
+    commands = np.concatenate([result.v[:, 0], result.omega[:, 0]])
+    return FaultOutcome(
+        kind,
+        controller,
+        {name: count for name, count in names.items() if count},
+        max(recovered, 0.0),
+        float(np.abs(result.v[:, 0]).max()),
+        float(np.degrees(np.abs(result.omega[:, 0]).max())),
+        bool(np.all(np.isfinite(commands))),
+        float(result.final_position_error_m[0] * 100),
+    )
+
+
+def loop_outcome(start: np.ndarray, controller: str, realtime: bool, front_end: str = "track") -> dict:
+    """A rendered closed loop to the controller's default duration, and how it ended.
+
+    Parameters
+    ----------
+    start : numpy.ndarray
+        (3,) x [m], z [m], phi [rad].
+    controller : str
+    realtime : bool
+    front_end : str
+
+    Returns
+    -------
+    dict
+        Final errors, convergence, the front end's cost and the frames it dropped.
+    """
+    chosen = make_controller(controller)
+    settings = SimulationSettings(
+        controller=chosen,
+        measurement="rendered",
+        duration_s=chosen.default_duration_s,
+        realtime=realtime,
+        front_end=front_end,
+    )
+    result = simulate(np.asarray(start, dtype=float), settings)
+    cost = result.front_end["cost_ms"][:, 0]
+    measured = errors(result)
+    return {
+        "controller": controller,
+        "realtime": realtime,
+        "start": f"({start[0]:g}, {start[1]:g}, {np.degrees(start[2]):.0f} deg)",
+        "final_position_error_cm": float(result.final_position_error_m[0] * 100),
+        "final_orientation_error_deg": float(result.final_orientation_error_deg[0]),
+        "converged": bool(result.converged[0]),
+        "cost_ms_median": float(np.nanmedian(cost)),
+        "cost_ms_p99": float(np.nanpercentile(cost, 99)),
+        "frames_dropped": int(np.sum(np.isnan(cost))),
+        "redetections": int(np.sum(result.front_end.get("track_state", cost * 0) == 2)),
+        **{f"{name}_median": float(np.nanmedian(v)) for name, v in measured.items()},
+    }
+
+
+def random_starts(count: int = RANDOM_STARTS, seed: int = RANDOM_SEED) -> np.ndarray:
+    """In-view starts drawn with ``numpy.random.default_rng(seed)``: z in [-28, -4] m,
+    |x| <= 0.8 |z|, phi in [-45, 45] deg, kept when the scene is in view
+    (``homovis.experiments.attraction.scene_in_view``).
+
+    Parameters
+    ----------
+    count : int
+    seed : int
+
+    Returns
+    -------
+    numpy.ndarray
+        (count, 3) x [m], z [m], phi [rad].
+    """
+    rng = np.random.default_rng(seed)
+    kept: list[np.ndarray] = []
+    while len(kept) < count:
+        z = rng.uniform(-28.0, -4.0)
+        pose = np.array([rng.uniform(-0.8, 0.8) * abs(z), z, np.radians(rng.uniform(-45, 45))])
+        if scene_in_view(pose[None])[0]:
+            kept.append(pose)
+    return np.array(kept)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the tables (module docstring)."""
+    parser = argparse.ArgumentParser(prog="python -m homovis.experiments.tracking")
+    parser.add_argument("--faults", action="store_true", help="only the fault table")
+    arguments = parser.parse_args(argv)
+    print("| fault | controller | states during | back to tracking after [s] | max abs v [m/s] | "
+          "max abs omega [deg/s] | finite | error at 15 s [cm] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for kind in tqdm(FAULT_KINDS, desc="faults"):
+        for controller in ("published", "extended"):
+            o = fault_outcome(kind, controller)
+            states = ", ".join(f"{k} {v}" for k, v in o.states_during.items())
+            print(f"| {kind} | {controller} | {states} | {o.recovered_after_s:.1f} | "
+                  f"{o.max_abs_v:.3f} | {o.max_abs_omega_deg:.1f} | {o.finite} | "
+                  f"{o.final_error_cm:.0f} |")
+    if arguments.faults:
+        return
+    rows = [
+        loop_outcome(start, controller, realtime)
+        for start in tqdm(loops.starts_array(loops.PAPER_STARTS), desc="paper starts")
+        for controller in ("published", "extended")
+        for realtime in (False, True)
+    ]
+    print("\n| start | controller | real time | error [cm] | error [deg] | cost median / p99 "
+          "[ms] | dropped | re-detections |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['start']} | {r['controller']} | {r['realtime']} | "
+              f"{r['final_position_error_cm']:.2f} | {r['final_orientation_error_deg']:.3f} | "
+              f"{r['cost_ms_median']:.1f} / {r['cost_ms_p99']:.0f} | {r['frames_dropped']} | "
+              f"{r['redetections']} |")
+    random_rows = [
+        loop_outcome(start, "extended", False) for start in tqdm(random_starts(), desc="random")
+    ]
+    converged = sum(r["converged"] for r in random_rows)
+    print(f"\n`extended` from {len(random_rows)} random in-view starts (rng 7): {converged} "
+          f"converged (10 cm, 1 deg)")
+
+
+if __name__ == "__main__":
+    main()
