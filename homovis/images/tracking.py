@@ -20,8 +20,9 @@ so ``PlaneTracker`` detects once and then, each frame:
 It goes back to detection (``measure_images``, the whole pipeline) when tracking degrades:
 fewer than ``min_inliers`` corners fit H; their RMS residual above ``max_residual_px``; the
 corrected H moves one of its corners more than ``max_jump_px`` from where the tracked
-prediction put it; the off-plane points lost (fewer than ``MIN_PARALLAX_MATCHES``) while the
-last detection had parallax, at most once every ``parallax_gap`` frames; optionally every
+prediction put it; the off-plane points being lost while the last detection had parallax
+(fewer than ``PARALLAX_MARGIN`` times what the epipoles need), at most once every
+``parallax_gap`` frames; optionally every
 ``redetect_every`` frames; and on the frame after a loss.  A frame neither tracking nor
 detection gives an H is ``LOST``: its measurement says so (``too_few_points`` or
 ``bad_homography``) and the next frame detects again.
@@ -49,6 +50,8 @@ from homovis.core.validation import InputError, require_bounds
 from homovis.generated.statuses import RedetectCause, Status, TrackState
 from homovis.images.pair import (
     DEFAULT_PLANE_THRESHOLD_PX,
+    MIN_PARALLAX_FRACTION,
+    MIN_PARALLAX_MATCHES,
     OFF_PLANE_MARGIN,
     PLANE_FLOOR_PX,
     Features,
@@ -77,7 +80,11 @@ NOISE_FACTOR = 3.0  # the corrected H is refitted to corners within this many RM
 FLOOR_PX = 0.3  # ... and at least this
 PREDICTION_FIT_PX = 1.0  # USAC threshold of the predicted and the first corrected fit [px]
 REJECT_PX = 2.0  # a corner this far off the corrected H is left out for a while [px]
-MIN_PARALLAX_POINTS = 8  # fewer tracked off-plane points: the parallax is lost
+# Fewer tracked off-plane points than this many times what the epipoles need
+# (``homovis.images.pair``: MIN_PARALLAX_MATCHES, MIN_PARALLAX_FRACTION of all pairs): the
+# parallax is being lost, detect again before phi_t must be held.
+PARALLAX_MARGIN = 2.0
+MIN_PARALLAX_POINTS = 8  # a detection with twice this many parallax matches had parallax
 ANCHOR_SHIFT_PX = 1.5  # off-plane points corrected on the target image by less than this ...
 ANCHOR_ERROR = 6.0  # ... where their window differs from the target's by less (grey levels)
 BORDER_PX = 12  # points this close to the image border are dropped
@@ -377,8 +384,9 @@ class PlaneTracker:
             return RedetectCause.JUMP
         off_target = state.off_target[off_ok]
         off_current = self._anchored(grey, off_target, moved[len(previous) :][off_ok])
+        needed = max(MIN_PARALLAX_MATCHES, MIN_PARALLAX_FRACTION * (len(inliers) + len(off_target)))
         if (
-            len(off_target) < MIN_PARALLAX_POINTS
+            len(off_target) < PARALLAX_MARGIN * needed
             and state.had_parallax
             and state.since_detection + 1 >= options.parallax_gap
         ):
