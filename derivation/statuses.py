@@ -64,7 +64,7 @@ REDETECT_CAUSES = (
 
 def _enum(name: str, doc: str, codes: tuple) -> str:
     members = "\n".join(f"    {s.name} = {s.code}  # {s.meaning}" for s in codes)
-    return f"class {name}(IntEnum):\n    \"\"\"{doc}\"\"\"\n\n{members}\n"
+    return f'class {name}(IntEnum):\n    """{doc}"""\n\n{members}\n'
 
 
 def python_module(header: str) -> str:
@@ -73,11 +73,15 @@ def python_module(header: str) -> str:
     stopping = "".join(f"        Status.{s.name},\n" for s in STATUSES if s.stops)
     return (
         header
-        + '"""Status codes of a command and of the tracker\'s frames (derivation/statuses.py); the C\n'
-        + 'enums have the same."""\n'
+        + '"""Status codes of a command and of the tracker\'s frames (derivation/statuses.py);\n'
+        + 'the C enums have the same."""\n'
         + "\nfrom enum import IntEnum\n\n"
         + "__all__ = ('Status', 'STOPPING', 'TrackState', 'RedetectCause')\n\n\n"
-        + _enum("Status", "Why a command is what it is; those in ``STOPPING`` come with (0, 0).", STATUSES)
+        + _enum(
+            "Status",
+            "Why a command is what it is; those in ``STOPPING`` come with (0, 0).",
+            STATUSES,
+        )
         + f"\n\nSTOPPING = frozenset(\n    {{\n{stopping}    }}\n)\n\n\n"
         + _enum("TrackState", "What the tracking front end did with a frame.", TRACK_STATES)
         + "\n\n"

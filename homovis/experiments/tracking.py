@@ -23,7 +23,13 @@ from homovis.model.truth import homography_of_pose, target_bearing
 from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
 
 FAULT_START_S = 5.0
-FAULT_DURATIONS_S = {"occlusion": 2.0, "black": 0.5, "brightness": 1.0, "blur": 1.0, "yaw_jump": 0.0}
+FAULT_DURATIONS_S = {
+    "occlusion": 2.0,
+    "black": 0.5,
+    "brightness": 1.0,
+    "blur": 1.0,
+    "yaw_jump": 0.0,
+}
 FAULT_RUN_S = 15.0
 RECOVERY_S = 1.0  # the tracker is back to tracking this soon after a fault ends
 LIMITED = {"v_max": 0.5, "omega_max": np.radians(30.0)}  # --vmax 0.5 --wmax 30
@@ -99,7 +105,9 @@ class FaultOutcome:
     final_error_cm: float
 
 
-def fault_settings(kind: str, controller: str, duration_s: float = FAULT_RUN_S) -> SimulationSettings:
+def fault_settings(
+    kind: str, controller: str, duration_s: float = FAULT_RUN_S
+) -> SimulationSettings:
     """A rendered closed loop from the start of Fig. 4 with one fault at ``FAULT_START_S``,
     the controller bounded as ``--vmax 0.5 --wmax 30``.
 
@@ -174,7 +182,9 @@ def outcome_of(result: SimulationResult, kind: str, controller: str) -> FaultOut
     )
 
 
-def loop_outcome(start: np.ndarray, controller: str, realtime: bool, front_end: str = "track") -> dict:
+def loop_outcome(
+    start: np.ndarray, controller: str, realtime: bool, front_end: str = "track"
+) -> dict:
     """A rendered closed loop to the controller's default duration, and how it ended.
 
     Parameters
@@ -246,16 +256,20 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m homovis.experiments.tracking")
     parser.add_argument("--faults", action="store_true", help="only the fault table")
     arguments = parser.parse_args(argv)
-    print("| fault | controller | states during | back to tracking after [s] | max abs v [m/s] | "
-          "max abs omega [deg/s] | finite | error at 15 s [cm] |")
+    print(
+        "| fault | controller | states during | back to tracking after [s] | max abs v [m/s] | "
+        "max abs omega [deg/s] | finite | error at 15 s [cm] |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for kind in tqdm(FAULT_KINDS, desc="faults"):
         for controller in ("published", "extended"):
             o = fault_outcome(kind, controller)
             states = ", ".join(f"{k} {v}" for k, v in o.states_during.items())
-            print(f"| {kind} | {controller} | {states} | {o.recovered_after_s:.1f} | "
-                  f"{o.max_abs_v:.3f} | {o.max_abs_omega_deg:.1f} | {o.finite} | "
-                  f"{o.final_error_cm:.0f} |")
+            print(
+                f"| {kind} | {controller} | {states} | {o.recovered_after_s:.1f} | "
+                f"{o.max_abs_v:.3f} | {o.max_abs_omega_deg:.1f} | {o.finite} | "
+                f"{o.final_error_cm:.0f} |"
+            )
     if arguments.faults:
         return
     rows = [
@@ -264,20 +278,26 @@ def main(argv: list[str] | None = None) -> None:
         for controller in ("published", "extended")
         for realtime in (False, True)
     ]
-    print("\n| start | controller | real time | error [cm] | error [deg] | cost median / p99 "
-          "[ms] | dropped | re-detections |")
+    print(
+        "\n| start | controller | real time | error [cm] | error [deg] | cost median / p99 "
+        "[ms] | dropped | re-detections |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['start']} | {r['controller']} | {r['realtime']} | "
-              f"{r['final_position_error_cm']:.2f} | {r['final_orientation_error_deg']:.3f} | "
-              f"{r['cost_ms_median']:.1f} / {r['cost_ms_p99']:.0f} | {r['frames_dropped']} | "
-              f"{r['redetections']} |")
+        print(
+            f"| {r['start']} | {r['controller']} | {r['realtime']} | "
+            f"{r['final_position_error_cm']:.2f} | {r['final_orientation_error_deg']:.3f} | "
+            f"{r['cost_ms_median']:.1f} / {r['cost_ms_p99']:.0f} | {r['frames_dropped']} | "
+            f"{r['redetections']} |"
+        )
     random_rows = [
         loop_outcome(start, "extended", False) for start in tqdm(random_starts(), desc="random")
     ]
     converged = sum(r["converged"] for r in random_rows)
-    print(f"\n`extended` from {len(random_rows)} random in-view starts (rng 7): {converged} "
-          f"converged (10 cm, 1 deg)")
+    print(
+        f"\n`extended` from {len(random_rows)} random in-view starts (rng 7): {converged} "
+        f"converged (10 cm, 1 deg)"
+    )
 
 
 if __name__ == "__main__":

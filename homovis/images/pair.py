@@ -31,7 +31,7 @@ Pixel coordinates are centred on the principal point, by default the image centr
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -511,7 +511,9 @@ def estimate_from_pairs(
             H = dlt(*fit)
         except DegenerateMatchesError:
             return None
-        return PairEstimate(Status.PHI_T_HELD, H, float(phi_from_homography(H, alpha_x)), np.nan, none)
+        return PairEstimate(
+            Status.PHI_T_HELD, H, float(phi_from_homography(H, alpha_x)), np.nan, none
+        )
     try:
         found = measure(
             MatchSet(*fit),

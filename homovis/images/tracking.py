@@ -267,6 +267,8 @@ class PlaneTracker:
         self.target = target if isinstance(target, Features) else detect(target, detector)
         if self.target.image is None or self.target.corners is None:
             raise InputError("the target's Features must carry its image and corners (detect)")
+        self._target_image: np.ndarray = self.target.image
+        self._corners: np.ndarray = self.target.corners
         self.detector = self.target.detector
         self.alpha_x, self.centre = checked_options(
             self.target.shape, alpha_x, principal_point, 0.5
@@ -274,8 +276,8 @@ class PlaneTracker:
         self.options = options or TrackerOptions()
         if not isinstance(self.options, TrackerOptions):
             raise InputError(f"options must be a TrackerOptions, got {type(options).__name__}")
-        self._order = _spread_order(self.target.corners)
-        self._pool = self.target.corners - self.centre  # centred target corners
+        self._order = _spread_order(self._corners)
+        self._pool = self._corners - self.centre  # centred target corners
         self._state: _Track | None = None
         self._frames = 0
         self.redetections = 0
@@ -325,11 +327,13 @@ class PlaneTracker:
             self.redetections += 1
         if found.status in FAILED:
             self._state = None
-            return TrackedFrame(found, TrackRecord(TrackState.LOST, cause, redetections=self.redetections))
+            return TrackedFrame(
+                found, TrackRecord(TrackState.LOST, cause, redetections=self.redetections)
+            )
         matches = found.matches
         off_target = matches.target_px[matches.parallax] - self.centre
         off_current = matches.current_px[matches.parallax]
-        aligned = track(self.target.image, grey, self.target.corners, self.centre, found.H)
+        aligned = track(self._target_image, grey, self._corners, self.centre, found.H)
         on_plane = aligned.tracked & (aligned.shift_px < COUNT_SHIFT_PX)
         rejected_at = np.where(on_plane, -(10**9), self._frames)  # retried parallax_gap later
         self._state = _Track(
@@ -422,13 +426,14 @@ class PlaneTracker:
         self, grey: np.ndarray, predicted: np.ndarray, state: _Track
     ) -> tuple[np.ndarray, np.ndarray, float] | None:
         """H corrected against the target (step 2): the chosen corners tracked from the target
-        into this frame warped by the prediction and H refitted to those that fit; (H, the corners' pool indices, their RMS residual [px]) or None.
-        Corners off by more than ``REJECT_PX`` are not chosen again for ``parallax_gap``
-        frames (an occluder, a panel in front)."""
+        into this frame warped by the prediction and H refitted to those that fit; (H, the
+        corners' pool indices, their RMS residual [px]) or None.  Corners off by more than
+        ``REJECT_PX`` are not chosen again for ``parallax_gap`` frames (an occluder, a panel
+        in front)."""
         chosen = self._visible(predicted, state.corners, state.rejected_at)
         if len(chosen) < MIN_PLANE_MATCHES:
             return None
-        found = track(self.target.image, grey, self.target.corners[chosen], self.centre, predicted)
+        found = track(self._target_image, grey, self._corners[chosen], self.centre, predicted)
         kept = found.tracked
         fitted = _robust_fit(found.target_px[kept], found.current_px[kept])
         if fitted is None:
@@ -457,7 +462,7 @@ class PlaneTracker:
             return off_current
         start = off_current.astype(np.float32).reshape(-1, 1, 2)
         found, status, error = cv2.calcOpticalFlowPyrLK(
-            self.target.image,
+            self._target_image,
             grey,
             (off_target + self.centre).astype(np.float32).reshape(-1, 1, 2),
             start.copy(),

@@ -18,9 +18,9 @@ measurement alone, rendering excluded) and, for the tracker, its per-frame recor
 
 from __future__ import annotations
 
-import numpy as np
-
 import time
+
+import numpy as np
 
 from homovis.core.streams import RunStreams
 from homovis.generated.statuses import Status

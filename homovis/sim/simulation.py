@@ -427,7 +427,9 @@ def simulate(
     scene = scene or settings.scene()
     if not settings.realtime:
         return _run(pose, settings, seeds, scene, progress)
-    alone = [_run(pose[i : i + 1], settings, seeds[i : i + 1], scene, progress) for i in range(runs)]
+    alone = [
+        _run(pose[i : i + 1], settings, seeds[i : i + 1], scene, progress) for i in range(runs)
+    ]
     return _joined(alone, settings, seeds, scene)
 
 
@@ -556,7 +558,9 @@ class _Recorder:
         for name in ("cost_ms", *source):
             if name not in self.front_end_series:
                 dtype = float if name in ("cost_ms", "residual_px") else int
-                self.front_end_series[name] = np.full(self.shape, np.nan if dtype is float else -1, dtype)
+                self.front_end_series[name] = np.full(
+                    self.shape, np.nan if dtype is float else -1, dtype
+                )
             if name in record:
                 self.front_end_series[name][k] = record[name]
 
@@ -585,7 +589,9 @@ def _joined(
     first = parts[0]
 
     def side_by_side(name: str, table: str | None = None) -> np.ndarray:
-        pick = (lambda r: getattr(r, name)) if table is None else (lambda r: getattr(r, table)[name])
+        pick = (
+            (lambda r: getattr(r, name)) if table is None else (lambda r: getattr(r, table)[name])
+        )
         return np.concatenate([pick(r) for r in parts], axis=1)
 
     series = {name: side_by_side(name) for name in SERIES}

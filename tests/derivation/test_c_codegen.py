@@ -17,8 +17,8 @@ from conftest import sample
 from homovis import generated
 from homovis.controllers.extended import ExtendedControl
 from homovis.controllers.paper_law import Controller, Status
-from homovis.generated.statuses import RedetectCause, TrackState
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
+from homovis.generated.statuses import RedetectCause, TrackState
 from homovis.sim.simulation import SimulationSettings, simulate
 
 ROOT = Path(__file__).resolve().parents[2]

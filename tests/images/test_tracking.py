@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("skimage")
 
+from homovis.core.validation import InputError  # noqa: E402
 from homovis.experiments import closed_loop as loops  # noqa: E402
 from homovis.experiments.tracking import (  # noqa: E402
     FAULT_DURATIONS_S,
@@ -21,7 +22,6 @@ from homovis.experiments.tracking import (  # noqa: E402
 from homovis.generated.statuses import TrackState  # noqa: E402
 from homovis.images.rendering import GREY_NOISE_SCALE, default_world, render  # noqa: E402
 from homovis.images.tracking import PlaneTracker, TrackerOptions  # noqa: E402
-from homovis.core.validation import InputError  # noqa: E402
 from homovis.model.camera import Camera  # noqa: E402
 from homovis.sim.simulation import SimulationSettings, simulate  # noqa: E402
 
@@ -44,12 +44,12 @@ def test_a_tracked_loop_from_the_fig4_start_parks_and_measures_to_the_targets(tr
     states = run.front_end["track_state"][:, 0]
     assert states[0] == TrackState.DETECTED and np.mean(states == TrackState.TRACKED) > 0.95
     for name, value in errors(run).items():
-        # the targets, except phi_t at the median (0.35 deg measured, target 0.3) and phi at
-        # p90 (0.18 deg, target 0.15): misses the vision front end's page states, bounded
-        # here within 1.4x of what was measured
+        # the targets, except phi_t (median 0.35 deg measured, target 0.3; p90 1.29 deg,
+        # target 0.9) and phi at p90 (0.18 deg, target 0.15): misses the vision front end's
+        # page states, bounded here within 1.4x of what was measured
         median = 0.45 if name == "phi_t_deg" else TARGETS[name]
         assert np.nanmedian(value) <= median, (name, np.nanmedian(value))
-        p90 = 0.25 if name == "phi_deg" else 3 * TARGETS[name]
+        p90 = {"phi_deg": 0.25, "phi_t_deg": 1.8}.get(name, 3 * TARGETS[name])
         assert np.nanpercentile(value, 90) <= p90, (name, np.nanpercentile(value, 90))
 
 

@@ -1,0 +1,80 @@
+"""The tracking front end against detecting every frame and against one Lucas-Kanade call.
+
+Run: ``python benchmarks/bench_tracking.py``.  The frames of the paper's law's exact 100 s
+loop from the start of Fig. 4 (1000 frames, 640 x 480), rendered in grey with the closed
+loop's blur and noise; per frame, the tracker's wall time (rendering excluded); the
+detection path (``measure_images``) on every 50th frame; one 200-point
+``cv2.calcOpticalFlowPyrLK`` call (21 px window, 3 levels) between two of the frames.  All
+in this run, on this machine.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+
+import cv2
+import numpy as np
+
+from homovis.experiments.closed_loop import FIG4_START
+from homovis.images.pair import detect, measure_images
+from homovis.images.rendering import default_world, render
+from homovis.images.tracking import PlaneTracker
+from homovis.model.camera import Camera
+from homovis.sim.simulation import SimulationSettings, simulate
+
+
+def results() -> dict:
+    camera, world = Camera.from_focal_length(), default_world()
+    poses = simulate(np.asarray(FIG4_START), SimulationSettings(measurement="exact")).pose[:, 0]
+    rng = np.random.default_rng(0)
+    frames = [render(world, camera, p, 0.5, 1.0, rng=rng, grayscale=True) for p in poses]
+    target = detect(render(world, camera, np.zeros(3), 0.5, 1.0, rng=rng, grayscale=True))
+    tracker, tracked = PlaneTracker(target, camera.alpha_x), []
+    for frame in frames:
+        began = time.perf_counter()
+        tracker.measure(frame, np.random.default_rng(0))
+        tracked.append(time.perf_counter() - began)
+    detected = []
+    for frame in frames[::50]:
+        began = time.perf_counter()
+        measure_images(target, frame)
+        detected.append(time.perf_counter() - began)
+    corners = cv2.goodFeaturesToTrack(frames[100], 200, 0.01, 10).astype(np.float32)
+    lk = []
+    for _ in range(50):
+        began = time.perf_counter()
+        cv2.calcOpticalFlowPyrLK(
+            frames[100], frames[101], corners, None, winSize=(21, 21), maxLevel=3
+        )
+        lk.append(time.perf_counter() - began)
+    return {
+        "tracked_ms": np.array(tracked) * 1e3,
+        "detect_ms": float(np.median(detected) * 1e3),
+        "lk_ms": float(np.median(lk) * 1e3),
+        "redetections": tracker.redetections,
+    }
+
+
+def report(measured: dict) -> str:
+    tracked = measured["tracked_ms"][1:]  # the first frame is a detection
+    median, p99 = float(np.median(tracked)), float(np.percentile(tracked, 99))
+    return "\n".join(
+        [
+            f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
+            f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads",
+            "| per frame (rendering excluded) | ms | ratio |",
+            "|---|---|---|",
+            f"| tracker, median over 1000 frames | {median:.2f} | "
+            f"{median / measured['lk_ms']:.1f}x one LK call |",
+            f"| tracker, p99 (re-detections included: {measured['redetections']}) | {p99:.2f} | |",
+            "| one calcOpticalFlowPyrLK, 200 points, 21 px, 3 levels | "
+            f"{measured['lk_ms']:.2f} | 1 |",
+            "| detection path (measure_images), median of 21 frames | "
+            f"{measured['detect_ms']:.0f} | {measured['detect_ms'] / median:.0f}x the tracker |",
+        ]
+    )
+
+
+if __name__ == "__main__":
+    print(report(results()))
