@@ -110,7 +110,8 @@ class RunStreams:
         purpose : str
             One of ``PURPOSES``.
         kind : str
-            ``normal`` (standard normals) or ``uniform`` (in [0, 1)).
+            ``normal`` (standard normals), ``normal32`` (the same in single precision) or
+            ``uniform`` (in [0, 1)).
         shape : tuple of int
             The shape of one run's draws per frame.
 
@@ -137,6 +138,11 @@ class RunStreams:
         return self.frame_draws(purpose, kind, shape).next()
 
 
+# ``normal32``: standard normals in single precision (twice as fast to draw: a rendered
+# frame's sensor noise is 307 200 of them).
+KINDS = ("normal", "uniform", "normal32")
+
+
 class FrameDraws:
     """Standard normals or uniforms in [0, 1) of a fixed shape per run and frame, drawn in
     blocks of frames (the block size changes no number).
@@ -146,7 +152,7 @@ class FrameDraws:
     generators : list of numpy.random.Generator
         One per run.
     kind : str
-        ``normal`` or ``uniform``.
+        One of ``KINDS``.
     shape : tuple of int
         One run's draws per frame.
     """
@@ -154,8 +160,8 @@ class FrameDraws:
     def __init__(
         self, generators: list[np.random.Generator], kind: str, shape: tuple[int, ...]
     ) -> None:
-        if kind not in ("normal", "uniform"):
-            raise ValueError(f"kind must be 'normal' or 'uniform', got {kind!r}")
+        if kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         self.generators, self.kind, self.shape = generators, kind, tuple(shape)
         per_frame = max(1, len(generators) * int(np.prod(self.shape, dtype=int)))
         self.block = int(np.clip(BLOCK_NUMBERS // per_frame, 1, BLOCK_FRAMES))
@@ -172,8 +178,9 @@ class FrameDraws:
         """
         if self._next == self._buffer.shape[1]:
             size = (self.block,) + self.shape
-            draw = "standard_normal" if self.kind == "normal" else "random"
-            self._buffer = np.stack([getattr(g, draw)(size) for g in self.generators])
+            draw = "random" if self.kind == "uniform" else "standard_normal"
+            dtype = np.float32 if self.kind == "normal32" else np.float64
+            self._buffer = np.stack([getattr(g, draw)(size, dtype=dtype) for g in self.generators])
             self._next = 0
         self._next += 1
         return self._buffer[:, self._next - 1]

@@ -252,7 +252,13 @@ def random_starts(count: int = RANDOM_STARTS, seed: int = RANDOM_SEED) -> np.nda
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Print the tables (module docstring)."""
+    """Print the tables (module docstring).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default: ``sys.argv[1:]``).
+    """
     parser = argparse.ArgumentParser(prog="python -m homovis.experiments.tracking")
     parser.add_argument("--faults", action="store_true", help="only the fault table")
     arguments = parser.parse_args(argv)

@@ -77,7 +77,8 @@ from homovis.vision.homography import DegenerateMatchesError, apply, dlt
 from homovis.vision.limits import MIN_PLANE_MATCHES
 
 NOISE_FACTOR = 3.0  # the corrected H is refitted to corners within this many RMS residuals ...
-FLOOR_PX = 0.3  # ... and at least this
+FLOOR_PX = 0.3  # ... and at least this ...
+CEILING_PX = 0.6  # ... and at most this (a looser fit would take in what lies near the plane)
 PREDICTION_FIT_PX = 1.0  # USAC threshold of the predicted and the first corrected fit [px]
 REJECT_PX = 2.0  # a corner this far off the corrected H is left out for a while [px]
 # Fewer tracked off-plane points than this many times what the epipoles need
@@ -439,7 +440,8 @@ class PlaneTracker:
         if fitted is None:
             return None
         residual = np.linalg.norm(apply(fitted, found.target_px) - found.current_px, axis=1)
-        within = kept & (residual < max(FLOOR_PX, NOISE_FACTOR * state.rms_px))
+        limit = min(CEILING_PX, max(FLOOR_PX, NOISE_FACTOR * state.rms_px))
+        within = kept & (residual < limit)
         state.rejected_at[chosen[~kept | (residual > REJECT_PX)]] = self._frames
         if within.sum() < MIN_PLANE_MATCHES:
             return None

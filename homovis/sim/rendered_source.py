@@ -91,12 +91,12 @@ class RenderedMeasurement:
         self.front_end, self.faults, self.period_s = front_end, faults, period_s
         self.world = default_world(plane)
         shape = (camera.height, camera.width)
-        targets = streams.once("rendered_target", "normal", shape)
+        targets = streams.once("rendered_target", "normal32", shape)
         self.targets: list[Features] = [
             detect(self._image(np.zeros(3), noise)) for noise in targets
         ]
         self.trackers = [PlaneTracker(t, alpha_x_assumed, options=tracker) for t in self.targets]
-        self._noise = streams.frame_draws("rendered_frames", "normal", shape)
+        self._noise = streams.frame_draws("rendered_frames", "normal32", shape)
         self._hypotheses = streams.frame_draws("rendered_epipoles", "uniform", (1,))
         runs = len(streams.seeds)
         self._last = initial_outputs(runs)

@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("skimage")
 
+from homovis.controllers.registry import make_controller  # noqa: E402
 from homovis.core.validation import InputError  # noqa: E402
 from homovis.experiments import closed_loop as loops  # noqa: E402
 from homovis.experiments.tracking import (  # noqa: E402
@@ -32,25 +33,23 @@ TARGETS = {"h13_px": 0.1, "h33": 3e-4, "phi_deg": 0.05, "phi_t_deg": 0.3}
 
 @pytest.fixture(scope="module")
 def tracked_loop():
-    """The paper's law closed on rendered images from the start of Fig. 4, tracker on."""
-    settings = SimulationSettings(measurement="rendered", duration_s=100.0)
+    """``extended`` closed on rendered images from the start of Fig. 4 (its 150 s), tracker on."""
+    chosen = make_controller("extended")
+    settings = SimulationSettings(
+        controller=chosen, measurement="rendered", duration_s=chosen.default_duration_s
+    )
     return simulate(np.asarray(loops.FIG4_START), settings)
 
 
 def test_a_tracked_loop_from_the_fig4_start_parks_and_measures_to_the_targets(tracked_loop):
     run = tracked_loop
-    assert run.final_position_error_m[0] < 0.02  # the issue's 2 cm for the paper's law
+    assert run.final_position_error_m[0] < 0.01  # the issue's 1 cm and 0.1 deg for extended
     assert run.final_orientation_error_deg[0] < 0.1
     states = run.front_end["track_state"][:, 0]
-    assert states[0] == TrackState.DETECTED and np.mean(states == TrackState.TRACKED) > 0.95
+    assert states[0] == TrackState.DETECTED and np.mean(states == TrackState.TRACKED) > 0.99
     for name, value in errors(run).items():
-        # the targets, except phi_t (median 0.35 deg measured, target 0.3; p90 1.29 deg,
-        # target 0.9) and phi at p90 (0.18 deg, target 0.15): misses the vision front end's
-        # page states, bounded here within 1.4x of what was measured
-        median = 0.45 if name == "phi_t_deg" else TARGETS[name]
-        assert np.nanmedian(value) <= median, (name, np.nanmedian(value))
-        p90 = {"phi_deg": 0.25, "phi_t_deg": 1.8}.get(name, 3 * TARGETS[name])
-        assert np.nanpercentile(value, 90) <= p90, (name, np.nanpercentile(value, 90))
+        assert np.nanmedian(value) <= TARGETS[name], (name, np.nanmedian(value))
+        assert np.nanpercentile(value, 90) <= 3 * TARGETS[name], (name, np.nanpercentile(value, 90))
 
 
 def test_the_tracker_is_many_times_cheaper_than_detecting_every_frame(tracked_loop):

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -184,16 +186,15 @@ def test_the_published_loop_fails_in_the_printed_world():
 
 @pytest.mark.parametrize("law", LAWS)
 def test_casadi_integration_agrees_with_the_zoh_loop_as_the_period_shrinks(law):
-    settings = SimulationSettings(controller=Controller(law=law), measurement="exact")
+    """Over the first 50 s (phase 1 and into phase 2: the sampled loop's order shows there as
+    well as over 100 s, at half the frames)."""
+    settings = SimulationSettings(
+        controller=Controller(law=law), measurement="exact", duration_s=50.0
+    )
     continuous = integrate(FIG4_START, settings)
     gaps = []
     for period in (0.1, 0.02, 0.005):
-        sampled = simulate(
-            np.asarray(FIG4_START),
-            SimulationSettings(
-                controller=Controller(law=law), measurement="exact", period_s=period
-            ),
-        )
+        sampled = simulate(np.asarray(FIG4_START), replace(settings, period_s=period))
         index = np.round(continuous.t / period).astype(int)
         gaps.append(np.abs(sampled.pose[index, 0] - continuous.pose).max())
     assert gaps[1] < 0.35 * gaps[0] and gaps[2] < 0.35 * gaps[1]
