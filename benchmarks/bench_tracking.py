@@ -61,6 +61,8 @@ def report(measured: dict) -> str:
     median, p99 = float(np.median(tracked)), float(np.percentile(tracked, 99))
     return "\n".join(
         [
+            "# The tracking front end, detection every frame and one Lucas-Kanade call",
+            "",
             f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
             f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads",
             "| per frame (rendering excluded) | ms | ratio |",
@@ -76,5 +78,10 @@ def report(measured: dict) -> str:
     )
 
 
-if __name__ == "__main__":
+def main() -> None:
+    """Print the table (module docstring)."""
     print(report(results()))
+
+
+if __name__ == "__main__":
+    main()

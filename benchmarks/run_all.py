@@ -28,6 +28,7 @@ BENCHMARKS = [
     "bench_closed_loop_integrators",
     "bench_c_controller",
     "bench_rendered_frame",
+    "bench_tracking",
 ]
 # benchmarks whose numbers the targets below use: results() then report(results)
 MEASURED = ["bench_vision_frame", "bench_sweep", "bench_scale"]

@@ -2,8 +2,9 @@
 recovery, closed loops in both timing modes.
 
 ``python -m homovis.experiments.tracking`` prints the tables of the vision front end's
-docs page (about 25 minutes on a 2-core machine: it closes 16 rendered 100-150 s loops
-and 30 more from random starts); ``--faults`` prints only the fault table (about 2 minutes).
+docs page (about 30 minutes on a 2-core machine: it closes 10 rendered loops with a fault,
+16 from the paper's starts and 30 from random starts, each to its controller's duration);
+``--faults`` prints only the fault table (about 5 minutes).
 """
 
 from __future__ import annotations
@@ -269,7 +270,7 @@ def main(argv: list[str] | None = None) -> None:
     print("|---|---|---|---|---|---|---|---|")
     for kind in tqdm(FAULT_KINDS, desc="faults"):
         for controller in ("published", "extended"):
-            o = fault_outcome(kind, controller)
+            o = fault_outcome(kind, controller, make_controller(controller).default_duration_s)
             states = ", ".join(f"{k} {v}" for k, v in o.states_during.items())
             print(
                 f"| {kind} | {controller} | {states} | {o.recovered_after_s:.1f} | "

@@ -1,7 +1,9 @@
 """The rendered-image study of ``homovis reproduce --extended``: the real-image front end's
 accuracy on rendered pairs per detector, and closed loops on rendered images.
 
-Only with ``--extended`` (it takes tens of minutes: a rendered frame costs about 0.2 s).
+Only with ``--extended`` (it takes tens of minutes: a rendered pair measured by detection
+costs about 0.3 s; the closed loops run on the tracking front end, ``homovis.images.tracking``,
+about 15 ms a frame with the rendering).
 A study of ``homovis reproduce`` (``homovis.studies.study``: ``tasks`` and ``sections``).
 """
 

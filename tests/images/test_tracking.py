@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("skimage")
+pytestmark = pytest.mark.xdist_group("test_tracking")  # one worker builds the tracked loop
 
 from homovis.controllers.registry import make_controller  # noqa: E402
 from homovis.core.validation import InputError  # noqa: E402
@@ -33,10 +34,10 @@ TARGETS = {"h13_px": 0.1, "h33": 3e-4, "phi_deg": 0.05, "phi_t_deg": 0.3}
 
 @pytest.fixture(scope="module")
 def tracked_loop():
-    """``extended`` closed on rendered images from the start of Fig. 4 (its 150 s), tracker on."""
-    chosen = make_controller("extended")
+    """``extended`` closed on rendered images from the start of Fig. 4, tracker on: 110 s (with
+    exact measurements it is within 1 cm and 0.1 deg from 95.7 s on)."""
     settings = SimulationSettings(
-        controller=chosen, measurement="rendered", duration_s=chosen.default_duration_s
+        controller=make_controller("extended"), measurement="rendered", duration_s=110.0
     )
     return simulate(np.asarray(loops.FIG4_START), settings)
 
