@@ -83,25 +83,3 @@ def sample(names, n, seed):
 def field_sample():
     return sample
 
-
-# The suite's longest units of work (module fixtures of minutes, or many long tests), in the
-# order they are to start: two workers share the run best when the long units start first
-# and the short tests fill in after (pytest-xdist hands out work in collection order).
-LONG_FIRST = (
-    "tests/end_to_end/test_reproduce.py",
-    "tests/end_to_end/test_notebooks.py",
-    "tests/images/test_tracking.py",
-    "tests/end_to_end/test_docs.py",
-    "tests/controllers/test_near_goal.py",
-    "tests/sim/test_simulation.py",
-)
-
-
-def pytest_collection_modifyitems(config, items):
-    """Run the files of ``LONG_FIRST`` first, in that order (the rest keep theirs)."""
-
-    def rank(item) -> int:
-        path = item.nodeid.split("::", 1)[0]
-        return LONG_FIRST.index(path) if path in LONG_FIRST else len(LONG_FIRST)
-
-    items.sort(key=rank)  # a stable sort: tests within a file keep their order
