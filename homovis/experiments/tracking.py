@@ -265,7 +265,7 @@ def main(argv: list[str] | None = None) -> None:
     arguments = parser.parse_args(argv)
     print(
         "| fault | controller | states during | back to tracking after [s] | max abs v [m/s] | "
-        "max abs omega [deg/s] | finite | error at 15 s [cm] |"
+        "max abs omega [deg/s] | finite | final error [cm] |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for kind in tqdm(FAULT_KINDS, desc="faults"):
