@@ -82,4 +82,3 @@ def sample(names, n, seed):
 @pytest.fixture
 def field_sample():
     return sample
-
