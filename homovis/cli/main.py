@@ -37,10 +37,9 @@ from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.core.angles import wrap_angle
 from homovis.core.validation import InputError
 from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
-from homovis.generated.statuses import TrackState
 from homovis.model.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.model.world import WORLDS
-from homovis.sim.run_metrics import run_metrics
+from homovis.sim.run_metrics import front_end_summary, run_metrics
 from homovis.sim.settings_io import json_safe, load_settings
 from homovis.sim.simulation import (
     BOUNDS,
@@ -433,7 +432,7 @@ def summarize_run(result: SimulationResult, run: int = 0) -> dict:
         "max_tracking_error_h33": _finite_or_none(tracking_h33[run]),
         "min_fraction_in_view": float(result.fraction_in_view[:, run].min()),
         **run_metrics(result)[run],
-        "front_end": _front_end_summary(result, run),
+        "front_end": front_end_summary(result, run),
         "settings": json_safe(settings),
     }
 
@@ -454,27 +453,6 @@ def _executor(scheduler: str | None) -> Iterator[Any]:
         raise InputError(f"cannot reach the Dask scheduler {scheduler!r}: {error}") from None
     with client:
         yield client
-
-
-def _front_end_summary(result: SimulationResult, run: int) -> dict:
-    """What the front end did in one run: frames processed and dropped, its cost [ms] (wall
-    time, this machine), and the tracker's re-detections and lost frames."""
-    cost = result.front_end["cost_ms"][:, run]
-    processed = np.isfinite(cost)
-    summary = {
-        "front_end": result.settings.front_end
-        if result.settings.measurement == "rendered"
-        else result.settings.measurement,
-        "frames_processed": int(processed.sum()),
-        "frames_dropped": int((~processed).sum()),
-        "cost_ms_median": float(np.median(cost[processed])),
-        "cost_ms_p99": float(np.percentile(cost[processed], 99)),
-    }
-    if "track_state" in result.front_end:
-        states = result.front_end["track_state"][:, run]
-        summary["redetections"] = int(np.sum(states == TrackState.REDETECTED))
-        summary["lost_frames"] = int(np.sum(states == TrackState.LOST))
-    return summary
 
 
 def _wrapped_deg(angle: float) -> float:

@@ -21,6 +21,7 @@ from homovis.experiments.attraction import scene_in_view
 from homovis.generated.statuses import Status, TrackState
 from homovis.images.faults import FAULT_KINDS
 from homovis.model.truth import homography_of_pose, target_bearing
+from homovis.sim.run_metrics import front_end_summary
 from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
 
 FAULT_START_S = 5.0
@@ -210,7 +211,7 @@ def loop_outcome(
         front_end=front_end,
     )
     result = simulate(np.asarray(start, dtype=float), settings)
-    cost = result.front_end["cost_ms"][:, 0]
+    summary = front_end_summary(result, 0)
     measured = errors(result)
     return {
         "controller": controller,
@@ -219,10 +220,10 @@ def loop_outcome(
         "final_position_error_cm": float(result.final_position_error_m[0] * 100),
         "final_orientation_error_deg": float(result.final_orientation_error_deg[0]),
         "converged": bool(result.converged[0]),
-        "cost_ms_median": float(np.nanmedian(cost)),
-        "cost_ms_p99": float(np.nanpercentile(cost, 99)),
-        "frames_dropped": int(np.sum(np.isnan(cost))),
-        "redetections": int(np.sum(result.front_end.get("track_state", cost * 0) == 2)),
+        "cost_ms_median": summary["cost_ms_median"],
+        "cost_ms_p99": summary["cost_ms_p99"],
+        "frames_dropped": summary["frames_dropped"],
+        "redetections": summary.get("redetections", 0),
         **{f"{name}_median": float(np.nanmedian(v)) for name, v in measured.items()},
     }
 

@@ -423,19 +423,9 @@ def measure_matches(
         return failed
     parallax = np.zeros(len(p1), bool)
     parallax[np.flatnonzero(off)[found.parallax]] = True
-    return PairMeasurement(
-        found.status,
-        found.H,
-        float(found.H[0, 2]),
-        float(found.H[2, 2]),
-        found.phi,
-        found.phi_t,
-        matches.classified(plane, parallax),
-        point,
-        found.epipole_current,
-        found.epipole_target,
-        found.plane_rms_px,
-        len(fit_target) if fit is not None else 0,
+    aligned = len(fit_target) if fit is not None else 0
+    return found.measurement(
+        matches.classified(plane, parallax), point, found.plane_rms_px, aligned
     )
 
 
@@ -469,6 +459,45 @@ class PairEstimate:
     epipole_current: np.ndarray | None = None
     epipole_target: np.ndarray | None = None
     plane_rms_px: float = np.nan
+
+    def measurement(
+        self,
+        matches: ImageMatches,
+        principal_point: tuple[float, float],
+        plane_rms_px: float,
+        aligned_corners: int,
+    ) -> PairMeasurement:
+        """The ``PairMeasurement`` of this estimate.
+
+        Parameters
+        ----------
+        matches : ImageMatches
+            The frame's pairs, classified.
+        principal_point : tuple of float
+            (column, row) [px].
+        plane_rms_px : float
+            The plane's RMS residual to report [px].
+        aligned_corners : int
+            Corners H was fitted to when aligned on the images (0: from the matches).
+
+        Returns
+        -------
+        PairMeasurement
+        """
+        return PairMeasurement(
+            self.status,
+            self.H,
+            float(self.H[0, 2]),
+            float(self.H[2, 2]),
+            self.phi,
+            self.phi_t,
+            matches,
+            principal_point,
+            self.epipole_current,
+            self.epipole_target,
+            plane_rms_px,
+            aligned_corners,
+        )
 
 
 def estimate_from_pairs(

@@ -519,20 +519,7 @@ class PlaneTracker:
             parallax,
             (len(self.target.points), 0),
         )
-        measurement = PairMeasurement(
-            found.status,
-            found.H,
-            float(found.H[0, 2]),
-            float(found.H[2, 2]),
-            found.phi,
-            found.phi_t,
-            matches,
-            _point(self.centre),
-            found.epipole_current,
-            found.epipole_target,
-            rms,
-            len(inliers),
-        )
+        measurement = found.measurement(matches, _point(self.centre), rms, len(inliers))
         return measurement, through
 
     def _visible(self, H: np.ndarray, previous: np.ndarray, rejected_at: np.ndarray) -> np.ndarray:

@@ -35,7 +35,6 @@ from homovis.sim.frame_outputs import Outputs, hold_last_values, initial_outputs
 
 BLUR_SIGMA_PX = 0.5
 NOISE_GREY_LEVELS = 1.0
-FRONT_ENDS = ("track", "detect")
 # The tracker's per-frame record, as (K, R) series of a run: TrackRecord field -> series name.
 FRONT_END_SERIES = {
     "state": "track_state",

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from homovis.generated.statuses import TrackState
 from homovis.model.truth import camera_pose
 from homovis.model.views import take_view
 from homovis.sim.simulation import SimulationResult
@@ -119,3 +120,37 @@ def run_records(result: SimulationResult, statuses: list[str] | None = None) -> 
         }
         for run, metrics in enumerate(run_metrics(result))
     ]
+
+
+def front_end_summary(result: SimulationResult, run: int) -> dict:
+    """What the front end did in one run: frames processed and dropped, its cost [ms] (wall
+    time, this machine), and the tracker's re-detections and lost frames.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    run : int
+        Which run of the batch.
+
+    Returns
+    -------
+    dict
+        ``front_end``, ``frames_processed``, ``frames_dropped``, ``cost_ms_median``,
+        ``cost_ms_p99`` and, with the tracker, ``redetections`` and ``lost_frames``.
+    """
+    cost = result.front_end["cost_ms"][:, run]
+    processed = np.isfinite(cost)
+    summary = {
+        "front_end": result.settings.front_end
+        if result.settings.measurement == "rendered"
+        else result.settings.measurement,
+        "frames_processed": int(processed.sum()),
+        "frames_dropped": int((~processed).sum()),
+        "cost_ms_median": float(np.median(cost[processed])),
+        "cost_ms_p99": float(np.percentile(cost[processed], 99)),
+    }
+    if "track_state" in result.front_end:
+        states = result.front_end["track_state"][:, run]
+        summary["redetections"] = int(np.sum(states == TrackState.REDETECTED))
+        summary["lost_frames"] = int(np.sum(states == TrackState.LOST))
+    return summary
