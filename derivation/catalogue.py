@@ -20,10 +20,10 @@ from derivation.kinematics import MODELS, KinematicModel
 from derivation.lyapunov import lyapunov_function, lyapunov_rate
 from derivation.perception import (
     ENTRY_NAMES,
-    homography,
     homography_centre_form,
     homography_entries,
     homography_translation_form,
+    normalized_homography,
 )
 from derivation.symbols import alpha_x, d, n_z, phi_d_dot, phi_t, x, y0, z, z_d_dot
 
@@ -138,13 +138,13 @@ def comparisons() -> tuple[Comparison, ...]:
         Comparison(
             "eq2.row2.y0=0",
             "row 2 of H is (0, 1, 0) when y0 = 0 (any alpha, x0, skew)",
-            homography()[1, :].subs(y0, 0),
+            normalized_homography()[1, :].subs(y0, 0),
             sp.Matrix([[0, 1, 0]]),
         ),
         Comparison(
             "eq2.row2.general",
             "row 2 of H is (0, 1, 0) for a general K",
-            homography()[1, :],
+            normalized_homography()[1, :],
             sp.Matrix([[0, 1, 0]]),
         ),
         *(

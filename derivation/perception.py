@@ -54,11 +54,17 @@ def homography_centre_form(centred: bool = False) -> sp.Matrix:
     return K * rotation() * (sp.eye(3) + camera_centre() * plane_normal().T / d) * K.inv()
 
 
+def normalized_homography(centred: bool = False) -> sp.Matrix:
+    """H of eq. (1) normalized by h22 as Section II prescribes, entries as they come (cheap;
+    simplifying the general-K matrix takes about 20 s)."""
+    H = homography_centre_form(centred)
+    return H / H[1, 1]
+
+
 @cache
 def homography(centred: bool = False) -> sp.Matrix:
     """H of eq. (1), normalized by h22 as Section II prescribes, entries simplified."""
-    H = homography_centre_form(centred)
-    return (H / H[1, 1]).applyfunc(lambda e: sp.factor_terms(sp.simplify(e)))
+    return normalized_homography(centred).applyfunc(lambda e: sp.factor_terms(sp.simplify(e)))
 
 
 @cache

@@ -71,7 +71,7 @@ FULL = SweepPlan(
 # Quick mode leaves out the nominal point of each sweep (f = 6 mm, x0 = 0, d = 15 m): at
 # sigma = 0.3 px all three are the same runs, and the noise sweep's neighbours bracket them.
 QUICK = SweepPlan(
-    seeds=4,
+    seeds=3,
     noise_px=(0.0, 1.0, 2.0),
     focal_length_mm=(4.0, 8.0),
     principal_point_px=(-40.0, 40.0),

@@ -22,7 +22,7 @@ IMAGE_STEP = {"quick": 401, "default": 11, "extended": 1}
 IMAGE_PARTS = {"quick": 1, "default": 1, "extended": 4}
 BATCHES = (("extended", "exact"), ("published", "exact"), ("extended", "image"))
 NOISE_PX = 0.3
-NOISE_SEEDS = {"quick": 4, "default": 20, "extended": 20}
+NOISE_SEEDS = {"quick": 3, "default": 20, "extended": 20}
 
 
 def _mode(quick: bool, extended: bool) -> str:
