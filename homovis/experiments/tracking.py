@@ -1,16 +1,19 @@
 """The tracking front end along rendered sequences: accuracy against the truth, faults and
-recovery, closed loops in both timing modes.
+recovery, closed loops in both timing modes, drift.
 
 ``python -m homovis.experiments.tracking`` prints the tables of the vision front end's
-docs page (about 30 minutes on a 2-core machine: it closes 10 rendered loops with a fault,
-16 from the paper's starts and 30 from random starts, each to its controller's duration);
-``--faults`` prints only the fault table (about 5 minutes).
+docs page (about 40 minutes on a 2-core machine: it closes 10 rendered loops with a fault,
+16 from the paper's starts and 30 from random starts, each to its controller's duration,
+then times a 1000-frame loop, replays it through the detection path and holds the camera
+still for 60 s); ``--faults`` prints only the fault table (about 5 minutes), ``--drift``
+only the last three (about 8 minutes).
 """
 
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -20,9 +23,15 @@ from homovis.experiments import closed_loop as loops
 from homovis.experiments.attraction import scene_in_view
 from homovis.generated.statuses import Status, TrackState
 from homovis.images.faults import FAULT_KINDS
+from homovis.model.scene import Scene
 from homovis.model.truth import homography_of_pose, target_bearing
 from homovis.sim.run_metrics import front_end_summary
-from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
+from homovis.sim.simulation import (
+    SimulationResult,
+    SimulationSettings,
+    measurement_source,
+    simulate,
+)
 
 FAULT_START_S = 5.0
 FAULT_DURATIONS_S = {
@@ -56,23 +65,39 @@ def errors(result: SimulationResult, run: int = 0) -> dict[str, np.ndarray]:
         ``h13_px``, ``h33``, ``phi_deg``, ``phi_t_deg``: (K,) absolute errors (NaN where not
         measured).
     """
-    settings = result.settings
     pose = result.pose[:, run]
-    truth = homography_of_pose(pose, settings.camera, settings.plane)
-    measured = result.status[:, run] != Status.TOO_FEW_POINTS
     fresh = result.front_end["track_state"][:, run] if "track_state" in result.front_end else None
+    measured = {
+        "h13": result.h13[:, run],
+        "h33": result.h33[:, run],
+        "phi": result.phi_measured[:, run],
+        "phi_t": result.phi_t_measured[:, run],
+    }
+    return _errors_against_truth(result.settings, pose, measured, result.status[:, run], fresh)
+
+
+def _errors_against_truth(
+    settings: SimulationSettings,
+    pose: np.ndarray,
+    measured: dict[str, np.ndarray],
+    status: np.ndarray,
+    fresh: np.ndarray | None,
+) -> dict[str, np.ndarray]:
+    """|measured - truth| of h13, h33, phi and phi_t per frame (as ``errors``)."""
+    truth = homography_of_pose(pose, settings.camera, settings.plane)
+    valid = status != Status.TOO_FEW_POINTS
     with np.errstate(invalid="ignore", divide="ignore"):
         bearing = target_bearing(pose)
-    ok = np.isin(result.status[:, run], (Status.OK, Status.NEAR_GOAL))
+    ok = np.isin(status, (Status.OK, Status.NEAR_GOAL))
     if fresh is not None:
         ok &= fresh >= 0
     out = {
-        "h13_px": np.abs(result.h13[:, run] - truth[:, 0, 2]),
-        "h33": np.abs(result.h33[:, run] - truth[:, 2, 2]),
-        "phi_deg": np.degrees(np.abs(result.phi_measured[:, run] - pose[:, 2])),
-        "phi_t_deg": np.degrees(np.abs(result.phi_t_measured[:, run] - bearing)),
+        "h13_px": np.abs(measured["h13"] - truth[:, 0, 2]),
+        "h33": np.abs(measured["h33"] - truth[:, 2, 2]),
+        "phi_deg": np.degrees(np.abs(measured["phi"] - pose[:, 2])),
+        "phi_t_deg": np.degrees(np.abs(measured["phi_t"] - bearing)),
     }
-    out = {name: np.where(measured, value, np.nan) for name, value in out.items()}
+    out = {name: np.where(valid, value, np.nan) for name, value in out.items()}
     out["phi_t_deg"] = np.where(ok, out["phi_t_deg"], np.nan)
     return out
 
@@ -253,17 +278,121 @@ def random_starts(count: int = RANDOM_STARTS, seed: int = RANDOM_SEED) -> np.nda
     return np.array(kept)
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Print the tables (module docstring).
+def errors_along(
+    settings: SimulationSettings, pose: np.ndarray, seed: int = 0, scene: Scene | None = None
+) -> dict[str, np.ndarray]:
+    """The front end of ``settings`` on images rendered from the poses ``pose`` in order,
+    open loop (the renderer and noise streams of a run with noise seed ``seed``).
 
     Parameters
     ----------
-    argv : list of str, optional
-        The command line (default: ``sys.argv[1:]``).
+    settings : SimulationSettings
+        Rendered measurement; its ``front_end`` is measured.
+    pose : numpy.ndarray
+        (K, 3) axle poses, one per frame: x [m], z [m], phi [rad].
+    seed : int
+        The run's noise seed.
+    scene : Scene, optional
+        Default ``settings.scene()``.
+
+    Returns
+    -------
+    dict
+        As ``errors``: (K,) absolute errors per quantity.
     """
-    parser = argparse.ArgumentParser(prog="python -m homovis.experiments.tracking")
-    parser.add_argument("--faults", action="store_true", help="only the fault table")
-    arguments = parser.parse_args(argv)
+    source = measurement_source(settings, scene or settings.scene(), (seed,))
+    outputs = [source(pose[k][None], k) for k in tqdm(range(len(pose)), desc=settings.front_end)]
+    measured = {
+        name: np.array([getattr(o, name)[0] for o in outputs])
+        for name in ("h13", "h33", "phi", "phi_t")
+    }
+    status = np.array([o.status[0] for o in outputs])
+    return _errors_against_truth(settings, pose, measured, status, None)
+
+
+def drift_outcome(duration_s: float = 100.0, tail_s: float = 10.0) -> dict[str, float]:
+    """The tracker against the detection path over the last ``tail_s`` of a tracked loop
+    from the start of Fig. 4 (``extended``), on the same images (the run's poses rendered
+    again with its seed).
+
+    Parameters
+    ----------
+    duration_s, tail_s : float
+        Loop length and the window compared [s].
+
+    Returns
+    -------
+    dict
+        ``<quantity>_track`` and ``<quantity>_detect``: medians over the window.
+    """
+    settings = SimulationSettings(
+        controller=make_controller("extended"), measurement="rendered", duration_s=duration_s
+    )
+    result = simulate(np.asarray(loops.FIG4_START), settings)
+    window = slice(-int(round(tail_s / settings.period_s)), None)
+    detect = replace(settings, front_end="detect")
+    compared = {
+        "track": errors(result),
+        "detect": errors_along(detect, result.pose[:, 0], result.seeds[0], result.scene),
+    }
+    return {
+        f"{name}_{path}": float(np.nanmedian(values[name][window]))
+        for path, values in compared.items()
+        for name in values
+    }
+
+
+def still_camera_outcome(duration_s: float = 60.0) -> dict[str, float]:
+    """The tracker on a camera standing still at the start of Fig. 4: the errors of the
+    first and the last frame, and their medians over the first and the last second.
+
+    Parameters
+    ----------
+    duration_s : float
+        [s]
+
+    Returns
+    -------
+    dict
+        ``<quantity>_first``, ``<quantity>_last``, ``<quantity>_first_1s``,
+        ``<quantity>_last_1s``.
+    """
+    settings = SimulationSettings(controller=make_controller("extended"), measurement="rendered")
+    frames = int(round(duration_s / settings.period_s)) + 1
+    second = int(round(1.0 / settings.period_s))
+    pose = np.repeat(np.asarray(loops.FIG4_START, dtype=float)[None], frames, 0)
+    measured = errors_along(settings, pose)
+    out: dict[str, float] = {}
+    for name, value in measured.items():
+        out[f"{name}_first"], out[f"{name}_last"] = float(value[0]), float(value[-1])
+        out[f"{name}_first_1s"] = float(np.nanmedian(value[:second]))
+        out[f"{name}_last_1s"] = float(np.nanmedian(value[-second:]))
+    return out
+
+
+def timed_loop_s(duration_s: float = 100.0) -> float:
+    """Wall time of one tracked, rendered closed loop from the start of Fig. 4 (``extended``),
+    rendering included, alone in its process [s].
+
+    Parameters
+    ----------
+    duration_s : float
+        Loop length [s] (100 s: 1000 frames).
+
+    Returns
+    -------
+    float
+        [s]
+    """
+    settings = SimulationSettings(
+        controller=make_controller("extended"), measurement="rendered", duration_s=duration_s
+    )
+    began = time.perf_counter()
+    simulate(np.asarray(loops.FIG4_START), settings)
+    return time.perf_counter() - began
+
+
+def _fault_table() -> None:
     print(
         "| fault | controller | states during | back to tracking after [s] | max abs v [m/s] | "
         "max abs omega [deg/s] | finite | final error [cm] |"
@@ -278,8 +407,9 @@ def main(argv: list[str] | None = None) -> None:
                 f"{o.max_abs_v:.3f} | {o.max_abs_omega_deg:.1f} | {o.finite} | "
                 f"{o.final_error_cm:.0f} |"
             )
-    if arguments.faults:
-        return
+
+
+def _loop_tables() -> None:
     rows = [
         loop_outcome(start, controller, realtime)
         for start in tqdm(loops.starts_array(loops.PAPER_STARTS), desc="paper starts")
@@ -302,10 +432,50 @@ def main(argv: list[str] | None = None) -> None:
         loop_outcome(start, "extended", False) for start in tqdm(random_starts(), desc="random")
     ]
     converged = sum(r["converged"] for r in random_rows)
+    failed = [r["start"] for r in random_rows if not r["converged"]]
     print(
         f"\n`extended` from {len(random_rows)} random in-view starts (rng 7): {converged} "
-        f"converged (10 cm, 1 deg)"
+        f"converged (10 cm, 1 deg); not: {', '.join(failed) or 'none'}"
     )
+
+
+def _drift_lines() -> None:
+    print(f"\nA 100 s tracked loop (1000 frames), rendering included: {timed_loop_s():.1f} s")
+    drift = drift_outcome()
+    print("\n| last 10 s of a 100 s loop, median | tracker | detection | ratio |")
+    print("|---|---|---|---|")
+    for name in ("h13_px", "h33", "phi_deg", "phi_t_deg"):
+        track, detect = drift[f"{name}_track"], drift[f"{name}_detect"]
+        print(f"| {name} | {track:.3g} | {detect:.3g} | {track / detect:.2f} |")
+    still = still_camera_outcome()
+    print("\n| camera still 60 s | first frame | last frame | first 1 s | last 1 s |")
+    print("|---|---|---|---|---|")
+    for name in ("h13_px", "h33", "phi_deg", "phi_t_deg"):
+        values = [still[f"{name}_{part}"] for part in ("first", "last", "first_1s", "last_1s")]
+        print(f"| {name} | " + " | ".join(f"{v:.3g}" for v in values) + " |")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the tables (module docstring).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default: ``sys.argv[1:]``).
+    """
+    parser = argparse.ArgumentParser(prog="python -m homovis.experiments.tracking")
+    only = parser.add_mutually_exclusive_group()
+    only.add_argument("--faults", action="store_true", help="only the fault table")
+    only.add_argument(
+        "--drift", action="store_true", help="only the wall time, drift and still-camera tables"
+    )
+    arguments = parser.parse_args(argv)
+    if not arguments.drift:
+        _fault_table()
+    if not (arguments.faults or arguments.drift):
+        _loop_tables()
+    if not arguments.faults:
+        _drift_lines()
 
 
 if __name__ == "__main__":

@@ -442,7 +442,7 @@ def _run(
 ) -> SimulationResult:
     """The loop of ``simulate`` for a batch (one run in real time: its own schedule)."""
     runs = pose.shape[0]
-    measure = _measurement(settings, scene, seeds)
+    measure = measurement_source(settings, scene, seeds)
     controller = settings.controller.start(runs, settings.control_context())
     steps = int(round(settings.duration_s / settings.period_s))
     dt = settings.duration_s / steps
@@ -678,8 +678,24 @@ def start_poses(starts: np.ndarray | tuple[float, float, float]) -> np.ndarray:
     return np.atleast_2d(array).astype(float)
 
 
-def _measurement(settings: SimulationSettings, scene: Scene, seeds: tuple[int, ...]):
-    """The measurement of the settings: exact, or images with every run's own streams."""
+def measurement_source(settings: SimulationSettings, scene: Scene, seeds: tuple[int, ...]):
+    """The measurement of the settings, as the loop calls it: exact, or images with every
+    run's own streams.
+
+    Parameters
+    ----------
+    settings : SimulationSettings
+    scene : Scene
+        The 3-D points the runs image.
+    seeds : tuple of int
+        One noise seed per run.
+
+    Returns
+    -------
+    callable
+        Called with the axle poses (R, 3) [m, m, rad] and the frame number, it returns that
+        frame's ``Outputs`` (``homovis.sim.frame_outputs``).
+    """
     if settings.measurement == "exact":
         return ExactMeasurement(settings.camera, scene.plane, settings.camera_offset)
     if settings.measurement == "rendered":

@@ -22,7 +22,7 @@ from homovis.generated.statuses import Status
 from homovis.model.truth import epipoles_of_pose, homography_of_pose
 from homovis.model.views import take_view
 from homovis.sim.run_metrics import run_metrics
-from homovis.sim.simulation import SimulationSettings, _measurement, simulate
+from homovis.sim.simulation import SimulationSettings, measurement_source, simulate
 from homovis.vision.decomposition import decompose, near_target_pose
 
 SETTINGS = SimulationSettings()
@@ -162,7 +162,7 @@ def test_the_pose_oracle_needs_a_true_pose():
 def simulate_frame():
     from homovis.sim.simulation import _frame_record
 
-    outputs = _measurement(SETTINGS, SETTINGS.scene(), (0,))(np.array([[-5.0, -15.0, 0.1]]))
+    outputs = measurement_source(SETTINGS, SETTINGS.scene(), (0,))(np.array([[-5.0, -15.0, 0.1]]))
     return _frame_record(outputs, 0, np.zeros(1), 0.1, np.array([[-5.0, -15.0, 0.1]]))
 
 
@@ -183,7 +183,9 @@ def test_measurement_draws_do_not_depend_on_the_controller():
     poses = [np.array([[-5.0, -15.0 + 0.1 * k, 0.087 - 0.001 * k]] * 2) for k in range(20)]
     measured = {}
     for name in ("published", "epipolar", "decomposition", "pose-oracle"):
-        measure = _measurement(replace(settings, controller=make_controller(name)), scene, (3, 4))
+        measure = measurement_source(
+            replace(settings, controller=make_controller(name)), scene, (3, 4)
+        )
         views = [measure._view(pose) for pose in poses]
         measured[name] = (
             [np.nan_to_num(v.plane_px) for v, _ in views],

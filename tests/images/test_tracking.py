@@ -18,6 +18,7 @@ from homovis.experiments.tracking import (  # noqa: E402
     FAULT_START_S,
     RECOVERY_S,
     errors,
+    errors_along,
     fault_settings,
     outcome_of,
 )
@@ -137,3 +138,15 @@ def test_bad_real_time_settings_are_refused():
         SimulationSettings(faults=(("black", 1.0, 0.5),))
     with pytest.raises(InputError, match="fault kind"):
         SimulationSettings(measurement="rendered", faults=(("smoke", 1.0, 0.5),))
+
+
+def test_the_open_loop_replay_of_a_tracked_run_measures_what_the_run_measured():
+    # the drift study compares the tracker with the detection path on a replay of the run's
+    # poses; the replay is only the same images if it gives back the run's own measurements
+    settings = SimulationSettings(
+        controller=make_controller("extended"), measurement="rendered", duration_s=2.0
+    )
+    result = simulate(np.asarray(loops.FIG4_START), settings)
+    replayed = errors_along(settings, result.pose[:, 0], result.seeds[0], result.scene)
+    for name, value in errors(result).items():
+        np.testing.assert_array_equal(replayed[name], value, err_msg=name)
