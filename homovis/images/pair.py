@@ -211,7 +211,9 @@ class PairMeasurement:
         Returns
         -------
         dict
-            Status, h13, h33, angles in degrees, H, the match counts; strict JSON values.
+            Status, h13, h33, angles in degrees, H, the match counts, the principal point used
+            (column, row) [px] and the epipoles (homogeneous, centred pixels, unit norm; None
+            when not measured).
         """
         m = self.matches
         return {
@@ -226,7 +228,17 @@ class PairMeasurement:
             "rejected_matches": int(m.rejected.sum()),
             "features": list(m.features),
             "aligned_corners": self.aligned_corners,
+            "principal_point_px": list(self.principal_point),
+            "epipole_current": _homogeneous(self.epipole_current),
+            "epipole_target": _homogeneous(self.epipole_target),
         }
+
+
+def _homogeneous(epipole: np.ndarray | None) -> list[float] | None:
+    """An epipole for the record: homogeneous, centred pixels, scaled to unit norm."""
+    if epipole is None:
+        return None
+    return [float(value) for value in epipole / np.linalg.norm(epipole)]
 
 
 def detect(

@@ -84,6 +84,11 @@ def files(tmp_path_factory) -> dict[str, Path]:
     (root / "not_an_image.png").write_text("no pixels here")
     (root / "settings.json").write_text(json.dumps(SimulationSettings().describe(), default=str))
     (root / "broken.json").write_text("{ not json")
+    # calibration files for the 64 x 48 images: a good ROS camera_info, one with skew, junk
+    camera = "image_width: 64\nimage_height: 48\ncamera_matrix: {{rows: 3, cols: 3, data: {k}}}\n"
+    (root / "camera.yaml").write_text(camera.format(k="[60, 0, 32, 0, 60, 24, 0, 0, 1]"))
+    (root / "skewed.yaml").write_text(camera.format(k="[60, 1, 32, 0, 60, 24, 0, 0, 1]"))
+    (root / "junk.yaml").write_text("camera_matrix: [1, 2\n")
     (root / "out").mkdir()
     return {
         path.name: path
@@ -174,6 +179,9 @@ def test_measure_arguments(files, data):
         "--alpha-x": _values(),
         "--principal-point": _values(2),
         "--ratio": _values(),
+        "--camera": _paths(files, "camera.yaml", "skewed.yaml", "junk.yaml", "a.png").map(
+            lambda v: [v]
+        ),
         "--detector": st.sampled_from(["sift", "orb", "akaze", "surf"]).map(lambda v: [v]),
         "--json": _paths(files, "r.json", "x.json").map(lambda v: [v]),
         "--plot": st.sampled_from(["m.png", "m.xyz"]).map(lambda v: [v]),

@@ -1,0 +1,198 @@
+"""Cameras from calibration files (OpenCV YAML/XML, ROS camera_info), the lens, measure --camera."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+pytest.importorskip("skimage")
+
+from homovis.cli.main import main  # noqa: E402
+from homovis.core.validation import InputError  # noqa: E402
+from homovis.images.calibration import Lens, load_lens  # noqa: E402
+from homovis.images.pair import measure_images  # noqa: E402
+from homovis.images.rendering import default_world, render  # noqa: E402
+from homovis.model.camera import Camera  # noqa: E402
+from homovis.model.scene import Plane  # noqa: E402
+from homovis.model.truth import homography_of_pose, target_bearing  # noqa: E402
+
+# The issue's lens (k1 = -0.3, k2 = 0.1), non-square pixels and an off-centre principal point
+K = np.array([[600.0, 0.0, 323.5], [0.0, 630.0, 236.5], [0.0, 0.0, 1.0]])
+DISTORTION = (-0.3, 0.1, 0.0, 0.0, 0.0)
+ROS_FILE = """image_width: 640
+image_height: 480
+camera_name: front
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [{k}]
+distortion_model: {model}
+distortion_coefficients:
+  rows: 1
+  cols: {n}
+  data: [{d}]
+"""
+
+
+def _ros(path, k=K, distortion=DISTORTION, model="plumb_bob"):
+    text = ROS_FILE.format(
+        k=", ".join(map(str, np.ravel(k))),
+        model=model,
+        n=len(distortion),
+        d=", ".join(map(str, distortion)),
+    )
+    path.write_text(text)
+    return path
+
+
+def _opencv(path, k=K, distortion=DISTORTION):
+    storage = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+    storage.write("image_width", 640)
+    storage.write("image_height", 480)
+    storage.write("camera_matrix", np.asarray(k, float))
+    storage.write("distortion_coefficients", np.asarray(distortion, float)[None])
+    storage.release()
+    return path
+
+
+def _text(path, text: str):
+    path.write_text(text)
+    return path
+
+
+def test_opencv_yaml_and_xml_and_ros_camera_info_give_the_same_lens(tmp_path):
+    lenses = [
+        load_lens(_opencv(tmp_path / "opencv.yaml")),
+        load_lens(_opencv(tmp_path / "opencv.xml")),
+        load_lens(_ros(tmp_path / "ros.yaml")),
+    ]
+    for lens in lenses:
+        assert (lens.fx, lens.fy, lens.cx, lens.cy) == (600.0, 630.0, 323.5, 236.5)
+        assert lens.distortion == DISTORTION and (lens.width, lens.height) == (640, 480)
+        assert lens.model == "plumb_bob"
+    rational = load_lens(
+        _ros(tmp_path / "r.yaml", distortion=(0.1,) * 8, model="rational_polynomial")
+    )
+    assert rational.model == "rational_polynomial"
+
+
+@pytest.mark.parametrize(
+    ("write", "message"),
+    [
+        (lambda p: p, "no such calibration file"),
+        (lambda p: _text(p, "a: [1, 2"), "not YAML"),
+        (lambda p: _text(p, "image_width: 640\n"), "no camera_matrix"),
+        (lambda p: _ros(p, k=[[600, 2, 320], [0, 600, 240], [0, 0, 1]]), "skew"),
+        (lambda p: _ros(p, k=np.eye(2)), "rows x cols numbers"),
+        (lambda p: _opencv(p, k=np.eye(2)), "must be 3 x 3"),
+        (lambda p: _ros(p, distortion=(0.1, 0.2, 0.3)), "plumb_bob takes"),
+        (lambda p: _ros(p, model="fisheye"), "distortion_model must be one of"),
+        (lambda p: _ros(p, k=[[600, 0, 900], [0, 600, 240], [0, 0, 1]]), "cx must lie in"),
+        (lambda p: _ros(p, k=[[-600, 0, 320], [0, 600, 240], [0, 0, 1]]), "fx must be in"),
+        (lambda p: _opencv(p, distortion=(0.1,) * 14), "distortion must have"),
+        (lambda p: _opencv(p, distortion=(1e6, 0, 0, 0, 0)), "finite and within"),
+    ],
+)
+def test_a_bad_calibration_file_names_itself_and_what_is_wrong(tmp_path, write, message):
+    path = write(tmp_path / "camera.yaml")
+    with pytest.raises(InputError, match=message) as raised:
+        load_lens(path)
+    assert "camera.yaml" in str(raised.value)
+
+
+WORLD_PLANE = Plane()
+# the ideal camera the rectified images belong to: alpha = f_x, the calibrated principal point
+IDEAL = Camera(600.0, 600.0, K[0, 2] - 319.5, K[1, 2] - 239.5)
+POSES = np.array(
+    [[-2, -12, 0.1], [1.5, -9, -0.15], [-4, -15, 0.2], [0.5, -6, 0.05], [3, -14, -0.1]]
+)
+
+
+def _image(pose, seed: int) -> np.ndarray:
+    noise = np.random.default_rng(seed).standard_normal((480, 640)).astype(np.float32)
+    world = default_world(WORLD_PLANE)
+    return render(
+        world, IDEAL, np.asarray(pose, float), 0.5, 1.0, grayscale=True, noise_draws=noise
+    )
+
+
+def _median_errors(pairs) -> np.ndarray:
+    """Median |error| of h13 [px], h33, phi and phi_t [deg] over the poses; H is measured in
+    pixels centred on the principal point, so the truth is the centred camera's."""
+    errors = []
+    for pose, (target, current) in zip(POSES, pairs, strict=True):
+        rng = np.random.default_rng(0)
+        found = measure_images(target, current, 600.0, (K[0, 2], K[1, 2]), rng=rng)
+        truth = homography_of_pose(pose[None], Camera(600.0, 600.0), WORLD_PLANE)[0]
+        bearing = target_bearing(pose[None])[0]
+        errors.append(
+            [
+                abs(found.h13 - truth[0, 2]),
+                abs(found.h33 - truth[2, 2]),
+                np.degrees(abs(found.phi - pose[2])),
+                np.degrees(abs(found.phi_t - bearing)),
+            ]
+        )
+    return np.median(errors, 0)
+
+
+def test_through_a_distorting_lens_the_calibration_keeps_the_undistorted_accuracy():
+    lens = Lens(600.0, 630.0, K[0, 2], K[1, 2], DISTORTION, 640, 480)
+    target = _image((0.0, 0.0, 0.0), 0)
+    ideal = [(target, _image(pose, i + 1)) for i, pose in enumerate(POSES)]
+    taken = [(lens.distort(a), lens.distort(b)) for a, b in ideal]
+    undistorted = _median_errors(ideal)
+    calibrated = _median_errors([(lens.rectify(a), lens.rectify(b)) for a, b in taken])
+    ignored = _median_errors(taken)
+    assert (calibrated <= 1.5 * undistorted).all(), (calibrated, undistorted)
+    # without the file the lens costs pixels in h13 and a third of a degree in phi
+    assert ignored[0] > 20 * undistorted[0] and ignored[2] > 10 * undistorted[2], ignored
+
+
+def test_rectifying_an_ideal_camera_changes_nothing():
+    lens = Lens(600.0, 600.0, 319.5, 239.5, (), 640, 480)
+    image = np.arange(640 * 480, dtype=np.uint32).reshape(480, 640).astype(np.uint8)
+    assert lens.is_ideal and lens.rectify(image) is not None
+    np.testing.assert_array_equal(lens.rectify(image), image)
+    with pytest.raises(InputError, match="is for 640 x 480 px"):
+        lens.rectify(image[:100])
+
+
+def test_measure_with_a_camera_file_says_which_camera_it_used(tmp_path):
+    lens = Lens(600.0, 630.0, K[0, 2], K[1, 2], DISTORTION, 640, 480)
+    paths = []
+    for name, pose, seed in (("t.png", (0.0, 0.0, 0.0), 0), ("c.png", POSES[0], 1)):
+        cv2.imwrite(str(tmp_path / name), lens.distort(_image(pose, seed)))
+        paths.append(str(tmp_path / name))
+    camera, out = _ros(tmp_path / "camera.yaml"), tmp_path / "record.json"
+    assert main(["measure", *paths, "--camera", str(camera), "--json", str(out)]) == 0
+    record = json.loads(out.read_text())
+    assert record["alpha_x_px"] == 600.0 and record["principal_point_px"] == [323.5, 236.5]
+    assert record["camera"]["distortion_model"] == "plumb_bob"
+    assert record["camera"]["fy_px"] == 630.0 and record["camera"]["source"] == str(camera)
+    assert len(record["epipole_current"]) == 3 and len(record["epipole_target"]) == 3
+    truth = homography_of_pose(POSES[:1], Camera(600.0, 600.0), WORLD_PLANE)[0]
+    assert abs(record["h13"] - truth[0, 2]) < 0.1
+
+
+def test_measure_refuses_a_camera_file_beside_typed_intrinsics_and_bad_files(tmp_path, capsys):
+    image = tmp_path / "t.png"
+    cv2.imwrite(str(image), np.zeros((480, 640), np.uint8))
+    camera = _ros(tmp_path / "camera.yaml")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("camera_matrix: 3\n")
+    small = _ros(tmp_path / "small.yaml")
+    small.write_text(small.read_text().replace("image_width: 640", "image_width: 700"))
+    cases = {
+        ("--camera", str(camera), "--alpha-x", "700"): "drop --alpha-x",
+        ("--camera", str(broken)): "camera_matrix must be a mapping",
+        ("--camera", str(tmp_path / "none.yaml")): "no such calibration file",
+        ("--camera", str(small)): "is for 700 x 480 px",
+    }
+    for options, message in cases.items():
+        assert main(["measure", str(image), str(image), *options]) == 2
+        error = capsys.readouterr().err
+        assert message in error and len(error.strip().splitlines()) == 1, error
