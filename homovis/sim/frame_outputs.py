@@ -8,9 +8,13 @@ at its last value while the epipoles are not measured, once there is a value to 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from homovis.generated.statuses import Status
+from homovis.images.pair import PairMeasurement
 
 
 @dataclass(frozen=True)
@@ -147,3 +151,61 @@ def initial_outputs(runs: int) -> Outputs:
         unknown,
         unknown,
     )
+
+
+class PairOutputs:
+    """``Outputs`` of image front ends that give one ``PairMeasurement`` per run and frame
+    (the rendered source, ``homovis track``), under the hold rule; a frame whose
+    measurement has no usable H keeps the run's previous values with its own status.
+
+    Parameters
+    ----------
+    runs : int
+    """
+
+    def __init__(self, runs: int) -> None:
+        self.last = initial_outputs(runs)
+        self._has_phi_t = np.zeros(runs, bool)
+
+    def update(self, results: Sequence[PairMeasurement], fraction: np.ndarray) -> Outputs:
+        """This frame's ``Outputs`` from each run's measurement.
+
+        Parameters
+        ----------
+        results : sequence of PairMeasurement
+            One per run.
+        fraction : numpy.ndarray
+            (R,) share of the target's features matched in this frame [-].
+
+        Returns
+        -------
+        Outputs
+            Its status is the front end's own (it says ``PHI_T_HELD`` itself).
+        """
+        last = self.last
+        h13, h33, phi, phi_t = (a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t))
+        H, e_c, e_t = last.H.copy(), last.epipole_current.copy(), last.epipole_target.copy()
+        status = np.array([int(result.status) for result in results])
+        measured = ~np.isin(status, (Status.TOO_FEW_POINTS, Status.BAD_HOMOGRAPHY))
+        for run in np.flatnonzero(measured):
+            result = results[int(run)]
+            h13[run], h33[run], phi[run] = result.h13, result.h33, result.phi
+            H[run], phi_t[run] = result.H, result.phi_t
+            if result.epipole_current is not None:
+                e_c[run], e_t[run] = result.epipole_current, result.epipole_target
+        reliable = status == Status.OK
+        fresh = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t)
+        held = hold_last_values(last, fresh, measured, self._has_phi_t)
+        self.last = Outputs(
+            held.h13,
+            held.h33,
+            held.phi,
+            held.phi_t,
+            status,
+            reliable,
+            fraction,
+            held.H,
+            held.epipole_current,
+            held.epipole_target,
+        )
+        return self.last

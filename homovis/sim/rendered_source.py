@@ -23,7 +23,6 @@ import time
 import numpy as np
 
 from homovis.core.streams import RunStreams
-from homovis.generated.statuses import Status
 from homovis.images.faults import Fault, faulty_image
 from homovis.images.pair import Features, detect, measure_images
 from homovis.images.rendering import default_world, render
@@ -31,7 +30,7 @@ from homovis.images.tracking import PlaneTracker, TrackerOptions
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.model.truth import camera_pose
-from homovis.sim.frame_outputs import Outputs, hold_last_values, initial_outputs
+from homovis.sim.frame_outputs import Outputs, PairOutputs
 
 BLUR_SIGMA_PX = 0.5
 NOISE_GREY_LEVELS = 1.0
@@ -97,11 +96,9 @@ class RenderedMeasurement:
         self.trackers = [PlaneTracker(t, alpha_x_assumed, options=tracker) for t in self.targets]
         self._noise = streams.frame_draws("rendered_frames", "normal32", shape)
         self._hypotheses = streams.frame_draws("rendered_epipoles", "uniform", (1,))
-        runs = len(streams.seeds)
-        self._last = initial_outputs(runs)
-        self._has_phi_t = np.zeros(runs, bool)
+        self._outputs = PairOutputs(len(streams.seeds))
         self._frame = 0
-        self.costs_s = np.zeros(runs)
+        self.costs_s = np.zeros(len(streams.seeds))
         self.front_end_record: dict[str, np.ndarray] = {}
 
     def _image(self, pose: np.ndarray, noise: np.ndarray) -> np.ndarray:
@@ -139,37 +136,12 @@ class RenderedMeasurement:
                 name: np.zeros(len(poses), float if name == "residual_px" else int)
                 for name in FRONT_END_SERIES.values()
             }
-        last = self._last
-        h13, h33, phi, phi_t = (a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t))
-        H, e_c, e_t = last.H.copy(), last.epipole_current.copy(), last.epipole_target.copy()
-        status = np.zeros(len(poses), int)
-        measured = np.zeros(len(poses), bool)
-        fraction = np.zeros(len(poses))  # of the target's features matched in this frame
+        results, fraction = [], np.zeros(len(poses))  # of the target's features matched
         for run, pose in enumerate(poses):
             rng = np.random.default_rng(int(seeds[run, 0] * 2**32))
             image = faulty_image(self._image(pose, noise[run]), frame * self.period_s, self.faults)
-            result = self._measured(run, image, rng)
-            status[run] = int(result.status)
-            measured[run] = result.status not in (Status.TOO_FEW_POINTS, Status.BAD_HOMOGRAPHY)
-            fraction[run] = len(result.matches.target_px) / max(1, len(self.targets[run].points))
-            if measured[run]:
-                h13[run], h33[run], phi[run] = result.h13, result.h33, result.phi
-                H[run], phi_t[run] = result.H, result.phi_t
-            if measured[run] and result.epipole_current is not None:
-                e_c[run], e_t[run] = result.epipole_current, result.epipole_target
-        reliable = status == Status.OK
-        fresh = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t)
-        held = hold_last_values(last, fresh, measured, self._has_phi_t)
-        self._last = Outputs(
-            held.h13,
-            held.h33,
-            held.phi,
-            held.phi_t,
-            status,  # the front end's own: it says PHI_T_HELD itself
-            reliable,
-            fraction,
-            held.H,
-            held.epipole_current,
-            held.epipole_target,
-        )
-        return self._last
+            results.append(self._measured(run, image, rng))
+            fraction[run] = len(results[run].matches.target_px) / max(
+                1, len(self.targets[run].points)
+            )
+        return self._outputs.update(results, fraction)

@@ -443,12 +443,11 @@ def _run(
     """The loop of ``simulate`` for a batch (one run in real time: its own schedule)."""
     runs = pose.shape[0]
     measure = measurement_source(settings, scene, seeds)
-    controller = settings.controller.start(runs, settings.control_context())
     steps = int(round(settings.duration_s / settings.period_s))
     dt = settings.duration_s / steps
+    control = ControlStep(settings, runs, dt)
     pipeline = (_RealTime if settings.realtime else _Latency)(measure, settings, dt)
     recorder = _Recorder(steps, runs)
-    start_frame = np.full(runs, -1)
     faults = faults_from(settings.faults)
     for k in tqdm(range(steps + 1), desc="closed loop", disable=not progress):
         recorder.poses[k] = pose
@@ -458,17 +457,13 @@ def _run(
             recorder.hold(k)
         else:
             seen, processed = arrived
-            valid = ~STOPS[seen.status] & (processed >= 0)
-            start_frame = np.where((start_frame < 0) & valid, processed, start_frame)
-            t = np.where(start_frame >= 0, (processed - start_frame) * dt, -1.0)
-            record = _frame_record(seen, processed, t, dt, recorder.poses[max(processed, 0)])
-            command = controller.step(record)
-            recorder.write(k, seen, command, _applied(command, record))
+            command, applied = control(seen, processed, recorder.poses[max(processed, 0)])
+            recorder.write(k, seen, command, applied)
         if k < steps:
             v, omega = recorder.series["v"][k], recorder.series["omega"][k]
             pose = step(settings.world, pose, v, omega, dt)
             pose[:, 2] += yaw_jump_rad(k * dt, dt, faults)
-    return recorder.result(settings, seeds, scene, start_frame, dt)
+    return recorder.result(settings, seeds, scene, control.start_frame, dt)
 
 
 class _Latency:
@@ -606,6 +601,55 @@ def _joined(
         diagnostics={name: side_by_side(name, "diagnostics") for name in first.diagnostics},
         front_end={name: side_by_side(name, "front_end") for name in first.front_end},
     )
+
+
+class ControlStep:
+    """The controller's side of the loop for a batch of runs: a processed frame's outputs in,
+    the command and what is applied out. A run's trajectories start at its first valid frame
+    (its time counts from there); before it, and on a frame with a stopping status, the
+    applied command is (0, 0).
+
+    Parameters
+    ----------
+    settings : SimulationSettings
+        Its controller and control context.
+    runs : int
+    period_s : float
+        Time between frames [s].
+    """
+
+    def __init__(self, settings: SimulationSettings, runs: int, period_s: float) -> None:
+        self.controller = settings.controller.start(runs, settings.control_context())
+        self.period_s = period_s
+        self.start_frame = np.full(runs, -1)
+
+    def __call__(
+        self, seen: Outputs, processed: int, true_pose: np.ndarray
+    ) -> tuple[Command, tuple]:
+        """One processed frame.
+
+        Parameters
+        ----------
+        seen : Outputs
+            The frame's measurements.
+        processed : int
+            Its frame number (-1: nothing processed yet).
+        true_pose : numpy.ndarray
+            (R, 3) the pose it was taken at (NaN off simulation: only oracles read it).
+
+        Returns
+        -------
+        command : Command
+            What the controller returned.
+        applied : tuple
+            (v [m/s], omega [rad/s], status, (h13_d, h33_d)), each (R,), as applied.
+        """
+        valid = ~STOPS[seen.status] & (processed >= 0)
+        self.start_frame = np.where((self.start_frame < 0) & valid, processed, self.start_frame)
+        t = np.where(self.start_frame >= 0, (processed - self.start_frame) * self.period_s, -1.0)
+        record = _frame_record(seen, processed, t, self.period_s, true_pose)
+        command = self.controller.step(record)
+        return command, _applied(command, record)
 
 
 def _frame_record(
