@@ -28,6 +28,13 @@ EXIT_CODES: dict[str, dict[str, int]] = {
         "no valid measurement (no usable H)": 3,
         "H, h13, h33 and phi measured, phi_t not (no parallax)": 4,
     },
+    "track": {
+        "valid measurement on the last frame": 0,
+        VALIDATED: 0,
+        "bad input, one line": BAD_INPUT,
+        "no valid measurement on the last frame (no usable H)": 3,
+        "H, h13, h33 and phi measured on the last frame, phi_t not (no parallax)": 4,
+    },
     "notebooks": {"the site was built": 0, VALIDATED: 0, "bad input, one line": BAD_INPUT},
 }
 VALIDATE_HELP = "check every input (values, files, output paths) and exit without running"

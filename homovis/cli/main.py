@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from homovis.cli import measure as measure_cli
+from homovis.cli import track as track_cli
 from homovis.cli.boundary import (
     BAD_INPUT,
     VALIDATE_HELP,
@@ -272,6 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
     _reproduce_parser(commands)
     _notebooks_parser(commands)
     measure_cli.add_parser(commands)
+    track_cli.add_parser(commands)
     return parser
 
 
@@ -484,6 +486,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             run_simulate(arguments)
         elif arguments.command == "measure":
             return measure_cli.exit_code(measure_cli.run(arguments))
+        elif arguments.command == "track":
+            return track_cli.track_exit_code(track_cli.run(arguments))
         elif arguments.command == "notebooks":
             from homovis.cli.notebooks import export_html
 

@@ -16,10 +16,9 @@ from homovis.cli.boundary import (
     exit_codes_epilog,
     figure_formats,
 )
+from homovis.cli.camera_options import add_camera_options, camera_of, strict
 from homovis.core.validation import InputError
-from homovis.images.calibration import Lens, load_lens
 from homovis.images.pair import DEFAULT_RATIO, checked_options, detectors, measure_images
-from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 
 
 def add_parser(commands) -> None:
@@ -38,28 +37,7 @@ def add_parser(commands) -> None:
     )
     parser.add_argument("target", type=Path, metavar="TARGET_IMAGE")
     parser.add_argument("current", type=Path, metavar="CURRENT_IMAGE")
-    parser.add_argument(
-        "--camera",
-        type=Path,
-        metavar="FILE",
-        help="calibration file, OpenCV (YAML/XML) or ROS camera_info (YAML): both images are "
-        "undistorted and resampled to square pixels, alpha_x = f_x and the principal point "
-        "come from it (homovis.images.calibration); not with --alpha-x or --principal-point",
-    )
-    parser.add_argument(
-        "--alpha-x",
-        type=float,
-        metavar="PX",
-        help=f"focal length in pixels, in [{ALPHA_X_BOUND_PX[0]:g}, {ALPHA_X_BOUND_PX[1]:g}] "
-        f"(default {DEFAULT_ALPHA_X_PX:g})",
-    )
-    parser.add_argument(
-        "--principal-point",
-        nargs=2,
-        type=float,
-        metavar=("U", "V"),
-        help="principal point, column and row [px], inside the image (default: its centre)",
-    )
+    add_camera_options(parser)
     parser.add_argument(
         "--detector", choices=detectors(), default="sift", help="feature detector (sift)"
     )
@@ -108,38 +86,6 @@ def read_image(path: Path) -> np.ndarray:
     return image
 
 
-def _lens(arguments: argparse.Namespace) -> Lens | None:
-    """The calibration file's lens, refused beside a focal length or principal point typed in."""
-    if arguments.camera is None:
-        return None
-    typed = [
-        option
-        for option, value in (
-            ("--alpha-x", arguments.alpha_x),
-            ("--principal-point", arguments.principal_point),
-        )
-        if value is not None
-    ]
-    if typed:
-        raise InputError(f"--camera gives the focal length and principal point: drop {typed[0]}")
-    return load_lens(arguments.camera)
-
-
-def _typed_point(values: list[float] | None) -> tuple[float, float] | None:
-    return None if values is None else (float(values[0]), float(values[1]))
-
-
-def _strict(value):
-    """The record as strict JSON: NaN (not measured, e.g. phi_t when held) becomes null."""
-    if isinstance(value, dict):
-        return {key: _strict(item) for key, item in value.items()}
-    if isinstance(value, list):
-        return [_strict(item) for item in value]
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
-
-
 def run(arguments: argparse.Namespace) -> dict:
     """``homovis measure``: the front end on two image files; prints the measurement and writes
     its record and figure if asked.
@@ -155,20 +101,15 @@ def run(arguments: argparse.Namespace) -> dict:
     """
     checked_output_file("--json", arguments.json)
     checked_output_file("--plot", arguments.plot, figure_formats())
-    lens = _lens(arguments)
+    camera = camera_of(arguments)
     target, current = read_image(arguments.target), read_image(arguments.current)
     if target.shape[:2] != current.shape[:2]:
         raise InputError(
             f"the images must have the same size, got {target.shape[1]} x {target.shape[0]} and "
             f"{current.shape[1]} x {current.shape[0]} px"
         )
-    point: tuple[float, float] | None
-    if lens is not None:
-        target, current = lens.rectify(target), lens.rectify(current)
-        alpha_x, point = lens.fx, (lens.cx, lens.cy)
-    else:
-        alpha_x = DEFAULT_ALPHA_X_PX if arguments.alpha_x is None else arguments.alpha_x
-        point = _typed_point(arguments.principal_point)
+    target, current = camera.ideal(target), camera.ideal(current)
+    alpha_x, point = camera.alpha_x, camera.principal_point
     checked_options(target.shape, alpha_x, point, arguments.ratio)
     if arguments.validate:
         print(f"valid: two {target.shape[1]} x {target.shape[0]} px images")
@@ -187,7 +128,7 @@ def run(arguments: argparse.Namespace) -> dict:
             f"no features to match: {result.matches.features[0]} in the target image, "
             f"{result.matches.features[1]} in the current one (blank images?)"
         )
-    record = {**result.record(), "alpha_x_px": alpha_x, "camera": lens and lens.record()}
+    record = {**result.record(), **camera.record()}
     print(
         f"status {record['status']}: h13 = {record['h13']:.3f} px, h33 = {record['h33']:.5f}, "
         f"phi = {record['phi_deg']:.3f} deg, phi_t = {record['phi_t_deg']:.3f} deg; matches: "
@@ -196,7 +137,7 @@ def run(arguments: argparse.Namespace) -> dict:
         "corners"
     )
     if arguments.json:
-        arguments.json.write_text(json.dumps(_strict(record), indent=2, allow_nan=False) + "\n")
+        arguments.json.write_text(json.dumps(strict(record), indent=2, allow_nan=False) + "\n")
     if arguments.plot:
         from homovis.figures.matches import matches_figure
 

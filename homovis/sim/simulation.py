@@ -624,7 +624,7 @@ class ControlStep:
         self.start_frame = np.full(runs, -1)
 
     def __call__(
-        self, seen: Outputs, processed: int, true_pose: np.ndarray
+        self, seen: Outputs, processed: int, true_pose: np.ndarray | None
     ) -> tuple[Command, tuple]:
         """One processed frame.
 
@@ -634,8 +634,8 @@ class ControlStep:
             The frame's measurements.
         processed : int
             Its frame number (-1: nothing processed yet).
-        true_pose : numpy.ndarray
-            (R, 3) the pose it was taken at (NaN off simulation: only oracles read it).
+        true_pose : numpy.ndarray or None
+            (R, 3) the pose it was taken at; None off simulation (only oracles read it).
 
         Returns
         -------
@@ -653,11 +653,12 @@ class ControlStep:
 
 
 def _frame_record(
-    seen: Outputs, frame: int, t: np.ndarray, period_s: float, true_pose: np.ndarray
+    seen: Outputs, frame: int, t: np.ndarray, period_s: float, true_pose: np.ndarray | None
 ) -> FrameRecord:
     """What the controller is given: the frame's measurements, its time, the true pose."""
     measured = {name: getattr(seen, name) for name in FRAME_FIELDS}
-    return FrameRecord(max(frame, 0), t, period_s, **measured, true_pose=true_pose.copy())
+    pose = None if true_pose is None else true_pose.copy()
+    return FrameRecord(max(frame, 0), t, period_s, **measured, true_pose=pose)
 
 
 # The measurement fields a frame record carries (all of Outputs but the fraction in view).

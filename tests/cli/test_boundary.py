@@ -87,7 +87,7 @@ def test_measure_exits_with_its_own_code_when_the_measurement_is_not_valid(tmp_p
 
 
 def test_every_subcommand_documents_its_exit_codes(capsys):
-    commands = ("simulate", "reproduce", "measure", "notebooks")
+    commands = ("simulate", "reproduce", "measure", "track", "notebooks")
     assert set(EXIT_CODES) == set(commands)
     for command in commands:
         with pytest.raises(SystemExit):

@@ -89,6 +89,12 @@ def files(tmp_path_factory) -> dict[str, Path]:
     (root / "camera.yaml").write_text(camera.format(k="[60, 0, 32, 0, 60, 24, 0, 0, 1]"))
     (root / "skewed.yaml").write_text(camera.format(k="[60, 1, 32, 0, 60, 24, 0, 0, 1]"))
     (root / "junk.yaml").write_text("camera_matrix: [1, 2\n")
+    # image sequences for track: a folder of two frames, an empty folder, a broken video
+    (root / "frames").mkdir()
+    Image.fromarray(noise).save(root / "frames" / "0.png")
+    Image.fromarray(noise).save(root / "frames" / "1.png")
+    (root / "empty").mkdir()
+    (root / "broken.avi").write_text("no frames here")
     (root / "out").mkdir()
     return {
         path.name: path
@@ -188,6 +194,26 @@ def test_measure_arguments(files, data):
     }
     argv = ["measure", data.draw(images), data.draw(images), *data.draw(_options(options))]
     _check("measure", [*argv, "--validate"])
+
+
+@FUZZ
+@given(data=st.data())
+def test_track_arguments(files, data):
+    images = _paths(files, "a.png", "small.png", "not_an_image.png")
+    sources = _paths(files, "frames", "empty", "broken.avi", "a.png", "x.json")
+    options = {
+        "--camera": _paths(files, "camera.yaml", "skewed.yaml", "junk.yaml").map(lambda v: [v]),
+        "--alpha-x": _values(),
+        "--principal-point": _values(2),
+        "--controller": st.one_of(st.sampled_from(controller_names()), TOKENS).map(lambda v: [v]),
+        "--fps": _values(),
+        "--front-end": st.sampled_from(["track", "detect", "klt"]).map(lambda v: [v]),
+        "--out": st.sampled_from(["r.jsonl", "r.csv", "r.txt", "missing/r.csv"]).map(
+            lambda v: [str(files["out"] / v)]
+        ),
+    }
+    argv = ["track", data.draw(images), data.draw(sources), *data.draw(_options(options))]
+    _check("track", [*argv, "--validate"])
 
 
 @FUZZ

@@ -310,10 +310,10 @@ def test_measure_cli_writes_the_record_as_strict_json(tmp_path, target_image):
 
 
 def test_a_record_without_h_is_written_with_nulls_not_nan():
-    from homovis.cli.measure import _strict
+    from homovis.cli.camera_options import strict
 
     nan = float("nan")
-    assert _strict({"H": [[nan, 1.0]], "phi_t_deg": nan, "status": "x"}) == {
+    assert strict({"H": [[nan, 1.0]], "phi_t_deg": nan, "status": "x"}) == {
         "H": [[None, 1.0]],
         "phi_t_deg": None,
         "status": "x",

@@ -1,0 +1,236 @@
+"""``homovis track TARGET_IMAGE SOURCE``: the front end and a controller on an image sequence.
+
+Every frame of the source (``homovis.images.sources``: a folder, a video, a camera device)
+is measured against the target image, by the tracking front end
+(``homovis.images.tracking.PlaneTracker``) or with ``--front-end detect`` by the detection
+pipeline on every frame, and the chosen controller computes the command it would send, as
+the simulated loop does (``homovis.sim.simulation.ControlStep``: the trajectories start at
+the first valid frame; a frame without a usable H keeps the last values).  Each frame's
+record is the ``measure --json`` record plus ``frame``, ``stamp_s``, the tracker's state and
+the command (``v_m_s``, ``omega_deg_s``, ``command_status``), written as JSON lines or CSV.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from homovis.cli.boundary import (
+    EXIT_CODES,
+    VALIDATE_HELP,
+    checked_output_file,
+    exit_codes_epilog,
+)
+from homovis.cli.camera_options import add_camera_options, camera_of, strict
+from homovis.cli.measure import exit_code, read_image
+from homovis.controllers.registry import controller_names, make_controller
+from homovis.core.validation import InputError
+from homovis.generated.statuses import Status
+from homovis.images.pair import PairMeasurement, checked_options, detect, measure_images
+from homovis.images.sources import FPS_BOUND, FrameSource, open_frames
+from homovis.images.tracking import PlaneTracker
+from homovis.sim.frame_outputs import PairOutputs, initial_outputs
+from homovis.sim.simulation import ControlStep, SimulationSettings
+
+OUTPUT_FORMATS = ("jsonl", "csv")
+SEED = 0  # the epipole fit's hypotheses: frame k draws from (SEED, k)
+
+
+def add_parser(commands) -> None:
+    """Add ``homovis track`` to the subcommands.
+
+    Parameters
+    ----------
+    commands : argparse subparsers
+    """
+    parser = commands.add_parser(
+        "track",
+        help="measure an image sequence against a target image and compute the commands",
+        description="The front end and a controller on a folder of images, a video file or a "
+        "camera device, frame by frame (homovis.cli.track).",
+        epilog=exit_codes_epilog("track"),
+    )
+    parser.add_argument("target", type=Path, metavar="TARGET_IMAGE")
+    parser.add_argument(
+        "source",
+        metavar="SOURCE",
+        help="a folder of images (sorted by name), a video file, or a camera device index",
+    )
+    add_camera_options(parser)
+    parser.add_argument(
+        "--controller", choices=controller_names(), default="extended", help="(extended)"
+    )
+    parser.add_argument(
+        "--fps",
+        type=float,
+        help=f"frames per second of a folder (or a video without its own), in "
+        f"[{FPS_BOUND[0]:g}, {FPS_BOUND[1]:g}] (default 10); the controller's period is 1/fps",
+    )
+    parser.add_argument("--front-end", choices=("track", "detect"), default="track", help="(track)")
+    parser.add_argument(
+        "--out", type=Path, metavar="FILE", help="every frame's record: .jsonl or .csv"
+    )
+    parser.add_argument("--validate", action="store_true", help=VALIDATE_HELP)
+
+
+def run(arguments: argparse.Namespace) -> dict:
+    """``homovis track``: every frame measured and its command computed (module docstring).
+
+    Parameters
+    ----------
+    arguments : argparse.Namespace
+
+    Returns
+    -------
+    dict
+        The last frame's record (empty with ``--validate``).
+    """
+    checked_output_file("--out", arguments.out, OUTPUT_FORMATS)
+    camera = camera_of(arguments)
+    source = open_frames(arguments.source, arguments.fps)
+    target = camera.ideal(read_image(arguments.target))
+    if (target.shape[1], target.shape[0]) != source.size:
+        raise InputError(
+            f"the target image is {target.shape[1]} x {target.shape[0]} px, the sequence "
+            f"{source.size[0]} x {source.size[1]} px"
+        )
+    checked_options(target.shape, camera.alpha_x, camera.principal_point, 0.75)
+    settings = SimulationSettings(
+        controller=make_controller(arguments.controller), period_s=1.0 / source.fps
+    )
+    _refuse_oracles(settings)
+    if arguments.validate:
+        print(f"valid: {source.kind} {source.location}, {source.size[0]} x {source.size[1]} px")
+        return {}
+    return _tracked(arguments, camera, source, target, settings)
+
+
+def _refuse_oracles(settings: SimulationSettings) -> None:
+    """A controller that needs the true pose (an oracle) cannot run on recorded images."""
+    probe = ControlStep(settings, 1, settings.period_s)
+    try:
+        probe(initial_outputs(1), 0, None)
+    except InputError as error:
+        raise InputError(f"--controller {settings.controller.name}: {error}") from None
+
+
+def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
+    """The loop over the frames; writes the records and prints the achieved rate."""
+    features = detect(target)
+    tracker = PlaneTracker(features, camera.alpha_x, camera.principal_point)
+    control = ControlStep(settings, 1, settings.period_s)
+    outputs = PairOutputs(1)
+    writer = _Writer(arguments.out)
+    record: dict = {}
+    costs = []
+    began = time.perf_counter()
+    frames = tqdm(source.frames(), total=source.count, desc="homovis track", unit="frame")
+    for index, (stamp, image) in enumerate(frames):
+        rng = np.random.default_rng([SEED, index])
+        started = time.perf_counter()
+        measured, state = _measured(arguments.front_end, tracker, features, camera, image, rng)
+        costs.append(time.perf_counter() - started)
+        fraction = np.array([len(measured.matches.target_px) / max(1, len(features.points))])
+        seen = outputs.update([measured], fraction)
+        _, (v, omega, status, _) = control(seen, index, None)
+        record = {
+            "frame": index,
+            "stamp_s": stamp,
+            **measured.record(),
+            **camera.record(),
+            "track_state": state,
+            "v_m_s": float(v[0]),
+            "omega_deg_s": float(np.degrees(omega[0])),
+            "command_status": Status(int(status[0])).name.lower(),
+        }
+        writer.write(record)
+    writer.close()
+    elapsed = time.perf_counter() - began
+    count = len(costs)
+    if count == 0:
+        raise InputError(f"no frame could be decoded from {source.location}")
+    print(
+        f"{count} frames in {elapsed:.1f} s: {count / elapsed:.1f} frames/s; front end median "
+        f"{np.median(costs) * 1e3:.1f} ms a frame; last frame: status {record['status']}, "
+        f"v = {record['v_m_s']:.3f} m/s, omega = {record['omega_deg_s']:.2f} deg/s"
+    )
+    return record
+
+
+def _measured(front_end: str, tracker, features, camera, image, rng) -> tuple[PairMeasurement, str]:
+    """One frame through the chosen front end, and the tracker's state name."""
+    ideal = camera.ideal(image)
+    if front_end == "detect":
+        found = measure_images(features, ideal, camera.alpha_x, camera.principal_point, rng=rng)
+        return found, "detected"
+    tracked = tracker.measure(ideal, rng)
+    return tracked.measurement, tracked.track.state.name.lower()
+
+
+class _Writer:
+    """Records to a JSON-lines or CSV file (None: nowhere); CSV flattens H and the epipoles."""
+
+    def __init__(self, path: Path | None) -> None:
+        self.path = path
+        self._handle: TextIO | None = None if path is None else path.open("w", newline="")
+        self._csv: csv.DictWriter | None = None
+
+    def write(self, record: dict) -> None:
+        if self._handle is None:
+            return
+        if self.path is not None and self.path.suffix.lower() == ".csv":
+            row = _flat(strict(record))
+            if self._csv is None:
+                self._csv = csv.DictWriter(self._handle, fieldnames=list(row))
+                self._csv.writeheader()
+            self._csv.writerow(row)
+        else:
+            self._handle.write(json.dumps(strict(record), allow_nan=False) + "\n")
+
+    def close(self) -> None:
+        if self._handle is not None:
+            self._handle.close()
+
+
+def _flat(record: dict, prefix: str = "") -> dict:
+    """A record as one CSV row: H as H11..H33, other lists as numbered columns, nested
+    records as prefixed columns, missing epipoles as three empty columns."""
+    row: dict = {}
+    for key, value in record.items():
+        name = prefix + key
+        if key == "H":
+            row.update({f"H{i + 1}{j + 1}": value[i][j] for i in range(3) for j in range(3)})
+        elif isinstance(value, dict):
+            row.update(_flat(value, f"{name}_"))
+        elif key.startswith("epipole") and value is None:
+            row.update({f"{name}_{i}": None for i in range(3)})
+        elif isinstance(value, list):
+            row.update({f"{name}_{i}": item for i, item in enumerate(value)})
+        else:
+            row[name] = value
+    return row
+
+
+def track_exit_code(record: dict) -> int:
+    """The exit code of ``homovis track`` for its last frame's record (``EXIT_CODES["track"]``,
+    as ``measure``'s for one pair).
+
+    Parameters
+    ----------
+    record : dict
+        The last frame's record (empty with ``--validate``).
+
+    Returns
+    -------
+    int
+    """
+    codes = list(EXIT_CODES["track"].values())
+    measure_codes = list(EXIT_CODES["measure"].values())
+    return codes[measure_codes.index(exit_code(record))]

@@ -1,0 +1,129 @@
+"""``homovis track``: a folder, a video, the records, the commands, bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+pytest.importorskip("skimage")
+
+from homovis.cli.main import main  # noqa: E402
+from homovis.images.rendering import default_world, render  # noqa: E402
+from homovis.model.camera import Camera  # noqa: E402
+from homovis.model.scene import Plane  # noqa: E402
+from homovis.model.truth import homography_of_pose  # noqa: E402
+
+CAMERA, PLANE = Camera(600.0, 600.0), Plane()
+FRAMES = 12
+POSES = np.array([[-3.0 + 0.03 * k, -10.0 + 0.1 * k, 0.15 - 0.002 * k] for k in range(FRAMES)])
+
+
+@pytest.fixture(scope="module")
+def sequence(tmp_path_factory):
+    """A rendered target, the same sequence as a folder of PNGs and as a lossless video."""
+    root = tmp_path_factory.mktemp("sequence")
+    world, rng = default_world(PLANE), np.random.default_rng(0)
+    cv2.imwrite(str(root / "target.png"), render(world, CAMERA, np.zeros(3), 0.5, 1.0, rng, True))
+    (root / "frames").mkdir()
+    video = cv2.VideoWriter(
+        str(root / "run.avi"), cv2.VideoWriter_fourcc(*"FFV1"), 10, (640, 480), False
+    )
+    for k, pose in enumerate(POSES):
+        image = render(world, CAMERA, pose, 0.5, 1.0, rng, True)
+        cv2.imwrite(str(root / "frames" / f"{k:04d}.png"), image)
+        video.write(image)
+    video.release()
+    return root
+
+
+def _records(path):
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def test_a_folder_and_a_lossless_video_of_it_give_the_same_records(sequence, tmp_path):
+    target = str(sequence / "target.png")
+    assert (
+        main(["track", target, str(sequence / "frames"), "--out", str(tmp_path / "a.jsonl")]) == 0
+    )
+    assert (
+        main(["track", target, str(sequence / "run.avi"), "--out", str(tmp_path / "b.jsonl")]) == 0
+    )
+    folder, video = _records(tmp_path / "a.jsonl"), _records(tmp_path / "b.jsonl")
+    stamps = [[r.pop("stamp_s") for r in records] for records in (folder, video)]
+    assert len(folder) == FRAMES and folder == video  # FFV1 is lossless: not one bit differs
+    # the folder's stamps are i / fps, the video's its container's milliseconds / 1000
+    assert stamps[0] == pytest.approx(stamps[1], abs=1e-12)
+    assert stamps[0] == pytest.approx(np.arange(FRAMES) / 10.0)
+
+
+def test_every_frame_is_measured_and_commanded(sequence, tmp_path, capsys):
+    out = tmp_path / "run.jsonl"
+    argv = ["track", str(sequence / "target.png"), str(sequence / "frames"), "--out", str(out)]
+    assert main(argv) == 0
+    assert f"{FRAMES} frames in" in capsys.readouterr().out
+    records = _records(out)
+    truth = homography_of_pose(POSES, CAMERA, PLANE)
+    assert [r["frame"] for r in records] == list(range(FRAMES))
+    assert records[0]["track_state"] == "detected"
+    assert {r["track_state"] for r in records[1:]} == {"tracked"}
+    h13_error = np.abs([r["h13"] for r in records] - truth[:, 0, 2])
+    assert np.median(h13_error) < 0.1, h13_error  # the tracker's target on rendered loops
+    assert all(r["status"] == "ok" and r["command_status"] == "ok" for r in records)
+    speeds = np.array([r["v_m_s"] for r in records])
+    assert np.all(np.isfinite(speeds)) and np.all(speeds > 0)  # 10 m ahead: driving forward
+    assert records[0]["alpha_x_px"] == 600.0 and records[0]["camera"] is None
+
+
+def test_csv_holds_the_same_numbers_as_json_lines(sequence, tmp_path):
+    target, frames = str(sequence / "target.png"), str(sequence / "frames")
+    assert main(["track", target, frames, "--out", str(tmp_path / "r.csv")]) == 0
+    assert main(["track", target, frames, "--out", str(tmp_path / "r.jsonl")]) == 0
+    with (tmp_path / "r.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    records = _records(tmp_path / "r.jsonl")
+    assert len(rows) == len(records) == FRAMES
+    for row, record in zip(rows, records, strict=True):
+        assert float(row["h13"]) == record["h13"] and float(row["H33"]) == record["H"][2][2]
+        assert float(row["omega_deg_s"]) == record["omega_deg_s"]
+        assert float(row["epipole_current_2"]) == record["epipole_current"][2]
+        assert row["track_state"] == record["track_state"]
+
+
+def test_the_detection_front_end_detects_every_frame(sequence, tmp_path):
+    frames = tmp_path / "two"
+    frames.mkdir()
+    for k in range(2):
+        (frames / f"{k}.png").write_bytes((sequence / "frames" / f"{k:04d}.png").read_bytes())
+    out = tmp_path / "d.jsonl"
+    argv = ["track", str(sequence / "target.png"), str(frames), "--front-end", "detect"]
+    assert main([*argv, "--out", str(out)]) == 0
+    assert [r["track_state"] for r in _records(out)] == ["detected", "detected"]
+
+
+def test_bad_sources_and_options_exit_2_with_one_line(sequence, tmp_path, capsys):
+    target = str(sequence / "target.png")
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "broken.avi").write_text("not a video")
+    small = tmp_path / "small"
+    small.mkdir()
+    cv2.imwrite(str(small / "0.png"), np.zeros((100, 120), np.uint8))
+    frames = str(sequence / "frames")
+    cases = {
+        (target, str(tmp_path / "missing")): "no such folder, video file or device",
+        (target, str(tmp_path / "empty")): "no images",
+        (target, str(tmp_path / "broken.avi")): "not a video OpenCV can read",
+        (target, str(small)): "the target image is 640 x 480 px, the sequence 120 x 100 px",
+        (target, frames, "--out", str(tmp_path / "r.txt")): "not a format it writes",
+        (target, frames, "--fps", "0"): "fps",
+        (target, frames, "--controller", "pose-oracle"): "needs the true pose",
+        (target, frames, "--alpha-x", "1e9"): "alpha_x",
+    }
+    for arguments, message in cases.items():
+        assert main(["track", *arguments]) == 2, arguments
+        error = capsys.readouterr().err
+        assert message in error and len(error.strip().splitlines()) == 1, error
+    assert main(["track", target, frames, "--validate"]) == 0
