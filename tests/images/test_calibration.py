@@ -12,12 +12,11 @@ pytest.importorskip("skimage")
 
 from homovis.cli.main import main  # noqa: E402
 from homovis.core.validation import InputError  # noqa: E402
+from homovis.experiments.lens import LENS, POSES, WAYS, ideal_camera, lens_errors, lens_image  # noqa: E402
 from homovis.images.calibration import Lens, load_lens  # noqa: E402
-from homovis.images.pair import measure_images  # noqa: E402
-from homovis.images.rendering import default_world, render  # noqa: E402
 from homovis.model.camera import Camera  # noqa: E402
 from homovis.model.scene import Plane  # noqa: E402
-from homovis.model.truth import homography_of_pose, target_bearing  # noqa: E402
+from homovis.model.truth import homography_of_pose  # noqa: E402
 
 # The issue's lens (k1 = -0.3, k2 = 0.1), non-square pixels and an off-centre principal point
 K = np.array([[600.0, 0.0, 323.5], [0.0, 630.0, 236.5], [0.0, 0.0, 1.0]])
@@ -103,53 +102,12 @@ def test_a_bad_calibration_file_names_itself_and_what_is_wrong(tmp_path, write, 
     assert "camera.yaml" in str(raised.value)
 
 
-WORLD_PLANE = Plane()
-# the ideal camera the rectified images belong to: alpha = f_x, the calibrated principal point
-IDEAL = Camera(600.0, 600.0, K[0, 2] - 319.5, K[1, 2] - 239.5)
-POSES = np.array(
-    [[-2, -12, 0.1], [1.5, -9, -0.15], [-4, -15, 0.2], [0.5, -6, 0.05], [3, -14, -0.1]]
-)
-
-
-def _image(pose, seed: int) -> np.ndarray:
-    noise = np.random.default_rng(seed).standard_normal((480, 640)).astype(np.float32)
-    world = default_world(WORLD_PLANE)
-    return render(
-        world, IDEAL, np.asarray(pose, float), 0.5, 1.0, grayscale=True, noise_draws=noise
-    )
-
-
-def _median_errors(pairs) -> np.ndarray:
-    """Median |error| of h13 [px], h33, phi and phi_t [deg] over the poses; H is measured in
-    pixels centred on the principal point, so the truth is the centred camera's."""
-    errors = []
-    for pose, (target, current) in zip(POSES, pairs, strict=True):
-        rng = np.random.default_rng(0)
-        found = measure_images(target, current, 600.0, (K[0, 2], K[1, 2]), rng=rng)
-        truth = homography_of_pose(pose[None], Camera(600.0, 600.0), WORLD_PLANE)[0]
-        bearing = target_bearing(pose[None])[0]
-        errors.append(
-            [
-                abs(found.h13 - truth[0, 2]),
-                abs(found.h33 - truth[2, 2]),
-                np.degrees(abs(found.phi - pose[2])),
-                np.degrees(abs(found.phi_t - bearing)),
-            ]
-        )
-    return np.median(errors, 0)
-
-
 def test_through_a_distorting_lens_the_calibration_keeps_the_undistorted_accuracy():
-    lens = Lens(600.0, 630.0, K[0, 2], K[1, 2], DISTORTION, 640, 480)
-    target = _image((0.0, 0.0, 0.0), 0)
-    ideal = [(target, _image(pose, i + 1)) for i, pose in enumerate(POSES)]
-    taken = [(lens.distort(a), lens.distort(b)) for a, b in ideal]
-    undistorted = _median_errors(ideal)
-    calibrated = _median_errors([(lens.rectify(a), lens.rectify(b)) for a, b in taken])
-    ignored = _median_errors(taken)
-    assert (calibrated <= 1.5 * undistorted).all(), (calibrated, undistorted)
+    found = lens_errors()
+    undistorted, calibrated, ignored = (np.array(list(found[way].values())) for way in WAYS)
+    assert (calibrated <= 1.5 * undistorted).all(), found
     # without the file the lens costs pixels in h13 and a third of a degree in phi
-    assert ignored[0] > 20 * undistorted[0] and ignored[2] > 10 * undistorted[2], ignored
+    assert ignored[0] > 20 * undistorted[0] and ignored[2] > 10 * undistorted[2], found
 
 
 def test_rectifying_an_ideal_camera_changes_nothing():
@@ -162,19 +120,18 @@ def test_rectifying_an_ideal_camera_changes_nothing():
 
 
 def test_measure_with_a_camera_file_says_which_camera_it_used(tmp_path):
-    lens = Lens(600.0, 630.0, K[0, 2], K[1, 2], DISTORTION, 640, 480)
-    paths = []
+    camera, paths = ideal_camera(LENS), []
     for name, pose, seed in (("t.png", (0.0, 0.0, 0.0), 0), ("c.png", POSES[0], 1)):
-        cv2.imwrite(str(tmp_path / name), lens.distort(_image(pose, seed)))
+        cv2.imwrite(str(tmp_path / name), LENS.distort(lens_image(camera, pose, seed)))
         paths.append(str(tmp_path / name))
-    camera, out = _ros(tmp_path / "camera.yaml"), tmp_path / "record.json"
-    assert main(["measure", *paths, "--camera", str(camera), "--json", str(out)]) == 0
+    calibration, out = _ros(tmp_path / "camera.yaml"), tmp_path / "record.json"
+    assert main(["measure", *paths, "--camera", str(calibration), "--json", str(out)]) == 0
     record = json.loads(out.read_text())
     assert record["alpha_x_px"] == 600.0 and record["principal_point_px"] == [323.5, 236.5]
     assert record["camera"]["distortion_model"] == "plumb_bob"
-    assert record["camera"]["fy_px"] == 630.0 and record["camera"]["source"] == str(camera)
+    assert record["camera"]["fy_px"] == 630.0 and record["camera"]["source"] == str(calibration)
     assert len(record["epipole_current"]) == 3 and len(record["epipole_target"]) == 3
-    truth = homography_of_pose(POSES[:1], Camera(600.0, 600.0), WORLD_PLANE)[0]
+    truth = homography_of_pose(POSES[:1], Camera(600.0, 600.0), Plane())[0]
     assert abs(record["h13"] - truth[0, 2]) < 0.1
 
 

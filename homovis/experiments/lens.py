@@ -1,0 +1,129 @@
+"""The front end through a distorting lens, read with its calibration file or not.
+
+Rendered pairs (the ideal camera: alpha = 600 px, the principal point 4 px right of and 3 px
+above the centre) are taken through a lens with k1 = -0.3, k2 = 0.1 and f_y = 630 px
+(``homovis.images.calibration.Lens.distort``), then measured three ways: the ideal images
+themselves, the lens's images rectified with the calibration (``Lens.rectify``, what
+``--camera FILE`` does), and the lens's images as they are (the calibration ignored).
+``python -m homovis.experiments.lens`` prints the medians.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from homovis.images.calibration import Lens
+from homovis.images.pair import measure_images
+from homovis.images.rendering import default_world, render
+from homovis.model.camera import Camera
+from homovis.model.scene import Plane
+from homovis.model.truth import homography_of_pose, target_bearing
+
+LENS = Lens(600.0, 630.0, 323.5, 236.5, (-0.3, 0.1, 0.0, 0.0, 0.0), 640, 480, "k1 -0.3, k2 0.1")
+POSES = np.array(
+    [[-2, -12, 0.1], [1.5, -9, -0.15], [-4, -15, 0.2], [0.5, -6, 0.05], [3, -14, -0.1]]
+)
+QUANTITIES = ("h13_px", "h33", "phi_deg", "phi_t_deg")
+WAYS = ("undistorted", "calibrated", "ignored")
+
+
+def ideal_camera(lens: Lens) -> Camera:
+    """The camera the rectified images belong to.
+
+    Parameters
+    ----------
+    lens : Lens
+
+    Returns
+    -------
+    Camera
+        alpha_x = alpha_y = f_x [px], the calibrated principal point as an offset from the
+        image centre [px].
+    """
+    centre = ((lens.width - 1) / 2, (lens.height - 1) / 2)
+    return Camera(
+        lens.fx, lens.fx, lens.cx - centre[0], lens.cy - centre[1], 0.0, lens.width, lens.height
+    )
+
+
+def lens_image(camera: Camera, pose, seed: int) -> np.ndarray:
+    """A grey rendered image of the default world, blurred and with sensor noise.
+
+    Parameters
+    ----------
+    camera : Camera
+    pose : array_like
+        (3,) x [m], z [m], phi [rad].
+    seed : int
+        The sensor noise's seed.
+
+    Returns
+    -------
+    numpy.ndarray
+        (height, width) uint8.
+    """
+    noise = np.random.default_rng(seed).standard_normal((camera.height, camera.width))
+    world = default_world(Plane())
+    pose = np.asarray(pose, float)
+    return render(
+        world, camera, pose, 0.5, 1.0, grayscale=True, noise_draws=noise.astype(np.float32)
+    )
+
+
+def _median_errors(lens: Lens, pairs: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, float]:
+    """Median |error| over ``POSES``; H is measured in pixels centred on the principal point,
+    so the truth is that of the camera without the offset."""
+    centred = Camera(lens.fx, lens.fx, 0.0, 0.0, 0.0, lens.width, lens.height)
+    errors = []
+    for pose, (target, current) in zip(POSES, pairs, strict=True):
+        found = measure_images(
+            target, current, lens.fx, (lens.cx, lens.cy), rng=np.random.default_rng(0)
+        )
+        truth = homography_of_pose(pose[None], centred, Plane())[0]
+        errors.append(
+            [
+                abs(found.h13 - truth[0, 2]),
+                abs(found.h33 - truth[2, 2]),
+                np.degrees(abs(found.phi - pose[2])),
+                np.degrees(abs(found.phi_t - target_bearing(pose[None])[0])),
+            ]
+        )
+    return dict(zip(QUANTITIES, np.median(errors, 0).tolist(), strict=True))
+
+
+def lens_errors(lens: Lens = LENS) -> dict[str, dict[str, float]]:
+    """The medians of the three ways (module docstring).
+
+    Parameters
+    ----------
+    lens : Lens
+        The lens the pairs are taken through.
+
+    Returns
+    -------
+    dict
+        ``undistorted``, ``calibrated``, ``ignored`` -> quantity -> median absolute error
+        (h13 [px], h33 [-], phi and phi_t [deg]).
+    """
+    camera = ideal_camera(lens)
+    target = lens_image(camera, (0.0, 0.0, 0.0), 0)
+    ideal = [(target, lens_image(camera, pose, k + 1)) for k, pose in enumerate(POSES)]
+    taken = [(lens.distort(a), lens.distort(b)) for a, b in ideal]
+    rectified = [(lens.rectify(a), lens.rectify(b)) for a, b in taken]
+    return {
+        way: _median_errors(lens, pairs)
+        for way, pairs in zip(WAYS, (ideal, rectified, taken), strict=True)
+    }
+
+
+def main() -> None:
+    """Print the medians as a Markdown table."""
+    found = lens_errors()
+    print("| images | h13 [px] | h33 | phi [deg] | phi_t [deg] |")
+    print("|---|---|---|---|---|")
+    for way, errors in found.items():
+        print(f"| {way} | " + " | ".join(f"{errors[q]:.3g}" for q in QUANTITIES) + " |")
+
+
+if __name__ == "__main__":
+    main()
