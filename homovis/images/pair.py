@@ -12,7 +12,9 @@ separated; a camera gives two images.  ``measure_images`` finds them:
    CANDIDATES consensus sets (``_consensus``); each H refined on the images themselves
    (``homovis.images.plane_alignment``: Shi-Tomasi corners of the target tracked by Lucas-Kanade
    into the current image warped by H) and the one whose corners cover the most of the
-   view is the plane; its matches are those within a few times their RMS residual.
+   view is the plane; its matches are those within a few times their RMS residual. If
+   that plane's corners do not lie on one H (RMS above ``MAX_ALIGNED_RMS_PX``: no dominant
+   plane in the scene), the alignment is dropped and H comes from the matches;
    Without the images (``measure_matches`` given matches only, or ``align=False``) the
    plane is chosen from the matches (``_dominant_plane``) and refitted to them by the DLT
    (``_plane_matches``);
@@ -73,6 +75,12 @@ CANDIDATES = 3  # consensus sets compared on the images for the plane ...
 RIVAL_COUNT = 8  # ... each after the first with at least this many matches
 RIVAL_MATCHES = 0.5
 RIVAL_AREA = 2.0
+# The alignment is kept only when its corners lie on one H to within this RMS [px]; beyond
+# it they are not on a plane (a real scene without a dominant plane) and H comes from the
+# matches alone. Chosen on the 625 rendered pairs of ``homovis.experiments.rendered`` (their
+# aligned RMS: median 0.16 px, p99 0.58, largest 1.71 px, an oblique far view), evaluated on a
+# real stereo pair (2.48 and 2.54 px; docs: the vision front end). The margins are thin.
+MAX_ALIGNED_RMS_PX = 2.0
 
 
 def detectors() -> tuple[str, ...]:
@@ -598,13 +606,14 @@ def _plane(
     """The plane's matches, every match's residual [px], the threshold that chose them [px]
     and the points H is to be fitted to: with the views, the consensus whose H aligns the
     most corners of the images and that H refined on them (``_aligned_plane``); otherwise
-    (or when no consensus aligns) ``_plane_matches`` and its matches."""
+    (when no consensus aligns, or its corners fit H worse than ``MAX_ALIGNED_RMS_PX``)
+    ``_plane_matches`` and its matches."""
     candidates = _consensus(p1, p2, threshold_px)
     target, current = views if views is not None else (None, None)
     if target and current and target.image is not None and current.image is not None:
         corners = target.corners if target.corners is not None else target_corners(target.image)
         alignment = _aligned_plane(candidates, target.image, current.image, corners, centre)
-        if alignment is not None:
+        if alignment is not None and alignment.rms_px <= MAX_ALIGNED_RMS_PX:
             residual = np.linalg.norm(apply(alignment.H, p1) - p2, axis=-1)
             chosen = residual < threshold_px
             rms = float(np.sqrt(np.mean(residual[chosen] ** 2))) if chosen.any() else threshold_px
