@@ -171,6 +171,16 @@ class Lens:
             )
         return image
 
+    def _remapped(self, image: np.ndarray, maps: str) -> np.ndarray:
+        """The image resampled through the named maps (bilinear; itself when ideal)."""
+        image = self._checked_image(image)
+        if self.is_ideal:
+            return image
+        columns, rows = getattr(self, maps)
+        return np.asarray(
+            cv2.remap(image, columns, rows, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+        )
+
     def rectify(self, image: np.ndarray) -> np.ndarray:
         """The image the ideal camera (``ideal_K``, no distortion) would have taken.
 
@@ -185,13 +195,7 @@ class Lens:
             The same shape and dtype; bilinear resampling (the image itself when
             ``is_ideal``).
         """
-        image = self._checked_image(image)
-        if self.is_ideal:
-            return image
-        columns, rows = self._rectify_maps
-        return np.asarray(
-            cv2.remap(image, columns, rows, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-        )
+        return self._remapped(image, "_rectify_maps")
 
     def distort(self, image: np.ndarray) -> np.ndarray:
         """The image this lens takes of what the ideal camera sees (``rectify``'s inverse).
@@ -206,13 +210,7 @@ class Lens:
         numpy.ndarray
             The same shape and dtype; bilinear resampling.
         """
-        image = self._checked_image(image)
-        if self.is_ideal:
-            return image
-        columns, rows = self._distort_maps
-        return np.asarray(
-            cv2.remap(image, columns, rows, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-        )
+        return self._remapped(image, "_distort_maps")
 
     def record(self) -> dict:
         """What a record says of the camera it used.

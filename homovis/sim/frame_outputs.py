@@ -83,6 +83,36 @@ class Held:
     epipole_target: np.ndarray
     phi_t_held: np.ndarray  # (R,) bool: measured this frame, phi_t kept from before
 
+    def outputs(
+        self, status: np.ndarray, reliable: np.ndarray, fraction: np.ndarray, **optional
+    ) -> Outputs:
+        """The frame's ``Outputs`` with these held values.
+
+        Parameters
+        ----------
+        status, reliable, fraction : numpy.ndarray
+            (R,) as in ``Outputs``.
+        **optional
+            ``plane_inliers``, ``target_plane_px``, ``current_plane_px`` (simulated images).
+
+        Returns
+        -------
+        Outputs
+        """
+        return Outputs(
+            self.h13,
+            self.h33,
+            self.phi,
+            self.phi_t,
+            status,
+            reliable,
+            fraction,
+            self.H,
+            self.epipole_current,
+            self.epipole_target,
+            **optional,
+        )
+
 
 def hold_last_values(
     last: Outputs, fresh: Outputs, measured: np.ndarray, has_phi_t: np.ndarray
@@ -196,16 +226,5 @@ class PairOutputs:
         reliable = status == Status.OK
         fresh = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t)
         held = hold_last_values(last, fresh, measured, self._has_phi_t)
-        self.last = Outputs(
-            held.h13,
-            held.h33,
-            held.phi,
-            held.phi_t,
-            status,
-            reliable,
-            fraction,
-            held.H,
-            held.epipole_current,
-            held.epipole_target,
-        )
+        self.last = held.outputs(status, reliable, fraction)
         return self.last

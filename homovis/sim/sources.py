@@ -171,20 +171,13 @@ class ImageMeasurement:
         fresh = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t)
         held = hold_last_values(last, fresh, measured, self._has_phi_t)
         status[held.phi_t_held] = Status.PHI_T_HELD
-        self._last = Outputs(
-            held.h13,
-            held.h33,
-            held.phi,
-            held.phi_t,
+        self._last = held.outputs(
             status,
             reliable,
             fraction,
-            held.H,
-            held.epipole_current,
-            held.epipole_target,
-            inliers,
-            self.target.plane_px,
-            view.plane_px,
+            plane_inliers=inliers,
+            target_plane_px=self.target.plane_px,
+            current_plane_px=view.plane_px,
         )
         return self._last
 
