@@ -127,3 +127,29 @@ def test_bad_sources_and_options_exit_2_with_one_line(sequence, tmp_path, capsys
         error = capsys.readouterr().err
         assert message in error and len(error.strip().splitlines()) == 1, error
     assert main(["track", target, frames, "--validate"]) == 0
+
+
+def test_a_sequence_through_a_distorting_lens_is_read_with_its_calibration(sequence, tmp_path):
+    from homovis.experiments.lens import LENS, ideal_camera, lens_image
+
+    camera = ideal_camera(LENS)
+    (tmp_path / "frames").mkdir()
+    cv2.imwrite(str(tmp_path / "target.png"), LENS.distort(lens_image(camera, np.zeros(3), 0)))
+    for k, pose in enumerate(POSES[:4]):
+        image = LENS.distort(lens_image(camera, pose, k + 1))
+        cv2.imwrite(str(tmp_path / "frames" / f"{k}.png"), image)
+    calibration = tmp_path / "camera.yaml"
+    calibration.write_text(
+        "image_width: 640\nimage_height: 480\n"
+        "camera_matrix: {rows: 3, cols: 3, data: [600, 0, 323.5, 0, 630, 236.5, 0, 0, 1]}\n"
+        "distortion_model: plumb_bob\n"
+        "distortion_coefficients: {rows: 1, cols: 5, data: [-0.3, 0.1, 0, 0, 0]}\n"
+    )
+    out = tmp_path / "run.jsonl"
+    argv = ["track", str(tmp_path / "target.png"), str(tmp_path / "frames")]
+    assert main([*argv, "--camera", str(calibration), "--out", str(out)]) == 0
+    records = _records(out)
+    truth = homography_of_pose(POSES[:4], CAMERA, PLANE)  # centred on the principal point
+    assert np.median(np.abs([r["h13"] for r in records] - truth[:, 0, 2])) < 0.1
+    assert records[0]["camera"]["distortion_model"] == "plumb_bob"
+    assert records[0]["principal_point_px"] == [323.5, 236.5]
