@@ -1,7 +1,7 @@
 """``homovis track TARGET_IMAGE SOURCE``: the front end and a controller on an image sequence.
 
-Every frame of the source (``homovis.images.sources``: a folder, a video, a camera device)
-is measured against the target image, by the tracking front end
+Every frame of the source (``homovis.images.sources``: a folder, a video, a camera device,
+a ROS 2 bag) is measured against the target image, by the tracking front end
 (``homovis.images.tracking.PlaneTracker``) or with ``--front-end detect`` by the detection
 pipeline on every frame, and the chosen controller computes the command it would send, as
 the simulated loop does (``homovis.sim.simulation.ControlStep``: the trajectories start at
@@ -53,15 +53,16 @@ def add_parser(commands) -> None:
     parser = commands.add_parser(
         "track",
         help="measure an image sequence against a target image and compute the commands",
-        description="The front end and a controller on a folder of images, a video file or a "
-        "camera device, frame by frame (homovis.cli.track).",
+        description="The front end and a controller on a folder of images, a video file, a "
+        "camera device or a ROS 2 bag, frame by frame (homovis.cli.track).",
         epilog=exit_codes_epilog("track"),
     )
     parser.add_argument("target", type=Path, metavar="TARGET_IMAGE")
     parser.add_argument(
         "source",
         metavar="SOURCE",
-        help="a folder of images (sorted by name), a video file, or a camera device index",
+        help="a folder of images (sorted by name), a video file, a camera device index, or a "
+        "ROS 2 bag (a folder with metadata.yaml; SQLite or MCAP storage)",
     )
     add_camera_options(parser)
     parser.add_argument(
@@ -72,6 +73,10 @@ def add_parser(commands) -> None:
         type=float,
         help=f"frames per second of a folder (or a video without its own), in "
         f"[{FPS_BOUND[0]:g}, {FPS_BOUND[1]:g}] (default 10); the controller's period is 1/fps",
+    )
+    parser.add_argument(
+        "--topic",
+        help="a ROS 2 bag's sensor_msgs/Image or CompressedImage topic (default: its only one)",
     )
     parser.add_argument("--front-end", choices=("track", "detect"), default="track", help="(track)")
     parser.add_argument(
@@ -94,7 +99,7 @@ def run(arguments: argparse.Namespace) -> dict:
     """
     checked_output_file("--out", arguments.out, OUTPUT_FORMATS)
     camera = camera_of(arguments)
-    source = open_frames(arguments.source, arguments.fps)
+    source = open_frames(arguments.source, arguments.fps, arguments.topic)
     target = camera.ideal(read_image(arguments.target))
     if (target.shape[1], target.shape[0]) != source.size:
         raise InputError(

@@ -8,7 +8,12 @@ yields ``(stamp_s, image)`` in order:
 - a **video file**: every frame OpenCV decodes, stamps from the container when it has
   them, else ``i / fps``;
 - a **device index** (``0``, ``1``, ...): a live camera through ``cv2.VideoCapture``, stamps
-  from the wall clock since the first frame.
+  from the wall clock since the first frame;
+- a **ROS 2 bag** (a folder with ``metadata.yaml``, SQLite or MCAP storage): the
+  ``sensor_msgs/Image`` (``mono8``, ``rgb8``, ``bgr8``, ``rgba8``, ``bgra8``) or
+  ``sensor_msgs/CompressedImage`` messages of one topic (``topic``; the only image topic by
+  default), stamps from their headers; read with the pure-Python ``rosbags`` library
+  (``pip install 'homovis[ros]'``), no ROS installation.
 
 Images come as RGB (or grey) uint8, as ``homovis measure`` reads them.
 """
@@ -25,6 +30,8 @@ import numpy as np
 
 from homovis.core.validation import InputError, require_in_range
 
+IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
+ENCODINGS = {"mono8": 1, "rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4}
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm", ".webp")
 FPS_BOUND = (0.1, 1000.0)
 
@@ -55,7 +62,7 @@ class FrameSource:
     Parameters
     ----------
     kind : str
-        ``folder``, ``video`` or ``device``.
+        ``folder``, ``video``, ``device`` or ``bag``.
     location : str
         The folder, the video file or the device index.
     fps : float
@@ -66,6 +73,8 @@ class FrameSource:
         Frames in a folder or (as the container says) a video; None for a device.
     files : tuple of pathlib.Path
         A folder's images, in order.
+    topic : str
+        A bag's image topic.
     """
 
     kind: str
@@ -74,6 +83,7 @@ class FrameSource:
     size: tuple[int, int]
     count: int | None
     files: tuple[Path, ...] = ()
+    topic: str = ""
 
     def frames(self) -> Iterator[tuple[float, np.ndarray]]:
         """The frames in order.
@@ -93,6 +103,10 @@ class FrameSource:
         if self.kind == "folder":
             for index, path in enumerate(self.files):
                 yield index / self.fps, self._checked(_read(path), str(path))
+            return
+        if self.kind == "bag":
+            for index, (stamp, image) in enumerate(_bag_images(self.location, self.topic)):
+                yield stamp, self._checked(image, f"message {index} on {self.topic}")
             return
         capture = _capture(self.location, self.kind)
         began = time.perf_counter()
@@ -138,7 +152,9 @@ def _capture(location: str, kind: str):
     return capture
 
 
-def open_frames(source: str | Path, fps: float | None = None) -> FrameSource:
+def open_frames(
+    source: str | Path, fps: float | None = None, topic: str | None = None
+) -> FrameSource:
     """Check an image sequence and say what it is (module docstring).
 
     Parameters
@@ -148,6 +164,8 @@ def open_frames(source: str | Path, fps: float | None = None) -> FrameSource:
     fps : float, optional
         Frames per second [1/s], in ``FPS_BOUND``: the stamps of a folder (default 10) and of
         a video without its own.
+    topic : str, optional
+        A bag's image topic (default: its only one).
 
     Returns
     -------
@@ -160,9 +178,13 @@ def open_frames(source: str | Path, fps: float | None = None) -> FrameSource:
     """
     given = 10.0 if fps is None else require_in_range("fps", fps, *FPS_BOUND)
     text = str(source)
+    if topic is not None and not (Path(text) / "metadata.yaml").is_file():
+        raise InputError(f"--topic is for ROS 2 bags; {text} is not one (no metadata.yaml)")
     if text.isdigit():
         return _opened(text, "device", given, None)
     path = Path(text)
+    if (path / "metadata.yaml").is_file():
+        return _opened_bag(path, topic, given)
     if path.is_dir():
         files = tuple(sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
         if not files:
@@ -191,3 +213,68 @@ def _opened(location: str, kind: str, fps: float, count: int | None) -> FrameSou
     return FrameSource(
         kind, location, rate, (image.shape[1], image.shape[0]), frames if frames > 0 else count
     )
+
+
+def _reader(path: Path):
+    try:
+        from rosbags.highlevel import AnyReader
+    except ImportError:
+        raise InputError("reading ROS 2 bags needs rosbags: pip install 'homovis[ros]'") from None
+    return AnyReader([path])
+
+
+def _opened_bag(path: Path, topic: str | None, fps: float) -> FrameSource:
+    """A ROS 2 bag's image topic, checked: it exists, and its first message decodes."""
+    try:
+        with _reader(path) as reader:
+            images = sorted(c.topic for c in reader.connections if c.msgtype in IMAGE_TYPES)
+            count = {c.topic: c.msgcount for c in reader.connections}
+    except InputError:
+        raise
+    except Exception as error:  # rosbags raises its own errors for broken bags
+        first_line = (str(error).splitlines() or [type(error).__name__])[0]
+        raise InputError(f"not a ROS 2 bag rosbags can read: {path} ({first_line})") from None
+    if topic is None:
+        if len(images) != 1:
+            raise InputError(f"{path}: choose the image topic with --topic, one of {images}")
+        topic = images[0]
+    elif topic not in images:
+        raise InputError(f"{path}: no image topic {topic!r}; its image topics are {images}")
+    first = next(iter(_bag_images(str(path), topic)), None)
+    if first is None:
+        raise InputError(f"{path}: no message on {topic}")
+    size = (first[1].shape[1], first[1].shape[0])
+    return FrameSource("bag", str(path), fps, size, count[topic], topic=topic)
+
+
+def _bag_images(location: str, topic: str) -> Iterator[tuple[float, np.ndarray]]:
+    """(stamp [s] from the first header, image) of every message on the topic, in order."""
+    first = None
+    with _reader(Path(location)) as reader:
+        connections = [c for c in reader.connections if c.topic == topic]
+        for connection, _, raw in reader.messages(connections=connections):
+            message = reader.deserialize(raw, connection.msgtype)
+            stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+            first = stamp if first is None else first
+            yield stamp - first, _decoded(message, connection.msgtype)
+
+
+def _decoded(message, msgtype: str) -> np.ndarray:
+    """An Image or CompressedImage message as RGB or grey uint8."""
+    if msgtype.endswith("CompressedImage"):
+        image = cv2.imdecode(np.frombuffer(bytes(message.data), np.uint8), cv2.IMREAD_UNCHANGED)
+        if image is None:
+            raise InputError(f"a CompressedImage ({message.format}) that OpenCV cannot decode")
+        return as_rgb(image)
+    channels = ENCODINGS.get(message.encoding)
+    if channels is None:
+        raise InputError(
+            f"image encoding {message.encoding!r} is not read; use one of {sorted(ENCODINGS)}"
+        )
+    rows = np.frombuffer(bytes(message.data), np.uint8).reshape(message.height, message.step)
+    pixels = rows[:, : message.width * channels].reshape(message.height, message.width, -1)
+    if channels == 1:
+        return pixels[..., 0].copy()
+    if message.encoding.startswith("bgr"):
+        return as_rgb(pixels.copy())
+    return np.ascontiguousarray(pixels[..., :3])

@@ -95,6 +95,8 @@ def files(tmp_path_factory) -> dict[str, Path]:
     Image.fromarray(noise).save(root / "frames" / "1.png")
     (root / "empty").mkdir()
     (root / "broken.avi").write_text("no frames here")
+    (root / "broken_bag").mkdir()
+    (root / "broken_bag" / "metadata.yaml").write_text("rosbag2_bagfile_information: [\n")
     (root / "out").mkdir()
     return {
         path.name: path
@@ -200,13 +202,14 @@ def test_measure_arguments(files, data):
 @given(data=st.data())
 def test_track_arguments(files, data):
     images = _paths(files, "a.png", "small.png", "not_an_image.png")
-    sources = _paths(files, "frames", "empty", "broken.avi", "a.png", "x.json")
+    sources = _paths(files, "frames", "empty", "broken.avi", "broken_bag", "a.png", "x.json")
     options = {
         "--camera": _paths(files, "camera.yaml", "skewed.yaml", "junk.yaml").map(lambda v: [v]),
         "--alpha-x": _values(),
         "--principal-point": _values(2),
         "--controller": st.one_of(st.sampled_from(controller_names()), TOKENS).map(lambda v: [v]),
         "--fps": _values(),
+        "--topic": st.one_of(st.just("/camera/image"), TOKENS).map(lambda v: [v]),
         "--front-end": st.sampled_from(["track", "detect", "klt"]).map(lambda v: [v]),
         "--out": st.sampled_from(["r.jsonl", "r.csv", "r.txt", "missing/r.csv"]).map(
             lambda v: [str(files["out"] / v)]

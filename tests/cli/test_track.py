@@ -153,3 +153,58 @@ def test_a_sequence_through_a_distorting_lens_is_read_with_its_calibration(seque
     assert np.median(np.abs([r["h13"] for r in records] - truth[:, 0, 2])) < 0.1
     assert records[0]["camera"]["distortion_model"] == "plumb_bob"
     assert records[0]["principal_point_px"] == [323.5, 236.5]
+
+
+def _bag(path, sequence, storage: str, compressed: bool = False, topic: str = "/camera/image"):
+    """The sequence as a ROS 2 bag of sensor_msgs Image (mono8) or CompressedImage (PNG)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    Header, Time = store.types["std_msgs/msg/Header"], store.types["builtin_interfaces/msg/Time"]
+    kind = "CompressedImage" if compressed else "Image"
+    message_type = store.types[f"sensor_msgs/msg/{kind}"]
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    with Writer(path, version=9, storage_plugin=plugin) as writer:
+        connection = writer.add_connection(topic, message_type.__msgtype__, typestore=store)
+        for k in range(FRAMES):
+            image = cv2.imread(str(sequence / "frames" / f"{k:04d}.png"), cv2.IMREAD_GRAYSCALE)
+            header = Header(Time(sec=k // 10, nanosec=(k % 10) * 100_000_000), "camera")
+            if compressed:
+                message = message_type(
+                    header, "png", np.frombuffer(cv2.imencode(".png", image)[1], np.uint8)
+                )
+            else:
+                message = message_type(header, 480, 640, "mono8", 0, 640, image.ravel())
+            stamp = k * 100_000_000
+            writer.write(connection, stamp, store.serialize_cdr(message, message_type.__msgtype__))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("storage", "compressed"), [("sqlite3", False), ("mcap", False), ("mcap", True)]
+)
+def test_a_ros2_bag_of_the_sequence_gives_the_folders_records(
+    sequence, tmp_path, storage, compressed
+):
+    pytest.importorskip("rosbags")
+    bag = _bag(tmp_path / "bag", sequence, storage, compressed)
+    target = str(sequence / "target.png")
+    assert (
+        main(["track", target, str(sequence / "frames"), "--out", str(tmp_path / "a.jsonl")]) == 0
+    )
+    assert main(["track", target, str(bag), "--out", str(tmp_path / "b.jsonl")]) == 0
+    folder, recorded = _records(tmp_path / "a.jsonl"), _records(tmp_path / "b.jsonl")
+    stamps = [[r.pop("stamp_s") for r in records] for records in (folder, recorded)]
+    assert folder == recorded  # lossless: mono8 or PNG
+    assert stamps[0] == pytest.approx(stamps[1], abs=1e-9)
+
+
+def test_a_bag_with_an_unknown_or_ambiguous_topic_exits_2(sequence, tmp_path, capsys):
+    pytest.importorskip("rosbags")
+    bag = _bag(tmp_path / "bag", sequence, "sqlite3")
+    target = str(sequence / "target.png")
+    assert main(["track", target, str(bag), "--topic", "/nope"]) == 2
+    assert "no image topic '/nope'" in capsys.readouterr().err
+    assert main(["track", target, str(sequence / "frames"), "--topic", "/camera/image"]) == 2
+    assert "--topic is for ROS 2 bags" in capsys.readouterr().err
