@@ -2,8 +2,9 @@
 recovery, closed loops in both timing modes, drift.
 
 ``python -m homovis.experiments.tracking`` prints the tables of the vision front end's
-docs page (about 40 minutes on a 2-core machine: it closes 10 rendered loops with a fault,
-16 from the paper's starts and 30 from random starts, each to its controller's duration,
+docs page (90 minutes in its run of 2026-12-17 on a 2-core machine with other jobs on it: it
+closes 10 rendered loops with a fault, 16 from the paper's starts and 30 from random starts,
+each to its controller's duration,
 then times a 1000-frame loop, replays it through the detection path and holds the camera
 still for 60 s); ``--faults`` prints only the fault table (about 5 minutes), ``--drift``
 only the last three (about 8 minutes).
