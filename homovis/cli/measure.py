@@ -6,9 +6,6 @@ import argparse
 import json
 from pathlib import Path
 
-import cv2
-import numpy as np
-
 from homovis.cli.boundary import (
     EXIT_CODES,
     VALIDATE_HELP,
@@ -19,6 +16,7 @@ from homovis.cli.boundary import (
 from homovis.cli.camera_options import add_camera_options, camera_of, strict
 from homovis.core.validation import InputError
 from homovis.images.pair import DEFAULT_RATIO, checked_options, detectors, measure_images
+from homovis.images.sources import read_image
 
 
 def add_parser(commands) -> None:
@@ -55,35 +53,6 @@ def add_parser(commands) -> None:
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the record as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="draw the matches (PNG)")
     parser.add_argument("--validate", action="store_true", help=VALIDATE_HELP)
-
-
-def read_image(path: Path) -> np.ndarray:
-    """An image file as RGB (or grey) uint8.
-
-    Parameters
-    ----------
-    path : pathlib.Path
-
-    Returns
-    -------
-    numpy.ndarray
-        (H, W, 3) or (H, W).
-
-    Raises
-    ------
-    InputError
-        If the file is missing or not an image.
-    """
-    if not path.is_file():
-        raise InputError(f"no such image file: {path}")
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if image is None:
-        raise InputError(f"not an image OpenCV can read: {path}")
-    if image.ndim == 3:
-        image = cv2.cvtColor(
-            image, cv2.COLOR_BGRA2RGB if image.shape[2] == 4 else cv2.COLOR_BGR2RGB
-        )
-    return image
 
 
 def run(arguments: argparse.Namespace) -> dict:

@@ -23,18 +23,17 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from homovis.cli.boundary import (
-    EXIT_CODES,
     VALIDATE_HELP,
     checked_output_file,
     exit_codes_epilog,
 )
 from homovis.cli.camera_options import add_camera_options, camera_of, strict
-from homovis.cli.measure import exit_code, read_image
+from homovis.cli.measure import exit_code
 from homovis.controllers.registry import controller_names, make_controller
 from homovis.core.validation import InputError
 from homovis.generated.statuses import Status
 from homovis.images.pair import PairMeasurement, checked_options, detect, measure_images
-from homovis.images.sources import FPS_BOUND, FrameSource, open_frames
+from homovis.images.sources import FPS_BOUND, FrameSource, open_frames, read_image
 from homovis.images.tracking import PlaneTracker
 from homovis.sim.frame_outputs import PairOutputs, initial_outputs
 from homovis.sim.simulation import ControlStep, SimulationSettings
@@ -142,8 +141,7 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
         started = time.perf_counter()
         measured, state = _measured(arguments.front_end, tracker, features, camera, image, rng)
         costs.append(time.perf_counter() - started)
-        fraction = np.array([len(measured.matches.target_px) / max(1, len(features.points))])
-        seen = outputs.update([measured], fraction)
+        seen = outputs.update([measured], [len(features.points)])
         _, (v, omega, status, _) = control(seen, index, None)
         record = {
             "frame": index,
@@ -224,8 +222,8 @@ def _flat(record: dict, prefix: str = "") -> dict:
 
 
 def track_exit_code(record: dict) -> int:
-    """The exit code of ``homovis track`` for its last frame's record (``EXIT_CODES["track"]``,
-    as ``measure``'s for one pair).
+    """The exit code of ``homovis track`` for its last frame's record: ``measure``'s codes
+    (``EXIT_CODES["track"]`` lists the same numbers, said of the last frame).
 
     Parameters
     ----------
@@ -236,6 +234,4 @@ def track_exit_code(record: dict) -> int:
     -------
     int
     """
-    codes = list(EXIT_CODES["track"].values())
-    measure_codes = list(EXIT_CODES["measure"].values())
-    return codes[measure_codes.index(exit_code(record))]
+    return exit_code(record)

@@ -102,7 +102,7 @@ class FrameSource:
         """
         if self.kind == "folder":
             for index, path in enumerate(self.files):
-                yield index / self.fps, self._checked(_read(path), str(path))
+                yield index / self.fps, self._checked(read_image(path), str(path))
             return
         if self.kind == "bag":
             for index, (stamp, image) in enumerate(_bag_images(self.location, self.topic)):
@@ -137,7 +137,25 @@ class FrameSource:
         return image
 
 
-def _read(path: Path) -> np.ndarray:
+def read_image(path: Path) -> np.ndarray:
+    """An image file as RGB (or grey) uint8.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W, 3) or (H, W).
+
+    Raises
+    ------
+    InputError
+        If the file is missing or not an image.
+    """
+    if not path.is_file():
+        raise InputError(f"no such image file: {path}")
     image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if image is None:
         raise InputError(f"not an image OpenCV can read: {path}")
@@ -189,7 +207,7 @@ def open_frames(
         files = tuple(sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
         if not files:
             raise InputError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in the folder {path}")
-        first = _read(files[0])
+        first = read_image(files[0])
         return FrameSource(
             "folder", text, given, (first.shape[1], first.shape[0]), len(files), files
         )

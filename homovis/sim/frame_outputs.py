@@ -197,15 +197,16 @@ class PairOutputs:
         self.last = initial_outputs(runs)
         self._has_phi_t = np.zeros(runs, bool)
 
-    def update(self, results: Sequence[PairMeasurement], fraction: np.ndarray) -> Outputs:
+    def update(self, results: Sequence[PairMeasurement], target_features: Sequence[int]) -> Outputs:
         """This frame's ``Outputs`` from each run's measurement.
 
         Parameters
         ----------
         results : sequence of PairMeasurement
             One per run.
-        fraction : numpy.ndarray
-            (R,) share of the target's features matched in this frame [-].
+        target_features : sequence of int
+            (R,) features of each run's target image: the share of them matched in this
+            frame is its ``fraction_in_view`` [-].
 
         Returns
         -------
@@ -216,6 +217,8 @@ class PairOutputs:
         h13, h33, phi, phi_t = (a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t))
         H, e_c, e_t = last.H.copy(), last.epipole_current.copy(), last.epipole_target.copy()
         status = np.array([int(result.status) for result in results])
+        matched = np.array([len(result.matches.target_px) for result in results])
+        fraction = matched / np.maximum(1, np.asarray(target_features))
         measured = ~np.isin(status, (Status.TOO_FEW_POINTS, Status.BAD_HOMOGRAPHY))
         for run in np.flatnonzero(measured):
             result = results[int(run)]

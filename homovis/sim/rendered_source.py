@@ -136,12 +136,9 @@ class RenderedMeasurement:
                 name: np.zeros(len(poses), float if name == "residual_px" else int)
                 for name in FRONT_END_SERIES.values()
             }
-        results, fraction = [], np.zeros(len(poses))  # of the target's features matched
+        results = []
         for run, pose in enumerate(poses):
             rng = np.random.default_rng(int(seeds[run, 0] * 2**32))
             image = faulty_image(self._image(pose, noise[run]), frame * self.period_s, self.faults)
             results.append(self._measured(run, image, rng))
-            fraction[run] = len(results[run].matches.target_px) / max(
-                1, len(self.targets[run].points)
-            )
-        return self._outputs.update(results, fraction)
+        return self._outputs.update(results, [len(target.points) for target in self.targets])

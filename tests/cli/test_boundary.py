@@ -89,6 +89,8 @@ def test_measure_exits_with_its_own_code_when_the_measurement_is_not_valid(tmp_p
 def test_every_subcommand_documents_its_exit_codes(capsys):
     commands = ("simulate", "reproduce", "measure", "track", "notebooks")
     assert set(EXIT_CODES) == set(commands)
+    # track returns measure's code for its last frame: the same numbers, in the same order
+    assert list(EXIT_CODES["track"].values()) == list(EXIT_CODES["measure"].values())
     for command in commands:
         with pytest.raises(SystemExit):
             main([command, "--help"])
