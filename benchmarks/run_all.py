@@ -29,6 +29,7 @@ BENCHMARKS = [
     "bench_c_controller",
     "bench_rendered_frame",
     "bench_tracking",
+    "bench_recording",
 ]
 # benchmarks whose numbers the targets below use: results() then report(results)
 MEASURED = ["bench_vision_frame", "bench_sweep", "bench_scale"]

@@ -55,6 +55,7 @@ API_PACKAGES = (
     "images",
     "controllers",
     "sim",
+    "recording",
     "experiments",
     "figures",
     "studies",

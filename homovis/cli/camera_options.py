@@ -86,12 +86,15 @@ class CameraChoice:
         return {"alpha_x_px": self.alpha_x, "camera": self.lens and self.lens.record()}
 
 
-def camera_of(arguments: argparse.Namespace) -> CameraChoice:
+def camera_of(arguments: argparse.Namespace, bag_camera: Lens | None = None) -> CameraChoice:
     """The camera options as given, the calibration file read and checked.
 
     Parameters
     ----------
     arguments : argparse.Namespace
+    bag_camera : Lens, optional
+        The camera a ROS 2 bag or recording gives for its image topic (its ``camera_info``),
+        used when no camera option is given.
 
     Returns
     -------
@@ -103,6 +106,9 @@ def camera_of(arguments: argparse.Namespace) -> CameraChoice:
         For a bad file, or a file beside a typed focal length or principal point.
     """
     point = arguments.principal_point
+    nothing_typed = arguments.alpha_x is None and point is None
+    if arguments.camera is None and nothing_typed and bag_camera is not None:
+        return CameraChoice(bag_camera.fx, (bag_camera.cx, bag_camera.cy), bag_camera)
     if arguments.camera is None:
         alpha_x = DEFAULT_ALPHA_X_PX if arguments.alpha_x is None else arguments.alpha_x
         return CameraChoice(alpha_x, None if point is None else (float(point[0]), float(point[1])))

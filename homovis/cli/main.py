@@ -207,6 +207,13 @@ def _simulate_parser(commands) -> None:
     )
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="write Fig. 4-style panels (PNG)")
+    parser.add_argument(
+        "--record",
+        type=Path,
+        metavar="FILE",
+        help="write the run as MCAP (.mcap) with ROS 2 messages: /cmd_vel, /odom, /tf, the "
+        "measurements and, with --measurement rendered, the images (needs homovis[ros])",
+    )
     parser.add_argument("--validate", action="store_true", help=VALIDATE_HELP)
 
 
@@ -376,6 +383,9 @@ def run_simulate(arguments: argparse.Namespace) -> dict:
         raise InputError(f"--start must be three finite numbers, got {arguments.start}")
     checked_output_file("--json", arguments.json)
     checked_output_file("--plot", arguments.plot, figure_formats())
+    checked_output_file("--record", arguments.record, ("mcap",))
+    if arguments.record is not None:
+        import homovis.recording.mcap_recording  # noqa: F401 - says what to install if missing
     settings = simulation_settings(arguments)
     start = start_poses(np.array([x, z, math.radians(phi_deg)]))
     if arguments.validate:
@@ -383,7 +393,12 @@ def run_simulate(arguments: argparse.Namespace) -> dict:
             f"valid: {settings.controller.name} for {settings.duration_s:g} s from {x, z, phi_deg}"
         )
         return {}
-    result = simulate(start, settings)
+    if arguments.record is None:
+        result = simulate(start, settings)
+    else:
+        from homovis.recording.simulated import record_simulation
+
+        result = record_simulation(arguments.record, start[0], settings)
     summary = summarize_run(result)
     print(
         f"final pose: x = {summary['final_state']['x']:+.4f} m, "

@@ -7,7 +7,12 @@ pipeline on every frame, and the chosen controller computes the command it would
 the simulated loop does (``homovis.sim.simulation.ControlStep``: the trajectories start at
 the first valid frame; a frame without a usable H keeps the last values).  Each frame's
 record is the ``measure --json`` record plus ``frame``, ``stamp_s``, the tracker's state and
-the command (``v_m_s``, ``omega_deg_s``, ``command_status``), written as JSON lines or CSV.
+the command (``v_m_s``, ``omega_deg_s``, ``command_status``), written as JSON lines or CSV,
+and with ``--record`` as an MCAP recording (``homovis.recording``).
+
+A homovis recording (``homovis simulate --record run.mcap``) can be both TARGET and SOURCE:
+its target image, its camera (``/camera/camera_info``) and its seed are then read from it,
+and ``homovis track run.mcap run.mcap`` measures the recorded images as the run did.
 """
 
 from __future__ import annotations
@@ -30,16 +35,25 @@ from homovis.cli.boundary import (
 from homovis.cli.camera_options import add_camera_options, camera_of, strict
 from homovis.cli.measure import exit_code
 from homovis.controllers.registry import controller_names, make_controller
-from homovis.core.validation import InputError
+from homovis.core.validation import InputError, require_in_range
 from homovis.generated.statuses import Status
 from homovis.images.pair import PairMeasurement, checked_options, detect, measure_images
-from homovis.images.sources import FPS_BOUND, FrameSource, open_frames, read_image
+from homovis.images.sources import (
+    FPS_BOUND,
+    FrameSource,
+    bag_lens,
+    is_bag,
+    open_frames,
+    read_image,
+)
 from homovis.images.tracking import PlaneTracker
+from homovis.recording.replay import recorded_run, recorded_target
 from homovis.sim.frame_outputs import PairOutputs, initial_outputs
-from homovis.sim.simulation import ControlStep, SimulationSettings
+from homovis.sim.rendered_source import epipole_draws, epipole_generator
+from homovis.sim.simulation import BOUNDS, ControlStep, SimulationSettings
 
 OUTPUT_FORMATS = ("jsonl", "csv")
-SEED = 0  # the epipole fit's hypotheses: frame k draws from (SEED, k)
+DEFAULT_SEED = 0  # the epipole fits' seed when neither --seed nor a recording gives one
 
 
 def add_parser(commands) -> None:
@@ -56,12 +70,18 @@ def add_parser(commands) -> None:
         "camera device or a ROS 2 bag, frame by frame (homovis.cli.track).",
         epilog=exit_codes_epilog("track"),
     )
-    parser.add_argument("target", type=Path, metavar="TARGET_IMAGE")
+    parser.add_argument(
+        "target",
+        type=Path,
+        metavar="TARGET_IMAGE",
+        help="the target image, or a homovis recording (its /homovis/target_image)",
+    )
     parser.add_argument(
         "source",
         metavar="SOURCE",
-        help="a folder of images (sorted by name), a video file, a camera device index, or a "
-        "ROS 2 bag (a folder with metadata.yaml; SQLite or MCAP storage)",
+        help="a folder of images (sorted by name), a video file, a camera device index, a "
+        "ROS 2 bag (a folder with metadata.yaml; SQLite or MCAP storage) or an MCAP file; a "
+        "bag's camera_info beside the image topic is its camera unless one is given",
     )
     add_camera_options(parser)
     parser.add_argument(
@@ -81,6 +101,20 @@ def add_parser(commands) -> None:
     parser.add_argument(
         "--out", type=Path, metavar="FILE", help="every frame's record: .jsonl or .csv"
     )
+    low, high = BOUNDS["seed"]
+    parser.add_argument(
+        "--seed",
+        type=int,
+        help=f"seed of the epipole fits' hypotheses, in [{low:g}, {high:g}] (default: a "
+        f"recording's own, else {DEFAULT_SEED})",
+    )
+    parser.add_argument(
+        "--record",
+        type=Path,
+        metavar="FILE",
+        help="also write the run as MCAP (.mcap): images, camera_info, /cmd_vel, the "
+        "measurements (needs homovis[ros])",
+    )
     parser.add_argument("--validate", action="store_true", help=VALIDATE_HELP)
 
 
@@ -97,9 +131,14 @@ def run(arguments: argparse.Namespace) -> dict:
         The last frame's record (empty with ``--validate``).
     """
     checked_output_file("--out", arguments.out, OUTPUT_FORMATS)
-    camera = camera_of(arguments)
+    checked_output_file("--record", arguments.record, ("mcap",))
+    if arguments.record is not None:
+        import homovis.recording.mcap_recording  # noqa: F401 - says what to install if missing
+    if arguments.seed is not None:
+        require_in_range("--seed", arguments.seed, *BOUNDS["seed"])
     source = open_frames(arguments.source, arguments.fps, arguments.topic)
-    target = camera.ideal(read_image(arguments.target))
+    camera = camera_of(arguments, bag_lens(source))
+    target = camera.ideal(_target_image(arguments.target))
     if (target.shape[1], target.shape[0]) != source.size:
         raise InputError(
             f"the target image is {target.shape[1]} x {target.shape[0]} px, the sequence "
@@ -114,6 +153,19 @@ def run(arguments: argparse.Namespace) -> dict:
         print(f"valid: {source.kind} {source.location}, {source.size[0]} x {source.size[1]} px")
         return {}
     return _tracked(arguments, camera, source, target, settings)
+
+
+def _target_image(path: Path):
+    """The target image: an image file, or a recording's own."""
+    return recorded_target(path) if is_bag(path) else read_image(path)
+
+
+def _seed(arguments: argparse.Namespace) -> int:
+    """--seed, else the seed of a recording given as the source, else ``DEFAULT_SEED``."""
+    if arguments.seed is not None:
+        return arguments.seed
+    run = recorded_run(arguments.source)
+    return DEFAULT_SEED if run is None else int(run["seed"])
 
 
 def _refuse_oracles(settings: SimulationSettings) -> None:
@@ -132,17 +184,21 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
     control = ControlStep(settings, 1, settings.period_s)
     outputs = PairOutputs(1)
     writer = _Writer(arguments.out)
+    seed = _seed(arguments)
+    draws = epipole_draws(seed)
+    recording = _recording(arguments, camera, source, target, seed)
     record: dict = {}
     costs = []
     began = time.perf_counter()
     frames = tqdm(source.frames(), total=source.count, desc="homovis track", unit="frame")
     for index, (stamp, image) in enumerate(frames):
-        rng = np.random.default_rng([SEED, index])
+        rng = epipole_generator(draws.next()[0])
         started = time.perf_counter()
-        measured, state = _measured(arguments.front_end, tracker, features, camera, image, rng)
+        ideal = camera.ideal(image)
+        measured, state = _measured(arguments.front_end, tracker, features, camera, ideal, rng)
         costs.append(time.perf_counter() - started)
         seen = outputs.update([measured], [len(features.points)])
-        _, (v, omega, status, _) = control(seen, index, None)
+        _, (v, omega, status, desired) = control(seen, index, None)
         record = {
             "frame": index,
             "stamp_s": stamp,
@@ -154,7 +210,11 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
             "command_status": Status(int(status[0])).name.lower(),
         }
         writer.write(record)
+        if recording is not None:
+            _record_frame(recording, stamp, ideal, seen, (v, omega, status), desired)
     writer.close()
+    if recording is not None:
+        recording.close()
     elapsed = time.perf_counter() - began
     count = len(costs)
     if count == 0:
@@ -167,9 +227,36 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
     return record
 
 
-def _measured(front_end: str, tracker, features, camera, image, rng) -> tuple[PairMeasurement, str]:
-    """One frame through the chosen front end, and the tracker's state name."""
-    ideal = camera.ideal(image)
+def _recording(arguments, camera, source: FrameSource, target, seed: int):
+    """The MCAP recording of ``--record`` with its target image written (None without)."""
+    if arguments.record is None:
+        return None
+    from homovis.recording.mcap_recording import Recording
+
+    width, height = source.size
+    column, row = camera.principal_point or ((width - 1) / 2, (height - 1) / 2)
+    K = np.array([[camera.alpha_x, 0, column], [0, camera.alpha_x, row], [0, 0, 1]])  # noqa: N806
+    run = {"kind": "homovis track", "source": source.location, "seed": seed}
+    recording = Recording(arguments.record, run, K, source.size, None)
+    recording.target(target)
+    return recording
+
+
+def _record_frame(recording, stamp: float, image, seen, applied: tuple, desired: tuple) -> None:
+    """One frame of ``--record``: the ideal image, the command, the measurement."""
+    v, omega, status = applied
+    values = (seen.h13, seen.h33, seen.phi, seen.phi_t, *desired)
+    measured = {
+        "H": seen.H[0],
+        "values": np.array([float(value[0]) for value in values]),
+        "status": Status(int(status[0])).name.lower(),
+    }
+    recording.frame(stamp, (float(v[0]), float(omega[0])), measured, pixels=image)
+
+
+def _measured(front_end: str, tracker, features, camera, ideal, rng) -> tuple[PairMeasurement, str]:
+    """One frame (as the ideal camera took it) through the chosen front end, and the tracker's
+    state name."""
     if front_end == "detect":
         found = measure_images(features, ideal, camera.alpha_x, camera.principal_point, rng=rng)
         return found, "detected"

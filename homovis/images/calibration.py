@@ -273,7 +273,7 @@ def _from_opencv(path: Path) -> Lens:
         size = [_opencv_int(storage, f"image_{name}", path) for name in ("width", "height")]
     finally:
         storage.release()
-    return _lens(K, distortion, size, str(path))
+    return lens_of(K, distortion, size, str(path))
 
 
 def _opencv_matrix(storage, name: str, path: Path) -> np.ndarray:
@@ -325,7 +325,7 @@ def _from_ros(path: Path) -> Lens:
         if not isinstance(data.get(name), int):
             raise InputError(f"{path}: no {name} (a number of pixels)")
         size.append(data[name])
-    return _lens(K, distortion, size, str(path))
+    return lens_of(K, distortion, size, str(path))
 
 
 def _ros_matrix(data: dict, name: str, path: Path) -> np.ndarray:
@@ -339,8 +339,30 @@ def _ros_matrix(data: dict, name: str, path: Path) -> np.ndarray:
         raise InputError(f"{path}: {name} data must be rows x cols numbers") from None
 
 
-def _lens(K: np.ndarray, distortion: tuple, size: list[int], source: str) -> Lens:
-    """The Lens of a read K, after the checks that K is a pinhole camera's."""
+def lens_of(K: np.ndarray, distortion: tuple, size: list[int], source: str) -> Lens:  # noqa: N803
+    """The Lens of a calibration read from a file or a message, after the checks that K is
+    a pinhole camera's.
+
+    Parameters
+    ----------
+    K : numpy.ndarray
+        (3, 3) [px], OpenCV's convention.
+    distortion : tuple of float
+        OpenCV's coefficients (all zero or empty: none).
+    size : list of int
+        (width, height) [px].
+    source : str
+        Where it came from, for the messages and the records.
+
+    Returns
+    -------
+    Lens
+
+    Raises
+    ------
+    InputError
+        For skew, a K that is not a pinhole camera's, or a value out of range.
+    """
     if K.shape != (3, 3):
         raise InputError(f"{source}: camera_matrix must be 3 x 3, got {K.shape[0]} x {K.shape[1]}")
     if not np.all(np.isfinite(K)) or not np.allclose(K[2], (0.0, 0.0, 1.0)) or K[1, 0] != 0.0:

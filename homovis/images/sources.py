@@ -9,11 +9,13 @@ yields ``(stamp_s, image)`` in order:
   them, else ``i / fps``;
 - a **device index** (``0``, ``1``, ...): a live camera through ``cv2.VideoCapture``, stamps
   from the wall clock since the first frame;
-- a **ROS 2 bag** (a folder with ``metadata.yaml``, SQLite or MCAP storage): the
-  ``sensor_msgs/Image`` (``mono8``, ``rgb8``, ``bgr8``, ``rgba8``, ``bgra8``) or
-  ``sensor_msgs/CompressedImage`` messages of one topic (``topic``; the only image topic by
-  default), stamps from their headers; read with the pure-Python ``rosbags`` library
-  (``pip install 'homovis[ros]'``), no ROS installation.
+- a **ROS 2 bag** (a folder with ``metadata.yaml``, SQLite or MCAP storage) or a bare
+  **MCAP file** (``.mcap``, e.g. a homovis recording): the ``sensor_msgs/Image``
+  (``mono8``, ``rgb8``, ``bgr8``, ``rgba8``, ``bgra8``) or ``sensor_msgs/CompressedImage``
+  messages of one topic (``topic``; by default the only image topic outside ``/homovis/``,
+  where a recording keeps its target image), stamps from their headers; read with the
+  pure-Python ``rosbags`` library (``pip install 'homovis[ros]'``), no ROS installation.
+  ``bag_lens`` reads the camera of the image topic's ``camera_info`` beside it.
 
 Images come as RGB (or grey) uint8, as ``homovis measure`` reads them.
 """
@@ -22,15 +24,19 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
 
 from homovis.core.validation import InputError, require_in_range
+from homovis.images.calibration import Lens, lens_of
 
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
+OWN_NAMESPACE = "/homovis/"  # a recording's own topics (its target image), never a camera's
 ENCODINGS = {"mono8": 1, "rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4}
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm", ".webp")
 FPS_BOUND = (0.1, 1000.0)
@@ -196,12 +202,14 @@ def open_frames(
     """
     given = 10.0 if fps is None else require_in_range("fps", fps, *FPS_BOUND)
     text = str(source)
-    if topic is not None and not (Path(text) / "metadata.yaml").is_file():
-        raise InputError(f"--topic is for ROS 2 bags; {text} is not one (no metadata.yaml)")
+    if topic is not None and not is_bag(text):
+        raise InputError(
+            f"--topic is for ROS 2 bags and MCAP files; {text} is neither (no metadata.yaml)"
+        )
     if text.isdigit():
         return _opened(text, "device", given, None)
     path = Path(text)
-    if (path / "metadata.yaml").is_file():
+    if is_bag(path):
         return _opened_bag(path, topic, given)
     if path.is_dir():
         files = tuple(sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES))
@@ -233,29 +241,51 @@ def _opened(location: str, kind: str, fps: float, count: int | None) -> FrameSou
     )
 
 
-def _reader(path: Path):
+def is_bag(path: str | Path) -> bool:
+    """Whether a path is a ROS 2 bag (a folder with ``metadata.yaml``) or an MCAP file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+
+    Returns
+    -------
+    bool
+    """
+    path = Path(path)
+    return (path / "metadata.yaml").is_file() or (path.suffix == ".mcap" and path.is_file())
+
+
+@contextmanager
+def _reading(path: Path) -> Iterator:
+    """A bag or MCAP file opened with ``rosbags``' ``AnyReader``; a file it cannot read is an
+    input error."""
     try:
         from rosbags.highlevel import AnyReader
     except ImportError:
         raise InputError("reading ROS 2 bags needs rosbags: pip install 'homovis[ros]'") from None
-    return AnyReader([path])
+    try:
+        reader = AnyReader([path])
+        reader.open()
+    except Exception as error:  # rosbags raises its own errors for broken bags
+        first_line = (str(error).splitlines() or [type(error).__name__])[0]
+        raise InputError(f"not a ROS 2 bag rosbags can read: {path} ({first_line})") from None
+    try:
+        yield reader
+    finally:
+        reader.close()
 
 
 def _opened_bag(path: Path, topic: str | None, fps: float) -> FrameSource:
     """A ROS 2 bag's image topic, checked: it exists, and its first message decodes."""
-    try:
-        with _reader(path) as reader:
-            images = sorted(c.topic for c in reader.connections if c.msgtype in IMAGE_TYPES)
-            count = {c.topic: c.msgcount for c in reader.connections}
-    except InputError:
-        raise
-    except Exception as error:  # rosbags raises its own errors for broken bags
-        first_line = (str(error).splitlines() or [type(error).__name__])[0]
-        raise InputError(f"not a ROS 2 bag rosbags can read: {path} ({first_line})") from None
+    with _reading(path) as reader:
+        images = sorted(c.topic for c in reader.connections if c.msgtype in IMAGE_TYPES)
+        count = {c.topic: c.msgcount for c in reader.connections}
+    cameras = [name for name in images if not name.startswith(OWN_NAMESPACE)]
     if topic is None:
-        if len(images) != 1:
+        if len(cameras) != 1:
             raise InputError(f"{path}: choose the image topic with --topic, one of {images}")
-        topic = images[0]
+        topic = cameras[0]
     elif topic not in images:
         raise InputError(f"{path}: no image topic {topic!r}; its image topics are {images}")
     first = next(iter(_bag_images(str(path), topic)), None)
@@ -265,20 +295,95 @@ def _opened_bag(path: Path, topic: str | None, fps: float) -> FrameSource:
     return FrameSource("bag", str(path), fps, size, count[topic], topic=topic)
 
 
+def bag_lens(source: FrameSource) -> Lens | None:
+    """The camera of a bag's image topic, from the first ``sensor_msgs/CameraInfo`` on the
+    ``camera_info`` topic beside it (``/camera/image_raw`` -> ``/camera/camera_info``).
+
+    Parameters
+    ----------
+    source : FrameSource
+        An opened sequence (not a bag: None).
+
+    Returns
+    -------
+    Lens or None
+        None when the source is not a bag or has no such topic.
+
+    Raises
+    ------
+    InputError
+        For a camera_info that is not a pinhole camera's (``lens_of``).
+    """
+    if source.kind != "bag":
+        return None
+    topic = source.topic.rsplit("/", 1)[0] + "/camera_info"
+    for msgtype, info in topic_messages(source.location, topic):
+        if msgtype != "sensor_msgs/msg/CameraInfo":
+            return None
+        K = np.asarray(info.k, float).reshape(3, 3)  # noqa: N806
+        size = [info.width, info.height]
+        where = f"{source.location} {topic}"
+        return lens_of(K, tuple(np.asarray(info.d, float)), size, where)
+    return None
+
+
+def topic_messages(location: str | Path, topic: str) -> Iterator[tuple[str, Any]]:
+    """Every message on one topic of a bag or MCAP file, in order, deserialized.
+
+    Parameters
+    ----------
+    location : str or pathlib.Path
+    topic : str
+
+    Returns
+    -------
+    Iterator of (str, object)
+        See Yields.
+
+    Yields
+    ------
+    msgtype : str
+        The message type (``sensor_msgs/msg/Image``, ...).
+    message : object
+        The message (``rosbags``' type store).
+    """
+    with _reading(Path(location)) as reader:
+        connections = [c for c in reader.connections if c.topic == topic]
+        if not connections:  # (rosbags reads every topic for an empty list)
+            return
+        for connection, _, raw in reader.messages(connections=connections):
+            yield connection.msgtype, reader.deserialize(raw, connection.msgtype)
+
+
 def _bag_images(location: str, topic: str) -> Iterator[tuple[float, np.ndarray]]:
     """(stamp [s] from the first header, image) of every message on the topic, in order."""
     first = None
-    with _reader(Path(location)) as reader:
-        connections = [c for c in reader.connections if c.topic == topic]
-        for connection, _, raw in reader.messages(connections=connections):
-            message = reader.deserialize(raw, connection.msgtype)
-            stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
-            first = stamp if first is None else first
-            yield stamp - first, _decoded(message, connection.msgtype)
+    for msgtype, message in topic_messages(location, topic):
+        stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+        first = stamp if first is None else first
+        yield stamp - first, decoded_image(message, msgtype)
 
 
-def _decoded(message, msgtype: str) -> np.ndarray:
-    """An Image or CompressedImage message as RGB or grey uint8."""
+def decoded_image(message, msgtype: str) -> np.ndarray:
+    """An Image or CompressedImage message as RGB or grey uint8.
+
+    Parameters
+    ----------
+    message : object
+        A deserialized ``sensor_msgs/Image`` or ``CompressedImage``.
+    msgtype : str
+        Its type.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W) or (H, W, 3) uint8.
+
+    Raises
+    ------
+    InputError
+        For an encoding that is not read, or a compressed image OpenCV cannot decode.
+    """
     if msgtype.endswith("CompressedImage"):
         image = cv2.imdecode(np.frombuffer(bytes(message.data), np.uint8), cv2.IMREAD_UNCHANGED)
         if image is None:

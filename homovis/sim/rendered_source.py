@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from homovis.core.streams import RunStreams
+from homovis.core.streams import FrameDraws, RunStreams
 from homovis.images.faults import Fault, faulty_image
 from homovis.images.pair import Features, detect, measure_images
 from homovis.images.rendering import default_world, render
@@ -32,6 +32,7 @@ from homovis.model.scene import Plane
 from homovis.model.truth import camera_pose
 from homovis.sim.frame_outputs import Outputs, PairOutputs
 
+EPIPOLE_PURPOSE = "rendered_epipoles"  # the stream of the epipole fits' seeds
 BLUR_SIGMA_PX = 0.5
 NOISE_GREY_LEVELS = 1.0
 # The tracker's per-frame record, as (K, R) series of a run: TrackRecord field -> series name.
@@ -45,6 +46,38 @@ FRONT_END_SERIES = {
     "residual_px": "residual_px",
     "redetections": "redetections",
 }
+
+
+def epipole_draws(seed: int) -> FrameDraws:
+    """The per-frame draws behind ``epipole_generator`` for a run with this noise seed (the
+    stream a rendered run uses; ``homovis track --seed`` uses it too, so that a recorded run
+    replays).
+
+    Parameters
+    ----------
+    seed : int
+
+    Returns
+    -------
+    FrameDraws
+        ``next()`` gives (1, 1): the frame's draw for ``epipole_generator``.
+    """
+    return RunStreams((seed,)).frame_draws(EPIPOLE_PURPOSE, "uniform", (1,))
+
+
+def epipole_generator(draw: np.ndarray) -> np.random.Generator:
+    """The random generator of a frame's epipole fit (its RANSAC hypotheses) from its draw.
+
+    Parameters
+    ----------
+    draw : numpy.ndarray
+        (1,) a uniform draw in [0, 1).
+
+    Returns
+    -------
+    numpy.random.Generator
+    """
+    return np.random.default_rng(int(draw[0] * 2**32))
 
 
 class RenderedMeasurement:
@@ -90,16 +123,17 @@ class RenderedMeasurement:
         self.world = default_world(plane)
         shape = (camera.height, camera.width)
         targets = streams.once("rendered_target", "normal32", shape)
-        self.targets: list[Features] = [
-            detect(self._image(np.zeros(3), noise)) for noise in targets
-        ]
+        self.target_images = [self._image(np.zeros(3), noise) for noise in targets]
+        self.targets: list[Features] = [detect(image) for image in self.target_images]
         self.trackers = [PlaneTracker(t, alpha_x_assumed, options=tracker) for t in self.targets]
         self._noise = streams.frame_draws("rendered_frames", "normal32", shape)
-        self._hypotheses = streams.frame_draws("rendered_epipoles", "uniform", (1,))
+        self._hypotheses = streams.frame_draws(EPIPOLE_PURPOSE, "uniform", (1,))
         self._outputs = PairOutputs(len(streams.seeds))
         self._frame = 0
         self.costs_s = np.zeros(len(streams.seeds))
         self.front_end_record: dict[str, np.ndarray] = {}
+        self.images: list[np.ndarray] = []  # the last frame's images, one per run
+        self.images_frame = -1  # and their frame number
 
     def _image(self, pose: np.ndarray, noise: np.ndarray) -> np.ndarray:
         return render(
@@ -136,9 +170,9 @@ class RenderedMeasurement:
                 name: np.zeros(len(poses), float if name == "residual_px" else int)
                 for name in FRONT_END_SERIES.values()
             }
-        results = []
+        results, self.images, self.images_frame = [], [], frame
         for run, pose in enumerate(poses):
-            rng = np.random.default_rng(int(seeds[run, 0] * 2**32))
             image = faulty_image(self._image(pose, noise[run]), frame * self.period_s, self.faults)
-            results.append(self._measured(run, image, rng))
+            self.images.append(image)
+            results.append(self._measured(run, image, epipole_generator(seeds[run])))
         return self._outputs.update(results, [len(target.points) for target in self.targets])

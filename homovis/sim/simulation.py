@@ -11,7 +11,7 @@ continues from the next frame.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
@@ -49,6 +49,7 @@ from homovis.model.scene import (
 )
 from homovis.model.world import WORLDS, step
 from homovis.sim.frame_outputs import Outputs
+from homovis.sim.samples import FrameSample
 from homovis.sim.sources import ExactMeasurement, ImageMeasurement, SimulatedImaging
 from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX, ESTIMATORS, FrontEndOptions
 
@@ -388,6 +389,7 @@ def simulate(
     seeds: Sequence[int] | None = None,
     scene: Scene | None = None,
     progress: bool = False,
+    on_frame: Callable[[FrameSample], None] | None = None,
 ) -> SimulationResult:
     """Run the sampled closed loop (Fig. 2) from each start pose.
 
@@ -407,6 +409,10 @@ def simulate(
         The 3-D points (default ``settings.scene()``).
     progress : bool
         Show a progress bar over the frames.
+    on_frame : callable, optional
+        Called with every frame's ``FrameSample`` once its command is set (e.g. a recorder,
+        ``homovis.recording``); in real time, runs are simulated one after the other and it
+        sees each run's frames in turn.
 
     Returns
     -------
@@ -426,9 +432,10 @@ def simulate(
     )
     scene = scene or settings.scene()
     if not settings.realtime:
-        return _run(pose, settings, seeds, scene, progress)
+        return _run(pose, settings, seeds, scene, progress, on_frame)
     alone = [
-        _run(pose[i : i + 1], settings, seeds[i : i + 1], scene, progress) for i in range(runs)
+        _run(pose[i : i + 1], settings, seeds[i : i + 1], scene, progress, on_frame)
+        for i in range(runs)
     ]
     return _joined(alone, settings, seeds, scene)
 
@@ -439,6 +446,7 @@ def _run(
     seeds: tuple[int, ...],
     scene: Scene,
     progress: bool,
+    on_frame: Callable[[FrameSample], None] | None = None,
 ) -> SimulationResult:
     """The loop of ``simulate`` for a batch (one run in real time: its own schedule)."""
     runs = pose.shape[0]
@@ -453,17 +461,29 @@ def _run(
         recorder.poses[k] = pose
         arrived = pipeline.tick(k, pose)
         recorder.front_end(k, pipeline)
+        seen = None
         if arrived is None:  # real time, the front end busy: the last command is held
             recorder.hold(k)
         else:
             seen, processed = arrived
             command, applied = control(seen, processed, recorder.poses[max(processed, 0)])
             recorder.write(k, seen, command, applied)
+        if on_frame is not None:
+            on_frame(recorder.sample(k, dt, seen, _images_of(measure, k)))
         if k < steps:
             v, omega = recorder.series["v"][k], recorder.series["omega"][k]
             pose = step(settings.world, pose, v, omega, dt)
             pose[:, 2] += yaw_jump_rad(k * dt, dt, faults)
     return recorder.result(settings, seeds, scene, control.start_frame, dt)
+
+
+def _images_of(measure, frame: int) -> dict:
+    """The images a rendered source took at this frame, and on frame 0 its target images
+    (nothing for other sources, and for a frame a real-time run dropped)."""
+    if getattr(measure, "images_frame", None) != frame:
+        return {}
+    targets = tuple(measure.target_images) if frame == 0 else None
+    return {"images": tuple(measure.images), "target_images": targets}
 
 
 class _Latency:
@@ -537,6 +557,16 @@ class _Recorder:
         values += (status, seen.epipoles_reliable, seen.fraction_in_view)
         for name, value in zip(SERIES, values, strict=True):
             self.series[name][k] = value
+
+    def sample(self, k: int, dt: float, seen: Outputs | None, images: dict) -> FrameSample:
+        """Frame k as written: its pose, the command set, what it was computed from, and the
+        images of a rendered run (``_images_of``)."""
+        series = {name: self.series[name][k].copy() for name in ("v", "omega", "h13_d", "h33_d")}
+        status = self.series["status"][k].astype(int)
+        taken = {"images": None, **images}
+        return FrameSample(
+            k, k * dt, self.poses[k].copy(), status=status, outputs=seen, **series, **taken
+        )
 
     def hold(self, k: int) -> None:
         for table in (self.series, self.diagnostics):

@@ -97,6 +97,7 @@ def files(tmp_path_factory) -> dict[str, Path]:
     (root / "broken.avi").write_text("no frames here")
     (root / "broken_bag").mkdir()
     (root / "broken_bag" / "metadata.yaml").write_text("rosbag2_bagfile_information: [\n")
+    (root / "broken.mcap").write_text("no records here")
     (root / "out").mkdir()
     return {
         path.name: path
@@ -153,6 +154,7 @@ def _simulate_arguments(files):
         "--settings": _paths(files, "settings.json", "broken.json", "a.png").map(lambda v: [v]),
         "--json": _paths(files, "r.json", "x.json", "out").map(lambda v: [v]),
         "--plot": st.sampled_from(["run.png", "run.xyz", "missing/run.png"]).map(lambda v: [v]),
+        "--record": st.sampled_from(["run.mcap", "run.db3", "missing/run.mcap"]).map(lambda v: [v]),
     }
     return st.tuples(start, _options(options)).map(
         lambda drawn: ["simulate", "--start", *drawn[0], *drawn[1]]
@@ -201,8 +203,10 @@ def test_measure_arguments(files, data):
 @FUZZ
 @given(data=st.data())
 def test_track_arguments(files, data):
-    images = _paths(files, "a.png", "small.png", "not_an_image.png")
-    sources = _paths(files, "frames", "empty", "broken.avi", "broken_bag", "a.png", "x.json")
+    images = _paths(files, "a.png", "small.png", "not_an_image.png", "broken.mcap")
+    sources = _paths(
+        files, "frames", "empty", "broken.avi", "broken_bag", "broken.mcap", "a.png", "x.json"
+    )
     options = {
         "--camera": _paths(files, "camera.yaml", "skewed.yaml", "junk.yaml").map(lambda v: [v]),
         "--alpha-x": _values(),
@@ -212,6 +216,10 @@ def test_track_arguments(files, data):
         "--topic": st.one_of(st.just("/camera/image"), TOKENS).map(lambda v: [v]),
         "--front-end": st.sampled_from(["track", "detect", "klt"]).map(lambda v: [v]),
         "--out": st.sampled_from(["r.jsonl", "r.csv", "r.txt", "missing/r.csv"]).map(
+            lambda v: [str(files["out"] / v)]
+        ),
+        "--seed": _values(),
+        "--record": st.sampled_from(["r.mcap", "r.bag", "missing/r.mcap"]).map(
             lambda v: [str(files["out"] / v)]
         ),
     }
