@@ -112,6 +112,20 @@ C_FUNCTIONS: tuple[tuple[str, str, str, tuple[str, ...] | None, str], ...] = (
         None,
         "Phase 2 when |phi_t(T1)| < phi_t_min: h13_d decays to 0 like h33_d.",
     ),
+    (
+        "observer",
+        "observer_prediction",
+        "homovis_observer_prediction",
+        None,
+        "The observer's state after one period and its Jacobian F (row-major).",
+    ),
+    (
+        "observer",
+        "observer_measurement",
+        "homovis_observer_measurement",
+        None,
+        "(h13, h33, phi, phi_t) of the observer's state and its Jacobian M (row-major).",
+    ),
 )
 # The same for each kinematic model's module, ``{model}`` its name: (function, C name,
 # outputs, comment).

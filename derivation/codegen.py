@@ -19,7 +19,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from derivation import baselines, extended
+from derivation import baselines, extended, observer
 from derivation import linearization as lin
 from derivation.c_codegen import generate_c
 from derivation.extended_phases import python_module as extended_phases_module
@@ -361,6 +361,16 @@ def _extended_module() -> ModuleSpec:
     )
 
 
+def _observer_module() -> ModuleSpec:
+    return ModuleSpec(
+        name="observer",
+        summary="The observer's model: one period's prediction of the scaled state and the "
+        "measurement (h13, h33, phi, phi_t), each with its Jacobian (derivation/observer.py).",
+        sources=("observer.py",),
+        functions=tuple(FunctionSpec(*f) for f in observer.emitted_functions()),
+    )
+
+
 def module_specs() -> tuple[ModuleSpec, ...]:
     return (
         _homography_module(),
@@ -368,6 +378,7 @@ def module_specs() -> tuple[ModuleSpec, ...]:
         _trajectories_module(),
         _baselines_module(),
         _extended_module(),
+        _observer_module(),
     )
 
 

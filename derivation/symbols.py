@@ -81,8 +81,19 @@ v_max, omega_f, omega_c = sp.symbols("v_max omega_f omega_c", positive=True)
 ell, phi_max, kappa, phi_lim, k_z = sp.symbols("ell phi_max kappa phi_lim k_z", positive=True)
 k_13, k_33, k_h = sp.symbols("k_13 k_33 k_h", positive=True)
 
+# The observer (derivation/observer.py): the scaled offsets, the inverse depth it estimates,
+# and the motion over one control period.
+x_s, z_s = sp.symbols("x_s z_s", real=True)
+c_s = sp.Symbol("c_s", real=True)
+chord, turn = sp.symbols("chord turn", real=True)
+
 # What each symbol is, with its unit: the docstrings of every generated function use these.
 SYMBOL_DOCS: dict[sp.Symbol, str] = {
+    x_s: "scaled lateral offset (n_z / d) x [-]",
+    z_s: "scaled depth offset (n_z / d) z [-]",
+    c_s: "the plane's inverse depth n_z / d [1/m]",
+    chord: "distance between the poses before and after one period, v dt sinc(omega dt / 2) [m]",
+    turn: "heading change over one period, omega dt [rad]",
     x: "lateral position of the current camera (of the axle, with a camera offset) [m]",
     z: "depth position of the current camera (of the axle, with a camera offset) [m]",
     phi: "heading of the current camera relative to the target [rad]",

@@ -40,6 +40,7 @@ from homovis.core.validation import InputError
 from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
 from homovis.model.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.model.world import WORLDS
+from homovis.sim.observer import OBSERVERS
 from homovis.sim.run_metrics import front_end_summary, run_metrics
 from homovis.sim.settings_io import json_safe, load_settings
 from homovis.sim.simulation import (
@@ -53,6 +54,7 @@ from homovis.sim.simulation import (
     simulate,
     start_poses,
 )
+from homovis.vision.frame import ESTIMATORS
 
 DEFAULTS = SimulationSettings()
 
@@ -205,6 +207,25 @@ def _simulate_parser(commands) -> None:
         metavar=("LZ", "LX"),
         help="the offset the rederived law assumes (default: the true one)",
     )
+    parser.add_argument(
+        "--estimator",
+        choices=ESTIMATORS,
+        help=f"homography estimator of simulated images ({defaults.estimator})",
+    )
+    low, high = BOUNDS["outlier_fraction"]
+    parser.add_argument(
+        "--wrong-matches",
+        type=float,
+        metavar="FRACTION",
+        help=f"share of wrong matches in simulated images, in [{low:g}, {high:g}] "
+        f"({defaults.outlier_fraction:g})",
+    )
+    parser.add_argument(
+        "--observer",
+        choices=OBSERVERS,
+        help=f"what the controller acts on ({defaults.observer}): each frame's measurement, or "
+        "ekf, the extended Kalman filter's estimate (homovis.sim.observer)",
+    )
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="write Fig. 4-style panels (PNG)")
     parser.add_argument(
@@ -329,6 +350,9 @@ def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
         world=arguments.world,
         measurement=arguments.measurement,
         sigma_px=arguments.noise,
+        estimator=arguments.estimator,
+        outlier_fraction=arguments.wrong_matches,
+        observer=arguments.observer,
         seed=arguments.seed,
         duration_s=_duration(arguments, controller),
         period_s=arguments.period,

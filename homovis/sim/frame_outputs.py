@@ -41,6 +41,9 @@ class Outputs:
         (R, n), simulated images only.
     target_plane_px, current_plane_px : numpy.ndarray, optional
         (R, n, 2) the plane matches in the target image and this frame [px] (NaN: not seen).
+    plane_rms_px : numpy.ndarray, optional
+        (R,) the RMS residual of the plane matches H was fitted to, this frame [px] (NaN:
+        not measured); image sources only.
     """
 
     h13: np.ndarray  # (R,) [px], h22 = 1
@@ -56,6 +59,7 @@ class Outputs:
     plane_inliers: np.ndarray | None = None  # (R, n) bool, simulated images only
     target_plane_px: np.ndarray | None = None  # (R, n, 2) the plane matches, target image
     current_plane_px: np.ndarray | None = None  # (R, n, 2) and this frame (NaN: not seen)
+    plane_rms_px: np.ndarray | None = None  # (R,) the plane fit's RMS residual [px]
 
 
 @dataclass(frozen=True)
@@ -93,7 +97,8 @@ class Held:
         status, reliable, fraction : numpy.ndarray
             (R,) as in ``Outputs``.
         **optional
-            ``plane_inliers``, ``target_plane_px``, ``current_plane_px`` (simulated images).
+            ``plane_inliers``, ``target_plane_px``, ``current_plane_px`` (simulated images),
+            ``plane_rms_px``.
 
         Returns
         -------
@@ -220,14 +225,16 @@ class PairOutputs:
         matched = np.array([len(result.matches.target_px) for result in results])
         fraction = matched / np.maximum(1, np.asarray(target_features))
         measured = ~np.isin(status, (Status.TOO_FEW_POINTS, Status.BAD_HOMOGRAPHY))
+        rms = np.full(len(results), np.nan)
         for run in np.flatnonzero(measured):
             result = results[int(run)]
             h13[run], h33[run], phi[run] = result.h13, result.h33, result.phi
+            rms[run] = result.plane_rms_px
             H[run], phi_t[run] = result.H, result.phi_t
             if result.epipole_current is not None:
                 e_c[run], e_t[run] = result.epipole_current, result.epipole_target
         reliable = status == Status.OK
         fresh = Outputs(h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t)
         held = hold_last_values(last, fresh, measured, self._has_phi_t)
-        self.last = held.outputs(status, reliable, fraction)
+        self.last = held.outputs(status, reliable, fraction, plane_rms_px=rms)
         return self.last

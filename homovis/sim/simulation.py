@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -42,6 +42,8 @@ from homovis.images.tracking import TrackerOptions
 from homovis.model.camera import Camera
 from homovis.model.scene import (
     DEFAULT_OFFPLANE_POINTS,
+    DEFAULT_PLANE_DISTANCE_M,
+    DEFAULT_PLANE_NORMAL_Z,
     DEFAULT_PLANE_POINTS,
     Plane,
     Scene,
@@ -49,6 +51,7 @@ from homovis.model.scene import (
 )
 from homovis.model.world import WORLDS, step
 from homovis.sim.frame_outputs import Outputs
+from homovis.sim.observer import MeasurementFilter, require_observer_settings
 from homovis.sim.samples import FrameSample
 from homovis.sim.sources import ExactMeasurement, ImageMeasurement, SimulatedImaging
 from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX, ESTIMATORS, FrontEndOptions
@@ -141,6 +144,9 @@ class SimulationSettings:
         The scene's seed.
     plane_points, offplane_points : int
         Scene points on and off the plane.
+    observer : str
+        ``none`` (the controller acts on each frame's measurement) or ``ekf`` (on the
+        extended Kalman filter's, ``homovis.sim.observer``).
     """
 
     controller: ControllerSettings = field(default_factory=Controller)
@@ -169,6 +175,7 @@ class SimulationSettings:
     scene_seed: int = 0
     plane_points: int = DEFAULT_PLANE_POINTS
     offplane_points: int = DEFAULT_OFFPLANE_POINTS
+    observer: str = "none"  # "ekf": the controller acts on the filter's estimate
 
     def __post_init__(self) -> None:
         if not is_registered(self.controller):
@@ -210,6 +217,9 @@ class SimulationSettings:
                     f"got {self.target_tolerance!r}"
                 )
         self._check_parts()
+        require_observer_settings(
+            self.observer, self.world, self.camera_offset, self.latency_frames, self.realtime
+        )
 
     def _check_parts(self) -> None:
         """The nested settings' types, the estimator and the injected bad frames."""
@@ -652,6 +662,8 @@ class ControlStep:
         self.controller = settings.controller.start(runs, settings.control_context())
         self.period_s = period_s
         self.start_frame = np.full(runs, -1)
+        self.observer = _observer(settings, runs, period_s)
+        self._applied = (np.zeros(runs), np.zeros(runs))  # (v, omega) over the last period
 
     def __call__(
         self, seen: Outputs, processed: int, true_pose: np.ndarray | None
@@ -674,12 +686,44 @@ class ControlStep:
         applied : tuple
             (v [m/s], omega [rad/s], status, (h13_d, h33_d)), each (R,), as applied.
         """
+        if self.observer is not None:
+            seen = self.observer.step(seen, *self._applied)
         valid = ~STOPS[seen.status] & (processed >= 0)
         self.start_frame = np.where((self.start_frame < 0) & valid, processed, self.start_frame)
         t = np.where(self.start_frame >= 0, (processed - self.start_frame) * self.period_s, -1.0)
         record = _frame_record(seen, processed, t, self.period_s, true_pose)
         command = self.controller.step(record)
-        return command, _applied(command, record)
+        applied = _applied(command, record)
+        self._applied = applied[:2]
+        if self.observer is not None:
+            command = replace(
+                command, diagnostics={**command.diagnostics, **self.observer.diagnostics()}
+            )
+        return command, applied
+
+
+def assumed_inverse_depth(controller: ControllerSettings) -> float:
+    """The n_z / d a controller assumes (the scene's default for one that assumes none).
+
+    Parameters
+    ----------
+    controller : ControllerSettings
+
+    Returns
+    -------
+    float
+        [1/m].
+    """
+    n_z = getattr(controller, "n_z", DEFAULT_PLANE_NORMAL_Z)
+    return n_z / getattr(controller, "d", DEFAULT_PLANE_DISTANCE_M)
+
+
+def _observer(settings: SimulationSettings, runs: int, period_s: float):
+    """The settings' filter (None without one), told the controller's alpha_x and n_z / d."""
+    if settings.observer == "none":
+        return None
+    c_s = assumed_inverse_depth(settings.controller)
+    return MeasurementFilter(runs, settings.controller.alpha_x, c_s, period_s)
 
 
 def _frame_record(
@@ -691,8 +735,11 @@ def _frame_record(
     return FrameRecord(max(frame, 0), t, period_s, **measured, true_pose=pose)
 
 
-# The measurement fields a frame record carries (all of Outputs but the fraction in view).
-FRAME_FIELDS = tuple(f.name for f in fields(Outputs) if f.name != "fraction_in_view")
+# The measurement fields a frame record carries (all of Outputs but the fraction in view and
+# the residual, which only the observer reads).
+FRAME_FIELDS = tuple(
+    f.name for f in fields(Outputs) if f.name not in ("fraction_in_view", "plane_rms_px")
+)
 
 
 def _applied(command: Command, frame: FrameRecord) -> tuple:

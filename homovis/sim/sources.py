@@ -145,6 +145,7 @@ class ImageMeasurement:
         h13, h33, phi, phi_t = (a.copy() for a in (last.h13, last.h33, last.phi, last.phi_t))
         H, e_c, e_t = last.H.copy(), last.epipole_current.copy(), last.epipole_target.copy()
         inliers = np.zeros(view.plane_visible.shape, bool)
+        rms = np.full(len(usable), np.nan)
         reliable = np.zeros(len(usable), bool)
         measured = np.zeros(len(usable), bool)
         status = np.where(usable, Status.OK, Status.TOO_FEW_POINTS).astype(int)
@@ -164,6 +165,7 @@ class ImageMeasurement:
             h13[keep], h33[keep] = estimate.h13[good], estimate.h33[good]
             phi[keep], phi_t[keep] = estimate.phi[good], estimate.phi_t[good]
             H[keep], inliers[keep] = estimate.H[good], estimate.plane_inliers[good]
+            rms[keep] = estimate.plane_rms_px[good]
             e_c[keep] = estimate.epipoles.current[good]
             e_t[keep] = estimate.epipoles.target[good]
             reliable[keep] = estimate.epipoles_reliable[good]
@@ -178,6 +180,7 @@ class ImageMeasurement:
             plane_inliers=inliers,
             target_plane_px=self.target.plane_px,
             current_plane_px=view.plane_px,
+            plane_rms_px=rms,
         )
         return self._last
 

@@ -155,6 +155,9 @@ def _simulate_arguments(files):
         "--json": _paths(files, "r.json", "x.json", "out").map(lambda v: [v]),
         "--plot": st.sampled_from(["run.png", "run.xyz", "missing/run.png"]).map(lambda v: [v]),
         "--record": st.sampled_from(["run.mcap", "run.db3", "missing/run.mcap"]).map(lambda v: [v]),
+        "--observer": st.sampled_from(["none", "ekf", "ukf"]).map(lambda v: [v]),
+        "--estimator": st.sampled_from(["dlt", "planar", "robust", "ransac"]).map(lambda v: [v]),
+        "--wrong-matches": _values(),
     }
     return st.tuples(start, _options(options)).map(
         lambda drawn: ["simulate", "--start", *drawn[0], *drawn[1]]

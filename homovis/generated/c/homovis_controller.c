@@ -63,6 +63,67 @@ void homovis_phase_2_fallback(double t, double h13_T1, double h33_0, double T1, 
     *h33_d_dt = tmp4*(tmp5*(-2*T1 + 2*t) - tmp6);
 }
 
+void homovis_observer_prediction(double x_s, double z_s, double phi, double c_s, double chord, double turn, double *x_s_next, double *z_s_next, double *phi_next, double *c_s_next, double *F_00, double *F_01, double *F_02, double *F_03, double *F_10, double *F_11, double *F_12, double *F_13, double *F_20, double *F_21, double *F_22, double *F_23, double *F_30, double *F_31, double *F_32, double *F_33)
+{
+    const double tmp0 = phi + (1.0/2.0)*turn;
+    const double tmp1 = chord*sin(tmp0);
+    const double tmp2 = c_s*tmp1;
+    const double tmp3 = chord*cos(tmp0);
+    const double tmp4 = c_s*tmp3;
+    *x_s_next = -tmp2 + x_s;
+    *z_s_next = tmp4 + z_s;
+    *phi_next = phi + turn;
+    *c_s_next = c_s;
+    *F_00 = 1;
+    *F_01 = 0;
+    *F_02 = -tmp4;
+    *F_03 = -tmp1;
+    *F_10 = 0;
+    *F_11 = 1;
+    *F_12 = -tmp2;
+    *F_13 = tmp3;
+    *F_20 = 0;
+    *F_21 = 0;
+    *F_22 = 1;
+    *F_23 = 0;
+    *F_30 = 0;
+    *F_31 = 0;
+    *F_32 = 0;
+    *F_33 = 1;
+}
+
+void homovis_observer_measurement(double x_s, double z_s, double phi, double alpha_x, double *h13, double *h33, double *phi_m, double *phi_t, double *M_00, double *M_01, double *M_02, double *M_03, double *M_10, double *M_11, double *M_12, double *M_13, double *M_20, double *M_21, double *M_22, double *M_23, double *M_30, double *M_31, double *M_32, double *M_33)
+{
+    const double tmp0 = cos(phi);
+    const double tmp1 = sin(phi);
+    const double tmp2 = z_s + 1;
+    const double tmp3 = tmp0*x_s + tmp1*tmp2;
+    const double tmp4 = tmp0*tmp2 - tmp1*x_s;
+    const double tmp5 = 1.0/z_s;
+    const double tmp6 = pow(z_s, -2);
+    const double tmp7 = 1.0/(tmp6*(x_s*x_s) + 1);
+    *h13 = alpha_x*tmp3;
+    *h33 = tmp4;
+    *phi_m = phi;
+    *phi_t = -atan(tmp5*x_s);
+    *M_00 = alpha_x*tmp0;
+    *M_01 = alpha_x*tmp1;
+    *M_02 = alpha_x*tmp4;
+    *M_03 = 0;
+    *M_10 = -tmp1;
+    *M_11 = tmp0;
+    *M_12 = -tmp3;
+    *M_13 = 0;
+    *M_20 = 0;
+    *M_21 = 0;
+    *M_22 = 1;
+    *M_23 = 0;
+    *M_30 = -tmp5*tmp7;
+    *M_31 = tmp6*tmp7*x_s;
+    *M_32 = 0;
+    *M_33 = 0;
+}
+
 void homovis_printed_state_derivative(double phi, double v, double omega, double *x_dot, double *z_dot, double *phi_dot)
 {
     *x_dot = v*sin(phi);

@@ -86,6 +86,12 @@ void homovis_phase_2(double t, double h13_T1, double phi_t, double phi_t_T1, dou
 /* Phase 2 when |phi_t(T1)| < phi_t_min: h13_d decays to 0 like h33_d. */
 void homovis_phase_2_fallback(double t, double h13_T1, double h33_0, double T1, double T2, double *h13_d, double *h33_d, double *h13_d_dt, double *h33_d_dt);
 
+/* The observer's state after one period and its Jacobian F (row-major). */
+void homovis_observer_prediction(double x_s, double z_s, double phi, double c_s, double chord, double turn, double *x_s_next, double *z_s_next, double *phi_next, double *c_s_next, double *F_00, double *F_01, double *F_02, double *F_03, double *F_10, double *F_11, double *F_12, double *F_13, double *F_20, double *F_21, double *F_22, double *F_23, double *F_30, double *F_31, double *F_32, double *F_33);
+
+/* (h13, h33, phi, phi_t) of the observer's state and its Jacobian M (row-major). */
+void homovis_observer_measurement(double x_s, double z_s, double phi, double alpha_x, double *h13, double *h33, double *phi_m, double *phi_t, double *M_00, double *M_01, double *M_02, double *M_03, double *M_10, double *M_11, double *M_12, double *M_13, double *M_20, double *M_21, double *M_22, double *M_23, double *M_30, double *M_31, double *M_32, double *M_33);
+
 /* (x', z', phi') of the printed model. */
 void homovis_printed_state_derivative(double phi, double v, double omega, double *x_dot, double *z_dot, double *phi_dot);
 

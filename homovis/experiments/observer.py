@@ -1,0 +1,204 @@
+"""The observer's noise model and its consistency (``homovis.sim.observer``).
+
+``sensitivities`` measures the front end's error per pixel of noise, the numbers the filter's
+measurement noise is built from.  ``consistency`` runs the closed loop on the filter from one
+start with several seeds, then replays each run's poses and applied commands through a fresh
+filter (the same inputs give the same filter; ``noise_scale`` may change its noise model) and
+returns per frame the normalized innovation squared (NIS) and, against the truth the
+simulation knows, the normalized estimation error squared (NEES), with the two-sided 95 %
+chi-squared bounds of their Monte-Carlo averages (Bar-Shalom, Li and Kirubarajan, *Estimation
+with Applications to Tracking and Navigation*, 2001, Sec. 5.4).
+
+Run: ``python -m homovis.experiments.observer``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import chi2
+
+from homovis.controllers.registry import make_controller
+from homovis.experiments.closed_loop import FIG4_START
+from homovis.experiments.estimation import estimation_errors
+from homovis.sim.observer import MeasurementFilter
+from homovis.sim.simulation import (
+    SimulationSettings,
+    assumed_inverse_depth,
+    measurement_source,
+    simulate,
+)
+
+SENSITIVITY_POSE = (-4.0, -14.0, np.radians(-10.0))
+
+
+def sensitivities(trials: int = 400, seed: int = 0) -> dict[str, float]:
+    """Standard deviation of each measured quantity's error at 1 px of noise.
+
+    Parameters
+    ----------
+    trials : int
+    seed : int
+
+    Returns
+    -------
+    dict
+        ``h13`` [px], ``h33`` [-], ``phi`` [rad], ``phi_t`` [rad], per pixel of noise.
+    """
+    errors = estimation_errors(SENSITIVITY_POSE, sigma_px=1.0, trials=trials, seed=seed)
+    return {name: float(np.nanstd(errors[name])) for name in ("h13", "h33", "phi", "phi_t")}
+
+
+def consistency(
+    runs: int = 20,
+    sigma_px: float = 0.3,
+    noise_scale: float = 1.0,
+    controller: str = "extended",
+    duration_s: float | None = None,
+) -> dict:
+    """NIS and NEES of the filter along closed loops from Fig. 4's start (module docstring).
+
+    Parameters
+    ----------
+    runs : int
+        Monte-Carlo runs (seeds 0 .. runs - 1).
+    sigma_px : float
+        Image noise [px].
+    noise_scale : float
+        Factor on the replayed filter's measurement noise model.
+    controller : str
+        A registered controller.
+    duration_s : float, optional
+        Default: the controller's own.
+
+    Returns
+    -------
+    dict
+        ``nis``, ``nis_values`` (K, R) (NaN without an update), ``nees`` (K, R), the
+        time-averaged ``nis_per_value`` and ``nees_per_state`` with their 95 % bounds
+        ``nis_bounds``, ``nees_bounds``, and the per-frame ``nis_coverage``,
+        ``nees_coverage`` (share of frames whose Monte-Carlo average is inside its bounds),
+        ``final_error_m`` (R,).
+    """
+    chosen = make_controller(controller)
+    settings = SimulationSettings(
+        controller=chosen,
+        sigma_px=sigma_px,
+        observer="ekf",
+        duration_s=duration_s or chosen.default_duration_s,
+    )
+    result = simulate(np.tile(np.asarray(FIG4_START), (runs, 1)), settings)
+    nis, values, nees = _replayed(result, settings, noise_scale)
+    return {
+        "nis": nis,
+        "nis_values": values,
+        "nees": nees,
+        **_averages("nis", nis, values),
+        **_averages("nees", nees, np.where(np.isfinite(nees), 4, 0)),
+        "final_error_m": result.final_position_error_m,
+    }
+
+
+def _replayed(result, settings: SimulationSettings, noise_scale: float):
+    """NIS, its number of values and NEES per frame, replaying the runs' inputs."""
+    runs = result.pose.shape[1]
+    source = measurement_source(settings, result.scene, result.seeds)
+    controller = settings.controller
+    c_s = assumed_inverse_depth(controller)
+    filter_ = MeasurementFilter(runs, controller.alpha_x, c_s, settings.period_s, noise_scale)
+    plane = result.scene.plane
+    true_c = plane.normal[2] / plane.d
+    shape = result.v.shape
+    nis, values, nees = np.full(shape, np.nan), np.zeros(shape, int), np.full(shape, np.nan)
+    applied = (np.zeros(runs), np.zeros(runs))
+    for k in range(shape[0]):
+        filter_.step(source(result.pose[k], k), *applied)
+        applied = (result.v[k], result.omega[k])
+        nis[k] = filter_.nis
+        values[k] = np.where(np.isfinite(filter_.nis), filter_.measured_count, 0)
+        x, z, phi = result.pose[k].T
+        truth = np.stack([true_c * x, true_c * z, phi, np.full(runs, true_c)], -1)
+        error = filter_.state - truth
+        started = filter_.started
+        inverse = np.linalg.inv(np.where(started[:, None, None], filter_.P, np.eye(4)))
+        nees[k] = np.where(started, np.einsum("ri,rij,rj->r", error, inverse, error), np.nan)
+    return nis, values, nees
+
+
+def _averages(name: str, squared: np.ndarray, values: np.ndarray) -> dict:
+    """Time-averaged value per degree of freedom with its bounds, and per-frame coverage."""
+    measured = values > 0
+    total = float(values[measured].sum())
+    average = float(np.nansum(np.where(measured, squared, 0.0)) / total)
+    bounds = (chi2.ppf(0.025, total) / total, chi2.ppf(0.975, total) / total)
+    frames = measured.all(axis=1)  # the frames every run updated
+    per_frame = np.nansum(squared[frames], axis=1)
+    dof = values[frames].sum(axis=1)
+    low, high = chi2.ppf(0.025, dof), chi2.ppf(0.975, dof)
+    coverage = float(np.mean((per_frame >= low) & (per_frame <= high))) if frames.any() else np.nan
+    key = "per_value" if name == "nis" else "per_state"
+    return {f"{name}_{key}": average, f"{name}_bounds": bounds, f"{name}_coverage": coverage}
+
+
+def final_errors(
+    controller: str, observer: str, sigma_px: float, wrong: float, estimator: str, runs: int = 20
+) -> np.ndarray:
+    """Final position errors of closed loops from Fig. 4's start (seeds 0 .. runs - 1).
+
+    Parameters
+    ----------
+    controller : str
+        A registered controller (its own duration).
+    observer : str
+        ``none`` or ``ekf``.
+    sigma_px : float
+        Image noise [px].
+    wrong : float
+        Share of wrong matches [-].
+    estimator : str
+        The homography estimator.
+    runs : int
+
+    Returns
+    -------
+    numpy.ndarray
+        (runs,) [m].
+    """
+    chosen = make_controller(controller)
+    settings = SimulationSettings(
+        controller=chosen,
+        sigma_px=sigma_px,
+        outlier_fraction=wrong,
+        estimator=estimator,
+        observer=observer,
+        duration_s=chosen.default_duration_s,
+    )
+    return simulate(np.tile(np.asarray(FIG4_START), (runs, 1)), settings).final_position_error_m
+
+
+def main() -> None:
+    """Print the sensitivities, the consistency at the nominal noise model and 3x off, and the
+    final errors with and without the filter."""
+    print("sensitivity per px:", {k: round(v, 5) for k, v in sensitivities().items()})
+    for scale in (1.0, 3.0):
+        found = consistency(noise_scale=scale)
+        low, high = found["nis_bounds"]
+        print(
+            f"noise model x{scale:g}: NIS per value {found['nis_per_value']:.3f} "
+            f"(95 % bounds {low:.3f}-{high:.3f}), per-frame coverage {found['nis_coverage']:.1%}; "
+            f"NEES per state {found['nees_per_state']:.3f}, coverage {found['nees_coverage']:.1%}"
+        )
+    print("| controller | noise | observer | median [cm] | max [cm] | within 10 cm |")
+    print("|---|---|---|---|---|---|")
+    for controller in ("extended", "published"):
+        for sigma, wrong, estimator in ((0.3, 0.0, "dlt"), (1.0, 0.2, "robust")):
+            for observer in ("none", "ekf"):
+                error = final_errors(controller, observer, sigma, wrong, estimator) * 100
+                noise = f"{sigma:g} px, {wrong:.0%} wrong ({estimator})"
+                print(
+                    f"| {controller} | {noise} | {observer} | {np.median(error):.2f} | "
+                    f"{error.max():.2f} | {np.mean(error <= 10):.0%} |"
+                )
+
+
+if __name__ == "__main__":
+    main()

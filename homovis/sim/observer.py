@@ -1,0 +1,275 @@
+"""The extended Kalman filter between the front end and any controller (``observer="ekf"``).
+
+The model is derived in ``derivation/observer.py`` and emitted to
+``homovis.generated.observer``: the state s = (x_s, z_s, phi, c_s) (the offsets scaled by the
+plane's inverse depth c_s = n_z / d, the heading, and c_s itself), its prediction over one
+period under the command that was applied (an arc, with its Jacobian F), and the measurement
+y = (h13, h33, phi, phi_t) of a state (with its Jacobian M).  Every frame the filter
+
+1. predicts with the previous frame's applied (v, omega) (P+ = F P F^T + Q);
+2. updates with the frame's measurement if the frame measured one (status OK or PHI_T_HELD;
+   phi_t only where it came from the epipoles this frame), unless the normalized innovation
+   squared exceeds the 99.9 % point of its chi-squared law (``GATE``): such a frame (wrong
+   matches, a jump) is gated out and the filter keeps its prediction;
+3. hands the controller y(s) in place of the raw h13, h33, phi, phi_t.
+
+The measurement noise is set per frame from the front end's own residual: sigma_hat =
+plane RMS / ``RMS_PER_SIGMA`` pixels, and each quantity's standard deviation is sigma_hat
+times its sensitivity per pixel (``SENSITIVITY_PER_PX``); exact measurements (no residual)
+get ``SIGMA_FLOOR_PX``.  The filter starts at a run's first measured frame, with (x_s, z_s)
+from the de-rotated entries and c_s the controller's assumed n_z / d (100 % uncertain).
+It models the rigid world with the camera on the axle and no latency; other settings are
+refused.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from homovis.core.validation import InputError
+from homovis.generated import extended as derived_extended
+from homovis.generated import observer as derived
+from homovis.generated.statuses import Status
+from homovis.sim.frame_outputs import Outputs
+
+OBSERVERS = ("none", "ekf")
+# Standard deviation of each measured quantity per pixel of image noise: one run of
+# ``python -m homovis.experiments.observer`` (400 trials at 1 px from (-4 m, -14 m, -10 deg));
+# tests/sim/test_observer.py measures them again within 2x.
+SENSITIVITY_PER_PX = {"h13": 0.27, "h33": 0.0022, "phi": 0.0022, "phi_t": 0.0055}
+RMS_PER_SIGMA = 1.6  # plane RMS residual / pixel noise (tests/vision/test_frame.py)
+SIGMA_FLOOR_PX = 0.05  # the noise assumed of a frame without a residual (exact)
+GATE = {3: 16.27, 4: 18.47}  # chi-squared 99.9 % points for 3 and 4 measured values
+
+
+@dataclass(frozen=True)
+class ProcessNoise:
+    """What the model leaves out per period: standard deviations of the pose's change.
+
+    Parameters
+    ----------
+    position_m : float
+        Of x and z per period, plus ``slip`` times the distance driven [m].
+    heading_rad : float
+        Of phi per period, plus ``slip`` times the turn [rad].
+    slip : float
+        Relative error of the applied motion [-].
+    inverse_depth : float
+        Relative change of c_s per period [-].
+    """
+
+    position_m: float = 0.0002
+    heading_rad: float = 0.00005
+    slip: float = 0.01
+    inverse_depth: float = 1e-4
+
+
+class MeasurementFilter:
+    """The filter for a batch of R runs (module docstring).
+
+    Parameters
+    ----------
+    runs : int
+    alpha_x : float
+        The focal length the controllers assume [px].
+    c_s : float
+        The assumed n_z / d [1/m], the filter's start value.
+    period_s : float
+        Control period [s].
+    noise_scale : float
+        Factor on the measurement noise model (1: as derived; a consistency check varies it).
+    process : ProcessNoise, optional
+    """
+
+    def __init__(
+        self,
+        runs: int,
+        alpha_x: float,
+        c_s: float,
+        period_s: float,
+        noise_scale: float = 1.0,
+        process: ProcessNoise | None = None,
+    ) -> None:
+        self.alpha_x, self.c_s0, self.period_s = alpha_x, c_s, period_s
+        self.noise_scale, self.process = noise_scale, process or ProcessNoise()
+        self.state = np.full((runs, 4), np.nan)
+        self.P = np.zeros((runs, 4, 4))  # noqa: N815
+        self.started = np.zeros(runs, bool)
+        self.nis = np.full(runs, np.nan)  # the last update's normalized innovation squared
+        self.measured_count = np.zeros(runs, int)  # values in that update (3 or 4)
+        self.gated = np.zeros(runs, bool)
+
+    def step(self, seen: Outputs, v: np.ndarray, omega: np.ndarray) -> Outputs:
+        """One frame: predict with the (v, omega) applied since the last, update, report.
+
+        Parameters
+        ----------
+        seen : Outputs
+            The front end's frame.
+        v, omega : numpy.ndarray
+            (R,) the command applied over the last period [m/s], [rad/s].
+
+        Returns
+        -------
+        Outputs
+            ``seen`` with h13, h33, phi, phi_t of the filtered state where the filter runs.
+        """
+        self._predict(v, omega)
+        fresh = np.isin(seen.status, (Status.OK, Status.PHI_T_HELD))
+        self._start(seen, fresh & ~self.started)
+        self._update(seen, fresh & self.started)
+        y = self._outputs()
+        keep = self.started
+        return replace(
+            seen,
+            h13=np.where(keep, y[:, 0], seen.h13),
+            h33=np.where(keep, y[:, 1], seen.h33),
+            phi=np.where(keep, y[:, 2], seen.phi),
+            phi_t=np.where(keep, y[:, 3], seen.phi_t),
+        )
+
+    def _predict(self, v: np.ndarray, omega: np.ndarray) -> None:
+        if not self.started.any():
+            return
+        dt = self.period_s
+        turn = omega * dt
+        chord = v * dt * np.sinc(turn / 2 / np.pi)
+        x_s, z_s, phi, c_s = self.state.T
+        (*s_next,) = derived.observer_prediction(x_s, z_s, phi, c_s, chord, turn)[:4]
+        F = _matrix(derived.observer_prediction(x_s, z_s, phi, c_s, chord, turn)[4:])  # noqa: N806
+        q = self.process
+        position = np.abs(c_s) * (q.position_m + q.slip * np.abs(chord))
+        heading = q.heading_rad + q.slip * np.abs(turn)
+        Q = _diagonal(position, position, heading, q.inverse_depth * np.abs(c_s))  # noqa: N806
+        predicted = np.stack(s_next, -1)
+        P = F @ self.P @ np.swapaxes(F, -1, -2) + Q  # noqa: N806
+        on = self.started
+        self.state[on], self.P[on] = predicted[on], P[on]
+
+    def _start(self, seen: Outputs, starting: np.ndarray) -> None:
+        if not starting.any():
+            return
+        g13, g33 = derived_extended.derotated_entries(seen.h13, seen.h33, seen.phi, self.alpha_x)
+        state = np.stack(
+            [g13 / self.alpha_x, g33 - 1.0, seen.phi, np.full(len(g13), self.c_s0)], -1
+        )
+        sigma = self._sigma_px(seen)
+        s = SENSITIVITY_PER_PX
+        P = _diagonal(  # noqa: N806
+            3 * sigma * s["h13"] / self.alpha_x + 1e-3,
+            3 * sigma * s["h33"] + 1e-3,
+            3 * sigma * s["phi"] + 1e-3,
+            np.full(len(g13), abs(self.c_s0)),
+        )
+        self.state[starting], self.P[starting] = state[starting], P[starting]
+        self.started |= starting
+
+    def _sigma_px(self, seen: Outputs) -> np.ndarray:
+        """The frame's pixel noise as its residual says, times ``noise_scale``."""
+        rms = seen.plane_rms_px
+        if rms is None:
+            sigma = np.full(len(seen.h13), SIGMA_FLOOR_PX)
+        else:
+            sigma = np.fmax(np.nan_to_num(rms, nan=0.0) / RMS_PER_SIGMA, SIGMA_FLOOR_PX)
+        return sigma * self.noise_scale
+
+    def _update(self, seen: Outputs, updating: np.ndarray) -> None:
+        self.gated[:] = False
+        self.nis[:] = np.nan
+        if not updating.any():
+            return
+        y_hat, M = self._outputs(with_jacobian=True)  # noqa: N806
+        measured = np.stack([seen.h13, seen.h33, seen.phi, seen.phi_t], -1)
+        innovation = measured - y_hat
+        innovation[:, 3] = (innovation[:, 3] + np.pi / 2) % np.pi - np.pi / 2  # phi_t: mod pi
+        with_phi_t = seen.epipoles_reliable & (seen.status == Status.OK)
+        sigma = self._sigma_px(seen)
+        s = SENSITIVITY_PER_PX
+        R = _diagonal(  # noqa: N806
+            sigma * s["h13"], sigma * s["h33"], sigma * s["phi"], sigma * s["phi_t"]
+        )
+        R[~with_phi_t, 3, 3] = 1e12  # no phi_t this frame: its row carries no information
+        innovation[~with_phi_t, 3] = 0.0
+        S = M @ self.P @ np.swapaxes(M, -1, -2) + R  # noqa: N806
+        S_inv = np.linalg.inv(S)  # noqa: N806
+        nis = np.einsum("ri,rij,rj->r", innovation, S_inv, innovation)
+        count = np.where(with_phi_t, 4, 3)
+        gate = np.where(count == 4, GATE[4], GATE[3])
+        accept = updating & (nis <= gate)
+        K = self.P @ np.swapaxes(M, -1, -2) @ S_inv  # noqa: N806
+        state = self.state + np.einsum("rij,rj->ri", K, innovation)
+        P = (np.eye(4) - K @ M) @ self.P  # noqa: N806
+        P = (P + np.swapaxes(P, -1, -2)) / 2  # noqa: N806
+        self.state[accept], self.P[accept] = state[accept], P[accept]
+        self.nis = np.where(updating, nis, np.nan)
+        self.measured_count = count
+        self.gated = updating & ~accept
+
+    def _outputs(self, with_jacobian: bool = False):
+        x_s, z_s, phi, _ = self.state.T
+        values = derived.observer_measurement(x_s, z_s, phi, self.alpha_x)
+        y = np.stack(np.broadcast_arrays(*values[:4]), -1)
+        if not with_jacobian:
+            return y
+        return y, _matrix(values[4:])
+
+    def diagnostics(self) -> dict[str, np.ndarray]:
+        """The filter's per-frame record: the state's c_s, the NIS, gated frames.
+
+        Returns
+        -------
+        dict
+            ``observer_c_s`` [1/m], ``observer_nis`` (NaN without an update),
+            ``observer_values`` (3 or 4 per update), ``observer_gated`` (bool), each (R,).
+        """
+        return {
+            "observer_c_s": self.state[:, 3].copy(),
+            "observer_nis": self.nis.copy(),
+            "observer_values": self.measured_count.copy(),
+            "observer_gated": self.gated.copy(),
+        }
+
+
+def _matrix(entries) -> np.ndarray:
+    """(R, 4, 4) from 16 row-major entries (scalars broadcast)."""
+    arrays = np.broadcast_arrays(*entries)
+    return np.stack(arrays, -1).reshape(*arrays[0].shape, 4, 4)
+
+
+def _diagonal(*deviations) -> np.ndarray:
+    """(R, 4, 4) covariances with these standard deviations on the diagonal."""
+    arrays = np.broadcast_arrays(*(np.asarray(d, float) for d in deviations))
+    return np.einsum("ri,ij->rij", np.stack(arrays, -1) ** 2, np.eye(4))
+
+
+def require_observer_settings(
+    observer: str, world: str, camera_offset, latency: int, realtime: bool
+):
+    """Refuse settings the filter does not model.
+
+    Parameters
+    ----------
+    observer : str
+        One of ``OBSERVERS``.
+    world : str
+    camera_offset : tuple of float
+    latency : int
+    realtime : bool
+
+    Raises
+    ------
+    InputError
+        For an unknown observer, or ``ekf`` with another world than ``rigid``, a camera
+        offset, latency or real time.
+    """
+    if observer not in OBSERVERS:
+        raise InputError(f"observer must be one of {OBSERVERS}, got {observer!r}")
+    if observer == "none":
+        return
+    if world != "rigid" or tuple(camera_offset) != (0.0, 0.0) or latency or realtime:
+        raise InputError(
+            "observer 'ekf' models the rigid world with the camera on the axle, no latency and "
+            "no real time (world='rigid', camera_offset=(0, 0), latency_frames=0, realtime=False)"
+        )

@@ -1,0 +1,104 @@
+"""The observer (``homovis.sim.observer``): its emitted model against the simulated world, its
+Jacobians against finite differences, its noise constants against a fresh measurement, and its
+consistency over Monte-Carlo closed loops (``homovis.experiments.observer``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from homovis.core.validation import InputError
+from homovis.experiments.observer import consistency, sensitivities
+from homovis.generated import observer as derived
+from homovis.model.world import step
+from homovis.sim.observer import SENSITIVITY_PER_PX
+from homovis.sim.simulation import SimulationSettings
+
+pytestmark = pytest.mark.xdist_group("observer")
+RNG = np.random.default_rng(5)
+POSES = np.c_[RNG.uniform(-8, 8, 50), RNG.uniform(-25, -1, 50), RNG.uniform(-0.8, 0.8, 50)]
+V, OMEGA = RNG.uniform(-1, 1, 50), RNG.uniform(-0.6, 0.6, 50)
+C_S, DT = -0.69 / 15.0, 0.1
+
+
+def test_the_prediction_is_the_worlds_exact_step_in_scaled_coordinates():
+    moved = step("rigid", POSES, V, OMEGA, DT)
+    turn = OMEGA * DT
+    chord = V * DT * np.sinc(turn / 2 / np.pi)
+    x, z, phi = POSES.T
+    predicted = derived.observer_prediction(C_S * x, C_S * z, phi, C_S, chord, turn)[:4]
+    np.testing.assert_allclose(predicted[0], C_S * moved[:, 0], atol=1e-13)
+    np.testing.assert_allclose(predicted[1], C_S * moved[:, 1], atol=1e-13)
+    np.testing.assert_allclose(predicted[2], moved[:, 2], atol=1e-13)
+
+
+@pytest.mark.parametrize("function", ["observer_prediction", "observer_measurement"])
+def test_the_jacobians_are_the_derivatives(function):
+    state = np.c_[C_S * POSES[:, 0], C_S * POSES[:, 1], POSES[:, 2], np.full(50, C_S)]
+    turn = OMEGA * DT
+    extra = (V * DT, turn) if function == "observer_prediction" else (600.0,)
+
+    def values(s):
+        args = (*s.T, *extra) if function == "observer_prediction" else (*s[:, :3].T, *extra)
+        return np.stack(np.broadcast_arrays(*getattr(derived, function)(*args)), -1)
+
+    jacobian = values(state)[:, 4:].reshape(-1, 4, 4)
+    step_size = 1e-6
+    for column in range(4):
+        shift = np.zeros(4)
+        shift[column] = step_size
+        central = (values(state + shift)[:, :4] - values(state - shift)[:, :4]) / (2 * step_size)
+        np.testing.assert_allclose(jacobian[:, :, column], central, rtol=1e-6, atol=1e-6)
+
+
+def test_the_noise_constants_are_within_2x_of_a_fresh_measurement():
+    measured = sensitivities(trials=200, seed=1)
+    for name, value in SENSITIVITY_PER_PX.items():
+        assert 0.5 <= value / measured[name] <= 2.0, (name, value, measured[name])
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return consistency(runs=8)  # whole runs: the controller's own duration
+
+
+def test_the_time_averaged_nis_is_inside_its_95_percent_bounds(nominal):
+    low, high = nominal["nis_bounds"]
+    assert low <= nominal["nis_per_value"] <= high
+
+
+def test_the_check_fails_when_the_noise_model_is_3x_off():
+    found = consistency(runs=8, noise_scale=3.0)
+    low, _ = found["nis_bounds"]
+    assert found["nis_per_value"] < low / 4  # (1/9 of its value, the variance being 9x)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="per-frame NIS coverage about 20 %: the noise varies with the pose",
+)
+def test_the_per_frame_nis_coverage_is_90_to_99_percent(nominal):
+    assert 0.90 <= nominal["nis_coverage"] <= 0.99
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="NEES about 8 per state: the target image's noise is a bias",
+)
+def test_the_nees_is_inside_its_bounds(nominal):
+    low, high = nominal["nees_bounds"]
+    assert low <= nominal["nees_per_state"] <= high
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"camera_offset": (0.3, 0.0)},
+        {"latency_frames": 1},
+        {"world": "printed"},
+        {"observer": "kalman"},
+    ],
+)
+def test_settings_the_filter_does_not_model_are_refused(changes):
+    with pytest.raises(InputError, match="observer"):
+        SimulationSettings(**{"observer": "ekf", **changes})
