@@ -223,8 +223,9 @@ def _simulate_parser(commands) -> None:
     parser.add_argument(
         "--observer",
         choices=OBSERVERS,
-        help=f"what the controller acts on ({defaults.observer}): each frame's measurement, or "
-        "ekf, the extended Kalman filter's estimate (homovis.sim.observer)",
+        help=f"what the controller acts on ({defaults.observer}): each frame's measurement; ekf, "
+        "the extended Kalman filter's estimate (homovis.sim.observer); ekf-depth, the same in "
+        "the units of the controller's assumed n_z / d",
     )
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     parser.add_argument("--plot", type=Path, metavar="FILE", help="write Fig. 4-style panels (PNG)")

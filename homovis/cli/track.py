@@ -49,6 +49,7 @@ from homovis.images.sources import (
 from homovis.images.tracking import PlaneTracker
 from homovis.recording.replay import recorded_run, recorded_target
 from homovis.sim.frame_outputs import PairOutputs, initial_outputs
+from homovis.sim.observer import OBSERVERS
 from homovis.sim.rendered_source import epipole_draws, epipole_generator
 from homovis.sim.simulation import BOUNDS, ControlStep, SimulationSettings
 
@@ -99,6 +100,14 @@ def add_parser(commands) -> None:
     )
     parser.add_argument("--front-end", choices=("track", "detect"), default="track", help="(track)")
     parser.add_argument(
+        "--observer",
+        choices=OBSERVERS,
+        default="none",
+        help="what the controller acts on: each frame's measurement (none) or the extended "
+        "Kalman filter's estimate (ekf; ekf-depth: in the controller's n_z / d units), "
+        "predicted with the commands the loop computes",
+    )
+    parser.add_argument(
         "--out", type=Path, metavar="FILE", help="every frame's record: .jsonl or .csv"
     )
     low, high = BOUNDS["seed"]
@@ -146,7 +155,9 @@ def run(arguments: argparse.Namespace) -> dict:
         )
     checked_options(target.shape, camera.alpha_x, camera.principal_point, 0.75)
     settings = SimulationSettings(
-        controller=make_controller(arguments.controller), period_s=1.0 / source.fps
+        controller=make_controller(arguments.controller),
+        period_s=1.0 / source.fps,
+        observer=arguments.observer,
     )
     _refuse_oracles(settings)
     if arguments.validate:
@@ -198,7 +209,7 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
         measured, state = _measured(arguments.front_end, tracker, features, camera, ideal, rng)
         costs.append(time.perf_counter() - started)
         seen = outputs.update([measured], [len(features.points)])
-        _, (v, omega, status, desired) = control(seen, index, None)
+        command, (v, omega, status, desired) = control(seen, index, None)
         record = {
             "frame": index,
             "stamp_s": stamp,
@@ -208,6 +219,7 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
             "v_m_s": float(v[0]),
             "omega_deg_s": float(np.degrees(omega[0])),
             "command_status": Status(int(status[0])).name.lower(),
+            **_observer_record(command.diagnostics),
         }
         writer.write(record)
         if recording is not None:
@@ -225,6 +237,18 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
         f"v = {record['v_m_s']:.3f} m/s, omega = {record['omega_deg_s']:.2f} deg/s"
     )
     return record
+
+
+def _observer_record(diagnostics: dict) -> dict:
+    """The filter's estimate of n_z / d [1/m], its NIS and whether it gated the frame out
+    (nothing without ``--observer ekf``)."""
+    if "observer_nis" not in diagnostics:
+        return {}
+    return {
+        "observer_c_s_per_m": float(diagnostics["observer_c_s"][0]),
+        "observer_nis": float(diagnostics["observer_nis"][0]),
+        "observer_gated": bool(diagnostics["observer_gated"][0]),
+    }
 
 
 def _recording(arguments, camera, source: FrameSource, target, seed: int):

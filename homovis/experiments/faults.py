@@ -104,6 +104,28 @@ def _command_line_cases() -> list[tuple[str, str]]:
             "CLI: `--plot run.xyz`",
             _cli("simulate", "--start", "-5", "-15", "5", "--plot", "run.xyz"),
         ),
+        (
+            "CLI: `--record run.db3`",
+            _cli("simulate", "--start", "-5", "-15", "5", "--record", "run.db3"),
+        ),
+        (
+            "CLI: `--wrong-matches 2`",
+            _cli("simulate", "--start", "-5", "-15", "5", "--wrong-matches", "2"),
+        ),
+        (
+            "CLI: `--observer ekf --camera-offset 0.3`",
+            _cli(
+                "simulate",
+                "--start",
+                "-5",
+                "-15",
+                "5",
+                "--observer",
+                "ekf",
+                "--camera-offset",
+                "0.3",
+            ),
+        ),
     ]
 
 

@@ -1,9 +1,10 @@
 """The observer's noise model and its consistency (``homovis.sim.observer``).
 
-``sensitivities`` measures the front end's error per pixel of noise, the numbers the filter's
-measurement noise is built from.  ``consistency`` runs the closed loop on the filter from one
-start with several seeds, then replays each run's poses and applied commands through a fresh
-filter (the same inputs give the same filter; ``noise_scale`` may change its noise model) and
+``sensitivities`` measures the front end's error per pixel of noise at a distance from the
+target, the table the filter's measurement noise is built from.  ``consistency`` runs the
+closed loop on the filter from one start with several seeds, then replays each run's poses and
+applied commands through a fresh filter (the same inputs give the same filter; ``noise_scale``
+may change its noise model) and
 returns per frame the normalized innovation squared (NIS) and, against the truth the
 simulation knows, the normalized estimation error squared (NEES), with the two-sided 95 %
 chi-squared bounds of their Monte-Carlo averages (Bar-Shalom, Li and Kirubarajan, *Estimation
@@ -14,13 +15,19 @@ Run: ``python -m homovis.experiments.observer``.
 
 from __future__ import annotations
 
+from dataclasses import replace
+from typing import Any
+
 import numpy as np
 from scipy.stats import chi2
 
 from homovis.controllers.registry import make_controller
+from homovis.experiments.attraction import AHEAD, BEHIND, attraction
 from homovis.experiments.closed_loop import FIG4_START
+from homovis.experiments.comparison import COMPARED, DURATION_S, IMAGE_GRID_STEP
 from homovis.experiments.estimation import estimation_errors
-from homovis.sim.observer import MeasurementFilter
+from homovis.experiments.tracking import random_starts
+from homovis.sim.observer import OBSERVERS, SENSITIVITY_DISTANCES_M, MeasurementFilter
 from homovis.sim.simulation import (
     SimulationSettings,
     assumed_inverse_depth,
@@ -28,14 +35,15 @@ from homovis.sim.simulation import (
     simulate,
 )
 
-SENSITIVITY_POSE = (-4.0, -14.0, np.radians(-10.0))
 
-
-def sensitivities(trials: int = 400, seed: int = 0) -> dict[str, float]:
-    """Standard deviation of each measured quantity's error at 1 px of noise.
+def sensitivities(distance_m: float, trials: int = 300, seed: int = 0) -> dict[str, float]:
+    """Standard deviation of each measured quantity's error at 1 px of noise (both images),
+    at a distance from the target on the line x = -0.3 rho, heading 0.
 
     Parameters
     ----------
+    distance_m : float
+        rho [m].
     trials : int
     seed : int
 
@@ -44,7 +52,8 @@ def sensitivities(trials: int = 400, seed: int = 0) -> dict[str, float]:
     dict
         ``h13`` [px], ``h33`` [-], ``phi`` [rad], ``phi_t`` [rad], per pixel of noise.
     """
-    errors = estimation_errors(SENSITIVITY_POSE, sigma_px=1.0, trials=trials, seed=seed)
+    pose = (-0.3 * distance_m, -np.sqrt(1 - 0.09) * distance_m, 0.0)
+    errors = estimation_errors(pose, sigma_px=1.0, trials=trials, seed=seed)
     return {name: float(np.nanstd(errors[name])) for name in ("h13", "h33", "phi", "phi_t")}
 
 
@@ -73,7 +82,9 @@ def consistency(
     Returns
     -------
     dict
-        ``nis``, ``nis_values`` (K, R) (NaN without an update), ``nees`` (K, R), the
+        ``t`` (K,) [s]; ``c_s`` (K, R) the closed loops' estimates of n_z / d and
+        ``true_c_s`` [1/m]; ``nis``, ``nis_values`` (K, R) (NaN without an update),
+        ``nees`` (K, R), the
         time-averaged ``nis_per_value`` and ``nees_per_state`` with their 95 % bounds
         ``nis_bounds``, ``nees_bounds``, and the per-frame ``nis_coverage``,
         ``nees_coverage`` (share of frames whose Monte-Carlo average is inside its bounds),
@@ -88,7 +99,11 @@ def consistency(
     )
     result = simulate(np.tile(np.asarray(FIG4_START), (runs, 1)), settings)
     nis, values, nees = _replayed(result, settings, noise_scale)
+    plane = result.scene.plane
     return {
+        "t": result.t,
+        "c_s": result.diagnostics["observer_c_s"],
+        "true_c_s": plane.normal[2] / plane.d,
         "nis": nis,
         "nis_values": values,
         "nees": nees,
@@ -140,9 +155,17 @@ def _averages(name: str, squared: np.ndarray, values: np.ndarray) -> dict:
 
 
 def final_errors(
-    controller: str, observer: str, sigma_px: float, wrong: float, estimator: str, runs: int = 20
+    controller: str,
+    observer: str,
+    sigma_px: float,
+    wrong: float,
+    estimator: str,
+    runs: int = 20,
+    starts: np.ndarray | None = None,
+    seed: int = 0,
 ) -> np.ndarray:
-    """Final position errors of closed loops from Fig. 4's start (seeds 0 .. runs - 1).
+    """Final position errors of closed loops from Fig. 4's start (seeds seed .. seed + runs - 1),
+    or from ``starts``.
 
     Parameters
     ----------
@@ -157,6 +180,11 @@ def final_errors(
     estimator : str
         The homography estimator.
     runs : int
+        Runs from Fig. 4's start (without ``starts``).
+    starts : numpy.ndarray, optional
+        (R, 3) start poses instead.
+    seed : int
+        The first run's seed.
 
     Returns
     -------
@@ -170,15 +198,78 @@ def final_errors(
         outlier_fraction=wrong,
         estimator=estimator,
         observer=observer,
+        seed=seed,
         duration_s=chosen.default_duration_s,
     )
-    return simulate(np.tile(np.asarray(FIG4_START), (runs, 1)), settings).final_position_error_m
+    poses = np.tile(np.asarray(FIG4_START), (runs, 1)) if starts is None else starts
+    return simulate(poses, settings).final_position_error_m
+
+
+def wrong_depth(controller: str, factor: float, observer: str, runs: int = 24) -> np.ndarray:
+    """Which exact-measurement runs converge when the controller assumes the plane ``factor``
+    times as far as it is (n_z / d off by 1 / factor), from random in-view starts
+    (``homovis.experiments.tracking.random_starts``, seed 3).
+
+    Parameters
+    ----------
+    controller : str
+    factor : float
+        Assumed d / true d [-].
+    observer : str
+    runs : int
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        (runs,) converged (within 10 cm and 1 deg).
+    """
+    starts = random_starts(runs, seed=3)
+    base: Any = make_controller(controller)  # a controller with an assumed plane (n_z, d)
+    settings = SimulationSettings(
+        controller=replace(base, d=base.d * factor),
+        measurement="exact",
+        observer=observer,
+        duration_s=base.default_duration_s,
+    )
+    return simulate(starts, settings).converged
+
+
+def grid_converged(controller: str, observer: str, sigma_px: float = 1.0, wrong: float = 0.2):
+    """The share of the comparison's image grid (every ``IMAGE_GRID_STEP``-th start, ahead and
+    behind; in view) that converges with images at ``sigma_px`` and ``wrong`` wrong matches
+    through the robust estimator, 150 s.
+
+    Parameters
+    ----------
+    controller : str
+    observer : str
+    sigma_px : float
+        [px].
+    wrong : float
+        [-].
+
+    Returns
+    -------
+    float
+        Converged (10 cm, 1 deg) among the in-view starts [-].
+    """
+    grid = np.vstack([AHEAD, BEHIND])[::IMAGE_GRID_STEP]
+    changes = {
+        "duration_s": DURATION_S,
+        "estimator": "robust",
+        "outlier_fraction": wrong,
+        "observer": observer,
+    }
+    runs = attraction(grid, controller, "image", sigma_px, changes=changes)
+    return runs.summary()["converged_fraction_in_view"]
 
 
 def main() -> None:
-    """Print the sensitivities, the consistency at the nominal noise model and 3x off, and the
-    final errors with and without the filter."""
-    print("sensitivity per px:", {k: round(v, 5) for k, v in sensitivities().items()})
+    """Print the sensitivities, the consistency at the nominal noise model and 3x off, the
+    final errors with and without the filter, and the share converging with a wrong n_z / d."""
+    for distance in SENSITIVITY_DISTANCES_M:
+        errors = sensitivities(distance)
+        print(f"error per px at {distance:g} m:", {k: round(v, 5) for k, v in errors.items()})
     for scale in (1.0, 3.0):
         found = consistency(noise_scale=scale)
         low, high = found["nis_bounds"]
@@ -187,17 +278,34 @@ def main() -> None:
             f"(95 % bounds {low:.3f}-{high:.3f}), per-frame coverage {found['nis_coverage']:.1%}; "
             f"NEES per state {found['nees_per_state']:.3f}, coverage {found['nees_coverage']:.1%}"
         )
-    print("| controller | noise | observer | median [cm] | max [cm] | within 10 cm |")
-    print("|---|---|---|---|---|---|")
-    for controller in ("extended", "published"):
-        for sigma, wrong, estimator in ((0.3, 0.0, "dlt"), (1.0, 0.2, "robust")):
-            for observer in ("none", "ekf"):
-                error = final_errors(controller, observer, sigma, wrong, estimator) * 100
-                noise = f"{sigma:g} px, {wrong:.0%} wrong ({estimator})"
-                print(
-                    f"| {controller} | {noise} | {observer} | {np.median(error):.2f} | "
-                    f"{error.max():.2f} | {np.mean(error <= 10):.0%} |"
-                )
+    print("| starts | controller | noise | observer | median [cm] | max [cm] | within 10 cm |")
+    print("|---|---|---|---|---|---|---|")
+    # starts the filter's constants were not chosen on (they were set on Fig. 4's start)
+    held_out: dict[str, Any] = {"starts": random_starts(20, seed=11), "seed": 100}
+    fig4: dict[str, Any] = {}
+    for where, chosen in (("Fig. 4, seeds 0-19", fig4), ("20 held out, seeds 100-119", held_out)):
+        for controller in ("extended", "published"):
+            for sigma, wrong, estimator in ((0.3, 0.0, "dlt"), (1.0, 0.2, "robust")):
+                for observer in ("none", "ekf"):
+                    error = final_errors(controller, observer, sigma, wrong, estimator, **chosen)
+                    error = error * 100
+                    noise = f"{sigma:g} px, {wrong:.0%} wrong ({estimator})"
+                    print(
+                        f"| {where} | {controller} | {noise} | {observer} | "
+                        f"{np.median(error):.2f} | {error.max():.2f} | {np.mean(error <= 10):.0%} |"
+                    )
+    print("| controller (image grid, 1 px, 20 % wrong, robust) | none | ekf |")
+    print("|---|---|---|")
+    for controller in COMPARED:
+        shares = [grid_converged(controller, observer) for observer in ("none", "ekf")]
+        print(f"| {controller} | {shares[0]:.0%} | {shares[1]:.0%} |")
+    print("| controller | assumed d / true d | none | ekf | ekf-depth |")
+    print("|---|---|---|---|---|")
+    for controller in ("extended", "rederived"):
+        for factor in (1 / 3, 3.0):
+            shares = [wrong_depth(controller, factor, observer).mean() for observer in OBSERVERS]
+            cells = " | ".join(f"{share:.0%}" for share in shares)
+            print(f"| {controller} | {factor:.3g} | {cells} |")
 
 
 if __name__ == "__main__":

@@ -10,16 +10,23 @@ y = (h13, h33, phi, phi_t) of a state (with its Jacobian M).  Every frame the fi
 2. updates with the frame's measurement if the frame measured one (status OK or PHI_T_HELD;
    phi_t only where it came from the epipoles this frame), unless the normalized innovation
    squared exceeds the 99.9 % point of its chi-squared law (``GATE``): such a frame (wrong
-   matches, a jump) is gated out and the filter keeps its prediction;
-3. hands the controller y(s) in place of the raw h13, h33, phi, phi_t.
+   matches, a jump) is gated out and the filter keeps its prediction; after
+   ``RESTART_AFTER_GATED`` gated frames in a row the filter has lost the robot (it would run
+   on its prediction for ever) and restarts that run from the frame's measurement;
+3. hands the controller y(s) in place of the raw h13, h33, phi, phi_t; with ``ekf-depth``, the
+   y of its estimated position as a plane at the controller's assumed n_z / d would show it,
+   so that a controller assuming a wrong n_z / d acts on the estimated metres.
 
 The measurement noise is set per frame from the front end's own residual: sigma_hat =
 plane RMS / ``RMS_PER_SIGMA`` pixels, and each quantity's standard deviation is sigma_hat
-times its sensitivity per pixel (``SENSITIVITY_PER_PX``); exact measurements (no residual)
-get ``SIGMA_FLOOR_PX``.  The filter starts at a run's first measured frame, with (x_s, z_s)
-from the de-rotated entries and c_s the controller's assumed n_z / d (100 % uncertain).
-It models the rigid world with the camera on the axle and no latency; other settings are
-refused.
+times its error per pixel at the state's distance from the target (``SENSITIVITY``, measured
+on a line towards the target, interpolated in log distance) times ``CURRENT_IMAGE_SHARE``:
+the table holds the error with both images noisy, and only the current image's noise changes
+from frame to frame (the target image's is a bias, the same on every frame of a run).
+Exact measurements (no residual) get ``SIGMA_FLOOR_PX``.  The filter starts at a run's first
+measured frame, with (x_s, z_s) from the de-rotated entries and c_s the controller's assumed
+n_z / d (100 % uncertain).  It models the rigid world with the camera on the axle and no
+latency; other settings are refused.
 """
 
 from __future__ import annotations
@@ -34,14 +41,28 @@ from homovis.generated import observer as derived
 from homovis.generated.statuses import Status
 from homovis.sim.frame_outputs import Outputs
 
-OBSERVERS = ("none", "ekf")
-# Standard deviation of each measured quantity per pixel of image noise: one run of
-# ``python -m homovis.experiments.observer`` (400 trials at 1 px from (-4 m, -14 m, -10 deg));
-# tests/sim/test_observer.py measures them again within 2x.
-SENSITIVITY_PER_PX = {"h13": 0.27, "h33": 0.0022, "phi": 0.0022, "phi_t": 0.0055}
+# none: each frame's measurement; ekf: the filter's; ekf-depth: the filter's, in the units of
+# the controller's assumed n_z / d (MeasurementFilter's ``rescale``)
+OBSERVERS = ("none", "ekf", "ekf-depth")
+# Standard deviation of each measured quantity's error per pixel of image noise (both images
+# noisy) at these distances from the target, heading 0, on the line x = -0.3 rho: one run of
+# ``python -m homovis.experiments.observer`` (300 trials at 1 px each); tests/sim/test_observer.py
+# measures two of them again within 2x.
+SENSITIVITY_DISTANCES_M = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 24.0)
+SENSITIVITY = {
+    "h13": (0.195, 0.197, 0.202, 0.212, 0.238, 0.313, 0.422),  # [px / px]
+    "h33": (0.00094, 0.00097, 0.00103, 0.00116, 0.00146, 0.00218, 0.00308),  # [1 / px]
+    "phi": (0.0021, 0.0022, 0.0022, 0.0014, 0.0016, 0.0020, 0.0024),  # [rad / px]
+    "phi_t": (0.141, 0.0266, 0.0158, 0.0084, 0.0056, 0.0046, 0.0045),  # [rad / px]
+}
+CURRENT_IMAGE_SHARE = float(np.sqrt(0.5))  # on the deviation: half the variance per image
 RMS_PER_SIGMA = 1.6  # plane RMS residual / pixel noise (tests/vision/test_frame.py)
 SIGMA_FLOOR_PX = 0.05  # the noise assumed of a frame without a residual (exact)
 GATE = {3: 16.27, 4: 18.47}  # chi-squared 99.9 % points for 3 and 4 measured values
+# The controller sees the filter's position in its own plane units once c_s is known this well
+# (relative standard deviation), blended in between the two.
+RESCALE_FROM, RESCALE_BY = 0.2, 0.05
+RESTART_AFTER_GATED = 10  # gated frames in a row (1 s at 10 frames/s) before a restart
 
 
 @dataclass(frozen=True)
@@ -81,6 +102,10 @@ class MeasurementFilter:
     noise_scale : float
         Factor on the measurement noise model (1: as derived; a consistency check varies it).
     process : ProcessNoise, optional
+    rescale : bool
+        Hand the controller the measurement a plane at its assumed n_z / d would give for the
+        estimated position (its x_hat, z_hat are then the estimated metres, whatever it
+        assumes); False: y(s) itself.
     """
 
     def __init__(
@@ -91,8 +116,10 @@ class MeasurementFilter:
         period_s: float,
         noise_scale: float = 1.0,
         process: ProcessNoise | None = None,
+        rescale: bool = False,
     ) -> None:
         self.alpha_x, self.c_s0, self.period_s = alpha_x, c_s, period_s
+        self.rescale = rescale
         self.noise_scale, self.process = noise_scale, process or ProcessNoise()
         self.state = np.full((runs, 4), np.nan)
         self.P = np.zeros((runs, 4, 4))  # noqa: N815
@@ -100,6 +127,8 @@ class MeasurementFilter:
         self.nis = np.full(runs, np.nan)  # the last update's normalized innovation squared
         self.measured_count = np.zeros(runs, int)  # values in that update (3 or 4)
         self.gated = np.zeros(runs, bool)
+        self.gated_in_a_row = np.zeros(runs, int)
+        self.restarts = np.zeros(runs, int)
 
     def step(self, seen: Outputs, v: np.ndarray, omega: np.ndarray) -> Outputs:
         """One frame: predict with the (v, omega) applied since the last, update, report.
@@ -120,7 +149,14 @@ class MeasurementFilter:
         fresh = np.isin(seen.status, (Status.OK, Status.PHI_T_HELD))
         self._start(seen, fresh & ~self.started)
         self._update(seen, fresh & self.started)
-        y = self._outputs()
+        self.gated_in_a_row = np.where(self.gated, self.gated_in_a_row + 1, 0)
+        lost = self.gated_in_a_row >= RESTART_AFTER_GATED
+        if lost.any():
+            self.restarts += lost
+            self.gated_in_a_row[lost] = 0
+            self.started &= ~lost
+            self._start(seen, lost)
+        y = self._outputs(in_assumed_units=self.rescale)
         keep = self.started
         return replace(
             seen,
@@ -152,19 +188,24 @@ class MeasurementFilter:
         if not starting.any():
             return
         g13, g33 = derived_extended.derotated_entries(seen.h13, seen.h33, seen.phi, self.alpha_x)
-        state = np.stack(
-            [g13 / self.alpha_x, g33 - 1.0, seen.phi, np.full(len(g13), self.c_s0)], -1
-        )
-        sigma = self._sigma_px(seen)
-        s = SENSITIVITY_PER_PX
+        known = np.isfinite(self.state[:, 3])  # a restart keeps its estimate of n_z / d
+        c_s = np.where(known, self.state[:, 3], self.c_s0)
+        state = np.stack([g13 / self.alpha_x, g33 - 1.0, seen.phi, c_s], -1)
+        s = self._deviations(seen, state)
         P = _diagonal(  # noqa: N806
-            3 * sigma * s["h13"] / self.alpha_x + 1e-3,
-            3 * sigma * s["h33"] + 1e-3,
-            3 * sigma * s["phi"] + 1e-3,
-            np.full(len(g13), abs(self.c_s0)),
+            3 * s[:, 0] / self.alpha_x + 1e-3, 3 * s[:, 1] + 1e-3, 3 * s[:, 2] + 1e-3, np.abs(c_s)
         )
         self.state[starting], self.P[starting] = state[starting], P[starting]
         self.started |= starting
+
+    def _deviations(self, seen: Outputs, state: np.ndarray) -> np.ndarray:
+        """(R, 4) standard deviations of the frame's h13 [px], h33, phi, phi_t [rad] (module
+        docstring), at the distance of ``state``."""
+        distance = np.hypot(state[:, 0], state[:, 1]) / np.abs(state[:, 3])
+        where = np.log(np.clip(np.nan_to_num(distance, nan=1.0), 0.5, 24.0))
+        table = np.log(SENSITIVITY_DISTANCES_M)
+        per_px = np.stack([np.interp(where, table, SENSITIVITY[n]) for n in SENSITIVITY], -1)
+        return self._sigma_px(seen)[:, None] * per_px * CURRENT_IMAGE_SHARE
 
     def _sigma_px(self, seen: Outputs) -> np.ndarray:
         """The frame's pixel noise as its residual says, times ``noise_scale``."""
@@ -185,11 +226,8 @@ class MeasurementFilter:
         innovation = measured - y_hat
         innovation[:, 3] = (innovation[:, 3] + np.pi / 2) % np.pi - np.pi / 2  # phi_t: mod pi
         with_phi_t = seen.epipoles_reliable & (seen.status == Status.OK)
-        sigma = self._sigma_px(seen)
-        s = SENSITIVITY_PER_PX
-        R = _diagonal(  # noqa: N806
-            sigma * s["h13"], sigma * s["h33"], sigma * s["phi"], sigma * s["phi_t"]
-        )
+        deviations = self._deviations(seen, self.state)
+        R = _diagonal(*deviations.T)  # noqa: N806
         R[~with_phi_t, 3, 3] = 1e12  # no phi_t this frame: its row carries no information
         innovation[~with_phi_t, 3] = 0.0
         S = M @ self.P @ np.swapaxes(M, -1, -2) + R  # noqa: N806
@@ -207,13 +245,26 @@ class MeasurementFilter:
         self.measured_count = count
         self.gated = updating & ~accept
 
-    def _outputs(self, with_jacobian: bool = False):
-        x_s, z_s, phi, _ = self.state.T
-        values = derived.observer_measurement(x_s, z_s, phi, self.alpha_x)
+    def _outputs(self, with_jacobian: bool = False, in_assumed_units: bool = False):
+        """y(s) and M; ``in_assumed_units``: of the scaled offsets a plane at the controller's
+        assumed n_z / d would give for the estimated position (x_s c_0 / c_s, ...)."""
+        x_s, z_s, phi, c_s = self.state.T
+        if in_assumed_units:
+            factor = self._rescaling(c_s)
+            x_s, z_s = x_s * factor, z_s * factor
+        with np.errstate(divide="ignore", invalid="ignore"):  # phi_t is undefined at z_s = 0
+            values = derived.observer_measurement(x_s, z_s, phi, self.alpha_x)
         y = np.stack(np.broadcast_arrays(*values[:4]), -1)
         if not with_jacobian:
             return y
         return y, _matrix(values[4:])
+
+    def _rescaling(self, c_s: np.ndarray) -> np.ndarray:
+        """c_0 / c_s, blended in as the estimate of c_s firms up: 1 while its relative standard
+        deviation exceeds ``RESCALE_FROM``, c_0 / c_s once it is below ``RESCALE_BY``."""
+        relative = np.sqrt(np.abs(self.P[:, 3, 3])) / np.abs(c_s)
+        weight = np.clip((RESCALE_FROM - relative) / (RESCALE_FROM - RESCALE_BY), 0.0, 1.0)
+        return 1.0 + np.nan_to_num(weight * (self.c_s0 / c_s - 1.0))
 
     def diagnostics(self) -> dict[str, np.ndarray]:
         """The filter's per-frame record: the state's c_s, the NIS, gated frames.
@@ -222,13 +273,15 @@ class MeasurementFilter:
         -------
         dict
             ``observer_c_s`` [1/m], ``observer_nis`` (NaN without an update),
-            ``observer_values`` (3 or 4 per update), ``observer_gated`` (bool), each (R,).
+            ``observer_values`` (3 or 4 per update), ``observer_gated`` (bool),
+            ``observer_restarts`` (so far), each (R,).
         """
         return {
             "observer_c_s": self.state[:, 3].copy(),
             "observer_nis": self.nis.copy(),
             "observer_values": self.measured_count.copy(),
             "observer_gated": self.gated.copy(),
+            "observer_restarts": self.restarts.copy(),
         }
 
 
@@ -270,6 +323,7 @@ def require_observer_settings(
         return
     if world != "rigid" or tuple(camera_offset) != (0.0, 0.0) or latency or realtime:
         raise InputError(
-            "observer 'ekf' models the rigid world with the camera on the axle, no latency and "
-            "no real time (world='rigid', camera_offset=(0, 0), latency_frames=0, realtime=False)"
+            f"observer {observer!r} models the rigid world with the camera on the axle, no latency "
+            "and no real time (world='rigid', camera_offset=(0, 0), latency_frames=0, "
+            "realtime=False)"
         )

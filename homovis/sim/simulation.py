@@ -145,8 +145,9 @@ class SimulationSettings:
     plane_points, offplane_points : int
         Scene points on and off the plane.
     observer : str
-        ``none`` (the controller acts on each frame's measurement) or ``ekf`` (on the
-        extended Kalman filter's, ``homovis.sim.observer``).
+        ``none`` (the controller acts on each frame's measurement), ``ekf`` (on the extended
+        Kalman filter's, ``homovis.sim.observer``) or ``ekf-depth`` (the filter's, in the units
+        of the controller's assumed n_z / d).
     """
 
     controller: ControllerSettings = field(default_factory=Controller)
@@ -723,7 +724,8 @@ def _observer(settings: SimulationSettings, runs: int, period_s: float):
     if settings.observer == "none":
         return None
     c_s = assumed_inverse_depth(settings.controller)
-    return MeasurementFilter(runs, settings.controller.alpha_x, c_s, period_s)
+    rescale = settings.observer == "ekf-depth"
+    return MeasurementFilter(runs, settings.controller.alpha_x, c_s, period_s, rescale=rescale)
 
 
 def _frame_record(

@@ -78,6 +78,20 @@ def test_every_frame_is_measured_and_commanded(sequence, tmp_path, capsys):
     assert records[0]["alpha_x_px"] == 600.0 and records[0]["camera"] is None
 
 
+def test_the_observer_filters_what_the_controller_acts_on(sequence, tmp_path):
+    target, frames = str(sequence / "target.png"), str(sequence / "frames")
+    plain, filtered = tmp_path / "plain.jsonl", tmp_path / "ekf.jsonl"
+    assert main(["track", target, frames, "--out", str(plain)]) == 0
+    assert main(["track", target, frames, "--out", str(filtered), "--observer", "ekf"]) == 0
+    raw, ekf = _records(plain), _records(filtered)
+    assert [r["h13"] for r in raw] == [r["h13"] for r in ekf]  # the records keep the measurement
+    assert "observer_nis" not in raw[0] and ekf[0]["observer_c_s_per_m"] < 0
+    assert all(r["observer_nis"] is not None for r in ekf[1:])  # (strict JSON: NaN is null)
+    v_raw, v_ekf = (np.array([r["v_m_s"] for r in records]) for records in (raw, ekf))
+    assert not np.array_equal(v_raw, v_ekf) and np.all(np.isfinite(v_ekf))
+    np.testing.assert_allclose(v_ekf, v_raw, rtol=0.2)  # a filter, not another controller
+
+
 def test_csv_holds_the_same_numbers_as_json_lines(sequence, tmp_path):
     target, frames = str(sequence / "target.png"), str(sequence / "frames")
     assert main(["track", target, frames, "--out", str(tmp_path / "r.csv")]) == 0
