@@ -8,6 +8,12 @@ import pytest
 # Sampling ranges per argument name of the generated functions (SI units, px).
 FIELD_OF_WORK = {
     "x": (-10.0, 10.0),
+    # the observer's state: (n_z / d) x, (n_z / d) z with n_z / d < 0 and z < 0, and one period
+    "x_s": (-0.5, 0.5),
+    "z_s": (0.05, 1.4),
+    "c_s": (-0.2, -0.02),
+    "chord": (-0.1, 0.1),
+    "turn": (-0.05, 0.05),
     "z": (-30.0, -1.0),
     "phi": (-np.deg2rad(40), np.deg2rad(40)),
     "phi_t": (-np.deg2rad(40), np.deg2rad(40)),
