@@ -30,6 +30,7 @@ BENCHMARKS = [
     "bench_rendered_frame",
     "bench_tracking",
     "bench_recording",
+    "bench_observer",
 ]
 # benchmarks whose numbers the targets below use: results() then report(results)
 MEASURED = ["bench_vision_frame", "bench_sweep", "bench_scale"]
