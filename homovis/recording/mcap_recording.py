@@ -88,7 +88,10 @@ class Recording:
     def _channel(self, topic: str, kind: str) -> int:
         definition = messages.STORE.generate_msgdef(kind, ros_version=2)[0]
         schema = self._writer.register_schema(kind, "ros2msg", definition.encode())
-        return self._writer.register_channel(topic, "cdr", schema)
+        qos = topics.LATCHED_QOS if topic in topics.LATCHED else topics.DEFAULT_QOS
+        return self._writer.register_channel(
+            topic, "cdr", schema, metadata={"offered_qos_profiles": qos}
+        )
 
     def _write(self, topic: str, t_s: float, message) -> None:
         """Hand one message to the writer thread (it blocks while the queue is full)."""

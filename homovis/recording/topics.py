@@ -20,3 +20,21 @@ TYPES = {
 }
 # the entries of /homovis/measurement, as its layout labels them
 MEASUREMENT_FIELDS = ("h13_px", "h33", "phi_rad", "phi_t_rad", "h13_d_px", "h33_d")
+# The QoS a recording says each topic was offered with, as rosbag2 (Humble) writes it in the
+# channel's ``offered_qos_profiles``: reliable and volatile, except the topics written once,
+# which are transient-local so that ``ros2 bag play``'s late subscribers still get them (as
+# /tf_static is in ROS).  history 3 = unknown, reliability 1 = reliable, durability 1 =
+# transient local / 2 = volatile, liveliness 1 = automatic; infinite durations.
+LATCHED = ("/tf_static", RUN_TOPIC, TARGET_IMAGE_TOPIC)
+_INFINITE = "{sec: 2147483647, nsec: 4294967295}"
+
+
+def _qos(durability: int) -> str:
+    return (
+        f"- history: 3\n  depth: 0\n  reliability: 1\n  durability: {durability}\n"
+        f"  deadline: {_INFINITE}\n  lifespan: {_INFINITE}\n  liveliness: 1\n"
+        f"  liveliness_lease_duration: {_INFINITE}\n  avoid_ros_namespace_conventions: false\n"
+    )
+
+
+LATCHED_QOS, DEFAULT_QOS = _qos(1), _qos(2)

@@ -223,3 +223,14 @@ def test_an_error_in_the_writer_thread_is_raised_not_lost(tmp_path):
     record._write("/cmd_vel", 0.0, messages.text("not a twist"))  # fails in the writer thread
     with pytest.raises(Exception, match="Twist|linear|attribute"):
         record.close()
+
+
+def test_the_topics_written_once_are_offered_transient_local(rendered):
+    path, _ = rendered
+    with AnyReader([path]) as reader:
+        durability = {
+            c.topic: c.ext.offered_qos_profiles[0].durability.name for c in reader.connections
+        }
+    once = {topic: durability.pop(topic) for topic in ONCE}
+    assert set(once.values()) == {"TRANSIENT_LOCAL"}  # late subscribers of ros2 bag play
+    assert set(durability.values()) == {"VOLATILE"}
