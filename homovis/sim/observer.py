@@ -173,13 +173,13 @@ class MeasurementFilter:
         turn = omega * dt
         chord = v * dt * np.sinc(turn / 2 / np.pi)
         x_s, z_s, phi, c_s = self.state.T
-        (*s_next,) = derived.observer_prediction(x_s, z_s, phi, c_s, chord, turn)[:4]
-        F = _matrix(derived.observer_prediction(x_s, z_s, phi, c_s, chord, turn)[4:])  # noqa: N806
+        values = derived.observer_prediction(x_s, z_s, phi, c_s, chord, turn)
+        predicted = _columns(values[:4], len(x_s))
+        F = _matrix(values[4:], len(x_s))  # noqa: N806
         q = self.process
         position = np.abs(c_s) * (q.position_m + q.slip * np.abs(chord))
         heading = q.heading_rad + q.slip * np.abs(turn)
         Q = _diagonal(position, position, heading, q.inverse_depth * np.abs(c_s))  # noqa: N806
-        predicted = np.stack(s_next, -1)
         P = F @ self.P @ np.swapaxes(F, -1, -2) + Q  # noqa: N806
         on = self.started
         self.state[on], self.P[on] = predicted[on], P[on]
@@ -254,10 +254,10 @@ class MeasurementFilter:
             x_s, z_s = x_s * factor, z_s * factor
         with np.errstate(divide="ignore", invalid="ignore"):  # phi_t is undefined at z_s = 0
             values = derived.observer_measurement(x_s, z_s, phi, self.alpha_x)
-        y = np.stack(np.broadcast_arrays(*values[:4]), -1)
+        y = _columns(values[:4], len(x_s))
         if not with_jacobian:
             return y
-        return y, _matrix(values[4:])
+        return y, _matrix(values[4:], len(x_s))
 
     def _rescaling(self, c_s: np.ndarray) -> np.ndarray:
         """c_0 / c_s, blended in as the estimate of c_s firms up: 1 while its relative standard
@@ -285,10 +285,17 @@ class MeasurementFilter:
         }
 
 
-def _matrix(entries) -> np.ndarray:
-    """(R, 4, 4) from 16 row-major entries (scalars broadcast)."""
-    arrays = np.broadcast_arrays(*entries)
-    return np.stack(arrays, -1).reshape(*arrays[0].shape, 4, 4)
+def _columns(entries, runs: int) -> np.ndarray:
+    """(R, n) from n entries, each (R,) or a scalar."""
+    out = np.empty((runs, len(entries)))
+    for column, entry in enumerate(entries):
+        out[:, column] = entry
+    return out
+
+
+def _matrix(entries, runs: int) -> np.ndarray:
+    """(R, 4, 4) from 16 row-major entries, each (R,) or a scalar."""
+    return _columns(entries, runs).reshape(runs, 4, 4)
 
 
 def _diagonal(*deviations) -> np.ndarray:
