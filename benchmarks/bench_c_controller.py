@@ -9,12 +9,11 @@ from __future__ import annotations
 
 import math
 import platform
-import shutil
 import statistics
-import subprocess
-import tempfile
 import timeit
 from pathlib import Path
+
+from c_timing import ns_per_call
 
 from homovis import generated
 from homovis.controllers.paper_law import Controller
@@ -24,38 +23,7 @@ CALLS = 10_000_000
 
 
 def c_ns_per_call(rigid: int) -> float:
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        raise SystemExit("no C compiler on PATH")
-    with tempfile.TemporaryDirectory() as folder:
-        binary = Path(folder) / "bench_command"
-        subprocess.run(
-            [
-                compiler,
-                "-std=c99",
-                "-O2",
-                "-I",
-                str(ROOT / "homovis/generated/c"),
-                str(ROOT / "benchmarks/c/bench_command.c"),
-                str(ROOT / "homovis/generated/c/homovis_controller.c"),
-                "-lm",
-                "-o",
-                str(binary),
-            ],
-            check=True,
-        )
-        runs = [
-            float(
-                subprocess.run(
-                    [str(binary), str(CALLS), str(rigid)],
-                    check=True,
-                    capture_output=True,
-                    text=True,
-                ).stdout.split()[0]
-            )
-            for _ in range(5)
-        ]
-    return statistics.median(runs)
+    return ns_per_call("bench_command", str(CALLS), str(rigid))
 
 
 def python_ns_per_call(function, number: int = 200_000) -> float:

@@ -11,14 +11,11 @@ library holds (its covariance update is NumPy only).
 from __future__ import annotations
 
 import platform
-import shutil
-import statistics
-import subprocess
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from c_timing import ns_per_call
 
 from homovis.controllers.registry import make_controller
 from homovis.experiments.closed_loop import FIG4_START
@@ -64,39 +61,8 @@ def numpy_us_per_run(runs: int) -> tuple[float, float, float]:
     return float(np.median(per_run)), float(np.percentile(per_run, 99)), measuring / runs * 1e6
 
 
-def c_ns_per_call() -> float | None:
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        return None
-    with tempfile.TemporaryDirectory() as folder:
-        binary = Path(folder) / "bench_observer"
-        sources = [
-            ROOT / "benchmarks/c/bench_observer.c",
-            ROOT / "homovis/generated/c/homovis_controller.c",
-        ]
-        subprocess.run(
-            [
-                compiler,
-                "-std=c99",
-                "-O2",
-                "-I",
-                str(ROOT / "homovis/generated/c"),
-                *map(str, sources),
-                "-lm",
-                "-o",
-                str(binary),
-            ],
-            check=True,
-        )
-        runs = [
-            float(
-                subprocess.run(
-                    [str(binary), str(C_CALLS)], check=True, capture_output=True, text=True
-                ).stdout.split()[0]
-            )
-            for _ in range(5)
-        ]
-    return statistics.median(runs)
+def c_ns_per_call() -> float:
+    return ns_per_call("bench_observer", str(C_CALLS))
 
 
 def main() -> None:
