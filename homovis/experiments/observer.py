@@ -10,11 +10,12 @@ simulation knows, the normalized estimation error squared (NEES), with the two-s
 chi-squared bounds of their Monte-Carlo averages (Bar-Shalom, Li and Kirubarajan, *Estimation
 with Applications to Tracking and Navigation*, 2001, Sec. 5.4).
 
-Run: ``python -m homovis.experiments.observer``.
+Run: ``python -m homovis.experiments.observer`` (``--narrow``: the 40 deg camera's table).
 """
 
 from __future__ import annotations
 
+import sys
 from dataclasses import replace
 from typing import Any
 
@@ -27,6 +28,7 @@ from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.comparison import COMPARED, DURATION_S, IMAGE_GRID_STEP
 from homovis.experiments.estimation import estimation_errors
 from homovis.experiments.tracking import random_starts
+from homovis.model.camera import Camera
 from homovis.sim.observer import OBSERVERS, SENSITIVITY_DISTANCES_M, MeasurementFilter
 from homovis.sim.simulation import (
     SimulationSettings,
@@ -234,7 +236,9 @@ def wrong_depth(controller: str, factor: float, observer: str, runs: int = 24) -
     return simulate(starts, settings).converged
 
 
-def grid_converged(controller: str, observer: str, sigma_px: float = 1.0, wrong: float = 0.2):
+def grid_converged(
+    controller: str, observer: str, sigma_px: float = 1.0, wrong: float = 0.2
+) -> float:
     """The share of the comparison's image grid (every ``IMAGE_GRID_STEP``-th start, ahead and
     behind; in view) that converges with images at ``sigma_px`` and ``wrong`` wrong matches
     through the robust estimator, 150 s.
@@ -261,12 +265,62 @@ def grid_converged(controller: str, observer: str, sigma_px: float = 1.0, wrong:
         "observer": observer,
     }
     runs = attraction(grid, controller, "image", sigma_px, changes=changes)
-    return runs.summary()["converged_fraction_in_view"]
+    return float(runs.converged[runs.in_view].mean())
+
+
+NARROW_FOCAL_LENGTH_MM = 8.79  # alpha_x = 879 px at 10 um pixels: 40 deg across 640 px
+
+
+def narrow_camera_converged(controller: str, observer: str, narrow: bool = True) -> float:
+    """The share of the comparison's image grid ahead (every ``IMAGE_GRID_STEP``-th start, in
+    view) that converges with a 40 deg camera (or the default one), the controller told the
+    same alpha_x; sigma 0.5 px, 10 % wrong matches, robust, 150 s.
+
+    Parameters
+    ----------
+    controller : str
+    observer : str
+    narrow : bool
+        The 40 deg camera (False: the default 56 deg one).
+
+    Returns
+    -------
+    float
+        Converged (10 cm, 1 deg) among the in-view starts [-].
+    """
+    camera = (
+        Camera.from_focal_length(NARROW_FOCAL_LENGTH_MM) if narrow else Camera.from_focal_length()
+    )
+    base: Any = make_controller(controller)  # a controller told alpha_x
+    chosen = replace(base, alpha_x=camera.alpha_x)
+    changes = {
+        "duration_s": DURATION_S,
+        "estimator": "robust",
+        "outlier_fraction": 0.1,
+        "observer": observer,
+        "camera": camera,
+    }
+    runs = attraction(AHEAD[::IMAGE_GRID_STEP], chosen, "image", 0.5, changes=changes)
+    return float(runs.converged[runs.in_view].mean())
+
+
+def _narrow_table() -> None:
+    print("| controller | camera | none | ekf |")
+    print("|---|---|---|---|")
+    for controller in ("extended", "published"):
+        for narrow in (False, True):
+            shares = [narrow_camera_converged(controller, o, narrow) for o in ("none", "ekf")]
+            camera = "40 deg (879 px)" if narrow else "default (600 px)"
+            print(f"| {controller} | {camera} | {shares[0]:.0%} | {shares[1]:.0%} |")
 
 
 def main() -> None:
     """Print the sensitivities, the consistency at the nominal noise model and 3x off, the
-    final errors with and without the filter, and the share converging with a wrong n_z / d."""
+    final errors with and without the filter, and the share converging with a wrong n_z / d;
+    with ``--narrow``, only the 40 deg camera's table."""
+    if "--narrow" in sys.argv[1:]:
+        _narrow_table()
+        return
     for distance in SENSITIVITY_DISTANCES_M:
         errors = sensitivities(distance)
         print(f"error per px at {distance:g} m:", {k: round(v, 5) for k, v in errors.items()})
