@@ -48,6 +48,7 @@ from homovis.images.sources import (
 )
 from homovis.images.tracking import PlaneTracker
 from homovis.recording.replay import recorded_run, recorded_target
+from homovis.recording.topics import frame_measurement
 from homovis.sim.frame_outputs import PairOutputs, initial_outputs
 from homovis.sim.observer import OBSERVERS
 from homovis.sim.rendered_source import epipole_draws, epipole_generator
@@ -256,10 +257,9 @@ def _recording(arguments, camera, source: FrameSource, target, seed: int):
     if arguments.record is None:
         return None
     from homovis.recording.mcap_recording import Recording
+    from homovis.recording.messages import square_pixel_K
 
-    width, height = source.size
-    column, row = camera.principal_point or ((width - 1) / 2, (height - 1) / 2)
-    K = np.array([[camera.alpha_x, 0, column], [0, camera.alpha_x, row], [0, 0, 1]])  # noqa: N806
+    K = square_pixel_K(camera.alpha_x, source.size, camera.principal_point)  # noqa: N806
     run = {"kind": "homovis track", "source": source.location, "seed": seed}
     recording = Recording(arguments.record, run, K, source.size, None)
     recording.target(target)
@@ -269,12 +269,7 @@ def _recording(arguments, camera, source: FrameSource, target, seed: int):
 def _record_frame(recording, stamp: float, image, seen, applied: tuple, desired: tuple) -> None:
     """One frame of ``--record``: the ideal image, the command, the measurement."""
     v, omega, status = applied
-    values = (seen.h13, seen.h33, seen.phi, seen.phi_t, *desired)
-    measured = {
-        "H": seen.H[0],
-        "values": np.array([float(value[0]) for value in values]),
-        "status": Status(int(status[0])).name.lower(),
-    }
+    measured = frame_measurement(seen, desired, status)
     recording.frame(stamp, (float(v[0]), float(omega[0])), measured, pixels=image)
 
 

@@ -21,7 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homovis.experiments.attraction import Attraction, attraction, attraction_settings
+from homovis.experiments.attraction import (
+    AHEAD,
+    BEHIND,
+    Attraction,
+    attraction,
+    attraction_settings,
+)
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.sim.simulation import SimulationSettings
 
@@ -39,6 +45,22 @@ KNOWS = {
     "epipolar": "nothing of the plane (h33 - 1 gives the direction of travel)",
     "pose-oracle": "the true pose (no vision)",
 }
+
+
+def grid_starts(step: int = 1) -> np.ndarray:
+    """Every ``step``-th start of the region-of-attraction grid (ahead, then behind): the
+    comparison's grids (``IMAGE_GRID_STEP`` for the image grid).
+
+    Parameters
+    ----------
+    step : int
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3) x [m], z [m], phi [rad].
+    """
+    return np.vstack([AHEAD, BEHIND])[::step]
 
 
 @dataclass(frozen=True)

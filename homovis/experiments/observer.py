@@ -23,9 +23,9 @@ import numpy as np
 from scipy.stats import chi2
 
 from homovis.controllers.registry import make_controller
-from homovis.experiments.attraction import AHEAD, BEHIND, attraction
+from homovis.experiments.attraction import AHEAD, attraction
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.experiments.comparison import COMPARED, DURATION_S, IMAGE_GRID_STEP
+from homovis.experiments.comparison import COMPARED, DURATION_S, IMAGE_GRID_STEP, grid_starts
 from homovis.experiments.estimation import estimation_errors
 from homovis.experiments.tracking import random_starts
 from homovis.model.camera import Camera
@@ -257,7 +257,7 @@ def grid_converged(
     float
         Converged (10 cm, 1 deg) among the in-view starts [-].
     """
-    grid = np.vstack([AHEAD, BEHIND])[::IMAGE_GRID_STEP]
+    grid = grid_starts(IMAGE_GRID_STEP)
     changes = {
         "duration_s": DURATION_S,
         "estimator": "robust",

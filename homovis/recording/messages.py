@@ -85,6 +85,30 @@ def image(t_s: float, pixels: np.ndarray, frame_id: str):
     )
 
 
+def square_pixel_K(  # noqa: N802
+    alpha_x: float, size: tuple[int, int], principal_point: tuple[float, float] | None = None
+) -> np.ndarray:
+    """K of a camera with square pixels, OpenCV's convention (the principal point from the
+    top-left pixel's centre).
+
+    Parameters
+    ----------
+    alpha_x : float
+        Focal length [px].
+    size : tuple of int
+        (width, height) [px].
+    principal_point : tuple of float, optional
+        (column, row) [px]; default the image centre.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3) [px].
+    """
+    column, row = principal_point or ((size[0] - 1) / 2, (size[1] - 1) / 2)
+    return np.array([[alpha_x, 0.0, column], [0.0, alpha_x, row], [0.0, 0.0, 1.0]])
+
+
 def camera_info(t_s: float, frame_id: str, size: tuple[int, int], K: np.ndarray, d: tuple):  # noqa: N803
     """A ``sensor_msgs/CameraInfo``: no rectification, P = [K | 0].
 

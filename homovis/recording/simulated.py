@@ -14,8 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from homovis.generated.statuses import Status
 from homovis.recording.mcap_recording import Recording
+from homovis.recording.messages import square_pixel_K
+from homovis.recording.topics import frame_measurement
 from homovis.sim.samples import FrameSample
 from homovis.sim.settings_io import settings_json
 from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
@@ -36,9 +37,8 @@ def told_K(settings: SimulationSettings) -> np.ndarray:  # noqa: N802
     numpy.ndarray
         (3, 3) [px].
     """
-    alpha_x, camera = settings.controller.alpha_x, settings.camera
-    centre = ((camera.width - 1) / 2, (camera.height - 1) / 2)
-    return np.array([[alpha_x, 0.0, centre[0]], [0.0, alpha_x, centre[1]], [0.0, 0.0, 1.0]])
+    camera = settings.camera
+    return square_pixel_K(settings.controller.alpha_x, (camera.width, camera.height))
 
 
 def run_description(start: np.ndarray, settings: SimulationSettings) -> dict:
@@ -101,10 +101,5 @@ def _write(record: Recording, sample: FrameSample) -> None:
     if seen is None:
         record.frame(sample.t_s, command, None, pixels=pixels, pose=sample.pose[0])
         return
-    values = (seen.h13, seen.h33, seen.phi, seen.phi_t, sample.h13_d, sample.h33_d)
-    measured = {
-        "H": seen.H[0],
-        "values": np.array([float(value[0]) for value in values]),
-        "status": Status(int(sample.status[0])).name.lower(),
-    }
+    measured = frame_measurement(seen, (sample.h13_d, sample.h33_d), sample.status)
     record.frame(sample.t_s, command, measured, pixels=pixels, pose=sample.pose[0])

@@ -1,4 +1,12 @@
-"""The topics of a recording and their ROS 2 message types (no ROS library needed)."""
+"""The topics of a recording and their ROS 2 message types (no ROS library needed), and what a
+frame writes to the ``/homovis`` ones (``frame_measurement``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from homovis.generated.statuses import Status
+from homovis.sim.frame_outputs import Outputs
 
 IMAGE_TOPIC = "/camera/image_raw"
 CAMERA_INFO_TOPIC = "/camera/camera_info"
@@ -38,3 +46,28 @@ def _qos(durability: int) -> str:
 
 
 LATCHED_QOS, DEFAULT_QOS = _qos(1), _qos(2)
+
+
+def frame_measurement(outputs: Outputs, desired: tuple, status: np.ndarray) -> dict:
+    """Run 0's ``/homovis`` payload of a frame, as ``Recording.frame`` takes it.
+
+    Parameters
+    ----------
+    outputs : Outputs
+        The measurements the frame's command was computed from.
+    desired : tuple of numpy.ndarray
+        (h13_d, h33_d), each (R,).
+    status : numpy.ndarray of int
+        (R,) the applied ``Status`` codes.
+
+    Returns
+    -------
+    dict
+        ``H`` (3, 3), ``values`` (``MEASUREMENT_FIELDS``, in order) and ``status`` (its name).
+    """
+    values = (outputs.h13, outputs.h33, outputs.phi, outputs.phi_t, *desired)
+    return {
+        "H": outputs.H[0],
+        "values": np.array([float(value[0]) for value in values]),
+        "status": Status(int(status[0])).name.lower(),
+    }

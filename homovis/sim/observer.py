@@ -202,7 +202,8 @@ class MeasurementFilter:
         """(R, 4) standard deviations of the frame's h13 [px], h33, phi, phi_t [rad] (module
         docstring), at the distance of ``state``."""
         distance = np.hypot(state[:, 0], state[:, 1]) / np.abs(state[:, 3])
-        where = np.log(np.clip(np.nan_to_num(distance, nan=1.0), 0.5, 24.0))
+        nearest, farthest = SENSITIVITY_DISTANCES_M[0], SENSITIVITY_DISTANCES_M[-1]
+        where = np.log(np.clip(np.nan_to_num(distance, nan=1.0), nearest, farthest))
         table = np.log(SENSITIVITY_DISTANCES_M)
         per_px = np.stack([np.interp(where, table, SENSITIVITY[n]) for n in SENSITIVITY], -1)
         return self._sigma_px(seen)[:, None] * per_px * CURRENT_IMAGE_SHARE

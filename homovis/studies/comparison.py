@@ -18,11 +18,6 @@ from homovis.studies.study import QUICK_GRID_STEP, Config, Task
 QUICK_IMAGE_GRID_STEP = 126  # quick mode: the image grid runs every 126th start (5)
 
 
-def _grid(step: int) -> np.ndarray:
-    """Every ``step``-th start of the region-of-attraction grid (ahead, then behind)."""
-    return np.vstack([attraction.AHEAD, attraction.BEHIND])[::step]
-
-
 def attraction_grid(quick: bool) -> np.ndarray:
     """The region-of-attraction grid (every ``QUICK_GRID_STEP``-th start in quick mode).
 
@@ -35,7 +30,7 @@ def attraction_grid(quick: bool) -> np.ndarray:
     numpy.ndarray
         (n, 3) x [m], z [m], phi [rad].
     """
-    return _grid(QUICK_GRID_STEP if quick else 1)
+    return comparison.grid_starts(QUICK_GRID_STEP if quick else 1)
 
 
 def _image_grid_step(config: Config) -> int:
@@ -56,7 +51,7 @@ def image_grid(config: Config) -> np.ndarray:
     numpy.ndarray
         (n, 3) x [m], z [m], phi [rad].
     """
-    return _grid(_image_grid_step(config))
+    return comparison.grid_starts(_image_grid_step(config))
 
 
 QUICK_COMPARISON_NOISE_PX = (1.0,)  # quick mode compares the controllers at one noise level
