@@ -62,8 +62,9 @@ def _assert_same_run(batch, i, alone, j=0):
         SimulationSettings(
             sigma_px=0.3, seed=7, duration_s=8.0, estimator="robust", outlier_fraction=0.2
         ),
+        SimulationSettings(sigma_px=0.3, seed=7, duration_s=8.0, observer="ekf"),
     ],
-    ids=["dlt", "robust-with-wrong-matches"],
+    ids=["dlt", "robust-with-wrong-matches", "observer"],
 )
 def test_a_run_of_a_batch_is_the_same_run_alone(settings):
     batch = simulate(FIVE_STARTS, settings)
