@@ -23,7 +23,7 @@ import jinja2
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from derivation import extended_phases
+from derivation import extended_car_phases, extended_phases
 from derivation.kinematics import MODELS
 from derivation.phases import PHASES
 from derivation.statuses import REDETECT_CAUSES, STATUSES, TRACK_STATES
@@ -150,7 +150,7 @@ MODEL_C_FUNCTIONS: tuple[tuple[str, str, tuple[str, ...] | None, str], ...] = (
     ),
 )
 # Every function of these Python modules is carried as homovis_<name>, with its own summary.
-WHOLE_MODULES = ("baselines", "extended")
+WHOLE_MODULES = ("baselines", "extended", "car", "extended_car")
 
 EXTENDED_GAINS = (
     ("alpha_x", "focal length the controller assumes [px]"),
@@ -168,6 +168,23 @@ EXTENDED_GAINS = (
     ("k_13", "final phase's gain on h13 [1/s]"),
     ("k_33", "final phase's gain on h33 - 1 [1/s]"),
     *((s.name, extended_phases.ARGUMENT_DOCS[s.name]) for s in extended_phases.THRESHOLDS),
+)
+
+EXTENDED_CAR_GAINS = (
+    ("alpha_x", "focal length the controller assumes [px]"),
+    ("n_z", "plane normal estimate, < 0"),
+    ("d", "plane distance estimate [m], > 0"),
+    ("l_x", "lateral camera offset from the rear axle it assumes [m]"),
+    ("l_z", "forward camera offset from the rear axle it assumes [m]"),
+    ("wheelbase", "the car's wheelbase [m]"),
+    ("curvature_max", "largest curvature tan(delta_max) / wheelbase [1/m]"),
+    ("v_max", "largest |v| [m/s]"),
+    ("k_e", "lateral gain of the heading reference [1/m]"),
+    ("k_psi", "heading gain of the curvature command [1/m]"),
+    ("k_z", "approach phase's depth gain [1/s]"),
+    ("phi_ahead", "heading bound driving forward [rad]"),
+    ("phi_behind", "heading bound reversing [rad]"),
+    *((s.name, extended_car_phases.ARGUMENT_DOCS[s.name]) for s in extended_car_phases.THRESHOLDS),
 )
 
 
@@ -240,10 +257,16 @@ def generate_c(sources_note: str, modules: Mapping[str, Mapping[str, _Spec]]) ->
         "functions": functions,
         "functions_by_name": {f.name: f for f in functions},
         "extended_gains": EXTENDED_GAINS,
-        "next_phase_arguments": [
-            s.name for s in extended_phases.ARGUMENTS if s not in extended_phases.THRESHOLDS
+        "extended_car_gains": EXTENDED_CAR_GAINS,
+        "switching": [
+            {
+                "controller": rules.name.removesuffix("_phases"),
+                "phases": rules.phases,
+                "measured": [s.name for s in rules.measured],
+                "rules": rules.c_rules(_Printer()),
+            }
+            for rules in (extended_phases.SWITCHING, extended_car_phases.SWITCHING)
         ],
-        "next_phase_rules": extended_phases.c_rules(_Printer()),
     }
     environment = _environment()
     return {

@@ -19,10 +19,11 @@ from pathlib import Path
 
 import sympy as sp
 
-from derivation import baselines, extended, observer
+from derivation import baselines, car, extended, extended_car, observer
 from derivation import linearization as lin
 from derivation.c_codegen import generate_c
-from derivation.extended_phases import python_module as extended_phases_module
+from derivation.extended_car_phases import SWITCHING as CAR_SWITCHING
+from derivation.extended_phases import SWITCHING as EXTENDED_SWITCHING
 from derivation.kinematics import MODELS, KinematicModel
 from derivation.lyapunov import lyapunov_function, lyapunov_rate
 from derivation.perception import ENTRY_NAMES, controlled_outputs, homography
@@ -75,6 +76,7 @@ from derivation.trajectories import (
 )
 
 DERIVATION_DIR = Path(__file__).resolve().parent
+SWITCHING_RULES = (EXTENDED_SWITCHING, CAR_SWITCHING)  # phased controllers' rules
 GENERATED_PACKAGE = "homovis/generated"
 
 
@@ -361,6 +363,27 @@ def _extended_module() -> ModuleSpec:
     )
 
 
+def _car_module() -> ModuleSpec:
+    return ModuleSpec(
+        name="car",
+        summary="The kinematic bicycle: its motion under (v, delta), the steering angle of a "
+        "curvature, its output rates and decoupling matrix (derivation/car.py).",
+        sources=("car.py",),
+        functions=tuple(FunctionSpec(*f) for f in car.emitted_functions()),
+    )
+
+
+def _extended_car_module() -> ModuleSpec:
+    return ModuleSpec(
+        name="extended_car",
+        summary="The car controller's expressions: the axle's offsets from H, the line "
+        "pursuit's steering, the approach speed and the Lyapunov function "
+        "(derivation/extended_car.py).",
+        sources=("extended_car.py",),
+        functions=tuple(FunctionSpec(*f) for f in extended_car.emitted_functions()),
+    )
+
+
 def _observer_module() -> ModuleSpec:
     return ModuleSpec(
         name="observer",
@@ -378,6 +401,8 @@ def module_specs() -> tuple[ModuleSpec, ...]:
         _trajectories_module(),
         _baselines_module(),
         _extended_module(),
+        _car_module(),
+        _extended_car_module(),
         _observer_module(),
     )
 
@@ -425,8 +450,9 @@ def generate() -> dict[str, str]:
     files[f"{GENERATED_PACKAGE}/statuses.py"] = statuses_module(status_header)
     phase_header = _header(ModuleSpec("phase_logic", "", ("phases.py",), ()))
     files[f"{GENERATED_PACKAGE}/phase_logic.py"] = phase_logic_module(phase_header)
-    switch_header = _header(ModuleSpec("extended_phases", "", ("extended_phases.py",), ()))
-    files[f"{GENERATED_PACKAGE}/extended_phases.py"] = extended_phases_module(switch_header)
+    for switching in SWITCHING_RULES:
+        header = _header(ModuleSpec(switching.name, "", (f"{switching.name}.py",), ()))
+        files[f"{GENERATED_PACKAGE}/{switching.name}.py"] = switching.python_module(header)
     c_sources = "derivation/c_codegen.py and the modules it prints"
     for name, text in generate_c(c_sources, spec_table(modules)).items():
         files[f"{GENERATED_PACKAGE}/c/{name}"] = text

@@ -19,6 +19,12 @@ phi_t = sp.Symbol("phi_t", real=True)
 # forward l_z [m].
 l_x, l_z = sp.symbols("l_x l_z", real=True)
 
+# A car (derivation/car.py): the steering angle delta [rad] of the front wheels, the
+# wheelbase [m] from the rear axle to the front axle, and the path's curvature [1/m].
+delta = sp.Symbol("delta", real=True)
+wheelbase = sp.Symbol("wheelbase", positive=True)
+curvature = sp.Symbol("curvature", real=True)
+
 # Unicycle inputs: linear velocity v [m/s], angular velocity omega [rad/s].
 v = sp.Symbol("v", real=True)
 omega = sp.Symbol("omega", real=True)
@@ -81,6 +87,14 @@ v_max, omega_f, omega_c = sp.symbols("v_max omega_f omega_c", positive=True)
 ell, phi_max, kappa, phi_lim, k_z = sp.symbols("ell phi_max kappa phi_lim k_z", positive=True)
 k_13, k_33, k_h = sp.symbols("k_13 k_33 k_h", positive=True)
 
+# The car's controller (derivation/extended_car.py): the direction of motion (+1 forward,
+# -1 reverse), the largest curvature tan(delta_max) / wheelbase, the lateral gain of the
+# heading reference and the heading gain of the curvature command (both per metre driven).
+direction = sp.Symbol("direction", real=True)
+x_hat, z_hat = sp.symbols("x_hat z_hat", real=True)  # the rear axle's offsets read from H [m]
+curvature_max = sp.Symbol("curvature_max", positive=True)
+k_e, k_psi = sp.symbols("k_e k_psi", positive=True)
+
 # The observer (derivation/observer.py): the scaled offsets, the inverse depth it estimates,
 # and the motion over one control period.
 x_s, z_s = sp.symbols("x_s z_s", real=True)
@@ -102,6 +116,15 @@ SYMBOL_DOCS: dict[sp.Symbol, str] = {
     l_x: "lateral offset of the camera from the axle centre, robot frame [m]",
     l_z: "forward offset of the camera from the axle centre, robot frame [m]",
     omega: "angular velocity [rad/s]",
+    delta: "steering angle of the front wheels [rad] (> 0 turns left, phi increasing)",
+    wheelbase: "distance from the rear axle to the front axle [m]",
+    curvature: "curvature of the rear axle's path, phi' / v [1/m]",
+    direction: "direction of motion: +1 forward, -1 reverse [-]",
+    x_hat: "lateral offset read from the homography with the assumed n_z / d [m]",
+    z_hat: "depth offset read from the homography with the assumed n_z / d [m]",
+    curvature_max: "largest curvature, tan(delta_max) / wheelbase [1/m]",
+    k_e: "lateral gain of the car's heading reference [1/m]",
+    k_psi: "heading gain of the car's curvature command [1/m]",
     alpha_x: "horizontal focal length [px]",
     alpha_y: "vertical focal length [px]",
     x0: "principal point, horizontal [px]",
@@ -150,8 +173,8 @@ SYMBOL_DOCS: dict[sp.Symbol, str] = {
     ell: "shortest look-ahead length of the cross phase's axis pursuit [m]",
     phi_max: "largest heading the cross phase asks for [rad]",
     kappa: "home phase's bearing gain: heading (1 + kappa) phi_t for small angles [-]",
-    phi_lim: "largest heading the home phase asks for [rad]",
-    k_z: "home phase's depth gain [1/s]",
+    phi_lim: "largest heading the home phase (and the car's line pursuit) asks for [rad]",
+    k_z: "depth gain of the home phase and of the car's approach [1/s]",
     k_13: "final phase's gain on h13 [1/s]",
     k_33: "final phase's gain on h33 - 1 [1/s]",
     k_h: "heading-tracking gain of the cross and home phases [1/s]",

@@ -1,4 +1,5 @@
-"""homovis: homography-based visual control of a unicycle robot with one fixed camera.
+"""homovis: homography-based visual control of a wheeled robot (a unicycle or a car) with one
+fixed camera.
 
 The public API, for notebooks and scripts (``import homovis as hv``)::
 
@@ -30,6 +31,7 @@ _EXPORTS = {
     "controller_names": "homovis.controllers.registry",
     "TrajectoryOptions": "homovis.controllers.trajectories",
     "Camera": "homovis.model.camera",
+    "Vehicle": "homovis.model.vehicle",
     "Plane": "homovis.model.scene",
     "Scene": "homovis.model.scene",
     "make_scene": "homovis.model.scene",

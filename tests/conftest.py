@@ -76,6 +76,16 @@ FIELD_OF_WORK = {
     "k_13": (0.1, 1.0),
     "k_33": (0.05, 0.5),
     "k_h": (0.2, 2.0),
+    # the car (derivation/car.py) and its controller (derivation/extended_car.py)
+    "delta": (-np.deg2rad(35), np.deg2rad(35)),
+    "wheelbase": (0.5, 3.0),
+    "curvature": (-0.6, 0.6),
+    "curvature_max": (0.1, 0.6),
+    "direction": (-1.0, 1.0),
+    "k_e": (0.1, 0.6),
+    "k_psi": (0.2, 2.0),
+    "x_hat": (-10.0, 10.0),
+    "z_hat": (-30.0, 30.0),
 }
 
 

@@ -31,6 +31,7 @@ import numpy as np
 from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.core.validation import InputError, require_offset, require_within
 from homovis.generated.statuses import Status
+from homovis.model.vehicle import Vehicle
 
 
 @dataclass(frozen=True)
@@ -107,6 +108,9 @@ class Command:
         Desired outputs to record, e.g. ``h13_d``, ``h33_d``; empty: NaN.
     diagnostics : dict
         Anything else per run the simulation records as a (K, R) series.
+    steer : numpy.ndarray or None
+        (R,) a car's steering angle [rad]; then omega = v tan(steer) / wheelbase.  None from
+        a controller of unicycles.
     """
 
     v: np.ndarray  # [m/s]
@@ -116,6 +120,7 @@ class Command:
     desired: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. h13_d, h33_d, recorded
     # anything else per run the simulation records as a (K, R) series (e.g. wrong_solution)
     diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
+    steer: np.ndarray | None = None  # a car's steering angle [rad]
 
 
 @dataclass(frozen=True)
@@ -134,15 +139,20 @@ class ControlContext:
     camera_offset : tuple of float
         The camera's true position on the robot, (forward l_z, lateral l_x) [m] from the
         axle, for controllers that assume the world's offset.
+    vehicle : Vehicle
+        What the robot is (a unicycle, or a car with its steering geometry).
     """
 
     period_s: float = 0.1
     trajectory: TrajectoryOptions = field(default_factory=TrajectoryOptions)
     target_tolerance: tuple[float, float] | None = None
     camera_offset: tuple[float, float] = (0.0, 0.0)
+    vehicle: Vehicle = field(default_factory=Vehicle)
 
     def __post_init__(self) -> None:
         require_within("period_s", self.period_s, (1e-4, 10.0))
+        if not isinstance(self.vehicle, Vehicle):
+            raise InputError(f"vehicle must be a Vehicle, got {type(self.vehicle).__name__}")
         if not isinstance(self.trajectory, TrajectoryOptions):
             raise InputError(
                 f"trajectory must be a TrajectoryOptions, got {type(self.trajectory).__name__}"
@@ -231,6 +241,21 @@ class ControllerSettings(Protocol):
         ControllerState
         """
         ...
+
+
+def supported_vehicles(settings: object) -> tuple[str, ...]:
+    """The vehicles a controller drives: its ``VEHICLES`` class attribute, or ``unicycle``
+    alone (a controller that may turn in place cannot drive a car).
+
+    Parameters
+    ----------
+    settings : ControllerSettings
+
+    Returns
+    -------
+    tuple of str
+    """
+    return tuple(getattr(settings, "VEHICLES", ("unicycle",)))
 
 
 def saturation_scale(

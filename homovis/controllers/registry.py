@@ -5,7 +5,8 @@ and the ones registered at run time, by name.
 * ``decomposition``, ``pose-oracle``: the polar-coordinate pose regulator on the pose from
   OpenCV's decomposition of H, or on the true pose (``homovis.controllers.pose_regulation``);
 * ``epipolar``: the epipole-based scheme (``homovis.controllers.epipolar``);
-* ``extended``: the wide-basin homography law (``homovis.controllers.extended``).
+* ``extended``: the wide-basin homography law (``homovis.controllers.extended``);
+* ``extended-car``: its counterpart for a car, arcs only (``homovis.controllers.extended_car``).
 
 The built-in entries are listed here, so the registry is complete whichever module is
 imported first.  An installed package adds its own through the entry-point group
@@ -22,6 +23,7 @@ from typing import Any
 
 from homovis.controllers.epipolar import EpipolarControl
 from homovis.controllers.extended import ExtendedControl
+from homovis.controllers.extended_car import ExtendedCarControl
 from homovis.controllers.interface import ControllerSettings
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.pose_regulation import SOURCES, PoseRegulator
@@ -55,6 +57,7 @@ BUILT_IN: tuple[Registered, ...] = (
     *(Registered(name, PoseRegulator, {"source": source}) for source, name in SOURCES.items()),
     Registered("epipolar", EpipolarControl, {}),
     Registered("extended", ExtendedControl, {}),
+    Registered("extended-car", ExtendedCarControl, {}),
 )
 _REGISTRY: dict[str, Registered] = {entry.name: entry for entry in BUILT_IN}
 _PLUGINS_LOADED = False

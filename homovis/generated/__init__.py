@@ -10,10 +10,12 @@ from homovis.generated import offset
 from homovis.generated import trajectories
 from homovis.generated import baselines
 from homovis.generated import extended
+from homovis.generated import car
+from homovis.generated import extended_car
 from homovis.generated import observer
 
 MODELS = {'printed': printed, 'rigid': rigid, 'offset': offset}
 # Each model's constants, the last arguments of its functions (before xp).
 MODEL_PARAMETERS = {'printed': (), 'rigid': (), 'offset': ('l_x', 'l_z')}
 
-__all__ = ['homography', 'printed', 'rigid', 'offset', 'trajectories', 'baselines', 'extended', 'observer', 'MODELS', 'MODEL_PARAMETERS']
+__all__ = ['homography', 'printed', 'rigid', 'offset', 'trajectories', 'baselines', 'extended', 'car', 'extended_car', 'observer', 'MODELS', 'MODEL_PARAMETERS']

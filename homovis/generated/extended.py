@@ -114,9 +114,9 @@ def extended_home(h13, h33, phi, phi_t, alpha_x, n_z, d, v_max, omega_f, omega_c
         omega_f: largest rate of the heading reference, v_max / ell [rad/s]
         omega_c: largest heading correction rate, omega_max - omega_f [rad/s]
         k_h: heading-tracking gain of the cross and home phases [1/s]
-        k_z: home phase's depth gain [1/s]
+        k_z: depth gain of the home phase and of the car's approach [1/s]
         kappa: home phase's bearing gain: heading (1 + kappa) phi_t for small angles [-]
-        phi_lim: largest heading the home phase asks for [rad]
+        phi_lim: largest heading the home phase (and the car's line pursuit) asks for [rad]
         xp: namespace of sin/cos/... (numpy, math or casadi)
 
     Returns:
@@ -205,7 +205,7 @@ def extended_lyapunov_home(x, z, phi, v, omega, kappa, phi_lim, xp=_numpy):
         v: linear velocity [m/s]
         omega: angular velocity [rad/s]
         kappa: home phase's bearing gain: heading (1 + kappa) phi_t for small angles [-]
-        phi_lim: largest heading the home phase asks for [rad]
+        phi_lim: largest heading the home phase (and the car's line pursuit) asks for [rad]
         xp: namespace of sin/cos/... (numpy, math or casadi)
 
     Returns:

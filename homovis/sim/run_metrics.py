@@ -1,8 +1,9 @@
 """What a run cost and whether it kept the scene: the metrics every run record carries.
 
 Per run of a ``SimulationResult``: the largest |v| and |omega|, the path length, the
-duration, the fraction of frames that see the scene, the fewest matches in view over the run,
-and the frame at which it first lost the scene.  "In view" is the rule of the image front end
+number of direction changes (cusps), a car's largest |steering angle|, the duration, the
+fraction of frames that see the scene, the fewest matches in view over the run, and the
+frame at which it first lost the scene.  "In view" is the rule of the image front end
 (``homovis.sim.sources``): at least 4 plane and 2 off-plane points seen in both the target
 image and the frame.  It is evaluated from the poses, so a run with exact measurements (which
 never loses anything) is scored by what its camera would have seen; for image runs it is the
@@ -22,6 +23,7 @@ from homovis.sim.simulation import SimulationResult
 from homovis.vision.limits import MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
 
 FRAMES_PER_CHUNK = 100  # frames imaged at once (memory: chunk x runs x points)
+MOVING_M_S = 1e-3  # |v| above which a frame counts for the direction of motion (cusps)
 
 
 def points_in_view(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
@@ -88,6 +90,8 @@ def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
                 "max_abs_v_m_s": float(np.abs(result.v[:, run]).max()),
                 "max_abs_omega_deg_s": math.degrees(float(np.abs(result.omega[:, run]).max())),
                 "path_length_m": float(path[run]),
+                "cusps": cusps(result.v[:, run]),
+                "max_abs_steer_deg": _largest_steer_deg(result.steer[:, run]),
                 "duration_s": float(result.t[-1]),
                 "scene_in_view_fraction": float(in_view[:, run].mean()),
                 "min_points_in_view": int((plane[:, run] + offplane[:, run]).min()),
@@ -95,6 +99,28 @@ def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
             }
         )
     return records
+
+
+def cusps(v: np.ndarray) -> int:
+    """How often a run changes its direction of motion: sign changes of v among the frames
+    where |v| > ``MOVING_M_S`` (a run that creeps to a stop does not count its noise).
+
+    Parameters
+    ----------
+    v : numpy.ndarray
+        (K,) speed [m/s].
+
+    Returns
+    -------
+    int
+    """
+    signs = np.sign(v[np.abs(v) > MOVING_M_S])
+    return int(np.count_nonzero(signs[1:] != signs[:-1]))
+
+
+def _largest_steer_deg(steer: np.ndarray) -> float | None:
+    """The largest |steering angle| commanded [deg]; None for a unicycle (NaN)."""
+    return None if np.all(np.isnan(steer)) else math.degrees(float(np.nanmax(np.abs(steer))))
 
 
 def run_records(result: SimulationResult, statuses: list[str] | None = None) -> list[dict]:

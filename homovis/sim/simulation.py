@@ -24,6 +24,7 @@ from homovis.controllers.interface import (
     ControllerSettings,
     FrameRecord,
     no_desired,
+    supported_vehicles,
 )
 from homovis.controllers.paper_law import STOPPING, Controller, Status
 from homovis.controllers.registry import controller_names, controller_record, is_registered
@@ -49,6 +50,7 @@ from homovis.model.scene import (
     Scene,
     make_scene,
 )
+from homovis.model.vehicle import Vehicle
 from homovis.model.world import WORLDS, step
 from homovis.sim.frame_outputs import Outputs
 from homovis.sim.observer import MeasurementFilter, require_observer_settings
@@ -148,6 +150,9 @@ class SimulationSettings:
         ``none`` (the controller acts on each frame's measurement), ``ekf`` (on the extended
         Kalman filter's, ``homovis.sim.observer``) or ``ekf-depth`` (the filter's, in the units
         of the controller's assumed n_z / d).
+    vehicle : Vehicle
+        What the robot is (``homovis.model.vehicle``): a unicycle (default) or a car, which
+        only controllers that declare it (``VEHICLES``) may drive.
     """
 
     controller: ControllerSettings = field(default_factory=Controller)
@@ -177,6 +182,7 @@ class SimulationSettings:
     plane_points: int = DEFAULT_PLANE_POINTS
     offplane_points: int = DEFAULT_OFFPLANE_POINTS
     observer: str = "none"  # "ekf": the controller acts on the filter's estimate
+    vehicle: Vehicle = field(default_factory=Vehicle)
 
     def __post_init__(self) -> None:
         if not is_registered(self.controller):
@@ -225,11 +231,18 @@ class SimulationSettings:
     def _check_parts(self) -> None:
         """The nested settings' types, the estimator and the injected bad frames."""
         nested = (("trajectory", TrajectoryOptions), ("camera", Camera), ("plane", Plane))
-        for name, kind in (*nested, ("tracker", TrackerOptions)):
+        for name, kind in (*nested, ("tracker", TrackerOptions), ("vehicle", Vehicle)):
             if not isinstance(getattr(self, name), kind):
                 raise InputError(
                     f"{name} must be a {kind.__name__}, got {type(getattr(self, name)).__name__}"
                 )
+        drives = supported_vehicles(self.controller)
+        if self.vehicle.kind not in drives:
+            raise InputError(
+                f"controller {self.controller.name!r} drives {' or '.join(drives)} only, not a "
+                f"{self.vehicle.kind} (a car cannot turn in place: use extended-car or "
+                "reeds-shepp)"
+            )
         if self.estimator not in ESTIMATORS:
             raise InputError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
         frames = self.bad_frames
@@ -262,7 +275,7 @@ class SimulationSettings:
         ControlContext
         """
         return ControlContext(
-            self.period_s, self.trajectory, self.target_tolerance, self.camera_offset
+            self.period_s, self.trajectory, self.target_tolerance, self.camera_offset, self.vehicle
         )
 
     def describe(self) -> dict:
@@ -295,6 +308,8 @@ class SimulationResult:
         (K, R, 3) x [m], z [m], phi [rad] of the axle.
     v, omega : numpy.ndarray
         (K, R) the command held over [t_k, t_k+1) [m/s], [rad/s].
+    steer : numpy.ndarray
+        (K, R) a car's steering angle as commanded [rad] (NaN for a unicycle).
     h13, h33 : numpy.ndarray
         (K, R) measured [px], [-].
     h13_d, h33_d : numpy.ndarray
@@ -323,6 +338,7 @@ class SimulationResult:
     pose: np.ndarray  # (K, R, 3): x [m], z [m], phi [rad]
     v: np.ndarray  # (K, R) [m/s], the command held over [t_k, t_k+1)
     omega: np.ndarray  # (K, R) [rad/s]
+    steer: np.ndarray  # (K, R) a car's steering angle as commanded [rad]; NaN: a unicycle
     h13: np.ndarray  # measured
     h33: np.ndarray
     h13_d: np.ndarray
@@ -560,11 +576,12 @@ class _Recorder:
         self.shape = (steps + 1, runs)
 
     def write(self, k: int, seen: Outputs, command: Command, applied: tuple) -> None:
-        v, omega, status, desired = applied
+        v, omega, status, desired, steer = applied
         for name, value in command.diagnostics.items():
             self.diagnostics.setdefault(name, np.zeros(self.shape, np.asarray(value).dtype))
             self.diagnostics[name][k] = value
-        values: tuple[Any, ...] = (v, omega, seen.h13, seen.h33, *desired, seen.phi, seen.phi_t)
+        values: tuple[Any, ...] = (v, omega, steer, seen.h13, seen.h33, *desired)
+        values += (seen.phi, seen.phi_t)
         values += (status, seen.epipoles_reliable, seen.fraction_in_view)
         for name, value in zip(SERIES, values, strict=True):
             self.series[name][k] = value
@@ -663,6 +680,7 @@ class ControlStep:
         self.controller = settings.controller.start(runs, settings.control_context())
         self.period_s = period_s
         self.start_frame = np.full(runs, -1)
+        self.vehicle = settings.vehicle
         self.observer = _observer(settings, runs, period_s)
         self._applied = (np.zeros(runs), np.zeros(runs))  # (v, omega) over the last period
 
@@ -685,7 +703,8 @@ class ControlStep:
         command : Command
             What the controller returned.
         applied : tuple
-            (v [m/s], omega [rad/s], status, (h13_d, h33_d)), each (R,), as applied.
+            (v [m/s], omega [rad/s], status, (h13_d, h33_d), steer [rad]), each (R,), as
+            applied (a car's omega is v tan(steer) / wheelbase).
         """
         if self.observer is not None:
             seen = self.observer.step(seen, *self._applied)
@@ -694,7 +713,7 @@ class ControlStep:
         t = np.where(self.start_frame >= 0, (processed - self.start_frame) * self.period_s, -1.0)
         record = _frame_record(seen, processed, t, self.period_s, true_pose)
         command = self.controller.step(record)
-        applied = _applied(command, record)
+        applied = _applied(command, record, self.vehicle)
         self._applied = applied[:2]
         if self.observer is not None:
             command = replace(
@@ -744,21 +763,32 @@ FRAME_FIELDS = tuple(
 )
 
 
-def _applied(command: Command, frame: FrameRecord) -> tuple:
-    """(v, omega, status, (h13_d, h33_d)) as applied: a run that has not started or whose
-    frame has a stopping status gets (0, 0) and the frame's status; otherwise the command's
-    status if it is not OK (then its command is (0, 0)), else the frame's (e.g. PHI_T_HELD)."""
+def _applied(command: Command, frame: FrameRecord, vehicle: Vehicle) -> tuple:
+    """(v, omega, status, (h13_d, h33_d), steer) as applied: a run that has not started or
+    whose frame has a stopping status gets (0, 0) and the frame's status; otherwise the
+    command's status if it is not OK (then its command is (0, 0)), else the frame's (e.g.
+    PHI_T_HELD).  A car turns at v tan(steer) / wheelbase, its steering held within its
+    limit; a unicycle's steer is NaN."""
     blocked = STOPS[frame.status] | ~frame.started
     status = np.where(command.status != Status.OK, command.status, frame.status)
     status = np.where(blocked, frame.status, status)
-    v, omega = np.where(blocked, 0.0, command.v), np.where(blocked, 0.0, command.omega)
-    desired = command.desired or no_desired(len(frame.h13))
-    return v, omega, status, (desired["h13_d"], desired["h33_d"])
+    v = np.where(blocked, 0.0, command.v)
+    runs = len(frame.h13)
+    if vehicle.turns_in_place:
+        omega, steer = np.where(blocked, 0.0, command.omega), np.full(runs, np.nan)
+    elif command.steer is None:
+        raise TypeError("a controller that drives a car must return Command.steer")
+    else:
+        steer = np.where(blocked, 0.0, command.steer)
+        omega = vehicle.turn_rate(v, steer)
+    desired = command.desired or no_desired(runs)
+    return v, omega, status, (desired["h13_d"], desired["h33_d"]), steer
 
 
 SERIES = (
     "v",
     "omega",
+    "steer",
     "h13",
     "h33",
     "h13_d",

@@ -313,9 +313,9 @@ def test_python_and_c_share_one_status_table(enum_type, prefix, table):
 
 
 def _model_kernels():
-    """Every emitted C kernel of a kinematic model, a baseline or the extended controller, with
-    its Python counterpart."""
-    from derivation.c_codegen import c_functions
+    """Every emitted C kernel of a kinematic model, a baseline, the car or a controller's
+    expressions (``WHOLE_MODULES``), with its Python counterpart."""
+    from derivation.c_codegen import WHOLE_MODULES, c_functions
     from derivation.codegen import module_specs, spec_table
 
     pairs = []
@@ -326,7 +326,7 @@ def _model_kernels():
                 python = getattr(generated.MODELS[model], function.name[len(prefix) :])
                 pairs.append(pytest.param(function, python, id=function.name))
         name = function.name.removeprefix("homovis_")
-        for module in (generated.baselines, generated.extended):
+        for module in (getattr(generated, m) for m in WHOLE_MODULES):
             if name in module.__all__:
                 pairs.append(pytest.param(function, getattr(module, name), id=function.name))
     return pairs

@@ -356,6 +356,94 @@ void homovis_extended_lyapunov_final(double x, double z, double phi, double v, d
     *V_dot = omega*(-tmp11*tmp4 + tmp4*tmp6*(2*tmp0*tmp3 - 2*tmp8)) + tmp0*v*(n_z*tmp0*tmp11 + tmp10*tmp4*tmp5) - tmp2*v*(n_z*tmp0*tmp4*tmp5 - tmp10*tmp11);
 }
 
+void homovis_car_state_derivative(double phi, double v, double delta, double wheelbase, double *x_dot, double *z_dot, double *phi_dot)
+{
+    *x_dot = -v*sin(phi);
+    *z_dot = v*cos(phi);
+    *phi_dot = v*tan(delta)/wheelbase;
+}
+
+void homovis_car_curvature_of_steer(double delta, double wheelbase, double *curvature)
+{
+    *curvature = tan(delta)/wheelbase;
+}
+
+void homovis_car_steer_of_curvature(double curvature, double wheelbase, double *delta)
+{
+    *delta = atan(curvature*wheelbase);
+}
+
+void homovis_car_output_rates(double x, double z, double phi, double v, double delta, double alpha_x, double n_z, double d, double l_x, double l_z, double wheelbase, double *h13_dot, double *h33_dot)
+{
+    const double tmp0 = tan(delta);
+    const double tmp1 = cos(phi);
+    const double tmp2 = sin(phi);
+    const double tmp3 = v/(d*wheelbase);
+    *h13_dot = alpha_x*tmp0*tmp3*(d*tmp1 + n_z*(l_x*tmp2 - l_z*tmp1 + tmp1*z - tmp2*x));
+    *h33_dot = tmp3*(-d*tmp0*tmp2 + n_z*tmp0*(l_x*tmp1 + l_z*tmp2 - tmp1*x - tmp2*z) + n_z*wheelbase);
+}
+
+void homovis_car_decoupling_matrix(double h13, double h33, double phi, double v, double delta, double alpha_x, double n_z, double d, double l_x, double l_z, double wheelbase, double *L11, double *L12, double *L21, double *L22)
+{
+    (void)phi; /* not used by this model */
+    const double tmp0 = 1.0/wheelbase;
+    const double tmp1 = tmp0*tan(delta);
+    const double tmp2 = 1.0/d;
+    const double tmp3 = alpha_x*tmp2*(d*h33 - l_z*n_z);
+    const double tmp4 = tmp0*v/((cos(delta))*(cos(delta)));
+    const double tmp5 = n_z*tmp2;
+    const double tmp6 = 1.0/alpha_x;
+    *L11 = tmp1*tmp3;
+    *L12 = tmp3*tmp4;
+    *L21 = -h13*tmp1*tmp6 + l_x*tmp1*tmp5 + tmp5;
+    *L22 = tmp2*tmp4*tmp6*(alpha_x*l_x*n_z - d*h13);
+}
+
+void homovis_car_decoupling_determinant(double h13, double h33, double phi, double v, double delta, double alpha_x, double n_z, double d, double l_x, double l_z, double wheelbase, double *det_l)
+{
+    (void)h13; /* not used by this model */
+    (void)phi; /* not used by this model */
+    (void)l_x; /* not used by this model */
+    *det_l = alpha_x*n_z*v*(-d*h33 + l_z*n_z)/((d*d)*wheelbase*((cos(delta))*(cos(delta))));
+}
+
+void homovis_extended_car_axle_offsets(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double *x_hat, double *z_hat)
+{
+    const double tmp0 = sin(phi);
+    const double tmp1 = cos(phi);
+    const double tmp2 = d/n_z;
+    const double tmp3 = h33*tmp2;
+    const double tmp4 = h13*tmp2/alpha_x;
+    *x_hat = -l_x*tmp1 + l_x + l_z*tmp0 - tmp0*tmp3 + tmp1*tmp4;
+    *z_hat = -l_x*tmp0 - l_z*tmp1 + l_z + tmp0*tmp4 + tmp1*tmp3 - tmp2;
+}
+
+void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d)
+{
+    const double tmp0 = sin(phi);
+    const double tmp1 = cos(phi);
+    const double tmp2 = d/n_z;
+    const double tmp3 = tanh(direction*atan(k_e*(-h33*tmp0*tmp2 - l_x*tmp1 + l_x + l_z*tmp0 + h13*tmp1*tmp2/alpha_x))/phi_lim);
+    const double tmp4 = curvature_max*tanh(direction*k_psi*(-phi + phi_lim*tmp3)/curvature_max);
+    *curvature = tmp4;
+    *delta = atan(tmp4*wheelbase);
+    *phi_d = phi_lim*tmp3;
+}
+
+void homovis_extended_car_approach_speed(double z_hat, double v_max, double k_z, double *v)
+{
+    *v = -v_max*tanh(k_z*z_hat/v_max);
+}
+
+void homovis_extended_car_lyapunov(double x, double phi, double direction, double k_e, double k_psi, double *V)
+{
+    const double tmp0 = (1.0/2.0)*(x*x);
+    const double tmp1 = 1.0/k_e;
+    const double tmp2 = 1.0/k_psi;
+    const double tmp3 = (1.0/2.0)*(phi*phi);
+    *V = -direction*phi*tmp1*tmp2*x + k_e*tmp0 + tmp0*tmp1 + tmp0*tmp2 + tmp2*tmp3 + tmp1*tmp3/(k_psi*k_psi);
+}
+
 static int is_finite_value(double value) { return isfinite(value) != 0; }
 
 homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,
@@ -512,6 +600,20 @@ int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, doub
     return phase;
 }
 
+int homovis_extended_car_next_phase(const homovis_extended_car_gains *g, int phase, double x_hat, double z_hat, double phi)
+{
+    if (phase == 0 && (1)) {
+        phase = 1;
+    }
+    if (phase == 1 && (((fabs(phi) >= g->phi_ok) || (fabs(x_hat) >= g->x_ok)) && (fabs(z_hat) < g->z_check))) {
+        phase = 2;
+    }
+    if (phase == 2 && ((fabs(z_hat) > g->z_room) || (z_hat > g->z_cap))) {
+        phase = 1;
+    }
+    return phase;
+}
+
 homovis_status homovis_extended_control(const homovis_extended_gains *g, int *phase, double h13,
                                         double h33, double phi, double phi_t, double *v,
                                         double *omega)
@@ -544,5 +646,40 @@ homovis_status homovis_extended_control(const homovis_extended_gains *g, int *ph
     scale = fmax(1.0, fmax(fabs(*v) / g->v_max, fabs(*omega) / g->omega_max));
     *v /= scale;
     *omega /= scale;
+    return HOMOVIS_OK;
+}
+
+homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g, int *phase,
+                                            double h13, double h33, double phi, double *v,
+                                            double *omega, double *delta)
+{
+    double x_hat, z_hat, away, direction, bound, curvature, heading;
+    if (g == NULL || phase == NULL || v == NULL || omega == NULL || delta == NULL) {
+        return HOMOVIS_BAD_ARGUMENT;
+    }
+    *v = 0.0;
+    *omega = 0.0;
+    *delta = 0.0;
+    homovis_extended_car_axle_offsets(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x, g->l_z,
+                                      &x_hat, &z_hat);
+    *phase = homovis_extended_car_next_phase(g, *phase, x_hat, z_hat, phi);
+    away = z_hat > 0.0 ? 1.0 : -1.0;
+    direction = *phase == 2 ? away : -away;
+    bound = direction > 0.0 ? g->phi_ahead : g->phi_behind;
+    homovis_extended_car_steering(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x, g->l_z,
+                                  direction, g->k_e, g->k_psi, bound, g->curvature_max,
+                                  g->wheelbase, &curvature, delta, &heading);
+    if (*phase == 2) {
+        *v = away * g->v_max;
+    } else {
+        homovis_extended_car_approach_speed(z_hat, g->v_max, g->k_z, v);
+    }
+    *omega = *v * curvature;
+    if (!is_finite_value(*v) || !is_finite_value(*omega) || !is_finite_value(*delta)) {
+        *v = 0.0;
+        *omega = 0.0;
+        *delta = 0.0;
+        return HOMOVIS_NON_FINITE;
+    }
     return HOMOVIS_OK;
 }

@@ -164,6 +164,36 @@ void homovis_extended_lyapunov_home(double x, double z, double phi, double v, do
 /* V of the final phase at the pose and its rate along the rigid model under (v, omega). */
 void homovis_extended_lyapunov_final(double x, double z, double phi, double v, double omega, double alpha_x, double n_z, double d, double *V, double *V_dot);
 
+/* (x', z', phi') of the rear axle under speed v and steering angle delta. */
+void homovis_car_state_derivative(double phi, double v, double delta, double wheelbase, double *x_dot, double *z_dot, double *phi_dot);
+
+/* The curvature tan(delta) / wheelbase of the path the steering angle drives. */
+void homovis_car_curvature_of_steer(double delta, double wheelbase, double *curvature);
+
+/* The steering angle atan(wheelbase curvature) that drives a path of curvature. */
+void homovis_car_steer_of_curvature(double curvature, double wheelbase, double *delta);
+
+/* (h13', h33') along the car, in pose coordinates (the offset camera's eq. 3). */
+void homovis_car_output_rates(double x, double z, double phi, double v, double delta, double alpha_x, double n_z, double d, double l_x, double l_z, double wheelbase, double *h13_dot, double *h33_dot);
+
+/* d(h13', h33') / d(v, delta), row-major, in measured quantities. */
+void homovis_car_decoupling_matrix(double h13, double h33, double phi, double v, double delta, double alpha_x, double n_z, double d, double l_x, double l_z, double wheelbase, double *L11, double *L12, double *L21, double *L22);
+
+/* det of the car's decoupling matrix: v / (wheelbase cos(delta)^2) det L_offset. */
+void homovis_car_decoupling_determinant(double h13, double h33, double phi, double v, double delta, double alpha_x, double n_z, double d, double l_x, double l_z, double wheelbase, double *det_l);
+
+/* (x_hat, z_hat): the rear axle's offsets from (h13, h33, phi), identities (7) of the offset camera with the assumed n_z / d. */
+void homovis_extended_car_axle_offsets(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double *x_hat, double *z_hat);
+
+/* (curvature, delta, phi_d) of the car's line pursuit in the direction of motion. */
+void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d);
+
+/* v of the approach phase: towards the goal's depth, |v| < v_max. */
+void homovis_extended_car_approach_speed(double z_hat, double v_max, double k_z, double *v);
+
+/* V of the line pursuit near the axis, xi^T P xi with xi = (x, direction phi). */
+void homovis_extended_car_lyapunov(double x, double phi, double direction, double k_e, double k_psi, double *V);
+
 /* Set the switch times and clear the captured values.  Returns HOMOVIS_BAD_ARGUMENT
    unless 0 < T1 < T2, k_t > 0 and phi_t_min > 0. */
 homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,
@@ -209,14 +239,47 @@ typedef struct {
     double z_room;  /* room ahead a run needs to cross again [m] */
 } homovis_extended_gains;
 
-/* The phase after one frame's switches (0 waiting, 1 cross, 2 home, 3 final). */
-int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, double h13, double phi_t, double z_hat);
-
 /* One step of the extended controller: the phase (0 before the first valid frame)
    is updated in place; (v, omega) bounded by (v_max, omega_max). */
 homovis_status homovis_extended_control(const homovis_extended_gains *g, int *phase, double h13,
                                         double h33, double phi, double phi_t, double *v,
                                         double *omega);
+
+/* The car controller `extended-car` (homovis.controllers.extended_car), field for field
+   its settings and the car's (angles in rad). */
+typedef struct {
+    double alpha_x;  /* focal length the controller assumes [px] */
+    double n_z;  /* plane normal estimate, < 0 */
+    double d;  /* plane distance estimate [m], > 0 */
+    double l_x;  /* lateral camera offset from the rear axle it assumes [m] */
+    double l_z;  /* forward camera offset from the rear axle it assumes [m] */
+    double wheelbase;  /* the car's wheelbase [m] */
+    double curvature_max;  /* largest curvature tan(delta_max) / wheelbase [1/m] */
+    double v_max;  /* largest |v| [m/s] */
+    double k_e;  /* lateral gain of the heading reference [1/m] */
+    double k_psi;  /* heading gain of the curvature command [1/m] */
+    double k_z;  /* approach phase's depth gain [1/s] */
+    double phi_ahead;  /* heading bound driving forward [rad] */
+    double phi_behind;  /* heading bound reversing [rad] */
+    double z_check;  /* |z_hat| within which the car checks its alignment [m] */
+    double x_ok;  /* |x_hat| below which it may finish [m] */
+    double phi_ok;  /* |phi| below which it may finish [rad] */
+    double z_room;  /* |z_hat| a backing-off car reaches before it approaches again [m] */
+    double z_cap;  /* z_hat beyond which backing off stops (the scene is close) [m] */
+} homovis_extended_car_gains;
+
+/* The extended controller's phase after one frame's switches (0 waiting, 1 cross, 2 home, 3 final). */
+int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, double h13, double phi_t, double z_hat);
+
+/* The extended_car controller's phase after one frame's switches (0 waiting, 1 approach, 2 backoff). */
+int homovis_extended_car_next_phase(const homovis_extended_car_gains *g, int phase, double x_hat, double z_hat, double phi);
+
+/* One step of the car controller: the phase (0 before the first valid frame) is updated in
+   place; |v| < v_max, |delta| < atan(wheelbase curvature_max), omega = v tan(delta) /
+   wheelbase. */
+homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g, int *phase,
+                                            double h13, double h33, double phi, double *v,
+                                            double *omega, double *delta);
 
 
 #endif /* HOMOVIS_CONTROLLER_H */

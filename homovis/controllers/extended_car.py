@@ -1,0 +1,229 @@
+"""The car controller ``extended-car``: pursue the target's axis, back off when misaligned.
+
+A car cannot turn in place (``homovis.model.vehicle``), so ``extended``'s phases that turn on
+the spot cannot drive it.  This law keeps ``extended``'s principle -- commands from
+homography entries through derived identities, n_z / d its one scene constant, no
+decomposition of H -- and drives arcs only.  Its expressions and their Lyapunov argument are
+derived in ``derivation/extended_car.py`` (whose docstring has the argument) and emitted to
+``homovis.generated.extended_car`` and the C library (``homovis_extended_car_control``).
+
+Each frame:
+
+1. the rear axle's offsets (x_hat, z_hat) from (h13, h33, phi), the offset camera's
+   identities (7) with the assumed n_z / d and the world's camera offset;
+2. the phase (``derivation/extended_car_phases.py``, emitted to Python and C):
+   ``approach`` drives towards the goal's depth (forwards when the target is ahead, in
+   reverse when it is behind) and slows to a stop there; a car that arrives within
+   ``z_check`` with |x_hat| >= ``x_ok`` or |phi| >= ``phi_ok`` switches to ``backoff``, which
+   drives away at ``v_max`` until |z_hat| > ``z_room`` (or z_hat > ``z_cap``, the scene close),
+   then approaches again;
+3. in both phases the same line pursuit of the target's axis in the direction of motion,
+   heading bound ``phi_ahead`` forwards and ``phi_behind`` in reverse (a reversing car that
+   turns far loses the scene); the curvature is below tan(delta_max) / wheelbase and |v|
+   below ``v_max`` by construction (tanh saturations), so the steering angle
+   delta = atan(wheelbase curvature) never leaves +-delta_max.
+
+The gains scale with the car: k_e = ``lateral_gain`` sqrt(curvature_max), k_psi =
+``heading_ratio`` k_e and z_room = ``room_lengths`` / k_e, so a car with a five times larger
+turning radius pursues the axis over a sqrt(5) times longer distance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from homovis.controllers.interface import (
+    Command,
+    ControlContext,
+    FrameRecord,
+    guarded_commands,
+    no_desired,
+)
+from homovis.core.validation import InputError, require_bounds, require_in_range
+from homovis.generated import extended_car as laws
+from homovis.generated import extended_car_phases as switching
+from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
+from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
+from homovis.model.vehicle import Vehicle
+
+WAITING, APPROACH, BACKOFF = switching.WAITING, switching.APPROACH, switching.BACKOFF
+PHASE_NAMES = {APPROACH: "approach", BACKOFF: "backoff"}
+DEFAULT_DURATION_S = 300.0
+
+
+@dataclass(frozen=True)
+class ExtendedCarControl:
+    """Bounds, gains and switching thresholds of the car law (module docstring).
+
+    Parameters
+    ----------
+    alpha_x : float
+        The focal length it assumes [px].
+    n_z, d : float
+        Its estimate of the plane (only n_z / d is used) [-], [m].
+    v_max : float
+        Speed bound [m/s].
+    lateral_gain : float
+        k_e = lateral_gain sqrt(curvature_max) [-].
+    heading_ratio : float
+        k_psi = heading_ratio k_e [-].
+    k_z : float
+        The approach's depth gain [1/s].
+    phi_ahead, phi_behind : float
+        Heading bound driving forwards, and in reverse [rad].
+    z_check : float
+        |z_hat| within which the car checks its alignment [m].
+    x_ok : float
+        |x_hat| below which it may finish [m].
+    phi_ok : float
+        |phi| below which it may finish [rad].
+    room_lengths : float
+        z_room = room_lengths / k_e: how far a backing-off car goes [-].
+    z_cap : float
+        z_hat beyond which backing off stops (the scene is close) [m].
+    default_duration_s : float
+        Run length unless told [s].
+    """
+
+    alpha_x: float = DEFAULT_ALPHA_X_PX
+    n_z: float = DEFAULT_PLANE_NORMAL_Z
+    d: float = DEFAULT_PLANE_DISTANCE_M
+    v_max: float = 0.5  # [m/s]
+    lateral_gain: float = 0.6  # k_e = lateral_gain sqrt(curvature_max)
+    heading_ratio: float = 4.0  # k_psi = heading_ratio k_e
+    k_z: float = 0.3  # [1/s]
+    phi_ahead: float = math.radians(40.0)
+    phi_behind: float = math.radians(25.0)
+    z_check: float = 1.0  # [m]
+    x_ok: float = 0.008  # [m]
+    phi_ok: float = math.radians(0.08)
+    room_lengths: float = 3.0  # z_room = room_lengths / k_e
+    z_cap: float = 14.0  # [m]
+    default_duration_s: float = DEFAULT_DURATION_S
+
+    VEHICLES: ClassVar[tuple[str, ...]] = ("car",)
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "alpha_x": ALPHA_X_BOUND_PX,
+        "n_z": (-1.0, -1e-6),
+        "d": (1e-3, 1e4),
+        "v_max": (1e-6, 100.0),
+        "lateral_gain": (1e-3, 1e2),
+        "heading_ratio": (1e-3, 1e2),
+        "k_z": (1e-6, 1e3),
+        "phi_ahead": (1e-3, math.radians(80.0)),
+        "phi_behind": (1e-3, math.radians(80.0)),
+        "z_check": (1e-6, 1e3),
+        "x_ok": (1e-6, 1e2),
+        "phi_ok": (1e-6, math.radians(45.0)),
+        "room_lengths": (1e-3, 1e3),
+        "z_cap": (1e-6, 1e4),
+        "default_duration_s": (1e-3, 1e5),
+    }
+
+    def __post_init__(self) -> None:
+        require_bounds(self, self.BOUNDS)
+
+    @property
+    def name(self) -> str:
+        """The registry name."""
+        return "extended-car"
+
+    @property
+    def n_z_over_d(self) -> float:
+        """The plane constant it assumes [1/m] (its one scene constant)."""
+        return self.n_z / self.d
+
+    def k_e(self, vehicle: Vehicle) -> float:
+        """The heading reference's lateral gain for this car [1/m]."""
+        return self.lateral_gain * math.sqrt(vehicle.curvature_max)
+
+    def z_room(self, vehicle: Vehicle) -> float:
+        """How far from the goal's depth a backing-off car goes [m]."""
+        return self.room_lengths / self.k_e(vehicle)
+
+    def start(self, runs: int, context: ControlContext) -> ExtendedCarSteering:
+        """The law's state for a batch of runs (the controller contract).
+
+        Parameters
+        ----------
+        runs : int
+            Runs that share the clock.
+        context : ControlContext
+            Its vehicle (a car) and the camera offset it assumes (the world's).
+
+        Returns
+        -------
+        ExtendedCarSteering
+        """
+        if context.vehicle.turns_in_place:
+            raise InputError("extended-car drives a car: set vehicle to a car (--vehicle car)")
+        z_room = self.z_room(context.vehicle)
+        require_in_range("z_room (room_lengths / k_e)", z_room, self.z_check, math.inf)
+        return ExtendedCarSteering(self, runs, context)
+
+
+class ExtendedCarSteering:
+    """Each run's phase, advanced by the generated rules, and the car's commands.
+
+    Parameters
+    ----------
+    control : ExtendedCarControl
+        The gains and thresholds.
+    runs : int
+        Runs that share the clock.
+    context : ControlContext
+        The car and the camera offset.
+    """
+
+    def __init__(self, control: ExtendedCarControl, runs: int, context: ControlContext) -> None:
+        self.control = control
+        self.vehicle = context.vehicle
+        self.k_e = control.k_e(context.vehicle)
+        self.z_room = control.z_room(context.vehicle)
+        self.offset = context.camera_offset[::-1]  # (l_x, l_z)
+        self.phase = np.full(runs, WAITING)
+
+    def step(self, frame: FrameRecord) -> Command:
+        """One frame's commands: the phase switches, then the line pursuit.
+
+        Parameters
+        ----------
+        frame : FrameRecord
+            The frame's measurements.
+
+        Returns
+        -------
+        Command
+            ``steer`` the steering angle; diagnostics ``phi_d``, ``x_hat``, ``z_hat``.
+        """
+        c, car = self.control, self.vehicle
+        measured = (frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d, *self.offset)
+        x_hat, z_hat = laws.extended_car_axle_offsets(*measured)
+        thresholds = (c.z_check, c.x_ok, c.phi_ok, self.z_room, c.z_cap)
+        following = switching.next_phase(self.phase, x_hat, z_hat, frame.phi, *thresholds)
+        self.phase = np.where(frame.started, following, WAITING)
+        away = np.where(z_hat > 0, 1.0, -1.0)
+        direction = np.where(self.phase == BACKOFF, away, -away)
+        bound = np.where(direction > 0, c.phi_ahead, c.phi_behind)
+        with np.errstate(all="ignore"):  # a non-finite command is caught below
+            curvature, steer, heading = laws.extended_car_steering(
+                *measured,
+                direction,
+                self.k_e,
+                c.heading_ratio * self.k_e,
+                bound,
+                car.curvature_max,
+                car.wheelbase_m,
+            )
+            approach = laws.extended_car_approach_speed(z_hat, c.v_max, c.k_z)
+        v = np.where(self.phase == BACKOFF, away * c.v_max, approach)
+        v, omega, status = guarded_commands(v, v * curvature, np.isfinite(steer))
+        steer = np.where(np.isfinite(steer), steer, 0.0)
+        diagnostics = {"phi_d": heading, "x_hat": x_hat, "z_hat": z_hat}
+        return Command(
+            v, omega, status, self.phase.copy(), no_desired(len(v)), diagnostics, steer=steer
+        )
