@@ -13,11 +13,15 @@ and camera offset; with the camera on the axle these are ``extended``'s de-rotat
 
 **Line pursuit (both phases).**  The target's optical axis x = 0 is a line through the goal
 with the goal's heading.  Driving in the direction ``direction`` (+1 forward, -1 reverse), the
-car asks for the heading phi_d = phi_lim tanh(direction atan(k_e x_hat) / phi_lim), which
-points the direction of motion back to the axis (x' = -v sin phi, so x x' < 0 once phi =
-phi_d, forwards and in reverse), |phi_d| < phi_lim keeps the scene ahead of the camera, and
-steers by curvature = curvature_max tanh(direction k_psi (phi_d - phi) / curvature_max), so
-|delta| < delta_max on every frame by construction.
+car pursues it with the heading phi_p = phi_lim tanh(direction atan(k_e x_hat) / phi_lim),
+which points the direction of motion back to the axis (x' = -v sin phi, so x x' < 0 once
+phi = phi_p, forwards and in reverse).  The scene lies on that axis, at depth -d / n_z where
+the plane crosses it, so the camera faces it with the heading phi_s = atan2(x_c, -d / n_z -
+z_c) ((x_c, z_c) the camera's offsets); the reference phi_d = phi_s + view_margin
+tanh((phi_p - phi_s) / view_margin) keeps the pursuit within view_margin of that bearing (a
+car reversing towards the axis near the scene would otherwise turn its camera away from it).
+The car steers by curvature = curvature_max tanh(direction k_psi (phi_d - phi) /
+curvature_max), so |delta| < delta_max on every frame by construction.
 
 In the arc length sigma driven (d sigma = |v| dt) and with psi = direction phi, the heading
 relative to the direction of motion, the closed loop near the axis is linear and the same in
@@ -46,6 +50,7 @@ import sympy as sp
 
 from derivation import car
 from derivation import linearization as lin
+from derivation.extended import offsets_from_entries
 from derivation.kinematics import OFFSET
 from derivation.symbols import (
     alpha_x,
@@ -66,6 +71,7 @@ from derivation.symbols import (
     phi_lim,
     v,
     v_max,
+    view_margin,
     wheelbase,
     x,
     x_hat,
@@ -82,9 +88,25 @@ def axle_offsets() -> tuple[sp.Expr, sp.Expr]:
     return pose[x], pose[z]
 
 
-def heading_reference() -> sp.Expr:
-    """phi_d = phi_lim tanh(direction atan(k_e x_hat) / phi_lim)."""
+def pursuit_heading() -> sp.Expr:
+    """phi_p = phi_lim tanh(direction atan(k_e x_hat) / phi_lim): back to the axis."""
     return phi_lim * sp.tanh(direction * sp.atan(k_e * x_hat) / phi_lim)
+
+
+def scene_bearing() -> sp.Expr:
+    """phi_s = atan2(x_c, -d / n_z - z_c): the heading that faces the scene's centre on the
+    target's axis, from the camera's offsets (x_c, z_c) (``extended.offsets_from_entries``):
+    the plane crosses the axis at depth -d / n_z, the law's one scene constant again."""
+    x_c, z_c = offsets_from_entries()
+    return sp.atan2(x_c, -d / n_z - z_c)
+
+
+def heading_reference() -> sp.Expr:
+    """phi_d = phi_s + view_margin tanh((phi_p - phi_s) / view_margin): the pursuit's
+    heading, kept within view_margin of the scene's bearing.  At the goal phi_s = 0 and the
+    bound's slope is 1, so the pursuit's linearization (and its Lyapunov matrix) is kept."""
+    facing = scene_bearing()
+    return facing + view_margin * sp.tanh((pursuit_heading() - facing) / view_margin)
 
 
 def curvature_command() -> sp.Expr:
@@ -110,14 +132,18 @@ def steering_law() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
 @cache
 def arc_length_dynamics() -> sp.Matrix:
     """A of (x, psi)_sigma = A (x, psi) near the axis: the car's rates per metre driven,
-    v = direction |v|, linearized at x = psi = 0 with the saturations inactive."""
+    v = direction |v|, linearized at x = psi = 0 (the camera in front of the plane) with
+    the saturations inactive."""
     speed = sp.Symbol("speed", positive=True)  # |v|
-    steer = car.steer_of_curvature().subs(curvature, curvature_command().subs(x_hat, x))
+    at_pose = {x_hat: x, **dict(zip(offsets_from_entries(), (x, z), strict=True))}
+    steer = car.steer_of_curvature().subs(curvature, curvature_command().subs(at_pose))
     moving = {v: direction * speed, delta: steer}
     x_dot, _, phi_dot = (rate.subs(moving) / speed for rate in car.state_derivative())
     along = {phi: direction * psi}  # psi = direction phi, as direction^2 = 1
     per_metre = sp.Matrix([x_dot.subs(along), direction * phi_dot.subs(along)])
     jacobian = per_metre.jacobian(sp.Matrix([x, psi])).subs({x: 0, psi: 0})
+    # on the axis the scene's bearing is atan2(0, -d / n_z - z) = 0: the plane ahead
+    jacobian = jacobian.subs(sp.atan2(0, -d / n_z - z), 0)
     return jacobian.subs(direction**2, 1).applyfunc(sp.simplify)
 
 
@@ -155,7 +181,7 @@ def emitted_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
         (
             "extended_car_steering",
             "(curvature, delta, phi_d) of the car's line pursuit in the direction of motion.",
-            (*MEASURED, direction, k_e, k_psi, phi_lim, curvature_max, wheelbase),
+            (*MEASURED, direction, k_e, k_psi, phi_lim, view_margin, curvature_max, wheelbase),
             tuple(zip(("curvature", "delta", "phi_d"), steering_law(), strict=True)),
         ),
         (

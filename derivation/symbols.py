@@ -94,6 +94,7 @@ direction = sp.Symbol("direction", real=True)
 x_hat, z_hat = sp.symbols("x_hat z_hat", real=True)  # the rear axle's offsets read from H [m]
 curvature_max = sp.Symbol("curvature_max", positive=True)
 k_e, k_psi = sp.symbols("k_e k_psi", positive=True)
+view_margin = sp.Symbol("view_margin", positive=True)
 
 # The observer (derivation/observer.py): the scaled offsets, the inverse depth it estimates,
 # and the motion over one control period.
@@ -125,6 +126,7 @@ SYMBOL_DOCS: dict[sp.Symbol, str] = {
     curvature_max: "largest curvature, tan(delta_max) / wheelbase [1/m]",
     k_e: "lateral gain of the car's heading reference [1/m]",
     k_psi: "heading gain of the car's curvature command [1/m]",
+    view_margin: "largest angle between the car's heading reference and the scene's bearing [rad]",
     alpha_x: "horizontal focal length [px]",
     alpha_y: "vertical focal length [px]",
     x0: "principal point, horizontal [px]",

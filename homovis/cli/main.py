@@ -36,9 +36,10 @@ from homovis.controllers.paper_law import Controller
 from homovis.controllers.registry import controller_names, make_controller
 from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.core.angles import wrap_angle
-from homovis.core.validation import InputError
+from homovis.core.validation import InputError, require_in_range
 from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
 from homovis.model.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
+from homovis.model.vehicle import VEHICLES, Vehicle
 from homovis.model.world import WORLDS
 from homovis.sim.observer import OBSERVERS
 from homovis.sim.run_metrics import front_end_summary, run_metrics
@@ -192,6 +193,28 @@ def _simulate_parser(commands) -> None:
         type=float,
         metavar="S",
         help="with --realtime, the front end's cost per frame [s] (default: measured, wall time)",
+    )
+    parser.add_argument(
+        "--vehicle",
+        choices=VEHICLES,
+        help=f"the robot ({defaults.vehicle.kind}): a unicycle turns in place; a car "
+        "(kinematic bicycle) steers its front wheels, |delta| <= --max-steer",
+    )
+    low_l, high_l = Vehicle.BOUNDS["wheelbase_m"]
+    parser.add_argument(
+        "--wheelbase",
+        type=float,
+        metavar="M",
+        help=f"a car's wheelbase, rear to front axle, in [{low_l:g}, {high_l:g}] m "
+        f"({defaults.vehicle.wheelbase_m:g})",
+    )
+    low_s, high_s = (math.degrees(b) for b in Vehicle.BOUNDS["max_steer_rad"])
+    parser.add_argument(
+        "--max-steer",
+        type=float,
+        metavar="DEG",
+        help=f"a car's largest steering angle, in [{low_s:g}, {high_s:g}] deg "
+        f"({math.degrees(defaults.vehicle.max_steer_rad):.3f})",
     )
     parser.add_argument(
         "--camera-offset",
@@ -358,7 +381,21 @@ def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
         duration_s=_duration(arguments, controller),
         period_s=arguments.period,
         camera_offset=_offset("--camera-offset", arguments.camera_offset),
+        vehicle=_vehicle(arguments, base.vehicle),
     )
+
+
+def _vehicle(arguments: argparse.Namespace, base: Vehicle) -> Vehicle:
+    """The robot of --vehicle, --wheelbase and --max-steer (DEG), on the settings' own."""
+    kind = arguments.vehicle or base.kind
+    steer = arguments.max_steer
+    if kind != "car" and (arguments.wheelbase is not None or steer is not None):
+        raise InputError("--wheelbase and --max-steer describe a car: add --vehicle car")
+    if steer is not None:
+        low, high = (math.degrees(b) for b in Vehicle.BOUNDS["max_steer_rad"])
+        require_in_range("--max-steer [deg]", steer, low, high)
+        steer = math.radians(steer)
+    return _given(base, kind=kind, wheelbase_m=arguments.wheelbase, max_steer_rad=steer)
 
 
 def _duration(arguments: argparse.Namespace, controller: ControllerSettings) -> float | None:

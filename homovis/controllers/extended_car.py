@@ -14,18 +14,23 @@ Each frame:
 2. the phase (``derivation/extended_car_phases.py``, emitted to Python and C):
    ``approach`` drives towards the goal's depth (forwards when the target is ahead, in
    reverse when it is behind) and slows to a stop there; a car that arrives within
-   ``z_check`` with |x_hat| >= ``x_ok`` or |phi| >= ``phi_ok`` switches to ``backoff``, which
+   ``z_check`` with |x_hat| >= ``x_ok`` or |phi| >= ``phi_ok`` (both averaged over about
+   ``check_time_s``) switches to ``backoff``, which
    drives away at ``v_max`` until |z_hat| > ``z_room`` (or z_hat > ``z_cap``, the scene close),
    then approaches again;
 3. in both phases the same line pursuit of the target's axis in the direction of motion,
-   heading bound ``phi_ahead`` forwards and ``phi_behind`` in reverse (a reversing car that
-   turns far loses the scene); the curvature is below tan(delta_max) / wheelbase and |v|
+   heading bound ``phi_ahead`` forwards and ``phi_behind`` in reverse, and within
+   ``view_margin`` of the bearing that faces the scene (a reversing car that turns far
+   loses it); the curvature is below tan(delta_max) / wheelbase and |v|
    below ``v_max`` by construction (tanh saturations), so the steering angle
    delta = atan(wheelbase curvature) never leaves +-delta_max.
 
-The gains scale with the car: k_e = ``lateral_gain`` sqrt(curvature_max), k_psi =
+The gains scale with the car: k_e = ``lateral_gain`` curvature_max, k_psi =
 ``heading_ratio`` k_e and z_room = ``room_lengths`` / k_e, so a car with a five times larger
-turning radius pursues the axis over a sqrt(5) times longer distance.
+turning radius pursues the axis over a five times longer distance.  A high gain gives short
+paths, but its saturated heading loop can cycle about the axis instead of settling; so each
+manoeuvre halves k_e (``halvings`` times at most), which also lengthens the next back-off
+(a lower gain pursues the axis over a longer distance).
 """
 
 from __future__ import annotations
@@ -52,7 +57,7 @@ from homovis.model.vehicle import Vehicle
 
 WAITING, APPROACH, BACKOFF = switching.WAITING, switching.APPROACH, switching.BACKOFF
 PHASE_NAMES = {APPROACH: "approach", BACKOFF: "backoff"}
-DEFAULT_DURATION_S = 300.0
+DEFAULT_DURATION_S = 600.0
 
 
 @dataclass(frozen=True)
@@ -68,13 +73,15 @@ class ExtendedCarControl:
     v_max : float
         Speed bound [m/s].
     lateral_gain : float
-        k_e = lateral_gain sqrt(curvature_max) [-].
+        k_e = lateral_gain curvature_max [-].
     heading_ratio : float
         k_psi = heading_ratio k_e [-].
     k_z : float
         The approach's depth gain [1/s].
     phi_ahead, phi_behind : float
         Heading bound driving forwards, and in reverse [rad].
+    view_margin : float
+        Largest angle between the heading reference and the scene's bearing [rad].
     z_check : float
         |z_hat| within which the car checks its alignment [m].
     x_ok : float
@@ -83,6 +90,19 @@ class ExtendedCarControl:
         |phi| below which it may finish [rad].
     room_lengths : float
         z_room = room_lengths / k_e: how far a backing-off car goes [-].
+    halvings : int
+        How many times k_e is halved, once per manoeuvre (back off and approach again).
+    max_manoeuvres : int
+        How many times at most a car backs off; after the last it finishes where its
+        approach ends (with noise below the thresholds' scale it would back off for ever).
+    check_time_s : float
+        The alignment check reads x_hat and phi averaged over about this time [s]
+        (exponentially, weight period / check_time_s): one noisy frame does not start a
+        manoeuvre.
+    flip_m : float
+        The goal's side (ahead or behind) changes only when |z_hat| exceeds this [m]: within
+        it the car keeps its direction, so that frame noise at the goal's depth does not
+        flip its steering.
     z_cap : float
         z_hat beyond which backing off stops (the scene is close) [m].
     default_duration_s : float
@@ -93,15 +113,20 @@ class ExtendedCarControl:
     n_z: float = DEFAULT_PLANE_NORMAL_Z
     d: float = DEFAULT_PLANE_DISTANCE_M
     v_max: float = 0.5  # [m/s]
-    lateral_gain: float = 0.6  # k_e = lateral_gain sqrt(curvature_max)
+    lateral_gain: float = 2.5  # k_e = lateral_gain curvature_max
     heading_ratio: float = 4.0  # k_psi = heading_ratio k_e
     k_z: float = 0.3  # [1/s]
     phi_ahead: float = math.radians(40.0)
     phi_behind: float = math.radians(25.0)
+    view_margin: float = math.radians(25.0)
     z_check: float = 1.0  # [m]
     x_ok: float = 0.008  # [m]
     phi_ok: float = math.radians(0.08)
-    room_lengths: float = 3.0  # z_room = room_lengths / k_e
+    room_lengths: float = 4.0  # z_room = room_lengths / k_e
+    halvings: int = 3  # k_e halves at each manoeuvre, this many times at most
+    max_manoeuvres: int = 6
+    check_time_s: float = 1.0  # [s]
+    flip_m: float = 0.3  # [m]
     z_cap: float = 14.0  # [m]
     default_duration_s: float = DEFAULT_DURATION_S
 
@@ -116,10 +141,15 @@ class ExtendedCarControl:
         "k_z": (1e-6, 1e3),
         "phi_ahead": (1e-3, math.radians(80.0)),
         "phi_behind": (1e-3, math.radians(80.0)),
+        "view_margin": (1e-3, math.radians(80.0)),
         "z_check": (1e-6, 1e3),
         "x_ok": (1e-6, 1e2),
         "phi_ok": (1e-6, math.radians(45.0)),
         "room_lengths": (1e-3, 1e3),
+        "halvings": (0, 20),
+        "max_manoeuvres": (0, 1000),
+        "check_time_s": (1e-6, 1e3),
+        "flip_m": (0.0, 1e2),
         "z_cap": (1e-6, 1e4),
         "default_duration_s": (1e-3, 1e5),
     }
@@ -137,13 +167,10 @@ class ExtendedCarControl:
         """The plane constant it assumes [1/m] (its one scene constant)."""
         return self.n_z / self.d
 
-    def k_e(self, vehicle: Vehicle) -> float:
-        """The heading reference's lateral gain for this car [1/m]."""
-        return self.lateral_gain * math.sqrt(vehicle.curvature_max)
-
-    def z_room(self, vehicle: Vehicle) -> float:
-        """How far from the goal's depth a backing-off car goes [m]."""
-        return self.room_lengths / self.k_e(vehicle)
+    def k_e(self, vehicle: Vehicle, manoeuvres: np.ndarray | int = 0) -> np.ndarray:
+        """The heading reference's lateral gain for this car after ``manoeuvres`` [1/m]."""
+        halved = np.minimum(manoeuvres, self.halvings)
+        return self.lateral_gain * vehicle.curvature_max * 0.5**halved
 
     def start(self, runs: int, context: ControlContext) -> ExtendedCarSteering:
         """The law's state for a batch of runs (the controller contract).
@@ -161,7 +188,7 @@ class ExtendedCarControl:
         """
         if context.vehicle.turns_in_place:
             raise InputError("extended-car drives a car: set vehicle to a car (--vehicle car)")
-        z_room = self.z_room(context.vehicle)
+        z_room = self.room_lengths / float(self.k_e(context.vehicle))
         require_in_range("z_room (room_lengths / k_e)", z_room, self.z_check, math.inf)
         return ExtendedCarSteering(self, runs, context)
 
@@ -182,10 +209,23 @@ class ExtendedCarSteering:
     def __init__(self, control: ExtendedCarControl, runs: int, context: ControlContext) -> None:
         self.control = control
         self.vehicle = context.vehicle
-        self.k_e = control.k_e(context.vehicle)
-        self.z_room = control.z_room(context.vehicle)
+        self.manoeuvres = np.zeros(runs, int)  # back-offs so far, per run
+        self.toward = np.zeros(runs)  # the goal's direction, +1 ahead, -1 behind; 0: not yet
+        self.weight = min(1.0, context.period_s / control.check_time_s)
+        self.x_average, self.phi_average = np.zeros(runs), np.zeros(runs)
         self.offset = context.camera_offset[::-1]  # (l_x, l_z)
         self.phase = np.full(runs, WAITING)
+
+    def _average(self, x_hat: np.ndarray, phi: np.ndarray) -> None:
+        """The averages the alignment check reads: the measurement at a run's first frame,
+        then an exponential average with the weight period / check_time_s."""
+        first = self.phase == WAITING
+        self.x_average = np.where(
+            first, x_hat, self.x_average + self.weight * (x_hat - self.x_average)
+        )
+        self.phi_average = np.where(
+            first, phi, self.phi_average + self.weight * (phi - self.phi_average)
+        )
 
     def step(self, frame: FrameRecord) -> Command:
         """One frame's commands: the phase switches, then the line pursuit.
@@ -203,27 +243,40 @@ class ExtendedCarSteering:
         c, car = self.control, self.vehicle
         measured = (frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d, *self.offset)
         x_hat, z_hat = laws.extended_car_axle_offsets(*measured)
-        thresholds = (c.z_check, c.x_ok, c.phi_ok, self.z_room, c.z_cap)
-        following = switching.next_phase(self.phase, x_hat, z_hat, frame.phi, *thresholds)
-        self.phase = np.where(frame.started, following, WAITING)
-        away = np.where(z_hat > 0, 1.0, -1.0)
-        direction = np.where(self.phase == BACKOFF, away, -away)
+        self._average(x_hat, frame.phi)
+        k_e = c.k_e(car, self.manoeuvres)
+        z_room = c.room_lengths / k_e
+        thresholds = (c.z_check, c.x_ok, c.phi_ok, c.z_cap)
+        tries = c.max_manoeuvres - self.manoeuvres
+        following = switching.next_phase(
+            self.phase, self.x_average, z_hat, self.phi_average, z_room, tries, *thresholds
+        )
+        following = np.where(frame.started, following, WAITING)
+        self.manoeuvres += (self.phase == APPROACH) & (following == BACKOFF)
+        self.phase = following
+        k_e = c.k_e(car, self.manoeuvres)
+        toward = np.where(z_hat > 0, -1.0, 1.0)  # the goal's depth: forwards (+1) or reverse
+        deadband = (np.abs(z_hat) <= c.flip_m) & (self.toward != 0)
+        self.toward = np.where(deadband, self.toward, toward)
+        direction = np.where(self.phase == BACKOFF, -self.toward, self.toward)
         bound = np.where(direction > 0, c.phi_ahead, c.phi_behind)
         with np.errstate(all="ignore"):  # a non-finite command is caught below
             curvature, steer, heading = laws.extended_car_steering(
                 *measured,
                 direction,
-                self.k_e,
-                c.heading_ratio * self.k_e,
+                k_e,
+                c.heading_ratio * k_e,
                 bound,
+                c.view_margin,
                 car.curvature_max,
                 car.wheelbase_m,
             )
             approach = laws.extended_car_approach_speed(z_hat, c.v_max, c.k_z)
-        v = np.where(self.phase == BACKOFF, away * c.v_max, approach)
+        v = np.where(self.phase == BACKOFF, direction * c.v_max, approach)
         v, omega, status = guarded_commands(v, v * curvature, np.isfinite(steer))
         steer = np.where(np.isfinite(steer), steer, 0.0)
         diagnostics = {"phi_d": heading, "x_hat": x_hat, "z_hat": z_hat}
+        diagnostics.update(manoeuvres=self.manoeuvres.copy(), phase=self.phase.copy())
         return Command(
             v, omega, status, self.phase.copy(), no_desired(len(v)), diagnostics, steer=steer
         )

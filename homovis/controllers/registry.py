@@ -6,7 +6,9 @@ and the ones registered at run time, by name.
   OpenCV's decomposition of H, or on the true pose (``homovis.controllers.pose_regulation``);
 * ``epipolar``: the epipole-based scheme (``homovis.controllers.epipolar``);
 * ``extended``: the wide-basin homography law (``homovis.controllers.extended``);
-* ``extended-car``: its counterpart for a car, arcs only (``homovis.controllers.extended_car``).
+* ``extended-car``: its counterpart for a car, arcs only (``homovis.controllers.extended_car``);
+* ``reeds-shepp``: the car's pose oracle, the shortest path driven on the true pose
+  (``homovis.controllers.reeds_shepp``).
 
 The built-in entries are listed here, so the registry is complete whichever module is
 imported first.  An installed package adds its own through the entry-point group
@@ -27,6 +29,7 @@ from homovis.controllers.extended_car import ExtendedCarControl
 from homovis.controllers.interface import ControllerSettings
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.pose_regulation import SOURCES, PoseRegulator
+from homovis.controllers.reeds_shepp import ReedsSheppOracle
 from homovis.core.validation import InputError, require_known_fields
 
 ENTRY_POINT_GROUP = "homovis.controllers"
@@ -58,6 +61,7 @@ BUILT_IN: tuple[Registered, ...] = (
     Registered("epipolar", EpipolarControl, {}),
     Registered("extended", ExtendedControl, {}),
     Registered("extended-car", ExtendedCarControl, {}),
+    Registered("reeds-shepp", ReedsSheppOracle, {}),
 )
 _REGISTRY: dict[str, Registered] = {entry.name: entry for entry in BUILT_IN}
 _PLUGINS_LOADED = False

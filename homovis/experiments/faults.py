@@ -15,6 +15,7 @@ from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane, make_scene
+from homovis.model.vehicle import Vehicle
 from homovis.sim.simulation import SimulationSettings, simulate
 from homovis.vision.homography import dlt, normalize_by_h22
 
@@ -70,6 +71,7 @@ def bad_input_cases(command_line: bool = True) -> list[tuple[str, str]]:
         ("3 plane points", _raises(lambda: make_scene(Camera.from_focal_length(), plane_points=3))),
         ("start pose with NaN", _raises(lambda: simulate((1.0, math.nan, 0.0)))),
         ("start pose of 2 numbers", _raises(lambda: simulate((1.0, 2.0)))),  # type: ignore[arg-type]
+        ("wheelbase 0", _raises(lambda: Vehicle("car", wheelbase_m=0.0))),
     ]
     return cases + _command_line_cases() if command_line else cases
 
@@ -111,6 +113,18 @@ def _command_line_cases() -> list[tuple[str, str]]:
         (
             "CLI: `--wrong-matches 2`",
             _cli("simulate", "--start", "-5", "-15", "5", "--wrong-matches", "2"),
+        ),
+        (
+            "CLI: `--vehicle car` (the paper's law)",
+            _cli("simulate", "--start", "-5", "-15", "5", "--vehicle", "car"),
+        ),
+        (
+            "CLI: `--vehicle car --max-steer 90`",
+            _cli(
+                "simulate",
+                *("--start", "-5", "-15", "5", "--controller", "extended-car"),
+                *("--vehicle", "car", "--max-steer", "90"),
+            ),
         ),
         (
             "CLI: `--observer ekf --camera-offset 0.3`",

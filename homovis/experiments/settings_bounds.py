@@ -9,12 +9,15 @@ from __future__ import annotations
 
 from homovis.controllers.epipolar import EpipolarControl
 from homovis.controllers.extended import ExtendedControl
+from homovis.controllers.extended_car import ExtendedCarControl
 from homovis.controllers.near_goal import NearGoalManoeuvre
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.pose_regulation import PoseRegulator
+from homovis.controllers.reeds_shepp import ReedsSheppOracle
 from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.images.tracking import TrackerOptions
 from homovis.model.camera import Camera
+from homovis.model.vehicle import Vehicle
 from homovis.sim.simulation import BOUNDS, SimulationSettings
 from homovis.vision.frame import FrontEndOptions
 
@@ -25,6 +28,9 @@ BOUNDED_SETTINGS: dict[type, dict[str, tuple[float, float]]] = {
     Camera: Camera.BOUNDS,
     Controller: Controller.BOUNDS,
     ExtendedControl: ExtendedControl.BOUNDS,
+    ExtendedCarControl: ExtendedCarControl.BOUNDS,
+    ReedsSheppOracle: ReedsSheppOracle.BOUNDS,
+    Vehicle: Vehicle.BOUNDS,
     EpipolarControl: EpipolarControl.BOUNDS,
     PoseRegulator: PoseRegulator.BOUNDS,
     NearGoalManoeuvre: NearGoalManoeuvre.BOUNDS,

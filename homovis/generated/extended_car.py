@@ -43,7 +43,7 @@ def extended_car_axle_offsets(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, xp=_nump
     return x_hat, z_hat
 
 
-def extended_car_steering(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, direction, k_e, k_psi, phi_lim, curvature_max, wheelbase, xp=_numpy):
+def extended_car_steering(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, direction, k_e, k_psi, phi_lim, view_margin, curvature_max, wheelbase, xp=_numpy):
     """(curvature, delta, phi_d) of the car's line pursuit in the direction of motion.
 
     Arguments:
@@ -59,6 +59,7 @@ def extended_car_steering(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, direction, k
         k_e: lateral gain of the car's heading reference [1/m]
         k_psi: heading gain of the car's curvature command [1/m]
         phi_lim: largest heading the home phase (and the car's line pursuit) asks for [rad]
+        view_margin: largest angle between the car's heading reference and the scene's bearing [rad]
         curvature_max: largest curvature, tan(delta_max) / wheelbase [1/m]
         wheelbase: distance from the rear axle to the front axle [m]
         xp: namespace of sin/cos/... (numpy, math or casadi)
@@ -66,14 +67,18 @@ def extended_car_steering(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, direction, k
     Returns:
         (curvature, delta, phi_d)
     """
-    tmp0 = xp.sin(phi)
-    tmp1 = xp.cos(phi)
-    tmp2 = d / n_z
-    tmp3 = xp.tanh(direction * xp.atan(k_e * (l_x - l_x * tmp1 + l_z * tmp0 - h33 * tmp0 * tmp2 + h13 * tmp1 * tmp2 / alpha_x)) / phi_lim)
-    tmp4 = curvature_max * xp.tanh(direction * k_psi * (-phi + phi_lim * tmp3) / curvature_max)
-    curvature = tmp4
-    delta = xp.atan(tmp4 * wheelbase)
-    phi_d = phi_lim * tmp3
+    tmp0 = xp.cos(phi)
+    tmp1 = xp.sin(phi)
+    tmp2 = h33 * tmp1
+    tmp3 = 1 / alpha_x
+    tmp4 = d / n_z
+    tmp5 = tmp3 * tmp4
+    tmp6 = xp.atan2(tmp5 * (-(alpha_x * tmp2) + h13 * tmp0), -tmp4 - tmp4 * (-1 + h33 * tmp0 + h13 * tmp1 * tmp3))
+    tmp7 = tmp6 + view_margin * xp.tanh((-tmp6 + phi_lim * xp.tanh(direction * xp.atan(k_e * (l_x - l_x * tmp0 + l_z * tmp1 - tmp2 * tmp4 + h13 * tmp0 * tmp5)) / phi_lim)) / view_margin)
+    tmp8 = curvature_max * xp.tanh(direction * k_psi * (-phi + tmp7) / curvature_max)
+    curvature = tmp8
+    delta = xp.atan(tmp8 * wheelbase)
+    phi_d = tmp7
     return curvature, delta, phi_d
 
 

@@ -12,18 +12,19 @@ APPROACH = 1
 BACKOFF = 2
 
 
-def next_phase(phase, x_hat, z_hat, phi, z_check, x_ok, phi_ok, z_room, z_cap, xp=_numpy):
+def next_phase(phase, x_hat, z_hat, phi, z_room, tries, z_check, x_ok, phi_ok, z_cap, xp=_numpy):
     """The phase of each run after one frame's switches (derivation/extended_car_phases.py).
 
     Arguments:
         phase: each run's phase before the frame (0 waiting, 1 approach, 2 backoff)
-        x_hat: the rear axle's lateral offset read from H [m]
+        x_hat: the rear axle's lateral offset read from H, averaged over frames [m]
         z_hat: the rear axle's depth offset read from H [m]
-        phi: measured heading [rad]
+        phi: measured heading, averaged over frames [rad]
+        z_room: |z_hat| a backing-off car reaches before it approaches again, room_lengths / k_e of its current gain [m]
+        tries: manoeuvres left: max_manoeuvres less those made [-]
         z_check: |z_hat| within which the car checks its alignment [m]
         x_ok: |x_hat| below which it may finish [m]
         phi_ok: |phi| below which it may finish [rad]
-        z_room: |z_hat| a backing-off car reaches before it approaches again [m]
         z_cap: z_hat beyond which backing off stops (the scene is close) [m]
         xp: numpy
 
@@ -32,6 +33,6 @@ def next_phase(phase, x_hat, z_hat, phi, z_check, x_ok, phi_ok, z_room, z_cap, x
     """
     phase = xp.asarray(phase)
     phase = xp.where((phase == 0) & (True), 1, phase)
-    phase = xp.where((phase == 1) & (((abs(phi) >= phi_ok) | (abs(x_hat) >= x_ok)) & (abs(z_hat) < z_check)), 2, phase)
+    phase = xp.where((phase == 1) & (((abs(phi) >= phi_ok) | (abs(x_hat) >= x_ok)) & (abs(z_hat) < z_check) & (tries > 0)), 2, phase)
     phase = xp.where((phase == 2) & ((abs(z_hat) > z_room) | (z_hat > z_cap)), 1, phase)
     return phase

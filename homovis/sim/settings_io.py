@@ -19,6 +19,7 @@ from homovis.core.validation import InputError, require_known_fields
 from homovis.images.tracking import TrackerOptions
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
+from homovis.model.vehicle import Vehicle
 from homovis.sim.simulation import SimulationSettings
 
 NESTED = {
@@ -26,6 +27,7 @@ NESTED = {
     "camera": Camera,
     "plane": Plane,
     "tracker": TrackerOptions,
+    "vehicle": Vehicle,
 }
 
 

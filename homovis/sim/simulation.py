@@ -236,12 +236,18 @@ class SimulationSettings:
                 raise InputError(
                     f"{name} must be a {kind.__name__}, got {type(getattr(self, name)).__name__}"
                 )
+        if self.vehicle.kind == "car" and self.world != "rigid":
+            raise InputError("a car moves by the rigid model: world must be 'rigid'")
         drives = supported_vehicles(self.controller)
         if self.vehicle.kind not in drives:
+            hint = (
+                "a car cannot turn in place: use extended-car or reeds-shepp"
+                if self.vehicle.kind == "car"
+                else "set vehicle to a car (--vehicle car)"
+            )
             raise InputError(
                 f"controller {self.controller.name!r} drives {' or '.join(drives)} only, not a "
-                f"{self.vehicle.kind} (a car cannot turn in place: use extended-car or "
-                "reeds-shepp)"
+                f"{self.vehicle.kind} ({hint})"
             )
         if self.estimator not in ESTIMATORS:
             raise InputError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")

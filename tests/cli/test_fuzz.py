@@ -23,7 +23,8 @@ from PIL import Image
 
 from homovis.cli.boundary import EXIT_CODES
 from homovis.cli.main import main
-from homovis.controllers.registry import controller_names
+from homovis.controllers.interface import supported_vehicles
+from homovis.controllers.registry import controller_names, make_controller
 from homovis.core.validation import InputError
 from homovis.experiments.settings_bounds import BOUNDED_SETTINGS
 from homovis.sim.settings_io import settings_from_dict
@@ -158,6 +159,9 @@ def _simulate_arguments(files):
         "--observer": st.sampled_from(["none", "ekf", "ukf"]).map(lambda v: [v]),
         "--estimator": st.sampled_from(["dlt", "planar", "robust", "ransac"]).map(lambda v: [v]),
         "--wrong-matches": _values(),
+        "--vehicle": st.sampled_from(["unicycle", "car", "truck"]).map(lambda v: [v]),
+        "--wheelbase": _values(),
+        "--max-steer": _values(),
     }
     return st.tuples(start, _options(options)).map(
         lambda drawn: ["simulate", "--start", *drawn[0], *drawn[1]]
@@ -181,6 +185,8 @@ def test_simulate_arguments(files, data):
 def test_valid_simulate_examples_also_run(start, controller, measurement, noise):
     argv = ["simulate", "--start", *map(str, start), "--controller", controller]
     argv += ["--measurement", measurement, "--noise", str(noise), "--duration", "2"]
+    if "car" in supported_vehicles(make_controller(controller)):
+        argv += ["--vehicle", "car"]
     assert _check("simulate", argv) == 0
 
 

@@ -8,6 +8,7 @@ import os
 import re
 import shutil
 import subprocess
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +17,11 @@ from conftest import sample
 
 from homovis import generated
 from homovis.controllers.extended import ExtendedControl
+from homovis.controllers.extended_car import ExtendedCarControl
 from homovis.controllers.paper_law import Controller, Status
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS
 from homovis.generated.statuses import RedetectCause, TrackState
+from homovis.model.vehicle import Vehicle
 from homovis.sim.simulation import SimulationSettings, simulate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -63,6 +66,22 @@ class TrajectoryState(ctypes.Structure):
     _fields_ = _struct_fields(
         (C_DIR / "homovis_controller.h").read_text(), "homovis_trajectory_state"
     )
+
+
+class ExtendedCarGains(ctypes.Structure):
+    _fields_ = _struct_fields(
+        (C_DIR / "homovis_controller.h").read_text(), "homovis_extended_car_gains"
+    )
+
+
+class ExtendedCarState(ctypes.Structure):
+    _fields_ = [
+        ("phase", ctypes.c_int),
+        ("manoeuvres", ctypes.c_int),
+        ("toward", ctypes.c_double),
+        ("x_average", ctypes.c_double),
+        ("phi_average", ctypes.c_double),
+    ]
 
 
 class ExtendedGains(ctypes.Structure):
@@ -116,6 +135,14 @@ def library(tmp_path_factory):
         ctypes.POINTER(ExtendedGains),
         ctypes.POINTER(ctypes.c_int),
         *[double] * 4,
+        pointer,
+        pointer,
+    ]
+    lib.homovis_extended_car_control.argtypes = [
+        ctypes.POINTER(ExtendedCarGains),
+        ctypes.POINTER(ExtendedCarState),
+        *[double] * 3,
+        pointer,
         pointer,
         pointer,
     ]
@@ -235,6 +262,59 @@ def test_c_extended_controller_replays_the_python_closed_loop(library):
         python = np.stack([result.v[:, run], result.omega[:, run]], -1)
         scale = np.abs(python).max(0)
         assert (np.abs(commands - python) <= 1e-12 * scale).all()
+
+
+@pytest.mark.parametrize(("wheelbase", "offset"), [(1.0, (0.0, 0.0)), (2.5, (0.5, 0.1))])
+def test_c_car_controller_replays_the_python_closed_loop(library, wheelbase, offset):
+    """Every frame of exact runs of both cars (one with the camera 0.5 m ahead of the rear
+    axle and 0.1 m aside), from the paper's starts and starts behind and beside the target
+    that need manoeuvres: the C phase, manoeuvre count, command and steering angle equal
+    Python's (1e-12)."""
+    control = ExtendedCarControl()
+    starts = np.vstack(
+        [list(PAPER_STARTS.values()), [[-5.0, 10.0, math.radians(15)], [10.0, -5.0, -0.26]]]
+    )
+    car = Vehicle("car", wheelbase)
+    settings = SimulationSettings(
+        controller=control, measurement="exact", vehicle=car, camera_offset=offset
+    )
+    result = simulate(starts, replace(settings, duration_s=control.default_duration_s))
+    k_e = float(control.k_e(car))
+    fixed = {"l_z": offset[0], "l_x": offset[1], "wheelbase": wheelbase, "k_e": k_e}
+    fixed["curvature_max"] = car.curvature_max
+    fixed["check_weight"] = min(1.0, settings.period_s / control.check_time_s)
+    gains = ExtendedCarGains(
+        **{
+            name: fixed.get(name, getattr(control, name, None))
+            for name, _ in ExtendedCarGains._fields_
+        }
+    )
+    v, omega, steer = ctypes.c_double(), ctypes.c_double(), ctypes.c_double()
+    for run in range(len(starts)):
+        state = ExtendedCarState()
+        commands = np.empty((len(result.t), 3))
+        phases, counts = np.empty(len(result.t), int), np.empty(len(result.t), int)
+        for k in range(len(result.t)):
+            status = library.homovis_extended_car_control(
+                ctypes.byref(gains),
+                ctypes.byref(state),
+                *measured(result, k, run)[:3],
+                ctypes.byref(v),
+                ctypes.byref(omega),
+                ctypes.byref(steer),
+            )
+            assert status == Status.OK
+            commands[k] = v.value, omega.value, steer.value
+            phases[k], counts[k] = state.phase, state.manoeuvres
+        assert (phases == result.diagnostics["phase"][:, run]).all()
+        assert (counts == result.diagnostics["manoeuvres"][:, run]).all()
+        python = np.stack([result.v[:, run], result.omega[:, run], result.steer[:, run]], -1)
+        scale = np.abs(python).max(0)
+        frames = np.flatnonzero((np.abs(commands - python) > 1e-12 * scale).any(-1))
+        assert not frames.size, f"run {run} frame {frames[0]}: C {commands[frames[0]]}, " + (
+            f"Python {python[frames[0]]}, z_hat {result.diagnostics['z_hat'][frames[0], run]}"
+        )
+    assert result.diagnostics["manoeuvres"][-1].max() >= 1  # the manoeuvres are exercised
 
 
 def test_bad_trajectory_settings_are_refused(library):

@@ -418,16 +418,20 @@ void homovis_extended_car_axle_offsets(double h13, double h33, double phi, doubl
     *z_hat = -l_x*tmp0 - l_z*tmp1 + l_z + tmp0*tmp4 + tmp1*tmp3 - tmp2;
 }
 
-void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d)
+void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d)
 {
-    const double tmp0 = sin(phi);
-    const double tmp1 = cos(phi);
-    const double tmp2 = d/n_z;
-    const double tmp3 = tanh(direction*atan(k_e*(-h33*tmp0*tmp2 - l_x*tmp1 + l_x + l_z*tmp0 + h13*tmp1*tmp2/alpha_x))/phi_lim);
-    const double tmp4 = curvature_max*tanh(direction*k_psi*(-phi + phi_lim*tmp3)/curvature_max);
-    *curvature = tmp4;
-    *delta = atan(tmp4*wheelbase);
-    *phi_d = phi_lim*tmp3;
+    const double tmp0 = cos(phi);
+    const double tmp1 = sin(phi);
+    const double tmp2 = h33*tmp1;
+    const double tmp3 = 1.0/alpha_x;
+    const double tmp4 = d/n_z;
+    const double tmp5 = tmp3*tmp4;
+    const double tmp6 = atan2(tmp5*(-alpha_x*tmp2 + h13*tmp0), -tmp4*(h13*tmp1*tmp3 + h33*tmp0 - 1) - tmp4);
+    const double tmp7 = tmp6 + view_margin*tanh((phi_lim*tanh(direction*atan(k_e*(h13*tmp0*tmp5 - l_x*tmp0 + l_x + l_z*tmp1 - tmp2*tmp4))/phi_lim) - tmp6)/view_margin);
+    const double tmp8 = curvature_max*tanh(direction*k_psi*(-phi + tmp7)/curvature_max);
+    *curvature = tmp8;
+    *delta = atan(tmp8*wheelbase);
+    *phi_d = tmp7;
 }
 
 void homovis_extended_car_approach_speed(double z_hat, double v_max, double k_z, double *v)
@@ -600,15 +604,15 @@ int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, doub
     return phase;
 }
 
-int homovis_extended_car_next_phase(const homovis_extended_car_gains *g, int phase, double x_hat, double z_hat, double phi)
+int homovis_extended_car_next_phase(const homovis_extended_car_gains *g, int phase, double x_hat, double z_hat, double phi, double z_room, double tries)
 {
     if (phase == 0 && (1)) {
         phase = 1;
     }
-    if (phase == 1 && (((fabs(phi) >= g->phi_ok) || (fabs(x_hat) >= g->x_ok)) && (fabs(z_hat) < g->z_check))) {
+    if (phase == 1 && (((fabs(phi) >= g->phi_ok) || (fabs(x_hat) >= g->x_ok)) && (fabs(z_hat) < g->z_check) && (tries > 0))) {
         phase = 2;
     }
-    if (phase == 2 && ((fabs(z_hat) > g->z_room) || (z_hat > g->z_cap))) {
+    if (phase == 2 && ((fabs(z_hat) > z_room) || (z_hat > g->z_cap))) {
         phase = 1;
     }
     return phase;
@@ -649,12 +653,19 @@ homovis_status homovis_extended_control(const homovis_extended_gains *g, int *ph
     return HOMOVIS_OK;
 }
 
-homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g, int *phase,
-                                            double h13, double h33, double phi, double *v,
-                                            double *omega, double *delta)
+static double car_lateral_gain(const homovis_extended_car_gains *g, int manoeuvres)
 {
-    double x_hat, z_hat, away, direction, bound, curvature, heading;
-    if (g == NULL || phase == NULL || v == NULL || omega == NULL || delta == NULL) {
+    return g->k_e * pow(0.5, fmin((double)manoeuvres, g->halvings));
+}
+
+homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g,
+                                            homovis_extended_car_state *state, double h13,
+                                            double h33, double phi, double *v, double *omega,
+                                            double *delta)
+{
+    double x_hat, z_hat, direction, bound, curvature, heading, k_e;
+    int following;
+    if (g == NULL || state == NULL || v == NULL || omega == NULL || delta == NULL) {
         return HOMOVIS_BAD_ARGUMENT;
     }
     *v = 0.0;
@@ -662,15 +673,32 @@ homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g,
     *delta = 0.0;
     homovis_extended_car_axle_offsets(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x, g->l_z,
                                       &x_hat, &z_hat);
-    *phase = homovis_extended_car_next_phase(g, *phase, x_hat, z_hat, phi);
-    away = z_hat > 0.0 ? 1.0 : -1.0;
-    direction = *phase == 2 ? away : -away;
+    if (state->phase == 0) {
+        state->x_average = x_hat;
+        state->phi_average = phi;
+    } else {
+        state->x_average += g->check_weight * (x_hat - state->x_average);
+        state->phi_average += g->check_weight * (phi - state->phi_average);
+    }
+    k_e = car_lateral_gain(g, state->manoeuvres);
+    following = homovis_extended_car_next_phase(
+        g, state->phase, state->x_average, z_hat, state->phi_average, g->room_lengths / k_e,
+        g->max_manoeuvres - state->manoeuvres);
+    if (state->phase == 1 && following == 2) {
+        state->manoeuvres += 1;
+    }
+    state->phase = following;
+    k_e = car_lateral_gain(g, state->manoeuvres);
+    if (fabs(z_hat) > g->flip_m || state->toward == 0.0) {
+        state->toward = z_hat > 0.0 ? -1.0 : 1.0;
+    }
+    direction = state->phase == 2 ? -state->toward : state->toward;
     bound = direction > 0.0 ? g->phi_ahead : g->phi_behind;
     homovis_extended_car_steering(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x, g->l_z,
-                                  direction, g->k_e, g->k_psi, bound, g->curvature_max,
-                                  g->wheelbase, &curvature, delta, &heading);
-    if (*phase == 2) {
-        *v = away * g->v_max;
+                                  direction, k_e, g->heading_ratio * k_e, bound, g->view_margin,
+                                  g->curvature_max, g->wheelbase, &curvature, delta, &heading);
+    if (state->phase == 2) {
+        *v = direction * g->v_max;
     } else {
         homovis_extended_car_approach_speed(z_hat, g->v_max, g->k_z, v);
     }

@@ -186,7 +186,7 @@ void homovis_car_decoupling_determinant(double h13, double h33, double phi, doub
 void homovis_extended_car_axle_offsets(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double *x_hat, double *z_hat);
 
 /* (curvature, delta, phi_d) of the car's line pursuit in the direction of motion. */
-void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d);
+void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d);
 
 /* v of the approach phase: towards the goal's depth, |v| < v_max. */
 void homovis_extended_car_approach_speed(double z_hat, double v_max, double k_z, double *v);
@@ -256,15 +256,20 @@ typedef struct {
     double wheelbase;  /* the car's wheelbase [m] */
     double curvature_max;  /* largest curvature tan(delta_max) / wheelbase [1/m] */
     double v_max;  /* largest |v| [m/s] */
-    double k_e;  /* lateral gain of the heading reference [1/m] */
-    double k_psi;  /* heading gain of the curvature command [1/m] */
+    double k_e;  /* lateral gain of the heading reference before any manoeuvre [1/m] */
+    double heading_ratio;  /* k_psi / k_e [-] */
+    double room_lengths;  /* z_room = room_lengths / k_e [-] */
+    double halvings;  /* how many manoeuvres halve k_e, at most [-] */
+    double max_manoeuvres;  /* how many times at most a car backs off [-] */
+    double check_weight;  /* weight of a new frame in the averages the alignment check reads [-] */
+    double flip_m;  /* |z_hat| beyond which the goal's side (ahead, behind) may change [m] */
     double k_z;  /* approach phase's depth gain [1/s] */
     double phi_ahead;  /* heading bound driving forward [rad] */
     double phi_behind;  /* heading bound reversing [rad] */
+    double view_margin;  /* largest angle between the heading reference and the scene's bearing [rad] */
     double z_check;  /* |z_hat| within which the car checks its alignment [m] */
     double x_ok;  /* |x_hat| below which it may finish [m] */
     double phi_ok;  /* |phi| below which it may finish [rad] */
-    double z_room;  /* |z_hat| a backing-off car reaches before it approaches again [m] */
     double z_cap;  /* z_hat beyond which backing off stops (the scene is close) [m] */
 } homovis_extended_car_gains;
 
@@ -272,14 +277,23 @@ typedef struct {
 int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, double h13, double phi_t, double z_hat);
 
 /* The extended_car controller's phase after one frame's switches (0 waiting, 1 approach, 2 backoff). */
-int homovis_extended_car_next_phase(const homovis_extended_car_gains *g, int phase, double x_hat, double z_hat, double phi);
+int homovis_extended_car_next_phase(const homovis_extended_car_gains *g, int phase, double x_hat, double z_hat, double phi, double z_room, double tries);
 
-/* One step of the car controller: the phase (0 before the first valid frame) is updated in
-   place; |v| < v_max, |delta| < atan(wheelbase curvature_max), omega = v tan(delta) /
-   wheelbase. */
-homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g, int *phase,
-                                            double h13, double h33, double phi, double *v,
-                                            double *omega, double *delta);
+/* A run of the car controller between frames: all zero before its first frame. */
+typedef struct {
+    int phase;          /* 0 waiting, 1 approach, 2 backoff */
+    int manoeuvres;     /* back-offs so far */
+    double toward;      /* the goal's side: +1 ahead, -1 behind, 0 not yet known */
+    double x_average;   /* the averages of x_hat [m] and phi [rad] the check reads */
+    double phi_average;
+} homovis_extended_car_state;
+
+/* One step of the car controller, its state updated in place: |v| < v_max,
+   |delta| < atan(wheelbase curvature_max), omega = v tan(delta) / wheelbase. */
+homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g,
+                                            homovis_extended_car_state *state, double h13,
+                                            double h33, double phi, double *v, double *omega,
+                                            double *delta);
 
 
 #endif /* HOMOVIS_CONTROLLER_H */
