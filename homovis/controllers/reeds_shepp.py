@@ -219,7 +219,7 @@ class ReedsSheppDriving:
         runs = len(frame.t)
         v, steer = np.zeros(runs), np.zeros(runs)
         for run in np.flatnonzero(frame.started):
-            v[run], steer[run] = self._run_command(run, frame.true_pose[run], frame.period_s)
+            v[run], steer[run] = self._run_command(int(run), frame.true_pose[run], frame.period_s)
         omega = self.vehicle.turn_rate(v, steer)
         diagnostics = {
             "planned_length_m": self.planned_length_m.copy(),
@@ -236,16 +236,12 @@ class ReedsSheppDriving:
             math.hypot(*(pose[:2] - expected[:2])) > self.oracle.replan_m
             or abs(pose[2] - expected[2]) > self.oracle.replan_rad
         )
-        if self.plans[run] is None or off_plan:
-            plan = shortest_path(pose, self.radius_m)
-            if self.plans[run] is None:
-                self.planned_length_m[run], self.planned_cusps[run] = (
-                    plan.total_length_m,
-                    plan.cusps,
-                )
-            self.plans[run] = plan
         plan = self.plans[run]
-        assert plan is not None
+        if plan is None:
+            plan = shortest_path(pose, self.radius_m)
+            self.planned_length_m[run], self.planned_cusps[run] = plan.total_length_m, plan.cusps
+        elif off_plan:
+            plan = shortest_path(pose, self.radius_m)
         if not len(plan.length_m):
             self.expected[run] = pose
             return 0.0, 0.0
