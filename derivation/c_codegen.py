@@ -183,6 +183,7 @@ EXTENDED_CAR_GAINS = (
     ("heading_ratio", "k_psi / k_e [-]"),
     ("room_lengths", "z_room = room_lengths / k_e [-]"),
     ("halvings", "how many manoeuvres halve k_e, at most [-]"),
+    ("room_doublings", "how many manoeuvres double z_room, at most [-]"),
     ("max_manoeuvres", "how many times at most a car backs off [-]"),
     ("check_weight", "weight of a new frame in the averages the alignment check reads [-]"),
     ("flip_m", "|z_hat| beyond which the goal's side (ahead, behind) may change [m]"),

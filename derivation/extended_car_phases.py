@@ -36,8 +36,7 @@ ARGUMENT_DOCS = {
     "z_check": "|z_hat| within which the car checks its alignment [m]",
     "x_ok": "|x_hat| below which it may finish [m]",
     "phi_ok": "|phi| below which it may finish [rad]",
-    "z_room": "|z_hat| a backing-off car reaches before it approaches again, room_lengths / "
-    "k_e of its current gain [m]",
+    "z_room": "|z_hat| a backing-off car reaches before it approaches again [m]",
     "z_cap": "z_hat beyond which backing off stops (the scene is close) [m]",
     "tries": "manoeuvres left: max_manoeuvres less those made [-]",
 }

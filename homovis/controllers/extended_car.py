@@ -29,8 +29,9 @@ The gains scale with the car: k_e = ``lateral_gain`` curvature_max, k_psi =
 ``heading_ratio`` k_e and z_room = ``room_lengths`` / k_e, so a car with a five times larger
 turning radius pursues the axis over a five times longer distance.  A high gain gives short
 paths, but its saturated heading loop can cycle about the axis instead of settling; so each
-manoeuvre halves k_e (``halvings`` times at most), which also lengthens the next back-off
-(a lower gain pursues the axis over a longer distance).
+manoeuvre halves k_e (``halvings`` times at most).  A lower gain pursues the axis over a
+longer distance, so each back-off doubles too, ``room_doublings`` times at most (a car whose
+measurements are biased beyond ``x_ok`` would otherwise back off further every time).
 """
 
 from __future__ import annotations
@@ -90,6 +91,9 @@ class ExtendedCarControl:
         |phi| below which it may finish [rad].
     room_lengths : float
         z_room = room_lengths / k_e: how far a backing-off car goes [-].
+    room_doublings : int
+        How many manoeuvres lengthen the next back-off (z_room follows k_e's halvings this
+        many times, then stays).
     halvings : int
         How many times k_e is halved, once per manoeuvre (back off and approach again).
     max_manoeuvres : int
@@ -100,9 +104,10 @@ class ExtendedCarControl:
         (exponentially, weight period / check_time_s): one noisy frame does not start a
         manoeuvre.
     flip_m : float
-        The goal's side (ahead or behind) changes only when |z_hat| exceeds this [m]: within
-        it the car keeps its direction, so that frame noise at the goal's depth does not
-        flip its steering.
+        The goal's side (ahead or behind) changes only when |z_hat| exceeds this [m].
+        Within it the car approaches on the averaged z_hat and only in its direction: it
+        stops where the average says it has arrived instead of shuffling back and forth on
+        the frames' noise, and its steering does not flip.
     z_cap : float
         z_hat beyond which backing off stops (the scene is close) [m].
     default_duration_s : float
@@ -124,6 +129,7 @@ class ExtendedCarControl:
     phi_ok: float = math.radians(0.08)
     room_lengths: float = 4.0  # z_room = room_lengths / k_e
     halvings: int = 3  # k_e halves at each manoeuvre, this many times at most
+    room_doublings: int = 2  # and z_room doubles, this many times at most
     max_manoeuvres: int = 6
     check_time_s: float = 1.0  # [s]
     flip_m: float = 0.3  # [m]
@@ -147,6 +153,7 @@ class ExtendedCarControl:
         "phi_ok": (1e-6, math.radians(45.0)),
         "room_lengths": (1e-3, 1e3),
         "halvings": (0, 20),
+        "room_doublings": (0, 20),
         "max_manoeuvres": (0, 1000),
         "check_time_s": (1e-6, 1e3),
         "flip_m": (0.0, 1e2),
@@ -212,20 +219,18 @@ class ExtendedCarSteering:
         self.manoeuvres = np.zeros(runs, int)  # back-offs so far, per run
         self.toward = np.zeros(runs)  # the goal's direction, +1 ahead, -1 behind; 0: not yet
         self.weight = min(1.0, context.period_s / control.check_time_s)
-        self.x_average, self.phi_average = np.zeros(runs), np.zeros(runs)
+        # exponential averages of x_hat, z_hat [m] and phi [rad] over about check_time_s
+        self.averages = np.zeros((3, runs))
         self.offset = context.camera_offset[::-1]  # (l_x, l_z)
         self.phase = np.full(runs, WAITING)
 
-    def _average(self, x_hat: np.ndarray, phi: np.ndarray) -> None:
-        """The averages the alignment check reads: the measurement at a run's first frame,
-        then an exponential average with the weight period / check_time_s."""
-        first = self.phase == WAITING
-        self.x_average = np.where(
-            first, x_hat, self.x_average + self.weight * (x_hat - self.x_average)
-        )
-        self.phi_average = np.where(
-            first, phi, self.phi_average + self.weight * (phi - self.phi_average)
-        )
+    def _average(self, x_hat: np.ndarray, z_hat: np.ndarray, phi: np.ndarray) -> None:
+        """The averages of (x_hat, z_hat, phi) that the alignment check and the creep at the
+        goal read: the measurement at a run's first frame, then an exponential average with
+        the weight period / check_time_s."""
+        measured = np.stack([x_hat, z_hat, phi])
+        updated = self.averages + self.weight * (measured - self.averages)
+        self.averages = np.where(self.phase == WAITING, measured, updated)
 
     def step(self, frame: FrameRecord) -> Command:
         """One frame's commands: the phase switches, then the line pursuit.
@@ -243,13 +248,13 @@ class ExtendedCarSteering:
         c, car = self.control, self.vehicle
         measured = (frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d, *self.offset)
         x_hat, z_hat = laws.extended_car_axle_offsets(*measured)
-        self._average(x_hat, frame.phi)
-        k_e = c.k_e(car, self.manoeuvres)
-        z_room = c.room_lengths / k_e
+        self._average(x_hat, z_hat, frame.phi)
+        x_average, z_average, phi_average = self.averages
+        z_room = c.room_lengths / c.k_e(car, np.minimum(self.manoeuvres, c.room_doublings))
         thresholds = (c.z_check, c.x_ok, c.phi_ok, c.z_cap)
         tries = c.max_manoeuvres - self.manoeuvres
         following = switching.next_phase(
-            self.phase, self.x_average, z_hat, self.phi_average, z_room, tries, *thresholds
+            self.phase, x_average, z_hat, phi_average, z_room, tries, *thresholds
         )
         following = np.where(frame.started, following, WAITING)
         self.manoeuvres += (self.phase == APPROACH) & (following == BACKOFF)
@@ -257,6 +262,7 @@ class ExtendedCarSteering:
         k_e = c.k_e(car, self.manoeuvres)
         toward = np.where(z_hat > 0, -1.0, 1.0)  # the goal's depth: forwards (+1) or reverse
         deadband = (np.abs(z_hat) <= c.flip_m) & (self.toward != 0)
+        approach_depth = np.where(deadband, z_average, z_hat)
         self.toward = np.where(deadband, self.toward, toward)
         direction = np.where(self.phase == BACKOFF, -self.toward, self.toward)
         bound = np.where(direction > 0, c.phi_ahead, c.phi_behind)
@@ -271,8 +277,9 @@ class ExtendedCarSteering:
                 car.curvature_max,
                 car.wheelbase_m,
             )
-            approach = laws.extended_car_approach_speed(z_hat, c.v_max, c.k_z)
-        v = np.where(self.phase == BACKOFF, direction * c.v_max, approach)
+            approach = laws.extended_car_approach_speed(approach_depth, c.v_max, c.k_z)
+        creep = self.toward * np.maximum(0.0, self.toward * approach)  # never against toward
+        v = np.where(self.phase == BACKOFF, direction * c.v_max, creep)
         v, omega, status = guarded_commands(v, v * curvature, np.isfinite(steer))
         steer = np.where(np.isfinite(steer), steer, 0.0)
         diagnostics = {"phi_d": heading, "x_hat": x_hat, "z_hat": z_hat}

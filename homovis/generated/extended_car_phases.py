@@ -20,7 +20,7 @@ def next_phase(phase, x_hat, z_hat, phi, z_room, tries, z_check, x_ok, phi_ok, z
         x_hat: the rear axle's lateral offset read from H, averaged over frames [m]
         z_hat: the rear axle's depth offset read from H [m]
         phi: measured heading, averaged over frames [rad]
-        z_room: |z_hat| a backing-off car reaches before it approaches again, room_lengths / k_e of its current gain [m]
+        z_room: |z_hat| a backing-off car reaches before it approaches again [m]
         tries: manoeuvres left: max_manoeuvres less those made [-]
         z_check: |z_hat| within which the car checks its alignment [m]
         x_ok: |x_hat| below which it may finish [m]

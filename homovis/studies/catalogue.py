@@ -16,6 +16,7 @@ from typing import Any
 from homovis.studies import (
     bounds,
     camera_offset,
+    cars,
     comparison,
     estimators,
     fig3,
@@ -80,6 +81,7 @@ STUDIES = tuple(
         comparison,
         wide_basin,
         camera_offset,
+        cars,
         rendered,
     )
 )

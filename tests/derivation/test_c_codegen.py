@@ -80,6 +80,7 @@ class ExtendedCarState(ctypes.Structure):
         ("manoeuvres", ctypes.c_int),
         ("toward", ctypes.c_double),
         ("x_average", ctypes.c_double),
+        ("z_average", ctypes.c_double),
         ("phi_average", ctypes.c_double),
     ]
 

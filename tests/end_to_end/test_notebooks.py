@@ -22,6 +22,7 @@ EXPECTED = [
     "10_camera_offset_model",
     "11_real_images",
     "12_robustness_and_faults",
+    "13_car_like_vehicles",
 ]
 # What every notebook's first cell says (notebooks/README.md explains the structure).
 OPENING = ("**Question.**", "**Covers.**", "**You will see**", "Full run")

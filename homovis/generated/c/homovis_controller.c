@@ -663,8 +663,8 @@ homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g,
                                             double h33, double phi, double *v, double *omega,
                                             double *delta)
 {
-    double x_hat, z_hat, direction, bound, curvature, heading, k_e;
-    int following;
+    double x_hat, z_hat, direction, bound, curvature, heading, k_e, depth;
+    int following, deadband;
     if (g == NULL || state == NULL || v == NULL || omega == NULL || delta == NULL) {
         return HOMOVIS_BAD_ARGUMENT;
     }
@@ -675,12 +675,14 @@ homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g,
                                       &x_hat, &z_hat);
     if (state->phase == 0) {
         state->x_average = x_hat;
+        state->z_average = z_hat;
         state->phi_average = phi;
     } else {
         state->x_average += g->check_weight * (x_hat - state->x_average);
+        state->z_average += g->check_weight * (z_hat - state->z_average);
         state->phi_average += g->check_weight * (phi - state->phi_average);
     }
-    k_e = car_lateral_gain(g, state->manoeuvres);
+    k_e = car_lateral_gain(g, (int)fmin((double)state->manoeuvres, g->room_doublings));
     following = homovis_extended_car_next_phase(
         g, state->phase, state->x_average, z_hat, state->phi_average, g->room_lengths / k_e,
         g->max_manoeuvres - state->manoeuvres);
@@ -689,9 +691,11 @@ homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g,
     }
     state->phase = following;
     k_e = car_lateral_gain(g, state->manoeuvres);
-    if (fabs(z_hat) > g->flip_m || state->toward == 0.0) {
+    deadband = fabs(z_hat) <= g->flip_m && state->toward != 0.0;
+    if (!deadband) {
         state->toward = z_hat > 0.0 ? -1.0 : 1.0;
     }
+    depth = deadband ? state->z_average : z_hat;
     direction = state->phase == 2 ? -state->toward : state->toward;
     bound = direction > 0.0 ? g->phi_ahead : g->phi_behind;
     homovis_extended_car_steering(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x, g->l_z,
@@ -700,7 +704,8 @@ homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g,
     if (state->phase == 2) {
         *v = direction * g->v_max;
     } else {
-        homovis_extended_car_approach_speed(z_hat, g->v_max, g->k_z, v);
+        homovis_extended_car_approach_speed(depth, g->v_max, g->k_z, v);
+        *v = state->toward * fmax(0.0, state->toward * *v); /* never against toward */
     }
     *omega = *v * curvature;
     if (!is_finite_value(*v) || !is_finite_value(*omega) || !is_finite_value(*delta)) {

@@ -260,6 +260,7 @@ typedef struct {
     double heading_ratio;  /* k_psi / k_e [-] */
     double room_lengths;  /* z_room = room_lengths / k_e [-] */
     double halvings;  /* how many manoeuvres halve k_e, at most [-] */
+    double room_doublings;  /* how many manoeuvres double z_room, at most [-] */
     double max_manoeuvres;  /* how many times at most a car backs off [-] */
     double check_weight;  /* weight of a new frame in the averages the alignment check reads [-] */
     double flip_m;  /* |z_hat| beyond which the goal's side (ahead, behind) may change [m] */
@@ -284,7 +285,8 @@ typedef struct {
     int phase;          /* 0 waiting, 1 approach, 2 backoff */
     int manoeuvres;     /* back-offs so far */
     double toward;      /* the goal's side: +1 ahead, -1 behind, 0 not yet known */
-    double x_average;   /* the averages of x_hat [m] and phi [rad] the check reads */
+    double x_average;   /* averages of x_hat [m], z_hat [m] and phi [rad] (the check and */
+    double z_average;   /* the creep at the goal read them) */
     double phi_average;
 } homovis_extended_car_state;
 
