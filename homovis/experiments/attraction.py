@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import Executor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -205,14 +205,15 @@ def attraction_settings(
     SimulationSettings
     """
     chosen = make_controller(controller) if isinstance(controller, str) else controller
-    settings = SimulationSettings(
-        controller=chosen,
-        measurement=measurement,
-        sigma_px=sigma_px,
-        seed=first_seed,
-        camera_offset=camera_offset,
-    )
-    return replace(settings, **(changes or {}))
+    fields = {
+        "controller": chosen,
+        "measurement": measurement,
+        "sigma_px": sigma_px,
+        "seed": first_seed,
+        "camera_offset": camera_offset,
+    }
+    # one construction, so that a car's controller and its vehicle (in changes) agree
+    return SimulationSettings(**{**fields, **(changes or {})})
 
 
 def attraction(

@@ -81,7 +81,7 @@ STUDIES = tuple(
         comparison,
         wide_basin,
         camera_offset,
-        cars,
         rendered,
+        cars,
     )
 )

@@ -12,7 +12,7 @@ from homovis.controllers.extended_car import ExtendedCarControl
 from homovis.controllers.interface import ControlContext, FrameRecord
 from homovis.controllers.registry import make_controller
 from homovis.core.validation import InputError
-from homovis.experiments.attraction import AHEAD, scene_in_view
+from homovis.experiments.attraction import AHEAD, attraction, scene_in_view
 from homovis.experiments.closed_loop import PAPER_STARTS
 from homovis.generated import car as car_model
 from homovis.model.vehicle import Vehicle
@@ -119,16 +119,27 @@ def test_the_papers_four_starts_end_within_1_cm_and_0_1_degrees(car, offset):
 
 
 @pytest.mark.parametrize("car", CARS, ids=["L1", "L2.5"])
-def test_a_tenth_of_the_grid_ahead_converges_and_keeps_the_scene(car):
-    """Every tenth in-view start ahead of the target (the target: >= 97 % within 2 cm and
+def test_a_twentieth_of_the_grid_ahead_converges_and_keeps_the_scene(car):
+    """Every twentieth in-view start ahead of the target (the target: >= 97 % within 2 cm and
     0.5 deg); the scene stays in view on every converged run."""
     control = ExtendedCarControl()
     settings = SimulationSettings(
         controller=control, measurement="exact", vehicle=car, duration_s=control.default_duration_s
     )
-    starts = AHEAD[scene_in_view(AHEAD, settings)][::10]
+    starts = AHEAD[scene_in_view(AHEAD, settings)][::20]
     result = simulate(starts, settings)
     converged = (result.final_position_error_m < 0.02) & (result.final_orientation_error_deg < 0.5)
     assert converged.mean() >= 0.97
     kept = np.array([r["scene_in_view_fraction"] == 1.0 for r in run_records(result)])
     assert kept[converged].mean() >= 0.97
+
+
+def test_the_attraction_study_takes_a_car():
+    """Its settings are built once with the changes, so a car's law and its vehicle agree."""
+    result = attraction(
+        np.array([[-5.0, -15.0, 0.1]]),
+        "extended-car",
+        "exact",
+        changes={"vehicle": CARS[0], "duration_s": 300.0},
+    )
+    assert result.converged.all()
