@@ -78,6 +78,13 @@ class CFunction:
 # spec's.  (module, function, C name, outputs, comment):
 C_FUNCTIONS: tuple[tuple[str, str, str, tuple[str, ...] | None, str], ...] = (
     (
+        "offset",
+        "state_from_outputs",
+        "homovis_offset_state_from_outputs",
+        None,
+        "(x, z) of the axle from (h13, h33, phi): identities (7) of the offset camera.",
+    ),
+    (
         "homography",
         "controlled_outputs",
         "homovis_outputs",

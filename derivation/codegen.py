@@ -376,7 +376,7 @@ def _car_module() -> ModuleSpec:
 def _extended_car_module() -> ModuleSpec:
     return ModuleSpec(
         name="extended_car",
-        summary="The car controller's expressions: the axle's offsets from H, the line "
+        summary="The car controller's expressions: the line "
         "pursuit's steering, the approach speed and the Lyapunov function "
         "(derivation/extended_car.py).",
         sources=("extended_car.py",),

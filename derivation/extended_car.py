@@ -8,8 +8,9 @@ the vehicle: a car cannot turn in place, so every command is a speed v and a pat
 delta = atan(wheelbase curvature) (``derivation.car``).
 
 **Measured pose.**  The rear axle's (x_hat, z_hat) come from (h13, h33, phi) by the offset
-camera's identities (7) (``linearization.pose_from_outputs(OFFSET)``) with the assumed n_z / d
-and camera offset; with the camera on the axle these are ``extended``'s de-rotated entries.
+camera's identities (7) (``linearization.pose_from_outputs(OFFSET)``, emitted as
+``offset.state_from_outputs``) with the assumed n_z / d and camera offset; with the camera on
+the axle these are ``extended``'s de-rotated entries.
 
 **Line pursuit (both phases).**  The target's optical axis x = 0 is a line through the goal
 with the goal's heading.  Driving in the direction ``direction`` (+1 forward, -1 reverse), the
@@ -169,15 +170,7 @@ MEASURED = (h13, h33, phi, alpha_x, n_z, d, l_x, l_z)
 
 def emitted_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
     """(name, summary, arguments, named outputs) of each function emitted to Python and C."""
-    x_axle, z_axle = axle_offsets()
     return [
-        (
-            "extended_car_axle_offsets",
-            "(x_hat, z_hat): the rear axle's offsets from (h13, h33, phi), identities (7) of the "
-            "offset camera with the assumed n_z / d.",
-            MEASURED,
-            (("x_hat", x_axle), ("z_hat", z_axle)),
-        ),
         (
             "extended_car_steering",
             "(curvature, delta, phi_d) of the car's line pursuit in the direction of motion.",

@@ -52,6 +52,7 @@ from homovis.controllers.interface import (
 from homovis.core.validation import InputError, require_bounds, require_in_range
 from homovis.generated import extended_car as laws
 from homovis.generated import extended_car_phases as switching
+from homovis.generated import offset
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
 from homovis.model.vehicle import Vehicle
@@ -247,7 +248,7 @@ class ExtendedCarSteering:
         """
         c, car = self.control, self.vehicle
         measured = (frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d, *self.offset)
-        x_hat, z_hat = laws.extended_car_axle_offsets(*measured)
+        x_hat, z_hat = offset.state_from_outputs(*measured)
         self._average(x_hat, z_hat, frame.phi)
         x_average, z_average, phi_average = self.averages
         z_room = c.room_lengths / c.k_e(car, np.minimum(self.manoeuvres, c.room_doublings))

@@ -7,6 +7,17 @@
 #include <stddef.h>
 #include <string.h>
 
+void homovis_offset_state_from_outputs(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double *x, double *z)
+{
+    const double tmp0 = sin(phi);
+    const double tmp1 = cos(phi);
+    const double tmp2 = d/n_z;
+    const double tmp3 = h33*tmp2;
+    const double tmp4 = h13*tmp2/alpha_x;
+    *x = -l_x*tmp1 + l_x + l_z*tmp0 - tmp0*tmp3 + tmp1*tmp4;
+    *z = -l_x*tmp0 - l_z*tmp1 + l_z + tmp0*tmp4 + tmp1*tmp3 - tmp2;
+}
+
 void homovis_outputs(double x, double z, double phi, double alpha_x, double n_z, double d, double *h13, double *h33)
 {
     const double tmp0 = 1.0/d;
@@ -407,17 +418,6 @@ void homovis_car_decoupling_determinant(double h13, double h33, double phi, doub
     *det_l = alpha_x*n_z*v*(-d*h33 + l_z*n_z)/((d*d)*wheelbase*((cos(delta))*(cos(delta))));
 }
 
-void homovis_extended_car_axle_offsets(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double *x_hat, double *z_hat)
-{
-    const double tmp0 = sin(phi);
-    const double tmp1 = cos(phi);
-    const double tmp2 = d/n_z;
-    const double tmp3 = h33*tmp2;
-    const double tmp4 = h13*tmp2/alpha_x;
-    *x_hat = -l_x*tmp1 + l_x + l_z*tmp0 - tmp0*tmp3 + tmp1*tmp4;
-    *z_hat = -l_x*tmp0 - l_z*tmp1 + l_z + tmp0*tmp4 + tmp1*tmp3 - tmp2;
-}
-
 void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d)
 {
     const double tmp0 = cos(phi);
@@ -671,7 +671,7 @@ homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g,
     *v = 0.0;
     *omega = 0.0;
     *delta = 0.0;
-    homovis_extended_car_axle_offsets(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x, g->l_z,
+    homovis_offset_state_from_outputs(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x, g->l_z,
                                       &x_hat, &z_hat);
     if (state->phase == 0) {
         state->x_average = x_hat;

@@ -71,6 +71,9 @@ typedef struct {
 } homovis_trajectory_state;
 
 /* Expression kernels, generated from SymPy with CSE. */
+/* (x, z) of the axle from (h13, h33, phi): identities (7) of the offset camera. */
+void homovis_offset_state_from_outputs(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double *x, double *z);
+
 /* h13, h33 of eq. (3) from the pose (principal point at the origin). */
 void homovis_outputs(double x, double z, double phi, double alpha_x, double n_z, double d, double *h13, double *h33);
 
@@ -181,9 +184,6 @@ void homovis_car_decoupling_matrix(double h13, double h33, double phi, double v,
 
 /* det of the car's decoupling matrix: v / (wheelbase cos(delta)^2) det L_offset. */
 void homovis_car_decoupling_determinant(double h13, double h33, double phi, double v, double delta, double alpha_x, double n_z, double d, double l_x, double l_z, double wheelbase, double *det_l);
-
-/* (x_hat, z_hat): the rear axle's offsets from (h13, h33, phi), identities (7) of the offset camera with the assumed n_z / d. */
-void homovis_extended_car_axle_offsets(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double *x_hat, double *z_hat);
 
 /* (curvature, delta, phi_d) of the car's line pursuit in the direction of motion. */
 void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d);
