@@ -210,7 +210,7 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
         measured, state = _measured(arguments.front_end, tracker, features, camera, ideal, rng)
         costs.append(time.perf_counter() - started)
         seen = outputs.update([measured], [len(features.points)])
-        command, (v, omega, status, desired) = control(seen, index, None)
+        command, (v, omega, status, desired, _) = control(seen, index, None)
         record = {
             "frame": index,
             "stamp_s": stamp,

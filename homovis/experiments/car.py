@@ -227,7 +227,13 @@ def noisy_row(label: str, runs: CarRuns) -> dict[str, object]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Print the comparison (every grid start, or every ``--step``-th) and the noisy case."""
+    """Print the comparison (every grid start, or every ``--step``-th) and the noisy case.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default ``sys.argv[1:]``): ``--step``, ``--noisy-step``, ``--car``.
+    """
     parser = argparse.ArgumentParser(prog="python -m homovis.experiments.car")
     parser.add_argument("--step", type=int, default=1, help="every STEP-th start (1)")
     parser.add_argument("--noisy-step", type=int, default=5, help="noisy case: every N-th (5)")

@@ -108,7 +108,7 @@ def test_the_papers_four_starts_end_within_1_cm_and_0_1_degrees(car, offset):
         measurement="exact",
         vehicle=car,
         camera_offset=offset,
-        duration_s=control.default_duration_s,
+        duration_s=300.0,  # the reproduce study's run length for these starts
     )
     result = simulate(np.array(list(PAPER_STARTS.values())), settings)
     assert result.final_position_error_m.max() < 0.01

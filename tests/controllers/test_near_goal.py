@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import homovis as hv
+from homovis.controllers.interface import supported_vehicles
 from homovis.controllers.near_goal import NEAR_GOAL_PHASE, NearGoalManoeuvre
 from homovis.controllers.registry import BUILT_IN, make_controller
 from homovis.experiments.near_goal import (
@@ -22,7 +23,13 @@ from homovis.experiments.near_goal import (
 from homovis.generated.statuses import Status
 from homovis.sim.settings_io import settings_from_dict
 
-NAMES = sorted(entry.name for entry in BUILT_IN)
+# the near-goal manoeuvre turns in place: the unicycle's controllers (a car approaches the goal
+# with its own law, tests/controllers/test_extended_car.py)
+NAMES = sorted(
+    entry.name
+    for entry in BUILT_IN
+    if "unicycle" in supported_vehicles(make_controller(entry.name))
+)
 STARTS = near_starts(8, seed=2028)  # the goal itself and 7 more
 NOISY_STARTS = near_starts(4, seed=7)[1:]
 SEEDS = 10

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from homovis.cli.main import main
+from homovis.controllers.interface import supported_vehicles
 from homovis.controllers.registry import (
     BUILT_IN,
     controller_names,
@@ -21,6 +22,7 @@ from homovis.controllers.registry import (
 )
 from homovis.core.validation import InputError
 from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
+from homovis.model.vehicle import Vehicle
 from homovis.sim.simulation import SimulationSettings, simulate
 
 BUILT_IN_NAMES = sorted(entry.name for entry in BUILT_IN)
@@ -35,9 +37,11 @@ def _fresh(code: str, **environment: str) -> str:
     return done.stdout.strip()
 
 
-def test_built_in_controllers_are_the_six_of_the_comparison():
-    expected = ["decomposition", "epipolar", "extended", "pose-oracle", "published", "rederived"]
-    assert BUILT_IN_NAMES == expected
+def test_built_in_controllers_are_the_six_of_the_comparison_and_the_two_for_cars():
+    unicycle = ["decomposition", "epipolar", "extended", "pose-oracle", "published", "rederived"]
+    assert BUILT_IN_NAMES == sorted([*unicycle, "extended-car", "reeds-shepp"])
+    cars = [name for name in BUILT_IN_NAMES if "car" in supported_vehicles(make_controller(name))]
+    assert cars == ["extended-car", "reeds-shepp"]
 
 
 @pytest.mark.parametrize(
@@ -154,8 +158,13 @@ def test_defaults_park_every_controller_from_the_paper_starts(name):
     """With nothing but the controller and exact measurements, each built-in controller ends
     within 1 cm and 0.5 deg from the paper's four starts (issue: defaults that work)."""
     controller = make_controller(name)
+    drives = supported_vehicles(controller)
+    vehicle = Vehicle("car") if "unicycle" not in drives else Vehicle()
     settings = SimulationSettings(
-        controller=controller, measurement="exact", duration_s=controller.default_duration_s
+        controller=controller,
+        measurement="exact",
+        duration_s=controller.default_duration_s,
+        vehicle=vehicle,
     )
     result = simulate(starts_array(PAPER_STARTS), settings)
     assert result.final_position_error_m.max() <= 0.01, result.final_position_error_m

@@ -112,6 +112,8 @@ EXPECTED_FILES = [
     "wide_basin.csv",
     "wide_basin.png",
     "wide_basin_accuracy.csv",
+    "cars.csv",
+    "car_paths.png",
 ]
 
 
@@ -135,8 +137,19 @@ def test_reproduce_quick_writes_every_figure_table_and_the_report(quick_run):
         "Controllers compared",
         "Wide basin (extended controller)",
         "Wide basin: accuracy",
+        "Cars: extended-car beside the Reeds-Shepp shortest paths",
     ):
         assert title in report, title
+
+
+def test_the_quick_cars_row_parks_within_its_steering_limit(quick_run):
+    """The Fig. 4 start of the smaller car: parked, steering below 26.565 deg, its path a
+    bounded multiple of the Reeds-Shepp path (1.70 in one run)."""
+    with (quick_run / "cars.csv").open() as handle:
+        [row] = list(csv.DictReader(handle))
+    assert float(row["converged"]) == 1.0
+    assert float(row["max_abs_steer_deg"]) < 26.5650511771
+    assert 1.0 <= float(row["length_ratio_median"]) <= 3.4
 
 
 def test_the_wide_basin_section_covers_four_grids_and_both_laws(quick_run):
