@@ -11,7 +11,8 @@ car's alignment check widened to ``NOISY_CHECK`` (the measured x_hat near the go
 about 3 cm by the heading's error: 0.1 deg of phi is 3.6 cm of x_hat with this plane).
 
 ``python -m homovis.experiments.car`` prints the table of docs/cars.md (every grid start;
-``--step N`` every N-th).
+``--step N`` every N-th), then for each car 200 held-out random starts ahead
+(``held_out_starts``) and the noisy case.
 """
 
 from __future__ import annotations
@@ -134,6 +135,33 @@ def in_view_starts(grid: str, settings: SimulationSettings, step: int = 1) -> np
     return starts[scene_in_view(starts, settings)][::step]
 
 
+def held_out_starts(settings: SimulationSettings, count: int = 200, seed: int = 2026) -> np.ndarray:
+    """Random in-view starts ahead of the target, not on the grid the gains were chosen on:
+    x in [-10, 10] m, z in [-25, -5] m, phi in [-30, 30] deg from ``default_rng(seed)``,
+    the first ``count`` that see the scene.
+
+    Parameters
+    ----------
+    settings : SimulationSettings
+        The camera and its offset.
+    count : int
+    seed : int
+
+    Returns
+    -------
+    numpy.ndarray
+        (count, 3).
+    """
+    rng = np.random.default_rng(seed)
+    draws = 2 * count
+    starts = np.c_[
+        rng.uniform(-10, 10, draws),
+        rng.uniform(-25, -5, draws),
+        np.radians(rng.uniform(-30, 30, draws)),
+    ]
+    return starts[scene_in_view(starts, settings)][:count]
+
+
 def car_runs(starts: np.ndarray, settings: SimulationSettings) -> CarRuns:
     """Run ``starts`` (start i with seed i) and keep the study's measures.
 
@@ -248,6 +276,11 @@ def main(argv: list[str] | None = None) -> None:
                 ours = car_runs(starts, settings)
                 oracle = car_runs(starts, car_settings("reeds-shepp", car, offset))
                 print(comparison_row(f"{car_name}, {offset_name}, {grid}", ours, oracle))
+        settings = car_settings("extended-car", car)
+        starts = held_out_starts(settings)
+        ours = car_runs(starts, settings)
+        oracle = car_runs(starts, car_settings("reeds-shepp", car))
+        print(comparison_row(f"{car_name}, held-out random starts ahead", ours, oracle))
         noisy = car_settings("extended-car", car, noisy=True)
         starts = in_view_starts("ahead", noisy, arguments.noisy_step)
         print(noisy_row(f"{car_name}, sigma 0.5 px, 10 % wrong, ahead", car_runs(starts, noisy)))
