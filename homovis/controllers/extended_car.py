@@ -48,8 +48,9 @@ from homovis.controllers.interface import (
     FrameRecord,
     guarded_commands,
     no_desired,
+    require_supported_vehicle,
 )
-from homovis.core.validation import InputError, require_bounds, require_in_range
+from homovis.core.validation import require_bounds, require_in_range
 from homovis.generated import extended_car as laws
 from homovis.generated import extended_car_phases as switching
 from homovis.generated import offset
@@ -58,7 +59,6 @@ from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
 from homovis.model.vehicle import Vehicle
 
 WAITING, APPROACH, BACKOFF = switching.WAITING, switching.APPROACH, switching.BACKOFF
-PHASE_NAMES = {APPROACH: "approach", BACKOFF: "backoff"}
 DEFAULT_DURATION_S = 600.0
 
 
@@ -194,8 +194,7 @@ class ExtendedCarControl:
         -------
         ExtendedCarSteering
         """
-        if context.vehicle.turns_in_place:
-            raise InputError("extended-car drives a car: set vehicle to a car (--vehicle car)")
+        require_supported_vehicle(self, context.vehicle)
         z_room = self.room_lengths / float(self.k_e(context.vehicle))
         require_in_range("z_room (room_lengths / k_e)", z_room, self.z_check, math.inf)
         return ExtendedCarSteering(self, runs, context)

@@ -258,6 +258,33 @@ def supported_vehicles(settings: object) -> tuple[str, ...]:
     return tuple(getattr(settings, "VEHICLES", ("unicycle",)))
 
 
+def require_supported_vehicle(settings: object, vehicle: Vehicle) -> None:
+    """Refuse a vehicle the controller does not drive (``supported_vehicles``).
+
+    Parameters
+    ----------
+    settings : ControllerSettings
+    vehicle : Vehicle
+
+    Raises
+    ------
+    InputError
+        Naming the controller, the vehicles it drives and what to do instead.
+    """
+    drives = supported_vehicles(settings)
+    if vehicle.kind in drives:
+        return
+    hint = (
+        "a car cannot turn in place: use extended-car or reeds-shepp"
+        if vehicle.kind == "car"
+        else "set vehicle to a car (--vehicle car)"
+    )
+    name = getattr(settings, "name", type(settings).__name__)
+    raise InputError(
+        f"controller {name!r} drives {' or '.join(drives)} only, not a {vehicle.kind} ({hint})"
+    )
+
+
 def saturation_scale(
     v: np.ndarray, omega: np.ndarray, v_max: float, omega_max: float
 ) -> np.ndarray:

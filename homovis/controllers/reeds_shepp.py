@@ -29,7 +29,13 @@ from typing import ClassVar
 import numpy as np
 from rsplan import planner
 
-from homovis.controllers.interface import Command, ControlContext, FrameRecord, no_desired
+from homovis.controllers.interface import (
+    Command,
+    ControlContext,
+    FrameRecord,
+    no_desired,
+    require_supported_vehicle,
+)
 from homovis.core.validation import InputError, require_bounds
 from homovis.generated.statuses import Status
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
@@ -176,8 +182,7 @@ class ReedsSheppOracle:
         -------
         ReedsSheppDriving
         """
-        if context.vehicle.turns_in_place:
-            raise InputError("reeds-shepp drives a car: set vehicle to a car (--vehicle car)")
+        require_supported_vehicle(self, context.vehicle)
         return ReedsSheppDriving(self, runs, context)
 
 

@@ -24,7 +24,7 @@ from homovis.controllers.interface import (
     ControllerSettings,
     FrameRecord,
     no_desired,
-    supported_vehicles,
+    require_supported_vehicle,
 )
 from homovis.controllers.paper_law import STOPPING, Controller, Status
 from homovis.controllers.registry import controller_names, controller_record, is_registered
@@ -238,17 +238,7 @@ class SimulationSettings:
                 )
         if self.vehicle.kind == "car" and self.world != "rigid":
             raise InputError("a car moves by the rigid model: world must be 'rigid'")
-        drives = supported_vehicles(self.controller)
-        if self.vehicle.kind not in drives:
-            hint = (
-                "a car cannot turn in place: use extended-car or reeds-shepp"
-                if self.vehicle.kind == "car"
-                else "set vehicle to a car (--vehicle car)"
-            )
-            raise InputError(
-                f"controller {self.controller.name!r} drives {' or '.join(drives)} only, not a "
-                f"{self.vehicle.kind} ({hint})"
-            )
+        require_supported_vehicle(self.controller, self.vehicle)
         if self.estimator not in ESTIMATORS:
             raise InputError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
         frames = self.bad_frames
