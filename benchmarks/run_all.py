@@ -31,6 +31,7 @@ BENCHMARKS = [
     "bench_tracking",
     "bench_recording",
     "bench_observer",
+    "bench_decomposition",
 ]
 # benchmarks whose numbers the targets below use: results() then report(results)
 MEASURED = ["bench_vision_frame", "bench_sweep", "bench_scale"]

@@ -1,9 +1,10 @@
 """Pose-based baselines: the polar-coordinate regulator of Aicardi et al. on a pose from H, or
 on the true pose.
 
-* ``decomposition``: each frame's H (the same front end as the paper's law) is decomposed by
-  OpenCV (``homovis.vision.decomposition``) with the controller's K and full plane estimate (n, d),
-  giving the camera pose (x, z, phi);
+* ``decomposition``: each frame's H (the same front end as the paper's law) is decomposed with
+  the controller's K and full plane estimate (n, d), giving the camera pose (x, z, phi): Malis
+  and Vargas' method compiled for the whole batch (``homovis.vision.decomposition.decompose_runs``),
+  which chooses as OpenCV's calls do (``decompose``, the reference of the tests);
 * ``pose-oracle``: the same regulator fed the true pose (simulation only), which separates
   what is lost to vision from what is lost to control.
 
@@ -44,7 +45,8 @@ from homovis.generated.statuses import Status
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, default_normal
 from homovis.model.truth import camera_pose
-from homovis.vision.decomposition import decompose
+from homovis.vision.decomposition import decompose_runs
+from homovis.vision.decomposition_kernels import wrong_choices
 
 SOURCES = {"decomposition": "decomposition", "oracle": "pose-oracle"}
 # A chosen solution counts as the wrong one when its pose is this far from the candidate
@@ -228,17 +230,18 @@ class PoseRegulation:
         """The axle pose of each of ``runs`` from its H (NaN elsewhere), and whether the chosen
         solution is the wrong one."""
         law = self.regulator
-        poses, wrong = np.full((len(frame.h13), 3), np.nan), np.zeros(len(frame.h13), bool)
-        truth = (
-            None if frame.true_pose is None else camera_pose(frame.true_pose, self.camera_offset)
-        )
-        for run in map(int, np.flatnonzero(runs)):
-            target, current = _inlier_matches(frame, run)
-            found = decompose(frame.H[run], law.alpha_x, law.plane_normal, law.d, target, current)
-            poses[run] = found.pose
-            if truth is not None and found.chosen >= 0:
-                wrong[run] = _is_wrong(found.candidates, found.chosen, truth[run])
-        return self._axle(poses), wrong
+        matches = None
+        if frame.plane_inliers is not None and frame.target_plane_px is not None:
+            assert frame.current_plane_px is not None
+            matches = (frame.target_plane_px, frame.current_plane_px, frame.plane_inliers)
+        found = decompose_runs(frame.H, law.alpha_x, law.plane_normal, law.d, runs, matches)
+        wrong = np.zeros(len(frame.h13), bool)
+        if frame.true_pose is not None:
+            truth = camera_pose(frame.true_pose, self.camera_offset)
+            wrong = wrong_choices(
+                found.candidates, found.chosen, truth, WRONG_SOLUTION_M, WRONG_SOLUTION_RAD
+            )
+        return self._axle(found.poses), wrong
 
     def _axle(self, camera: np.ndarray) -> np.ndarray:
         """The axle pose under a camera pose, for the world's camera offset."""
@@ -248,20 +251,3 @@ class PoseRegulation:
         zeros = np.zeros(len(camera))
         moved_x, moved_z = offset.camera_centre(zeros, zeros, camera[:, 2], lateral, forward)
         return np.stack([camera[:, 0] - moved_x, camera[:, 1] - moved_z, camera[:, 2]], -1)
-
-
-def _inlier_matches(frame: FrameRecord, run: int) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """The plane matches H of ``run`` was fitted to (None without images)."""
-    if frame.plane_inliers is None or frame.target_plane_px is None:
-        return None, None
-    assert frame.current_plane_px is not None
-    used = frame.plane_inliers[run]
-    return frame.target_plane_px[run][used], frame.current_plane_px[run][used]
-
-
-def _is_wrong(candidates: np.ndarray, chosen: int, true_pose: np.ndarray) -> bool:
-    """Whether ``chosen`` is far from the candidate nearest the true pose (see the constants)."""
-    distance = np.hypot(*(candidates[:, :2] - true_pose[:2]).T)
-    nearest = candidates[int(np.argmin(distance))]
-    off = candidates[chosen] - nearest
-    return bool(np.hypot(off[0], off[1]) > WRONG_SOLUTION_M or abs(off[2]) > WRONG_SOLUTION_RAD)

@@ -1,4 +1,11 @@
-"""The camera pose from a homography by OpenCV's decomposition (for the ``decomposition`` baseline).
+"""The camera pose from a homography by decomposition (for the ``decomposition`` baseline).
+
+Two implementations of one method: ``decompose`` calls OpenCV for one H and is the reference;
+``decompose_runs`` computes the same solutions and the same choice for a whole batch in one
+compiled call (``homovis.vision.decomposition_kernels``), and is what the controller runs.
+``tests/vision/test_decomposition_kernels.py`` holds them together: the solutions of 10⁴
+plane-induced H within 1e-9 times the condition number, the same choice on every recorded
+frame, the commands within 1.2e-11 (measured; the issue asked 1e-12).
 
 ``cv2.decomposeHomographyMat`` (Malis & Vargas' analytical method) gives up to four
 (R, t/d, n) solutions of H = K (R + t n'ᵀ / d) K⁻¹, where H maps target pixels to current
@@ -29,6 +36,8 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
+from homovis.vision.decomposition_kernels import decompose_batch
 
 
 @dataclass(frozen=True)
@@ -173,3 +182,70 @@ def _visible(
         rotations, list(normals.reshape(-1, 3, 1)), before, after
     )
     return np.zeros(0, int) if found is None else np.asarray(found, dtype=int).ravel()
+
+
+@dataclass(frozen=True)
+class BatchDecomposition:
+    """Every run's pose from its H, compiled (``homovis.vision.decomposition_kernels``).
+
+    Parameters
+    ----------
+    poses : numpy.ndarray
+        (R, 3) x [m], z [m], phi [rad] of each current camera; NaN where not decomposed.
+    candidates : numpy.ndarray
+        (R, 4, 3) each run's solutions' poses in OpenCV's order (NaN past ``count``).
+    count : numpy.ndarray
+        (R,) int, solutions per run: 4, 1 (pure rotation, planar form) or 0.
+    chosen : numpy.ndarray
+        (R,) int, index of ``poses`` among the candidates (-1: none).
+    """
+
+    poses: np.ndarray
+    candidates: np.ndarray
+    count: np.ndarray
+    chosen: np.ndarray
+
+
+def decompose_runs(
+    H: np.ndarray,
+    alpha_x: float,
+    plane_normal: tuple[float, float, float],
+    plane_distance: float,
+    runs: np.ndarray,
+    matches: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> BatchDecomposition:
+    """``decompose`` for a batch of runs in one compiled call: the same solutions (to
+    rounding) and the same choice.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (R, 3, 3) homographies of centred pixels, h22 = 1.
+    alpha_x : float
+        The focal length assumed [px].
+    plane_normal : tuple of float
+        The plane's unit normal, as known to the controller.
+    plane_distance : float
+        The plane distance d assumed [m].
+    runs : numpy.ndarray
+        (R,) bool, the runs to decompose.
+    matches : tuple of numpy.ndarray, optional
+        (target_px (R, n, 2), current_px (R, n, 2), inliers (R, n) bool): the plane matches
+        [px] and which of them H was fitted to; they pick the solutions with the points in
+        front of both cameras.
+
+    Returns
+    -------
+    BatchDecomposition
+    """
+    H = np.ascontiguousarray(H, dtype=float)
+    if matches is None:
+        target_px = current_px = np.zeros((len(H), 0, 2))
+        used = np.zeros((len(H), 0), bool)
+    else:
+        target_px, current_px, used = matches
+    normal = -np.asarray(plane_normal, dtype=float)  # OpenCV's sign
+    found = decompose_batch(
+        H, float(alpha_x), normal, float(plane_distance), target_px, current_px, used, runs
+    )
+    return BatchDecomposition(*found)
