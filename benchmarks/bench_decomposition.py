@@ -18,7 +18,6 @@ from dataclasses import fields, replace
 
 import numpy as np
 
-from homovis.controllers import pose_regulation
 from homovis.controllers.registry import make_controller
 from homovis.experiments.tracking import random_starts
 from homovis.sim.simulation import SimulationSettings, simulate
@@ -26,27 +25,22 @@ from homovis.vision.decomposition import decompose, decompose_runs
 
 
 def recorded_frames(runs: int) -> list:
-    """Every frame the decomposition controller saw in ``runs`` noisy image runs of 20 s."""
-    frames = []
-    original = pose_regulation.PoseRegulation.step
-
-    def recording(self, frame):
-        frames.append(frame)
-        return original(self, frame)
-
-    pose_regulation.PoseRegulation.step = recording  # type: ignore[method-assign]
-    try:
-        settings = SimulationSettings(
-            controller=make_controller("decomposition"),
-            measurement="image",
-            sigma_px=0.5,
-            outlier_fraction=0.1,
-            estimator="robust",
-            duration_s=20.0,
-        )
-        simulate(random_starts(runs, seed=3), settings)
-    finally:
-        pose_regulation.PoseRegulation.step = original  # type: ignore[method-assign]
+    """What the decomposition controller was given on every frame of ``runs`` noisy image runs
+    of 20 s."""
+    settings = SimulationSettings(
+        controller=make_controller("decomposition"),
+        measurement="image",
+        sigma_px=0.5,
+        outlier_fraction=0.1,
+        estimator="robust",
+        duration_s=20.0,
+    )
+    frames: list = []
+    simulate(
+        random_starts(runs, seed=3),
+        settings,
+        on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
+    )
     return frames
 
 

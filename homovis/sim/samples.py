@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from homovis.controllers.interface import FrameRecord
 from homovis.sim.frame_outputs import Outputs
 
 
@@ -36,6 +37,10 @@ class FrameSample:
     target_images : tuple of numpy.ndarray or None
         On frame 0 of a rendered run, each run's target image (taken at the target pose);
         None otherwise.
+    given : FrameRecord or None
+        What the controller's step was given for this command (replaying these through
+        another implementation of the controller compares the two); None where the last
+        command was held.
     """
 
     frame: int
@@ -49,3 +54,4 @@ class FrameSample:
     outputs: Outputs | None
     images: tuple[np.ndarray, ...] | None
     target_images: tuple[np.ndarray, ...] | None = None
+    given: FrameRecord | None = None

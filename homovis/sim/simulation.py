@@ -492,7 +492,8 @@ def _run(
             command, applied = control(seen, processed, recorder.poses[max(processed, 0)])
             recorder.write(k, seen, command, applied)
         if on_frame is not None:
-            on_frame(recorder.sample(k, dt, seen, _images_of(measure, k)))
+            given = None if seen is None else control.given
+            on_frame(recorder.sample(k, dt, seen, _images_of(measure, k), given))
         if k < steps:
             v, omega = recorder.series["v"][k], recorder.series["omega"][k]
             pose = step(settings.world, pose, v, omega, dt)
@@ -582,14 +583,24 @@ class _Recorder:
         for name, value in zip(SERIES, values, strict=True):
             self.series[name][k] = value
 
-    def sample(self, k: int, dt: float, seen: Outputs | None, images: dict) -> FrameSample:
-        """Frame k as written: its pose, the command set, what it was computed from, and the
-        images of a rendered run (``_images_of``)."""
+    def sample(
+        self, k: int, dt: float, seen: Outputs | None, images: dict, given: FrameRecord | None
+    ) -> FrameSample:
+        """Frame k as written: its pose, the command set, what it was computed from (the
+        outputs, and the record the controller was given), and the images of a rendered run
+        (``_images_of``)."""
         series = {name: self.series[name][k].copy() for name in ("v", "omega", "h13_d", "h33_d")}
         status = self.series["status"][k].astype(int)
         taken = {"images": None, **images}
         return FrameSample(
-            k, k * dt, self.poses[k].copy(), status=status, outputs=seen, **series, **taken
+            k,
+            k * dt,
+            self.poses[k].copy(),
+            status=status,
+            outputs=seen,
+            given=given,
+            **series,
+            **taken,
         )
 
     def hold(self, k: int) -> None:
@@ -679,6 +690,7 @@ class ControlStep:
         self.vehicle = settings.vehicle
         self.observer = _observer(settings, runs, period_s)
         self._applied = (np.zeros(runs), np.zeros(runs))  # (v, omega) over the last period
+        self.given: FrameRecord | None = None  # what the last step was given
 
     def __call__(
         self, seen: Outputs, processed: int, true_pose: np.ndarray | None
@@ -707,7 +719,7 @@ class ControlStep:
         valid = ~STOPS[seen.status] & (processed >= 0)
         self.start_frame = np.where((self.start_frame < 0) & valid, processed, self.start_frame)
         t = np.where(self.start_frame >= 0, (processed - self.start_frame) * self.period_s, -1.0)
-        record = _frame_record(seen, processed, t, self.period_s, true_pose)
+        record = self.given = _frame_record(seen, processed, t, self.period_s, true_pose)
         command = self.controller.step(record)
         applied = _applied(command, record, self.vehicle)
         self._applied = applied[:2]

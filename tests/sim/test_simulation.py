@@ -273,3 +273,18 @@ def test_switching_to_the_trace_early_leaves_a_lateral_offset_and_the_default_do
     careless = simulate(starts, SimulationSettings(parallax_floor_px=5.0))
     assert np.abs(default.final_pose[:, 0]).max() < 2e-3
     assert np.abs(careless.final_pose[:, 0]).max() > 0.1
+
+
+def test_the_frames_given_to_the_controller_replay_its_commands():
+    from homovis.sim.simulation import _applied
+
+    settings = SimulationSettings(measurement="image", sigma_px=0.3, duration_s=30.0)
+    samples = []
+    starts = np.array([FIG4_START, (-10.0, -25.0, np.radians(-5.0))])
+    simulate(starts, settings, on_frame=samples.append)
+    assert all(sample.given is not None for sample in samples)
+    state = settings.controller.start(2, settings.control_context())  # a fresh controller
+    for sample in samples:
+        v, omega = _applied(state.step(sample.given), sample.given, settings.vehicle)[:2]
+        np.testing.assert_array_equal(v, sample.v)
+        np.testing.assert_array_equal(omega, sample.omega)

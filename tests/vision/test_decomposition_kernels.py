@@ -121,17 +121,9 @@ def test_a_rotation_gives_one_solution_and_the_planar_pose():
     np.testing.assert_allclose(rotations[0], opencv_solutions(H)[0, :9].reshape(3, 3), atol=1e-14)
 
 
-def _recorded_frames(monkeypatch, **changes) -> list:
-    """Every frame of 4 noisy image runs (default: sigma 0.5 px with 10 % wrong matches, robust
-    path) from the Fig. 4 start, as the decomposition controller saw them."""
-    frames = []
-    original = pose_regulation.PoseRegulation.step
-
-    def recording(self, frame):
-        frames.append(frame)
-        return original(self, frame)
-
-    monkeypatch.setattr(pose_regulation.PoseRegulation, "step", recording)
+def _recorded_frames(**changes) -> list:
+    """What the decomposition controller was given on every frame of 4 noisy image runs
+    (default: sigma 0.5 px with 10 % wrong matches, robust path) from the Fig. 4 start."""
     settings = SimulationSettings(
         controller=make_controller("decomposition"),
         measurement="image",
@@ -140,14 +132,17 @@ def _recorded_frames(monkeypatch, **changes) -> list:
         estimator="robust",
         duration_s=40.0,
     )
-    settings = replace(settings, **changes)
-    simulate(np.broadcast_to(np.asarray(FIG4_START), (4, 3)), settings)
-    monkeypatch.undo()
+    frames: list = []
+    simulate(
+        np.broadcast_to(np.asarray(FIG4_START), (4, 3)),
+        replace(settings, **changes),
+        on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
+    )
     return frames
 
 
-def test_the_batched_step_chooses_as_the_per_run_reference_on_recorded_frames(monkeypatch):
-    frames = _recorded_frames(monkeypatch)
+def test_the_batched_step_chooses_as_the_per_run_reference_on_recorded_frames():
+    frames = _recorded_frames()
     law = make_controller("decomposition")
     compared, position_gap, heading_gap = 0, 0.0, 0.0
     for frame in frames:
@@ -176,7 +171,7 @@ def test_the_batched_step_chooses_as_the_per_run_reference_on_recorded_frames(mo
 
 
 def test_the_batched_step_gives_the_reference_commands(monkeypatch):
-    frames = _recorded_frames(monkeypatch)
+    frames = _recorded_frames()
 
     def reference_poses(self, frame, runs):  # the per-run loop this step replaced
         poses = np.full((len(frame.h13), 3), np.nan)
@@ -207,11 +202,9 @@ def test_the_batched_step_gives_the_reference_commands(monkeypatch):
     assert gap <= 2.4e-11
 
 
-def test_wrong_choices_are_the_per_run_reference_on_recorded_frames(monkeypatch):
+def test_wrong_choices_are_the_per_run_reference_on_recorded_frames():
     # plain DLT at 1 px over 150 s: near the target about a fifth of the choices are wrong
-    frames = _recorded_frames(
-        monkeypatch, sigma_px=1.0, outlier_fraction=0.0, estimator="dlt", duration_s=150.0
-    )
+    frames = _recorded_frames(sigma_px=1.0, outlier_fraction=0.0, estimator="dlt", duration_s=150.0)
     law = make_controller("decomposition")
     far_m, far_rad = pose_regulation.WRONG_SOLUTION_M, pose_regulation.WRONG_SOLUTION_RAD
     flagged = 0
