@@ -63,8 +63,8 @@ class PoseRegulator:
     Parameters
     ----------
     source : str
-        ``decomposition`` (the pose from OpenCV's decomposition of H) or ``oracle`` (the true
-        pose).
+        ``decomposition`` (the pose from the Malis-Vargas decomposition of H, as OpenCV
+        computes it) or ``oracle`` (the true pose).
     k_rho, k_alpha : float
         Gains [1/s].
     h_psi : float

@@ -3,7 +3,8 @@ and the ones registered at run time, by name.
 
 * ``published``, ``rederived``: the paper's law (``homovis.controllers.paper_law``);
 * ``decomposition``, ``pose-oracle``: the polar-coordinate pose regulator on the pose from
-  OpenCV's decomposition of H, or on the true pose (``homovis.controllers.pose_regulation``);
+  the Malis-Vargas decomposition of H, or on the true pose
+  (``homovis.controllers.pose_regulation``);
 * ``epipolar``: the epipole-based scheme (``homovis.controllers.epipolar``);
 * ``extended``: the wide-basin homography law (``homovis.controllers.extended``);
 * ``extended-car``: its counterpart for a car, arcs only (``homovis.controllers.extended_car``);
