@@ -37,7 +37,12 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from homovis.vision.decomposition_kernels import decompose_batch
+from homovis.vision.decomposition_kernels import (
+    camera_pose,
+    decompose_batch,
+    euclidean,
+    planar_pose,
+)
 
 
 @dataclass(frozen=True)
@@ -86,8 +91,7 @@ def candidate_poses(
     _, rotations, translations, normals = cv2.decomposeHomographyMat(H, K)
     poses = []
     for R, t in zip(rotations, translations, strict=True):
-        centre = -R.T @ t.ravel() * plane_distance
-        poses.append((centre[0], centre[2], np.arctan2(R[0, 2], R[0, 0])))
+        poses.append(camera_pose(R, t.ravel(), float(plane_distance)))
     return np.array(poses), np.array([n.ravel() for n in normals]), list(rotations)
 
 
@@ -156,16 +160,9 @@ def near_target_pose(
     numpy.ndarray
         (3,) x [m], z [m], phi [rad].
     """
-    K = np.diag([alpha_x, alpha_x, 1.0])
-    euclidean = np.linalg.solve(K, H @ K)
-    euclidean = euclidean / np.linalg.svd(euclidean, compute_uv=False)[1]
     normal = -np.asarray(plane_normal, dtype=float)  # OpenCV's sign, n'ᵀ X = d
-    t_x, t_z = euclidean[0, 1] / normal[1], euclidean[2, 1] / normal[1]
-    phi = np.arctan2(euclidean[0, 2] - t_x * normal[2], euclidean[0, 0] - t_x * normal[0])
-    c, s = np.cos(phi), np.sin(phi)
-    rotation_transposed = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-    centre = -rotation_transposed @ np.array([t_x, 0.0, t_z]) * plane_distance  # c = -Rᵀ t d
-    return np.array([centre[0], centre[2], phi])
+    E = euclidean(np.asarray(H, dtype=float), float(alpha_x))
+    return planar_pose(E, normal, float(plane_distance))
 
 
 def _visible(

@@ -16,7 +16,7 @@ largest |s_ii|, and
 
 and the four solutions are (R_a, ±t_a, ±n_a) and (R_b, ±t_b, ±n_b).  Where S is below
 ``PURE_ROTATION`` in every entry (|t| small) the decomposition takes H for a rotation,
-and the pose comes from the planar-motion form instead (``_planar_pose``).
+and the pose comes from the planar-motion form instead (``planar_pose``).
 """
 
 from __future__ import annotations
@@ -204,17 +204,49 @@ def _solutions_into(
 
 
 @_jit
-def _camera_pose(R: np.ndarray, t: np.ndarray, plane_distance: float) -> np.ndarray:
-    """(x [m], z [m], phi [rad]) of the current camera: centre -Rᵀ t d, phi = atan2(R_02, R_00)."""
+def camera_pose(R: np.ndarray, t: np.ndarray, plane_distance: float) -> np.ndarray:
+    """The current camera's pose from one solution: centre -Rᵀ t d, phi = atan2(R_02, R_00).
+
+    Parameters
+    ----------
+    R : numpy.ndarray
+        (3, 3) the solution's rotation.
+    t : numpy.ndarray
+        (3,) its translation over d [-].
+    plane_distance : float
+        d [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) x [m], z [m], phi [rad].
+    """
     x = -(R[0, 0] * t[0] + R[1, 0] * t[1] + R[2, 0] * t[2]) * plane_distance
     z = -(R[0, 2] * t[0] + R[1, 2] * t[1] + R[2, 2] * t[2]) * plane_distance
     return np.array([x, z, np.arctan2(R[0, 2], R[0, 0])])
 
 
 @_jit
-def _planar_pose(E: np.ndarray, normal: np.ndarray, plane_distance: float) -> np.ndarray:
-    """The pose from the planar-motion form E = R_y(phi) + t nᵀ with the known normal
-    (OpenCV's sign), as ``homovis.vision.decomposition.near_target_pose``."""
+def planar_pose(E: np.ndarray, normal: np.ndarray, plane_distance: float) -> np.ndarray:
+    """The pose from the planar-motion form E = R_y(phi) + t nᵀ with the known normal: row 1
+    of E is (0, 1, 0) + t_y nᵀ, so its middle column gives t_x = E_01 / n_y and
+    t_z = E_21 / n_y (exact for planar motion, n_y != 0), then
+    phi = atan2(E_02 - t_x n_z, E_00 - t_x n_x).
+
+    Parameters
+    ----------
+    E : numpy.ndarray
+        (3, 3) the Euclidean homography (``euclidean``).
+    normal : numpy.ndarray
+        (3,) the plane's unit normal in OpenCV's sign (n'ᵀ X = d).
+    plane_distance : float
+        d [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) x [m], z [m], phi [rad].
+    """
     t_x, t_z = E[0, 1] / normal[1], E[2, 1] / normal[1]
     phi = np.arctan2(E[0, 2] - t_x * normal[2], E[0, 0] - t_x * normal[0])
     c, s = np.cos(phi), np.sin(phi)
@@ -310,7 +342,7 @@ def decompose_batch(
             continue
         E = euclidean(H[b], alpha_x)
         if _solutions_into(E, rotations, translations, normals) == 1:
-            candidates[b, 0] = poses[b] = _planar_pose(E, normal, plane_distance)
+            candidates[b, 0] = poses[b] = planar_pose(E, normal, plane_distance)
             count[b], chosen[b] = 1, 0
             continue
         keep[:] = True
@@ -323,7 +355,7 @@ def decompose_batch(
                 keep[:] = True
         best, score = -1, -np.inf
         for k in range(SOLUTIONS):
-            candidates[b, k] = _camera_pose(rotations[k], translations[k], plane_distance)
+            candidates[b, k] = camera_pose(rotations[k], translations[k], plane_distance)
             alignment = normals[k, 0] * normal[0] + normals[k, 1] * normal[1]
             alignment += normals[k, 2] * normal[2]
             if keep[k] and alignment > score:
