@@ -103,7 +103,7 @@ def test_ten_thousand_plane_induced_homographies_decompose_as_opencv_does():
     assert found["worst"] <= 1.0
     # measured (this seed): median 2.4e-15, 99th percentile 7.3e-13; 3 of the 10^4 above
     # 1e-9 (largest 6.1e-6), each with a condition number near 2e7
-    assert np.percentile(found["errors"], 99) <= 1.5e-12
+    assert np.percentile(found["errors"], 99) <= 1.45e-12
     assert np.sum(found["errors"] > RELATIVE) <= 6
 
 
@@ -199,7 +199,7 @@ def test_the_batched_step_gives_the_reference_commands(monkeypatch):
         gap = max(gap, np.abs(ours.v - theirs.v).max(), np.abs(ours.omega - theirs.omega).max())
     # measured: 1.2e-11 m/s or rad/s, above the 1e-12: the poses differ by the rounding
     # of the singular value that scales H (OpenCV's SVD; Jacobi rotations here), not the choice
-    assert gap <= 2.4e-11
+    assert gap <= 2.38e-11
 
 
 def test_wrong_choices_are_the_per_run_reference_on_recorded_frames():
