@@ -11,7 +11,7 @@ import pytest
 
 from homovis.controllers import pose_regulation
 from homovis.controllers.registry import make_controller
-from homovis.experiments.closed_loop import FIG4_START
+from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS, starts_array
 from homovis.sim.simulation import SimulationSettings, simulate
 from homovis.vision import decomposition_kernels as kernels
 from homovis.vision.decomposition import decompose, decompose_runs
@@ -121,9 +121,10 @@ def test_a_rotation_gives_one_solution_and_the_planar_pose():
     np.testing.assert_allclose(rotations[0], opencv_solutions(H)[0, :9].reshape(3, 3), atol=1e-14)
 
 
-def _recorded_frames(**changes) -> list:
-    """What the decomposition controller was given on every frame of 4 noisy image runs
-    (default: sigma 0.5 px with 10 % wrong matches, robust path) from the Fig. 4 start."""
+def _recorded_frames(starts: np.ndarray | None = None, **changes) -> list:
+    """What the decomposition controller was given on every frame of noisy image runs
+    (default: sigma 0.5 px with 10 % wrong matches, robust path; 4 runs from the Fig. 4
+    start)."""
     settings = SimulationSettings(
         controller=make_controller("decomposition"),
         measurement="image",
@@ -134,7 +135,7 @@ def _recorded_frames(**changes) -> list:
     )
     frames: list = []
     simulate(
-        np.broadcast_to(np.asarray(FIG4_START), (4, 3)),
+        np.broadcast_to(np.asarray(FIG4_START), (4, 3)) if starts is None else starts,
         replace(settings, **changes),
         on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
     )
@@ -222,6 +223,36 @@ def test_wrong_choices_are_the_per_run_reference_on_recorded_frames():
             assert wrong[run] == expected
             flagged += expected
     assert flagged > 0  # the noisy frames include wrong choices
+
+
+def test_a_run_decomposes_the_same_alone_and_in_any_batch():
+    frame = _recorded_frames(starts_array(PAPER_STARTS), duration_s=16.0)[150]  # four poses
+    law = make_controller("decomposition")
+    runs = np.isfinite(frame.H).all((1, 2))
+    matches = (frame.target_plane_px, frame.current_plane_px, frame.plane_inliers)
+    together = decompose_runs(frame.H, law.alpha_x, law.plane_normal, law.d, runs, matches)
+    order = np.array([3, 1, 0, 2])
+    shuffled = decompose_runs(
+        frame.H[order],
+        law.alpha_x,
+        law.plane_normal,
+        law.d,
+        runs[order],
+        tuple(part[order] for part in matches),
+    )
+    for position, run in enumerate(order):
+        alone = decompose_runs(
+            frame.H[run : run + 1],
+            law.alpha_x,
+            law.plane_normal,
+            law.d,
+            runs[run : run + 1],
+            tuple(part[run : run + 1] for part in matches),
+        )
+        for found, index in ((alone, 0), (shuffled, position)):
+            np.testing.assert_array_equal(found.poses[index], together.poses[run])
+            np.testing.assert_array_equal(found.candidates[index], together.candidates[run])
+            assert found.chosen[index] == together.chosen[run]
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
