@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from homovis import generated
+from homovis.controllers import paper_law_kernel
 from homovis.controllers.interface import (
     Command,
     ControlContext,
@@ -276,6 +277,10 @@ class HomographyTracking:
         The trajectory options.
     target_tolerance : tuple of float or None
         (|h13| [px], |h33 - 1|), or None.
+    compiled : bool
+        The trajectories and the law in one compiled call per frame
+        (``homovis.controllers.paper_law_kernel``); False: the NumPy reference
+        (``DesiredTrajectories`` and ``Controller.command``), which gives the same commands.
     """
 
     def __init__(
@@ -283,10 +288,14 @@ class HomographyTracking:
         controller: Controller,
         trajectory: TrajectoryOptions,
         target_tolerance: tuple[float, float] | None,
+        compiled: bool = True,
     ) -> None:
         self.controller = controller
         self.desired = DesiredTrajectories(trajectory, controller.alpha_x)
         self.target_tolerance = target_tolerance
+        self.compiled = compiled
+        self._settings = _kernel_settings(controller, trajectory, target_tolerance)
+        self._state: np.ndarray | None = None  # the compiled path's, sized at the first frame
         self._held_bearing: np.ndarray | None = None
         self.near_goal = None if controller.near_goal is None else controller.near_goal.start()
 
@@ -303,9 +312,48 @@ class HomographyTracking:
         Command
             With the desired ``h13_d``, ``h33_d``.
         """
-        goal = self.desired.update(
-            frame.t, frame.h13, frame.h33, self._bearing(frame), frame.period_s
+        bearing = self._bearing(frame)
+        if self.compiled:
+            command = self._compiled_command(frame, bearing)
+        else:
+            command = self._reference_command(frame, bearing)
+        if self.near_goal is None:
+            return command
+        law = self.controller
+        return self.near_goal.apply(
+            frame, lambda: pose_from_frame(frame, law.alpha_x, law.n_z_over_d), command
         )
+
+    def _compiled_command(self, frame: FrameRecord, bearing: np.ndarray) -> Command:
+        """The frame's commands from one call of the compiled law."""
+        h13 = np.ascontiguousarray(frame.h13, dtype=float)
+        columns = [
+            np.ascontiguousarray(np.broadcast_to(a, h13.shape), dtype=float)
+            for a in (frame.t, frame.h33, frame.phi, bearing)
+        ]
+        if self._state is None:
+            self._state = paper_law_kernel.new_state(len(h13))
+        out = np.empty((4, len(h13)))
+        status, phase = np.empty(len(h13), np.int64), np.empty(len(h13), np.int64)
+        t, h33, phi, phi_t = columns
+        paper_law_kernel.tracking_step(
+            self._state,
+            self._settings,
+            t,
+            h13,
+            h33,
+            phi,
+            phi_t,
+            float(frame.period_s),
+            out,
+            status,
+            phase,
+        )
+        return Command(out[0], out[1], status, phase, {"h13_d": out[2], "h33_d": out[3]})
+
+    def _reference_command(self, frame: FrameRecord, bearing: np.ndarray) -> Command:
+        """The frame's commands from the NumPy path: the trajectories, then the law."""
+        goal = self.desired.update(frame.t, frame.h13, frame.h33, bearing, frame.period_s)
         nu13, nu33 = self.controller.auxiliary_inputs(
             frame.h13, frame.h33, goal.h13, goal.h33, goal.h13_dot, goal.h33_dot
         )
@@ -319,13 +367,7 @@ class HomographyTracking:
             )
             status = np.where(reached, Status.TARGET_REACHED, status)
             v, omega = np.where(reached, 0.0, v), np.where(reached, 0.0, omega)
-        command = Command(v, omega, status, goal.phase, {"h13_d": goal.h13, "h33_d": goal.h33})
-        if self.near_goal is None:
-            return command
-        law = self.controller
-        return self.near_goal.apply(
-            frame, lambda: pose_from_frame(frame, law.alpha_x, law.n_z_over_d), command
-        )
+        return Command(v, omega, status, goal.phase, {"h13_d": goal.h13, "h33_d": goal.h33})
 
     def _bearing(self, frame: FrameRecord) -> np.ndarray:
         """phi_t the trajectories steer by: the camera's, or the axle's for an offset camera."""
@@ -342,3 +384,46 @@ class HomographyTracking:
             bearing = np.where(near, self._held_bearing, bearing)
         self._held_bearing = bearing
         return bearing
+
+
+def _kernel_settings(
+    controller: Controller,
+    trajectory: TrajectoryOptions,
+    target_tolerance: tuple[float, float] | None,
+) -> np.ndarray:
+    """The settings vector of ``paper_law_kernel.tracking_step`` (its ``SETTINGS``)."""
+    paper_law_kernel.check_phases()
+    law = (
+        paper_law_kernel.OFFSET
+        if controller.parameters
+        else (
+            paper_law_kernel.PUBLISHED
+            if controller.law == "published"
+            else paper_law_kernel.REDERIVED
+        )
+    )
+    l_x, l_z = controller.parameters or (0.0, 0.0)
+    tolerance = (math.nan, math.nan) if target_tolerance is None else target_tolerance
+    values = {
+        "law": law,
+        "alpha_x": controller.alpha_x,
+        "n_z": controller.n_z,
+        "d": controller.d,
+        "l_x": l_x,
+        "l_z": l_z,
+        "k13": controller.k13,
+        "k33": controller.k33,
+        "det_threshold": controller._det_threshold,
+        "v_max": controller.v_max,
+        "omega_max": controller.omega_max,
+        "T1": trajectory.T1,
+        "T2": trajectory.T2,
+        "k_t": trajectory.k_t,
+        "g_t_current": trajectory.g_t_source == "current",
+        "rate": paper_law_kernel.RATES[trajectory.phi_t_rate],
+        "rate_filter_time_s": trajectory.rate_filter_time_s,
+        "phi_t_min_rad": trajectory.phi_t_min_rad,
+        "tolerance_h13": tolerance[0],
+        "tolerance_h33": tolerance[1],
+    }
+    return np.array([float(values[name]) for name in paper_law_kernel.SETTINGS])

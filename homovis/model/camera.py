@@ -16,9 +16,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numba
 import numpy as np
 
+from homovis.core.compiled import jit
 from homovis.core.validation import InputError, require_bounds, require_finite, require_in_range
 
 DEFAULT_FOCAL_LENGTH_MM = 6.0
@@ -53,7 +53,7 @@ def rotation(phi: np.ndarray | float) -> np.ndarray:
     )
 
 
-@numba.njit(cache=True, nogil=True)
+@jit
 def _project(
     points: np.ndarray, poses: np.ndarray, K: np.ndarray, width: float, height: float
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from homovis.vision.kernels import _jit
+from homovis.core.compiled import jit
 
 # OpenCV's test for a pure rotation: max |S_ij| below this, S = HᵀH - I of the scaled H.
 PURE_ROTATION = 1e-3
@@ -32,7 +32,7 @@ SOLUTIONS = 4  # at most, per frame
 JACOBI_SWEEPS = 8
 
 
-@_jit
+@jit
 def _gram(E: np.ndarray) -> np.ndarray:
     """EᵀE, written out (NumPy's matrix product calls BLAS: slow for 3 × 3)."""
     G = np.empty((3, 3))
@@ -42,7 +42,7 @@ def _gram(E: np.ndarray) -> np.ndarray:
     return G
 
 
-@_jit
+@jit
 def _middle_eigenvalue(M: np.ndarray) -> float:
     """The middle eigenvalue of a symmetric 3 × 3 matrix by cyclic Jacobi rotations, which
     overwrite M (accurate to rounding even for repeated eigenvalues, as when t is along n)."""
@@ -67,7 +67,7 @@ def _middle_eigenvalue(M: np.ndarray) -> float:
     return a + b + c - max(a, b, c) - min(a, b, c)
 
 
-@_jit
+@jit
 def euclidean(H: np.ndarray, alpha_x: float) -> np.ndarray:
     """K⁻¹ H K for K = diag(α_x, α_x, 1), scaled to a middle singular value of 1.
 
@@ -92,7 +92,7 @@ def euclidean(H: np.ndarray, alpha_x: float) -> np.ndarray:
     return E
 
 
-@_jit
+@jit
 def _opposite_minor(S: np.ndarray, row: int, col: int) -> float:
     """Minus the minor of S without ``row`` and ``col``."""
     r1, r2 = (1, 2) if row == 0 else ((0, 2) if row == 1 else (0, 1))
@@ -100,12 +100,12 @@ def _opposite_minor(S: np.ndarray, row: int, col: int) -> float:
     return S[r1, c2] * S[r2, c1] - S[r1, c1] * S[r2, c2]
 
 
-@_jit
+@jit
 def _sign(value: float) -> float:
     return 1.0 if value >= 0.0 else -1.0
 
 
-@_jit
+@jit
 def _unnormalized_normals(S: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """The two normals up to scale, from the row of S with the largest |s_ii|, and that
     s_ii's sign."""
@@ -130,7 +130,7 @@ def _unnormalized_normals(S: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]
     return a, b, _sign(S[i, i])
 
 
-@_jit
+@jit
 def _determinant(R: np.ndarray) -> float:
     return (
         R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
@@ -139,7 +139,7 @@ def _determinant(R: np.ndarray) -> float:
     )
 
 
-@_jit
+@jit
 def _rotation(E: np.ndarray, t_star: np.ndarray, n: np.ndarray, nu: float) -> np.ndarray:
     """R = E (I - 2 t* nᵀ / ν) = E - (2 / ν) (E t*) nᵀ, negated if det R < 0."""
     R = np.empty((3, 3))
@@ -150,7 +150,7 @@ def _rotation(E: np.ndarray, t_star: np.ndarray, n: np.ndarray, nu: float) -> np
     return -R if _determinant(R) < 0.0 else R
 
 
-@_jit
+@jit
 def solutions(E: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """Every (R, t, n) of a scaled Euclidean homography (module docstring).
 
@@ -171,7 +171,7 @@ def solutions(E: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     return count, rotations, translations, normals
 
 
-@_jit
+@jit
 def _solutions_into(
     E: np.ndarray, rotations: np.ndarray, translations: np.ndarray, normals: np.ndarray
 ) -> int:
@@ -203,7 +203,7 @@ def _solutions_into(
     return 4
 
 
-@_jit
+@jit
 def camera_pose(R: np.ndarray, t: np.ndarray, plane_distance: float) -> np.ndarray:
     """The current camera's pose from one solution: centre -Rᵀ t d, phi = atan2(R_02, R_00).
 
@@ -226,7 +226,7 @@ def camera_pose(R: np.ndarray, t: np.ndarray, plane_distance: float) -> np.ndarr
     return np.array([x, z, np.arctan2(R[0, 2], R[0, 0])])
 
 
-@_jit
+@jit
 def planar_pose(E: np.ndarray, normal: np.ndarray, plane_distance: float) -> np.ndarray:
     """The pose from the planar-motion form E = R_y(phi) + t nᵀ with the known normal: row 1
     of E is (0, 1, 0) + t_y nᵀ, so its middle column gives t_x = E_01 / n_y and
@@ -255,7 +255,7 @@ def planar_pose(E: np.ndarray, normal: np.ndarray, plane_distance: float) -> np.
     return np.array([x, z, phi])
 
 
-@_jit
+@jit
 def _normalized_float32(
     points_px: np.ndarray, used: np.ndarray, alpha_x: float, out: np.ndarray
 ) -> int:
@@ -270,7 +270,7 @@ def _normalized_float32(
     return count
 
 
-@_jit
+@jit
 def _visible(
     R: np.ndarray, n: np.ndarray, before: np.ndarray, after: np.ndarray, count: int
 ) -> bool:
@@ -288,7 +288,7 @@ def _visible(
     return True
 
 
-@_jit
+@jit
 def decompose_batch(
     H: np.ndarray,
     alpha_x: float,
@@ -364,7 +364,7 @@ def decompose_batch(
     return poses, candidates, count, chosen
 
 
-@_jit
+@jit
 def wrong_choices(
     candidates: np.ndarray, chosen: np.ndarray, truth: np.ndarray, far_m: float, far_rad: float
 ) -> np.ndarray:

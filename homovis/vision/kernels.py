@@ -17,13 +17,10 @@ unit 3-vectors (the sign is arbitrary).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any, TypeVar
-
-import numba
 import numpy as np
 
 from homovis.core.angles import epipole_x_angle, phi_from_first_column, wrap_half_turn
+from homovis.core.compiled import jit
 
 OK, TOO_FEW, REPEATED, COINCIDENT, RANK_DEFICIENT, H22_ZERO, NONFINITE = range(7)
 FAILURES = {
@@ -49,15 +46,8 @@ WELL_CONDITIONED = 1e-2
 # Points closer than this [px] count as one point.
 SAME_POINT_PX = 1e-9
 
-_Function = TypeVar("_Function", bound=Callable[..., Any])
 
-
-def _jit(function: _Function) -> _Function:
-    """Compiled in nopython mode, cached on disk (the first import compiles, ~25 s)."""
-    return numba.njit(cache=True, nogil=True)(function)  # type: ignore[return-value]
-
-
-@_jit
+@jit
 def distinct_points(points: np.ndarray, valid: np.ndarray) -> int:
     """The number of distinct valid points (closer than ``SAME_POINT_PX`` counts as one).
 
@@ -86,7 +76,7 @@ def distinct_points(points: np.ndarray, valid: np.ndarray) -> int:
     return len(ordered) - int(repeated.sum())
 
 
-@_jit
+@jit
 def hartley(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, bool]:
     """Hartley's normalizing similarity of the valid points.
 
@@ -126,7 +116,7 @@ def hartley(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, bool]:
     return T, True
 
 
-@_jit
+@jit
 def similarity_inverse(T: np.ndarray) -> np.ndarray:
     """T^-1 of a Hartley similarity (diag(s, s, 1) with a translation), in closed form.
 
@@ -146,7 +136,7 @@ def similarity_inverse(T: np.ndarray) -> np.ndarray:
     return inverse
 
 
-@_jit
+@jit
 def _dlt_rows(p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, T1, T2) -> np.ndarray:
     """The DLT matrix (max(2n, 9), 9) of the valid Hartley-normalized matches (zero rows pad)."""
     count = int(valid.sum())
@@ -167,7 +157,7 @@ def _dlt_rows(p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, T1, T2) -> np.n
     return A
 
 
-@_jit
+@jit
 def _null_vector(A: np.ndarray) -> tuple[np.ndarray, float]:
     """(unit h minimizing |A h|, second-smallest / largest singular value) for rows >= columns.
 
@@ -182,7 +172,7 @@ def _null_vector(A: np.ndarray) -> tuple[np.ndarray, float]:
     return vh[-1].copy(), singular[-2] / singular[0]
 
 
-@_jit
+@jit
 def _planar_basis(T1: np.ndarray, T2: np.ndarray) -> np.ndarray:
     """(9, 7) basis of the normalized H' whose H = T2^-1 H' T1 has h21 = h23 = 0 (eq. 2)."""
     inverse_row = similarity_inverse(T2)[1]
@@ -195,7 +185,7 @@ def _planar_basis(T1: np.ndarray, T2: np.ndarray) -> np.ndarray:
     return vh[2:].T.copy()
 
 
-@_jit
+@jit
 def dlt_frame(
     p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, planar: bool
 ) -> tuple[np.ndarray, int, float]:
@@ -247,7 +237,7 @@ def dlt_frame(
     return H / H[1, 1], OK, 0.0
 
 
-@_jit
+@jit
 def dlt_batch(
     p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, planar: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -277,7 +267,7 @@ def dlt_batch(
     return H, codes, infos
 
 
-@_jit
+@jit
 def mapped_points(H: np.ndarray, points: np.ndarray) -> np.ndarray:
     """H p for pixels.
 
@@ -302,7 +292,7 @@ def mapped_points(H: np.ndarray, points: np.ndarray) -> np.ndarray:
     return out
 
 
-@_jit
+@jit
 def transfer_distances(H: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
     """The transfer distance of each match, the parallax of an off-plane match.
 
@@ -322,14 +312,14 @@ def transfer_distances(H: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndar
     return np.hypot(p2[:, 0] - mapped[:, 0], p2[:, 1] - mapped[:, 1])
 
 
-@_jit
+@jit
 def _join_norm(x: float, y: float, e0: float, e1: float, e2: float) -> float:
     """|first two components of (x, y, 1) x e|: the length of the normal of their line."""
     a, b = y * e2 - e1, e0 - x * e2
     return np.sqrt(a * a + b * b)
 
 
-@_jit
+@jit
 def _line_residuals(e0, e1, e2, mapped: np.ndarray, lines: np.ndarray, out: np.ndarray) -> None:
     """Into ``out``: distance of p2 from the line through H p1 and e, per match:
     |e . (p2 x H p1)| over the normal length of (H p1) x e (1 where that vanishes)."""
@@ -339,7 +329,7 @@ def _line_residuals(e0, e1, e2, mapped: np.ndarray, lines: np.ndarray, out: np.n
         out[k] = numerator / (norm if norm > 0 else 1.0)
 
 
-@_jit
+@jit
 def _msac(
     lines: np.ndarray, mapped: np.ndarray, usable: np.ndarray, threshold: float, draws
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -372,7 +362,7 @@ def _msac(
     return best, inliers
 
 
-@_jit
+@jit
 def _refit(current, lines, mapped, seen, inliers, iterations: int) -> tuple[np.ndarray, bool]:
     """The inliers' least-squares epipole: iteratively reweighted least squares on
     e . line = 0, each line weighted by 1 / the spread of its two points from e, in
@@ -407,7 +397,7 @@ def _refit(current, lines, mapped, seen, inliers, iterations: int) -> tuple[np.n
     return current, True
 
 
-@_jit
+@jit
 def masked_median(values: np.ndarray, valid: np.ndarray) -> float:
     """The median of the valid entries.
 
@@ -430,7 +420,7 @@ def masked_median(values: np.ndarray, valid: np.ndarray) -> float:
     return 0.5 * (chosen[(count - 1) // 2] + chosen[count // 2])
 
 
-@_jit
+@jit
 def epipoles_frame(H, q1, q2, valid, threshold: float, draws, iterations: int):
     """The epipoles of one frame (Appendix A): the lines through p2 and H p1 meet at e_c;
     MSAC over pairs of lines, then the reweighted refit; e_t ~ H^-1 e_c.
@@ -475,7 +465,7 @@ def epipoles_frame(H, q1, q2, valid, threshold: float, draws, iterations: int):
     return current, target, masked_median(parallax, valid), inliers, OK if ok else COINCIDENT
 
 
-@_jit
+@jit
 def epipoles_batch(H, q1, q2, valid, thresholds, draws, iterations: int):
     """``epipoles_frame`` over frames (leading axis F).
 
@@ -508,7 +498,7 @@ def epipoles_batch(H, q1, q2, valid, thresholds, draws, iterations: int):
     return current, target, parallax, inliers, codes
 
 
-@_jit
+@jit
 def _masked_copy(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, bool]:
     """(points with the masked-out entries set to 0, all valid entries finite)."""
     out = np.zeros_like(points)
@@ -520,7 +510,7 @@ def _masked_copy(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, boo
     return out, finite
 
 
-@_jit
+@jit
 def planar_residuals(H: np.ndarray) -> np.ndarray:
     """||row 2 of H - (0, 1, 0)|| per frame.
 
@@ -540,7 +530,7 @@ def planar_residuals(H: np.ndarray) -> np.ndarray:
     return out
 
 
-@_jit
+@jit
 def _angles(H, e_c, e_t, parallax_px, rms, alpha_x, parallax_to_noise, parallax_floor_px):
     """(phi, phi_t, reliable) of one frame: phi_t = -arctan(e_tx / alpha_x) and phi from the
     epipoles while the parallax is at least max(floor, parallax_to_noise x plane RMS),
@@ -554,7 +544,7 @@ def _angles(H, e_c, e_t, parallax_px, rms, alpha_x, parallax_to_noise, parallax_
     return phi, phi_t, reliable
 
 
-@_jit
+@jit
 def frame_batch(
     p1, p2, plane_valid, q1, q2, off_valid, planar, draws, alpha_x, thresholds, iterations
 ):

@@ -1,0 +1,33 @@
+"""Numba compilation for the runtime's kernels: one decorator, cached on disk.
+
+``jit`` compiles in nopython mode without the GIL and caches the machine code beside the
+module (the first import on a fresh checkout compiles; later imports load).  The functions of
+``homovis.generated`` compile as they are: their ``xp`` argument defaults to NumPy, whose
+scalar functions Numba provides, so a kernel calls ``jit(generated.module.function)`` and the
+expressions are never written a second time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numba
+
+_Function = TypeVar("_Function", bound=Callable[..., Any])
+
+
+def jit(function: _Function) -> _Function:
+    """``function`` compiled in nopython mode, cached on disk.
+
+    Parameters
+    ----------
+    function : callable
+        A module-level function of scalars and NumPy arrays.
+
+    Returns
+    -------
+    callable
+        The compiled dispatcher (callable from Python and from other compiled functions).
+    """
+    return numba.njit(cache=True, nogil=True)(function)  # type: ignore[return-value]
