@@ -34,7 +34,7 @@ BENCHMARKS = [
     "bench_decomposition",
 ]
 # benchmarks whose numbers the targets below use: results() then report(results)
-MEASURED = ["bench_vision_frame", "bench_sweep", "bench_scale"]
+MEASURED = ["bench_vision_frame", "bench_sweep", "bench_controller_step", "bench_scale"]
 # Before the compiled kernels (run of 2026-12-14, benchmarks/RESULTS.md at commit b276b87):
 BATCHED_FRAME_BEFORE_MS = 0.130
 PROFILE_NOTES = """## Profiling (cProfile) and what it removed
@@ -72,6 +72,8 @@ def reproduce_wall_time(quick: bool) -> float:
 
 def targets(measured: dict, quick: float, full: float | None) -> list[str]:
     """The performance targets (issue 19) with this run's figures, met or missed."""
+    import numpy as np
+    from bench_controller_step import BATCH
     from bench_scale import worst_peak_gib
     from bench_vision_frame import BATCHED_ROW, frame_row
 
@@ -79,6 +81,7 @@ def targets(measured: dict, quick: float, full: float | None) -> list[str]:
     least_squares = frame["cv2.findHomography, least squares (method 0)"]
     usac = frame["cv2.findHomography, USAC_MAGSAC"]
     sweep = measured["bench_sweep"]
+    step = measured["bench_controller_step"]
     single = sweep["single_s"] / sweep["runs"]
     scale = measured.get("bench_scale")
     rows = [
@@ -107,6 +110,19 @@ def targets(measured: dict, quick: float, full: float | None) -> list[str]:
             " ms",
         ),
         ("one 1000-frame image run <= 0.3 s", single, 0.3, " s"),
+        (
+            "paper's law step per run, batch of 100 <= 1 us (median)",
+            float(np.median(step[(BATCH, True)])) * 1e6,
+            1.0,
+            " us",
+        ),
+        (
+            "paper's law step, single run <= 20 us (median)",
+            float(np.median(step[(1, True)])) * 1e6,
+            20.0,
+            " us",
+        ),
+        ("one 1000-frame image run, compiled law <= 0.2 s", step[("run", True)], 0.2, " s"),
         ("20-run batch <= 2 s", sweep["batched_s"], 2.0, " s"),
         ("`homovis reproduce --quick` <= 30 s", quick, 30.0, " s"),
     ]

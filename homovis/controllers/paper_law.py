@@ -293,8 +293,8 @@ class HomographyTracking:
         self.controller = controller
         self.desired = DesiredTrajectories(trajectory, controller.alpha_x)
         self.target_tolerance = target_tolerance
-        self.compiled = compiled
         self._settings = _kernel_settings(controller, trajectory, target_tolerance)
+        self.compiled = compiled and self._settings is not None  # a law the kernel knows
         self._state: np.ndarray | None = None  # the compiled path's, sized at the first frame
         self._held_bearing: np.ndarray | None = None
         self.near_goal = None if controller.near_goal is None else controller.near_goal.start()
@@ -313,8 +313,8 @@ class HomographyTracking:
             With the desired ``h13_d``, ``h33_d``.
         """
         bearing = self._bearing(frame)
-        if self.compiled:
-            command = self._compiled_command(frame, bearing)
+        if self.compiled and self._settings is not None:
+            command = self._compiled_command(frame, bearing, self._settings)
         else:
             command = self._reference_command(frame, bearing)
         if self.near_goal is None:
@@ -324,21 +324,21 @@ class HomographyTracking:
             frame, lambda: pose_from_frame(frame, law.alpha_x, law.n_z_over_d), command
         )
 
-    def _compiled_command(self, frame: FrameRecord, bearing: np.ndarray) -> Command:
+    def _compiled_command(
+        self, frame: FrameRecord, bearing: np.ndarray, settings: np.ndarray
+    ) -> Command:
         """The frame's commands from one call of the compiled law."""
         h13 = np.ascontiguousarray(frame.h13, dtype=float)
-        columns = [
-            np.ascontiguousarray(np.broadcast_to(a, h13.shape), dtype=float)
-            for a in (frame.t, frame.h33, frame.phi, bearing)
-        ]
+        t, h33, phi, phi_t = (
+            _column(a, h13.shape) for a in (frame.t, frame.h33, frame.phi, bearing)
+        )
         if self._state is None:
             self._state = paper_law_kernel.new_state(len(h13))
         out = np.empty((4, len(h13)))
         status, phase = np.empty(len(h13), np.int64), np.empty(len(h13), np.int64)
-        t, h33, phi, phi_t = columns
         paper_law_kernel.tracking_step(
             self._state,
-            self._settings,
+            settings,
             t,
             h13,
             h33,
@@ -386,22 +386,28 @@ class HomographyTracking:
         return bearing
 
 
+def _column(values: ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
+    """``values`` as a contiguous float array of ``shape`` (copied only when it is not one)."""
+    array = np.asarray(values, dtype=float)
+    if array.shape != shape:
+        array = np.broadcast_to(array, shape)
+    return np.ascontiguousarray(array)
+
+
 def _kernel_settings(
     controller: Controller,
     trajectory: TrajectoryOptions,
     target_tolerance: tuple[float, float] | None,
-) -> np.ndarray:
-    """The settings vector of ``paper_law_kernel.tracking_step`` (its ``SETTINGS``)."""
+) -> np.ndarray | None:
+    """The settings vector of ``paper_law_kernel.tracking_step`` (its ``SETTINGS``); None
+    for a law the kernel does not compile (it then runs on the NumPy reference)."""
     paper_law_kernel.check_phases()
-    law = (
-        paper_law_kernel.OFFSET
-        if controller.parameters
-        else (
-            paper_law_kernel.PUBLISHED
-            if controller.law == "published"
-            else paper_law_kernel.REDERIVED
-        )
-    )
+    if controller.parameters:
+        law = paper_law_kernel.OFFSET
+    elif controller.law in paper_law_kernel.LAWS:
+        law = paper_law_kernel.LAWS[controller.law]
+    else:
+        return None
     l_x, l_z = controller.parameters or (0.0, 0.0)
     tolerance = (math.nan, math.nan) if target_tolerance is None else target_tolerance
     values = {

@@ -63,6 +63,7 @@ SETTINGS = (
     "tolerance_h33",
 )
 PUBLISHED, REDERIVED, OFFSET = range(3)
+LAWS = {"published": PUBLISHED, "rederived": REDERIVED}  # the laws of ``paper_law.CONTROL_LAWS``
 RATES = {"none": 0, "filtered": 1, "finite_difference": 2}
 # The phase table this loop implements: (number, until, captures, function, fallback).
 IMPLEMENTED_PHASES = (

@@ -109,3 +109,17 @@ def test_the_kernel_refuses_a_phase_table_it_does_not_implement(monkeypatch):
     monkeypatch.setattr(paper_law_kernel, "PHASES", changed)
     with pytest.raises(RuntimeError, match="derivation/phases.py changed"):
         paper_law_kernel.check_phases()
+
+
+
+def test_a_law_the_kernel_does_not_know_runs_on_the_reference(monkeypatch):
+    from homovis import generated
+    from homovis.controllers import paper_law
+
+    monkeypatch.setitem(paper_law.CONTROL_LAWS, "added", generated.rigid)
+    settings, frames = _recorded({"controller": Controller(law="rederived"), "duration_s": 20.0})
+    added = Controller(law="added").start(5, settings.control_context())
+    known = settings.controller.start(5, settings.control_context())
+    assert not added.compiled and known.compiled
+    for frame in frames:
+        np.testing.assert_array_equal(added.step(frame).v, known.step(frame).v)
