@@ -111,7 +111,6 @@ def test_the_kernel_refuses_a_phase_table_it_does_not_implement(monkeypatch):
         paper_law_kernel.check_phases()
 
 
-
 def test_a_law_the_kernel_does_not_know_runs_on_the_reference(monkeypatch):
     from homovis import generated
     from homovis.controllers import paper_law
