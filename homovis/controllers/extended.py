@@ -53,6 +53,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from homovis.controllers import extended_kernel
 from homovis.controllers.interface import (
     Command,
     ControlContext,
@@ -278,11 +279,16 @@ class ExtendedSteering:
         The gains and thresholds.
     runs : int
         Runs that share the clock.
+    compiled : bool
+        One compiled call per frame (``homovis.controllers.extended_kernel``); False: the
+        NumPy reference, which gives the same commands.
     """
 
-    def __init__(self, control: ExtendedControl, runs: int) -> None:
+    def __init__(self, control: ExtendedControl, runs: int, compiled: bool = True) -> None:
         self.control = control
-        self.phase = np.full(runs, WAITING)
+        self.compiled = compiled
+        self.phase = np.full(runs, WAITING, dtype=np.int64)
+        self._settings = extended_kernel.settings_vector(control)
         self.near_goal = None if control.near_goal is None else control.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:
@@ -299,24 +305,39 @@ class ExtendedSteering:
             Diagnostics ``saturated``, ``phi_d`` and ``phase`` per run.
         """
         c = self.control
-        _, z_hat = laws.offsets_from_entries(frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d)
-        self.phase = np.where(frame.started, self._next_phase(frame, z_hat), WAITING)
-        v, omega, heading = self._commands(frame, z_hat)
-        v, omega, status = guarded_commands(v, omega)
-        scale = saturation_scale(v, omega, c.v_max, c.omega_max)
-        diagnostics = {
-            "saturated": scale > 1.0 + 1e-12,
-            "phi_d": heading,
-            "phase": self.phase.copy(),
-        }
-        command = Command(
-            v / scale, omega / scale, status, self.phase.copy(), no_desired(len(v)), diagnostics
+        v, omega, heading, saturated, status = (
+            self._compiled(frame) if self.compiled else self._reference(frame)
         )
+        diagnostics = {"saturated": saturated, "phi_d": heading, "phase": self.phase.copy()}
+        command = Command(v, omega, status, self.phase.copy(), no_desired(len(v)), diagnostics)
         if self.near_goal is None:
             return command
         return self.near_goal.apply(
             frame, lambda: pose_from_frame(frame, c.alpha_x, c.n_z_over_d), command
         )
+
+    def _compiled(self, frame: FrameRecord) -> tuple[np.ndarray, ...]:
+        """(v, omega, phi_d, saturated, status) from one call of the compiled step."""
+        h13 = np.ascontiguousarray(frame.h13, dtype=float)
+        h33, phi, phi_t = (
+            np.ascontiguousarray(a, dtype=float) for a in (frame.h33, frame.phi, frame.phi_t)
+        )
+        started = np.ascontiguousarray(frame.started, dtype=bool)
+        out, status = np.empty((4, len(h13))), np.empty(len(h13), np.int64)
+        extended_kernel.extended_step(
+            self.phase, self._settings, started, h13, h33, phi, phi_t, out, status
+        )
+        return out[0], out[1], out[2], out[3] == 1.0, status
+
+    def _reference(self, frame: FrameRecord) -> tuple[np.ndarray, ...]:
+        """(v, omega, phi_d, saturated, status) from the NumPy path."""
+        c = self.control
+        _, z_hat = laws.offsets_from_entries(frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d)
+        self.phase = np.where(frame.started, self._next_phase(frame, z_hat), WAITING)
+        v, omega, heading = self._commands(frame, z_hat)
+        v, omega, status = guarded_commands(v, omega)
+        scale = saturation_scale(v, omega, c.v_max, c.omega_max)
+        return v / scale, omega / scale, heading, scale > extended_kernel.SATURATED, status
 
     def _next_phase(self, frame: FrameRecord, z_hat: np.ndarray) -> np.ndarray:
         """Each run's phase after this frame's switches (the generated rules)."""

@@ -1,0 +1,150 @@
+"""The wide-basin controller ``extended`` compiled for a batch (Numba): one call per frame gives
+every run's phase switches and its phase's bounded command.
+
+The switching rules and the three laws are the generated functions
+(``homovis.generated.extended_phases.next_phase``, ``homovis.generated.extended``), compiled as
+they are (``homovis.core.compiled``); this module adds the loop over runs, the choice of the
+phase's law, the one finite-command guard and the saturation of ``ExtendedSteering.step``,
+which keeps its NumPy path as the reference.  ``tests/controllers/test_extended_kernel.py``
+holds the two to 1e-12 on recorded frames.  The settings are one vector (``SETTINGS``, the
+fields of ``ExtendedControl`` in that order, ``omega_f`` and ``omega_c`` included).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from homovis.core.compiled import jit
+from homovis.generated import extended, extended_phases
+from homovis.generated.statuses import Status
+
+SETTINGS = (
+    "alpha_x",
+    "n_z",
+    "d",
+    "v_max",
+    "omega_max",
+    "ell",
+    "phi_max",
+    "phi_ahead",
+    "phi_behind",
+    "k_h",
+    "k_z",
+    "kappa",
+    "k_13",
+    "k_33",
+    "bearing_home_ahead",
+    "bearing_home_behind",
+    "bearing_abort",
+    "z_final",
+    "h13_final",
+    "z_cap",
+    "z_room",
+    "omega_f",
+    "omega_c",
+)
+(
+    ALPHA_X, N_Z, D, V_MAX, OMEGA_MAX, ELL, PHI_MAX, PHI_AHEAD, PHI_BEHIND, K_H, K_Z, KAPPA,
+    K_13, K_33, HOME_AHEAD, HOME_BEHIND, ABORT, Z_FINAL, H13_FINAL, Z_CAP, Z_ROOM, OMEGA_F,
+    OMEGA_C,
+) = range(len(SETTINGS))  # fmt: skip
+SATURATED = 1.0 + 1e-12  # a scale above this counts as saturated (as ``ExtendedSteering``)
+
+_offsets = jit(extended.offsets_from_entries)
+_next_phase = jit(extended_phases.next_phase)
+_cross = jit(extended.extended_cross)
+_home = jit(extended.extended_home)
+_final = jit(extended.extended_final)
+_CROSS, _HOME, _FINAL = extended_phases.CROSS, extended_phases.HOME, extended_phases.FINAL
+_OK, _NON_FINITE = int(Status.OK), int(Status.NON_FINITE)
+
+
+@jit
+def _phase_after(s: np.ndarray, phase: int, h13: float, phi_t: float, z_hat: float) -> int:
+    """The generated switching rules for one run."""
+    switched = _next_phase(
+        phase, h13, phi_t, z_hat, s[HOME_AHEAD], s[HOME_BEHIND], s[ABORT], s[Z_FINAL],
+        s[H13_FINAL], s[Z_CAP], s[Z_ROOM],
+    )  # fmt: skip
+    return int(switched.item())
+
+
+@jit
+def _law(s: np.ndarray, phase: int, h13: float, h33: float, phi: float, phi_t: float,
+         z_hat: float) -> tuple[float, float, float]:  # fmt: skip
+    """(v, omega, phi_d) of the phase's law; (0, 0, NaN) while waiting, phi_d NaN when final."""
+    if phase == _CROSS:
+        return _cross(
+            h13, h33, phi, s[ALPHA_X], s[N_Z], s[D], s[V_MAX], s[ELL], s[PHI_MAX], s[OMEGA_C],
+            s[K_H],
+        )  # fmt: skip
+    if phase == _HOME:
+        bound = s[PHI_AHEAD] if z_hat < 0 else s[PHI_BEHIND]
+        return _home(
+            h13, h33, phi, phi_t, s[ALPHA_X], s[N_Z], s[D], s[V_MAX], s[OMEGA_F], s[OMEGA_C],
+            s[K_H], s[K_Z], s[KAPPA], bound,
+        )  # fmt: skip
+    if phase == _FINAL:
+        v, omega = _final(h13, h33, s[ALPHA_X], s[N_Z], s[D], s[K_13], s[K_33])
+        return v, omega, math.nan
+    return 0.0, 0.0, math.nan
+
+
+@jit
+def extended_step(
+    phase: np.ndarray,
+    s: np.ndarray,
+    started: np.ndarray,
+    h13: np.ndarray,
+    h33: np.ndarray,
+    phi: np.ndarray,
+    phi_t: np.ndarray,
+    out: np.ndarray,
+    status: np.ndarray,
+) -> None:
+    """One frame of the extended controller for every run, in place.
+
+    Parameters
+    ----------
+    phase : numpy.ndarray of int64
+        (R,) each run's phase (0 waiting, 1 cross, 2 home, 3 final); updated.
+    s : numpy.ndarray
+        The settings, in the order of ``SETTINGS``.
+    started : numpy.ndarray of bool
+        (R,) whether each run has had its first valid frame.
+    h13, h33, phi, phi_t : numpy.ndarray
+        (R,) measured [px], [-], [rad], [rad].
+    out : numpy.ndarray
+        (4, R) written: v [m/s], omega [rad/s], phi_d [rad] (NaN: none), saturated (0 or 1).
+    status : numpy.ndarray of int64
+        (R,) written: ``OK``, or ``NON_FINITE`` with the command (0, 0).
+    """
+    for r in range(len(phase)):
+        _, z_hat = _offsets(h13[r], h33[r], phi[r], s[ALPHA_X], s[N_Z], s[D])
+        phase[r] = _phase_after(s, phase[r], h13[r], phi_t[r], z_hat) if started[r] else 0
+        v, omega, heading = _law(s, phase[r], h13[r], h33[r], phi[r], phi_t[r], z_hat)
+        code = _OK
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            v, omega, code = 0.0, 0.0, _NON_FINITE
+        scale = max(1.0, max(abs(v) / s[V_MAX], abs(omega) / s[OMEGA_MAX]))
+        out[0, r], out[1, r], out[2, r] = v / scale, omega / scale, heading
+        out[3, r] = 1.0 if scale > SATURATED else 0.0
+        status[r] = code
+
+
+def settings_vector(control) -> np.ndarray:
+    """The settings of ``extended_step`` from an ``ExtendedControl``.
+
+    Parameters
+    ----------
+    control : ExtendedControl
+        The gains and thresholds.
+
+    Returns
+    -------
+    numpy.ndarray
+        In the order of ``SETTINGS``.
+    """
+    return np.array([float(getattr(control, name)) for name in SETTINGS])
