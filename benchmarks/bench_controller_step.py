@@ -1,5 +1,6 @@
-"""The paper's law per frame: the compiled step (``homovis.controllers.paper_law_kernel``)
-against the NumPy reference it replaced, and what that does to a whole image run.
+"""The compiled controller steps (the paper's law: ``homovis.controllers.paper_law_kernel``;
+``extended``: ``homovis.controllers.extended_kernel``) against the NumPy references they
+replaced, and what that does to a whole image run.
 
 Run: ``python benchmarks/bench_controller_step.py``.  Both sides replay the same recorded
 frames (noisy image runs from the Fig. 4 start, 100 s at 10 frames/s) in the same process;
@@ -15,27 +16,35 @@ from dataclasses import replace
 
 import numpy as np
 
+from homovis.controllers.registry import make_controller
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.sim.simulation import SimulationSettings, simulate
 
-SETTINGS = SimulationSettings(measurement="image", sigma_px=0.3)
+CONTROLLERS = ("published", "extended")
 BATCH = 100
 
 
-def recorded_frames(runs: int) -> list:
+def settings_of(name: str) -> SimulationSettings:
+    """Noisy image runs (sigma 0.3 px, 100 s) of the registered controller ``name``."""
+    return SimulationSettings(
+        controller=make_controller(name), measurement="image", sigma_px=0.3, duration_s=100.0
+    )
+
+
+def recorded_frames(settings: SimulationSettings, runs: int) -> list:
     """What the law was given on every frame of ``runs`` runs from the Fig. 4 start."""
     frames: list = []
     simulate(
         np.broadcast_to(np.asarray(FIG4_START), (runs, 3)),
-        SETTINGS,
+        settings,
         on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
     )
     return frames
 
 
-def step_times(frames: list, compiled: bool) -> np.ndarray:
+def step_times(settings: SimulationSettings, frames: list, compiled: bool) -> np.ndarray:
     """Wall time of each frame's step [s] on a fresh law."""
-    law = SETTINGS.controller.start(len(frames[0].h13), SETTINGS.control_context())
+    law = settings.controller.start(len(frames[0].h13), settings.control_context())
     law.compiled = compiled
     times = np.empty(len(frames))
     for k, frame in enumerate(frames):
@@ -45,66 +54,70 @@ def step_times(frames: list, compiled: bool) -> np.ndarray:
     return times
 
 
-def run_time(compiled: bool) -> float:
+def run_time(settings: SimulationSettings, compiled: bool) -> float:
     """Wall time of one 1000-frame image run with the chosen path [s]."""
-    import homovis.controllers.paper_law as paper_law
+    kind = type(settings.controller)
+    original = kind.start
 
-    original = paper_law.HomographyTracking.__init__
+    def chosen(self, runs, context):
+        state = original(self, runs, context)
+        state.compiled = compiled
+        return state
 
-    def chosen(self, *arguments, **options):
-        original(self, *arguments, **{**options, "compiled": compiled})
-
-    paper_law.HomographyTracking.__init__ = chosen  # type: ignore[method-assign]
+    kind.start = chosen  # type: ignore[method-assign]
     try:
         began = time.perf_counter()
-        simulate(np.asarray(FIG4_START), SETTINGS)
+        simulate(np.asarray(FIG4_START), settings)
         return time.perf_counter() - began
     finally:
-        paper_law.HomographyTracking.__init__ = original  # type: ignore[method-assign]
+        kind.start = original  # type: ignore[method-assign]
 
 
 def results() -> dict:
-    """Per-frame step times [s] of both paths, batched and single, and the run times."""
-    simulate(np.asarray(FIG4_START), replace(SETTINGS, duration_s=1.0))  # kernels loaded
+    """Per controller: per-frame step times [s] of both paths, batched and single, and the
+    run times."""
     measured: dict = {}
-    for runs in (BATCH, 1):
-        frames = recorded_frames(runs)
+    for name in CONTROLLERS:
+        settings = settings_of(name)
+        simulate(np.asarray(FIG4_START), replace(settings, duration_s=1.0))  # kernels loaded
+        for runs in (BATCH, 1):
+            frames = recorded_frames(settings, runs)
+            for compiled in (True, False):
+                step_times(settings, frames[:5], compiled)  # warm
+                measured[(name, runs, compiled)] = step_times(settings, frames, compiled) / runs
         for compiled in (True, False):
-            step_times(frames[:5], compiled)  # warm
-            measured[(runs, compiled)] = step_times(frames, compiled) / runs
-    for compiled in (True, False):
-        run_time(compiled)  # warm
-        measured[("run", compiled)] = min(run_time(compiled) for _ in range(3))
+            run_time(settings, compiled)  # warm
+            times = [run_time(settings, compiled) for _ in range(3)]
+            measured[(name, "run", compiled)] = min(times)
     return measured
 
 
 def report(measured: dict) -> str:
     lines = [
-        "# The paper's law per frame: compiled against its NumPy reference",
+        "# Controller steps: compiled against their NumPy references",
         "",
         f"{platform.machine()}, Python {platform.python_version()}, NumPy {np.__version__}; "
         "recorded frames of noisy image runs (sigma 0.3 px) from the Fig. 4 start, 1001 frames",
         "",
-        "| runs in the batch | path | median per run and frame | p99 | ratio of medians |",
-        "|---|---|---|---|---|",
+        "| controller | runs in the batch | path | median per run and frame | p99 | ratio |",
+        "|---|---|---|---|---|---|",
     ]
-    for runs in (BATCH, 1):
-        reference = np.median(measured[(runs, False)])
-        for compiled in (False, True):
-            times = measured[(runs, compiled)]
-            lines.append(
-                f"| {runs} | {'compiled' if compiled else 'NumPy reference'} | "
-                f"{np.median(times) * 1e6:.2f} us | {np.percentile(times, 99) * 1e6:.2f} us | "
-                f"{reference / np.median(times):.1f}x |"
-            )
-    slow, fast = measured[("run", False)], measured[("run", True)]
-    lines += [
-        "",
-        "| one 1000-frame image run (best of 3) | wall time |",
-        "|---|---|",
-        f"| NumPy reference law | {slow:.3f} s |",
-        f"| compiled law | {fast:.3f} s ({slow / fast:.2f}x) |",
-    ]
+    for name in CONTROLLERS:
+        for runs in (BATCH, 1):
+            reference = np.median(measured[(name, runs, False)])
+            for compiled in (False, True):
+                times = measured[(name, runs, compiled)]
+                lines.append(
+                    f"| {name} | {runs} | {'compiled' if compiled else 'NumPy reference'} | "
+                    f"{np.median(times) * 1e6:.2f} us | "
+                    f"{np.percentile(times, 99) * 1e6:.2f} us | "
+                    f"{reference / np.median(times):.1f}x |"
+                )
+    lines += ["", "| one 1000-frame image run (best of 3) | NumPy reference | compiled |"]
+    lines.append("|---|---|---|")
+    for name in CONTROLLERS:
+        slow, fast = measured[(name, "run", False)], measured[(name, "run", True)]
+        lines.append(f"| {name} | {slow:.3f} s | {fast:.3f} s ({slow / fast:.2f}x) |")
     return "\n".join(lines)
 
 

@@ -112,17 +112,34 @@ def targets(measured: dict, quick: float, full: float | None) -> list[str]:
         ("one 1000-frame image run <= 0.3 s", single, 0.3, " s"),
         (
             "paper's law step per run, batch of 100 <= 1 us (median)",
-            float(np.median(step[(BATCH, True)])) * 1e6,
+            float(np.median(step[("published", BATCH, True)])) * 1e6,
             1.0,
             " us",
         ),
         (
             "paper's law step, single run <= 20 us (median)",
-            float(np.median(step[(1, True)])) * 1e6,
+            float(np.median(step[("published", 1, True)])) * 1e6,
             20.0,
             " us",
         ),
-        ("one 1000-frame image run, compiled law <= 0.2 s", step[("run", True)], 0.2, " s"),
+        (
+            "extended step per run, batch of 100 <= 1 us (median)",
+            float(np.median(step[("extended", BATCH, True)])) * 1e6,
+            1.0,
+            " us",
+        ),
+        (
+            "extended step, single run <= 20 us (median)",
+            float(np.median(step[("extended", 1, True)])) * 1e6,
+            20.0,
+            " us",
+        ),
+        (
+            "one 1000-frame image run, compiled paper's law <= 0.2 s",
+            step[("published", "run", True)],
+            0.2,
+            " s",
+        ),
         ("20-run batch <= 2 s", sweep["batched_s"], 2.0, " s"),
         ("`homovis reproduce --quick` <= 30 s", quick, 30.0, " s"),
     ]
