@@ -1,6 +1,6 @@
-"""The compiled controller steps (the paper's law: ``homovis.controllers.paper_law_kernel``;
-``extended``: ``homovis.controllers.extended_kernel``) against the NumPy references they
-replaced, and what that does to a whole image run.
+"""The compiled controller steps (``homovis.controllers.paper_law_kernel``, ``extended_kernel``,
+``epipolar_kernel``) against the NumPy references they replaced, and what that does to a whole
+image run.
 
 Run: ``python benchmarks/bench_controller_step.py``.  Both sides replay the same recorded
 frames (noisy image runs from the Fig. 4 start, 100 s at 10 frames/s) in the same process;
@@ -20,7 +20,7 @@ from homovis.controllers.registry import make_controller
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.sim.simulation import SimulationSettings, simulate
 
-CONTROLLERS = ("published", "extended")
+CONTROLLERS = ("published", "extended", "epipolar")
 BATCH = 100
 
 

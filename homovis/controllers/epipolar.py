@@ -35,6 +35,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from homovis.controllers import epipolar_kernel
 from homovis.controllers.interface import (
     Command,
     ControlContext,
@@ -48,7 +49,7 @@ from homovis.core.validation import require_bounds
 from homovis.generated import baselines
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 
-TURN, DRIVE, ROTATE = 1, 2, 3
+TURN, DRIVE, ROTATE = epipolar_kernel.TURN, epipolar_kernel.DRIVE, epipolar_kernel.ROTATE
 
 
 @dataclass(frozen=True)
@@ -144,11 +145,16 @@ class EpipolarSteering:
         The gains.
     runs : int
         Runs that share the clock.
+    compiled : bool
+        One compiled call per frame (``homovis.controllers.epipolar_kernel``); False: the
+        NumPy reference, which gives the same commands.
     """
 
-    def __init__(self, control: EpipolarControl, runs: int) -> None:
+    def __init__(self, control: EpipolarControl, runs: int, compiled: bool = True) -> None:
         self.control = control
-        self.phase = np.full(runs, TURN)
+        self.compiled = compiled
+        self.phase = np.full(runs, TURN, dtype=np.int64)
+        self._settings = epipolar_kernel.settings_vector(control)
         self.near_goal = None if control.near_goal is None else control.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:
@@ -166,6 +172,32 @@ class EpipolarSteering:
             finite.
         """
         c = self.control
+        v, omega, status, phase = self._compiled(frame) if self.compiled else self._reference(frame)
+        command = Command(v, omega, status, phase, no_desired(len(frame.h13)))
+        if self.near_goal is None:
+            return command
+        # it assumes no plane: the manoeuvre's own constant scales its pose estimate
+        assumed = self.near_goal.manoeuvre.n_z_over_d_if_unknown
+        return self.near_goal.apply(
+            frame, lambda: pose_from_frame(frame, c.alpha_x, assumed), command
+        )
+
+    def _compiled(self, frame: FrameRecord) -> tuple[np.ndarray, ...]:
+        """(v, omega, status, phase) from one call of the compiled step."""
+        h33, phi, phi_t = (
+            np.ascontiguousarray(a, dtype=float) for a in (frame.h33, frame.phi, frame.phi_t)
+        )
+        started = np.ascontiguousarray(frame.started, dtype=bool)
+        out = np.empty((2, len(h33)))
+        status, phase = np.empty(len(h33), np.int64), np.empty(len(h33), np.int64)
+        epipolar_kernel.epipolar_step(
+            self.phase, self._settings, started, h33, phi, phi_t, out, status, phase
+        )
+        return out[0], out[1], status, phase
+
+    def _reference(self, frame: FrameRecord) -> tuple[np.ndarray, ...]:
+        """(v, omega, status, phase) from the NumPy path."""
+        c = self.control
         a_t = -frame.phi_t
         a_c = wrap_half_turn(frame.phi - frame.phi_t)
         started = frame.started
@@ -182,12 +214,4 @@ class EpipolarSteering:
         v = np.select(chosen, [v_turn, np.clip(v_drive, -c.v_max, c.v_max)], v_rotate)
         omega = np.select(chosen, [omega_turn, omega_drive], omega_rotate)
         v, omega, status = guarded_commands(v, omega)
-        runs = len(frame.h13)
-        command = Command(v, omega, status, np.where(started, self.phase, 0), no_desired(runs))
-        if self.near_goal is None:
-            return command
-        # it assumes no plane: the manoeuvre's own constant scales its pose estimate
-        assumed = self.near_goal.manoeuvre.n_z_over_d_if_unknown
-        return self.near_goal.apply(
-            frame, lambda: pose_from_frame(frame, c.alpha_x, assumed), command
-        )
+        return v, omega, status, np.where(started, self.phase, 0)

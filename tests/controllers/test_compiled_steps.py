@@ -1,0 +1,176 @@
+"""The compiled controller steps (homovis.controllers.paper_law_kernel, extended_kernel,
+epipolar_kernel) against their NumPy references (``compiled=False``): the same commands,
+statuses, phases, desired outputs and diagnostics on recorded frame sequences, for every law
+and option of the paper's controller and for the other compiled controllers."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from homovis import generated
+from homovis.controllers import paper_law, paper_law_kernel
+from homovis.controllers.epipolar import EpipolarControl
+from homovis.controllers.extended import ExtendedControl
+from homovis.controllers.paper_law import Controller
+from homovis.controllers.trajectories import TrajectoryOptions
+from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
+from homovis.generated.phase_logic import PHASES
+from homovis.generated.statuses import Status
+from homovis.sim.simulation import SimulationSettings, simulate
+
+# 1e-12 is the issue's bound on the commands; the measured gap is printed by the tests.
+COMMAND_TOLERANCE = 1e-12
+PAPER_CASES = {
+    "published": {},
+    "rederived": {"controller": Controller(law="rederived")},
+    "offset camera": {
+        "controller": Controller(law="rederived", camera_offset=(0.3, -0.05)),
+        "camera_offset": (0.3, -0.05),
+    },
+    "g_t current, filtered rate": {
+        "trajectory": TrajectoryOptions(g_t_source="current", phi_t_rate="filtered"),
+    },
+    "finite-difference rate": {"trajectory": TrajectoryOptions(phi_t_rate="finite_difference")},
+    # |phi_t(T1)| of the five runs with the faults below: 20, 23, 6.6, 19, 19 deg; the
+    # fallback holds for the third (below 8.6 deg)
+    "phase-2 fallback for one run": {"trajectory": TrajectoryOptions(phi_t_min_rad=0.15)},
+    "saturated, stops at the target": {
+        "controller": Controller(v_max=0.3, omega_max=0.2),
+        "target_tolerance": (2.0, 0.01),
+    },
+}
+PAPER_STARTS_AND_FIG4 = np.vstack([starts_array(PAPER_STARTS), [[-5.0, -15.0, math.radians(5)]]])
+# the paper's starts, one where the paper's law runs away, one beside and one behind the target
+WIDE_STARTS = np.vstack(
+    [
+        starts_array(PAPER_STARTS),
+        [[-10.0, -13.89, math.radians(15.0)], [-8.0, -4.0, math.radians(60.0)]],
+        [[3.0, 6.0, math.radians(-10.0)]],
+    ]
+)
+OTHER_CASES = {
+    "extended": ExtendedControl(),
+    "extended, no near-goal manoeuvre, faster": ExtendedControl(near_goal=None, v_max=0.8, ell=4.0),
+    "epipolar": EpipolarControl(),
+    "epipolar, no near-goal manoeuvre": EpipolarControl(near_goal=None),
+}
+
+
+def _recorded(settings: SimulationSettings, starts: np.ndarray) -> list:
+    """The frames the controller was given over noisy image runs (sigma 0.5 px)."""
+    frames: list = []
+    simulate(
+        starts,
+        settings,
+        on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
+    )
+    return frames
+
+
+def _with_faults(frames: list, singular_at: int | None = None, wrong_h13_at: int | None = None):
+    """The frames with run 0's measurement lost (NaN) for 3 s, run 2 starting 2 s late, and
+    optionally
+    det L = 0 (h33 = 0, phi = 0) on run 1 or a wrong h13 of 3000 px on run 3 for 5 frames."""
+    faulty = []
+    for k, frame in enumerate(frames):
+        h13, h33, phi = frame.h13.copy(), frame.h33.copy(), frame.phi.copy()
+        phi_t, t = frame.phi_t.copy(), np.array(frame.t, float, copy=True)
+        if 100 <= k < 130:
+            h13[0] = h33[0] = phi[0] = phi_t[0] = np.nan
+        if singular_at is not None and singular_at <= k < singular_at + 5:
+            h33[1], phi[1] = 0.0, 0.0
+        if wrong_h13_at is not None and wrong_h13_at <= k < wrong_h13_at + 5:
+            h13[3] = 3000.0
+        t[2] -= 2.0  # FrameRecord.started is t >= 0
+        faulty.append(replace(frame, h13=h13, h33=h33, phi=phi, phi_t=phi_t, t=t))
+    return faulty
+
+
+def _replayed(settings: SimulationSettings, frames: list, compiled: bool) -> list:
+    law = settings.controller.start(len(frames[0].h13), settings.control_context())
+    law.compiled = compiled
+    return [law.step(frame) for frame in frames]
+
+
+def _largest_gap(compiled: list, reference: list) -> float:
+    """The largest |v| or |omega| difference; statuses, phases, desired outputs and
+    diagnostics must be equal (floats to 1e-12 relative)."""
+    gap = 0.0
+    for fast, slow in zip(compiled, reference, strict=True):
+        np.testing.assert_array_equal(fast.status, slow.status)
+        np.testing.assert_array_equal(fast.phase, slow.phase)
+        for fast_parts, slow_parts in (
+            (fast.desired, slow.desired),
+            (fast.diagnostics, slow.diagnostics),
+        ):
+            assert fast_parts.keys() == slow_parts.keys()
+            for name, value in fast_parts.items():
+                np.testing.assert_allclose(value, slow_parts[name], rtol=1e-12, atol=0)
+        for a, b in ((fast.v, slow.v), (fast.omega, slow.omega)):
+            gap = max(gap, float(np.max(np.abs(a - b))))
+    return gap
+
+
+def _statuses(commands: list) -> set[int]:
+    return {int(s) for command in commands for s in command.status}
+
+
+@pytest.mark.parametrize("case", PAPER_CASES, ids=list(PAPER_CASES))
+def test_the_compiled_paper_law_gives_the_references_commands(case):
+    settings = replace(
+        SimulationSettings(measurement="image", sigma_px=0.5, duration_s=90.0), **PAPER_CASES[case]
+    )
+    frames = _with_faults(_recorded(settings, PAPER_STARTS_AND_FIG4), singular_at=300)
+    compiled, reference = (_replayed(settings, frames, flag) for flag in (True, False))
+    gap = _largest_gap(compiled, reference)
+    print(f"{case}: largest command gap {gap:.3g}")
+    assert gap <= COMMAND_TOLERANCE, f"{case}: commands differ by {gap:.3g}"
+    assert {int(p) for c in reference for p in c.phase} == {0, 1, 2, 3}  # every phase
+    assert {Status.OK, Status.NON_FINITE} <= _statuses(reference)
+    if "offset" not in case:  # h33 = 0, phi = 0 is no singularity of the offset model's L
+        assert Status.SINGULAR in _statuses(reference)
+    if case == "saturated, stops at the target":
+        assert Status.TARGET_REACHED in _statuses(reference)
+
+
+@pytest.mark.parametrize("case", OTHER_CASES, ids=list(OTHER_CASES))
+def test_the_other_compiled_controllers_give_their_references_commands(case):
+    control = OTHER_CASES[case]
+    settings = SimulationSettings(
+        controller=control, measurement="image", sigma_px=0.5, duration_s=120.0
+    )
+    frames = _with_faults(_recorded(settings, WIDE_STARTS), wrong_h13_at=900)
+    compiled, reference = (_replayed(settings, frames, flag) for flag in (True, False))
+    gap = _largest_gap(compiled, reference)
+    print(f"{case}: largest command gap {gap:.3g}")
+    assert gap <= COMMAND_TOLERANCE, f"{case}: commands differ by {gap:.3g}"
+    assert {int(p) for c in reference for p in c.phase} == {0, 1, 2, 3}  # every phase
+    assert {Status.OK, Status.NON_FINITE} <= _statuses(reference)
+    if isinstance(control, ExtendedControl):  # the wrong h13 in the final phase saturates
+        saturated = np.concatenate([c.diagnostics["saturated"] for c in reference])
+        assert saturated.any() and not saturated.all()
+
+
+def test_the_paper_law_kernel_refuses_a_phase_table_it_does_not_implement(monkeypatch):
+    paper_law_kernel.check_phases()  # the generated table is the implemented one
+    changed = (PHASES[0]._replace(until="T2"), *PHASES[1:])
+    monkeypatch.setattr(paper_law_kernel, "PHASES", changed)
+    with pytest.raises(RuntimeError, match="derivation/phases.py changed"):
+        paper_law_kernel.check_phases()
+
+
+def test_a_law_the_kernel_does_not_know_runs_on_the_reference(monkeypatch):
+    monkeypatch.setitem(paper_law.CONTROL_LAWS, "added", generated.rigid)
+    settings = SimulationSettings(
+        controller=Controller(law="rederived"), measurement="image", sigma_px=0.5, duration_s=20.0
+    )
+    frames = _recorded(settings, PAPER_STARTS_AND_FIG4)
+    added = Controller(law="added").start(5, settings.control_context())
+    known = settings.controller.start(5, settings.control_context())
+    assert not added.compiled and known.compiled
+    for frame in frames:
+        np.testing.assert_array_equal(added.step(frame).v, known.step(frame).v)
