@@ -1,7 +1,12 @@
 """Numba compilation for the runtime's kernels: one decorator, cached on disk.
 
 ``jit`` compiles in nopython mode without the GIL and caches the machine code beside the
-module (the first import on a fresh checkout compiles; later imports load).  The functions of
+module (the first import on a fresh checkout compiles; later imports load).  Arithmetic
+follows NumPy's IEEE rules (``error_model="numpy"``): a division by zero gives inf or NaN,
+which the kernels' finite checks turn into a status, never an exception half-way through a
+batch (Numba's default raises ``ZeroDivisionError``).  Numba keys its cache on the source
+file of each kernel, not on these options: after changing them, delete the ``*.nbi`` and
+``*.nbc`` files under ``homovis/`` (a fresh clone has none).  The functions of
 ``homovis.generated`` compile as they are: their ``xp`` argument defaults to NumPy, whose
 scalar functions Numba provides, so a kernel calls ``jit(generated.module.function)`` and the
 expressions are never written a second time.
@@ -30,4 +35,5 @@ def jit(function: _Function) -> _Function:
     callable
         The compiled dispatcher (callable from Python and from other compiled functions).
     """
-    return numba.njit(cache=True, nogil=True)(function)  # type: ignore[return-value]
+    compiled = numba.njit(cache=True, nogil=True, error_model="numpy")
+    return compiled(function)  # type: ignore[return-value]
