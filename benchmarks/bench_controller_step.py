@@ -1,5 +1,6 @@
 """The compiled controller steps (``homovis.controllers.paper_law_kernel``, ``extended_kernel``,
-``epipolar_kernel``) against the NumPy references they replaced, and what that does to a whole
+``epipolar_kernel``, ``pose_regulation_kernel``) against the NumPy references they replaced,
+and what that does to a whole
 image run.
 
 Run: ``python benchmarks/bench_controller_step.py``.  Both sides replay the same recorded
@@ -20,7 +21,7 @@ from homovis.controllers.registry import make_controller
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.sim.simulation import SimulationSettings, simulate
 
-CONTROLLERS = ("published", "extended", "epipolar")
+CONTROLLERS = ("published", "extended", "epipolar", "decomposition")
 BATCH = 100
 
 

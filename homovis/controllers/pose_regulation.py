@@ -30,6 +30,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from homovis.controllers import pose_regulation_kernel
 from homovis.controllers.interface import (
     Command,
     ControlContext,
@@ -175,11 +176,18 @@ class PoseRegulation:
         The gains.
     camera_offset : tuple of float
         The camera's (forward, lateral) offset from the axle [m].
+    compiled : bool
+        The regulator in one compiled call per frame (``pose_regulation_kernel``); False:
+        ``PoseRegulator.command``, the NumPy reference, which gives the same commands.
     """
 
-    def __init__(self, regulator: PoseRegulator, camera_offset: tuple[float, float]) -> None:
+    def __init__(
+        self, regulator: PoseRegulator, camera_offset: tuple[float, float], compiled: bool = True
+    ) -> None:
         self.regulator = regulator
         self.camera_offset = camera_offset
+        self.compiled = compiled
+        self._settings = pose_regulation_kernel.settings_vector(regulator)
         self.near_goal = None if regulator.near_goal is None else regulator.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:
@@ -213,12 +221,22 @@ class PoseRegulation:
         else:  # the manoeuvre's runs need no decomposition
             pose, diagnostics["wrong_solution"] = self._decomposed(frame, frame.started & ~parked)
         finite = np.isfinite(pose).all(-1)
-        v, omega = self.regulator.command(np.where(finite[:, None], pose, 0.0))
+        v, omega = self._command(np.where(finite[:, None], pose, 0.0))
         v, omega, status = guarded_commands(v, omega, finite | parked, Status.BAD_HOMOGRAPHY)
         command = Command(v, omega, status, np.ones(runs, int), no_desired(runs), diagnostics)
         if self.near_goal is None:
             return command
         return self.near_goal.override(command, parked, parked_pose)
+
+    def _command(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(v, omega) of the regulator at finite poses: compiled, or the NumPy reference."""
+        if not self.compiled:
+            return self.regulator.command(pose)
+        out = np.empty((2, len(pose)))
+        pose_regulation_kernel.regulate(
+            np.ascontiguousarray(pose, dtype=float), self._settings, out
+        )
+        return out[0], out[1]
 
     def _planar_pose(self, frame: FrameRecord) -> np.ndarray:
         """The pose the near-goal manoeuvre steers by for the decomposition: the planar estimate

@@ -1,7 +1,8 @@
 """The compiled controller steps (homovis.controllers.paper_law_kernel, extended_kernel,
-epipolar_kernel) against their NumPy references (``compiled=False``): the same commands,
-statuses, phases, desired outputs and diagnostics on recorded frame sequences, for every law
-and option of the paper's controller and for the other compiled controllers."""
+epipolar_kernel, pose_regulation_kernel) against their NumPy references (``compiled=False``):
+the same commands, statuses, phases, desired outputs and diagnostics on recorded frame
+sequences, for every law and option of the paper's controller and for the other compiled
+controllers."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from homovis.controllers import paper_law, paper_law_kernel
 from homovis.controllers.epipolar import EpipolarControl
 from homovis.controllers.extended import ExtendedControl
 from homovis.controllers.paper_law import Controller
+from homovis.controllers.pose_regulation import PoseRegulator
 from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
 from homovis.generated.phase_logic import PHASES
@@ -57,6 +59,8 @@ OTHER_CASES = {
     "extended, no near-goal manoeuvre, faster": ExtendedControl(near_goal=None, v_max=0.8, ell=4.0),
     "epipolar": EpipolarControl(),
     "epipolar, no near-goal manoeuvre": EpipolarControl(near_goal=None),
+    "decomposition": PoseRegulator(),
+    "pose-oracle, no near-goal manoeuvre": PoseRegulator(source="oracle", near_goal=None),
 }
 
 
@@ -78,15 +82,16 @@ def _with_faults(frames: list, singular_at: int | None = None, wrong_h13_at: int
     faulty = []
     for k, frame in enumerate(frames):
         h13, h33, phi = frame.h13.copy(), frame.h33.copy(), frame.phi.copy()
-        phi_t, t = frame.phi_t.copy(), np.array(frame.t, float, copy=True)
+        phi_t, t, H = frame.phi_t.copy(), np.array(frame.t, float, copy=True), frame.H.copy()
         if 100 <= k < 130:
             h13[0] = h33[0] = phi[0] = phi_t[0] = np.nan
+            H[0] = np.nan
         if singular_at is not None and singular_at <= k < singular_at + 5:
             h33[1], phi[1] = 0.0, 0.0
         if wrong_h13_at is not None and wrong_h13_at <= k < wrong_h13_at + 5:
             h13[3] = 3000.0
         t[2] -= 2.0  # FrameRecord.started is t >= 0
-        faulty.append(replace(frame, h13=h13, h33=h33, phi=phi, phi_t=phi_t, t=t))
+        faulty.append(replace(frame, h13=h13, h33=h33, phi=phi, phi_t=phi_t, t=t, H=H))
     return faulty
 
 
@@ -148,8 +153,10 @@ def test_the_other_compiled_controllers_give_their_references_commands(case):
     gap = _largest_gap(compiled, reference)
     print(f"{case}: largest command gap {gap:.3g}")
     assert gap <= COMMAND_TOLERANCE, f"{case}: commands differ by {gap:.3g}"
-    assert {int(p) for c in reference for p in c.phase} == {0, 1, 2, 3}  # every phase
-    assert {Status.OK, Status.NON_FINITE} <= _statuses(reference)
+    phased = not isinstance(control, PoseRegulator)  # the regulator has one phase
+    assert {int(p) for c in reference for p in c.phase} == ({0, 1, 2, 3} if phased else {1})
+    lost = {"decomposition": Status.BAD_HOMOGRAPHY, "pose-oracle": Status.OK}
+    assert {Status.OK, lost.get(control.name, Status.NON_FINITE)} <= _statuses(reference)
     if isinstance(control, ExtendedControl):  # the wrong h13 in the final phase saturates
         saturated = np.concatenate([c.diagnostics["saturated"] for c in reference])
         assert saturated.any() and not saturated.all()
