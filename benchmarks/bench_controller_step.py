@@ -1,7 +1,6 @@
 """The compiled controller steps (``homovis.controllers.paper_law_kernel``, ``extended_kernel``,
 ``epipolar_kernel``, ``pose_regulation_kernel``) against the NumPy references they replaced,
-and what that does to a whole
-image run.
+and what that does to a whole image run.
 
 Run: ``python benchmarks/bench_controller_step.py``.  Both sides replay the same recorded
 frames (noisy image runs from the Fig. 4 start, 100 s at 10 frames/s) in the same process;
