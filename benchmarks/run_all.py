@@ -70,10 +70,24 @@ def reproduce_wall_time(quick: bool) -> float:
         return time.perf_counter() - began
 
 
+def step_rows(step: dict) -> list[tuple[str, float, float, str]]:
+    """The compiled controller steps' targets (issue 33): medians per run and frame [us]."""
+    import numpy as np
+    from bench_controller_step import BATCH, CONTROLLERS
+
+    rows = []
+    for name in CONTROLLERS:
+        batched = 3.0 if name == "decomposition" else 1.0
+        for runs, bound, what in ((BATCH, batched, f"batch of {BATCH}"), (1, 20.0, "single run")):
+            median = float(np.median(step[(name, runs, True)])) * 1e6
+            rows.append(
+                (f"{name} step per run, {what} <= {bound:g} us (median)", median, bound, " us")
+            )
+    return rows
+
+
 def targets(measured: dict, quick: float, full: float | None) -> list[str]:
     """The performance targets (issue 19) with this run's figures, met or missed."""
-    import numpy as np
-    from bench_controller_step import BATCH
     from bench_scale import worst_peak_gib
     from bench_vision_frame import BATCHED_ROW, frame_row
 
@@ -110,30 +124,7 @@ def targets(measured: dict, quick: float, full: float | None) -> list[str]:
             " ms",
         ),
         ("one 1000-frame image run <= 0.3 s", single, 0.3, " s"),
-        (
-            "paper's law step per run, batch of 100 <= 1 us (median)",
-            float(np.median(step[("published", BATCH, True)])) * 1e6,
-            1.0,
-            " us",
-        ),
-        (
-            "paper's law step, single run <= 20 us (median)",
-            float(np.median(step[("published", 1, True)])) * 1e6,
-            20.0,
-            " us",
-        ),
-        (
-            "extended step per run, batch of 100 <= 1 us (median)",
-            float(np.median(step[("extended", BATCH, True)])) * 1e6,
-            1.0,
-            " us",
-        ),
-        (
-            "extended step, single run <= 20 us (median)",
-            float(np.median(step[("extended", 1, True)])) * 1e6,
-            20.0,
-            " us",
-        ),
+        *step_rows(step),
         (
             "one 1000-frame image run, compiled paper's law <= 0.2 s",
             step[("published", "run", True)],

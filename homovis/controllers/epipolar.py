@@ -45,6 +45,7 @@ from homovis.controllers.interface import (
 )
 from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.core.angles import wrap_half_turn
+from homovis.core.compiled import field_vector
 from homovis.core.validation import require_bounds
 from homovis.generated import baselines
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
@@ -154,7 +155,7 @@ class EpipolarSteering:
         self.control = control
         self.compiled = compiled
         self.phase = np.full(runs, TURN, dtype=np.int64)
-        self._settings = epipolar_kernel.settings_vector(control)
+        self._settings = field_vector(control, epipolar_kernel.SETTINGS)
         self.near_goal = None if control.near_goal is None else control.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:

@@ -89,19 +89,3 @@ def epipolar_step(
         out[0, r], out[1, r] = v, omega
         status[r] = code
         shown_phase[r] = phase[r] if started[r] else 0
-
-
-def settings_vector(control) -> np.ndarray:
-    """The settings of ``epipolar_step`` from an ``EpipolarControl``.
-
-    Parameters
-    ----------
-    control : EpipolarControl
-        The gains and tolerances.
-
-    Returns
-    -------
-    numpy.ndarray
-        In the order of ``SETTINGS``.
-    """
-    return np.array([float(getattr(control, name)) for name in SETTINGS])

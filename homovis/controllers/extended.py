@@ -63,6 +63,7 @@ from homovis.controllers.interface import (
     saturation_scale,
 )
 from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
+from homovis.core.compiled import field_vector
 from homovis.core.validation import InputError, require_bounds, require_in_range
 from homovis.generated import extended as laws
 from homovis.generated import extended_phases as switching
@@ -288,7 +289,7 @@ class ExtendedSteering:
         self.control = control
         self.compiled = compiled
         self.phase = np.full(runs, WAITING, dtype=np.int64)
-        self._settings = extended_kernel.settings_vector(control)
+        self._settings = field_vector(control, extended_kernel.SETTINGS)
         self.near_goal = None if control.near_goal is None else control.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:

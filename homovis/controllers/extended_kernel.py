@@ -132,19 +132,3 @@ def extended_step(
         out[0, r], out[1, r], out[2, r] = v / scale, omega / scale, heading
         out[3, r] = 1.0 if scale > SATURATED else 0.0
         status[r] = code
-
-
-def settings_vector(control) -> np.ndarray:
-    """The settings of ``extended_step`` from an ``ExtendedControl``.
-
-    Parameters
-    ----------
-    control : ExtendedControl
-        The gains and thresholds.
-
-    Returns
-    -------
-    numpy.ndarray
-        In the order of ``SETTINGS``.
-    """
-    return np.array([float(getattr(control, name)) for name in SETTINGS])

@@ -40,6 +40,7 @@ from homovis.controllers.interface import (
 )
 from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.core.angles import wrap_angle
+from homovis.core.compiled import field_vector
 from homovis.core.validation import InputError, require_bounds, require_finite
 from homovis.generated import baselines, offset
 from homovis.generated.statuses import Status
@@ -187,7 +188,7 @@ class PoseRegulation:
         self.regulator = regulator
         self.camera_offset = camera_offset
         self.compiled = compiled
-        self._settings = pose_regulation_kernel.settings_vector(regulator)
+        self._settings = field_vector(regulator, pose_regulation_kernel.SETTINGS)
         self.near_goal = None if regulator.near_goal is None else regulator.near_goal.start()
 
     def step(self, frame: FrameRecord) -> Command:

@@ -47,19 +47,3 @@ def regulate(pose: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
         if alpha == 0.0:
             alpha = TINY
         out[0, r], out[1, r] = _law(rho, alpha, psi, gain, s[K_ALPHA], s[H_PSI])
-
-
-def settings_vector(regulator) -> np.ndarray:
-    """The gains of ``regulate`` from a ``PoseRegulator``.
-
-    Parameters
-    ----------
-    regulator : PoseRegulator
-        The gains.
-
-    Returns
-    -------
-    numpy.ndarray
-        In the order of ``SETTINGS``.
-    """
-    return np.array([float(getattr(regulator, name)) for name in SETTINGS])

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 import numba
+import numpy as np
 
 _Function = TypeVar("_Function", bound=Callable[..., Any])
 
@@ -37,3 +38,21 @@ def jit(function: _Function) -> _Function:
     """
     compiled = numba.njit(cache=True, nogil=True, error_model="numpy")
     return compiled(function)  # type: ignore[return-value]
+
+
+def field_vector(settings: Any, names: tuple[str, ...]) -> np.ndarray:
+    """The fields ``names`` of a settings object as one float vector (a kernel's settings).
+
+    Parameters
+    ----------
+    settings : object
+        A settings dataclass (e.g. ``ExtendedControl``).
+    names : tuple of str
+        The attributes, in the kernel's order.
+
+    Returns
+    -------
+    numpy.ndarray
+        (len(names),) the values as floats.
+    """
+    return np.array([float(getattr(settings, name)) for name in names])
