@@ -99,3 +99,23 @@ def sample(names, n, seed):
 @pytest.fixture
 def field_sample():
     return sample
+
+
+# The longest files first.  With two workers the long studies then start at once and the short
+# tests fill in around them; collected in name order, a long group that starts last leaves the
+# other worker idle at the end of the run.
+LONG_FIRST = (
+    "tests/end_to_end/test_reproduce.py",
+    "tests/end_to_end/test_docs.py",
+    "tests/end_to_end/test_notebooks.py",
+    "tests/images/test_tracking.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    def rank(item) -> int:
+        return next(
+            (k for k, p in enumerate(LONG_FIRST) if item.nodeid.startswith(p)), len(LONG_FIRST)
+        )
+
+    items.sort(key=rank)  # stable: the rest keeps its order
