@@ -18,7 +18,7 @@ import numpy as np
 
 from homovis.controllers.registry import make_controller
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.sim.simulation import SimulationSettings, simulate
+from homovis.sim.simulation import SimulationSettings, frames_given, simulate
 
 CONTROLLERS = ("published", "extended", "epipolar", "decomposition")
 BATCH = 100
@@ -33,13 +33,7 @@ def settings_of(name: str) -> SimulationSettings:
 
 def recorded_frames(settings: SimulationSettings, runs: int) -> list:
     """What the law was given on every frame of ``runs`` runs from the Fig. 4 start."""
-    frames: list = []
-    simulate(
-        np.broadcast_to(np.asarray(FIG4_START), (runs, 3)),
-        settings,
-        on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
-    )
-    return frames
+    return frames_given(np.broadcast_to(np.asarray(FIG4_START), (runs, 3)), settings)
 
 
 def step_times(settings: SimulationSettings, frames: list, compiled: bool) -> np.ndarray:

@@ -20,7 +20,7 @@ import numpy as np
 
 from homovis.controllers.registry import make_controller
 from homovis.experiments.tracking import random_starts
-from homovis.sim.simulation import SimulationSettings, simulate
+from homovis.sim.simulation import SimulationSettings, frames_given
 from homovis.vision.decomposition import decompose, decompose_runs
 
 
@@ -35,13 +35,7 @@ def recorded_frames(runs: int) -> list:
         estimator="robust",
         duration_s=20.0,
     )
-    frames: list = []
-    simulate(
-        random_starts(runs, seed=3),
-        settings,
-        on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
-    )
-    return frames
+    return frames_given(random_starts(runs, seed=3), settings)
 
 
 def per_run_loop(frame, law) -> None:

@@ -463,6 +463,34 @@ def simulate(
     return _joined(alone, settings, seeds, scene)
 
 
+def frames_given(
+    starts: np.ndarray | tuple[float, float, float], settings: SimulationSettings
+) -> list[FrameRecord]:
+    """What the controller's step was given on every frame of a simulation, in order (frames
+    whose command was held are left out): replayed through a fresh controller they give the
+    run's commands again, so another implementation of a step can be compared on them.
+
+    Parameters
+    ----------
+    starts : array_like
+        (3,) or (R, 3) start poses: x [m], z [m], phi [rad].
+    settings : SimulationSettings
+        The run's settings (its seeds are ``settings.seed + i``).
+
+    Returns
+    -------
+    list of FrameRecord
+        One per frame the controller stepped on, every run of the batch in each.
+    """
+    frames: list[FrameRecord] = []
+    simulate(
+        starts,
+        settings,
+        on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
+    )
+    return frames
+
+
 def _run(
     pose: np.ndarray,
     settings: SimulationSettings,

@@ -22,7 +22,7 @@ from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
 from homovis.generated.phase_logic import PHASES
 from homovis.generated.statuses import Status
-from homovis.sim.simulation import SimulationSettings, simulate
+from homovis.sim.simulation import SimulationSettings, frames_given
 
 # 1e-12 is the issue's bound on the commands; the measured gap is printed by the tests.
 COMMAND_TOLERANCE = 1e-12
@@ -62,17 +62,6 @@ OTHER_CASES = {
     "decomposition": PoseRegulator(),
     "pose-oracle, no near-goal manoeuvre": PoseRegulator(source="oracle", near_goal=None),
 }
-
-
-def _recorded(settings: SimulationSettings, starts: np.ndarray) -> list:
-    """The frames the controller was given over noisy image runs (sigma 0.5 px)."""
-    frames: list = []
-    simulate(
-        starts,
-        settings,
-        on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
-    )
-    return frames
 
 
 def _with_faults(frames: list, singular_at: int | None = None, wrong_h13_at: int | None = None):
@@ -129,7 +118,7 @@ def test_the_compiled_paper_law_gives_the_references_commands(case):
     settings = replace(
         SimulationSettings(measurement="image", sigma_px=0.5, duration_s=90.0), **PAPER_CASES[case]
     )
-    frames = _with_faults(_recorded(settings, PAPER_STARTS_AND_FIG4), singular_at=300)
+    frames = _with_faults(frames_given(PAPER_STARTS_AND_FIG4, settings), singular_at=300)
     compiled, reference = (_replayed(settings, frames, flag) for flag in (True, False))
     gap = _largest_gap(compiled, reference)
     print(f"{case}: largest command gap {gap:.3g}")
@@ -148,7 +137,7 @@ def test_the_other_compiled_controllers_give_their_references_commands(case):
     settings = SimulationSettings(
         controller=control, measurement="image", sigma_px=0.5, duration_s=120.0
     )
-    frames = _with_faults(_recorded(settings, WIDE_STARTS), wrong_h13_at=900)
+    frames = _with_faults(frames_given(WIDE_STARTS, settings), wrong_h13_at=900)
     compiled, reference = (_replayed(settings, frames, flag) for flag in (True, False))
     gap = _largest_gap(compiled, reference)
     print(f"{case}: largest command gap {gap:.3g}")
@@ -175,7 +164,7 @@ def test_a_law_the_kernel_does_not_know_runs_on_the_reference(monkeypatch):
     settings = SimulationSettings(
         controller=Controller(law="rederived"), measurement="image", sigma_px=0.5, duration_s=20.0
     )
-    frames = _recorded(settings, PAPER_STARTS_AND_FIG4)
+    frames = frames_given(PAPER_STARTS_AND_FIG4, settings)
     added = Controller(law="added").start(5, settings.control_context())
     known = settings.controller.start(5, settings.control_context())
     assert not added.compiled and known.compiled

@@ -12,7 +12,7 @@ import pytest
 from homovis.controllers import pose_regulation
 from homovis.controllers.registry import make_controller
 from homovis.experiments.closed_loop import FIG4_START, PAPER_STARTS, starts_array
-from homovis.sim.simulation import SimulationSettings, simulate
+from homovis.sim.simulation import SimulationSettings, frames_given
 from homovis.vision import decomposition_kernels as kernels
 from homovis.vision.decomposition import decompose, decompose_runs
 
@@ -133,13 +133,8 @@ def _recorded_frames(starts: np.ndarray | None = None, **changes) -> list:
         estimator="robust",
         duration_s=40.0,
     )
-    frames: list = []
-    simulate(
-        np.broadcast_to(np.asarray(FIG4_START), (4, 3)) if starts is None else starts,
-        replace(settings, **changes),
-        on_frame=lambda sample: frames.extend([] if sample.given is None else [sample.given]),
-    )
-    return frames
+    chosen = np.broadcast_to(np.asarray(FIG4_START), (4, 3)) if starts is None else starts
+    return frames_given(chosen, replace(settings, **changes))
 
 
 def test_the_batched_step_chooses_as_the_per_run_reference_on_recorded_frames():
