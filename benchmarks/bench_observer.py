@@ -1,11 +1,11 @@
 """The observer's cost per frame (``homovis.sim.observer``), measured in one run.
 
-Run: ``python benchmarks/bench_observer.py``.  The NumPy filter's ``step`` on a recorded
-sequence of image frames (the first 300 frames of ``extended`` from Fig. 4's start at 0.3 px),
-for one run and for a batch of 100, against the measurement of the same frames (the front
-end's cost, the obvious thing to compare with); and the emitted C model (prediction with F
-and measurement with M, ``benchmarks/c/bench_observer.c``, -O2), the part of a step the C
-library holds (its covariance update is NumPy only).
+Run: ``python benchmarks/bench_observer.py``.  The filter's ``step``, compiled
+(``homovis.sim.observer_kernel``, the default) and the NumPy reference, on a recorded sequence
+of image frames (the first 300 frames of ``extended`` from Fig. 4's start at 0.3 px), for one
+run and for a batch of 100, against the measurement of the same frames (the front end's cost,
+the obvious thing to compare with); and the emitted C model (prediction with F and measurement
+with M, ``benchmarks/c/bench_observer.c``, -O2), the part of a step the C library holds.
 """
 
 from __future__ import annotations
@@ -44,12 +44,16 @@ def _recorded(runs: int):
     return settings, frames, result, measuring
 
 
-def numpy_us_per_run(runs: int) -> tuple[float, float, float]:
-    """(median, p99) of the filter's step per run [us], and the measurement's per run [us]."""
-    settings, frames, result, measuring = _recorded(runs)
-    controller = settings.controller
+def step_us_per_run(recorded, compiled: bool) -> tuple[float, float]:
+    """(median, p99) of the filter's step per run and frame [us] on ``_recorded``'s frames."""
+    settings, frames, result, _ = recorded
+    controller, runs = settings.controller, len(result.seeds)
     observer = MeasurementFilter(
-        runs, controller.alpha_x, assumed_inverse_depth(controller), settings.period_s
+        runs,
+        controller.alpha_x,
+        assumed_inverse_depth(controller),
+        settings.period_s,
+        compiled=compiled,
     )
     spent = []
     for k, frame in enumerate(frames):
@@ -58,7 +62,7 @@ def numpy_us_per_run(runs: int) -> tuple[float, float, float]:
         observer.step(frame, *command)
         spent.append(time.perf_counter() - began)
     per_run = np.array(spent[1:]) / runs * 1e6
-    return float(np.median(per_run)), float(np.percentile(per_run, 99)), measuring / runs * 1e6
+    return float(np.median(per_run)), float(np.percentile(per_run, 99))
 
 
 def c_ns_per_call() -> float:
@@ -75,11 +79,14 @@ def main() -> None:
         "|---|---|---|---|",
     ]
     for runs in (1, 100):
-        median, p99, measuring = numpy_us_per_run(runs)
-        rows.append(
-            f"| NumPy filter step, batch of {runs} | {median:.1f} us | {p99:.1f} us | "
-            f"{measuring:.0f} us ({median / measuring:.2f}) |"
-        )
+        recorded = _recorded(runs)
+        measuring = recorded[-1] / runs * 1e6
+        for compiled, name in ((True, "compiled"), (False, "NumPy")):
+            median, p99 = step_us_per_run(recorded, compiled)
+            rows.append(
+                f"| {name} filter step, batch of {runs} | {median:.1f} us | {p99:.1f} us | "
+                f"{measuring:.0f} us ({median / measuring:.2f}) |"
+            )
     c = c_ns_per_call()
     rows.append(
         f"| emitted C model (F and M) | {c:.0f} ns | | |" if c else "| C: no compiler | | | |"

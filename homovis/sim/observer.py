@@ -39,6 +39,7 @@ from homovis.core.validation import InputError
 from homovis.generated import extended as derived_extended
 from homovis.generated import observer as derived
 from homovis.generated.statuses import Status
+from homovis.sim import observer_kernel
 from homovis.sim.frame_outputs import Outputs
 
 # none: each frame's measurement; ekf: the filter's; ekf-depth: the filter's, in the units of
@@ -106,6 +107,9 @@ class MeasurementFilter:
         Hand the controller the measurement a plane at its assumed n_z / d would give for the
         estimated position (its x_hat, z_hat are then the estimated metres, whatever it
         assumes); False: y(s) itself.
+    compiled : bool
+        Run each frame as one compiled call (``homovis.sim.observer_kernel``); False: the
+        NumPy reference below.
     """
 
     def __init__(
@@ -117,6 +121,7 @@ class MeasurementFilter:
         noise_scale: float = 1.0,
         process: ProcessNoise | None = None,
         rescale: bool = False,
+        compiled: bool = True,
     ) -> None:
         self.alpha_x, self.c_s0, self.period_s = alpha_x, c_s, period_s
         self.rescale = rescale
@@ -129,6 +134,8 @@ class MeasurementFilter:
         self.gated = np.zeros(runs, bool)
         self.gated_in_a_row = np.zeros(runs, int)
         self.restarts = np.zeros(runs, int)
+        self.compiled = compiled
+        self._constants = self._settings()
 
     def step(self, seen: Outputs, v: np.ndarray, omega: np.ndarray) -> Outputs:
         """One frame: predict with the (v, omega) applied since the last, update, report.
@@ -145,6 +152,8 @@ class MeasurementFilter:
         Outputs
             ``seen`` with h13, h33, phi, phi_t of the filtered state where the filter runs.
         """
+        if self.compiled:
+            return self._compiled_step(seen, v, omega)
         self._predict(v, omega)
         fresh = np.isin(seen.status, (Status.OK, Status.PHI_T_HELD))
         self._start(seen, fresh & ~self.started)
@@ -165,6 +174,62 @@ class MeasurementFilter:
             phi=np.where(keep, y[:, 2], seen.phi),
             phi_t=np.where(keep, y[:, 3], seen.phi_t),
         )
+
+    def _compiled_step(self, seen: Outputs, v: np.ndarray, omega: np.ndarray) -> Outputs:
+        """``step`` as one call of ``observer_kernel.filter_step``."""
+        measured = np.stack([seen.h13, seen.h33, seen.phi, seen.phi_t], -1).astype(float)
+        rms = seen.plane_rms_px
+        frame = (
+            measured,
+            np.asarray(seen.status, np.int64),
+            np.asarray(seen.epipoles_reliable, bool),
+            np.full(len(measured), np.nan) if rms is None else np.asarray(rms, float),
+        )
+        handed = np.empty_like(measured)
+        observer_kernel.filter_step(
+            self._arrays(), frame, _float(v), _float(omega), self._constants, *_TABLE, handed
+        )
+        h13, h33, phi, phi_t = np.ascontiguousarray(handed.T)
+        return replace(seen, h13=h13, h33=h33, phi=phi, phi_t=phi_t)
+
+    def _arrays(self) -> tuple:
+        """The arrays the kernel updates in place, in its order."""
+        return (
+            self.state,
+            self.P,
+            self.started,
+            self.nis,
+            self.measured_count,
+            self.gated,
+            self.gated_in_a_row,
+            self.restarts,
+        )
+
+    def _settings(self) -> np.ndarray:
+        """The kernel's constants, in the order of ``observer_kernel.SETTINGS``."""
+        q = self.process
+        values = {
+            "alpha_x": self.alpha_x,
+            "c_s0": self.c_s0,
+            "period_s": self.period_s,
+            "noise_scale": self.noise_scale,
+            "position_m": q.position_m,
+            "heading_rad": q.heading_rad,
+            "slip": q.slip,
+            "inverse_depth": q.inverse_depth,
+            "rescale": float(self.rescale),
+            "current_image_share": CURRENT_IMAGE_SHARE,
+            "rms_per_sigma": RMS_PER_SIGMA,
+            "sigma_floor_px": SIGMA_FLOOR_PX,
+            "gate_3": GATE[3],
+            "gate_4": GATE[4],
+            "rescale_from": RESCALE_FROM,
+            "rescale_by": RESCALE_BY,
+            "restart_after_gated": RESTART_AFTER_GATED,
+            "nearest_m": SENSITIVITY_DISTANCES_M[0],
+            "farthest_m": SENSITIVITY_DISTANCES_M[-1],
+        }
+        return np.array([float(values[name]) for name in observer_kernel.SETTINGS])
 
     def _predict(self, v: np.ndarray, omega: np.ndarray) -> None:
         if not self.started.any():
@@ -284,6 +349,17 @@ class MeasurementFilter:
             "observer_gated": self.gated.copy(),
             "observer_restarts": self.restarts.copy(),
         }
+
+
+def _float(values: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(values, float)
+
+
+# the sensitivity table as the kernel reads it: log distances, (4, n) errors per pixel
+_TABLE = (
+    np.log(SENSITIVITY_DISTANCES_M),
+    np.array([SENSITIVITY[name] for name in ("h13", "h33", "phi", "phi_t")]),
+)
 
 
 def _columns(entries, runs: int) -> np.ndarray:
