@@ -6,7 +6,9 @@ follows NumPy's IEEE rules (``error_model="numpy"``): a division by zero gives i
 which the kernels' finite checks turn into a status, never an exception half-way through a
 batch (Numba's default raises ``ZeroDivisionError``).  Numba keys its cache on the source
 file of each kernel, not on these options: after changing them, delete the ``*.nbi`` and
-``*.nbc`` files under ``homovis/`` (a fresh clone has none).  The functions of
+``*.nbc`` files under ``homovis/`` (a fresh clone has none).  A kernel compiled without the GIL
+can share a batch among threads: ``over_runs`` splits the runs into one contiguous range per
+core.  The functions of
 ``homovis.generated`` compile as they are: their ``xp`` argument defaults to NumPy, whose
 scalar functions Numba provides, so a kernel calls ``jit(generated.module.function)`` and the
 expressions are never written a second time.
@@ -14,7 +16,10 @@ expressions are never written a second time.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
 from typing import Any, TypeVar
 
 import numba
@@ -56,3 +61,38 @@ def field_vector(settings: Any, names: tuple[str, ...]) -> np.ndarray:
         (len(names),) the values as floats.
     """
     return np.array([float(getattr(settings, name)) for name in names])
+
+
+# Below this many runs a batch is one call: handing a range to a thread costs tens of µs.
+THREADED_FROM_RUNS = 8
+
+
+@cache
+def _pool() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(max_workers=len(os.sched_getaffinity(0)))
+
+
+def over_runs(kernel: Callable[..., Any], runs: int, *args: Any) -> None:
+    """``kernel((first, stop), *args)`` over ranges that cover ``runs``, one per core, on
+    threads (one call below ``THREADED_FROM_RUNS``).
+
+    The kernel must hold no GIL (``jit`` compiles so) and write only its range's rows; the
+    result is then the same however the runs are split.
+
+    Parameters
+    ----------
+    kernel : callable
+        A compiled kernel whose first argument is the (first, stop) range of runs.
+    runs : int
+        The batch's size.
+    *args
+        The kernel's other arguments.
+    """
+    workers = _pool()._max_workers
+    if runs < THREADED_FROM_RUNS or workers == 1:
+        kernel((0, runs), *args)
+        return
+    bounds = [round(runs * k / workers) for k in range(workers + 1)]
+    ranges = [(a, b) for a, b in zip(bounds, bounds[1:], strict=False) if b > a]
+    for done in [_pool().submit(kernel, chunk, *args) for chunk in ranges]:
+        done.result()

@@ -54,12 +54,31 @@ def rotation(phi: np.ndarray | float) -> np.ndarray:
 
 
 @jit
-def _project(
+def project_points(
     points: np.ndarray, poses: np.ndarray, K: np.ndarray, width: float, height: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels (F, n, 2) and visibility (F, n) of points (n, 3) from poses (F, 3): the point in
-    the camera frame is R(phi) (P - (x, 0, z)) (eq. 1), its pixel K times it over its depth;
-    NaN and not visible behind the camera (depth <= 1e-9 m)."""
+    """The projection of ``Camera.project``, compiled, without the checks: the point in the
+    camera frame is R(phi) (P - (x, 0, z)) (eq. 1), its pixel K times it over its depth; NaN and
+    not visible behind the camera (depth <= 1e-9 m).
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        (n, 3) points in the target camera's frame [m].
+    poses : numpy.ndarray
+        (F, 3) camera poses x [m], z [m], phi [rad], C-contiguous.
+    K : numpy.ndarray
+        (3, 3) the calibration matrix [px].
+    width, height : float
+        The image size [px].
+
+    Returns
+    -------
+    pixels : numpy.ndarray
+        (F, n, 2) [px], centred on the principal point.
+    visible : numpy.ndarray of bool
+        (F, n): in front of the camera and inside the image.
+    """
     pixels = np.full((poses.shape[0], points.shape[0], 2), np.nan)
     visible = np.zeros((poses.shape[0], points.shape[0]), np.bool_)
     for f in range(poses.shape[0]):
@@ -186,7 +205,9 @@ class Camera:
         if pose.shape[-1:] != (3,):
             raise InputError(f"pose must have shape (..., 3) = (x, z, phi), got {pose.shape}")
         flat = np.ascontiguousarray(pose.reshape(-1, 3))
-        pixels, visible = _project(points, flat, self.K, float(self.width), float(self.height))
+        pixels, visible = project_points(
+            points, flat, self.K, float(self.width), float(self.height)
+        )
         return pixels.reshape(pose.shape[:-1] + pixels.shape[1:]), visible.reshape(
             pose.shape[:-1] + visible.shape[1:]
         )

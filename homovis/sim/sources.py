@@ -9,6 +9,10 @@
   phi comes from H's first column and phi_t is held at its last reliable value; a run
   whose frame has fewer than 4 plane or 2 off-plane matches in view gets the
   status TOO_FEW_POINTS and its previous values.
+
+``ImageMeasurement`` measures a frame of every run in one compiled call
+(``homovis.sim.image_kernel``, split among the cores for a batch) unless the estimator is the
+robust one; its NumPy path (``compiled=False``) is the reference the kernel is tested against.
 """
 
 from __future__ import annotations
@@ -17,15 +21,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from homovis.core.compiled import over_runs
 from homovis.core.streams import RunStreams
 from homovis.generated.statuses import Status
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane, Scene
 from homovis.model.truth import camera_pose, epipoles_of_pose, homography_of_pose, target_bearing
 from homovis.model.views import View, ViewDraws, take_view
+from homovis.sim import image_kernel
 from homovis.sim.frame_outputs import Outputs, hold_last_values, initial_outputs
 from homovis.vision.epipoles import DEFAULT_HYPOTHESES
-from homovis.vision.frame import DEFAULT_OPTIONS, FrontEndOptions, Measurement, measure_views
+from homovis.vision.frame import (
+    DEFAULT_OPTIONS,
+    EPIPOLE_REFINEMENT_ITERATIONS,
+    FrontEndOptions,
+    Measurement,
+    measure_views,
+)
 from homovis.vision.limits import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
 
 
@@ -111,10 +123,16 @@ class ImageMeasurement:
         The 3-D points.
     streams : RunStreams
         The runs' random streams.
+    compiled : bool
+        Measure each frame in one compiled call (``homovis.sim.image_kernel``; not for the
+        robust estimator, which runs OpenCV per frame); False: the NumPy reference below.
     """
 
-    def __init__(self, imaging: SimulatedImaging, scene: Scene, streams: RunStreams) -> None:
+    def __init__(
+        self, imaging: SimulatedImaging, scene: Scene, streams: RunStreams, compiled: bool = True
+    ) -> None:
         self.imaging, self.scene = imaging, scene
+        self.compiled = compiled and imaging.options.estimator != "robust"
         self._bad_frames = frozenset(imaging.bad_frames)
         points = len(scene.plane_points) + len(scene.offplane_points)
         runs = len(streams.seeds)
@@ -133,11 +151,15 @@ class ImageMeasurement:
         self._last = initial_outputs(runs)
         self._has_phi_t = np.zeros(runs, bool)  # a run has had a phi_t from its epipoles
         self._frame = 0
+        self._kernel_constants = _kernel_constants(imaging, scene, self.target, runs)
 
     def __call__(self, axle_pose: np.ndarray, frame: int | None = None) -> Outputs:
         if frame is not None:  # the loop's frame number (a real-time run drops frames)
             self._frame = frame
-        view, hypotheses = self._view(camera_pose(axle_pose, self.imaging.camera_offset))
+        pose = camera_pose(axle_pose, self.imaging.camera_offset)
+        if self.compiled:
+            return self._compiled_frame(pose)
+        view, hypotheses = self._view(pose)
         plane_ok = (view.plane_visible & self.target.plane_visible).sum(-1) >= MIN_PLANE_MATCHES
         off_seen = (view.offplane_visible & self.target.offplane_visible).sum(-1)
         usable = plane_ok & (off_seen >= MIN_OFFPLANE_MATCHES)
@@ -184,8 +206,55 @@ class ImageMeasurement:
         )
         return self._last
 
-    def _view(self, pose: np.ndarray) -> tuple[View, np.ndarray]:
-        """This frame's image from every run's pose, and its epipole hypotheses' draws."""
+    def _compiled_frame(self, pose: np.ndarray) -> Outputs:
+        """``__call__`` as one call of ``image_kernel.image_frame`` (per core for a batch)."""
+        wrong, draws, hypotheses = self._draws()
+        imaging, scene, target, front_end, absent = self._kernel_constants
+        runs, n = len(pose), len(self.scene.plane_points)
+        kernel_draws = (
+            absent[0] if draws.noise is None else draws.noise,
+            absent[1] if draws.wrong is None else np.ascontiguousarray(draws.wrong),
+            absent[2] if draws.replacement is None else np.ascontiguousarray(draws.replacement),
+            hypotheses,
+        )
+        last = self._last
+        previous = (last.h13, last.h33, last.phi, last.phi_t, last.H)
+        previous += (last.epipole_current, last.epipole_target)
+        values, flags = np.empty((4, runs)), np.empty((2, runs), bool)
+        status, fraction, rms = np.empty(runs, int), np.empty(runs), np.empty(runs)
+        H, epipoles = np.empty((runs, 3, 3)), np.empty((2, runs, 3))
+        inliers, current = np.empty((runs, n), bool), np.empty((runs, n, 2))
+        out = (*values, status, flags[0], fraction, H, *epipoles, inliers, rms, current)
+        over_runs(
+            image_kernel.image_frame,
+            runs,
+            np.ascontiguousarray(pose, float).reshape(-1, 3),
+            (*imaging, wrong),
+            scene,
+            kernel_draws,
+            target,
+            front_end,
+            previous,
+            self._has_phi_t,
+            out,
+        )
+        self._last = Outputs(
+            *values,
+            status,
+            flags[0],
+            fraction,
+            H,
+            *epipoles,
+            plane_inliers=inliers,
+            target_plane_px=self.target.plane_px,
+            current_plane_px=current,
+            plane_rms_px=rms,
+        )
+        return self._last
+
+    def _draws(self) -> tuple[float, ViewDraws, np.ndarray]:
+        """This frame's share of wrong matches, its image's draws and its epipole hypotheses'
+        draws (the same amount every frame)."""
         imaging = self.imaging
         wrong = 1.0 if self._frame in self._bad_frames else imaging.outlier_fraction  # faults
         self._frame += 1
@@ -193,10 +262,16 @@ class ImageMeasurement:
         draw_wrong = imaging.outlier_fraction > 0 or self._bad_frames
         uniforms = self._wrong.next() if draw_wrong else None
         draws = ViewDraws(noise, *((None, None) if uniforms is None else _split(uniforms)))
+        return wrong, draws, self._hypotheses.next()
+
+    def _view(self, pose: np.ndarray) -> tuple[View, np.ndarray]:
+        """This frame's image from every run's pose, and its epipole hypotheses' draws."""
+        wrong, draws, hypotheses = self._draws()
+        imaging = self.imaging
         view = take_view(
             imaging.camera, self.scene, pose, imaging.sigma_px, draws=draws, outlier_fraction=wrong
         )
-        return view, self._hypotheses.next()
+        return view, hypotheses
 
     def _estimates(self, chosen: np.ndarray, view: View, hypotheses: np.ndarray):
         """(runs, Measurement or None) for the usable runs: all at once, or one by one if a
@@ -223,6 +298,32 @@ class ImageMeasurement:
             self.imaging.options,
             hypothesis_draws=hypotheses[runs],
         )
+
+
+def _kernel_constants(imaging: SimulatedImaging, scene: Scene, target: View, runs: int) -> tuple:
+    """What ``image_kernel.image_frame`` reads every frame that does not change: the camera
+    (K, half the image size, sigma), the scene, the target view, the front end, and zero draws
+    for a run without noise or wrong matches."""
+    camera = imaging.camera
+    half = np.array([camera.width / 2, camera.height / 2])
+    points = np.ascontiguousarray(np.concatenate([scene.plane_points, scene.offplane_points]))
+    target_px = np.ascontiguousarray(np.concatenate([target.plane_px, target.offplane_px], 1))
+    target_visible = np.concatenate([target.plane_visible, target.offplane_visible], 1)
+    front_end = (
+        imaging.options.estimator == "planar",
+        float(imaging.alpha_x_assumed),
+        tuple(float(t) for t in imaging.options.kernel_thresholds()),
+        EPIPOLE_REFINEMENT_ITERATIONS,
+    )
+    total = len(points)
+    absent = (np.zeros((runs, total, 2)), np.zeros((runs, total)), np.zeros((runs, total, 2)))
+    return (
+        (camera.K, half, float(imaging.sigma_px)),
+        (points, len(scene.plane_points)),
+        (target_px, target_visible),
+        front_end,
+        absent,
+    )
 
 
 def _split(uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

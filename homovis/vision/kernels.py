@@ -545,6 +545,53 @@ def _angles(H, e_c, e_t, parallax_px, rms, alpha_x, parallax_to_noise, parallax_
 
 
 @jit
+def frame_into(matches, planar, alpha_x, thresholds, iterations, estimates):
+    """One frame of ``frame_batch``: H, the epipoles and the angles of one set of matches.
+
+    Parameters
+    ----------
+    matches : tuple
+        (p1, p2, plane_valid, q1, q2, off_valid, draws): the frame's (n, 2) plane and (m, 2)
+        off-plane matches [px] with their (n,) and (m,) masks, and its (hypotheses, 2)
+        uniforms.
+    planar, alpha_x, thresholds, iterations
+        As for ``frame_batch``.
+    estimates : tuple
+        (H (3, 3), e_c (3,), e_t (3,), epipole inliers (m,)), written where the frame gets
+        that far (left as they were otherwise).
+
+    Returns
+    -------
+    tuple
+        (rms [px], parallax [px], phi, phi_t [rad], reliable, code, info); NaN where the
+        frame does not get that far.
+    """
+    p1, p2, plane_valid, q1, q2, off_valid, draws = matches
+    H, current, target, inliers = estimates
+    ratio, floor_px, parallax_to_noise, parallax_floor_px = thresholds
+    nan = np.nan
+    a1, ok1 = _masked_copy(p1, plane_valid)
+    a2, ok2 = _masked_copy(p2, plane_valid)
+    b1, ok3 = _masked_copy(q1, off_valid)
+    b2, ok4 = _masked_copy(q2, off_valid)
+    if not (ok1 and ok2 and ok3 and ok4):
+        return nan, nan, nan, nan, False, NONFINITE, 0.0 if not (ok1 and ok2) else 1.0
+    H[:], code, info = dlt_frame(a1, a2, plane_valid, planar)
+    if code != OK:
+        return nan, nan, nan, nan, False, code, info
+    residual = transfer_distances(H, a1, a2)[plane_valid]
+    rms = np.sqrt((residual**2).sum() / len(residual))
+    threshold = max(floor_px, ratio * rms)
+    current[:], target[:], parallax, inliers[:], code = epipoles_frame(
+        H, b1, b2, off_valid, threshold, draws, iterations
+    )
+    phi, phi_t, reliable = _angles(
+        H, current, target, parallax, rms, alpha_x, parallax_to_noise, parallax_floor_px
+    )
+    return rms, parallax, phi, phi_t, reliable, code, info
+
+
+@jit
 def frame_batch(
     p1, p2, plane_valid, q1, q2, off_valid, planar, draws, alpha_x, thresholds, iterations
 ):
@@ -584,7 +631,6 @@ def frame_batch(
         H (F, 3, 3), rms (F,) [px], e_c, e_t (F, 3), parallax (F,) [px], epipole inliers
         (F, m), phi, phi_t (F,) [rad], reliable (F,), codes, infos (F,).
     """
-    ratio, floor_px, parallax_to_noise, parallax_floor_px = thresholds
     frames, m = p2.shape[0], q2.shape[1]
     H = np.full((frames, 3, 3), np.nan)
     rms, parallax = np.full(frames, np.nan), np.full(frames, np.nan)
@@ -595,30 +641,14 @@ def frame_batch(
     codes, infos = np.zeros(frames, np.int64), np.zeros(frames)
     for f in range(frames):
         shared = 0 if p1.shape[0] == 1 else f  # one target image for every frame, or one each
-        a1, ok1 = _masked_copy(p1[shared], plane_valid[f])
-        a2, ok2 = _masked_copy(p2[f], plane_valid[f])
-        b1, ok3 = _masked_copy(q1[shared], off_valid[f])
-        b2, ok4 = _masked_copy(q2[f], off_valid[f])
-        if not (ok1 and ok2 and ok3 and ok4):
-            codes[f], infos[f] = NONFINITE, 0.0 if not (ok1 and ok2) else 1.0
-            continue
-        H[f], codes[f], infos[f] = dlt_frame(a1, a2, plane_valid[f], planar)
-        if codes[f] != OK:
-            continue
-        residual = transfer_distances(H[f], a1, a2)[plane_valid[f]]
-        rms[f] = np.sqrt((residual**2).sum() / len(residual))
-        threshold = max(floor_px, ratio * rms[f])
-        current[f], target[f], parallax[f], inliers[f], codes[f] = epipoles_frame(
-            H[f], b1, b2, off_valid[f], threshold, draws[f], iterations
-        )
-        phi[f], phi_t[f], reliable[f] = _angles(
-            H[f],
-            current[f],
-            target[f],
-            parallax[f],
-            rms[f],
+        estimates = (H[f], current[f], target[f], inliers[f])
+        values = frame_into(
+            (p1[shared], p2[f], plane_valid[f], q1[shared], q2[f], off_valid[f], draws[f]),
+            planar,
             alpha_x,
-            parallax_to_noise,
-            parallax_floor_px,
+            thresholds,
+            iterations,
+            estimates,
         )
+        rms[f], parallax[f], phi[f], phi_t[f], reliable[f], codes[f], infos[f] = values
     return H, rms, current, target, parallax, inliers, phi, phi_t, reliable, codes, infos
