@@ -218,8 +218,15 @@ class ImageMeasurement:
             hypotheses,
         )
         last = self._last
-        previous = (last.h13, last.h33, last.phi, last.phi_t, last.H)
-        previous += (last.epipole_current, last.epipole_target)
+        previous = (
+            last.h13,
+            last.h33,
+            last.phi,
+            last.phi_t,
+            last.H,
+            last.epipole_current,
+            last.epipole_target,
+        )
         values, flags = np.empty((4, runs)), np.empty((2, runs), bool)
         status, fraction, rms = np.empty(runs, int), np.empty(runs), np.empty(runs)
         H, epipoles = np.empty((runs, 3, 3)), np.empty((2, runs, 3))
@@ -238,13 +245,18 @@ class ImageMeasurement:
             self._has_phi_t,
             out,
         )
+        h13, h33, phi, phi_t = values
         self._last = Outputs(
-            *values,
+            h13,
+            h33,
+            phi,
+            phi_t,
             status,
             flags[0],
             fraction,
             H,
-            *epipoles,
+            epipoles[0],
+            epipoles[1],
             plane_inliers=inliers,
             target_plane_px=self.target.plane_px,
             current_plane_px=current,
