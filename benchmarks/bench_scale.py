@@ -85,6 +85,12 @@ def results(largest_exact: int = 100_000, largest_image: int = 10_000) -> dict:
     return {"rows": rows, "client_peak_gib": peak_rss_gib()}
 
 
+def largest_exact_grid(measured: dict, workers: int) -> dict:
+    """The row of the largest exact grid on ``workers`` workers."""
+    rows = [r for r in measured["rows"] if r["measurement"] == "exact" and r["workers"] == workers]
+    return max(rows, key=lambda row: row["starts"])
+
+
 def worst_peak_gib(measured: dict) -> float:
     return max(row["worker_peak_gib"] for row in measured["rows"])
 

@@ -1,7 +1,8 @@
 """A sweep point's runs batched (one vectorized closed loop) against the same runs one at a time.
 
 Run: ``python benchmarks/bench_sweep.py [--runs 20]``.  Image measurements, sigma = 0.3 px,
-the paper's start, 100 s at 10 frames/s; both sides in the same process, same run.
+the paper's start, 100 s at 10 frames/s, without an observer and with ``observer="ekf"``; both
+sides in the same process, same run.
 """
 
 from __future__ import annotations
@@ -16,40 +17,50 @@ import numpy as np
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.sim.simulation import SimulationSettings, simulate
 
+OBSERVERS = ("none", "ekf")
+
 
 def results(runs: int = 20) -> dict:
-    """Wall times [s] of the runs batched and one at a time, measured in this run."""
-    settings = SimulationSettings(measurement="image", sigma_px=0.3)
+    """Wall times [s] of the runs batched and one at a time, measured in this run, without an
+    observer (``batched_s``, ``single_s``) and with the filter (``ekf_batched_s``, ...)."""
+    measured: dict = {"runs": runs}
     starts = np.broadcast_to(np.asarray(FIG4_START), (runs, 3))
-    simulate(starts[0], replace(settings, duration_s=1.0))  # compiled kernels loaded
+    for observer in OBSERVERS:
+        settings = SimulationSettings(measurement="image", sigma_px=0.3, observer=observer)
+        simulate(starts, replace(settings, duration_s=1.0))  # compiled kernels loaded
+        prefix = "" if observer == "none" else f"{observer}_"
 
-    began = time.perf_counter()
-    simulate(starts, settings)
-    batched = time.perf_counter() - began
+        began = time.perf_counter()
+        simulate(starts, settings)
+        measured[f"{prefix}batched_s"] = time.perf_counter() - began
 
-    began = time.perf_counter()
-    for run in range(runs):
-        simulate(starts[run], replace(settings, seed=run))
-    single = time.perf_counter() - began
-    return {"runs": runs, "batched_s": batched, "single_s": single}
+        began = time.perf_counter()
+        for run in range(runs):
+            simulate(starts[run], replace(settings, seed=run))
+        measured[f"{prefix}single_s"] = time.perf_counter() - began
+    return measured
 
 
 def report(measured: dict) -> str:
-    runs, single, batched = measured["runs"], measured["single_s"], measured["batched_s"]
-    return "\n".join(
-        [
-            "# Sweep benchmark",
-            "",
-            f"{platform.machine()}, Python {platform.python_version()}, NumPy {np.__version__}; "
-            f"{runs} runs of 1000 frames each",
-            "",
-            "| how | wall time | per run | ratio |",
-            "|---|---|---|---|",
-            f"| one run at a time | {single:.2f} s | {single / runs:.3f} s | 1.0 |",
-            f"| batched (one vectorized loop) | {batched:.2f} s | {batched / runs:.3f} s | "
-            f"{single / batched:.1f}x faster |",
+    runs = measured["runs"]
+    lines = [
+        "# Sweep benchmark",
+        "",
+        f"{platform.machine()}, Python {platform.python_version()}, NumPy {np.__version__}; "
+        f"{runs} runs of 1000 frames each",
+        "",
+        "| observer | how | wall time | per run | ratio |",
+        "|---|---|---|---|---|",
+    ]
+    for observer in OBSERVERS:
+        prefix = "" if observer == "none" else f"{observer}_"
+        single, batched = measured[f"{prefix}single_s"], measured[f"{prefix}batched_s"]
+        lines += [
+            f"| {observer} | one run at a time | {single:.2f} s | {single / runs:.3f} s | 1.0 |",
+            f"| {observer} | batched (one vectorized loop) | {batched:.2f} s | "
+            f"{batched / runs:.3f} s | {single / batched:.1f}x faster |",
         ]
-    )
+    return "\n".join(lines)
 
 
 def main() -> None:

@@ -1,10 +1,11 @@
 """Run every benchmark and write ``benchmarks/RESULTS.md``.
 
-Run: ``python benchmarks/run_all.py [--skip-full] [--skip-scale]`` (about 35 minutes, 20 of
+Run: ``python benchmarks/run_all.py [--skip-full] [--skip-scale]`` (about 35 minutes, most of
 them the scale benchmark; ``--skip-full`` leaves out the full ``homovis reproduce``).  Each
 benchmark measures both sides of its comparison in the same run; this script collects their
-tables, adds the machine and the wall time of ``homovis reproduce --quick`` and of the full
-run, and marks each performance target met or missed with this run's figure.
+tables, adds the machine, the wall time of ``homovis reproduce --quick`` and of the full run
+and the first call's compile time, and marks each performance target met or missed with this
+run's figure.
 """
 
 from __future__ import annotations
@@ -70,6 +71,20 @@ def reproduce_wall_time(quick: bool) -> float:
         return time.perf_counter() - began
 
 
+def compile_seconds() -> float:
+    """The first call's compile time [s]: ``warm_kernels.py`` (what CI warms) with an empty
+    Numba cache (NUMBA_CACHE_DIR a fresh directory) minus the same again with it filled."""
+    with tempfile.TemporaryDirectory() as cache:
+        environment = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        walls = []
+        for _ in range(2):
+            began = time.perf_counter()
+            warm = [sys.executable, str(HERE / "warm_kernels.py")]
+            subprocess.run(warm, check=True, env=environment)
+            walls.append(time.perf_counter() - began)
+    return walls[0] - walls[1]
+
+
 def step_rows(step: dict) -> list[tuple[str, float, float, str]]:
     """The compiled controller steps' targets (issue 33): medians per run and frame [us]."""
     import numpy as np
@@ -86,9 +101,9 @@ def step_rows(step: dict) -> list[tuple[str, float, float, str]]:
     return rows
 
 
-def targets(measured: dict, quick: float, full: float | None) -> list[str]:
-    """The performance targets (issue 19) with this run's figures, met or missed."""
-    from bench_scale import worst_peak_gib
+def targets(measured: dict, quick: float, full: float | None, compile_s: float) -> list[str]:
+    """The performance targets (issues 19 and 33) with this run's figures, met or missed."""
+    from bench_scale import largest_exact_grid, worst_peak_gib
     from bench_vision_frame import BATCHED_ROW, frame_row
 
     frame = measured["bench_vision_frame"]["timings"]
@@ -97,6 +112,7 @@ def targets(measured: dict, quick: float, full: float | None) -> list[str]:
     sweep = measured["bench_sweep"]
     step = measured["bench_controller_step"]
     single = sweep["single_s"] / sweep["runs"]
+    ekf_single = sweep["ekf_single_s"] / sweep["runs"]
     scale = measured.get("bench_scale")
     rows = [
         (
@@ -123,21 +139,27 @@ def targets(measured: dict, quick: float, full: float | None) -> list[str]:
             BATCHED_FRAME_BEFORE_MS,
             " ms",
         ),
-        ("one 1000-frame image run <= 0.3 s", single, 0.3, " s"),
         *step_rows(step),
-        (
-            "one 1000-frame image run, compiled paper's law <= 0.2 s",
-            step[("published", "run", True)],
-            0.2,
-            " s",
-        ),
-        ("20-run batch <= 2 s", sweep["batched_s"], 2.0, " s"),
+        ("one 1000-frame image run <= 0.2 s", single, 0.2, " s"),
+        ("one 1000-frame image run, `--observer ekf`, <= 0.2 s", ekf_single, 0.2, " s"),
+        ("20-run batch <= 0.8 s", sweep["batched_s"], 0.8, " s"),
+        ("20-run batch, `--observer ekf`, <= 0.8 s", sweep["ekf_batched_s"], 0.8, " s"),
         ("`homovis reproduce --quick` <= 30 s", quick, 30.0, " s"),
+        ("first-call compile of the kernels (empty cache) <= 40 s", compile_s, 40.0, " s"),
     ]
     if full is not None:
         rows.append(("`homovis reproduce` <= 120 s", full, 120.0, " s"))
     if scale is not None:
         rows.append(("scale: peak memory of a worker <= 2 GiB", worst_peak_gib(scale), 2.0, " GiB"))
+        largest = largest_exact_grid(scale, workers=2)
+        rows.append(
+            (
+                f"attraction: {largest['starts']:,} exact starts, 2 Dask workers <= 20 s",
+                largest["wall_s"],
+                20.0,
+                " s",
+            )
+        )
     lines = ["## Targets", "", "| target | this run | |", "|---|---|---|"]
     for name, value, bound, unit in rows:
         lines.append(f"| {name} | {value:.3g}{unit} | {'met' if value <= bound else 'missed'} |")
@@ -166,6 +188,7 @@ def main() -> None:
     sections, measured = measure_all(arguments.skip_scale)
     quick = reproduce_wall_time(quick=True)
     full = None if arguments.skip_full else reproduce_wall_time(quick=False)
+    compile_s = compile_seconds()
     cpu = platform.processor() or platform.machine()
     lines = [
         "# Benchmark results",
@@ -176,7 +199,7 @@ def main() -> None:
         "Rerun: `python benchmarks/run_all.py` (writes this file). Benchmarks are scripts, not "
         "tests; every ratio compares two things measured in the same run.",
         "",
-        *targets(measured, quick, full),
+        *targets(measured, quick, full, compile_s),
         "",
         *sections,
         "## homovis reproduce, wall time",
@@ -185,6 +208,7 @@ def main() -> None:
         "|---|---|",
         f"| `homovis reproduce --quick` | {quick:.0f} s |",
         f"| `homovis reproduce` | {'not run (--skip-full)' if full is None else f'{full:.0f} s'} |",
+        f"| first call's compile (empty Numba cache, what CI warms) | {compile_s:.0f} s |",
         "",
         PROFILE_NOTES,
     ]
