@@ -215,7 +215,7 @@ class ImageMeasurement:
             absent[0] if draws.noise is None else draws.noise,
             absent[1] if draws.wrong is None else np.ascontiguousarray(draws.wrong),
             absent[2] if draws.replacement is None else np.ascontiguousarray(draws.replacement),
-            hypotheses,
+            np.ascontiguousarray(hypotheses),
         )
         last = self._last
         previous = (
