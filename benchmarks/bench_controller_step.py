@@ -1,9 +1,10 @@
 """The compiled controller steps (``homovis.controllers.paper_law_kernel``, ``extended_kernel``,
-``epipolar_kernel``, ``pose_regulation_kernel``) against the NumPy references they replaced,
-and what that does to a whole image run.
+``epipolar_kernel``, ``pose_regulation_kernel``, ``extended_car_kernel``) against the NumPy
+references they replaced, and what that does to a whole image run.
 
 Run: ``python benchmarks/bench_controller_step.py``.  Both sides replay the same recorded
-frames (noisy image runs from the Fig. 4 start, 100 s at 10 frames/s) in the same process;
+frames (noisy image runs from the Fig. 4 start, 100 s at 10 frames/s; ``extended-car`` drives
+a car of 2 m turning radius) in the same process;
 per frame and run, medians and 99th percentiles over the frames of a batch of 100 runs and of
 a single run.  Then one 1000-frame image run with each path, timed end to end.
 """
@@ -18,16 +19,20 @@ import numpy as np
 
 from homovis.controllers.registry import make_controller
 from homovis.experiments.closed_loop import FIG4_START
+from homovis.model.vehicle import Vehicle
 from homovis.sim.simulation import SimulationSettings, frames_given, simulate
 
-CONTROLLERS = ("published", "extended", "epipolar", "decomposition")
+CONTROLLERS = ("published", "extended", "epipolar", "decomposition", "extended-car")
 BATCH = 100
+CAR = Vehicle("car", wheelbase_m=1.0)  # a 2 m turning radius, for the car's controller
 
 
 def settings_of(name: str) -> SimulationSettings:
     """Noisy image runs (sigma 0.3 px, 100 s) of the registered controller ``name``."""
+    controller = make_controller(name)
+    vehicle = CAR if "car" in getattr(controller, "VEHICLES", ()) else Vehicle()
     return SimulationSettings(
-        controller=make_controller(name), measurement="image", sigma_px=0.3, duration_s=100.0
+        controller=controller, vehicle=vehicle, measurement="image", sigma_px=0.3, duration_s=100.0
     )
 
 

@@ -42,6 +42,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from homovis.controllers import extended_car_kernel
 from homovis.controllers.interface import (
     Command,
     ControlContext,
@@ -50,6 +51,7 @@ from homovis.controllers.interface import (
     no_desired,
     require_supported_vehicle,
 )
+from homovis.core.compiled import field_vector
 from homovis.core.validation import require_bounds, require_in_range
 from homovis.generated import extended_car as laws
 from homovis.generated import extended_car_phases as switching
@@ -211,18 +213,43 @@ class ExtendedCarSteering:
         Runs that share the clock.
     context : ControlContext
         The car and the camera offset.
+    compiled : bool
+        One compiled call per frame (``homovis.controllers.extended_car_kernel``); False: the
+        NumPy reference.
     """
 
-    def __init__(self, control: ExtendedCarControl, runs: int, context: ControlContext) -> None:
+    def __init__(
+        self,
+        control: ExtendedCarControl,
+        runs: int,
+        context: ControlContext,
+        compiled: bool = True,
+    ) -> None:
         self.control = control
+        self.compiled = compiled
         self.vehicle = context.vehicle
-        self.manoeuvres = np.zeros(runs, int)  # back-offs so far, per run
+        self.manoeuvres = np.zeros(runs, np.int64)  # back-offs so far, per run
         self.toward = np.zeros(runs)  # the goal's direction, +1 ahead, -1 behind; 0: not yet
         self.weight = min(1.0, context.period_s / control.check_time_s)
         # exponential averages of x_hat, z_hat [m] and phi [rad] over about check_time_s
         self.averages = np.zeros((3, runs))
         self.offset = context.camera_offset[::-1]  # (l_x, l_z)
-        self.phase = np.full(runs, WAITING)
+        self.phase = np.full(runs, WAITING, dtype=np.int64)
+        self._settings = self._kernel_settings(context)
+
+    def _kernel_settings(self, context: ControlContext) -> np.ndarray:
+        """The compiled step's settings vector (``extended_car_kernel.SETTINGS``)."""
+        car = self.vehicle
+        own = tuple(name for name in extended_car_kernel.SETTINGS if hasattr(self.control, name))
+        extra = {
+            "curvature_max": car.curvature_max,
+            "wheelbase_m": car.wheelbase_m,
+            "l_x": self.offset[0],
+            "l_z": self.offset[1],
+            "weight": self.weight,
+        }
+        values = dict(zip(own, field_vector(self.control, own), strict=True)) | extra
+        return np.array([float(values[name]) for name in extended_car_kernel.SETTINGS])
 
     def _average(self, x_hat: np.ndarray, z_hat: np.ndarray, phi: np.ndarray) -> None:
         """The averages of (x_hat, z_hat, phi) that the alignment check and the creep at the
@@ -245,6 +272,31 @@ class ExtendedCarSteering:
         Command
             ``steer`` the steering angle; diagnostics ``phi_d``, ``x_hat``, ``z_hat``.
         """
+        if self.compiled:
+            v, omega, steer, heading, x_hat, z_hat, status = self._compiled(frame)
+        else:
+            v, omega, steer, heading, x_hat, z_hat, status = self._reference(frame)
+        diagnostics = {"phi_d": heading, "x_hat": x_hat, "z_hat": z_hat}
+        diagnostics.update(manoeuvres=self.manoeuvres.copy(), phase=self.phase.copy())
+        return Command(
+            v, omega, status, self.phase.copy(), no_desired(len(v)), diagnostics, steer=steer
+        )
+
+    def _compiled(self, frame: FrameRecord) -> tuple[np.ndarray, ...]:
+        """(v, omega, steer, phi_d, x_hat, z_hat, status) from one call of the compiled step."""
+        h13, h33, phi = (
+            np.ascontiguousarray(a, dtype=float) for a in (frame.h13, frame.h33, frame.phi)
+        )
+        started = np.ascontiguousarray(frame.started, dtype=bool)
+        out, status = np.empty((6, len(h13))), np.empty(len(h13), np.int64)
+        state = (self.phase, self.manoeuvres, self.toward, self.averages)
+        extended_car_kernel.extended_car_step(
+            state, self._settings, started, h13, h33, phi, out, status
+        )
+        return (*out, status)
+
+    def _reference(self, frame: FrameRecord) -> tuple[np.ndarray, ...]:
+        """(v, omega, steer, phi_d, x_hat, z_hat, status) from the NumPy path."""
         c, car = self.control, self.vehicle
         measured = (frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d, *self.offset)
         x_hat, z_hat = offset.state_from_outputs(*measured)
@@ -282,8 +334,4 @@ class ExtendedCarSteering:
         v = np.where(self.phase == BACKOFF, direction * c.v_max, creep)
         v, omega, status = guarded_commands(v, v * curvature, np.isfinite(steer))
         steer = np.where(np.isfinite(steer), steer, 0.0)
-        diagnostics = {"phi_d": heading, "x_hat": x_hat, "z_hat": z_hat}
-        diagnostics.update(manoeuvres=self.manoeuvres.copy(), phase=self.phase.copy())
-        return Command(
-            v, omega, status, self.phase.copy(), no_desired(len(v)), diagnostics, steer=steer
-        )
+        return v, omega, steer, heading, x_hat, z_hat, status

@@ -1,8 +1,8 @@
 """The compiled controller steps (homovis.controllers.paper_law_kernel, extended_kernel,
-epipolar_kernel, pose_regulation_kernel) against their NumPy references (``compiled=False``):
-the same commands, statuses, phases, desired outputs and diagnostics on recorded frame
-sequences, for every law and option of the paper's controller and for the other compiled
-controllers."""
+epipolar_kernel, pose_regulation_kernel, extended_car_kernel) against their NumPy references
+(``compiled=False``): the same commands, statuses, phases, desired outputs and diagnostics on
+recorded frame sequences, for every law and option of the paper's controller and for the other
+compiled controllers."""
 
 from __future__ import annotations
 
@@ -16,9 +16,11 @@ from homovis import generated
 from homovis.controllers import paper_law, paper_law_kernel
 from homovis.controllers.epipolar import EpipolarControl
 from homovis.controllers.extended import ExtendedControl
+from homovis.controllers.extended_car import ExtendedCarControl
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.pose_regulation import PoseRegulator
 from homovis.controllers.trajectories import TrajectoryOptions
+from homovis.experiments.car import CARS, NOISY_CHECK
 from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
 from homovis.generated.phase_logic import PHASES
 from homovis.generated.statuses import Status
@@ -149,6 +151,46 @@ def test_the_other_compiled_controllers_give_their_references_commands(case):
     if isinstance(control, ExtendedControl):  # the wrong h13 in the final phase saturates
         saturated = np.concatenate([c.diagnostics["saturated"] for c in reference])
         assert saturated.any() and not saturated.all()
+
+
+# the car's starts: ahead of the target and turned, one far to the side, one close
+CAR_STARTS = np.array(
+    [[-3.0, -10.0, math.radians(10)], [2.0, -6.0, math.radians(-20)], [-6.0, -12.0, 0.0],
+     [1.0, -4.0, math.radians(15)], [0.3, -2.0, math.radians(5)]]
+)  # fmt: skip
+CAR_CASES = {
+    "extended-car, 2 m radius": (ExtendedCarControl(), CARS["L 1 m, R 2 m"], (0.0, 0.0)),
+    "extended-car, 5 m radius, offset camera, the noisy check": (
+        ExtendedCarControl(x_ok=NOISY_CHECK[0], phi_ok=NOISY_CHECK[1]),
+        CARS["L 2.5 m, R 5 m"],
+        (0.4, 0.0),
+    ),
+}
+
+
+@pytest.mark.parametrize("case", CAR_CASES, ids=list(CAR_CASES))
+def test_the_compiled_car_controller_gives_its_references_commands(case):
+    control, car, offset = CAR_CASES[case]
+    settings = SimulationSettings(
+        controller=control,
+        vehicle=car,
+        camera_offset=offset,
+        measurement="image",
+        sigma_px=0.5,
+        duration_s=400.0,  # time to back off, approach again and creep to the goal
+    )
+    frames = _with_faults(frames_given(CAR_STARTS, settings), wrong_h13_at=600)
+    compiled, reference = (_replayed(settings, frames, flag) for flag in (True, False))
+    gap = _largest_gap(compiled, reference)
+    steer_gap = max(
+        float(np.max(np.abs(a.steer - b.steer))) for a, b in zip(compiled, reference, strict=True)
+    )
+    print(f"{case}: largest command gap {gap:.3g}, steering {steer_gap:.3g}")
+    assert max(gap, steer_gap) <= COMMAND_TOLERANCE, f"{case}: {gap:.3g}, {steer_gap:.3g}"
+    assert {int(p) for c in reference for p in c.phase} == {0, 1, 2}  # waiting, approach, back-off
+    assert {Status.OK, Status.NON_FINITE} <= _statuses(reference)
+    z_hat = np.array([c.diagnostics["z_hat"] for c in reference])
+    assert (np.abs(z_hat) <= control.flip_m).sum(0).min() > 100  # every run creeps at the goal
 
 
 def test_the_paper_law_kernel_refuses_a_phase_table_it_does_not_implement(monkeypatch):
