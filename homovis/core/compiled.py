@@ -8,7 +8,8 @@ batch (Numba's default raises ``ZeroDivisionError``).  Numba keys its cache on t
 file of each kernel, not on these options: after changing them, delete the ``*.nbi`` and
 ``*.nbc`` files under ``homovis/`` (a fresh clone has none).  A kernel compiled without the GIL
 can share a batch among threads: ``over_runs`` splits the runs into one contiguous range per
-core.  The functions of
+thread, one thread per core unless ``set_threads`` says otherwise (a process pool's workers
+share the cores out: ``shared_cores``).  The functions of
 ``homovis.generated`` compile as they are: their ``xp`` argument defaults to NumPy, whose
 scalar functions Numba provides, so a kernel calls ``jit(generated.module.function)`` and the
 expressions are never written a second time.
@@ -24,6 +25,8 @@ from typing import Any, TypeVar
 
 import numba
 import numpy as np
+
+from homovis.core.validation import require_in_range
 
 _Function = TypeVar("_Function", bound=Callable[..., Any])
 
@@ -65,11 +68,43 @@ def field_vector(settings: Any, names: tuple[str, ...]) -> np.ndarray:
 
 # Below this many runs a batch is one call: handing a range to a thread costs tens of µs.
 THREADED_FROM_RUNS = 8
+CORES = len(os.sched_getaffinity(0))
+_threads = {"count": CORES}  # what over_runs uses in this process (set_threads)
 
 
 @cache
-def _pool() -> ThreadPoolExecutor:
-    return ThreadPoolExecutor(max_workers=len(os.sched_getaffinity(0)))
+def _pool(workers: int) -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(max_workers=workers)
+
+
+def set_threads(count: int) -> None:
+    """How many threads ``over_runs`` shares a batch among in this process (1: one call).
+
+    A pool of worker processes gives each ``shared_cores(processes)`` (as its initializer), so
+    that processes times threads does not exceed the cores.
+
+    Parameters
+    ----------
+    count : int
+        Threads, at least 1 (default: the cores this process may use).
+    """
+    _threads["count"] = int(require_in_range("threads", count, 1, 1024))
+
+
+def shared_cores(processes: int) -> int:
+    """The threads each of ``processes`` worker processes may use: the cores shared out.
+
+    Parameters
+    ----------
+    processes : int
+        Worker processes on this machine.
+
+    Returns
+    -------
+    int
+        max(1, cores // processes).
+    """
+    return max(1, CORES // max(1, processes))
 
 
 def over_runs(kernel: Callable[..., Any], runs: int, *args: Any) -> None:
@@ -88,11 +123,11 @@ def over_runs(kernel: Callable[..., Any], runs: int, *args: Any) -> None:
     *args
         The kernel's other arguments.
     """
-    workers = _pool()._max_workers
+    workers = _threads["count"]
     if runs < THREADED_FROM_RUNS or workers == 1:
         kernel((0, runs), *args)
         return
     bounds = [round(runs * k / workers) for k in range(workers + 1)]
     ranges = [(a, b) for a, b in zip(bounds, bounds[1:], strict=False) if b > a]
-    for done in [_pool().submit(kernel, chunk, *args) for chunk in ranges]:
+    for done in [_pool(workers).submit(kernel, chunk, *args) for chunk in ranges]:
         done.result()

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
+from homovis.core.compiled import set_threads, shared_cores
 from homovis.core.validation import require_count
 from homovis.sim.run_metrics import run_records
 from homovis.sim.simulation import SimulationSettings, simulate
@@ -212,7 +213,9 @@ def run_sweep(
         In the order of ``points``.
     """
     if executor is None:
-        with ProcessPoolExecutor(max_workers=min(default_workers(), max(len(points), 1))) as pool:
+        workers = min(default_workers(), max(len(points), 1))
+        threads = (shared_cores(workers),)
+        with ProcessPoolExecutor(workers, initializer=set_threads, initargs=threads) as pool:
             return run_sweep(points, pool, progress, description)
     futures = [executor.submit(run_point, point) for point in points]
     return [f.result() for f in tqdm(futures, desc=description, disable=not progress)]

@@ -1,12 +1,16 @@
-"""The runtime's one Numba decorator: NumPy's IEEE arithmetic, no exceptions mid-batch."""
+"""The runtime's one Numba decorator (NumPy's IEEE arithmetic, no exceptions mid-batch) and
+the threads a batch is shared among."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import pytest
 
+from homovis.core import compiled
 from homovis.core.compiled import jit
+from homovis.core.validation import InputError
 
 
 def _ratios(numerators: np.ndarray, denominators: np.ndarray) -> np.ndarray:
@@ -23,3 +27,32 @@ def test_a_division_by_zero_gives_what_numpy_gives_instead_of_raising():
         expected = numerators / denominators
     np.testing.assert_array_equal(got, expected)  # inf, -inf, NaN, 0.5
     assert math.isnan(got[2]) and got[0] == math.inf
+
+
+def test_a_batch_is_shared_among_the_threads_set_and_one_thread_makes_one_call():
+    spans = []
+
+    def kernel(span):  # records the ranges it is given
+        spans.append(span)
+
+    try:
+        compiled.set_threads(2)
+        compiled.over_runs(kernel, 20)
+        assert sorted(spans) == [(0, 10), (10, 20)]
+        spans.clear()
+        compiled.over_runs(kernel, compiled.THREADED_FROM_RUNS - 1)  # a small batch: one call
+        assert spans == [(0, compiled.THREADED_FROM_RUNS - 1)]
+        spans.clear()
+        compiled.set_threads(1)
+        compiled.over_runs(kernel, 20)
+        assert spans == [(0, 20)]
+    finally:
+        compiled.set_threads(compiled.CORES)
+
+
+def test_worker_processes_share_the_cores_out():
+    assert compiled.shared_cores(1) == compiled.CORES
+    assert compiled.shared_cores(compiled.CORES) == 1
+    assert compiled.shared_cores(4 * compiled.CORES) == 1
+    with pytest.raises(InputError, match="threads"):
+        compiled.set_threads(0)
