@@ -51,7 +51,6 @@ from homovis.controllers.interface import (
     no_desired,
     require_supported_vehicle,
 )
-from homovis.core.compiled import field_vector
 from homovis.core.validation import require_bounds, require_in_range
 from homovis.generated import extended_car as laws
 from homovis.generated import extended_car_phases as switching
@@ -235,21 +234,21 @@ class ExtendedCarSteering:
         self.averages = np.zeros((3, runs))
         self.offset = context.camera_offset[::-1]  # (l_x, l_z)
         self.phase = np.full(runs, WAITING, dtype=np.int64)
-        self._settings = self._kernel_settings(context)
+        self._settings = self._kernel_settings()
 
-    def _kernel_settings(self, context: ControlContext) -> np.ndarray:
-        """The compiled step's settings vector (``extended_car_kernel.SETTINGS``)."""
-        car = self.vehicle
-        own = tuple(name for name in extended_car_kernel.SETTINGS if hasattr(self.control, name))
-        extra = {
-            "curvature_max": car.curvature_max,
-            "wheelbase_m": car.wheelbase_m,
+    def _kernel_settings(self) -> np.ndarray:
+        """The compiled step's settings vector (``extended_car_kernel.SETTINGS``): the law's
+        fields, then the car's, the camera offset and the averages' weight."""
+        loop = {
+            "curvature_max": self.vehicle.curvature_max,
+            "wheelbase_m": self.vehicle.wheelbase_m,
             "l_x": self.offset[0],
             "l_z": self.offset[1],
             "weight": self.weight,
         }
-        values = dict(zip(own, field_vector(self.control, own), strict=True)) | extra
-        return np.array([float(values[name]) for name in extended_car_kernel.SETTINGS])
+        names = extended_car_kernel.SETTINGS
+        values = [loop[name] if name in loop else getattr(self.control, name) for name in names]
+        return np.array(values, dtype=float)
 
     def _average(self, x_hat: np.ndarray, z_hat: np.ndarray, phi: np.ndarray) -> None:
         """The averages of (x_hat, z_hat, phi) that the alignment check and the creep at the

@@ -85,13 +85,13 @@ def _run_frame(r, pixels, visible, draws, imaging, scene, target, front_end, las
             target[0][r], pixels, seen, draws[3][r], n, front_end, (estimate, e_c[r], e_t[r])
         )
     status[r] = OK if measured else (BAD_HOMOGRAPHY if usable else TOO_FEW_POINTS)
-    reliable[r], rms[r], inliers[r] = measured and reliable_r, rms_r if measured else np.nan, False
     take_phi_t = measured and (reliable_r or not held[r]) and np.isfinite(phi_t_r)
     held[r] = held[r] or take_phi_t
     if measured:
-        H[r], inliers[r] = estimate, seen[:n]
+        H[r], inliers[r], reliable[r], rms[r] = estimate, seen[:n], reliable_r, rms_r
     else:  # the previous frame's values
         H[r], e_c[r], e_t[r] = last[4][r], last[5][r], last[6][r]
+        inliers[r], reliable[r], rms[r] = False, False, np.nan
     h13[r] = H[r, 0, 2] if measured else last[0][r]
     h33[r] = H[r, 2, 2] if measured else last[1][r]
     phi[r] = phi_r if measured else last[2][r]

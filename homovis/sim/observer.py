@@ -269,8 +269,8 @@ class MeasurementFilter:
         distance = np.hypot(state[:, 0], state[:, 1]) / np.abs(state[:, 3])
         nearest, farthest = SENSITIVITY_DISTANCES_M[0], SENSITIVITY_DISTANCES_M[-1]
         where = np.log(np.clip(np.nan_to_num(distance, nan=1.0), nearest, farthest))
-        table = np.log(SENSITIVITY_DISTANCES_M)
-        per_px = np.stack([np.interp(where, table, SENSITIVITY[n]) for n in SENSITIVITY], -1)
+        table, errors = _TABLE
+        per_px = np.stack([np.interp(where, table, row) for row in errors], -1)
         return self._sigma_px(seen)[:, None] * per_px * CURRENT_IMAGE_SHARE
 
     def _sigma_px(self, seen: Outputs) -> np.ndarray:
@@ -355,7 +355,8 @@ def _float(values: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(values, float)
 
 
-# the sensitivity table as the kernel reads it: log distances, (4, n) errors per pixel
+# the sensitivity table as both paths read it: log distances, (4, n) errors per pixel of
+# h13, h33, phi, phi_t
 _TABLE = (
     np.log(SENSITIVITY_DISTANCES_M),
     np.array([SENSITIVITY[name] for name in ("h13", "h33", "phi", "phi_t")]),

@@ -227,11 +227,11 @@ class ImageMeasurement:
             last.epipole_current,
             last.epipole_target,
         )
-        values, flags = np.empty((4, runs)), np.empty((2, runs), bool)
+        values, reliable = np.empty((4, runs)), np.empty(runs, bool)
         status, fraction, rms = np.empty(runs, int), np.empty(runs), np.empty(runs)
         H, epipoles = np.empty((runs, 3, 3)), np.empty((2, runs, 3))
         inliers, current = np.empty((runs, n), bool), np.empty((runs, n, 2))
-        out = (*values, status, flags[0], fraction, H, *epipoles, inliers, rms, current)
+        out = (*values, status, reliable, fraction, H, *epipoles, inliers, rms, current)
         over_runs(
             image_kernel.image_frame,
             runs,
@@ -252,7 +252,7 @@ class ImageMeasurement:
             phi,
             phi_t,
             status,
-            flags[0],
+            reliable,
             fraction,
             H,
             epipoles[0],
