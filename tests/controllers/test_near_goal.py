@@ -4,6 +4,7 @@ sample the manoeuvre's gains were not chosen on)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -54,10 +55,20 @@ def test_with_noise_near_starts_do_no_worse_than_the_fig4_start(name):
     assert (medians <= 1.2 * reference).all(), (medians, reference)
 
 
-def test_without_the_manoeuvre_the_papers_law_drives_away_from_the_goal():
-    # what the issue found, kept as the reason for the manoeuvre: 26 m off from the goal itself
-    result = hv.simulate(np.zeros(3), settings_for("published", 0.0, near_goal=None))
-    assert result.final_position_error_m[0] > 10.0
+def test_without_the_manoeuvre_the_papers_law_drives_away_from_near_the_goal():
+    # what the issue found, kept as the reason for the manoeuvre. From the goal itself with exact
+    # images the outcome is set by rounding (the epipoles are degenerate there: 26 m off with one
+    # LAPACK, 3 mm with another), so the claim is on the seven starts beside it (5 of 7 end more
+    # than 1 m off) and on the goal with 0.05 px of noise (4 of 6 seeds)
+    exact = settings_for("published", 0.0, near_goal=None)
+    beside = [hv.simulate(start, exact).final_position_error_m[0] for start in STARTS[1:]]
+    assert sum(error > 1.0 for error in beside) >= 4, beside
+    noisy = settings_for("published", 0.05, near_goal=None)
+    at_goal = [
+        hv.simulate(np.zeros(3), dataclasses.replace(noisy, seed=seed)).final_position_error_m[0]
+        for seed in range(6)
+    ]
+    assert sum(error > 1.0 for error in at_goal) >= 3, at_goal
 
 
 def test_far_starts_are_left_to_the_controller():
