@@ -175,6 +175,7 @@ EXTENDED_GAINS = (
     ("k_13", "final phase's gain on h13 [1/s]"),
     ("k_33", "final phase's gain on h33 - 1 [1/s]"),
     *((s.name, extended_phases.ARGUMENT_DOCS[s.name]) for s in extended_phases.THRESHOLDS),
+    ("bearing_from_h_m", "distance beyond which a held phi_t gives way to H's bearing [m]"),
 )
 
 EXTENDED_CAR_GAINS = (

@@ -18,6 +18,16 @@ z_hat = (g33 - 1) / (n_z / d) are the lateral and depth offsets scaled by the as
 the same identities (7) the paper's L is written with.  A wrong n_z / d scales them, it does
 not change their signs.
 
+**The bearing from H.**  Their ratio does not hold n_z / d at all:
+phi_t_hat = -atan(g13 / (alpha_x (g33 - 1))) = -atan(x / z) is the target's bearing phi_t
+from the homography alone (derived below; H's third column is R's plus t n_z / d, so the plane's
+n_x and n_y do not enter either).  The front end measures phi_t from the epipoles, which need
+points off the plane; where it could not (status PHI_T_HELD: too few off-plane matches or too
+little parallax, and it holds the last value) the controller steers on phi_t_hat instead,
+while the offsets put the robot farther than a set distance from the target (0.5 m by
+default).  Nearer, both vanish and their ratio is noise; there the held value is kept (and
+the final phase uses neither).
+
 **Heading tracking (cross and home phases).**  Each phase sets a heading reference phi_d
 and commands omega = phi_d' - omega_c tanh(k_h e / omega_c), e = phi - phi_d, where phi_d'
 is the reference's derived rate along the model.  Then e' = -omega_c tanh(k_h e / omega_c)
@@ -151,6 +161,12 @@ def target_bearing() -> sp.Expr:
     return -sp.atan(x / z)
 
 
+def bearing_from_entries() -> sp.Expr:
+    """phi_t_hat = -atan(g13 / (alpha_x (g33 - 1))): phi_t from H, without n_z / d."""
+    g13, g33 = derotated_entries()
+    return -sp.atan(g13 / (alpha_x * (g33 - 1)))
+
+
 def speed_cap(distance: sp.Expr) -> sp.Expr:
     """v_cap = (v_max^-2 + ((1 + kappa) / (omega_f rho))^2)^(-1/2)."""
     return 1 / sp.sqrt(v_max**-2 + ((1 + kappa) / (omega_f * distance)) ** 2)
@@ -248,6 +264,12 @@ def emitted_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
             "(x_hat, z_hat): the lateral and depth offsets read from G with the assumed n_z / d.",
             (h13, h33, phi, alpha_x, n_z, d),
             (("x_hat", x_hat), ("z_hat", z_hat)),
+        ),
+        (
+            "bearing_from_entries",
+            "phi_t_hat = -atan(g13 / (alpha_x (g33 - 1))): the target's bearing from H alone.",
+            (h13, h33, phi, alpha_x),
+            (("phi_t_hat", bearing_from_entries()),),
         ),
     ]
     functions += [

@@ -25,6 +25,14 @@ with the assumed plane constant n_z / d (a gain, as in the paper's L).
 3. **final**: (h13, h33) -> (0, 1) by eq. (9) of the rigid model, which needs neither phi
    nor phi_t (near the target both come from H's first column and a held epipole and are noisy).
 
+The bearing phi_t comes from the epipoles.  Where the front end could not measure them on a
+frame (status ``PHI_T_HELD``: too few off-plane matches or too little parallax; it holds the
+last value, which goes stale as the robot moves) and the offsets put the robot farther than
+``bearing_from_h_m`` from the target, the law uses instead the bearing read from H,
+phi_t_hat = -atan(g13 / (alpha_x (g33 - 1))), which is exact whatever n_z / d
+(``derivation/extended.py``); nearer, where that ratio of two vanishing offsets is noise, the
+held value is kept.  The frames where it does are recorded (``bearing_from_h``).
+
 Switches (each needs a condition the other side cannot meet at once: no chattering; stated
 once in ``derivation/extended_phases.py`` and emitted to Python and C):
 
@@ -67,6 +75,7 @@ from homovis.core.compiled import field_vector
 from homovis.core.validation import InputError, require_bounds, require_in_range
 from homovis.generated import extended as laws
 from homovis.generated import extended_phases as switching
+from homovis.generated.statuses import Status
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
 
@@ -120,6 +129,9 @@ class ExtendedControl:
         z_hat beyond which crossing stops [m].
     z_room : float
         Room ahead a run needs to cross again [m].
+    bearing_from_h_m : float
+        Distance (of the offsets) beyond which a held phi_t gives way to the bearing read
+        from H [m] (module docstring).
     default_duration_s : float
         Run length unless told [s].
     near_goal : NearGoalManoeuvre or None
@@ -148,6 +160,7 @@ class ExtendedControl:
     h13_final: float = 20.0  # [px]
     z_cap: float = 14.0  # [m] in front of the target
     z_room: float = 3.0  # [m]
+    bearing_from_h_m: float = 0.5  # [m] beyond it a held phi_t gives way to H's bearing
     default_duration_s: float = DEFAULT_DURATION_S  # what `homovis simulate` runs by default
     near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
 
@@ -165,6 +178,7 @@ class ExtendedControl:
         "h13_final": (1e-6, 1e5),
         "z_cap": (1e-6, 1e4),
         "z_room": (1e-6, 1e4),
+        "bearing_from_h_m": (0.0, 1e4),
         "default_duration_s": (1e-3, 1e5),
     }
 
@@ -303,13 +317,18 @@ class ExtendedSteering:
         Returns
         -------
         Command
-            Diagnostics ``saturated``, ``phi_d`` and ``phase`` per run.
+            Diagnostics ``saturated``, ``phi_d``, ``phase`` and ``bearing_from_h`` per run.
         """
         c = self.control
-        v, omega, heading, saturated, status = (
+        v, omega, heading, saturated, from_h, status = (
             self._compiled(frame) if self.compiled else self._reference(frame)
         )
-        diagnostics = {"saturated": saturated, "phi_d": heading, "phase": self.phase.copy()}
+        diagnostics = {
+            "saturated": saturated,
+            "phi_d": heading,
+            "phase": self.phase.copy(),
+            "bearing_from_h": from_h,
+        }
         command = Command(v, omega, status, self.phase.copy(), no_desired(len(v)), diagnostics)
         if self.near_goal is None:
             return command
@@ -318,35 +337,49 @@ class ExtendedSteering:
         )
 
     def _compiled(self, frame: FrameRecord) -> tuple[np.ndarray, ...]:
-        """(v, omega, phi_d, saturated, status) from one call of the compiled step."""
+        """(v, omega, phi_d, saturated, bearing_from_h, status) from one compiled call."""
         h13 = np.ascontiguousarray(frame.h13, dtype=float)
         h33, phi, phi_t = (
             np.ascontiguousarray(a, dtype=float) for a in (frame.h33, frame.phi, frame.phi_t)
         )
         started = np.ascontiguousarray(frame.started, dtype=bool)
-        out, status = np.empty((4, len(h13))), np.empty(len(h13), np.int64)
+        held = np.ascontiguousarray(frame.status == Status.PHI_T_HELD)
+        out, status = np.empty((5, len(h13))), np.empty(len(h13), np.int64)
         extended_kernel.extended_step(
-            self.phase, self._settings, started, h13, h33, phi, phi_t, out, status
+            self.phase, self._settings, started, h13, h33, phi, phi_t, held, out, status
         )
-        return out[0], out[1], out[2], out[3] == 1.0, status
+        return out[0], out[1], out[2], out[3] == 1.0, out[4] == 1.0, status
 
     def _reference(self, frame: FrameRecord) -> tuple[np.ndarray, ...]:
-        """(v, omega, phi_d, saturated, status) from the NumPy path."""
+        """(v, omega, phi_d, saturated, bearing_from_h, status) from the NumPy path."""
         c = self.control
-        _, z_hat = laws.offsets_from_entries(frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d)
-        self.phase = np.where(frame.started, self._next_phase(frame, z_hat), WAITING)
-        v, omega, heading = self._commands(frame, z_hat)
+        x_hat, z_hat = laws.offsets_from_entries(
+            frame.h13, frame.h33, frame.phi, c.alpha_x, c.n_z, c.d
+        )
+        bearing, from_h = self._bearing(frame, x_hat, z_hat)
+        self.phase = np.where(frame.started, self._next_phase(frame, bearing, z_hat), WAITING)
+        v, omega, heading = self._commands(frame, bearing, z_hat)
         v, omega, status = guarded_commands(v, omega)
         scale = saturation_scale(v, omega, c.v_max, c.omega_max)
-        return v / scale, omega / scale, heading, scale > extended_kernel.SATURATED, status
+        return v / scale, omega / scale, heading, scale > extended_kernel.SATURATED, from_h, status
 
-    def _next_phase(self, frame: FrameRecord, z_hat: np.ndarray) -> np.ndarray:
+    def _bearing(
+        self, frame: FrameRecord, x_hat: np.ndarray, z_hat: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(phi_t the law uses [rad], where it is H's): the module docstring's rule."""
+        c = self.control
+        from_h = (frame.status == Status.PHI_T_HELD) & (np.hypot(x_hat, z_hat) > c.bearing_from_h_m)
+        with np.errstate(all="ignore"):  # at g33 = 1 the ratio is infinite: +-90 deg
+            read = laws.bearing_from_entries(frame.h13, frame.h33, frame.phi, c.alpha_x)
+        return np.where(from_h, read, frame.phi_t), from_h
+
+    def _next_phase(self, frame: FrameRecord, bearing: np.ndarray, z_hat: np.ndarray) -> np.ndarray:
         """Each run's phase after this frame's switches (the generated rules)."""
         c = self.control
         return switching.next_phase(
             self.phase,
             frame.h13,
-            frame.phi_t,
+            bearing,
             z_hat,
             c.bearing_home_ahead,
             c.bearing_home_behind,
@@ -358,14 +391,14 @@ class ExtendedSteering:
         )
 
     def _commands(
-        self, frame: FrameRecord, z_hat: np.ndarray
+        self, frame: FrameRecord, bearing: np.ndarray, z_hat: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(v, omega, phi_d) of each run's phase (phi_d NaN in the final phase)."""
         c, f = self.control, frame
         with np.errstate(all="ignore"):  # a non-finite command is caught by the caller
             v_cross, omega_cross, heading_cross = c.cross(f.h13, f.h33, f.phi)
             bound = np.where(z_hat < 0, c.phi_ahead, c.phi_behind)
-            v_home, omega_home, heading_home = c.home(f.h13, f.h33, f.phi, f.phi_t, bound)
+            v_home, omega_home, heading_home = c.home(f.h13, f.h33, f.phi, bearing, bound)
             v_final, omega_final = c.final(f.h13, f.h33)
         chosen = [self.phase == CROSS, self.phase == HOME, self.phase == FINAL]
         v = np.select(chosen, [v_cross, v_home, v_final], 0.0)

@@ -1,7 +1,7 @@
 """The wide-basin controller ``extended`` compiled for a batch (Numba): one call per frame gives
 every run's phase switches and its phase's bounded command.
 
-The switching rules and the three laws are the generated functions
+The switching rules, the three laws and the bearing read from H are the generated functions
 (``homovis.generated.extended_phases.next_phase``, ``homovis.generated.extended``), compiled as
 they are (``homovis.core.compiled``); this module adds the loop over runs, the choice of the
 phase's law, the one finite-command guard and the saturation of ``ExtendedSteering.step``,
@@ -42,17 +42,19 @@ SETTINGS = (
     "h13_final",
     "z_cap",
     "z_room",
+    "bearing_from_h_m",
     "omega_f",
     "omega_c",
 )
 (
     ALPHA_X, N_Z, D, V_MAX, OMEGA_MAX, ELL, PHI_MAX, PHI_AHEAD, PHI_BEHIND, K_H, K_Z, KAPPA,
-    K_13, K_33, HOME_AHEAD, HOME_BEHIND, ABORT, Z_FINAL, H13_FINAL, Z_CAP, Z_ROOM, OMEGA_F,
-    OMEGA_C,
+    K_13, K_33, HOME_AHEAD, HOME_BEHIND, ABORT, Z_FINAL, H13_FINAL, Z_CAP, Z_ROOM,
+    FROM_H_M, OMEGA_F, OMEGA_C,
 ) = range(len(SETTINGS))  # fmt: skip
 SATURATED = 1.0 + 1e-12  # a scale above this counts as saturated (as ``ExtendedSteering``)
 
 _offsets = jit(extended.offsets_from_entries)
+_bearing_from_h = jit(extended.bearing_from_entries)
 _next_phase = jit(extended_phases.next_phase)
 _cross = jit(extended.extended_cross)
 _home = jit(extended.extended_home)
@@ -101,6 +103,7 @@ def extended_step(
     h33: np.ndarray,
     phi: np.ndarray,
     phi_t: np.ndarray,
+    held: np.ndarray,
     out: np.ndarray,
     status: np.ndarray,
 ) -> None:
@@ -116,19 +119,25 @@ def extended_step(
         (R,) whether each run has had its first valid frame.
     h13, h33, phi, phi_t : numpy.ndarray
         (R,) measured [px], [-], [rad], [rad].
+    held : numpy.ndarray of bool
+        (R,) whether the front end held phi_t on this frame (``PHI_T_HELD``).
     out : numpy.ndarray
-        (4, R) written: v [m/s], omega [rad/s], phi_d [rad] (NaN: none), saturated (0 or 1).
+        (5, R) written: v [m/s], omega [rad/s], phi_d [rad] (NaN: none), saturated (0 or 1),
+        whether the bearing was read from H (0 or 1).
     status : numpy.ndarray of int64
         (R,) written: ``OK``, or ``NON_FINITE`` with the command (0, 0).
     """
     for r in range(len(phase)):
-        _, z_hat = _offsets(h13[r], h33[r], phi[r], s[ALPHA_X], s[N_Z], s[D])
-        phase[r] = _phase_after(s, phase[r], h13[r], phi_t[r], z_hat) if started[r] else 0
-        v, omega, heading = _law(s, phase[r], h13[r], h33[r], phi[r], phi_t[r], z_hat)
+        x_hat, z_hat = _offsets(h13[r], h33[r], phi[r], s[ALPHA_X], s[N_Z], s[D])
+        from_h = held[r] and math.hypot(x_hat, z_hat) > s[FROM_H_M]
+        bearing = _bearing_from_h(h13[r], h33[r], phi[r], s[ALPHA_X]) if from_h else phi_t[r]
+        phase[r] = _phase_after(s, phase[r], h13[r], bearing, z_hat) if started[r] else 0
+        v, omega, heading = _law(s, phase[r], h13[r], h33[r], phi[r], bearing, z_hat)
         code = _OK
         if not (math.isfinite(v) and math.isfinite(omega)):
             v, omega, code = 0.0, 0.0, _NON_FINITE
         scale = max(1.0, max(abs(v) / s[V_MAX], abs(omega) / s[OMEGA_MAX]))
         out[0, r], out[1, r], out[2, r] = v / scale, omega / scale, heading
         out[3, r] = 1.0 if scale > SATURATED else 0.0
+        out[4, r] = 1.0 if from_h else 0.0
         status[r] = code

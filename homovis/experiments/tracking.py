@@ -7,7 +7,8 @@ closes 10 rendered loops with a fault, 16 from the paper's starts and 30 from ra
 each to its controller's duration,
 then times a 1000-frame loop, replays it through the detection path and holds the camera
 still for 60 s); ``--faults`` prints only the fault table (about 5 minutes), ``--drift``
-only the last three (about 8 minutes).
+only the last three (about 8 minutes), ``--random`` only the thirty random starts (about 15
+minutes).
 """
 
 from __future__ import annotations
@@ -410,7 +411,7 @@ def _fault_table() -> None:
             )
 
 
-def _loop_tables() -> None:
+def _paper_table() -> None:
     rows = [
         loop_outcome(start, controller, realtime)
         for start in tqdm(loops.starts_array(loops.PAPER_STARTS), desc="paper starts")
@@ -429,6 +430,9 @@ def _loop_tables() -> None:
             f"{r['cost_ms_median']:.1f} / {r['cost_ms_p99']:.0f} | {r['frames_dropped']} | "
             f"{r['redetections']} |"
         )
+
+
+def _random_line() -> None:
     random_rows = [
         loop_outcome(start, "extended", False) for start in tqdm(random_starts(), desc="random")
     ]
@@ -470,12 +474,16 @@ def main(argv: list[str] | None = None) -> None:
     only.add_argument(
         "--drift", action="store_true", help="only the wall time, drift and still-camera tables"
     )
+    only.add_argument("--random", action="store_true", help="only the thirty random starts")
     arguments = parser.parse_args(argv)
-    if not arguments.drift:
+    everything = not (arguments.faults or arguments.drift or arguments.random)
+    if everything or arguments.faults:
         _fault_table()
-    if not (arguments.faults or arguments.drift):
-        _loop_tables()
-    if not arguments.faults:
+    if everything:
+        _paper_table()
+    if everything or arguments.random:
+        _random_line()
+    if everything or arguments.drift:
         _drift_lines()
 
 

@@ -5,12 +5,13 @@
 
 import numpy as _numpy
 
-__all__ = ('derotated_entries', 'offsets_from_entries', 'extended_cross', 'extended_home', 'extended_final', 'extended_lyapunov_cross', 'extended_lyapunov_home', 'extended_lyapunov_final')
+__all__ = ('derotated_entries', 'offsets_from_entries', 'bearing_from_entries', 'extended_cross', 'extended_home', 'extended_final', 'extended_lyapunov_cross', 'extended_lyapunov_home', 'extended_lyapunov_final')
 
 # Output names of each function, in the order it returns them.
 OUTPUTS = {
     'derotated_entries': ('g13', 'g33'),
     'offsets_from_entries': ('x_hat', 'z_hat'),
+    'bearing_from_entries': ('phi_t_hat',),
     'extended_cross': ('v', 'omega', 'phi_d'),
     'extended_home': ('v', 'omega', 'phi_d'),
     'extended_final': ('v', 'omega'),
@@ -62,6 +63,26 @@ def offsets_from_entries(h13, h33, phi, alpha_x, n_z, d, xp=_numpy):
     x_hat = tmp0 * tmp3 * (h13 * tmp1 - alpha_x * h33 * tmp2)
     z_hat = tmp3 * (-1 + h33 * tmp1 + h13 * tmp0 * tmp2)
     return x_hat, z_hat
+
+
+def bearing_from_entries(h13, h33, phi, alpha_x, xp=_numpy):
+    """phi_t_hat = -atan(g13 / (alpha_x (g33 - 1))): the target's bearing from H alone.
+
+    Arguments:
+        h13: homography entry h13 [px]
+        h33: homography entry h33 [-]
+        phi: heading of the current camera relative to the target [rad]
+        alpha_x: horizontal focal length [px]
+        xp: namespace of sin/cos/... (numpy, math or casadi)
+
+    Returns:
+        phi_t_hat
+    """
+    tmp0 = 1 / alpha_x
+    tmp1 = xp.cos(phi)
+    tmp2 = xp.sin(phi)
+    phi_t_hat = -xp.atan(tmp0 * (h13 * tmp1 - alpha_x * h33 * tmp2) / (-1 + h33 * tmp1 + h13 * tmp0 * tmp2))
+    return phi_t_hat
 
 
 def extended_cross(h13, h33, phi, alpha_x, n_z, d, v_max, ell, phi_max, omega_c, k_h, xp=_numpy):

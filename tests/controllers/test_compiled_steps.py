@@ -151,6 +151,9 @@ def test_the_other_compiled_controllers_give_their_references_commands(case):
     if isinstance(control, ExtendedControl):  # the wrong h13 in the final phase saturates
         saturated = np.concatenate([c.diagnostics["saturated"] for c in reference])
         assert saturated.any() and not saturated.all()
+        # and on frames where the front end held phi_t, some steer on the bearing read from H
+        from_h = np.concatenate([c.diagnostics["bearing_from_h"] for c in reference])
+        assert from_h.any() and not from_h.all()
 
 
 # the car's starts: ahead of the target and turned, one far to the side, one close

@@ -22,6 +22,9 @@ from homovis.core.validation import InputError
 from homovis.experiments import wide_basin as basin
 from homovis.generated import extended as emitted
 from homovis.generated import homography as eq3
+from homovis.model.camera import Camera
+from homovis.model.scene import Plane
+from homovis.model.truth import homography_of_pose
 from homovis.sim.simulation import SimulationSettings, simulate
 
 CONTROL = ExtendedControl()
@@ -40,6 +43,22 @@ def test_derotated_entries_are_the_offsets_scaled_by_the_plane():
     G = e.derotated_homography()  # and they are entries of K R^T K^-1 H
     assert sp.simplify(G[0, 2] - g13.subs(of_pose)) == 0
     assert sp.simplify(G[2, 2] - g33.subs(of_pose)) == 0
+
+
+def test_the_bearing_read_from_h_is_the_targets_bearing_without_the_plane():
+    read = e.bearing_from_entries()
+    assert not read.free_symbols & {n_z, d}  # n_z / d cancels
+    h13_of_pose, h33_of_pose = lin.model_outputs(RIGID)
+    of_pose = read.subs({e.h13: h13_of_pose, e.h33: h33_of_pose})
+    verdict = compare(sp.tan(of_pose), sp.tan(e.target_bearing()))
+    assert verdict.decided and verdict.equal, verdict
+    # and numerically through the emitted function, for a plane with n_x != 0 and alpha_y != alpha_x
+    p = sample(["x", "z", "phi"], 200, seed=4)
+    n = np.array([0.3, -0.6, -math.sqrt(1 - 0.45)])
+    camera, plane = Camera(620.0, 580.0), Plane(tuple(n), 11.0)  # centred pixels
+    H = homography_of_pose(np.stack([p["x"], p["z"], p["phi"]], -1), camera, plane)
+    got = emitted.bearing_from_entries(H[:, 0, 2], H[:, 2, 2], p["phi"], camera.alpha_x)
+    np.testing.assert_allclose(got, -np.arctan(p["x"] / p["z"]), atol=1e-11)
 
 
 def test_the_bearing_rate_is_derived():

@@ -136,6 +136,7 @@ def library(tmp_path_factory):
         ctypes.POINTER(ExtendedGains),
         ctypes.POINTER(ctypes.c_int),
         *[double] * 4,
+        ctypes.c_int,
         pointer,
         pointer,
     ]
@@ -234,15 +235,22 @@ def test_c_controller_replays_the_python_closed_loop(library, law):
             assert np.abs(commands[:, column] - python).max() <= 1e-12 * np.abs(python).max()
 
 
-def test_c_extended_controller_replays_the_python_closed_loop(library):
-    """Every frame of exact runs from the paper's starts, a start behind the target and the one
-    where the paper's law runs away: the C phase and command equal Python's (1e-12)."""
+@pytest.mark.parametrize(("measurement", "sigma_px"), [("exact", 0.0), ("image", 1.0)])
+def test_c_extended_controller_replays_the_python_closed_loop(library, measurement, sigma_px):
+    """Every frame of runs from the paper's starts, a start behind the target and the one
+    where the paper's law runs away, exact and with 1 px image noise (where the front end
+    holds phi_t on many frames and the step reads the bearing from H on some): the C phase and
+    command equal Python's (1e-12)."""
     control = ExtendedControl()
     starts = np.vstack(
         [list(PAPER_STARTS.values()), [[-5.0, 10.0, math.radians(15)], [-10, -13.89, 0.26]]]
     )
-    settings = SimulationSettings(controller=control, measurement="exact", duration_s=150.0)
+    settings = SimulationSettings(
+        controller=control, measurement=measurement, sigma_px=sigma_px, duration_s=150.0
+    )
     result = simulate(starts, settings)
+    held = result.status == Status.PHI_T_HELD
+    assert result.diagnostics["bearing_from_h"].any() == (measurement == "image")
     gains = ExtendedGains(**{name: getattr(control, name) for name, _ in ExtendedGains._fields_})
     v, omega, phase = ctypes.c_double(), ctypes.c_double(), ctypes.c_int()
     for run in range(len(starts)):
@@ -253,6 +261,7 @@ def test_c_extended_controller_replays_the_python_closed_loop(library):
                 ctypes.byref(gains),
                 ctypes.byref(phase),
                 *measured(result, k, run),
+                int(held[k, run]),
                 ctypes.byref(v),
                 ctypes.byref(omega),
             )

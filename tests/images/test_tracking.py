@@ -21,8 +21,9 @@ from homovis.experiments.tracking import (  # noqa: E402
     errors_along,
     fault_settings,
     outcome_of,
+    random_starts,
 )
-from homovis.generated.statuses import TrackState  # noqa: E402
+from homovis.generated.statuses import Status, TrackState  # noqa: E402
 from homovis.images.rendering import GREY_NOISE_SCALE, default_world, render  # noqa: E402
 from homovis.images.tracking import PlaneTracker, TrackerOptions  # noqa: E402
 from homovis.model.camera import Camera  # noqa: E402
@@ -33,14 +34,23 @@ CAMERA, WORLD = Camera.from_focal_length(), default_world()
 TARGETS = {"h13_px": 0.1, "h33": 3e-4, "phi_deg": 0.05, "phi_t_deg": 0.3}
 
 
+# Random start 25 of issue 29's thirty (rng 7): it sees too few of the panels off the plane
+# that the target sees, so the front end holds phi_t on 98 % of the frames; before the
+# controller read the bearing from H there it crossed the goal and ended 2.2 m off.
+FEW_PANELS_START = random_starts()[25]  # (-4.2 m, -14.9 m, 23 deg)
+
+
 @pytest.fixture(scope="module")
 def tracked_loop():
-    """``extended`` closed on rendered images from the start of Fig. 4, tracker on: 110 s (with
-    exact measurements it is within 1 cm and 0.1 deg from 95.7 s on)."""
+    """``extended`` closed on rendered images, tracker on, for 110 s: run 0 from the start of
+    Fig. 4 (with exact measurements within 1 cm and 0.1 deg from 95.7 s on), run 1 from
+    ``FEW_PANELS_START`` (within 10 cm and 1 deg from 80 s on in the run of 2026-12-18), each
+    with noise seed 0 as in the study of ``homovis.experiments.tracking``."""
     settings = SimulationSettings(
         controller=make_controller("extended"), measurement="rendered", duration_s=110.0
     )
-    return simulate(np.asarray(loops.FIG4_START), settings)
+    starts = np.stack([np.asarray(loops.FIG4_START), FEW_PANELS_START])
+    return simulate(starts, settings, seeds=(0, 0))  # each with the seed it has alone
 
 
 def test_a_tracked_loop_from_the_fig4_start_parks_and_measures_to_the_targets(tracked_loop):
@@ -52,6 +62,15 @@ def test_a_tracked_loop_from_the_fig4_start_parks_and_measures_to_the_targets(tr
     for name, value in errors(run).items():
         assert np.nanmedian(value) <= TARGETS[name], (name, np.nanmedian(value))
         assert np.nanpercentile(value, 90) <= 3 * TARGETS[name], (name, np.nanpercentile(value, 90))
+
+
+def test_where_phi_t_is_held_the_loop_steers_on_the_bearing_read_from_h(tracked_loop):
+    run = tracked_loop
+    held = run.status[:, 1] == Status.PHI_T_HELD
+    assert held.mean() > 0.9  # few off-plane points: the epipoles are rarely measured
+    from_h = run.diagnostics["bearing_from_h"][:, 1]
+    assert from_h.any() and not (from_h & ~held).any()
+    assert run.converged[1], (run.final_position_error_m[1], run.final_orientation_error_deg[1])
 
 
 def test_the_tracker_is_many_times_cheaper_than_detecting_every_frame(tracked_loop):

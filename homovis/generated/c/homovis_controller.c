@@ -273,6 +273,14 @@ void homovis_offsets_from_entries(double h13, double h33, double phi, double alp
     *z_hat = tmp3*(h13*tmp0*tmp2 + h33*tmp1 - 1);
 }
 
+void homovis_bearing_from_entries(double h13, double h33, double phi, double alpha_x, double *phi_t_hat)
+{
+    const double tmp0 = 1.0/alpha_x;
+    const double tmp1 = cos(phi);
+    const double tmp2 = sin(phi);
+    *phi_t_hat = -atan(tmp0*(-alpha_x*h33*tmp2 + h13*tmp1)/(h13*tmp0*tmp2 + h33*tmp1 - 1));
+}
+
 void homovis_extended_cross(double h13, double h33, double phi, double alpha_x, double n_z, double d, double v_max, double ell, double phi_max, double omega_c, double k_h, double *v, double *omega, double *phi_d)
 {
     const double tmp0 = sin(phi);
@@ -619,10 +627,10 @@ int homovis_extended_car_next_phase(const homovis_extended_car_gains *g, int pha
 }
 
 homovis_status homovis_extended_control(const homovis_extended_gains *g, int *phase, double h13,
-                                        double h33, double phi, double phi_t, double *v,
-                                        double *omega)
+                                        double h33, double phi, double phi_t, int phi_t_held,
+                                        double *v, double *omega)
 {
-    double x_hat, z_hat, heading, scale, omega_f, omega_c, bound;
+    double x_hat, z_hat, heading, scale, omega_f, omega_c, bound, bearing;
     if (g == NULL || phase == NULL || v == NULL || omega == NULL) {
         return HOMOVIS_BAD_ARGUMENT;
     }
@@ -631,13 +639,17 @@ homovis_status homovis_extended_control(const homovis_extended_gains *g, int *ph
     omega_f = g->v_max / g->ell;
     omega_c = g->omega_max - omega_f;
     homovis_offsets_from_entries(h13, h33, phi, g->alpha_x, g->n_z, g->d, &x_hat, &z_hat);
-    *phase = homovis_extended_next_phase(g, *phase, h13, phi_t, z_hat);
+    bearing = phi_t;
+    if (phi_t_held && hypot(x_hat, z_hat) > g->bearing_from_h_m) {
+        homovis_bearing_from_entries(h13, h33, phi, g->alpha_x, &bearing);
+    }
+    *phase = homovis_extended_next_phase(g, *phase, h13, bearing, z_hat);
     if (*phase == 1) {
         homovis_extended_cross(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->v_max, g->ell,
                                g->phi_max, omega_c, g->k_h, v, omega, &heading);
     } else if (*phase == 2) {
         bound = z_hat < 0.0 ? g->phi_ahead : g->phi_behind;
-        homovis_extended_home(h13, h33, phi, phi_t, g->alpha_x, g->n_z, g->d, g->v_max, omega_f,
+        homovis_extended_home(h13, h33, phi, bearing, g->alpha_x, g->n_z, g->d, g->v_max, omega_f,
                               omega_c, g->k_h, g->k_z, g->kappa, bound, v, omega, &heading);
     } else {
         homovis_extended_final(h13, h33, g->alpha_x, g->n_z, g->d, g->k_13, g->k_33, v, omega);

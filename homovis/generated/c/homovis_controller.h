@@ -149,6 +149,9 @@ void homovis_derotated_entries(double h13, double h33, double phi, double alpha_
 /* (x_hat, z_hat): the lateral and depth offsets read from G with the assumed n_z / d. */
 void homovis_offsets_from_entries(double h13, double h33, double phi, double alpha_x, double n_z, double d, double *x_hat, double *z_hat);
 
+/* phi_t_hat = -atan(g13 / (alpha_x (g33 - 1))): the target's bearing from H alone. */
+void homovis_bearing_from_entries(double h13, double h33, double phi, double alpha_x, double *phi_t_hat);
+
 /* (v, omega, phi_d) of the extended controller's cross phase. */
 void homovis_extended_cross(double h13, double h33, double phi, double alpha_x, double n_z, double d, double v_max, double ell, double phi_max, double omega_c, double k_h, double *v, double *omega, double *phi_d);
 
@@ -237,13 +240,16 @@ typedef struct {
     double h13_final;  /* |h13| below which the final phase may start [px] */
     double z_cap;  /* z_hat beyond which crossing stops [m] */
     double z_room;  /* room ahead a run needs to cross again [m] */
+    double bearing_from_h_m;  /* distance beyond which a held phi_t gives way to H's bearing [m] */
 } homovis_extended_gains;
 
 /* One step of the extended controller: the phase (0 before the first valid frame)
-   is updated in place; (v, omega) bounded by (v_max, omega_max). */
+   is updated in place; (v, omega) bounded by (v_max, omega_max).  phi_t_held: non-zero when
+   the front end held phi_t on this frame (HOMOVIS_PHI_T_HELD); farther than bearing_from_h_m
+   from the target the step then steers on the bearing read from H. */
 homovis_status homovis_extended_control(const homovis_extended_gains *g, int *phase, double h13,
-                                        double h33, double phi, double phi_t, double *v,
-                                        double *omega);
+                                        double h33, double phi, double phi_t, int phi_t_held,
+                                        double *v, double *omega);
 
 /* The car controller `extended-car` (homovis.controllers.extended_car), field for field
    its settings and the car's (angles in rad). */
