@@ -38,6 +38,7 @@ from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.core.angles import wrap_angle
 from homovis.core.validation import InputError, require_in_range
 from homovis.experiments.comparison import COMPARED, IMAGE_GRID_STEP
+from homovis.images.calibration import load_lens
 from homovis.model.camera import DEFAULT_FOCAL_LENGTH_MM, Camera
 from homovis.model.vehicle import VEHICLES, Vehicle
 from homovis.model.world import WORLDS
@@ -158,6 +159,14 @@ def _simulate_parser(commands) -> None:
         help=f"true focal length [mm], in [0.1, 10000] ({DEFAULT_FOCAL_LENGTH_MM:g}; the "
         "controller assumes "
         f"alpha_x = {controller.alpha_x:g} px)",
+    )
+    parser.add_argument(
+        "--camera",
+        type=Path,
+        metavar="FILE",
+        help="with --measurement rendered: the images are taken through this calibrated camera "
+        "(OpenCV YAML/XML or ROS camera_info YAML, distortion included) and rectified with it, "
+        "and the controller assumes alpha_x = f_x; not with --focal-length",
     )
     parser.add_argument("--plane-points", type=int, metavar="N", help=f"({defaults.plane_points})")
     parser.add_argument(
@@ -360,11 +369,20 @@ def simulation_settings(arguments: argparse.Namespace) -> SimulationSettings:
         if arguments.focal_length is None
         else Camera.from_focal_length(arguments.focal_length)
     )
+    lens = base.lens
+    if arguments.camera is not None:
+        if arguments.focal_length is not None:
+            raise InputError("--camera gives the camera: not with --focal-length")
+        lens = load_lens(arguments.camera)
+        camera = lens.rectified_camera()
+        if "alpha_x" in {f.name for f in fields(controller)}:  # the calibrated focal length
+            controller = replace(controller, alpha_x=lens.fx)
     return _given(
         base,
         controller=controller,
         trajectory=_given(base.trajectory, T1=T1, T2=T2, k_t=arguments.kt),
         camera=camera,
+        lens=lens,
         plane_points=arguments.plane_points,
         offplane_points=arguments.offplane_points,
         latency_frames=arguments.latency,

@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 
 from homovis.core.validation import InputError
-from homovis.model.camera import ALPHA_X_BOUND_PX
+from homovis.model.camera import ALPHA_X_BOUND_PX, Camera
 
 DISTORTION_COUNTS = (0, 4, 5, 8)  # coefficient counts of the models read (module docstring)
 DISTORTION_MODELS = {"plumb_bob": (0, 4, 5), "rational_polynomial": (8,), "none": (0,)}
@@ -117,6 +117,29 @@ class Lens:
             (3, 3).
         """
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fx, self.cy], [0.0, 0.0, 1.0]])
+
+    def lens_camera(self) -> Camera:
+        """The pinhole camera of the lens, distortion aside: what ``distort`` is applied to.
+
+        Returns
+        -------
+        Camera
+            alpha_x = f_x, alpha_y = f_y, the principal point as an offset from the image
+            centre [px].
+        """
+        x0, y0 = self.cx - (self.width - 1) / 2, self.cy - (self.height - 1) / 2
+        return Camera(self.fx, self.fy, x0, y0, 0.0, self.width, self.height)
+
+    def rectified_camera(self) -> Camera:
+        """The camera of eq. (1) that the rectified images, measured in pixels centred on the
+        principal point, belong to.
+
+        Returns
+        -------
+        Camera
+            alpha_x = alpha_y = f_x [px], no offset, the image size.
+        """
+        return Camera(self.fx, self.fx, 0.0, 0.0, 0.0, self.width, self.height)
 
     @property
     def is_ideal(self) -> bool:

@@ -26,7 +26,8 @@ RECORDED_KIND = "homovis simulate"
 
 def told_K(settings: SimulationSettings) -> np.ndarray:  # noqa: N802
     """The camera the front end is told, as ``CameraInfo`` gives it: the controller's
-    alpha_x, square pixels, the principal point at the image centre (OpenCV's convention).
+    alpha_x, square pixels, the principal point at the image centre, or the lens's with one
+    (the recorded images are then the rectified ones; OpenCV's convention).
 
     Parameters
     ----------
@@ -37,8 +38,11 @@ def told_K(settings: SimulationSettings) -> np.ndarray:  # noqa: N802
     numpy.ndarray
         (3, 3) [px].
     """
-    camera = settings.camera
-    return square_pixel_K(settings.controller.alpha_x, (camera.width, camera.height))
+    camera, lens = settings.camera, settings.lens
+    principal_point = None if lens is None else (lens.cx, lens.cy)
+    return square_pixel_K(
+        settings.controller.alpha_x, (camera.width, camera.height), principal_point
+    )
 
 
 def run_description(start: np.ndarray, settings: SimulationSettings) -> dict:

@@ -11,6 +11,14 @@ no true pose).  The target image is rendered once per run at the target pose, it
 detected once.  As with simulated images, a frame without a usable H keeps the previous
 values with its status, and phi_t is held while the epipoles are not measured.
 
+Through a calibrated lens (``lens``, ``homovis simulate --camera FILE``) each image is
+rendered by the lens's pinhole camera (f_x, f_y, its principal point), distorted by the lens
+(``Lens.distort``), faulted, and rectified (``Lens.rectify``, what ``homovis measure --camera``
+does to a real image) before the front end, which measures centred on the principal point.
+The sensor noise is drawn on the pinhole image, before the distortion's resampling.  The
+images kept for a recording (``images``, ``target_images``) are the rectified ones, what the
+front end measured.
+
 Each call also leaves the front end's cost per run (``costs_s``, wall time of the
 measurement alone, rendering excluded) and, for the tracker, its per-frame record
 (``front_end``: ``FRONT_END_SERIES``).
@@ -23,6 +31,7 @@ import time
 import numpy as np
 
 from homovis.core.streams import FrameDraws, RunStreams
+from homovis.images.calibration import Lens
 from homovis.images.faults import Fault, faulty_image
 from homovis.images.pair import Features, detect, measure_images
 from homovis.images.rendering import default_world, render
@@ -104,6 +113,8 @@ class RenderedMeasurement:
         Image faults (``homovis.images.faults``).
     period_s : float
         The control period, for the faults' times [s].
+    lens : Lens, optional
+        The calibrated lens the images are taken through (module docstring).
     """
 
     def __init__(
@@ -117,15 +128,22 @@ class RenderedMeasurement:
         tracker: TrackerOptions | None = None,
         faults: tuple[Fault, ...] = (),
         period_s: float = 0.1,
+        lens: Lens | None = None,
     ) -> None:
         self.camera, self.alpha_x, self.camera_offset = camera, alpha_x_assumed, camera_offset
         self.front_end, self.faults, self.period_s = front_end, faults, period_s
+        self.lens = lens
+        self._pinhole = camera if lens is None else lens.lens_camera()
+        self.principal_point = None if lens is None else (lens.cx, lens.cy)
         self.world = default_world(plane)
         shape = (camera.height, camera.width)
         targets = streams.once("rendered_target", "normal32", shape)
-        self.target_images = [self._image(np.zeros(3), noise) for noise in targets]
+        self.target_images = [self._rectified(self._image(np.zeros(3), n)) for n in targets]
         self.targets: list[Features] = [detect(image) for image in self.target_images]
-        self.trackers = [PlaneTracker(t, alpha_x_assumed, options=tracker) for t in self.targets]
+        self.trackers = [
+            PlaneTracker(t, alpha_x_assumed, self.principal_point, options=tracker)
+            for t in self.targets
+        ]
         self._noise = streams.frame_draws("rendered_frames", "normal32", shape)
         self._hypotheses = streams.frame_draws(EPIPOLE_PURPOSE, "uniform", (1,))
         self._outputs = PairOutputs(len(streams.seeds))
@@ -136,21 +154,30 @@ class RenderedMeasurement:
         self.images_frame = -1  # and their frame number
 
     def _image(self, pose: np.ndarray, noise: np.ndarray) -> np.ndarray:
-        return render(
+        """The camera's image from ``pose``: through the lens when there is one."""
+        image = render(
             self.world,
-            self.camera,
+            self._pinhole,
             pose,
             BLUR_SIGMA_PX,
             NOISE_GREY_LEVELS,
             grayscale=True,
             noise_draws=noise,
         )
+        return image if self.lens is None else self.lens.distort(image)
+
+    def _rectified(self, image: np.ndarray) -> np.ndarray:
+        """What the front end measures: the image rectified with the lens, if any."""
+        return image if self.lens is None else self.lens.rectify(image)
 
     def _measured(self, run: int, image: np.ndarray, rng: np.random.Generator):
         """One run's frame through the chosen front end, its cost and its track record."""
         began = time.perf_counter()
         if self.front_end == "detect":
-            result, record = measure_images(self.targets[run], image, self.alpha_x, rng=rng), None
+            found = measure_images(
+                self.targets[run], image, self.alpha_x, self.principal_point, rng=rng
+            )
+            result, record = found, None
         else:
             tracked = self.trackers[run].measure(image, rng)
             result, record = tracked.measurement, tracked.track
@@ -172,7 +199,8 @@ class RenderedMeasurement:
             }
         results, self.images, self.images_frame = [], [], frame
         for run, pose in enumerate(poses):
-            image = faulty_image(self._image(pose, noise[run]), frame * self.period_s, self.faults)
+            taken = faulty_image(self._image(pose, noise[run]), frame * self.period_s, self.faults)
+            image = self._rectified(taken)
             self.images.append(image)
             results.append(self._measured(run, image, epipole_generator(seeds[run])))
         return self._outputs.update(results, [len(target.points) for target in self.targets])

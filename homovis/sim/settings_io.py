@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 from homovis.controllers.registry import controller_from_record
 from homovis.controllers.trajectories import TrajectoryOptions
 from homovis.core.validation import InputError, require_known_fields
+from homovis.images.calibration import Lens
 from homovis.images.tracking import TrackerOptions
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
@@ -86,6 +88,8 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
     for name, kind in NESTED.items():
         if name in values:
             values[name] = kind(**_fields(name, values[name], kind))
+    if values.get("lens") is not None:
+        values["lens"] = _lens(_fields("lens", values["lens"], Lens))
     if "controller" in values:
         values["controller"] = controller_from_record(_fields("controller", values["controller"]))
     for name in ("bad_frames", "target_tolerance", "camera_offset"):
@@ -98,6 +102,16 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
             tuple(entry) if isinstance(entry, list) else entry for entry in values["faults"]
         )
     return SimulationSettings(**values)
+
+
+def _lens(entry: dict[str, Any]) -> Lens:
+    """The lens of a record; an InputError for missing fields or a distortion not a list."""
+    missing = sorted({f.name for f in fields(Lens) if f.name != "source"} - set(entry))
+    if missing:
+        raise InputError(f"settings entry 'lens' misses {', '.join(missing)}")
+    if not isinstance(entry["distortion"], (list, tuple)):
+        raise InputError(f"settings entry 'lens': distortion must be a list, got {entry!r}")
+    return Lens(**{**entry, "distortion": tuple(entry["distortion"])})
 
 
 def _fields(name: str, entry: Any, kind: type | None = None) -> dict[str, Any]:

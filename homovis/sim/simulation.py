@@ -38,6 +38,7 @@ from homovis.core.validation import (
     require_in_range,
     require_offset,
 )
+from homovis.images.calibration import Lens
 from homovis.images.faults import IMAGE_FAULTS, faults_from, yaw_jump_rad
 from homovis.images.tracking import TrackerOptions
 from homovis.model.camera import Camera
@@ -153,6 +154,12 @@ class SimulationSettings:
     vehicle : Vehicle
         What the robot is (``homovis.model.vehicle``): a unicycle (default) or a car, which
         only controllers that declare it (``VEHICLES``) may drive.
+    lens : Lens or None
+        Rendered images only: the calibrated camera (``homovis.images.calibration.Lens``, read
+        by ``--camera FILE``) the images are taken through; each frame is rendered by its
+        pinhole, distorted by it, and rectified with it before the front end, which measures
+        centred on its principal point.  ``camera`` is then the lens's rectified camera (set
+        from the lens when left at its default).
     """
 
     controller: ControllerSettings = field(default_factory=Controller)
@@ -183,8 +190,10 @@ class SimulationSettings:
     offplane_points: int = DEFAULT_OFFPLANE_POINTS
     observer: str = "none"  # "ekf": the controller acts on the filter's estimate
     vehicle: Vehicle = field(default_factory=Vehicle)
+    lens: Lens | None = None  # rendered images through a calibrated lens (--camera FILE)
 
     def __post_init__(self) -> None:
+        self._check_lens()
         if not is_registered(self.controller):
             raise InputError(
                 f"controller must be a registered controller's settings ({controller_names()}), "
@@ -273,6 +282,25 @@ class SimulationSettings:
         return ControlContext(
             self.period_s, self.trajectory, self.target_tolerance, self.camera_offset, self.vehicle
         )
+
+    def _check_lens(self) -> None:
+        """A lens needs rendered images, and the camera is its rectified camera."""
+        if self.lens is None:
+            return
+        if not isinstance(self.lens, Lens):
+            raise InputError(f"lens must be a Lens or None, got {self.lens!r}")
+        if self.measurement != "rendered":
+            raise InputError(
+                f"lens (a calibration file) needs measurement='rendered', got {self.measurement!r}"
+            )
+        rectified = self.lens.rectified_camera()
+        if self.camera == Camera.from_focal_length():
+            object.__setattr__(self, "camera", rectified)
+        elif self.camera != rectified:
+            raise InputError(
+                "camera and lens disagree: with a lens the camera is the lens's rectified camera "
+                f"({rectified!r}), got {self.camera!r}"
+            )
 
     def describe(self) -> dict:
         """The settings as plain data, for JSON and reports; the controller with its name.
@@ -901,6 +929,7 @@ def measurement_source(settings: SimulationSettings, scene: Scene, seeds: tuple[
             settings.tracker,
             faults_from(settings.faults),
             settings.period_s,
+            settings.lens,
         )
     imaging = SimulatedImaging(
         settings.camera,

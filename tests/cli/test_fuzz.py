@@ -142,6 +142,7 @@ def _simulate_arguments(files):
         "--switch-times": _values(2),
         "--kt": _values(),
         "--focal-length": _values(),
+        "--camera": _paths(files, "camera.yaml", "skewed.yaml", "junk.yaml").map(lambda v: [v]),
         "--plane-points": _values(),
         "--offplane-points": _values(),
         "--vmax": _values(),

@@ -10,13 +10,21 @@ import pytest
 
 pytest.importorskip("skimage")
 
-from homovis.cli.main import main  # noqa: E402
+from dataclasses import replace  # noqa: E402
+
+from homovis.cli.main import build_parser, main, simulation_settings  # noqa: E402
+from homovis.controllers.registry import make_controller  # noqa: E402
 from homovis.core.validation import InputError  # noqa: E402
+from homovis.experiments import closed_loop as loops  # noqa: E402
 from homovis.experiments.lens import LENS, POSES, WAYS, ideal_camera, lens_errors, lens_image  # noqa: E402
+from homovis.experiments.tracking import errors  # noqa: E402
+from homovis.generated.statuses import TrackState  # noqa: E402
 from homovis.images.calibration import Lens, load_lens  # noqa: E402
 from homovis.model.camera import Camera  # noqa: E402
 from homovis.model.scene import Plane  # noqa: E402
 from homovis.model.truth import homography_of_pose  # noqa: E402
+from homovis.sim.settings_io import settings_from_dict, settings_json  # noqa: E402
+from homovis.sim.simulation import SimulationSettings, simulate  # noqa: E402
 
 # The issue's lens (k1 = -0.3, k2 = 0.1), non-square pixels and an off-centre principal point
 K = np.array([[600.0, 0.0, 323.5], [0.0, 630.0, 236.5], [0.0, 0.0, 1.0]])
@@ -151,5 +159,51 @@ def test_measure_refuses_a_camera_file_beside_typed_intrinsics_and_bad_files(tmp
     }
     for options, message in cases.items():
         assert main(["measure", str(image), str(image), *options]) == 2
+        error = capsys.readouterr().err
+        assert message in error and len(error.strip().splitlines()) == 1, error
+
+
+# --- homovis simulate --measurement rendered --camera FILE -----------------------------------
+
+TARGETS = {"h13_px": 0.1, "h33": 3e-4, "phi_deg": 0.05, "phi_t_deg": 0.3}  # issue 29's medians
+
+
+def test_a_rendered_loop_through_a_distorting_lens_measures_to_the_targets(tmp_path):
+    """20 s of ``extended`` from the start of Fig. 4, tracker on, each frame through LENS
+    (k1 = -0.3, k2 = 0.1, f_y = 630 px, the principal point off centre) and rectified with
+    it: the medians of the errors against the truth are within issue 29's targets (one run
+    of 2026-12-18: h13 0.030 px, h33 2.2e-4, phi 0.018 deg, phi_t 0.056 deg; without the
+    rectification the median h13 error is 3.8 px). The command line gives the same settings."""
+    controller = make_controller("extended", alpha_x=LENS.fx)
+    settings = SimulationSettings(
+        controller=controller, measurement="rendered", duration_s=20.0, lens=LENS
+    )
+    assert settings.camera == LENS.rectified_camera()  # set from the lens
+    run = simulate(np.asarray(loops.FIG4_START), settings)
+    assert (run.front_end["track_state"][1:, 0] == TrackState.TRACKED).mean() > 0.95
+    for name, value in errors(run).items():
+        assert np.nanmedian(value) <= TARGETS[name], (name, np.nanmedian(value))
+    calibration = _ros(tmp_path / "camera.yaml")
+    given = ["simulate", "--start", "-5", "-15", "5", "--measurement", "rendered"]
+    given += ["--controller", "extended", "--camera", str(calibration)]
+    parsed = simulation_settings(build_parser().parse_args(given))
+    assert parsed.lens == replace(LENS, source=str(calibration))
+    assert parsed.camera == settings.camera
+    assert parsed.controller.alpha_x == LENS.fx  # the controller assumes the calibrated f_x
+    assert settings_from_dict(json.loads(settings_json(parsed))) == parsed  # the record has it
+
+
+def test_a_lens_needs_rendered_images_and_its_own_camera(tmp_path, capsys):
+    with pytest.raises(InputError, match="lens .* needs measurement='rendered'"):
+        SimulationSettings(measurement="image", lens=LENS)
+    with pytest.raises(InputError, match="camera and lens disagree"):
+        SimulationSettings(measurement="rendered", lens=LENS, camera=Camera(700.0, 700.0))
+    calibration = _ros(tmp_path / "camera.yaml")
+    start = ["simulate", "--start", "-5", "-15", "5", "--camera", str(calibration)]
+    for options, message in {
+        (): "needs measurement='rendered'",
+        ("--measurement", "rendered", "--focal-length", "8"): "not with --focal-length",
+    }.items():
+        assert main([*start, *options]) == 2
         error = capsys.readouterr().err
         assert message in error and len(error.strip().splitlines()) == 1, error

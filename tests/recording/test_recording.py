@@ -24,6 +24,7 @@ from homovis.cli.main import main  # noqa: E402
 from homovis.controllers.registry import make_controller  # noqa: E402
 from homovis.core.angles import wrap_angle  # noqa: E402
 from homovis.generated.statuses import Status  # noqa: E402
+from homovis.images.calibration import Lens  # noqa: E402
 from homovis.model.truth import camera_pose  # noqa: E402
 from homovis.recording.ros_frames import ros_planar_pose  # noqa: E402
 from homovis.recording.simulated import record_simulation  # noqa: E402
@@ -149,6 +150,25 @@ def test_track_replays_the_recorded_run_to_1e_9(rendered, tmp_path):
     assert main([*argv[:-1], str(other), "--seed", "1"]) == 0
     phi_t_other = [json.loads(line)["phi_t_deg"] for line in other.read_text().splitlines()]
     assert phi_t_other != [r["phi_t_deg"] for r in rows]
+
+
+def test_a_run_through_a_lens_records_what_the_front_end_measured_and_replays(tmp_path):
+    """simulate --camera FILE: the recorded images are the rectified ones and camera_info the
+    rectified camera (f_x, the calibrated principal point, no distortion), so that
+    ``homovis track`` on the recording measures what the run measured."""
+    lens = Lens(600.0, 630.0, 323.5, 236.5, (-0.3, 0.1, 0.0, 0.0, 0.0), 640, 480)
+    controller = make_controller("extended", alpha_x=lens.fx)
+    settings = SimulationSettings(
+        controller=controller, measurement="rendered", duration_s=2.0, lens=lens
+    )
+    path, out = tmp_path / "lens.mcap", tmp_path / "replay.jsonl"
+    result = record_simulation(path, START, settings)
+    assert main(["track", str(path), str(path), "--controller", "extended", "--out", str(out)]) == 0
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    assert rows[0]["principal_point_px"] == [323.5, 236.5] and rows[0]["alpha_x_px"] == 600.0
+    replayed = np.array([[r["h13"], r["h33"], np.radians(r["phi_deg"])] for r in rows])
+    expected = np.c_[result.h13[:, 0], result.h33[:, 0], result.phi_measured[:, 0]]
+    np.testing.assert_allclose(replayed, expected, rtol=0, atol=1e-9)
 
 
 def test_the_tf_chain_puts_the_camera_where_the_model_has_it(tmp_path):
