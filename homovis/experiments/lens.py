@@ -5,19 +5,26 @@ above the centre) are taken through a lens with k1 = -0.3, k2 = 0.1 and f_y = 63
 (``homovis.images.calibration.Lens.distort``), then measured three ways: the ideal images
 themselves, the lens's images rectified with the calibration (``Lens.rectify``, what
 ``--camera FILE`` does), and the lens's images as they are (the calibration ignored).
-``python -m homovis.experiments.lens`` prints the medians.
+``python -m homovis.experiments.lens`` prints the medians; ``--sequence`` the tracker's along a
+rendered sequence, through the pinhole and through the lens with its calibration.
 """
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
+from homovis.controllers.registry import make_controller
+from homovis.experiments.closed_loop import FIG4_START
+from homovis.experiments.tracking import errors_along
 from homovis.images.calibration import Lens
 from homovis.images.pair import measure_images
 from homovis.images.rendering import default_world, render
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.model.truth import homography_of_pose, target_bearing
+from homovis.sim.simulation import SimulationSettings, simulate
 
 LENS = Lens(600.0, 630.0, 323.5, 236.5, (-0.3, 0.1, 0.0, 0.0, 0.0), 640, 480, "k1 -0.3, k2 0.1")
 POSES = np.array(
@@ -116,13 +123,58 @@ def lens_errors(lens: Lens = LENS) -> dict[str, dict[str, float]]:
     }
 
 
-def main() -> None:
-    """Print the medians as a Markdown table."""
-    found = lens_errors()
+def sequence_errors(lens: Lens = LENS, duration_s: float = 100.0) -> dict[str, dict[str, float]]:
+    """The tracker along one sequence of poses, the exact closed loop of the paper's law from
+    the start of Fig. 4, rendered by the ideal camera and through ``lens`` read with its
+    calibration (``SimulationSettings(lens=...)``): the same frames, open loop.
+
+    Parameters
+    ----------
+    lens : Lens
+    duration_s : float
+        The sequence's length [s] (10 frames a second).
+
+    Returns
+    -------
+    dict
+        ``undistorted``, ``calibrated`` -> quantity -> median absolute error over the frames
+        (h13 [px], h33 [-], phi and phi_t [deg]; phi_t where measured).
+    """
+    exact = SimulationSettings(measurement="exact", duration_s=duration_s)
+    poses = simulate(np.asarray(FIG4_START), exact).pose[:, 0]
+    controller = make_controller("extended", alpha_x=lens.fx)
+    found = {}
+    for way, chosen in (("undistorted", None), ("calibrated", lens)):
+        settings = SimulationSettings(
+            controller=controller,
+            measurement="rendered",
+            camera=lens.rectified_camera(),
+            lens=chosen,
+        )
+        errors = errors_along(settings, poses)
+        found[way] = {name: float(np.nanmedian(errors[name])) for name in QUANTITIES}
+    return found
+
+
+def _table(found: dict[str, dict[str, float]]) -> None:
     print("| images | h13 [px] | h33 | phi [deg] | phi_t [deg] |")
     print("|---|---|---|---|---|")
     for way, errors in found.items():
         print(f"| {way} | " + " | ".join(f"{errors[q]:.3g}" for q in QUANTITIES) + " |")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the medians as a Markdown table (module docstring).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default: ``sys.argv[1:]``).
+    """
+    parser = argparse.ArgumentParser(prog="python -m homovis.experiments.lens")
+    parser.add_argument("--sequence", action="store_true", help="the tracked sequence instead")
+    arguments = parser.parse_args(argv)
+    _table(sequence_errors() if arguments.sequence else lens_errors())
 
 
 if __name__ == "__main__":
