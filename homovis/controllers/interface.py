@@ -33,6 +33,8 @@ from homovis.core.validation import InputError, require_offset, require_within
 from homovis.generated.statuses import Status
 from homovis.model.vehicle import Vehicle
 
+_OK, _NON_FINITE = int(Status.OK), int(Status.NON_FINITE)  # plain ints: no enum per call
+
 
 @dataclass(frozen=True)
 class FrameRecord:
@@ -348,7 +350,10 @@ def guarded_commands(
         the inputs were valid but a command is not finite.
     """
     finite = np.isfinite(v) & np.isfinite(omega)
-    valid = np.ones(finite.shape, bool) if inputs_valid is None else inputs_valid
-    status = np.where(valid, np.where(finite, Status.OK, Status.NON_FINITE), invalid_status)
-    usable = finite & valid
-    return np.where(usable, v, 0.0), np.where(usable, omega, 0.0), status.astype(int)
+    status = np.where(finite, _OK, _NON_FINITE)
+    if inputs_valid is None:
+        usable = finite
+    else:
+        status[~inputs_valid] = int(invalid_status)
+        usable = finite & inputs_valid
+    return np.where(usable, v, 0.0), np.where(usable, omega, 0.0), status
