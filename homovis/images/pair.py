@@ -24,8 +24,12 @@ separated; a camera gives two images.  ``measure_images`` finds them:
    from mismatches (rejected): a mismatch does not pull the epipole;
 5. the angles and statuses exactly as the simulated front end defines them: too few
    features or matches -> ``too_few_points``; H fits its own inliers badly ->
-   ``bad_homography``; too little parallax -> phi from H's first column and phi_t not measured
-   (``phi_t_held``: a closed loop holds its last value).
+   ``bad_homography``; too little parallax, or a camera that did not move -> phi from H's
+   first column and phi_t not measured (``phi_t_held``: a closed loop holds its last value).
+   A camera that did not move has H = I (R = I and t = 0 for a plane at a finite depth):
+   where H moves none of the plane's points by more than ``STILL_FACTOR`` times its own RMS
+   residual there is no baseline, and whatever lies off the plane moved by itself (a person
+   with a chessboard before a camera on a tripod); its "parallax" gives no epipole.
 
 Pixel coordinates are centred on the principal point, by default the image centre
 ((W - 1) / 2, (H - 1) / 2 in array coordinates, pixel centres at integers).
@@ -65,6 +69,10 @@ SIFT_CONTRAST_THRESHOLD = 0.02
 # against 14-45 % with the parallax objects in view), which may happen to meet at a point.
 MIN_PARALLAX_MATCHES = 8
 MIN_PARALLAX_FRACTION = 0.05
+# H within this many plane RMS residuals (at least the floor) of the identity on every plane
+# point: the camera stood still (module docstring, step 5).
+STILL_FACTOR = 3.0
+STILL_FLOOR_PX = 0.1
 OFF_PLANE_MARGIN = 2.0  # parallax matches lie at least this many plane thresholds off H
 # The plane fit (``_plane_matches``, ``_dominant_plane``): refits, their inlier threshold
 # (this many RMS residuals, at least the floor), and when a second consensus is the plane.
@@ -580,6 +588,7 @@ def estimate_from_pairs(
         bool(found.epipoles_reliable)
         and parallax.sum() >= MIN_PARALLAX_MATCHES
         and parallax.sum() >= MIN_PARALLAX_FRACTION * pairs
+        and camera_moved(found.H, fit[0], float(found.plane_rms_px))
     )
     status = Status.OK if measured else Status.PHI_T_HELD
     if found.plane_rms_px > MAX_PLANE_RMS_PX:
@@ -594,6 +603,29 @@ def estimate_from_pairs(
         found.epipoles.target,
         float(found.plane_rms_px),
     )
+
+
+def camera_moved(H: np.ndarray, target_px: np.ndarray, rms_px: float) -> bool:  # noqa: N803
+    """Whether H is farther from the identity than its own noise on the plane's points: a
+    camera that did not move has none of the baseline the epipoles need (module docstring).
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3) target -> current, centred pixels.
+    target_px : numpy.ndarray
+        (k, 2) the plane points H was fitted to, target image, centred [px].
+    rms_px : float
+        H's RMS residual on them [px].
+
+    Returns
+    -------
+    bool
+        True when some point moves by more than ``STILL_FACTOR`` residuals (at least
+        ``STILL_FLOOR_PX`` each).
+    """
+    shift = np.linalg.norm(apply(H, target_px) - target_px, axis=1)
+    return bool(shift.max() > STILL_FACTOR * max(rms_px, STILL_FLOOR_PX))
 
 
 def _plane(

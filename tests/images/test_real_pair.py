@@ -68,12 +68,11 @@ def test_a_real_photograph_rotated_in_place_gives_no_phi_t(stereo):
     assert abs(np.degrees(found.phi) - 2.0) <= 0.05
 
 
-@pytest.mark.xfail(
-    strict=True, reason="a moving object is taken for parallax (status ok, phi_t 90 deg)"
-)
 def test_a_moving_object_before_a_still_camera_gives_no_phi_t(stereo):
+    # the background fits H = I: the camera did not move, so the moved patch is no parallax
+    # (before the still-camera check: status ok, phi_t 90 deg)
     left = stereo[0]
     moved = left.copy()
     moved[150:350, 225:475] = left[150:350, 200:450]  # a 250 x 200 px patch moved 25 px right
     found = measure_images(left, moved, FOCAL_PX, PRINCIPAL_POINT, rng=np.random.default_rng(0))
-    assert found.status.name != "OK"
+    assert found.status.name == "PHI_T_HELD" and np.isnan(found.phi_t)
