@@ -111,6 +111,10 @@ def _command_line_cases() -> list[tuple[str, str]]:
             _cli("simulate", "--start", "-5", "-15", "5", "--record", "run.db3"),
         ),
         (
+            "CLI: `--camera missing.yaml`",
+            _cli("simulate", "--start", "-5", "-15", "5", "--camera", "missing.yaml"),
+        ),
+        (
             "CLI: `--wrong-matches 2`",
             _cli("simulate", "--start", "-5", "-15", "5", "--wrong-matches", "2"),
         ),
