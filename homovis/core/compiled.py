@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from functools import cache
 from typing import Any, TypeVar
 
@@ -68,7 +68,8 @@ def field_vector(settings: Any, names: tuple[str, ...]) -> np.ndarray:
 
 # Below this many runs a batch is one call: handing a range to a thread costs tens of µs.
 THREADED_FROM_RUNS = 8
-CORES = len(os.sched_getaffinity(0))
+# the cores this process may use (platforms without sched_getaffinity: all of them)
+CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 _threads = {"count": CORES}  # what over_runs uses in this process (set_threads)
 
 
@@ -105,6 +106,23 @@ def shared_cores(processes: int) -> int:
         max(1, cores // processes).
     """
     return max(1, CORES // max(1, processes))
+
+
+def process_pool(workers: int = CORES) -> ProcessPoolExecutor:
+    """A pool of worker processes that share the cores out: each runs ``set_threads`` with
+    ``shared_cores(workers)`` as its initializer.
+
+    Parameters
+    ----------
+    workers : int
+        Worker processes (default: the cores).
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+    """
+    threads = (shared_cores(workers),)
+    return ProcessPoolExecutor(workers, initializer=set_threads, initargs=threads)
 
 
 def over_runs(kernel: Callable[..., Any], runs: int, *args: Any) -> None:

@@ -19,14 +19,13 @@ Results come back in the order of ``points`` whatever the executor.
 from __future__ import annotations
 
 import math
-import os
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass
 
 import numpy as np
 from tqdm.auto import tqdm
 
-from homovis.core.compiled import set_threads, shared_cores
+from homovis.core.compiled import CORES, process_pool
 from homovis.core.validation import require_count
 from homovis.sim.run_metrics import run_records
 from homovis.sim.simulation import SimulationSettings, simulate
@@ -182,9 +181,7 @@ def default_workers() -> int:
     -------
     int
     """
-    return (
-        len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    )
+    return CORES
 
 
 def run_sweep(
@@ -213,9 +210,7 @@ def run_sweep(
         In the order of ``points``.
     """
     if executor is None:
-        workers = min(default_workers(), max(len(points), 1))
-        threads = (shared_cores(workers),)
-        with ProcessPoolExecutor(workers, initializer=set_threads, initargs=threads) as pool:
+        with process_pool(min(default_workers(), max(len(points), 1))) as pool:
             return run_sweep(points, pool, progress, description)
     futures = [executor.submit(run_point, point) for point in points]
     return [f.result() for f in tqdm(futures, desc=description, disable=not progress)]

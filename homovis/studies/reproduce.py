@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import platform
 import time
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from concurrent.futures import Executor, Future
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +20,7 @@ from tqdm.auto import tqdm
 
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.registry import make_controller
-from homovis.core.compiled import set_threads, shared_cores
+from homovis.core.compiled import process_pool
 from homovis.core.validation import InputError
 from homovis.experiments.comparison import COMPARED
 from homovis.experiments.sensitivity import FULL, QUICK, SweepPlan
@@ -76,8 +76,7 @@ def reproduce(
     for name in controllers:
         make_controller(name)  # an unknown name is an InputError before anything runs
     if executor is None:
-        workers, threads = default_workers(), (shared_cores(default_workers()),)
-        with ProcessPoolExecutor(workers, initializer=set_threads, initargs=threads) as pool:
+        with process_pool(default_workers()) as pool:
             return reproduce(out, quick, pool, controllers, extended)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

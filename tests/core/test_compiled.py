@@ -56,3 +56,13 @@ def test_worker_processes_share_the_cores_out():
     assert compiled.shared_cores(4 * compiled.CORES) == 1
     with pytest.raises(InputError, match="threads"):
         compiled.set_threads(0)
+
+
+def _threads_in_this_process() -> int:
+    return compiled._threads["count"]
+
+
+def test_the_process_pool_tells_each_worker_its_share():
+    with compiled.process_pool(2) as pool:
+        shares = {pool.submit(_threads_in_this_process).result() for _ in range(4)}
+    assert shares == {compiled.shared_cores(2)}
