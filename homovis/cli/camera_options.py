@@ -120,7 +120,7 @@ def camera_of(arguments: argparse.Namespace, bag_camera: Lens | None = None) -> 
     if typed:
         raise InputError(f"--camera gives the focal length and principal point: drop {typed[0]}")
     lens = load_lens(arguments.camera)
-    return CameraChoice(lens.fx, (lens.cx, lens.cy), lens)
+    return CameraChoice(lens.fx, lens.principal_point, lens)
 
 
 def strict(value):

@@ -12,6 +12,7 @@ rendered sequence, through the pinhole and through the lens with its calibration
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 
 import numpy as np
 
@@ -47,10 +48,7 @@ def ideal_camera(lens: Lens) -> Camera:
         alpha_x = alpha_y = f_x [px], the calibrated principal point as an offset from the
         image centre [px].
     """
-    centre = ((lens.width - 1) / 2, (lens.height - 1) / 2)
-    return Camera(
-        lens.fx, lens.fx, lens.cx - centre[0], lens.cy - centre[1], 0.0, lens.width, lens.height
-    )
+    return replace(lens.lens_camera(), alpha_y=lens.fx)
 
 
 def lens_image(camera: Camera, pose, seed: int) -> np.ndarray:
@@ -84,7 +82,7 @@ def _median_errors(lens: Lens, pairs: list[tuple[np.ndarray, np.ndarray]]) -> di
     errors = []
     for pose, (target, current) in zip(POSES, pairs, strict=True):
         found = measure_images(
-            target, current, lens.fx, (lens.cx, lens.cy), rng=np.random.default_rng(0)
+            target, current, lens.fx, lens.principal_point, rng=np.random.default_rng(0)
         )
         truth = homography_of_pose(pose[None], centred, Plane())[0]
         errors.append(

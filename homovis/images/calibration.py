@@ -118,6 +118,16 @@ class Lens:
         """
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fx, self.cy], [0.0, 0.0, 1.0]])
 
+    @property
+    def principal_point(self) -> tuple[float, float]:
+        """(column, row) of the principal point from the top-left pixel's centre [px].
+
+        Returns
+        -------
+        tuple of float
+        """
+        return self.cx, self.cy
+
     def lens_camera(self) -> Camera:
         """The pinhole camera of the lens, distortion aside: what ``distort`` is applied to.
 
@@ -248,7 +258,7 @@ class Lens:
             "source": self.source,
             "fx_px": self.fx,
             "fy_px": self.fy,
-            "principal_point_px": [self.cx, self.cy],
+            "principal_point_px": list(self.principal_point),
             "distortion_model": self.model,
             "distortion": list(self.distortion),
             "image_size_px": [self.width, self.height],

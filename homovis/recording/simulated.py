@@ -39,7 +39,7 @@ def told_K(settings: SimulationSettings) -> np.ndarray:  # noqa: N802
         (3, 3) [px].
     """
     camera, lens = settings.camera, settings.lens
-    principal_point = None if lens is None else (lens.cx, lens.cy)
+    principal_point = None if lens is None else lens.principal_point
     return square_pixel_K(
         settings.controller.alpha_x, (camera.width, camera.height), principal_point
     )

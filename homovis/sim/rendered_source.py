@@ -134,7 +134,7 @@ class RenderedMeasurement:
         self.front_end, self.faults, self.period_s = front_end, faults, period_s
         self.lens = lens
         self._pinhole = camera if lens is None else lens.lens_camera()
-        self.principal_point = None if lens is None else (lens.cx, lens.cy)
+        self.principal_point = None if lens is None else lens.principal_point
         self.world = default_world(plane)
         shape = (camera.height, camera.width)
         targets = streams.once("rendered_target", "normal32", shape)
