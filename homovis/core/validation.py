@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import fields, is_dataclass
+from dataclasses import MISSING, fields, is_dataclass
 from typing import Any
 
 import numpy as np
@@ -219,8 +219,9 @@ def require_bounds(
 
 
 def require_known_fields(name: str, record: dict[str, Any], settings_type: type) -> None:
-    """A record of a settings dataclass has only that class's fields (a record read back
-    from JSON, say); a type that is not a dataclass checks its own arguments.
+    """A record of a settings dataclass has only that class's fields, and every field without
+    a default (a record read back from JSON, say); a type that is not a dataclass checks its
+    own arguments.
 
     Parameters
     ----------
@@ -234,13 +235,20 @@ def require_known_fields(name: str, record: dict[str, Any], settings_type: type)
     Raises
     ------
     InputError
-        Naming the unknown entries.
+        Naming the unknown entries, or the missing ones.
     """
     if not is_dataclass(settings_type):
         return
     unknown = set(record) - {f.name for f in fields(settings_type)}
     if unknown:
         raise InputError(f"{name} has unknown entries {sorted(unknown)}")
+    missing = [
+        f.name
+        for f in fields(settings_type)
+        if f.init and f.name not in record and f.default is MISSING and f.default_factory is MISSING
+    ]
+    if missing:
+        raise InputError(f"{name} misses entries {missing}")
 
 
 def require_offset(name: str, value: Any) -> tuple[float, float]:

@@ -66,6 +66,11 @@ class Lens:
     source: str = ""
 
     def __post_init__(self) -> None:
+        if not isinstance(self.distortion, (list, tuple)):
+            raise InputError(
+                f"{self._where}distortion must be a list of coefficients, got {self.distortion!r}"
+            )
+        object.__setattr__(self, "distortion", tuple(self.distortion))  # a list read as given
         low, high = ALPHA_X_BOUND_PX
         for name in ("fx", "fy"):
             value = getattr(self, name)

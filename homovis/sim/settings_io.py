@@ -30,7 +30,10 @@ NESTED = {
     "plane": Plane,
     "tracker": TrackerOptions,
     "vehicle": Vehicle,
+    "lens": Lens,
 }
+# nested settings whose default is None: a record may give None for them
+OPTIONAL = {f.name for f in fields(SimulationSettings) if f.name in NESTED and f.default is None}
 
 
 def json_safe(value: Any) -> Any:
@@ -86,10 +89,8 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
     values = dict(record)
     require_known_fields("settings", values, SimulationSettings)
     for name, kind in NESTED.items():
-        if name in values:
+        if name in values and not (values[name] is None and name in OPTIONAL):
             values[name] = kind(**_fields(name, values[name], kind))
-    if values.get("lens") is not None:
-        values["lens"] = _lens(_fields("lens", values["lens"], Lens))
     if "controller" in values:
         values["controller"] = controller_from_record(_fields("controller", values["controller"]))
     for name in ("bad_frames", "target_tolerance", "camera_offset"):
@@ -102,16 +103,6 @@ def settings_from_dict(record: dict[str, Any]) -> SimulationSettings:
             tuple(entry) if isinstance(entry, list) else entry for entry in values["faults"]
         )
     return SimulationSettings(**values)
-
-
-def _lens(entry: dict[str, Any]) -> Lens:
-    """The lens of a record; an InputError for missing fields or a distortion not a list."""
-    missing = sorted({f.name for f in fields(Lens) if f.name != "source"} - set(entry))
-    if missing:
-        raise InputError(f"settings entry 'lens' misses {', '.join(missing)}")
-    if not isinstance(entry["distortion"], (list, tuple)):
-        raise InputError(f"settings entry 'lens': distortion must be a list, got {entry!r}")
-    return Lens(**{**entry, "distortion": tuple(entry["distortion"])})
 
 
 def _fields(name: str, entry: Any, kind: type | None = None) -> dict[str, Any]:

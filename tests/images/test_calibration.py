@@ -207,3 +207,10 @@ def test_a_lens_needs_rendered_images_and_its_own_camera(tmp_path, capsys):
         assert main([*start, *options]) == 2
         error = capsys.readouterr().err
         assert message in error and len(error.strip().splitlines()) == 1, error
+
+
+def test_a_lens_takes_its_coefficients_as_a_list_too():
+    listed = replace(LENS, distortion=list(LENS.distortion))
+    assert listed == LENS and isinstance(listed.distortion, tuple)
+    with pytest.raises(InputError, match="distortion must be a list of coefficients"):
+        replace(LENS, distortion=0.3)
