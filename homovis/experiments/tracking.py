@@ -8,7 +8,7 @@ each to its controller's duration,
 then times a 1000-frame loop, replays it through the detection path and holds the camera
 still for 60 s); ``--faults`` prints only the fault table (about 5 minutes), ``--drift``
 only the last three (about 8 minutes), ``--random`` only the thirty random starts (about 15
-minutes).
+minutes), ``--paper`` only the paper's four starts in both timing modes.
 """
 
 from __future__ import annotations
@@ -475,11 +475,14 @@ def main(argv: list[str] | None = None) -> None:
         "--drift", action="store_true", help="only the wall time, drift and still-camera tables"
     )
     only.add_argument("--random", action="store_true", help="only the thirty random starts")
+    only.add_argument(
+        "--paper", action="store_true", help="only the paper's four starts, both timing modes"
+    )
     arguments = parser.parse_args(argv)
-    everything = not (arguments.faults or arguments.drift or arguments.random)
+    everything = not (arguments.faults or arguments.drift or arguments.random or arguments.paper)
     if everything or arguments.faults:
         _fault_table()
-    if everything:
+    if everything or arguments.paper:
         _paper_table()
     if everything or arguments.random:
         _random_line()

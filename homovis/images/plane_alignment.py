@@ -51,6 +51,7 @@ MIN_EXPOSURE_POINTS = 20
 EXPOSURE_BIN = 0.02
 EXPOSURE_TOLERANCE = 0.08
 _CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 1e-3)
+Windows = tuple[np.ndarray, np.ndarray]  # window_statistics: (mean, spread), (k,) each
 
 
 @dataclass(frozen=True)
@@ -155,7 +156,12 @@ class Track:
 
 
 def track(
-    target: np.ndarray, current: np.ndarray, corners: np.ndarray, centre: np.ndarray, H: np.ndarray
+    target: np.ndarray,
+    current: np.ndarray,
+    corners: np.ndarray,
+    centre: np.ndarray,
+    H: np.ndarray,
+    target_windows: Windows | None = None,
 ) -> Track:
     """Corners tracked from the target into the current image warped by H, by pyramidal
     Lucas-Kanade from where H puts them.
@@ -170,18 +176,23 @@ def track(
         (2,) principal point, array coordinates [px].
     H : numpy.ndarray
         (3, 3) the warp, centred pixels.
+    target_windows : tuple of numpy.ndarray, optional
+        ``window_statistics(target, corners)``, when the caller keeps them (a sequence's
+        target does not change); computed here otherwise.
 
     Returns
     -------
     Track
     """
-    found, tracked = _tracked(target, current, centre, H, corners)
+    if target_windows is None:
+        target_windows = window_statistics(target, corners)
+    found, tracked = _tracked(target, current, centre, H, corners, target_windows)
     current_px = apply(H, found - centre)
     shift = np.linalg.norm(found - corners, axis=1)
     return Track(H, corners - centre, current_px, shift, tracked & _seen(current_px, target))
 
 
-def _tracked(target, current, centre, H, corners) -> tuple[np.ndarray, np.ndarray]:
+def _tracked(target, current, centre, H, corners, target_windows) -> tuple[np.ndarray, np.ndarray]:
     """Where pyramidal Lucas-Kanade finds the target's corners (array coordinates) in the
     current image warped by H, ``warped(p) = current(H p)``, starting from the corners
     themselves; and whether it found them."""
@@ -189,7 +200,8 @@ def _tracked(target, current, centre, H, corners) -> tuple[np.ndarray, np.ndarra
     H_array = to_array @ H @ np.linalg.inv(to_array)
     flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
     warped = cv2.warpPerspective(current, H_array, target.shape[::-1], flags=flags)
-    warped = exposure_matched(warped, exposure_gain(target, warped, corners, corners))
+    gain = gain_of_windows(target_windows, window_statistics(warped, corners))
+    warped = exposure_matched(warped, gain)
     start = corners.astype(np.float32).reshape(-1, 1, 2)
     found, status, _ = cv2.calcOpticalFlowPyrLK(
         target,
@@ -225,10 +237,26 @@ def exposure_gain(
         The gain (1: the same exposure; also when fewer than ``MIN_EXPOSURE_POINTS`` windows
         have texture in both to compare).
     """
-    (mean_ref, spread_ref), (mean, spread) = (
-        _window_statistics(reference, reference_px),
-        _window_statistics(image, image_px),
+    return gain_of_windows(
+        window_statistics(reference, reference_px), window_statistics(image, image_px)
     )
+
+
+def gain_of_windows(reference: Windows, image: Windows) -> float:
+    """``exposure_gain`` from the windows' statistics (``window_statistics``) of the same
+    points in the reference and in the image.
+
+    Parameters
+    ----------
+    reference, image : tuple of numpy.ndarray
+        (mean, standard deviation) of each window [grey levels], (k,) each.
+
+    Returns
+    -------
+    float
+        As ``exposure_gain``.
+    """
+    (mean_ref, spread_ref), (mean, spread) = reference, image
     textured = (spread_ref > MIN_WINDOW_SPREAD) & (spread > MIN_WINDOW_SPREAD)
     textured &= (mean_ref > MIN_WINDOW_SPREAD) & (mean > MIN_WINDOW_SPREAD)
     if textured.sum() < MIN_EXPOSURE_POINTS:
@@ -240,15 +268,31 @@ def exposure_gain(
     return float(np.exp(np.mean(ratios[near])))
 
 
-def _window_statistics(grey: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The mean and the standard deviation of the grey levels in the window around each
-    point (the window clipped to the image)."""
+def window_statistics(grey: np.ndarray, points: np.ndarray) -> Windows:
+    """The mean and the standard deviation of the grey levels in the ``WINDOW_PX`` window
+    around each point (the window clipped to the image).
+
+    Parameters
+    ----------
+    grey : numpy.ndarray
+        (H, W) uint8 image.
+    points : numpy.ndarray
+        (k, 2) array coordinates [px].
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (mean, standard deviation) [grey levels], (k,) each.
+    """
     half = WINDOW_PX // 2
     offsets = np.arange(-half, half + 1)
-    column = np.clip(np.rint(points[:, 0]).astype(int)[:, None] + offsets, 0, grey.shape[1] - 1)
-    row = np.clip(np.rint(points[:, 1]).astype(int)[:, None] + offsets, 0, grey.shape[0] - 1)
-    patches = grey[row[:, :, None], column[:, None, :]].astype(float)
-    return patches.mean(axis=(1, 2)), patches.std(axis=(1, 2))
+    column = np.clip(np.rint(points[:, 0]).astype(np.intp)[:, None] + offsets, 0, grey.shape[1] - 1)
+    row = np.clip(np.rint(points[:, 1]).astype(np.intp)[:, None] + offsets, 0, grey.shape[0] - 1)
+    flat = (row[:, :, None] * grey.shape[1] + column[:, None, :]).reshape(len(points), -1)
+    patches = grey.ravel()[flat].astype(np.float32)  # one gather: a third cheaper than 2-D
+    mean = patches.mean(axis=1)
+    spread = np.sqrt(np.maximum(np.mean(patches * patches, axis=1) - mean * mean, 0.0))
+    return mean.astype(float), spread.astype(float)
 
 
 def exposure_matched(image: np.ndarray, gain: float) -> np.ndarray:

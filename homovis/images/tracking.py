@@ -4,9 +4,11 @@
 images: about 0.2 s a frame.  A camera sequence changes little from one frame to the next,
 so ``PlaneTracker`` detects once and then, each frame:
 
-1. **tracks** the plane corners of the previous frame and the off-plane points (pyramidal
-   Lucas-Kanade from the previous frame, ``window_px`` and ``levels``), and fits the predicted
-   H (target -> current) to the plane corners robustly (USAC/MAGSAC++);
+1. **tracks** ``PREDICTION_CORNERS`` of the previous frame's plane corners (spread over
+   them) and the off-plane points (pyramidal Lucas-Kanade from the previous frame,
+   ``window_px`` and ``levels``), and fits the predicted H (target -> current) to the plane
+   corners robustly (USAC/MAGSAC++); the prediction only seeds step 2 (tracking all 200
+   gave the same h13 and h33 errors along the rendered loop from the start of Fig. 4);
 2. **corrects** H against the target image itself, so that nothing drifts: up to
    ``plane_corners`` Shi-Tomasi corners of the target (the previous frame's inliers first,
    then new ones from the whole target, well spread: the **replenished** points) are tracked
@@ -71,6 +73,7 @@ from homovis.images.plane_alignment import (
     exposure_gain,
     exposure_matched,
     track,
+    window_statistics,
 )
 from homovis.model.camera import DEFAULT_ALPHA_X_PX
 from homovis.vision.homography import DegenerateMatchesError, apply, dlt
@@ -80,6 +83,8 @@ NOISE_FACTOR = 3.0  # the corrected H is refitted to corners within this many RM
 FLOOR_PX = 0.3  # ... and at least this ...
 CEILING_PX = 0.6  # ... and at most this (a looser fit would take in what lies near the plane)
 PREDICTION_FIT_PX = 1.0  # USAC threshold of the predicted and the first corrected fit [px]
+PREDICTION_CORNERS = 100  # plane corners tracked from frame to frame for the prediction
+GAIN_POINTS = 64  # of them, the exposure step from frame to frame is measured at
 REJECT_PX = 2.0  # a corner this far off the corrected H is left out for a while [px]
 # Fewer tracked off-plane points than this many times what the epipoles need
 # (``homovis.images.pair``: MIN_PARALLAX_MATCHES, MIN_PARALLAX_FRACTION of all pairs): the
@@ -118,8 +123,8 @@ class TrackerOptions:
     """
 
     plane_corners: int = 200
-    window_px: int = 21
-    levels: int = 3
+    window_px: int = 15
+    levels: int = 2
     min_inliers: int = 30
     max_residual_px: float = 0.5
     max_jump_px: float = 4.0
@@ -279,6 +284,7 @@ class PlaneTracker:
             raise InputError(f"options must be a TrackerOptions, got {type(options).__name__}")
         self._order = _spread_order(self._corners)
         self._pool = self._corners - self.centre  # centred target corners
+        self._windows = window_statistics(self._target_image, self._corners)
         self._state: _Track | None = None
         self._frames = 0
         self.redetections = 0
@@ -334,7 +340,9 @@ class PlaneTracker:
         matches = found.matches
         off_target = matches.target_px[matches.parallax] - self.centre
         off_current = matches.current_px[matches.parallax]
-        aligned = track(self._target_image, grey, self._corners, self.centre, found.H)
+        aligned = track(
+            self._target_image, grey, self._corners, self.centre, found.H, self._windows
+        )
         on_plane = aligned.tracked & (aligned.shift_px < COUNT_SHIFT_PX)
         rejected_at = np.where(on_plane, -(10**9), self._frames)  # retried parallax_gap later
         self._state = _Track(
@@ -362,10 +370,12 @@ class PlaneTracker:
     ) -> TrackedFrame | RedetectCause:
         """Steps 1-3 of the module docstring, or why the frame must be detected again."""
         options = self.options
-        previous = apply(state.H, self._pool[state.corners]) + self.centre
+        carried = _spread_subset(state.corners, PREDICTION_CORNERS)
+        previous = apply(state.H, self._pool[carried]) + self.centre
         points = np.concatenate([previous, state.off_current]).astype(np.float32)
         moved, ok = _lucas_kanade(state.previous, grey, points, options)
-        gain = exposure_gain(state.previous, grey, points[ok], moved[ok])
+        sample = _spread_subset(np.flatnonzero(ok), GAIN_POINTS)
+        gain = exposure_gain(state.previous, grey, points[sample], moved[sample])
         if abs(gain - 1.0) >= EXPOSURE_TOLERANCE:  # an exposure step: track again, matched
             moved, ok = _lucas_kanade(state.previous, exposure_matched(grey, gain), points, options)
         ok &= _inside(moved, grey.shape)
@@ -373,7 +383,7 @@ class PlaneTracker:
         if plane_ok.sum() < options.min_inliers:
             return RedetectCause.FEW_INLIERS
         predicted = _robust_fit(
-            self._pool[state.corners[plane_ok]], moved[: len(previous)][plane_ok] - self.centre
+            self._pool[carried[plane_ok]], moved[: len(previous)][plane_ok] - self.centre
         )
         if predicted is None:
             return RedetectCause.FEW_INLIERS
@@ -434,7 +444,10 @@ class PlaneTracker:
         chosen = self._visible(predicted, state.corners, state.rejected_at)
         if len(chosen) < MIN_PLANE_MATCHES:
             return None
-        found = track(self._target_image, grey, self._corners[chosen], self.centre, predicted)
+        windows = (self._windows[0][chosen], self._windows[1][chosen])
+        found = track(
+            self._target_image, grey, self._corners[chosen], self.centre, predicted, windows
+        )
         kept = found.tracked
         fitted = _robust_fit(found.target_px[kept], found.current_px[kept])
         if fitted is None:
@@ -562,6 +575,14 @@ def _robust_fit(target: np.ndarray, current: np.ndarray) -> np.ndarray | None:
     return H / H[1, 1]
 
 
+def _spread_subset(indices: np.ndarray, count: int) -> np.ndarray:
+    """At most ``count`` of the indices, evenly through their order (which is spread over the
+    image: ``_visible``)."""
+    if len(indices) <= count:
+        return indices
+    return indices[np.linspace(0, len(indices) - 1, count).round().astype(int)]
+
+
 def _largest_shift(H: np.ndarray, other: np.ndarray, points: np.ndarray) -> float:
     """The largest distance between where two homographies put the points [px]."""
     return float(np.max(np.linalg.norm(apply(H, points) - apply(other, points), axis=1)))
@@ -570,10 +591,9 @@ def _largest_shift(H: np.ndarray, other: np.ndarray, points: np.ndarray) -> floa
 def _inside(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """Array-coordinate points at least ``BORDER_PX`` inside an image of ``shape``."""
     height, width = shape
-    finite = np.all(np.isfinite(points), axis=1)
-    x, y = np.nan_to_num(points[:, 0]), np.nan_to_num(points[:, 1])
+    x, y = points[:, 0], points[:, 1]  # NaN compares False: not inside
     inside = (x >= BORDER_PX) & (x <= width - 1 - BORDER_PX)
-    return finite & inside & (y >= BORDER_PX) & (y <= height - 1 - BORDER_PX)
+    return inside & (y >= BORDER_PX) & (y <= height - 1 - BORDER_PX)
 
 
 def _spread_order(corners: np.ndarray) -> np.ndarray:
