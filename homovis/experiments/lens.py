@@ -2,9 +2,10 @@
 
 Rendered pairs (the ideal camera: alpha = 600 px, the principal point 4 px right of and 3 px
 above the centre) are taken through a lens with k1 = -0.3, k2 = 0.1 and f_y = 630 px
-(``homovis.images.calibration.Lens.distort``), then measured three ways: the ideal images
-themselves, the lens's images rectified with the calibration (``Lens.rectify``, what
-``--camera FILE`` does), and the lens's images as they are (the calibration ignored).
+(the renderer draws through ``homovis.images.calibration.Lens.distort_map``), then measured
+three ways: the ideal images themselves, the lens's images rectified with the calibration
+(``Lens.rectify``, what ``--camera FILE`` does), and the lens's images as they are (the
+calibration ignored).
 ``python -m homovis.experiments.lens`` prints the medians; ``--sequence`` the tracker's along a
 rendered sequence, through the pinhole and through the lens with its calibration.
 """
@@ -12,7 +13,6 @@ rendered sequence, through the pinhole and through the lens with its calibration
 from __future__ import annotations
 
 import argparse
-from dataclasses import replace
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.tracking import errors_along
 from homovis.images.calibration import Lens
 from homovis.images.pair import measure_images
-from homovis.images.rendering import default_world, render
+from homovis.images.rendering import PixelMap, default_world, render
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.model.truth import homography_of_pose, target_bearing
@@ -35,32 +35,19 @@ QUANTITIES = ("h13_px", "h33", "phi_deg", "phi_t_deg")
 WAYS = ("undistorted", "calibrated", "ignored")
 
 
-def ideal_camera(lens: Lens) -> Camera:
-    """The camera the rectified images belong to.
-
-    Parameters
-    ----------
-    lens : Lens
-
-    Returns
-    -------
-    Camera
-        alpha_x = alpha_y = f_x [px], the calibrated principal point as an offset from the
-        image centre [px].
-    """
-    return replace(lens.lens_camera(), alpha_y=lens.fx)
-
-
-def lens_image(camera: Camera, pose, seed: int) -> np.ndarray:
+def lens_image(camera: Camera, pose, seed: int, lens: Lens | None = None) -> np.ndarray:
     """A grey rendered image of the default world, blurred and with sensor noise.
 
     Parameters
     ----------
     camera : Camera
+        The pinhole camera (``lens.ideal_camera()`` with a lens).
     pose : array_like
         (3,) x [m], z [m], phi [rad].
     seed : int
         The sensor noise's seed.
+    lens : Lens, optional
+        Taken through this lens (``render`` through its ``distort_map``).
 
     Returns
     -------
@@ -70,8 +57,16 @@ def lens_image(camera: Camera, pose, seed: int) -> np.ndarray:
     noise = np.random.default_rng(seed).standard_normal((camera.height, camera.width))
     world = default_world(Plane())
     pose = np.asarray(pose, float)
+    through = None if lens is None else PixelMap(*lens.distort_map)
     return render(
-        world, camera, pose, 0.5, 1.0, grayscale=True, noise_draws=noise.astype(np.float32)
+        world,
+        camera,
+        pose,
+        0.5,
+        1.0,
+        grayscale=True,
+        noise_draws=noise.astype(np.float32),
+        pixel_map=through,
     )
 
 
@@ -110,10 +105,14 @@ def lens_errors(lens: Lens = LENS) -> dict[str, dict[str, float]]:
         ``undistorted``, ``calibrated``, ``ignored`` -> quantity -> median absolute error
         (h13 [px], h33 [-], phi and phi_t [deg]).
     """
-    camera = ideal_camera(lens)
-    target = lens_image(camera, (0.0, 0.0, 0.0), 0)
-    ideal = [(target, lens_image(camera, pose, k + 1)) for k, pose in enumerate(POSES)]
-    taken = [(lens.distort(a), lens.distort(b)) for a, b in ideal]
+    camera = lens.ideal_camera()
+    ideal, taken = (
+        [
+            (lens_image(camera, np.zeros(3), 0, through), lens_image(camera, pose, k + 1, through))
+            for k, pose in enumerate(POSES)
+        ]
+        for through in (None, lens)
+    )
     rectified = [(lens.rectify(a), lens.rectify(b)) for a, b in taken]
     return {
         way: _median_errors(lens, pairs)

@@ -16,8 +16,9 @@ The front end works on ideal images: ``Lens.rectify`` resamples an image, in one
 ``cv2.remap`` with maps computed once, to a pinhole camera without distortion and with square
 pixels, ``alpha_x = f_x`` and the calibrated principal point (f_y != f_x scales the rows by
 f_x / f_y).  Everything downstream (features, alignment, tracking) then sees the camera of
-eq. (1) with ``alpha_x = alpha_y``.  ``Lens.distort`` is the inverse, for rendering through
-the lens.  Non-zero skew is refused.
+eq. (1) with ``alpha_x = alpha_y``.  ``Lens.distort_map`` goes the other way, for the
+renderer, which draws what the lens sees through it (one resampling from the textures, as
+without a lens).  Non-zero skew is refused.
 """
 
 from __future__ import annotations
@@ -133,17 +134,18 @@ class Lens:
         """
         return self.cx, self.cy
 
-    def lens_camera(self) -> Camera:
-        """The pinhole camera of the lens, distortion aside: what ``distort`` is applied to.
+    def ideal_camera(self) -> Camera:
+        """The camera of ``ideal_K``: whose images ``rectify`` gives and through which the
+        renderer draws what the lens sees (``distort_map``).
 
         Returns
         -------
         Camera
-            alpha_x = f_x, alpha_y = f_y, the principal point as an offset from the image
-            centre [px].
+            alpha_x = alpha_y = f_x, the principal point as an offset from the image centre
+            [px].
         """
         x0, y0 = self.cx - (self.width - 1) / 2, self.cy - (self.height - 1) / 2
-        return Camera(self.fx, self.fy, x0, y0, 0.0, self.width, self.height)
+        return Camera(self.fx, self.fx, x0, y0, 0.0, self.width, self.height)
 
     def rectified_camera(self) -> Camera:
         """The camera of eq. (1) that the rectified images, measured in pixels centred on the
@@ -191,7 +193,16 @@ class Lens:
         )
 
     @cached_property
-    def _distort_maps(self) -> tuple[np.ndarray, np.ndarray]:
+    def distort_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where each pixel of the lens's image looks in the ideal camera's image
+        (``ideal_camera``): ``cv2.undistortPoints`` of every pixel, re-projected by
+        ``ideal_K``.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (columns, rows) [px], (height, width) float32 each, array coordinates.
+        """
         rows, columns = np.mgrid[0 : self.height, 0 : self.width].astype(np.float32)
         pixels = np.stack([columns.ravel(), rows.ravel()], -1)[:, None, :]
         ideal = cv2.undistortPoints(
@@ -209,16 +220,6 @@ class Lens:
             )
         return image
 
-    def _remapped(self, image: np.ndarray, maps: str) -> np.ndarray:
-        """The image resampled through the named maps (bilinear; itself when ideal)."""
-        image = self._checked_image(image)
-        if self.is_ideal:
-            return image
-        columns, rows = getattr(self, maps)
-        return np.asarray(
-            cv2.remap(image, columns, rows, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-        )
-
     def rectify(self, image: np.ndarray) -> np.ndarray:
         """The image the ideal camera (``ideal_K``, no distortion) would have taken.
 
@@ -230,25 +231,18 @@ class Lens:
         Returns
         -------
         numpy.ndarray
-            The same shape and dtype; bilinear resampling (the image itself when
-            ``is_ideal``).
+            The same shape and dtype; bicubic resampling (the image itself when
+            ``is_ideal``): along the rendered lens sequence of ``homovis.experiments.lens``
+            it kept h33 within 1.26 times the undistorted error, against 1.55 times bilinear,
+            for 3 times a bilinear remap's cost.
         """
-        return self._remapped(image, "_rectify_maps")
-
-    def distort(self, image: np.ndarray) -> np.ndarray:
-        """The image this lens takes of what the ideal camera sees (``rectify``'s inverse).
-
-        Parameters
-        ----------
-        image : numpy.ndarray
-            (height, width[, channels]): the ideal camera's image.
-
-        Returns
-        -------
-        numpy.ndarray
-            The same shape and dtype; bilinear resampling.
-        """
-        return self._remapped(image, "_distort_maps")
+        image = self._checked_image(image)
+        if self.is_ideal:
+            return image
+        columns, rows = self._rectify_maps
+        return np.asarray(
+            cv2.remap(image, columns, rows, cv2.INTER_CUBIC, borderMode=cv2.BORDER_CONSTANT)
+        )
 
     def record(self) -> dict:
         """What a record says of the camera it used.

@@ -21,7 +21,7 @@ The photographs are scikit-image's bundled samples (``skimage.data``, loaded off
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -31,6 +31,59 @@ from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 
 NEAR_M = 0.05  # faces are clipped to depths beyond this [m]
+MAP_CELL_PX = 8  # a pixel map's cells, whose ranges say which output pixels may see a face
+
+
+@dataclass(frozen=True)
+class PixelMap:
+    """Where each pixel of an image looks in a pinhole camera's image (``render``): built
+    once, checked, with the ranges that let ``render`` draw only where a face can be seen.
+
+    Parameters
+    ----------
+    columns, rows : numpy.ndarray
+        (H, W) the point of the camera's image each pixel shows, array coordinates [px]
+        (``homovis.images.calibration.Lens.distort_map``: a lens's image).
+    """
+
+    columns: np.ndarray
+    rows: np.ndarray
+    low: np.ndarray = field(init=False, repr=False)  # (2,) lowest (column, row) covered
+    high: np.ndarray = field(init=False, repr=False)  # (2,) highest
+    cells: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)  # per cell, both
+
+    def __post_init__(self) -> None:
+        try:
+            columns, rows = (np.asarray(part, np.float32) for part in (self.columns, self.rows))
+        except (TypeError, ValueError) as error:
+            raise InputError(f"a pixel map's columns and rows must be arrays: {error}") from None
+        if columns.ndim != 2 or columns.shape != rows.shape:
+            raise InputError(
+                f"a pixel map's columns and rows must be two (H, W) arrays of one shape, got "
+                f"{columns.shape} and {rows.shape}"
+            )
+        if not (np.all(np.isfinite(columns)) and np.all(np.isfinite(rows))):
+            raise InputError("a pixel map must be finite")
+        points = np.stack([columns, rows], -1)
+        pad = [(0, -size % MAP_CELL_PX) for size in columns.shape] + [(0, 0)]
+        padded = np.pad(points, pad, mode="edge")
+        high_cells, wide_cells = padded.shape[0] // MAP_CELL_PX, padded.shape[1] // MAP_CELL_PX
+        blocks = padded.reshape(high_cells, MAP_CELL_PX, wide_cells, MAP_CELL_PX, 2)
+        for name, value in (
+            ("columns", columns),
+            ("rows", rows),
+            ("low", np.floor(points.min(axis=(0, 1))) - 1),
+            ("high", np.ceil(points.max(axis=(0, 1))) + 2),
+            ("cells", (blocks.min(axis=(1, 3)), blocks.max(axis=(1, 3)))),
+        ):
+            object.__setattr__(self, name, value)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(H, W) of the image it maps."""
+        return self.columns.shape
+
+
 # The spread of colour noise after OpenCV's RGB -> grey conversion, per unit per channel:
 # the norm of the luma weights (0.299, 0.587, 0.114).
 GREY_NOISE_SCALE = float(np.hypot(np.hypot(0.299, 0.587), 0.114))
@@ -196,14 +249,21 @@ def render(
     rng: np.random.Generator | None = None,
     grayscale: bool = False,
     noise_draws: np.ndarray | None = None,
+    pixel_map: PixelMap | None = None,
 ) -> np.ndarray:
-    """The camera's image from ``pose``.
+    """The camera's image from ``pose``, or what a lens sees through it (``pixel_map``).
+
+    With ``pixel_map`` each output pixel shows what ``camera``'s image shows at the mapped
+    point: a lens's image (``homovis.images.calibration.Lens.distort_map``, with
+    ``camera = lens.ideal_camera()``), drawn from the textures in one resampling, as without
+    a map, and not by resampling the camera's image (which would blur it twice and leave the
+    corners the camera does not see black).
 
     Gaussian blur and sensor noise are applied after compositing; the noise is
     ``noise_sigma`` times standard normals of the image's shape, ``noise_draws`` (a run's own
     stream) or drawn from ``rng``.  A grey image is drawn from the grey textures directly
     (three times less work than drawing in colour and converting; the two differ by at most
-    one grey level before noise, ``tests/images/test_rendering.py``), and its noise is
+    one grey level before noise, ``tests/images/test_tracking.py``), and its noise is
     scaled by ``GREY_NOISE_SCALE`` so that it has the spread colour noise has once converted.
 
     Parameters
@@ -224,6 +284,9 @@ def render(
         Return a grey image.
     noise_draws : numpy.ndarray, optional
         Standard normals, (H, W, 3), or (H, W) with ``grayscale``.
+    pixel_map : PixelMap, optional
+        For each output pixel, the point of ``camera``'s image it shows; the camera's image
+        size.
 
     Returns
     -------
@@ -238,9 +301,14 @@ def render(
     if noise > 0 and rng is None and noise_draws is None:
         raise InputError("rng or noise_draws is required when noise_sigma > 0")
     shape = (camera.height, camera.width) if grayscale else (camera.height, camera.width, 3)
+    if pixel_map is not None and pixel_map.shape != shape[:2]:
+        raise InputError(
+            f"pixel_map is for {pixel_map.shape[::-1]} px images, the camera's are "
+            f"{shape[1::-1]} (width x height)"
+        )
     image: np.ndarray = np.zeros(shape, np.uint8)
     for face in (world.faces[0], *_far_to_near(world.faces[1:], pose)):
-        _draw(image, face, camera, pose)
+        _draw(image, face, camera, pose, pixel_map)
     if blur > 0:
         image = cv2.GaussianBlur(image, (0, 0), blur)
     if noise > 0:
@@ -302,20 +370,22 @@ def _array_from_camera(camera: Camera) -> np.ndarray:
     )
 
 
-def _draw(image: np.ndarray, face: Face, camera: Camera, pose: np.ndarray) -> None:
+def _draw(
+    image: np.ndarray,
+    face: Face,
+    camera: Camera,
+    pose: np.ndarray,
+    pixel_map: PixelMap | None = None,
+) -> None:
     """Composite one face into ``image`` (in place), masked by its clipped outline; colour
     images take the face's texture, grey ones its grey texture.  Only the outline's bounding
-    box is warped."""
+    box is warped (through ``pixel_map`` when given: ``render``)."""
     outline = _clipped(_in_camera(face.corners(), pose))
     if len(outline) < 3:
         return
     to_array = _array_from_camera(camera) @ camera.K
     projected = outline @ to_array.T
     polygon = projected[:, :2] / projected[:, 2:3]
-    box = _bounding_box(polygon, image.shape)
-    if box is None:
-        return
-    left, top, right, bottom = box
     texture = face.texture if image.ndim == 3 else face.grey_texture
     height, width = texture.shape[:2]
     axes = np.column_stack(
@@ -325,15 +395,62 @@ def _draw(image: np.ndarray, face: Face, camera: Camera, pose: np.ndarray) -> No
             _in_camera(face.origin, pose),
         ]
     )
+    texture_to_array = to_array @ axes @ np.diag([1.0 / width, 1.0 / height, 1.0])
+    if pixel_map is not None:
+        _draw_mapped(image, texture, texture_to_array, polygon, pixel_map)
+        return
+    box = _bounding_box(polygon, image.shape)
+    if box is None:
+        return
+    left, top, right, bottom = box
     to_box = np.array([[1.0, 0.0, -left], [0.0, 1.0, -top], [0.0, 0.0, 1.0]])
-    texture_to_box = to_box @ to_array @ axes @ np.diag([1.0 / width, 1.0 / height, 1.0])
     size = (right - left, bottom - top)
-    warped = cv2.warpPerspective(texture, texture_to_box, size, flags=cv2.INTER_LINEAR)
-    mask = np.zeros((size[1], size[0]), np.uint8)
-    corners = np.round((polygon - [left, top]) * 16).astype(np.int32)
-    cv2.fillPoly(mask, [corners], 255, cv2.LINE_AA, shift=4)
-    inside = mask > 127
+    warped = cv2.warpPerspective(texture, to_box @ texture_to_array, size, flags=cv2.INTER_LINEAR)
+    inside = _polygon_mask(polygon - [left, top], size) > 127
     image[top:bottom, left:right][inside] = warped[inside]
+
+
+def _draw_mapped(
+    image: np.ndarray,
+    texture: np.ndarray,
+    texture_to_array: np.ndarray,
+    polygon: np.ndarray,
+    pixel_map: PixelMap,
+) -> None:
+    """``_draw`` through a pixel map: the output pixels whose mapped points can fall inside the
+    polygon take the texture at those points (``cv2.remap``), masked by the polygon's
+    anti-aliased mask sampled at the same points."""
+    columns, rows, low, high = pixel_map.columns, pixel_map.rows, pixel_map.low, pixel_map.high
+    corner = np.maximum(np.floor(polygon.min(0)) - 1, low)
+    far = np.minimum(np.ceil(polygon.max(0)) + 2, high)
+    if np.any(far <= corner):
+        return
+    (cell_low, cell_high), step = pixel_map.cells, MAP_CELL_PX
+    seen = np.all((cell_high >= corner) & (cell_low <= far), axis=-1)  # cells that may see it
+    seen_rows, seen_columns = np.flatnonzero(seen.any(axis=1)), np.flatnonzero(seen.any(axis=0))
+    if not len(seen_rows):
+        return
+    top, bottom = seen_rows[0] * step, min((seen_rows[-1] + 1) * step, columns.shape[0])
+    left, right = seen_columns[0] * step, min((seen_columns[-1] + 1) * step, columns.shape[1])
+    x, y = columns[top:bottom, left:right], rows[top:bottom, left:right]
+    to_texture = np.linalg.inv(texture_to_array)
+    depth = to_texture[2, 0] * x + to_texture[2, 1] * y + to_texture[2, 2]
+    u = (to_texture[0, 0] * x + to_texture[0, 1] * y + to_texture[0, 2]) / depth
+    v = (to_texture[1, 0] * x + to_texture[1, 1] * y + to_texture[1, 2]) / depth
+    warped = cv2.remap(texture, u.astype(np.float32), v.astype(np.float32), cv2.INTER_LINEAR)
+    size = (int(far[0] - corner[0]), int(far[1] - corner[1]))
+    mask = _polygon_mask(polygon - corner, size)
+    mask_x, mask_y = (x - corner[0]).astype(np.float32), (y - corner[1]).astype(np.float32)
+    inside = cv2.remap(mask, mask_x, mask_y, cv2.INTER_LINEAR) > 127
+    image[top:bottom, left:right][inside] = warped[inside]
+
+
+def _polygon_mask(polygon: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(height, width) uint8 anti-aliased mask of a polygon (array coordinates) [0 or 255]."""
+    mask = np.zeros((size[1], size[0]), np.uint8)
+    corners = np.round(polygon * 16).astype(np.int32)
+    cv2.fillPoly(mask, [corners], 255, cv2.LINE_AA, shift=4)
+    return mask
 
 
 def _bounding_box(polygon: np.ndarray, shape: tuple[int, ...]) -> tuple[int, int, int, int] | None:

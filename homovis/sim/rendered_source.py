@@ -12,10 +12,11 @@ detected once.  As with simulated images, a frame without a usable H keeps the p
 values with its status, and phi_t is held while the epipoles are not measured.
 
 Through a calibrated lens (``lens``, ``homovis simulate --camera FILE``) each image is
-rendered by the lens's pinhole camera (f_x, f_y, its principal point), distorted by the lens
-(``Lens.distort``), faulted, and rectified (``Lens.rectify``, what ``homovis measure --camera``
-does to a real image) before the front end, which measures centred on the principal point.
-The sensor noise is drawn on the pinhole image, before the distortion's resampling.  The
+rendered as the lens takes it (``render`` through ``Lens.distort_map``: each pixel shows what
+the lens's ideal camera, square pixels f_x and its principal point, sees along its ray; the
+blur and the sensor noise are the lens image's), faulted, and rectified (``Lens.rectify``,
+what ``homovis measure --camera`` does to a real image) before the front end, which measures
+centred on the principal point.  The
 images kept for a recording (``images``, ``target_images``) are the rectified ones, what the
 front end measured.
 
@@ -34,7 +35,7 @@ from homovis.core.streams import FrameDraws, RunStreams
 from homovis.images.calibration import Lens
 from homovis.images.faults import Fault, faulty_image
 from homovis.images.pair import Features, detect, measure_images
-from homovis.images.rendering import default_world, render
+from homovis.images.rendering import PixelMap, default_world, render
 from homovis.images.tracking import PlaneTracker, TrackerOptions
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
@@ -133,7 +134,8 @@ class RenderedMeasurement:
         self.camera, self.alpha_x, self.camera_offset = camera, alpha_x_assumed, camera_offset
         self.front_end, self.faults, self.period_s = front_end, faults, period_s
         self.lens = lens
-        self._pinhole = camera if lens is None else lens.lens_camera()
+        self._pinhole = camera if lens is None else lens.ideal_camera()
+        self._through = None if lens is None else PixelMap(*lens.distort_map)
         self.principal_point = None if lens is None else lens.principal_point
         self.world = default_world(plane)
         shape = (camera.height, camera.width)
@@ -155,7 +157,7 @@ class RenderedMeasurement:
 
     def _image(self, pose: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """The camera's image from ``pose``: through the lens when there is one."""
-        image = render(
+        return render(
             self.world,
             self._pinhole,
             pose,
@@ -163,8 +165,8 @@ class RenderedMeasurement:
             NOISE_GREY_LEVELS,
             grayscale=True,
             noise_draws=noise,
+            pixel_map=self._through,
         )
-        return image if self.lens is None else self.lens.distort(image)
 
     def _rectified(self, image: np.ndarray) -> np.ndarray:
         """What the front end measures: the image rectified with the lens, if any."""

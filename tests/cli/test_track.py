@@ -144,13 +144,13 @@ def test_bad_sources_and_options_exit_2_with_one_line(sequence, tmp_path, capsys
 
 
 def test_a_sequence_through_a_distorting_lens_is_read_with_its_calibration(sequence, tmp_path):
-    from homovis.experiments.lens import LENS, ideal_camera, lens_image
+    from homovis.experiments.lens import LENS, lens_image
 
-    camera = ideal_camera(LENS)
+    camera = LENS.ideal_camera()
     (tmp_path / "frames").mkdir()
-    cv2.imwrite(str(tmp_path / "target.png"), LENS.distort(lens_image(camera, np.zeros(3), 0)))
+    cv2.imwrite(str(tmp_path / "target.png"), lens_image(camera, np.zeros(3), 0, LENS))
     for k, pose in enumerate(POSES[:4]):
-        image = LENS.distort(lens_image(camera, pose, k + 1))
+        image = lens_image(camera, pose, k + 1, LENS)
         cv2.imwrite(str(tmp_path / "frames" / f"{k}.png"), image)
     calibration = tmp_path / "camera.yaml"
     calibration.write_text(

@@ -16,15 +16,16 @@ from homovis.cli.main import build_parser, main, simulation_settings  # noqa: E4
 from homovis.controllers.registry import make_controller  # noqa: E402
 from homovis.core.validation import InputError  # noqa: E402
 from homovis.experiments import closed_loop as loops  # noqa: E402
-from homovis.experiments.lens import LENS, POSES, WAYS, ideal_camera, lens_errors, lens_image  # noqa: E402
+from homovis.experiments.lens import LENS, POSES, WAYS, lens_errors, lens_image  # noqa: E402
 from homovis.experiments.tracking import errors  # noqa: E402
 from homovis.generated.statuses import TrackState  # noqa: E402
 from homovis.images.calibration import Lens, load_lens  # noqa: E402
+from homovis.images.rendering import PixelMap, default_world, render  # noqa: E402
 from homovis.model.camera import Camera  # noqa: E402
 from homovis.model.scene import Plane  # noqa: E402
 from homovis.model.truth import homography_of_pose  # noqa: E402
 from homovis.sim.settings_io import settings_from_dict, settings_json  # noqa: E402
-from homovis.sim.simulation import SimulationSettings, simulate  # noqa: E402
+from homovis.sim.simulation import SimulationSettings, measurement_source, simulate  # noqa: E402
 
 # The issue's lens (k1 = -0.3, k2 = 0.1), non-square pixels and an off-centre principal point
 K = np.array([[600.0, 0.0, 323.5], [0.0, 630.0, 236.5], [0.0, 0.0, 1.0]])
@@ -118,6 +119,45 @@ def test_through_a_distorting_lens_the_calibration_keeps_the_undistorted_accurac
     assert ignored[0] > 20 * undistorted[0] and ignored[2] > 10 * undistorted[2], found
 
 
+def test_a_rendered_loop_sees_through_the_lens_what_its_ideal_camera_sees():
+    """The rendered source draws what the lens takes (through ``Lens.distort_map``) and
+    rectifies it: the ideal camera's view up to resampling and noise.  Mean |difference| over
+    the interior 2.8 grey levels (2026-12-18); 18 when the lens image was drawn by the
+    pinhole with f_y (its rows 5 % off)."""
+    settings = SimulationSettings(
+        controller=make_controller("extended", alpha_x=LENS.fx),
+        measurement="rendered",
+        lens=LENS,
+        duration_s=1.0,
+    )
+    source = measurement_source(settings, settings.scene(), (0,))
+    seen = source.target_images[0].astype(float)
+    ideal = lens_image(LENS.ideal_camera(), np.zeros(3), 0).astype(float)
+    assert np.abs(seen - ideal)[40:440, 40:600].mean() < 4.0
+
+
+def test_drawing_through_a_pixel_map_draws_what_the_map_points_at():
+    """An identity map draws the camera's own image, a shifted one the shifted image (to a
+    grey level, but for one pixel in 300 000 at a texture's edge); bad maps are refused."""
+    camera = LENS.ideal_camera()
+    world = default_world(Plane())
+    rows, columns = np.mgrid[0 : camera.height, 0 : camera.width].astype(np.float32)
+    for pose in ([0.0, 0.0, 0.0], [-5.0, -15.0, 0.087], [3.0, -6.0, -0.4]):
+        plain = render(world, camera, np.array(pose), grayscale=True).astype(int)
+        for shift in ((0, 0), (3, -2)):
+            mapped = PixelMap(columns + shift[0], rows + shift[1])
+            drawn = render(world, camera, np.array(pose), grayscale=True, pixel_map=mapped)
+            seen = drawn.astype(int)[2:, :-3] if shift != (0, 0) else drawn.astype(int)
+            expected = plain[:-2, 3:] if shift != (0, 0) else plain
+            assert np.mean(np.abs(seen - expected) > 1) < 1e-5
+    with pytest.raises(InputError, match="one shape"):
+        PixelMap(columns, rows[:10])
+    with pytest.raises(InputError, match="finite"):
+        PixelMap(np.full_like(columns, np.nan), rows)
+    with pytest.raises(InputError, match="pixel_map is for"):
+        render(world, camera, np.zeros(3), pixel_map=PixelMap(columns[:10], rows[:10]))
+
+
 def test_rectifying_an_ideal_camera_changes_nothing():
     lens = Lens(600.0, 600.0, 319.5, 239.5, (), 640, 480)
     image = np.arange(640 * 480, dtype=np.uint32).reshape(480, 640).astype(np.uint8)
@@ -128,9 +168,9 @@ def test_rectifying_an_ideal_camera_changes_nothing():
 
 
 def test_measure_with_a_camera_file_says_which_camera_it_used(tmp_path):
-    camera, paths = ideal_camera(LENS), []
+    camera, paths = LENS.ideal_camera(), []
     for name, pose, seed in (("t.png", (0.0, 0.0, 0.0), 0), ("c.png", POSES[0], 1)):
-        cv2.imwrite(str(tmp_path / name), LENS.distort(lens_image(camera, pose, seed)))
+        cv2.imwrite(str(tmp_path / name), lens_image(camera, pose, seed, LENS))
         paths.append(str(tmp_path / name))
     calibration, out = _ros(tmp_path / "camera.yaml"), tmp_path / "record.json"
     assert main(["measure", *paths, "--camera", str(calibration), "--json", str(out)]) == 0
@@ -172,8 +212,9 @@ def test_a_rendered_loop_through_a_distorting_lens_measures_to_the_targets(tmp_p
     """20 s of ``extended`` from the start of Fig. 4, tracker on, each frame through LENS
     (k1 = -0.3, k2 = 0.1, f_y = 630 px, the principal point off centre) and rectified with
     it: the medians of the errors against the truth are within issue 29's targets (one run
-    of 2026-12-18: h13 0.030 px, h33 2.2e-4, phi 0.018 deg, phi_t 0.056 deg; without the
-    rectification the median h13 error is 3.8 px). The command line gives the same settings."""
+    of 2026-12-18: h13 0.023 px, h33 1.6e-4, phi 0.019 deg, phi_t 0.060 deg; without the
+    rectification the median h13 error is 1.75 px). The command line gives the same
+    settings."""
     controller = make_controller("extended", alpha_x=LENS.fx)
     settings = SimulationSettings(
         controller=controller, measurement="rendered", duration_s=20.0, lens=LENS
