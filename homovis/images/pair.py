@@ -14,7 +14,9 @@ separated; a camera gives two images.  ``measure_images`` finds them:
    into the current image warped by H) and the one whose corners cover the most of the
    view is the plane; its matches are those within a few times their RMS residual. If
    that plane's corners do not lie on one H (RMS above ``MAX_ALIGNED_RMS_PX``: no dominant
-   plane in the scene), the alignment is dropped and H comes from the matches;
+   plane in the scene), the alignment is dropped, H comes from the matches, and phi, phi_t
+   and the epipoles from the essential matrix of all of them (``homovis.vision.essential``)
+   when phi_t is measured;
    Without the images (``measure_matches`` given matches only, or ``align=False``) the
    plane is chosen from the matches (``_dominant_plane``) and refitted to them by the DLT
    (``_plane_matches``);
@@ -37,7 +39,7 @@ Pixel coordinates are centred on the principal point, by default the image centr
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -53,6 +55,7 @@ from homovis.images.plane_alignment import (
     track,
 )
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
+from homovis.vision.essential import essential_motion
 from homovis.vision.frame import FrontEndOptions, MatchSet, measure
 from homovis.vision.homography import DegenerateMatchesError, apply, dlt
 from homovis.vision.limits import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
@@ -206,6 +209,9 @@ class PairMeasurement:
         RMS residual of the plane matches under H [px].
     aligned_corners : int
         Corners H was fitted to when aligned on the images (0: from the matches alone).
+    essential : bool
+        phi, phi_t and the epipoles come from the essential matrix of all the matches (a
+        scene without a dominant plane: ``homovis.vision.essential``).
     """
 
     status: Status
@@ -220,6 +226,7 @@ class PairMeasurement:
     epipole_target: np.ndarray | None = None
     plane_rms_px: float = np.nan
     aligned_corners: int = 0  # corners H was fitted to when aligned on the images
+    essential: bool = False  # the angles from the essential matrix, not from H
 
     def record(self) -> dict:
         """The JSON record of ``homovis measure --json``.
@@ -228,8 +235,9 @@ class PairMeasurement:
         -------
         dict
             Status, h13, h33, angles in degrees, H, the match counts, the principal point used
-            (column, row) [px] and the epipoles (homogeneous, centred pixels, unit norm; None
-            when not measured).
+            (column, row) [px], the epipoles (homogeneous, centred pixels, unit norm; None
+            when not measured) and what the angles came from (``angles_from``: ``epipoles``,
+            ``homography`` when phi_t was not measured, ``essential``; None without H).
         """
         m = self.matches
         return {
@@ -247,7 +255,13 @@ class PairMeasurement:
             "principal_point_px": list(self.principal_point),
             "epipole_current": _homogeneous(self.epipole_current),
             "epipole_target": _homogeneous(self.epipole_target),
+            "angles_from": self._angles_from(),
         }
+
+    def _angles_from(self) -> str | None:
+        if self.essential:
+            return "essential"
+        return {Status.OK: "epipoles", Status.PHI_T_HELD: "homography"}.get(self.status)
 
 
 def _homogeneous(epipole: np.ndarray | None) -> list[float] | None:
@@ -436,7 +450,7 @@ def measure_matches(
     )
     if len(p1) < MIN_PLANE_MATCHES:
         return failed
-    plane, residual, plane_threshold, fit = _plane(p1, p2, threshold_px, views, centre)
+    plane, residual, plane_threshold, fit, planar = _plane(p1, p2, threshold_px, views, centre)
     if plane.sum() < MIN_PLANE_MATCHES:
         return failed
     fit_target, fit_current = fit if fit is not None else (p1[plane], p2[plane])
@@ -449,6 +463,8 @@ def measure_matches(
     )
     if found is None:
         return failed
+    if not planar:  # the corners do not lie on one H
+        found = found.without_a_plane(p1, p2, alpha_x)
     parallax = np.zeros(len(p1), bool)
     parallax[np.flatnonzero(off)[found.parallax]] = True
     aligned = len(fit_target) if fit is not None else 0
@@ -477,6 +493,8 @@ class PairEstimate:
         (3,) homogeneous, centred pixels.
     plane_rms_px : float
         RMS residual of the fitted points under H [px] (NaN without parallax).
+    essential : bool
+        phi, phi_t and the epipoles from the essential matrix (``PairMeasurement``).
     """
 
     status: Status
@@ -487,6 +505,7 @@ class PairEstimate:
     epipole_current: np.ndarray | None = None
     epipole_target: np.ndarray | None = None
     plane_rms_px: float = np.nan
+    essential: bool = False
 
     def measurement(
         self,
@@ -525,6 +544,36 @@ class PairEstimate:
             self.epipole_target,
             plane_rms_px,
             aligned_corners,
+            self.essential,
+        )
+
+    def without_a_plane(self, target_px: np.ndarray, current_px: np.ndarray, alpha_x: float):
+        """This estimate with the angles and the epipoles of the essential matrix of all the
+        pairs, where it has them and phi_t was measured (a scene without a dominant plane:
+        the epipoles through H's parallax lean with the compromise H).
+
+        Parameters
+        ----------
+        target_px, current_px : numpy.ndarray
+            (k, 2) every pair, centred pixels [px].
+        alpha_x : float
+            The focal length assumed [px].
+
+        Returns
+        -------
+        PairEstimate
+            Itself when phi_t was not measured or no essential matrix was found.
+        """
+        motion = essential_motion(target_px, current_px, alpha_x)
+        if self.status != Status.OK or motion is None:
+            return self
+        return replace(
+            self,
+            phi=motion.phi,
+            phi_t=motion.phi_t,
+            epipole_current=motion.epipole_current,
+            epipole_target=motion.epipole_target,
+            essential=True,
         )
 
 
@@ -634,12 +683,12 @@ def _plane(
     threshold_px: float,
     views: tuple[Features, Features] | None,
     centre: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, float, tuple[np.ndarray, np.ndarray] | None]:
-    """The plane's matches, every match's residual [px], the threshold that chose them [px]
-    and the points H is to be fitted to: with the views, the consensus whose H aligns the
-    most corners of the images and that H refined on them (``_aligned_plane``); otherwise
-    (when no consensus aligns, or its corners fit H worse than ``MAX_ALIGNED_RMS_PX``)
-    ``_plane_matches`` and its matches."""
+) -> tuple[np.ndarray, np.ndarray, float, tuple[np.ndarray, np.ndarray] | None, bool]:
+    """The plane's matches, every match's residual [px], the threshold that chose them [px],
+    the points H is to be fitted to, and whether the scene has a plane: with the views, the
+    consensus whose H aligns the most corners of the images and that H refined on them
+    (``_aligned_plane``); otherwise (when no consensus aligns, or its corners fit H worse
+    than ``MAX_ALIGNED_RMS_PX``: no plane) ``_plane_matches`` and its matches."""
     candidates = _consensus(p1, p2, threshold_px)
     target, current = views if views is not None else (None, None)
     if target and current and target.image is not None and current.image is not None:
@@ -651,8 +700,10 @@ def _plane(
             rms = float(np.sqrt(np.mean(residual[chosen] ** 2))) if chosen.any() else threshold_px
             threshold = min(threshold_px, max(PLANE_FLOOR_PX, PLANE_NOISE_FACTOR * rms))
             fit = (alignment.target_px, alignment.current_px)
-            return residual < threshold, residual, threshold, fit
-    return (*_plane_matches(p1, p2, threshold_px, candidates), None)
+            return residual < threshold, residual, threshold, fit, True
+        planar = alignment is None  # aligned, but its corners are not on one plane
+        return (*_plane_matches(p1, p2, threshold_px, candidates), None, planar)
+    return (*_plane_matches(p1, p2, threshold_px, candidates), None, True)
 
 
 def _aligned_plane(

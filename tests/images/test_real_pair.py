@@ -38,6 +38,14 @@ def stereo():
     return left, cv2.warpAffine(right, shift, (left.shape[1], left.shape[0]))
 
 
+def _bearing_error_deg(phi_t: float, truth_deg: float) -> float:
+    """|phi_t - truth| as bearings, modulo 180 deg.  phi_t = -arctan(x / z) is +-90 deg for a
+    camera exactly beside the target (z = 0): which sign a measurement gives depends on the
+    sign of a z that is only its error, so a sideways baseline measured 0.3 deg forward of
+    the truth reads -89.7 deg where the truth is +90."""
+    return abs((np.degrees(phi_t) - truth_deg + 90.0) % 180.0 - 90.0)
+
+
 @pytest.mark.parametrize(
     ("direction", "bearing_deg"), [("left to right", -90.0), ("right to left", 90.0)]
 )
@@ -50,10 +58,11 @@ def test_a_rectified_stereo_pair_is_measured_both_ways(stereo, direction, bearin
     # wrong side (-83.5 deg for +90) the other
     assert found.aligned_corners == 0
     assert abs(found.h33 - 1.0) <= 2e-3
-    assert abs(np.degrees(found.phi_t) - bearing_deg) <= 5.0
-    # missed: phi is 0.67 deg off both ways (target 0.3 deg); H from a scene without a
-    # dominant plane biases the epipoles
-    assert abs(np.degrees(found.phi)) <= 1.0
+    # phi and phi_t from the essential matrix of all the matches (0.04 and 0.03 deg, bearing
+    # 0.26 deg off: 2026-12-18); from the matches' H and its parallax phi was 0.67 deg off
+    assert found.essential and found.record()["angles_from"] == "essential"
+    assert abs(np.degrees(found.phi)) <= 0.3
+    assert _bearing_error_deg(found.phi_t, bearing_deg) <= 5.0
 
 
 def test_a_real_photograph_rotated_in_place_gives_no_phi_t(stereo):
