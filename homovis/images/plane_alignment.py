@@ -162,6 +162,7 @@ def track(
     centre: np.ndarray,
     H: np.ndarray,
     target_windows: Windows | None = None,
+    levels: int = PYRAMID_LEVELS,
 ) -> Track:
     """Corners tracked from the target into the current image warped by H, by pyramidal
     Lucas-Kanade from where H puts them.
@@ -179,6 +180,9 @@ def track(
     target_windows : tuple of numpy.ndarray, optional
         ``window_statistics(target, corners)``, when the caller keeps them (a sequence's
         target does not change); computed here otherwise.
+    levels : int
+        Pyramid levels of the Lucas-Kanade search (0: the images only, for an H known to
+        within a few pixels).
 
     Returns
     -------
@@ -186,13 +190,15 @@ def track(
     """
     if target_windows is None:
         target_windows = window_statistics(target, corners)
-    found, tracked = _tracked(target, current, centre, H, corners, target_windows)
+    found, tracked = _tracked(target, current, centre, H, corners, target_windows, levels)
     current_px = apply(H, found - centre)
     shift = np.linalg.norm(found - corners, axis=1)
     return Track(H, corners - centre, current_px, shift, tracked & _seen(current_px, target))
 
 
-def _tracked(target, current, centre, H, corners, target_windows) -> tuple[np.ndarray, np.ndarray]:
+def _tracked(
+    target, current, centre, H, corners, target_windows, levels
+) -> tuple[np.ndarray, np.ndarray]:
     """Where pyramidal Lucas-Kanade finds the target's corners (array coordinates) in the
     current image warped by H, ``warped(p) = current(H p)``, starting from the corners
     themselves; and whether it found them."""
@@ -209,7 +215,7 @@ def _tracked(target, current, centre, H, corners, target_windows) -> tuple[np.nd
         start,
         start.copy(),
         winSize=(WINDOW_PX, WINDOW_PX),
-        maxLevel=PYRAMID_LEVELS,
+        maxLevel=levels,
         criteria=_CRITERIA,
         flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
     )

@@ -84,6 +84,9 @@ FLOOR_PX = 0.3  # ... and at least this ...
 CEILING_PX = 0.6  # ... and at most this (a looser fit would take in what lies near the plane)
 PREDICTION_FIT_PX = 1.0  # USAC threshold of the predicted and the first corrected fit [px]
 PREDICTION_CORNERS = 100  # plane corners tracked from frame to frame for the prediction
+# The correction searches the images only (no pyramid): the prediction puts the corners within
+# a pixel or two (a worse one is a jump: detect again), and the pyramid cost as much as the search.
+CORRECTION_LEVELS = 0
 GAIN_POINTS = 64  # of them, the exposure step from frame to frame is measured at
 REJECT_PX = 2.0  # a corner this far off the corrected H is left out for a while [px]
 # Fewer tracked off-plane points than this many times what the epipoles need
@@ -446,7 +449,13 @@ class PlaneTracker:
             return None
         windows = (self._windows[0][chosen], self._windows[1][chosen])
         found = track(
-            self._target_image, grey, self._corners[chosen], self.centre, predicted, windows
+            self._target_image,
+            grey,
+            self._corners[chosen],
+            self.centre,
+            predicted,
+            windows,
+            CORRECTION_LEVELS,
         )
         kept = found.tracked
         fitted = _robust_fit(found.target_px[kept], found.current_px[kept])

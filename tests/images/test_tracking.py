@@ -67,9 +67,11 @@ def test_a_tracked_loop_from_the_fig4_start_parks_and_measures_to_the_targets(tr
 def test_where_phi_t_is_held_the_loop_steers_on_the_bearing_read_from_h(tracked_loop):
     run = tracked_loop
     held = run.status[:, 1] == Status.PHI_T_HELD
-    # few off-plane points: the epipoles are rarely measured (phi_t held on 87 % of the
-    # frames in the run of 2026-12-18, 98 % before the prediction tracked 100 corners)
-    assert held.mean() > 0.8
+    # few off-plane points: the epipoles are measured on a minority of the frames (phi_t held
+    # on 98 % of them on 2026-12-17; on 87 % once the prediction tracked 100 corners and on
+    # 71 % once the correction searched without a pyramid, 2026-12-18): the scenario, not a
+    # claim about the tracker
+    assert held.mean() > 0.5
     from_h = run.diagnostics["bearing_from_h"][:, 1]
     assert from_h.any() and not (from_h & ~held).any()
     assert run.converged[1], (run.final_position_error_m[1], run.final_orientation_error_deg[1])
