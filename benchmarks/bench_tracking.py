@@ -2,10 +2,11 @@
 
 Run: ``python benchmarks/bench_tracking.py``.  The frames of the paper's law's exact 100 s
 loop from the start of Fig. 4 (1000 frames, 640 x 480), rendered in grey with the closed
-loop's blur and noise; per frame, the tracker's wall time (rendering excluded); the
-detection path (``measure_images``) on every 50th frame; one 200-point
-``cv2.calcOpticalFlowPyrLK`` call (21 px window, 3 levels) between two of the frames.  All
-in this run, on this machine.
+loop's blur and noise; per frame, the tracker's wall time (rendering excluded) and, right
+after it, one 200-point ``cv2.calcOpticalFlowPyrLK`` call (21 px window, 3 levels) between
+two of the frames (the medians compared: timed apart, the reference call's median varied
+from 1.4 to 2.2 ms between runs of this machine); the detection path (``measure_images``)
+on every 50th frame.  All in this run, on this machine.
 """
 
 from __future__ import annotations
@@ -30,24 +31,22 @@ def results() -> dict:
     rng = np.random.default_rng(0)
     frames = [render(world, camera, p, 0.5, 1.0, rng=rng, grayscale=True) for p in poses]
     target = detect(render(world, camera, np.zeros(3), 0.5, 1.0, rng=rng, grayscale=True))
-    tracker, tracked = PlaneTracker(target, camera.alpha_x), []
-    for frame in frames:
+    corners = cv2.goodFeaturesToTrack(frames[100], 200, 0.01, 10).astype(np.float32)
+    tracker, tracked, lk = PlaneTracker(target, camera.alpha_x), [], []
+    for frame in frames:  # the reference call interleaved: both under the same conditions
         began = time.perf_counter()
         tracker.measure(frame, np.random.default_rng(0))
         tracked.append(time.perf_counter() - began)
-    detected = []
-    for frame in frames[::50]:
-        began = time.perf_counter()
-        measure_images(target, frame)
-        detected.append(time.perf_counter() - began)
-    corners = cv2.goodFeaturesToTrack(frames[100], 200, 0.01, 10).astype(np.float32)
-    lk = []
-    for _ in range(50):
         began = time.perf_counter()
         cv2.calcOpticalFlowPyrLK(
             frames[100], frames[101], corners, None, winSize=(21, 21), maxLevel=3
         )
         lk.append(time.perf_counter() - began)
+    detected = []
+    for frame in frames[::50]:
+        began = time.perf_counter()
+        measure_images(target, frame)
+        detected.append(time.perf_counter() - began)
     return {
         "tracked_ms": np.array(tracked) * 1e3,
         "detect_ms": float(np.median(detected) * 1e3),
@@ -70,7 +69,7 @@ def report(measured: dict) -> str:
             f"| tracker, median over 1000 frames | {median:.2f} | "
             f"{median / measured['lk_ms']:.1f}x one LK call |",
             f"| tracker, p99 (re-detections included: {measured['redetections']}) | {p99:.2f} | |",
-            "| one calcOpticalFlowPyrLK, 200 points, 21 px, 3 levels | "
+            "| one calcOpticalFlowPyrLK, 200 points, 21 px, 3 levels, median of 1000 | "
             f"{measured['lk_ms']:.2f} | 1 |",
             "| detection path (measure_images), median of 21 frames | "
             f"{measured['detect_ms']:.0f} | {measured['detect_ms'] / median:.0f}x the tracker |",
