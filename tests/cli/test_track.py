@@ -24,19 +24,23 @@ POSES = np.array([[-3.0 + 0.03 * k, -10.0 + 0.1 * k, 0.15 - 0.002 * k] for k in 
 
 @pytest.fixture(scope="module")
 def sequence(tmp_path_factory):
-    """A rendered target, the same sequence as a folder of PNGs and as a lossless video."""
+    """A rendered target, the same sequence as a folder of PNGs, as a lossless video and as
+    a lossy one (Motion JPEG, OpenCV's default quality)."""
     root = tmp_path_factory.mktemp("sequence")
     world, rng = default_world(PLANE), np.random.default_rng(0)
     cv2.imwrite(str(root / "target.png"), render(world, CAMERA, np.zeros(3), 0.5, 1.0, rng, True))
     (root / "frames").mkdir()
-    video = cv2.VideoWriter(
-        str(root / "run.avi"), cv2.VideoWriter_fourcc(*"FFV1"), 10, (640, 480), False
-    )
+    videos = [
+        cv2.VideoWriter(str(root / name), cv2.VideoWriter_fourcc(*codec), 10, (640, 480), False)
+        for name, codec in (("run.avi", "FFV1"), ("lossy.avi", "MJPG"))
+    ]
     for k, pose in enumerate(POSES):
         image = render(world, CAMERA, pose, 0.5, 1.0, rng, True)
         cv2.imwrite(str(root / "frames" / f"{k:04d}.png"), image)
-        video.write(image)
-    video.release()
+        for video in videos:
+            video.write(image)
+    for video in videos:
+        video.release()
     return root
 
 
@@ -58,6 +62,21 @@ def test_a_folder_and_a_lossless_video_of_it_give_the_same_records(sequence, tmp
     # the folder's stamps are i / fps, the video's its container's milliseconds / 1000
     assert stamps[0] == pytest.approx(stamps[1], abs=1e-12)
     assert stamps[0] == pytest.approx(np.arange(FRAMES) / 10.0)
+
+
+def test_a_lossy_video_is_measured_within_the_codecs_loss(sequence, tmp_path):
+    """Motion JPEG (PSNR about 40 dB): median errors against the truth on this sequence
+    h13 0.0146 px and h33 1.5e-4 (the folder's: 0.0141 px, 7.4e-5; 2026-12-18)."""
+    target = str(sequence / "target.png")
+    for source, out in (("frames", "a.jsonl"), ("lossy.avi", "b.jsonl")):
+        assert main(["track", target, str(sequence / source), "--out", str(tmp_path / out)]) == 0
+    folder, video = _records(tmp_path / "a.jsonl"), _records(tmp_path / "b.jsonl")
+    assert [r["h13"] for r in folder] != [r["h13"] for r in video]  # the codec did lose
+    assert all(r["track_state"] in ("detected", "tracked") for r in video)
+    truth = homography_of_pose(POSES, CAMERA, PLANE)
+    h13 = np.abs(np.array([r["h13"] for r in video]) - truth[:, 0, 2])
+    h33 = np.abs(np.array([r["h33"] for r in video]) - truth[:, 2, 2])
+    assert np.median(h13) <= 0.03 and np.median(h33) <= 3e-4
 
 
 def test_every_frame_is_measured_and_commanded(sequence, tmp_path, capsys):
