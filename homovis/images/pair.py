@@ -547,7 +547,9 @@ class PairEstimate:
             self.essential,
         )
 
-    def without_a_plane(self, target_px: np.ndarray, current_px: np.ndarray, alpha_x: float):
+    def without_a_plane(
+        self, target_px: np.ndarray, current_px: np.ndarray, alpha_x: float
+    ) -> PairEstimate:
         """This estimate with the angles and the epipoles of the essential matrix of all the
         pairs, where it has them and phi_t was measured (a scene without a dominant plane:
         the epipoles through H's parallax lean with the compromise H).
