@@ -233,8 +233,8 @@ class Lens:
         numpy.ndarray
             The same shape and dtype; bicubic resampling (the image itself when
             ``is_ideal``): along the rendered lens sequence of ``homovis.experiments.lens``
-            it kept h33 within 1.26 times the undistorted error, against 1.55 times bilinear,
-            for 3 times a bilinear remap's cost.
+            it kept h33 within 1.26 times the undistorted error, against 1.55 times bilinear
+            (one run each, 2026-12-18), for 3 times a bilinear remap's cost.
         """
         image = self._checked_image(image)
         if self.is_ideal:

@@ -212,7 +212,7 @@ def test_a_rendered_loop_through_a_distorting_lens_measures_to_the_targets(tmp_p
     """20 s of ``extended`` from the start of Fig. 4, tracker on, each frame through LENS
     (k1 = -0.3, k2 = 0.1, f_y = 630 px, the principal point off centre) and rectified with
     it: the medians of the errors against the truth are within issue 29's targets (one run
-    of 2026-12-18: h13 0.023 px, h33 1.6e-4, phi 0.019 deg, phi_t 0.060 deg; without the
+    of 2026-12-18: h13 0.023 px, h33 1.5e-4, phi 0.018 deg, phi_t 0.055 deg; without the
     rectification the median h13 error is 1.75 px). The command line gives the same
     settings."""
     controller = make_controller("extended", alpha_x=LENS.fx)
