@@ -121,9 +121,15 @@ def epipoles_of_pose(pose: np.ndarray, camera: Camera) -> tuple[np.ndarray, np.n
     zero = np.zeros_like(x)
     centre = np.stack([x, zero, z], -1)
     current = -np.stack([c * x + s * z, zero, c * z - s * x], -1)  # -R c
-    pair = (current @ camera.K.T, centre @ camera.K.T)
-    with np.errstate(invalid="ignore"):
-        return tuple(e / np.linalg.norm(e, axis=-1, keepdims=True) for e in pair)  # type: ignore[return-value]
+    return _unit(current @ camera.K.T), _unit(centre @ camera.K.T)
+
+
+def _unit(vectors: np.ndarray) -> np.ndarray:
+    """(..., 3) vectors scaled to unit norm; NaN where the norm is zero (at the target, or a
+    pose so near it that the norm underflows while the entries do not)."""
+    norm = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(norm > 0, vectors / norm, np.nan)
 
 
 def target_bearing(pose: np.ndarray) -> np.ndarray:

@@ -3,6 +3,8 @@ matches, and refusing what it cannot use."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -68,3 +70,18 @@ def test_fewer_than_two_valid_matches_is_an_input_error():
     mask[0, 0] = True
     with pytest.raises(InputError):
         estimate_epipoles(H, target_px, current_px, mask)
+
+
+def test_the_true_epipoles_are_nan_at_the_target_and_where_their_norm_underflows():
+    """At the target there is no epipole; a pose 1e-320 m from it has one in exact
+    arithmetic, but its norm underflows to zero: NaN, without a floating-point warning
+    (before: ``divide by zero`` and infinite entries)."""
+    camera = Camera(800.0, 800.0, 4.0, -3.0)
+    poses = np.array([[0.0, 0.0, 0.0], [1e-320, 0.0, 0.0], [0.0, 1e-320, 0.1]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        current, target = epipoles_of_pose(poses, camera)
+    assert np.isnan(current).all() and np.isnan(target).all()
+    current, target = epipoles_of_pose(np.array([[-2.0, -12.0, 0.1]]), camera)
+    assert np.allclose(np.linalg.norm(current, axis=-1), 1.0)
+    assert np.allclose(np.linalg.norm(target, axis=-1), 1.0)
