@@ -21,7 +21,7 @@ from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.tracking import errors_along
 from homovis.images.calibration import Lens
 from homovis.images.pair import measure_images
-from homovis.images.rendering import PixelMap, default_world, render
+from homovis.images.rendering import default_world, render
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.model.truth import homography_of_pose, target_bearing
@@ -57,7 +57,6 @@ def lens_image(camera: Camera, pose, seed: int, lens: Lens | None = None) -> np.
     noise = np.random.default_rng(seed).standard_normal((camera.height, camera.width))
     world = default_world(Plane())
     pose = np.asarray(pose, float)
-    through = None if lens is None else PixelMap(*lens.distort_map)
     return render(
         world,
         camera,
@@ -66,7 +65,7 @@ def lens_image(camera: Camera, pose, seed: int, lens: Lens | None = None) -> np.
         1.0,
         grayscale=True,
         noise_draws=noise.astype(np.float32),
-        pixel_map=through,
+        pixel_map=None if lens is None else lens.distort_map,
     )
 
 

@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 
 from homovis.core.validation import InputError
+from homovis.images.rendering import PixelMap
 from homovis.model.camera import ALPHA_X_BOUND_PX, Camera
 
 DISTORTION_COUNTS = (0, 4, 5, 8)  # coefficient counts of the models read (module docstring)
@@ -193,22 +194,22 @@ class Lens:
         )
 
     @cached_property
-    def distort_map(self) -> tuple[np.ndarray, np.ndarray]:
+    def distort_map(self) -> PixelMap:
         """Where each pixel of the lens's image looks in the ideal camera's image
         (``ideal_camera``): ``cv2.undistortPoints`` of every pixel, re-projected by
-        ``ideal_K``.
+        ``ideal_K``; built once per lens, for ``render(pixel_map=...)``.
 
         Returns
         -------
-        tuple of numpy.ndarray
-            (columns, rows) [px], (height, width) float32 each, array coordinates.
+        PixelMap
+            (columns, rows) [px], (height, width) each, array coordinates.
         """
         rows, columns = np.mgrid[0 : self.height, 0 : self.width].astype(np.float32)
         pixels = np.stack([columns.ravel(), rows.ravel()], -1)[:, None, :]
         ideal = cv2.undistortPoints(
             pixels, self.K, np.asarray(self.distortion, float), P=self.ideal_K
         ).reshape(self.height, self.width, 2)
-        return ideal[..., 0].astype(np.float32), ideal[..., 1].astype(np.float32)
+        return PixelMap(ideal[..., 0], ideal[..., 1])
 
     def _checked_image(self, image: np.ndarray) -> np.ndarray:
         image = np.asarray(image)

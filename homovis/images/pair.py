@@ -566,8 +566,10 @@ class PairEstimate:
         PairEstimate
             Itself when phi_t was not measured or no essential matrix was found.
         """
+        if self.status != Status.OK:
+            return self
         motion = essential_motion(target_px, current_px, alpha_x)
-        if self.status != Status.OK or motion is None:
+        if motion is None:
             return self
         return replace(
             self,

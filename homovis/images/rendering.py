@@ -399,7 +399,7 @@ def _draw(
     if pixel_map is not None:
         _draw_mapped(image, texture, texture_to_array, polygon, pixel_map)
         return
-    box = _bounding_box(polygon, image.shape)
+    box = _bounding_box(polygon, np.zeros(2), np.array([image.shape[1], image.shape[0]]))
     if box is None:
         return
     left, top, right, bottom = box
@@ -420,11 +420,11 @@ def _draw_mapped(
     """``_draw`` through a pixel map: the output pixels whose mapped points can fall inside the
     polygon take the texture at those points (``cv2.remap``), masked by the polygon's
     anti-aliased mask sampled at the same points."""
-    columns, rows, low, high = pixel_map.columns, pixel_map.rows, pixel_map.low, pixel_map.high
-    corner = np.maximum(np.floor(polygon.min(0)) - 1, low)
-    far = np.minimum(np.ceil(polygon.max(0)) + 2, high)
-    if np.any(far <= corner):
+    columns, rows = pixel_map.columns, pixel_map.rows
+    box = _bounding_box(polygon, pixel_map.low, pixel_map.high)
+    if box is None:
         return
+    corner, far = np.array(box[:2], float), np.array(box[2:], float)
     (cell_low, cell_high), step = pixel_map.cells, MAP_CELL_PX
     seen = np.all((cell_high >= corner) & (cell_low <= far), axis=-1)  # cells that may see it
     seen_rows, seen_columns = np.flatnonzero(seen.any(axis=1)), np.flatnonzero(seen.any(axis=0))
@@ -453,11 +453,14 @@ def _polygon_mask(polygon: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     return mask
 
 
-def _bounding_box(polygon: np.ndarray, shape: tuple[int, ...]) -> tuple[int, int, int, int] | None:
+def _bounding_box(
+    polygon: np.ndarray, lowest: np.ndarray, highest: np.ndarray
+) -> tuple[int, int, int, int] | None:
     """(left, top, right, bottom) of the pixels a polygon (array coordinates) can cover,
-    clipped to the image (right and bottom exclusive); None if it misses the image."""
-    low = np.maximum(np.floor(polygon.min(0)) - 1, 0)
-    high = np.minimum(np.ceil(polygon.max(0)) + 2, [shape[1], shape[0]])
+    clipped to [lowest, highest) (the image, or what a pixel map covers; integer (column,
+    row) values); None if it misses them."""
+    low = np.maximum(np.floor(polygon.min(0)) - 1, lowest)
+    high = np.minimum(np.ceil(polygon.max(0)) + 2, highest)
     if np.any(high <= low):
         return None
     return int(low[0]), int(low[1]), int(high[0]), int(high[1])

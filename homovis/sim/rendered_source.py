@@ -35,7 +35,7 @@ from homovis.core.streams import FrameDraws, RunStreams
 from homovis.images.calibration import Lens
 from homovis.images.faults import Fault, faulty_image
 from homovis.images.pair import Features, detect, measure_images
-from homovis.images.rendering import PixelMap, default_world, render
+from homovis.images.rendering import default_world, render
 from homovis.images.tracking import PlaneTracker, TrackerOptions
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
@@ -135,7 +135,7 @@ class RenderedMeasurement:
         self.front_end, self.faults, self.period_s = front_end, faults, period_s
         self.lens = lens
         self._pinhole = camera if lens is None else lens.ideal_camera()
-        self._through = None if lens is None else PixelMap(*lens.distort_map)
+        self._through = None if lens is None else lens.distort_map
         self.principal_point = None if lens is None else lens.principal_point
         self.world = default_world(plane)
         shape = (camera.height, camera.width)
