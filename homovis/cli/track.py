@@ -192,7 +192,9 @@ def _refuse_oracles(settings: SimulationSettings) -> None:
 def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
     """The loop over the frames; writes the records and prints the achieved rate."""
     features = detect(target)
-    tracker = PlaneTracker(features, camera.alpha_x, camera.principal_point)
+    tracker = PlaneTracker(
+        features, camera.alpha_x, camera.principal_point, period_s=settings.period_s
+    )
     control = ControlStep(settings, 1, settings.period_s)
     outputs = PairOutputs(1)
     writer = _Writer(arguments.out)

@@ -227,7 +227,8 @@ def loop_outcome(
     Returns
     -------
     dict
-        Final errors, convergence, the front end's cost and the frames it dropped.
+        Final errors, convergence, the front end's cost, the frames it dropped and its
+        re-detections (on the control path and in the background).
     """
     chosen = make_controller(controller)
     settings = SimulationSettings(
@@ -251,6 +252,7 @@ def loop_outcome(
         "cost_ms_p99": summary["cost_ms_p99"],
         "frames_dropped": summary["frames_dropped"],
         "redetections": summary.get("redetections", 0),
+        "background_redetections": summary.get("background_redetections", 0),
         **{f"{name}_median": float(np.nanmedian(v)) for name, v in measured.items()},
     }
 
@@ -420,7 +422,7 @@ def _paper_table() -> None:
     ]
     print(
         "\n| start | controller | real time | error [cm] | error [deg] | cost median / p99 "
-        "[ms] | dropped | re-detections |"
+        "[ms] | dropped | re-detections: on the control path / in the background |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
@@ -428,7 +430,7 @@ def _paper_table() -> None:
             f"| {r['start']} | {r['controller']} | {r['realtime']} | "
             f"{r['final_position_error_cm']:.2f} | {r['final_orientation_error_deg']:.3f} | "
             f"{r['cost_ms_median']:.1f} / {r['cost_ms_p99']:.0f} | {r['frames_dropped']} | "
-            f"{r['redetections']} |"
+            f"{r['redetections']} / {r['background_redetections']} |"
         )
 
 

@@ -22,12 +22,24 @@ so ``PlaneTracker`` detects once and then, each frame:
 It goes back to detection (``measure_images``, the whole pipeline) when tracking degrades:
 fewer than ``min_inliers`` corners fit H; their RMS residual above ``max_residual_px``; the
 corrected H moves one of its corners more than ``max_jump_px`` from where the tracked
-prediction put it; the off-plane points being lost while the last detection had parallax
-(fewer than ``PARALLAX_MARGIN`` times what the epipoles need), at most once every
-``parallax_gap`` frames; optionally every
-``redetect_every`` frames; and on the frame after a loss.  A frame neither tracking nor
-detection gives an H is ``LOST``: its measurement says so (``too_few_points`` or
-``bad_homography``) and the next frame detects again.
+prediction put it; and on the frame after a loss.  Those frames are detected on the control
+path (``REDETECTED``): tracking has no H to give.  A frame neither tracking nor detection gives
+an H is ``LOST``: its measurement says so (``too_few_points`` or ``bad_homography``) and the
+next frame detects again.
+
+Two re-detections are wanted while the plane is still tracked: the off-plane points being
+lost while the last detection had parallax (fewer than ``PARALLAX_MARGIN`` times what the
+epipoles need), at most once every ``parallax_gap`` frames; and optionally every
+``redetect_every`` frames.  With ``adopt_after_s`` > 0 (the default) they run **off the control
+path**: the frame is tracked and measured as usual (``TRACKED``, with the cause set), the
+detection of that frame runs on a worker thread, and ``adopt_after_s`` later (a whole number
+of frame periods, ``PlaneTracker.adopt_frames``) the tracker adopts its off-plane points
+(``adopted``): carried from the detected frame into the current
+one by Lucas-Kanade, seeded where the plane's motion between the two frames puts them.  The
+plane itself stays tracked.  The frame of adoption is fixed, so a sequence gives the same
+measurements however fast the worker is: if it has not finished, that frame waits for it
+(``waited_ms``).  With ``adopt_after_s`` = 0 these detections, too, replace the frame's
+measurement (``REDETECTED``).
 
 Every frame's ``TrackRecord`` says what happened (``TrackState``, ``RedetectCause``, generated
 from ``derivation/statuses.py`` with their C enums) and counts what the tracker decided.
@@ -43,12 +55,16 @@ tracked points, which an occluder over half of them does not move).
 
 from __future__ import annotations
 
+import functools
+import os
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
-from homovis.core.validation import InputError, require_bounds
+from homovis.core.validation import InputError, require_bounds, require_positive
 from homovis.generated.statuses import RedetectCause, Status, TrackState
 from homovis.images.pair import (
     DEFAULT_PLANE_THRESHOLD_PX,
@@ -123,6 +139,11 @@ class TrackerOptions:
         Frames at least between two re-detections for lost parallax.
     redetect_every : int
         Detect every this many frames regardless (0: never).
+    adopt_after_s : float
+        How long after it started a re-detection wanted while tracking (lost parallax,
+        periodic) is adopted, rounded up to whole frame periods [s]; it runs on a worker
+        thread meanwhile (0: on the control path, replacing that frame's measurement).  Above
+        the detection's cost (about 0.2 s on a 2-core machine), no frame waits for it.
     """
 
     plane_corners: int = 200
@@ -133,6 +154,7 @@ class TrackerOptions:
     max_jump_px: float = 4.0
     parallax_gap: int = 20
     redetect_every: int = 0
+    adopt_after_s: float = 0.3
 
     BOUNDS = {
         "plane_corners": (8, 5000),
@@ -143,6 +165,7 @@ class TrackerOptions:
         "max_jump_px": (0.1, 1000.0),
         "parallax_gap": (1, 100_000),
         "redetect_every": (0, 100_000),
+        "adopt_after_s": (0.0, 10.0),
     }
 
     def __post_init__(self) -> None:
@@ -177,7 +200,13 @@ class TrackRecord:
     residual_px : float
         RMS residual of the corners under H [px] (NaN when detected).
     redetections : int
-        Re-detections so far.
+        Re-detections so far (those started in the background included).
+    adopted : bool
+        This frame took the off-plane points of a background re-detection.
+    detection_ms : float
+        That detection's own cost on its worker [ms] (NaN on other frames).
+    waited_ms : float
+        How long this frame waited for it [ms] (0 when it had finished).
     """
 
     state: TrackState
@@ -188,6 +217,9 @@ class TrackRecord:
     offplane: int = 0
     residual_px: float = np.nan
     redetections: int = 0
+    adopted: bool = False
+    detection_ms: float = np.nan
+    waited_ms: float = 0.0
 
     def record(self) -> dict:
         """The record as plain JSON values (state and cause in lower case).
@@ -205,6 +237,9 @@ class TrackRecord:
             "offplane_points": self.offplane,
             "residual_px": None if np.isnan(self.residual_px) else self.residual_px,
             "redetections": self.redetections,
+            "adopted_detection": self.adopted,
+            "detection_ms": None if np.isnan(self.detection_ms) else self.detection_ms,
+            "waited_ms": self.waited_ms,
         }
 
 
@@ -248,6 +283,29 @@ class _Track:
     rejected_at: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
 
 
+@dataclass(frozen=True)
+class _Pending:
+    """A re-detection running on the worker thread."""
+
+    result: Future  # of (PairMeasurement, its cost [s])
+    image: np.ndarray  # the frame it detects, grey
+    H: np.ndarray  # the tracked H of that frame (target -> it), centred pixels
+    due: int  # the tracker's frame number that adopts it
+
+
+@dataclass(frozen=True)
+class _OffPlane:
+    """A frame's off-plane points: tracked from the previous frame, or adopted from a
+    background re-detection (then with its cost and the wait for it)."""
+
+    target: np.ndarray  # (m, 2) target image, centred [px]
+    current: np.ndarray  # (m, 2) this frame, array coordinates [px]
+    had_parallax: bool  # the detection they came from found parallax
+    adopted: bool = False
+    detection_ms: float = np.nan
+    waited_ms: float = 0.0
+
+
 class PlaneTracker:
     """The tracking front end for one image sequence (module docstring).
 
@@ -263,6 +321,8 @@ class PlaneTracker:
         Thresholds and sizes.
     detector : str
         The detector of the detection path (``homovis.images.pair.detectors()``).
+    period_s : float
+        The frames' period [s]: ``adopt_after_s`` in frames (``adopt_frames``).
     """
 
     def __init__(
@@ -272,6 +332,7 @@ class PlaneTracker:
         principal_point: tuple[float, float] | None = None,
         options: TrackerOptions | None = None,
         detector: str = "sift",
+        period_s: float = 0.1,
     ) -> None:
         self.target = target if isinstance(target, Features) else detect(target, detector)
         if self.target.image is None or self.target.corners is None:
@@ -285,10 +346,14 @@ class PlaneTracker:
         self.options = options or TrackerOptions()
         if not isinstance(self.options, TrackerOptions):
             raise InputError(f"options must be a TrackerOptions, got {type(options).__name__}")
+        period_s = require_positive("period_s", period_s)
+        after = self.options.adopt_after_s
+        self.adopt_frames = int(np.ceil(after / period_s - 1e-9)) if after > 0 else 0
         self._order = _spread_order(self._corners)
         self._pool = self._corners - self.centre  # centred target corners
         self._windows = window_statistics(self._target_image, self._corners)
         self._state: _Track | None = None
+        self._pending: _Pending | None = None
         self._frames = 0
         self.redetections = 0
 
@@ -318,10 +383,11 @@ class PlaneTracker:
             cause = RedetectCause.AFTER_LOSS
         elif state is not None:
             every = self.options.redetect_every
-            if every and state.since_detection + 1 >= every:
+            periodic = bool(every) and state.since_detection + 1 >= every
+            if periodic and not self.adopt_frames:
                 cause = RedetectCause.PERIODIC
             else:
-                tracked = self._track(grey, state, rng)
+                tracked = self._track(grey, state, rng, periodic)
                 if isinstance(tracked, TrackedFrame):
                     return tracked
                 cause = tracked
@@ -330,7 +396,11 @@ class PlaneTracker:
     def _detect(
         self, grey: np.ndarray, cause: RedetectCause, rng: np.random.Generator | None
     ) -> TrackedFrame:
-        """The detection path on this frame; the track restarts from its result."""
+        """The detection path on this frame; the track restarts from its result (and a
+        background re-detection still running is dropped)."""
+        if self._pending is not None:
+            self._pending.result.cancel()
+            self._pending = None
         found = measure_images(self.target, grey, self.alpha_x, _point(self.centre), rng=rng)
         first = self._frames == 1
         if not first:
@@ -369,7 +439,7 @@ class PlaneTracker:
         return TrackedFrame(found, record)
 
     def _track(
-        self, grey: np.ndarray, state: _Track, rng: np.random.Generator | None
+        self, grey: np.ndarray, state: _Track, rng: np.random.Generator | None, periodic: bool
     ) -> TrackedFrame | RedetectCause:
         """Steps 1-3 of the module docstring, or why the frame must be detected again."""
         options = self.options
@@ -400,18 +470,23 @@ class PlaneTracker:
             return RedetectCause.RESIDUAL
         if _largest_shift(H, predicted, self._pool[inliers]) > options.max_jump_px:
             return RedetectCause.JUMP
-        off_target = state.off_target[off_ok]
-        off_current = self._anchored(grey, off_target, moved[len(previous) :][off_ok])
-        needed = max(MIN_PARALLAX_MATCHES, MIN_PARALLAX_FRACTION * (len(inliers) + len(off_target)))
-        if (
-            len(off_target) < PARALLAX_MARGIN * needed
-            and state.had_parallax
-            and state.since_detection + 1 >= options.parallax_gap
-        ):
-            return RedetectCause.PARALLAX
+        off = _OffPlane(
+            state.off_target[off_ok], moved[len(previous) :][off_ok], state.had_parallax
+        )
+        if self._pending is not None and self._frames >= self._pending.due:
+            off = self._adopted(grey, H, off)
+        off_target = off.target
+        off_current = self._anchored(grey, off_target, off.current)
+        wanted = self._wanted(len(inliers), len(off_target), off.had_parallax, state, periodic)
+        if wanted != RedetectCause.NONE and not self.adopt_frames:
+            return wanted
         measurement, through = self._estimate(H, inliers, rms, off_target, off_current, rng)
         if measurement.status == Status.OK:  # drop the points the epipole fit rejected
             off_target, off_current = off_target[through], off_current[through]
+        since = state.since_detection + 1
+        if wanted != RedetectCause.NONE:  # off the control path: adopted adopt_frames on
+            self._start(grey, H, rng)
+            since = 0
         replenished = int(np.sum(~np.isin(inliers, state.corners)))
         self._state = _Track(
             H,
@@ -420,21 +495,85 @@ class PlaneTracker:
             off_target,
             off_current,
             rms,
-            state.had_parallax,
-            state.since_detection + 1,
+            off.had_parallax,
+            since,
             state.rejected_at,
         )
         record = TrackRecord(
             TrackState.TRACKED,
-            RedetectCause.NONE,
+            wanted,
             int(ok.sum()),
             replenished,
             len(inliers),
             len(off_target),
             rms,
             self.redetections,
+            off.adopted,
+            off.detection_ms,
+            off.waited_ms,
         )
         return TrackedFrame(measurement, record)
+
+    def _wanted(
+        self, inliers: int, offplane: int, had_parallax: bool, state: _Track, periodic: bool
+    ) -> RedetectCause:
+        """Whether a tracked frame wants a re-detection: its off-plane points lost while the
+        last detection had parallax (at most once every ``parallax_gap`` frames), or the
+        periodic one; none while one is running in the background."""
+        if self._pending is not None:
+            return RedetectCause.NONE
+        needed = max(MIN_PARALLAX_MATCHES, MIN_PARALLAX_FRACTION * (inliers + offplane))
+        if (
+            offplane < PARALLAX_MARGIN * needed
+            and had_parallax
+            and state.since_detection + 1 >= self.options.parallax_gap
+        ):
+            return RedetectCause.PARALLAX
+        return RedetectCause.PERIODIC if periodic else RedetectCause.NONE
+
+    def _start(self, grey: np.ndarray, H: np.ndarray, rng: np.random.Generator | None) -> None:
+        """Detect this frame on the worker thread, to be adopted ``adopt_frames`` frames on;
+        its epipole fit draws from a generator seeded from ``rng`` here, on this thread."""
+        seed = None if rng is None else int(rng.integers(2**63))
+        worker = _detection_worker(os.getpid())
+        result = worker.submit(self._timed_detection, grey, seed)
+        self._pending = _Pending(result, grey, H, self._frames + self.adopt_frames)
+        self.redetections += 1
+
+    def _timed_detection(self, grey: np.ndarray, seed: int | None) -> tuple[PairMeasurement, float]:
+        """The detection path on a frame, and its cost [s] (run on the worker thread)."""
+        began = time.perf_counter()
+        rng = None if seed is None else np.random.default_rng(seed)
+        found = measure_images(self.target, grey, self.alpha_x, _point(self.centre), rng=rng)
+        return found, time.perf_counter() - began
+
+    def _adopted(self, grey: np.ndarray, H: np.ndarray, tracked: _OffPlane) -> _OffPlane:
+        """The off-plane points of the background re-detection now due, carried into this
+        frame: Lucas-Kanade from the detected frame, seeded where H (this frame) and the
+        detected frame's H put them were they on the plane.  A detection that failed leaves
+        the tracked points as they are."""
+        pending, self._pending = self._pending, None
+        assert pending is not None
+        began = time.perf_counter()
+        found, cost_s = pending.result.result()
+        waited_ms, detection_ms = (time.perf_counter() - began) * 1e3, cost_s * 1e3
+        if found.status in FAILED:
+            return _OffPlane(
+                tracked.target, tracked.current, tracked.had_parallax, True, detection_ms, waited_ms
+            )
+        matches = found.matches
+        then = matches.current_px[matches.parallax]
+        seed = apply(H @ np.linalg.inv(pending.H), then - self.centre) + self.centre
+        moved, ok = _lucas_kanade(pending.image, grey, then, self.options, seed)
+        ok &= _inside(moved, grey.shape)
+        return _OffPlane(
+            matches.target_px[matches.parallax][ok] - self.centre,
+            moved[ok],
+            bool(matches.parallax.sum() >= 2 * MIN_PARALLAX_POINTS),
+            True,
+            detection_ms,
+            waited_ms,
+        )
 
     def _correct(
         self, grey: np.ndarray, predicted: np.ndarray, state: _Track
@@ -557,21 +696,35 @@ class PlaneTracker:
 
 
 def _lucas_kanade(
-    before: np.ndarray, after: np.ndarray, points: np.ndarray, options: TrackerOptions
+    before: np.ndarray,
+    after: np.ndarray,
+    points: np.ndarray,
+    options: TrackerOptions,
+    start: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Points (k, 2) tracked from one frame to the next: where, and whether found."""
+    """Points (k, 2) tracked from one frame to another, searched from ``start`` (k, 2) when
+    given (else from where they were): where, and whether found."""
     if not len(points):
         return np.zeros((0, 2)), np.zeros(0, bool)
+    guess = None if start is None else np.float32(start).reshape(-1, 1, 2)
     found, status, _ = cv2.calcOpticalFlowPyrLK(
         before,
         after,
-        points.reshape(-1, 1, 2),
-        None,
+        np.float32(points).reshape(-1, 1, 2),
+        guess,
         winSize=(options.window_px, options.window_px),
         maxLevel=options.levels,
         criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01),
+        flags=0 if start is None else cv2.OPTFLOW_USE_INITIAL_FLOW,
     )
     return found.reshape(-1, 2).astype(float), status.ravel() == 1
+
+
+@functools.cache
+def _detection_worker(process: int) -> ThreadPoolExecutor:
+    """The thread background re-detections run on: one per process (a forked child, whose
+    copy of the parent's thread does not run, makes its own)."""
+    return ThreadPoolExecutor(1, thread_name_prefix=f"homovis-detection-{process}")
 
 
 def _robust_fit(target: np.ndarray, current: np.ndarray) -> np.ndarray | None:

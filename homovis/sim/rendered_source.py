@@ -22,7 +22,11 @@ front end measured.
 
 Each call also leaves the front end's cost per run (``costs_s``, wall time of the
 measurement alone, rendering excluded) and, for the tracker, its per-frame record
-(``front_end``: ``FRONT_END_SERIES``).
+(``front_end``: ``FRONT_END_SERIES``).  A re-detection the tracker ran in the background
+(``TrackerOptions.adopt_after_s``) had that many camera periods on its worker: the frame
+that adopts it is charged what it would wait on a robot, the detection's cost beyond those
+periods (``background_charge_s``), not what it waited here, where frames are simulated faster
+than they would arrive.
 """
 
 from __future__ import annotations
@@ -36,7 +40,7 @@ from homovis.images.calibration import Lens
 from homovis.images.faults import Fault, faulty_image
 from homovis.images.pair import Features, detect, measure_images
 from homovis.images.rendering import default_world, render
-from homovis.images.tracking import PlaneTracker, TrackerOptions
+from homovis.images.tracking import PlaneTracker, TrackerOptions, TrackRecord
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.model.truth import camera_pose
@@ -55,7 +59,30 @@ FRONT_END_SERIES = {
     "offplane": "offplane_points",
     "residual_px": "residual_px",
     "redetections": "redetections",
+    "adopted": "adopted_detection",
 }
+
+
+def background_charge_s(record: TrackRecord, adopt_frames: int, period_s: float) -> float:
+    """What a frame adopting a background re-detection costs the control path on a robot,
+    less what it waited for it here (module docstring).
+
+    Parameters
+    ----------
+    record : TrackRecord
+        The adopting frame's record (its ``detection_ms`` and ``waited_ms``).
+    adopt_frames : int
+        Frame periods the detection had (``PlaneTracker.adopt_frames``).
+    period_s : float
+        The camera period [s].
+
+    Returns
+    -------
+    float
+        The correction to the frame's measured cost [s].
+    """
+    late_s = max(0.0, record.detection_ms * 1e-3 - adopt_frames * period_s)
+    return late_s - record.waited_ms * 1e-3
 
 
 def epipole_draws(seed: int) -> FrameDraws:
@@ -143,7 +170,9 @@ class RenderedMeasurement:
         self.target_images = [self._rectified(self._image(np.zeros(3), n)) for n in targets]
         self.targets: list[Features] = [detect(image) for image in self.target_images]
         self.trackers = [
-            PlaneTracker(t, alpha_x_assumed, self.principal_point, options=tracker)
+            PlaneTracker(
+                t, alpha_x_assumed, self.principal_point, options=tracker, period_s=period_s
+            )
             for t in self.targets
         ]
         self._noise = streams.frame_draws("rendered_frames", "normal32", shape)
@@ -184,6 +213,9 @@ class RenderedMeasurement:
             tracked = self.trackers[run].measure(image, rng)
             result, record = tracked.measurement, tracked.track
         self.costs_s[run] = time.perf_counter() - began
+        if record is not None and record.adopted:
+            frames = self.trackers[run].adopt_frames
+            self.costs_s[run] += background_charge_s(record, frames, self.period_s)
         if record is not None:
             for name, series in FRONT_END_SERIES.items():
                 self.front_end_record[series][run] = getattr(record, name)

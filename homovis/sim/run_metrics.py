@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from homovis.generated.statuses import TrackState
+from homovis.generated.statuses import RedetectCause, TrackState
 from homovis.model.truth import camera_pose
 from homovis.model.views import take_view
 from homovis.sim.simulation import SimulationResult
@@ -162,7 +162,8 @@ def front_end_summary(result: SimulationResult, run: int) -> dict:
     -------
     dict
         ``front_end``, ``frames_processed``, ``frames_dropped``, ``cost_ms_median``,
-        ``cost_ms_p99`` and, with the tracker, ``redetections`` and ``lost_frames``.
+        ``cost_ms_p99`` and, with the tracker, ``redetections`` (on the control path),
+        ``background_redetections`` (started off it) and ``lost_frames``.
     """
     cost = result.front_end["cost_ms"][:, run]
     processed = np.isfinite(cost)
@@ -177,6 +178,9 @@ def front_end_summary(result: SimulationResult, run: int) -> dict:
     }
     if "track_state" in result.front_end:
         states = result.front_end["track_state"][:, run]
+        causes = result.front_end["redetect_cause"][:, run]
+        background = (states == TrackState.TRACKED) & (causes != RedetectCause.NONE)
         summary["redetections"] = int(np.sum(states == TrackState.REDETECTED))
+        summary["background_redetections"] = int(np.sum(background))
         summary["lost_frames"] = int(np.sum(states == TrackState.LOST))
     return summary

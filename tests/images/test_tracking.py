@@ -145,6 +145,7 @@ def test_grey_rendering_matches_colour_converted_and_takes_grey_noise():
         ({"window_px": 20}, "window_px must be odd"),
         ({"min_inliers": 300}, "min_inliers (300) must not exceed plane_corners"),
         ({"levels": 9}, "levels"),
+        ({"adopt_after_s": -1.0}, "adopt_after_s"),
     ],
 )
 def test_bad_tracker_options_are_refused_by_name(options, message):
