@@ -209,7 +209,7 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
         rng = epipole_generator(draws.next()[0])
         started = time.perf_counter()
         ideal = camera.ideal(image)
-        measured, state = _measured(arguments.front_end, tracker, features, camera, ideal, rng)
+        measured, tracking = _measured(arguments.front_end, tracker, features, camera, ideal, rng)
         costs.append(time.perf_counter() - started)
         seen = outputs.update([measured], [len(features.points)])
         command, (v, omega, status, desired, _) = control(seen, index, None)
@@ -218,7 +218,7 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
             "stamp_s": stamp,
             **measured.record(),
             **camera.record(),
-            "track_state": state,
+            **tracking,
             "v_m_s": float(v[0]),
             "omega_deg_s": float(np.degrees(omega[0])),
             "command_status": Status(int(status[0])).name.lower(),
@@ -275,14 +275,16 @@ def _record_frame(recording, stamp: float, image, seen, applied: tuple, desired:
     recording.frame(stamp, (float(v[0]), float(omega[0])), measured, pixels=image)
 
 
-def _measured(front_end: str, tracker, features, camera, ideal, rng) -> tuple[PairMeasurement, str]:
+def _measured(
+    front_end: str, tracker, features, camera, ideal, rng
+) -> tuple[PairMeasurement, dict]:
     """One frame (as the ideal camera took it) through the chosen front end, and the tracker's
-    state name."""
+    record of it (``TrackRecord.record``; only ``track_state`` with ``--front-end detect``)."""
     if front_end == "detect":
         found = measure_images(features, ideal, camera.alpha_x, camera.principal_point, rng=rng)
-        return found, "detected"
+        return found, {"track_state": "detected"}
     tracked = tracker.measure(ideal, rng)
-    return tracked.measurement, tracked.track.state.name.lower()
+    return tracked.measurement, tracked.track.record()
 
 
 class _Writer:

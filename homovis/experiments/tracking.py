@@ -8,7 +8,10 @@ each to its controller's duration,
 then times a 1000-frame loop, replays it through the detection path and holds the camera
 still for 60 s); ``--faults`` prints only the fault table (about 5 minutes), ``--drift``
 only the last three (about 8 minutes), ``--random`` only the thirty random starts (about 15
-minutes), ``--paper`` only the paper's four starts in both timing modes.
+minutes), ``--paper`` only the paper's four starts in both timing modes.  ``--seeds`` (not in
+the default run; about 25 minutes) closes each law from each of the paper's starts with noise
+seeds 0-6, once with re-detections in the background and once on the control path
+(``TrackerOptions.adopt_after_s`` 0.3 s and 0), and prints the final errors.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from homovis.experiments import closed_loop as loops
 from homovis.experiments.attraction import scene_in_view
 from homovis.generated.statuses import Status, TrackState
 from homovis.images.faults import FAULT_KINDS
+from homovis.images.tracking import TrackerOptions
 from homovis.model.scene import Scene
 from homovis.model.truth import homography_of_pose, target_bearing
 from homovis.sim.run_metrics import front_end_summary
@@ -434,6 +438,58 @@ def _paper_table() -> None:
         )
 
 
+def seeded_errors_cm(
+    controller: str, start: np.ndarray, seeds: int, adopt_after_s: float
+) -> np.ndarray:
+    """Final position errors of one law's rendered loops from one start, one per noise seed.
+
+    Parameters
+    ----------
+    controller : str
+    start : numpy.ndarray
+        (3,) x [m], z [m], phi [rad].
+    seeds : int
+        Noise seeds 0 to seeds - 1, each its own run.
+    adopt_after_s : float
+        The tracker's ``adopt_after_s`` [s] (0: re-detections on the control path).
+
+    Returns
+    -------
+    numpy.ndarray
+        (seeds,) [cm].
+    """
+    chosen = make_controller(controller)
+    settings = SimulationSettings(
+        controller=chosen,
+        measurement="rendered",
+        duration_s=chosen.default_duration_s,
+        tracker=TrackerOptions(adopt_after_s=adopt_after_s),
+    )
+    runs = [simulate(start, settings, seeds=(seed,)) for seed in range(seeds)]
+    return np.array([run.final_position_error_m[0] * 100 for run in runs])
+
+
+def _seeds_table(seeds: int = 7) -> None:
+    print(
+        "\n| controller | re-detections | start | final errors, seeds 0-6 [cm] | median |"
+        "\n|---|---|---|---|---|"
+    )
+    cases = [(c, a) for c in ("published", "extended") for a in (0.3, 0.0)]
+    for controller, adopt_after_s in tqdm(cases, desc="laws and modes"):
+        where = "background" if adopt_after_s else "control path"
+        everything = []
+        for start in loops.starts_array(loops.PAPER_STARTS):
+            found = seeded_errors_cm(controller, start, seeds, adopt_after_s)
+            everything.append(found)
+            listed = " ".join(f"{e:.2f}" for e in found)
+            place = f"({start[0]:g}, {start[1]:g}, {np.degrees(start[2]):.0f} deg)"
+            print(f"| {controller} | {where} | {place} | {listed} | {np.median(found):.2f} |")
+        pooled = np.concatenate(everything)
+        print(
+            f"| {controller} | {where} | all | max {pooled.max():.2f} | {np.median(pooled):.2f} |"
+        )
+
+
 def _random_line() -> None:
     random_rows = [
         loop_outcome(start, "extended", False) for start in tqdm(random_starts(), desc="random")
@@ -480,7 +536,16 @@ def main(argv: list[str] | None = None) -> None:
     only.add_argument(
         "--paper", action="store_true", help="only the paper's four starts, both timing modes"
     )
+    only.add_argument(
+        "--seeds",
+        action="store_true",
+        help="only (not in the default run) the paper's starts with noise seeds 0-6, "
+        "re-detections in the background and on the control path",
+    )
     arguments = parser.parse_args(argv)
+    if arguments.seeds:
+        _seeds_table()
+        return
     everything = not (arguments.faults or arguments.drift or arguments.random or arguments.paper)
     if everything or arguments.faults:
         _fault_table()

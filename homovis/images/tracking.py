@@ -30,16 +30,17 @@ next frame detects again.
 Two re-detections are wanted while the plane is still tracked: the off-plane points being
 lost while the last detection had parallax (fewer than ``PARALLAX_MARGIN`` times what the
 epipoles need), at most once every ``parallax_gap`` frames; and optionally every
-``redetect_every`` frames.  With ``adopt_after_s`` > 0 (the default) they run **off the control
-path**: the frame is tracked and measured as usual (``TRACKED``, with the cause set), the
-detection of that frame runs on a worker thread, and ``adopt_after_s`` later (a whole number
-of frame periods, ``PlaneTracker.adopt_frames``) the tracker adopts its off-plane points
-(``adopted``): carried from the detected frame into the current
-one by Lucas-Kanade, seeded where the plane's motion between the two frames puts them.  The
-plane itself stays tracked.  The frame of adoption is fixed, so a sequence gives the same
-measurements however fast the worker is: if it has not finished, that frame waits for it
-(``waited_ms``).  With ``adopt_after_s`` = 0 these detections, too, replace the frame's
-measurement (``REDETECTED``).
+``redetect_every`` frames.  With ``adopt_after_s`` > 0 (the default) they run **off the
+control path**.  The frame is tracked and measured as usual (``TRACKED``, with the cause
+set), and the detection of that frame runs on a worker thread.  ``adopt_after_s`` later (a
+whole number of frame periods, ``PlaneTracker.adopt_frames``) the tracker adopts it
+(``adopted``): its off-plane points, carried from the detected frame into the current one by
+Lucas-Kanade seeded where the plane's motion between the two frames puts them; and its plane
+corners chosen afresh as after a detection (those the detection's H did not align on its
+frame are left out for ``parallax_gap`` frames).  The plane's H stays tracked.  The frame of
+adoption is fixed, so a sequence gives the same measurements however fast the worker is: if
+it has not finished, that frame waits for it (``waited_ms``).  With ``adopt_after_s`` = 0
+these detections, too, replace the frame's measurement (``REDETECTED``).
 
 Every frame's ``TrackRecord`` says what happened (``TrackState``, ``RedetectCause``, generated
 from ``derivation/statuses.py`` with their C enums) and counts what the tracker decided.
@@ -304,6 +305,7 @@ class _OffPlane:
     adopted: bool = False
     detection_ms: float = np.nan
     waited_ms: float = 0.0
+    rejected_at: np.ndarray | None = None  # the detection's corner marks (_rejected_after)
 
 
 class PlaneTracker:
@@ -413,11 +415,7 @@ class PlaneTracker:
         matches = found.matches
         off_target = matches.target_px[matches.parallax] - self.centre
         off_current = matches.current_px[matches.parallax]
-        aligned = track(
-            self._target_image, grey, self._corners, self.centre, found.H, self._windows
-        )
-        on_plane = aligned.tracked & (aligned.shift_px < COUNT_SHIFT_PX)
-        rejected_at = np.where(on_plane, -(10**9), self._frames)  # retried parallax_gap later
+        rejected_at = self._rejected_after(grey, found.H, self._frames)
         self._state = _Track(
             found.H,
             grey,
@@ -437,6 +435,14 @@ class PlaneTracker:
             redetections=self.redetections,
         )
         return TrackedFrame(found, record)
+
+    def _rejected_after(self, grey: np.ndarray, H: np.ndarray, frame: int) -> np.ndarray:
+        """The target corners a detection's H does not align on its frame (one alignment pass),
+        marked as rejected on that frame (retried ``parallax_gap`` frames on); the others are
+        cleared."""
+        aligned = track(self._target_image, grey, self._corners, self.centre, H, self._windows)
+        on_plane = aligned.tracked & (aligned.shift_px < COUNT_SHIFT_PX)
+        return np.where(on_plane, -(10**9), frame)
 
     def _track(
         self, grey: np.ndarray, state: _Track, rng: np.random.Generator | None, periodic: bool
@@ -488,16 +494,20 @@ class PlaneTracker:
             self._start(grey, H, rng)
             since = 0
         replenished = int(np.sum(~np.isin(inliers, state.corners)))
+        corners, rejected_at = inliers, state.rejected_at
+        if off.rejected_at is not None:  # the corners chosen afresh, as after a detection
+            rejected_at = off.rejected_at
+            corners = self._visible(H, np.zeros(0, int), rejected_at)
         self._state = _Track(
             H,
             grey,
-            inliers,
+            corners,
             off_target,
             off_current,
             rms,
             off.had_parallax,
             since,
-            state.rejected_at,
+            rejected_at,
         )
         record = TrackRecord(
             TrackState.TRACKED,
@@ -536,16 +546,22 @@ class PlaneTracker:
         its epipole fit draws from a generator seeded from ``rng`` here, on this thread."""
         seed = None if rng is None else int(rng.integers(2**63))
         worker = _detection_worker(os.getpid())
-        result = worker.submit(self._timed_detection, grey, seed)
+        result = worker.submit(self._timed_detection, grey, seed, self._frames)
         self._pending = _Pending(result, grey, H, self._frames + self.adopt_frames)
         self.redetections += 1
 
-    def _timed_detection(self, grey: np.ndarray, seed: int | None) -> tuple[PairMeasurement, float]:
-        """The detection path on a frame, and its cost [s] (run on the worker thread)."""
+    def _timed_detection(
+        self, grey: np.ndarray, seed: int | None, frame: int
+    ) -> tuple[PairMeasurement, np.ndarray | None, float]:
+        """The detection path on a frame, the corners its H does not align there
+        (``_rejected_after``; None when it failed) and its cost [s] (run on the worker
+        thread)."""
         began = time.perf_counter()
         rng = None if seed is None else np.random.default_rng(seed)
         found = measure_images(self.target, grey, self.alpha_x, _point(self.centre), rng=rng)
-        return found, time.perf_counter() - began
+        failed = found.status in FAILED
+        rejected_at = None if failed else self._rejected_after(grey, found.H, frame)
+        return found, rejected_at, time.perf_counter() - began
 
     def _adopted(self, grey: np.ndarray, H: np.ndarray, tracked: _OffPlane) -> _OffPlane:
         """The off-plane points of the background re-detection now due, carried into this
@@ -555,7 +571,7 @@ class PlaneTracker:
         pending, self._pending = self._pending, None
         assert pending is not None
         began = time.perf_counter()
-        found, cost_s = pending.result.result()
+        found, rejected_at, cost_s = pending.result.result()
         waited_ms, detection_ms = (time.perf_counter() - began) * 1e3, cost_s * 1e3
         if found.status in FAILED:
             return _OffPlane(
@@ -573,6 +589,7 @@ class PlaneTracker:
             True,
             detection_ms,
             waited_ms,
+            rejected_at,
         )
 
     def _correct(

@@ -89,6 +89,9 @@ def test_every_frame_is_measured_and_commanded(sequence, tmp_path, capsys):
     assert [r["frame"] for r in records] == list(range(FRAMES))
     assert records[0]["track_state"] == "detected"
     assert {r["track_state"] for r in records[1:]} == {"tracked"}
+    # the tracker's whole record is in each frame's (TrackRecord.record)
+    assert all(r["redetect_cause"] == "none" and not r["adopted_detection"] for r in records)
+    assert all(r["inliers"] >= 30 and r["residual_px"] < 0.5 for r in records[1:])
     h13_error = np.abs([r["h13"] for r in records] - truth[:, 0, 2])
     assert np.median(h13_error) < 0.1, h13_error  # the tracker's target on rendered loops
     assert all(r["status"] == "ok" and r["command_status"] == "ok" for r in records)

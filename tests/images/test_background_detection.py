@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from homovis.core.validation import InputError
 from homovis.generated.statuses import RedetectCause, Status, TrackState
 from homovis.images.rendering import default_world, render
 from homovis.images.tracking import PlaneTracker, TrackerOptions, TrackRecord
@@ -64,9 +65,9 @@ def test_the_measurements_do_not_depend_on_how_fast_the_worker_is(sequence, monk
     quick = _tracked(sequence, **PERIODIC)
     original = PlaneTracker._timed_detection
 
-    def slow(self, grey, seed):
+    def slow(self, *arguments):
         time.sleep(0.3)
-        return original(self, grey, seed)
+        return original(self, *arguments)
 
     monkeypatch.setattr(PlaneTracker, "_timed_detection", slow)
     slowed = _tracked(sequence, **PERIODIC)
@@ -80,3 +81,8 @@ def test_the_adopting_frame_is_charged_the_detection_beyond_its_periods():
     record = TrackRecord(TrackState.TRACKED, adopted=True, detection_ms=250.0, waited_ms=40.0)
     assert background_charge_s(record, 2, 0.1) == pytest.approx(0.05 - 0.04)
     assert background_charge_s(record, 3, 0.1) == pytest.approx(-0.04)
+
+
+def test_a_bad_frame_period_is_refused_by_name(sequence):
+    with pytest.raises(InputError, match="period_s"):
+        PlaneTracker(sequence[0], CAMERA.alpha_x, period_s=0.0)
