@@ -17,8 +17,7 @@ from homovis.controllers.interface import ControllerSettings
 from homovis.controllers.registry import make_controller
 from homovis.core.validation import require_count
 from homovis.model.truth import camera_pose
-from homovis.model.views import take_view
-from homovis.sim.run_metrics import enough_points, run_records
+from homovis.sim.run_metrics import enough_points, run_records, shared_points
 from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
 
 
@@ -56,7 +55,9 @@ DEFAULT_CHUNK_STARTS = 1000  # starts per task of a large grid (exact: ~100 MB a
 
 def scene_in_view(starts: np.ndarray, settings: SimulationSettings | None = None) -> np.ndarray:
     """Where a start sees enough of the scene for H and the epipoles, from where its camera is
-    (the offset from the axle included).
+    (the offset from the axle included): enough points that the target image sees too
+    (``homovis.sim.run_metrics.shared_points``), the front end's rule.  A start whose view
+    overlaps the target's too little cannot be measured, whatever it sees of the scene.
 
     Parameters
     ----------
@@ -72,8 +73,7 @@ def scene_in_view(starts: np.ndarray, settings: SimulationSettings | None = None
     """
     settings = settings or SimulationSettings()
     pose = camera_pose(starts, settings.camera_offset)
-    view = take_view(settings.camera, settings.scene(), pose)
-    return enough_points(view.plane_visible.sum(-1), view.offplane_visible.sum(-1))
+    return enough_points(*shared_points(settings.camera, settings.scene(), pose))
 
 
 @dataclass(frozen=True)

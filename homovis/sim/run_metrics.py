@@ -17,6 +17,8 @@ import math
 import numpy as np
 
 from homovis.generated.statuses import RedetectCause, TrackState
+from homovis.model.camera import Camera
+from homovis.model.scene import Scene
 from homovis.model.truth import camera_pose
 from homovis.model.views import take_view
 from homovis.sim.simulation import SimulationResult
@@ -39,14 +41,35 @@ def points_in_view(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
         (K, R) each.
     """
     settings, scene = result.settings, result.scene
-    target = take_view(settings.camera, scene, np.zeros(3))
     plane, offplane = [], []
     for first in range(0, len(result.t), FRAMES_PER_CHUNK):
         poses = camera_pose(result.pose[first : first + FRAMES_PER_CHUNK], settings.camera_offset)
-        view = take_view(settings.camera, scene, poses)
-        plane.append((view.plane_visible & target.plane_visible).sum(-1))
-        offplane.append((view.offplane_visible & target.offplane_visible).sum(-1))
+        counts = shared_points(settings.camera, scene, poses)
+        plane.append(counts[0])
+        offplane.append(counts[1])
     return np.concatenate(plane), np.concatenate(offplane)
+
+
+def shared_points(camera: Camera, scene: Scene, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The plane and off-plane points that both the target image and a camera at ``poses``
+    see: the matches an image front end can have.
+
+    Parameters
+    ----------
+    camera : Camera
+    scene : Scene
+    poses : numpy.ndarray
+        (..., 3) camera poses x [m], z [m], phi [rad].
+
+    Returns
+    -------
+    plane, offplane : numpy.ndarray of int
+        Counts, shaped as ``poses`` without its last axis.
+    """
+    target = take_view(camera, scene, np.zeros(3))
+    view = take_view(camera, scene, poses)
+    plane = (view.plane_visible & target.plane_visible).sum(-1)
+    return plane, (view.offplane_visible & target.offplane_visible).sum(-1)
 
 
 def enough_points(plane: np.ndarray, offplane: np.ndarray) -> np.ndarray:

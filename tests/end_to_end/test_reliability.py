@@ -71,6 +71,26 @@ def test_region_of_attraction_sample_has_no_nan_and_classifies_blind_starts():
         assert [s == "scene_not_in_view" for s in outcome.statuses] == blind.tolist()
 
 
+def test_a_start_counted_in_view_is_measured_on_its_first_frame_with_a_narrow_camera():
+    """The in-view rule counts the points the target image sees too: a 40 deg camera's target
+    image sees less of the scene, and 51 of the 437 grid starts ahead that see enough of it
+    share too little with the target image to be measured at all."""
+    from homovis.controllers.registry import make_controller
+    from homovis.model.camera import Camera
+
+    alpha_x = 879.0  # 40 deg across 640 px
+    settings = SimulationSettings(
+        camera=Camera.from_focal_length(alpha_x / 100.0),
+        controller=make_controller("extended", alpha_x=alpha_x),
+        measurement="image",
+        duration_s=0.1,
+    )
+    starts = AHEAD[::3]
+    seen = scene_in_view(starts, settings)
+    first = simulate(starts[seen], settings).status[0]
+    assert seen.sum() > 100 and not np.any(first == Status.TOO_FEW_POINTS)
+
+
 def _readme_table(heading: str) -> dict[str, str]:
     """case -> behaviour of the reliability page's table under the bold ``heading``."""
     text = (Path(__file__).resolve().parents[2] / "docs" / "reliability.md").read_text()
