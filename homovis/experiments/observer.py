@@ -271,10 +271,12 @@ def grid_converged(
 NARROW_FOCAL_LENGTH_MM = 8.79  # alpha_x = 879 px at 10 um pixels: 40 deg across 640 px
 
 
-def narrow_camera_converged(controller: str, observer: str, narrow: bool = True) -> float:
-    """The share of the comparison's image grid ahead (every ``IMAGE_GRID_STEP``-th start, in
-    view) that converges with a 40 deg camera (or the default one), the controller told the
-    same alpha_x; sigma 0.5 px, 10 % wrong matches, robust, 150 s.
+def narrow_camera_converged(
+    controller: str, observer: str, narrow: bool = True, step: int = IMAGE_GRID_STEP
+) -> tuple[float, int]:
+    """The share of the region-of-attraction grid ahead (every ``step``-th start, in view:
+    ``scene_in_view``) that converges with a 40 deg camera (or the default one), the
+    controller told the same alpha_x; sigma 0.5 px, 10 % wrong matches, robust, 150 s.
 
     Parameters
     ----------
@@ -282,11 +284,15 @@ def narrow_camera_converged(controller: str, observer: str, narrow: bool = True)
     observer : str
     narrow : bool
         The 40 deg camera (False: the default 56 deg one).
+    step : int
+        Every this many starts of the grid (the comparison's image grid by default; 1: all).
 
     Returns
     -------
-    float
+    share : float
         Converged (10 cm, 1 deg) among the in-view starts [-].
+    starts : int
+        The in-view starts.
     """
     camera = (
         Camera.from_focal_length(NARROW_FOCAL_LENGTH_MM) if narrow else Camera.from_focal_length()
@@ -300,18 +306,23 @@ def narrow_camera_converged(controller: str, observer: str, narrow: bool = True)
         "observer": observer,
         "camera": camera,
     }
-    runs = attraction(AHEAD[::IMAGE_GRID_STEP], chosen, "image", 0.5, changes=changes)
-    return float(runs.converged[runs.in_view].mean())
+    runs = attraction(AHEAD[::step], chosen, "image", 0.5, changes=changes)
+    return float(runs.converged[runs.in_view].mean()), int(runs.in_view.sum())
 
 
 def _narrow_table() -> None:
-    print("| controller | camera | none | ekf |")
-    print("|---|---|---|---|")
+    print("| controller | camera | grid ahead | in view | none | ekf |")
+    print("|---|---|---|---|---|---|")
     for controller in ("extended", "published"):
         for narrow in (False, True):
-            shares = [narrow_camera_converged(controller, o, narrow) for o in ("none", "ekf")]
+            found = [narrow_camera_converged(controller, o, narrow) for o in ("none", "ekf")]
             camera = "40 deg (879 px)" if narrow else "default (600 px)"
-            print(f"| {controller} | {camera} | {shares[0]:.0%} | {shares[1]:.0%} |")
+            print(
+                f"| {controller} | {camera} | every {IMAGE_GRID_STEP}th | {found[0][1]} | "
+                f"{found[0][0]:.1%} | {found[1][0]:.1%} |"
+            )
+    share, starts = narrow_camera_converged("extended", "none", step=1)
+    print(f"| extended | 40 deg (879 px) | all | {starts} | {share:.1%} | |")
 
 
 def main() -> None:

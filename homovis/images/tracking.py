@@ -448,37 +448,10 @@ class PlaneTracker:
         self, grey: np.ndarray, state: _Track, rng: np.random.Generator | None, periodic: bool
     ) -> TrackedFrame | RedetectCause:
         """Steps 1-3 of the module docstring, or why the frame must be detected again."""
-        options = self.options
-        carried = _spread_subset(state.corners, PREDICTION_CORNERS)
-        previous = apply(state.H, self._pool[carried]) + self.centre
-        points = np.concatenate([previous, state.off_current]).astype(np.float32)
-        moved, ok = _lucas_kanade(state.previous, grey, points, options)
-        sample = _spread_subset(np.flatnonzero(ok), GAIN_POINTS)
-        gain = exposure_gain(state.previous, grey, points[sample], moved[sample])
-        if abs(gain - 1.0) >= EXPOSURE_TOLERANCE:  # an exposure step: track again, matched
-            moved, ok = _lucas_kanade(state.previous, exposure_matched(grey, gain), points, options)
-        ok &= _inside(moved, grey.shape)
-        plane_ok, off_ok = ok[: len(previous)], ok[len(previous) :]
-        if plane_ok.sum() < options.min_inliers:
-            return RedetectCause.FEW_INLIERS
-        predicted = _robust_fit(
-            self._pool[carried[plane_ok]], moved[: len(previous)][plane_ok] - self.centre
-        )
-        if predicted is None:
-            return RedetectCause.FEW_INLIERS
-        corrected = self._correct(grey, predicted, state)
-        if corrected is None:
-            return RedetectCause.FEW_INLIERS
-        H, inliers, rms = corrected
-        if len(inliers) < options.min_inliers:
-            return RedetectCause.FEW_INLIERS
-        if rms > options.max_residual_px:
-            return RedetectCause.RESIDUAL
-        if _largest_shift(H, predicted, self._pool[inliers]) > options.max_jump_px:
-            return RedetectCause.JUMP
-        off = _OffPlane(
-            state.off_target[off_ok], moved[len(previous) :][off_ok], state.had_parallax
-        )
+        found = self._plane(grey, state)
+        if isinstance(found, RedetectCause):
+            return found
+        H, inliers, rms, tracked, off = found
         if self._pending is not None and self._frames >= self._pending.due:
             off = self._adopted(grey, H, off)
         off_target = off.target
@@ -499,20 +472,12 @@ class PlaneTracker:
             rejected_at = off.rejected_at
             corners = self._visible(H, np.zeros(0, int), rejected_at)
         self._state = _Track(
-            H,
-            grey,
-            corners,
-            off_target,
-            off_current,
-            rms,
-            off.had_parallax,
-            since,
-            rejected_at,
+            H, grey, corners, off_target, off_current, rms, off.had_parallax, since, rejected_at
         )
         record = TrackRecord(
             TrackState.TRACKED,
             wanted,
-            int(ok.sum()),
+            tracked,
             replenished,
             len(inliers),
             len(off_target),
@@ -523,6 +488,43 @@ class PlaneTracker:
             off.waited_ms,
         )
         return TrackedFrame(measurement, record)
+
+    def _plane(
+        self, grey: np.ndarray, state: _Track
+    ) -> tuple[np.ndarray, np.ndarray, float, int, _OffPlane] | RedetectCause:
+        """Steps 1 and 2: (the corrected H, its corners' pool indices, their RMS residual [px],
+        the points tracked from the previous frame, the off-plane points tracked), or why the
+        frame must be detected again."""
+        options = self.options
+        carried = _spread_subset(state.corners, PREDICTION_CORNERS)
+        previous = apply(state.H, self._pool[carried]) + self.centre
+        points = np.concatenate([previous, state.off_current]).astype(np.float32)
+        moved, ok = _lucas_kanade(state.previous, grey, points, options)
+        sample = _spread_subset(np.flatnonzero(ok), GAIN_POINTS)
+        gain = exposure_gain(state.previous, grey, points[sample], moved[sample])
+        if abs(gain - 1.0) >= EXPOSURE_TOLERANCE:  # an exposure step: track again, matched
+            moved, ok = _lucas_kanade(state.previous, exposure_matched(grey, gain), points, options)
+        ok &= _inside(moved, grey.shape)
+        plane_ok, off_ok = ok[: len(previous)], ok[len(previous) :]
+        if plane_ok.sum() < options.min_inliers:
+            return RedetectCause.FEW_INLIERS
+        predicted = _robust_fit(
+            self._pool[carried[plane_ok]], moved[: len(previous)][plane_ok] - self.centre
+        )
+        if predicted is None:
+            return RedetectCause.FEW_INLIERS
+        corrected = self._correct(grey, predicted, state)
+        if corrected is None or len(corrected[1]) < options.min_inliers:
+            return RedetectCause.FEW_INLIERS
+        H, inliers, rms = corrected
+        if rms > options.max_residual_px:
+            return RedetectCause.RESIDUAL
+        if _largest_shift(H, predicted, self._pool[inliers]) > options.max_jump_px:
+            return RedetectCause.JUMP
+        off = _OffPlane(
+            state.off_target[off_ok], moved[len(previous) :][off_ok], state.had_parallax
+        )
+        return H, inliers, rms, int(ok.sum()), off
 
     def _wanted(
         self, inliers: int, offplane: int, had_parallax: bool, state: _Track, periodic: bool
