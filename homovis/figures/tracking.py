@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from homovis.generated.statuses import TrackState
+from homovis.generated.statuses import RedetectCause, TrackState
 
 
 def tracking_figure(
@@ -15,9 +15,10 @@ def tracking_figure(
     h13_error_px: np.ndarray,
     states: np.ndarray,
     detected: tuple[np.ndarray, np.ndarray] | None = None,
+    causes: np.ndarray | None = None,
 ) -> Figure:
     """Three panels over time: the front end's cost per frame, |h13 - true h13|, the track
-    state.
+    state (with the tracked frames that started a re-detection in the background marked).
 
     Parameters
     ----------
@@ -31,6 +32,9 @@ def tracking_figure(
         (K,) ``TrackState`` codes (-1: dropped).
     detected : tuple of numpy.ndarray, optional
         (times [s], |h13 error| [px]) of the detection path on some of the same frames.
+    causes : numpy.ndarray of int, optional
+        (K,) ``RedetectCause`` codes: a tracked frame with one started a background
+        re-detection.
 
     Returns
     -------
@@ -46,6 +50,11 @@ def tracking_figure(
     error.set(xlabel="t [s]", ylabel="|h13 - true h13| [px]", title="error against the truth")
     error.legend(loc="lower right")
     state.plot(t_s, states, drawstyle="steps-post")
+    if causes is not None:
+        started = (states == TrackState.TRACKED) & (causes != RedetectCause.NONE)
+        label = f"re-detection started in the background ({started.sum()})"
+        state.plot(t_s[started], states[started], "v", color="C3", label=label)
+        state.legend(loc="lower right", fontsize="small")
     codes = [-1, *[int(code) for code in TrackState]]
     state.set_yticks(codes, ["dropped", *[code.name.lower() for code in TrackState]])
     state.set(xlabel="t [s]", title="what the tracker did")
