@@ -13,13 +13,22 @@ are evaluated by CasADi.  For t <= T1 the references z_d, phi_d are the project'
 definition (``derivation/trajectories.py``: the pose on the robot's current line to
 the target where eq. 3 takes the desired values), with their rates by automatic
 differentiation along the flow; for t > T1 they are 0, as in Table I.
+
+A camera off the axle (``camera_offset``): the state stays the axle's pose; h13 and h33 are
+eq. (1) at the camera's centre (generated ``offset.camera_centre``), and phi_t is the bearing
+the controller steers by, as in the sampled loop: the camera's (measured from the epipoles),
+or for the rederived law, which knows the offset, the axle's read from H (generated
+``offset.state_from_outputs``).  The sampled loop holds that bearing within
+``axle_bearing_hold_m`` of the target; this loop has no frames to hold it over.  V and dV/dt
+are those of the axle's pose; phase 1's references are derived for a camera on the axle only,
+so with an offset V and dV/dt are NaN there (``lyapunov_summary`` counts the rest).
 """
 
 from __future__ import annotations
 
 import re
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi
 import numpy as np
@@ -78,7 +87,8 @@ class ContinuousResult:
             The fraction of output times where V does not increase (dV/dt <= V_DOT_TOLERANCE), the
             largest dV/dt, and the intervals where it increases.
         """
-        positive = self.V_dot > V_DOT_TOLERANCE
+        checked = np.isfinite(self.V_dot)  # NaN: no references (module docstring)
+        positive = checked & (self.V_dot > V_DOT_TOLERANCE)
         intervals, start = [], None
         for k, flag in enumerate(positive):
             if flag and start is None:
@@ -88,10 +98,11 @@ class ContinuousResult:
                 start = None
         if start is not None:
             intervals.append((float(start), float(self.t[-1])))
+        V_dot = np.where(checked, self.V_dot, -np.inf)
         return {
-            "fraction_not_increasing": float(np.mean(~positive)),
-            "max_V_dot": float(self.V_dot.max()),
-            "t_of_max_V_dot": float(self.t[int(self.V_dot.argmax())]),
+            "fraction_not_increasing": float(np.mean(~positive[checked])),
+            "max_V_dot": float(V_dot.max()),
+            "t_of_max_V_dot": float(self.t[int(V_dot.argmax())]),
             "positive_intervals_s": intervals,
         }
 
@@ -105,20 +116,38 @@ class _Loop:
                 "the CasADi loop models the paper's laws only (published, rederived), got "
                 f"{settings.controller.name!r}"
             )
-        if settings.camera_offset != (0.0, 0.0):
-            raise InputError("the CasADi loop models a camera on the axle only (camera_offset)")
         if settings.measurement != "exact":
             raise InputError("the CasADi loop models exact measurements only (measurement='exact')")
         if settings.trajectory.phi_t_rate != "none":
             raise InputError("the CasADi loop supports phi_t_rate='none' only")
-        self.settings, self.controller = settings, settings.controller
+        controller = settings.controller
+        if controller.camera_offset is None and controller.law == "rederived":
+            controller = replace(controller, camera_offset=settings.camera_offset)  # as start()
+        self.settings, self.controller = settings, controller
         self.state = casadi.SX.sym("pose", 3)
         self.time = casadi.SX.sym("t")
         x, z, phi = (self.state[i] for i in range(3))
         camera, plane = settings.camera, settings.plane
-        entries = homography_entries(x, z, phi, camera, plane, xp=casadi)
+        forward, lateral = settings.camera_offset
+        self.offset = (forward, lateral) != (0.0, 0.0)
+        c_x, c_z = x, z
+        if self.offset:
+            c_x, c_z = generated.offset.camera_centre(x, z, phi, lateral, forward, xp=casadi)
+        entries = homography_entries(c_x, c_z, phi, camera, plane, xp=casadi)
         self.h13, self.h33, self.phi = entries[2], entries[8], phi
-        self.phi_t = -casadi.atan(x / z)
+        self.phi_t = -casadi.atan(c_x / c_z)  # the camera's bearing, as the epipoles give it
+        if controller.parameters:  # the axle's, read from H by the law that knows the offset
+            x_hat, z_hat = controller.module.state_from_outputs(
+                self.h13,
+                self.h33,
+                phi,
+                controller.alpha_x,
+                controller.n_z,
+                controller.d,
+                *controller.parameters,
+                xp=casadi,
+            )
+            self.phi_t = -casadi.atan(x_hat / z_hat)
         self.model = generated.MODELS[settings.world]
 
     def phase(self, spec: PhaseSpec, captured: dict[str, casadi.SX], fallback: bool = False):
@@ -148,6 +177,8 @@ class _Loop:
         """(V, dV/dt) as SX; references per the module docstring."""
         z, phi = self.state[1], self.state[2]
         camera, plane = self.settings.camera, self.settings.plane
+        if number == 1 and self.offset:  # no phase-1 references for an offset camera
+            return casadi.SX(np.nan), casadi.SX(np.nan)
         if number == 1:
             z_d, phi_d = formulas.lyapunov_references(
                 desired[0], desired[1], self.phi_t, camera.alpha_x, plane.n_z, plane.d, xp=casadi

@@ -183,12 +183,19 @@ def test_the_published_loop_fails_in_the_printed_world():
 # --- CasADi -------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("law", LAWS)
-def test_casadi_integration_agrees_with_the_zoh_loop_as_the_period_shrinks(law):
+@pytest.mark.parametrize(
+    ("law", "camera_offset"),
+    [(law, (0.0, 0.0)) for law in LAWS] + [(law, (0.3, 0.1)) for law in LAWS],
+)
+def test_casadi_integration_agrees_with_the_zoh_loop_as_the_period_shrinks(law, camera_offset):
     """Over the first 50 s (phase 1 and into phase 2: the sampled loop's order shows there as
-    well as over 100 s, at half the frames)."""
+    well as over 100 s, at half the frames); also with the camera 0.3 m ahead of the axle and
+    0.1 m aside (the rederived law knowing it, the published one not)."""
     settings = SimulationSettings(
-        controller=Controller(law=law), measurement="exact", duration_s=50.0
+        controller=Controller(law=law),
+        measurement="exact",
+        duration_s=50.0,
+        camera_offset=camera_offset,
     )
     continuous = integrate(FIG4_START, settings)
     gaps = []
