@@ -31,7 +31,7 @@ int main(int argc, char **argv)
     const double pi = 3.14159265358979323846;
     double pose[3] = {-5.0, -15.0, 5.0 * pi / 180.0};
     int rigid_law = 0;
-    const homovis_gains gains = {1.0, 0.2, 600.0, -0.69, 15.0, 1e-3};
+    const homovis_gains gains = {1.0, 0.2, 600.0, -0.69, 15.0, 1e-3, 0.0, 0.0, 0.1};
     const double dt = 0.1;
     homovis_trajectory_state state;
     int k;

@@ -42,13 +42,6 @@ pytestmark = [
 ]
 
 
-class Gains(ctypes.Structure):
-    _fields_ = [
-        (name, ctypes.c_double)
-        for name in ("k13", "k33", "alpha_x", "n_z", "d", "det_relative_threshold")
-    ]
-
-
 def _struct_fields(header: str, name: str) -> list[tuple[str, type]]:
     """ctypes fields of the generated C struct ``name``, read from the header itself."""
     body = header.split(f"}} {name};", 1)[0].rsplit("typedef struct {", 1)[1]
@@ -60,6 +53,10 @@ def _struct_fields(header: str, name: str) -> list[tuple[str, type]]:
             kind, names = declaration.split(None, 1)
             fields += [(n.strip(), kinds[kind]) for n in names.split(",")]
     return fields
+
+
+class Gains(ctypes.Structure):
+    _fields_ = _struct_fields((C_DIR / "homovis_controller.h").read_text(), "homovis_gains")
 
 
 class TrajectoryState(ctypes.Structure):
@@ -152,6 +149,7 @@ def library(tmp_path_factory):
 
 
 def gains_of(controller: Controller) -> Gains:
+    lateral, forward = controller.parameters or (0.0, 0.0)  # the rederived law's offset only
     return Gains(
         controller.k13,
         controller.k33,
@@ -159,6 +157,9 @@ def gains_of(controller: Controller) -> Gains:
         controller.n_z,
         controller.d,
         controller.det_relative_threshold,
+        lateral,
+        forward,
+        controller.axle_bearing_hold_m,
     )
 
 
@@ -203,12 +204,22 @@ def test_c_command_equals_python_on_random_inputs(library, law):
     assert close(v_c, v_py) and close(omega_c, omega_py)
 
 
-@pytest.mark.parametrize("law", ["published", "rederived"])
-def test_c_controller_replays_the_python_closed_loop(library, law):
-    controller = Controller(law=law)
+@pytest.mark.parametrize(
+    ("law", "camera_offset"),
+    [
+        ("published", (0.0, 0.0)),
+        ("rederived", (0.0, 0.0)),
+        ("published", (0.3, 0.1)),  # the world's offset, which this law does not know
+        # the offset model's law and the axle's bearing, held within 0.1 m of the target
+        ("rederived", (0.3, 0.1)),
+    ],
+)
+def test_c_controller_replays_the_python_closed_loop(library, law, camera_offset):
+    offset = camera_offset if law == "rederived" and camera_offset != (0.0, 0.0) else None
+    controller = Controller(law=law, camera_offset=offset)
     result = simulate(
         np.asarray(list(PAPER_STARTS.values())),
-        SimulationSettings(controller=controller, measurement="exact"),
+        SimulationSettings(controller=controller, measurement="exact", camera_offset=camera_offset),
     )
     gains = gains_of(controller)
     v, omega = ctypes.c_double(), ctypes.c_double()

@@ -458,6 +458,8 @@ void homovis_extended_car_lyapunov(double x, double phi, double direction, doubl
 
 static int is_finite_value(double value) { return isfinite(value) != 0; }
 
+static int has_offset(const homovis_gains *gains) { return gains->l_x != 0.0 || gains->l_z != 0.0; }
+
 homovis_status homovis_trajectory_init(homovis_trajectory_state *state, double T1, double T2,
                                        double k_t, double phi_t_min)
 {
@@ -549,7 +551,13 @@ homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13
         || !is_finite_value(nu13) || !is_finite_value(nu33)) {
         return HOMOVIS_NON_FINITE;
     }
-    if (rigid) {
+    if (rigid && has_offset(gains)) {
+        homovis_offset_control_law_parts(h13, h33, phi, nu13, nu33, gains->alpha_x, gains->n_z,
+                                         gains->d, gains->l_x, gains->l_z, &det_l, &v_scaled,
+                                         &omega_scaled);
+        homovis_offset_target_determinant(gains->alpha_x, gains->n_z, gains->d, gains->l_x,
+                                          gains->l_z, &det_l_target);
+    } else if (rigid) {
         homovis_rigid_control_law_parts(h13, h33, phi, nu13, nu33, gains->alpha_x, gains->n_z,
                                         gains->d, &det_l, &v_scaled, &omega_scaled);
         homovis_rigid_target_determinant(gains->alpha_x, gains->n_z, gains->d, &det_l_target);
@@ -576,14 +584,24 @@ homovis_status homovis_control(const homovis_gains *gains, homovis_trajectory_st
                                int rigid, double t, double h13, double h33, double phi,
                                double phi_t, double *v, double *omega)
 {
-    double desired[4];
+    double desired[4], bearing = phi_t, x, z;
     homovis_status status;
     if (gains == NULL || state == NULL || v == NULL || omega == NULL) {
         return HOMOVIS_BAD_ARGUMENT;
     }
     *v = 0.0;
     *omega = 0.0;
-    status = homovis_desired(state, t, h13, h33, phi_t, gains->alpha_x, desired);
+    if (rigid && has_offset(gains)) { /* the axle's bearing, held near the target */
+        homovis_offset_state_from_outputs(h13, h33, phi, gains->alpha_x, gains->n_z, gains->d,
+                                          gains->l_x, gains->l_z, &x, &z);
+        bearing = -atan(x / z);
+        if (state->has_axle_bearing && hypot(x, z) < gains->axle_bearing_hold_m) {
+            bearing = state->axle_bearing;
+        }
+        state->axle_bearing = bearing;
+        state->has_axle_bearing = 1;
+    }
+    status = homovis_desired(state, t, h13, h33, bearing, gains->alpha_x, desired);
     if (status != HOMOVIS_OK) {
         return status;
     }

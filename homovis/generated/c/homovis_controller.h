@@ -51,6 +51,9 @@ typedef struct {
     double n_z;                    /* plane normal estimate, < 0 */
     double d;                      /* plane distance estimate [m], > 0 */
     double det_relative_threshold; /* guard: |det L| <= this * alpha_x |n_z| / d stops */
+    double l_x;                    /* the camera's lateral offset from the axle [m] (rigid law) */
+    double l_z;                    /* and forward; both 0 (a zeroed struct): on the axle */
+    double axle_bearing_hold_m;    /* offset camera: the axle's bearing held within this [m] */
 } homovis_gains;
 
 /* Desired-trajectory state (Section IV-C, derivation/phases.py), one per robot.
@@ -68,6 +71,8 @@ typedef struct {
     double phi_t_0;  /* phi_t measured at t = 0 [rad] */
     double h13_T1;  /* h13 measured at the switch t = T1 [px] */
     double phi_t_T1;  /* phi_t measured at the switch t = T1 [rad] */
+    int has_axle_bearing; /* 1 once homovis_control has read the axle's bearing (offset camera) */
+    double axle_bearing;  /* the last one [rad] */
 } homovis_trajectory_state;
 
 /* Expression kernels, generated from SymPy with CSE. */
@@ -207,12 +212,16 @@ homovis_status homovis_desired(homovis_trajectory_state *state, double t, double
                                double phi_t, double alpha_x, double desired[4]);
 
 /* One control step (eqs. 9-10): measured h13, h33, phi, phi_t at time t -> (v, omega).
-   ``rigid`` selects the rederived law (1) or the published law (0). */
+   ``rigid`` selects the rederived law (1) or the published law (0).  With a camera offset in
+   the gains the rederived law is the offset model's, and it steers by the axle's bearing
+   -atan(x / z), (x, z) read from (h13, h33, phi) by the offset identities (7), held within
+   axle_bearing_hold_m of the target; phi_t is then not used. */
 homovis_status homovis_control(const homovis_gains *gains, homovis_trajectory_state *state,
                                int rigid, double t, double h13, double h33, double phi,
                                double phi_t, double *v, double *omega);
 
-/* The guarded inverse of L alone: (nu13, nu33) -> (v, omega). */
+/* The guarded inverse of L alone: (nu13, nu33) -> (v, omega) (the offset model's L for the
+   rederived law with a camera offset in the gains). */
 homovis_status homovis_command(const homovis_gains *gains, int rigid, double h13, double h33,
                                double phi, double nu13, double nu33, double *v, double *omega);
 
