@@ -58,9 +58,13 @@ def wrap_half_turn(angle: float) -> float:
     Returns
     -------
     float
-        ``angle`` modulo pi, in [-pi/2, pi/2) [rad].
+        ``angle`` modulo pi, in [-pi/2, pi/2) [rad]; NaN for NaN or an infinite angle
+        (without the floating-point warning that the modulo of one would raise).
     """
-    return (angle + np.pi / 2) % np.pi - np.pi / 2
+    finite = abs(angle) < np.inf  # not np.isfinite: compiled, it raises the flag for inf
+    safe = angle if finite else 0.0  # the modulo is evaluated on both branches once compiled
+    wrapped = (safe + np.pi / 2) % np.pi - np.pi / 2
+    return wrapped if finite else np.nan
 
 
 @numba.vectorize(["float64(float64, float64, float64)"], cache=True)
