@@ -46,7 +46,7 @@ from homovis.images.sources import (
     open_frames,
     read_image,
 )
-from homovis.images.tracking import PlaneTracker
+from homovis.images.tracking import PlaneTracker, TrackerOptions
 from homovis.recording.replay import recorded_run, recorded_target
 from homovis.recording.topics import frame_measurement
 from homovis.sim.frame_outputs import PairOutputs, initial_outputs
@@ -100,6 +100,16 @@ def add_parser(commands) -> None:
         help="a ROS 2 bag's sensor_msgs/Image or CompressedImage topic (default: its only one)",
     )
     parser.add_argument("--front-end", choices=("track", "detect"), default="track", help="(track)")
+    low, high = TrackerOptions.BOUNDS["adopt_after_s"]
+    parser.add_argument(
+        "--adopt-after",
+        type=float,
+        metavar="S",
+        help=f"the tracker adopts a re-detection it runs in the background this long after "
+        f"the frame it detects [s], in [{low:g}, {high:g}]; above the detection's cost no "
+        f"frame waits for it; 0: on the control path (default "
+        f"{TrackerOptions().adopt_after_s:g})",
+    )
     parser.add_argument(
         "--observer",
         choices=OBSERVERS,
@@ -146,6 +156,10 @@ def run(arguments: argparse.Namespace) -> dict:
         import homovis.recording.mcap_recording  # noqa: F401 - says what to install if missing
     if arguments.seed is not None:
         require_in_range("--seed", arguments.seed, *BOUNDS["seed"])
+    if arguments.adopt_after is not None:
+        require_in_range(
+            "--adopt-after", arguments.adopt_after, *TrackerOptions.BOUNDS["adopt_after_s"]
+        )
     source = open_frames(arguments.source, arguments.fps, arguments.topic)
     camera = camera_of(arguments, bag_lens(source))
     target = camera.ideal(_target_image(arguments.target))
@@ -165,6 +179,13 @@ def run(arguments: argparse.Namespace) -> dict:
         print(f"valid: {source.kind} {source.location}, {source.size[0]} x {source.size[1]} px")
         return {}
     return _tracked(arguments, camera, source, target, settings)
+
+
+def _tracker_options(arguments: argparse.Namespace) -> TrackerOptions:
+    """The tracker's options: the defaults, ``--adopt-after`` if given."""
+    if arguments.adopt_after is None:
+        return TrackerOptions()
+    return TrackerOptions(adopt_after_s=arguments.adopt_after)
 
 
 def _target_image(path: Path):
@@ -193,7 +214,11 @@ def _tracked(arguments, camera, source: FrameSource, target, settings) -> dict:
     """The loop over the frames; writes the records and prints the achieved rate."""
     features = detect(target)
     tracker = PlaneTracker(
-        features, camera.alpha_x, camera.principal_point, period_s=settings.period_s
+        features,
+        camera.alpha_x,
+        camera.principal_point,
+        _tracker_options(arguments),
+        period_s=settings.period_s,
     )
     control = ControlStep(settings, 1, settings.period_s)
     outputs = PairOutputs(1)

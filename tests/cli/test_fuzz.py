@@ -225,6 +225,7 @@ def test_track_arguments(files, data):
         "--fps": _values(),
         "--topic": st.one_of(st.just("/camera/image"), TOKENS).map(lambda v: [v]),
         "--front-end": st.sampled_from(["track", "detect", "klt"]).map(lambda v: [v]),
+        "--adopt-after": _values(),
         "--observer": st.sampled_from(["none", "ekf", "ukf"]).map(lambda v: [v]),
         "--out": st.sampled_from(["r.jsonl", "r.csv", "r.txt", "missing/r.csv"]).map(
             lambda v: [str(files["out"] / v)]

@@ -157,12 +157,30 @@ def test_bad_sources_and_options_exit_2_with_one_line(sequence, tmp_path, capsys
         (target, frames, "--fps", "0"): "fps",
         (target, frames, "--controller", "pose-oracle"): "needs the true pose",
         (target, frames, "--alpha-x", "1e9"): "alpha_x",
+        (target, frames, "--adopt-after", "-0.1"): "--adopt-after must be in [0.0, 10.0]",
     }
     for arguments, message in cases.items():
         assert main(["track", *arguments]) == 2, arguments
         error = capsys.readouterr().err
         assert message in error and len(error.strip().splitlines()) == 1, error
     assert main(["track", target, frames, "--validate"]) == 0
+
+
+def test_adopt_after_reaches_the_tracker_in_frames_of_the_sequence(sequence, monkeypatch):
+    from homovis.images import tracking
+
+    made = []
+    original = tracking.PlaneTracker.__init__
+
+    def recording(self, *arguments, **keywords):
+        original(self, *arguments, **keywords)
+        made.append(self)
+
+    monkeypatch.setattr(tracking.PlaneTracker, "__init__", recording)
+    frames = str(sequence / "frames")
+    argv = ["track", str(sequence / "target.png"), frames, "--fps", "20", "--adopt-after", "0.5"]
+    assert main(argv) == 0
+    assert made[-1].options.adopt_after_s == 0.5 and made[-1].adopt_frames == 10
 
 
 def test_a_sequence_through_a_distorting_lens_is_read_with_its_calibration(sequence, tmp_path):
