@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from homovis.generated.statuses import RedetectCause, TrackState
+from homovis.generated.statuses import TrackState
+from homovis.images.tracking import started_in_background
 
 
 def tracking_figure(
@@ -51,7 +52,7 @@ def tracking_figure(
     error.legend(loc="lower right")
     state.plot(t_s, states, drawstyle="steps-post")
     if causes is not None:
-        started = (states == TrackState.TRACKED) & (causes != RedetectCause.NONE)
+        started = started_in_background(states, causes)
         label = f"re-detection started in the background ({started.sum()})"
         state.plot(t_s[started], states[started], "v", color="C3", label=label)
         state.legend(loc="lower right", fontsize="small")

@@ -288,7 +288,7 @@ class _Track:
 class _Pending:
     """A re-detection running on the worker thread."""
 
-    result: Future  # of (PairMeasurement, its cost [s])
+    result: Future  # of _timed_detection's (measurement, corner marks, cost [s])
     image: np.ndarray  # the frame it detects, grey
     H: np.ndarray  # the tracked H of that frame (target -> it), centred pixels
     due: int  # the tracker's frame number that adopts it
@@ -412,29 +412,37 @@ class PlaneTracker:
             return TrackedFrame(
                 found, TrackRecord(TrackState.LOST, cause, redetections=self.redetections)
             )
-        matches = found.matches
-        off_target = matches.target_px[matches.parallax] - self.centre
-        off_current = matches.current_px[matches.parallax]
+        off = self._detected_parallax(found)
         rejected_at = self._rejected_after(grey, found.H, self._frames)
         self._state = _Track(
             found.H,
             grey,
             self._visible(found.H, np.zeros(0, int), rejected_at),
-            off_target,
-            off_current,
+            off.target,
+            off.current,
             found.plane_rms_px if np.isfinite(found.plane_rms_px) else FLOOR_PX / NOISE_FACTOR,
-            bool(matches.parallax.sum() >= 2 * MIN_PARALLAX_POINTS),
+            off.had_parallax,
             rejected_at=rejected_at,
         )
         state = TrackState.DETECTED if first else TrackState.REDETECTED
         record = TrackRecord(
             state,
             cause,
-            inliers=found.aligned_corners or int(matches.plane.sum()),
-            offplane=len(off_target),
+            inliers=found.aligned_corners or int(found.matches.plane.sum()),
+            offplane=len(off.target),
             redetections=self.redetections,
         )
         return TrackedFrame(found, record)
+
+    def _detected_parallax(self, found: PairMeasurement) -> _OffPlane:
+        """A detection's parallax matches, on the frame it detected, and whether it had
+        parallax (``MIN_PARALLAX_POINTS`` twice over)."""
+        matches = found.matches
+        return _OffPlane(
+            matches.target_px[matches.parallax] - self.centre,
+            matches.current_px[matches.parallax],
+            bool(matches.parallax.sum() >= 2 * MIN_PARALLAX_POINTS),
+        )
 
     def _rejected_after(self, grey: np.ndarray, H: np.ndarray, frame: int) -> np.ndarray:
         """The target corners a detection's H does not align on its frame (one alignment pass),
@@ -579,15 +587,14 @@ class PlaneTracker:
             return _OffPlane(
                 tracked.target, tracked.current, tracked.had_parallax, True, detection_ms, waited_ms
             )
-        matches = found.matches
-        then = matches.current_px[matches.parallax]
-        seed = apply(H @ np.linalg.inv(pending.H), then - self.centre) + self.centre
-        moved, ok = _lucas_kanade(pending.image, grey, then, self.options, seed)
+        then = self._detected_parallax(found)
+        seed = apply(H @ np.linalg.inv(pending.H), then.current - self.centre) + self.centre
+        moved, ok = _lucas_kanade(pending.image, grey, then.current, self.options, seed)
         ok &= _inside(moved, grey.shape)
         return _OffPlane(
-            matches.target_px[matches.parallax][ok] - self.centre,
+            then.target[ok],
             moved[ok],
-            bool(matches.parallax.sum() >= 2 * MIN_PARALLAX_POINTS),
+            then.had_parallax,
             True,
             detection_ms,
             waited_ms,
@@ -725,11 +732,11 @@ def _lucas_kanade(
     given (else from where they were): where, and whether found."""
     if not len(points):
         return np.zeros((0, 2)), np.zeros(0, bool)
-    guess = None if start is None else np.float32(start).reshape(-1, 1, 2)
+    guess = None if start is None else np.asarray(start, np.float32).reshape(-1, 1, 2)
     found, status, _ = cv2.calcOpticalFlowPyrLK(
         before,
         after,
-        np.float32(points).reshape(-1, 1, 2),
+        np.asarray(points, np.float32).reshape(-1, 1, 2),
         guess,
         winSize=(options.window_px, options.window_px),
         maxLevel=options.levels,
@@ -754,6 +761,21 @@ def _robust_fit(target: np.ndarray, current: np.ndarray) -> np.ndarray | None:
     if H is None or inliers is None or inliers.sum() < MIN_PLANE_MATCHES:
         return None
     return H / H[1, 1]
+
+
+def started_in_background(states: np.ndarray, causes: np.ndarray) -> np.ndarray:
+    """Which frames started a re-detection in the background: tracked, with a cause.
+
+    Parameters
+    ----------
+    states, causes : numpy.ndarray of int
+        ``TrackState`` and ``RedetectCause`` codes, one per frame.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+    """
+    return (np.asarray(states) == TrackState.TRACKED) & (np.asarray(causes) != RedetectCause.NONE)
 
 
 def _spread_subset(indices: np.ndarray, count: int) -> np.ndarray:

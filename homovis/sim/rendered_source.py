@@ -213,10 +213,10 @@ class RenderedMeasurement:
             tracked = self.trackers[run].measure(image, rng)
             result, record = tracked.measurement, tracked.track
         self.costs_s[run] = time.perf_counter() - began
-        if record is not None and record.adopted:
-            frames = self.trackers[run].adopt_frames
-            self.costs_s[run] += background_charge_s(record, frames, self.period_s)
         if record is not None:
+            if record.adopted:
+                frames = self.trackers[run].adopt_frames
+                self.costs_s[run] += background_charge_s(record, frames, self.period_s)
             for name, series in FRONT_END_SERIES.items():
                 self.front_end_record[series][run] = getattr(record, name)
         return result

@@ -16,7 +16,8 @@ import math
 
 import numpy as np
 
-from homovis.generated.statuses import RedetectCause, TrackState
+from homovis.generated.statuses import TrackState
+from homovis.images.tracking import started_in_background
 from homovis.model.camera import Camera
 from homovis.model.scene import Scene
 from homovis.model.truth import camera_pose
@@ -201,8 +202,7 @@ def front_end_summary(result: SimulationResult, run: int) -> dict:
     }
     if "track_state" in result.front_end:
         states = result.front_end["track_state"][:, run]
-        causes = result.front_end["redetect_cause"][:, run]
-        background = (states == TrackState.TRACKED) & (causes != RedetectCause.NONE)
+        background = started_in_background(states, result.front_end["redetect_cause"][:, run])
         summary["redetections"] = int(np.sum(states == TrackState.REDETECTED))
         summary["background_redetections"] = int(np.sum(background))
         summary["lost_frames"] = int(np.sum(states == TrackState.LOST))
