@@ -66,6 +66,27 @@ def field_vector(settings: Any, names: tuple[str, ...]) -> np.ndarray:
     return np.array([float(getattr(settings, name)) for name in names])
 
 
+
+def kernel_array(array: np.ndarray) -> np.ndarray:
+    """``array`` as a kernel argument: C-contiguous and writable, copied only if it is not.
+
+    Numba compiles one machine-code version per argument layout and write flag: a strided
+    view or a read-only broadcast would compile a kernel anew (about 7 s for the front end's
+    ``frame_batch``, on a fresh checkout).  Passing every array through here keeps one
+    version per kernel.
+
+    Parameters
+    ----------
+    array : numpy.ndarray
+        Any layout, any dtype (kept).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``array`` itself when already C-contiguous and writable, else a copy.
+    """
+    return np.require(array, requirements=("C", "W"))
+
 # Below this many runs a batch is one call: handing a range to a thread costs tens of µs.
 THREADED_FROM_RUNS = 8
 # the cores this process may use (platforms without sched_getaffinity: all of them)

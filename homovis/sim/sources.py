@@ -212,7 +212,7 @@ class ImageMeasurement:
         imaging, scene, target, front_end, absent = self._kernel_constants
         runs, n = len(pose), len(self.scene.plane_points)
         kernel_draws = (
-            absent[0] if draws.noise is None else draws.noise,
+            absent[0] if draws.noise is None else np.ascontiguousarray(draws.noise),
             absent[1] if draws.wrong is None else np.ascontiguousarray(draws.wrong),
             absent[2] if draws.replacement is None else np.ascontiguousarray(draws.replacement),
             np.ascontiguousarray(hypotheses),

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from homovis.core.compiled import kernel_array
 from homovis.vision.decomposition_kernels import (
     camera_pose,
     decompose_batch,
@@ -240,7 +241,7 @@ def decompose_runs(
         target_px = current_px = np.zeros((len(H), 0, 2))
         used = np.zeros((len(H), 0), bool)
     else:
-        target_px, current_px, used = matches
+        target_px, current_px, used = (kernel_array(a) for a in matches)
     normal = -np.asarray(plane_normal, dtype=float)  # OpenCV's sign
     found = decompose_batch(
         H, float(alpha_x), normal, float(plane_distance), target_px, current_px, used, runs

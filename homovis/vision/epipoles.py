@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from homovis.core.compiled import kernel_array
 from homovis.core.validation import InputError, require_count
 from homovis.vision import kernels
 from homovis.vision.homography import matches, raise_failures
@@ -101,7 +102,7 @@ def estimate_epipoles(
     draws = hypothesis_uniforms(batch, hypotheses, rng, hypothesis_draws)
 
     def flat(a: np.ndarray) -> np.ndarray:
-        return a.reshape(-1, *a.shape[len(batch) :])
+        return kernel_array(a.reshape(-1, *a.shape[len(batch) :]))
 
     current, target, median_parallax, inliers, codes = kernels.epipoles_batch(
         flat(H), flat(p1), flat(p2), flat(valid), flat(threshold), flat(draws), iterations

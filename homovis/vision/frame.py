@@ -22,6 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from homovis.core.compiled import kernel_array
 from homovis.core.validation import InputError, require_bounds, require_positive
 from homovis.model.views import View
 from homovis.vision import kernels
@@ -208,7 +209,7 @@ def measure(
         inliers = plane_valid
 
     def flat(a: np.ndarray, trailing: int) -> np.ndarray:  # (frames, ...); a shared target: 1
-        return a.reshape(-1, *a.shape[a.ndim - trailing :])
+        return kernel_array(a.reshape(-1, *a.shape[a.ndim - trailing :]))
 
     thresholds = options.kernel_thresholds()
     *estimates, codes, infos = kernels.frame_batch(

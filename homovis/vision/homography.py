@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from homovis.core.compiled import kernel_array
 from homovis.core.validation import InputError, require_points
 from homovis.vision import kernels
 from homovis.vision.kernels import H22_TOLERANCE
@@ -162,9 +163,9 @@ def _fit(target_px, current_px, mask, planar: bool) -> np.ndarray:
     p1, p2, valid = matches(target_px, current_px, mask)
     batch = p1.shape[:-2]
     H, codes, infos = kernels.dlt_batch(
-        p1.reshape(-1, *p1.shape[-2:]),
-        p2.reshape(-1, *p2.shape[-2:]),
-        valid.reshape(-1, valid.shape[-1]),
+        kernel_array(p1.reshape(-1, *p1.shape[-2:])),
+        kernel_array(p2.reshape(-1, *p2.shape[-2:])),
+        kernel_array(valid.reshape(-1, valid.shape[-1])),
         planar,
     )
     raise_failures(codes, infos, minimum=3 if planar else 4)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 
+import numba
 import numpy as np
 import pytest
 
@@ -96,6 +97,40 @@ def test_a_shared_target_image_gives_the_same_frames_as_a_broadcast_one():
         for name in ("H", "phi", "phi_t", "plane_rms_px", "parallax_px"):
             assert np.array_equal(getattr(shared, name), getattr(broadcast, name)), name
 
+
+
+def _non_contiguous_or_read_only(dispatcher) -> list:
+    """The array types of ``dispatcher``'s compiled signatures that are strided or read-only."""
+    found = []
+    for signature in dispatcher.signatures:
+        for kind in signature:
+            if isinstance(kind, numba.types.Array) and (kind.layout != "C" or not kind.mutable):
+                found.append(kind)
+    return found
+
+
+def test_strided_and_read_only_inputs_compile_no_second_kernel():
+    # each such array used to compile frame_batch anew (7 s on a fresh checkout)
+    rng = np.random.default_rng(5)
+    target = target_view(CAMERA, SCENE, 0.3, rng)
+    current = take_view(CAMERA, SCENE, np.array([[0.5, -8.0, 0.1], [-1.0, -12.0, -0.2]]), 0.3, rng)
+    strided = np.concatenate([current.plane_px, current.plane_px], axis=-1)[..., :2]
+    plane = MatchSet(
+        np.broadcast_to(target.plane_px, current.plane_px.shape),
+        strided,
+        target.plane_visible & current.plane_visible,
+    )
+    offplane = MatchSet(
+        np.broadcast_to(target.offplane_px, current.offplane_px.shape),
+        current.offplane_px[:, ::-1][:, ::-1],
+        target.offplane_visible & current.offplane_visible,
+    )
+    for estimator in ("dlt", "robust"):
+        measure(plane, offplane, 600.0, FrontEndOptions(estimator))
+    finite = np.nan_to_num(current.plane_px)
+    dlt(plane.target_px, np.concatenate([finite, finite], axis=-1)[..., :2], plane.mask)
+    for dispatcher in (kernels.frame_batch, kernels.dlt_batch):
+        assert _non_contiguous_or_read_only(dispatcher) == [], dispatcher.__name__
 
 def test_a_grid_in_chunks_on_an_executor_is_the_same_grid():
     starts = AHEAD[::83]  # 7 starts, every heading sampled
