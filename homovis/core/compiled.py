@@ -66,7 +66,6 @@ def field_vector(settings: Any, names: tuple[str, ...]) -> np.ndarray:
     return np.array([float(getattr(settings, name)) for name in names])
 
 
-
 def kernel_array(array: np.ndarray) -> np.ndarray:
     """``array`` as a kernel argument: C-contiguous and writable, copied only if it is not.
 
@@ -86,6 +85,7 @@ def kernel_array(array: np.ndarray) -> np.ndarray:
         ``array`` itself when already C-contiguous and writable, else a copy.
     """
     return np.require(array, requirements=("C", "W"))
+
 
 # Below this many runs a batch is one call: handing a range to a thread costs tens of µs.
 THREADED_FROM_RUNS = 8

@@ -98,7 +98,6 @@ def test_a_shared_target_image_gives_the_same_frames_as_a_broadcast_one():
             assert np.array_equal(getattr(shared, name), getattr(broadcast, name)), name
 
 
-
 def _non_contiguous_or_read_only(dispatcher) -> list:
     """The array types of ``dispatcher``'s compiled signatures that are strided or read-only."""
     found = []
@@ -131,6 +130,7 @@ def test_strided_and_read_only_inputs_compile_no_second_kernel():
     dlt(plane.target_px, np.concatenate([finite, finite], axis=-1)[..., :2], plane.mask)
     for dispatcher in (kernels.frame_batch, kernels.dlt_batch):
         assert _non_contiguous_or_read_only(dispatcher) == [], dispatcher.__name__
+
 
 def test_a_grid_in_chunks_on_an_executor_is_the_same_grid():
     starts = AHEAD[::83]  # 7 starts, every heading sampled
