@@ -6,7 +6,8 @@ follows NumPy's IEEE rules (``error_model="numpy"``): a division by zero gives i
 which the kernels' finite checks turn into a status, never an exception half-way through a
 batch (Numba's default raises ``ZeroDivisionError``).  Numba keys its cache on the source
 file of each kernel, not on these options: after changing them, delete the ``*.nbi`` and
-``*.nbc`` files under ``homovis/`` (a fresh clone has none).  A kernel compiled without the GIL
+``*.nbc`` files under ``homovis/`` (a fresh clone has none); a change in ``homovis.generated``
+deletes them by itself (``homovis.core.kernel_cache``).  A kernel compiled without the GIL
 can share a batch among threads: ``over_runs`` splits the runs into one contiguous range per
 thread, one thread per core unless ``set_threads`` says otherwise (a process pool's workers
 share the cores out: ``shared_cores``).  The functions of
@@ -26,7 +27,12 @@ from typing import Any, TypeVar
 import numba
 import numpy as np
 
+from homovis.core.kernel_cache import drop_stale_caches
 from homovis.core.validation import require_in_range
+
+# Before any kernel loads: cached kernels compiled against other generated code are deleted
+# (Numba's cache does not see a change in homovis.generated; homovis.core.kernel_cache).
+drop_stale_caches()
 
 _Function = TypeVar("_Function", bound=Callable[..., Any])
 
