@@ -90,6 +90,9 @@ def kernel_array(array: np.ndarray) -> np.ndarray:
     numpy.ndarray
         ``array`` itself when already C-contiguous and writable, else a copy.
     """
+    flags = array.flags
+    if flags.c_contiguous and flags.writeable:  # the usual case, without np.require's cost
+        return array
     return np.require(array, requirements=("C", "W"))
 
 
