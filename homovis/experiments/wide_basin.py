@@ -32,7 +32,12 @@ from homovis.experiments.attraction import (
 from homovis.experiments.closed_loop import PAPER_STARTS
 from homovis.experiments.comparison import CASES, DURATION_S, case_settings, noise_runs
 from homovis.generated import extended as laws
-from homovis.sim.run_metrics import enough_points, points_in_view
+from homovis.sim.run_metrics import (
+    enough_points,
+    most_phase_entries,
+    path_lengths,
+    points_in_view,
+)
 from homovis.sim.simulation import SimulationResult, SimulationSettings, simulate
 
 GRIDS = {
@@ -61,6 +66,11 @@ class BasinRuns:
         [m].
     kept_scene : numpy.ndarray of bool
         No frame with too few points in view.
+    most_phase_entries : numpy.ndarray of int
+        How often each run entered the phase it entered most (0: a controller without
+        phases).
+    path_length_m : numpy.ndarray
+        Each run's path [m].
     saturated_frames : int
         Frames where the last saturation acted (``extended`` only).
     frames : int
@@ -84,6 +94,8 @@ class BasinRuns:
     converged: np.ndarray
     final_position_error_m: np.ndarray
     kept_scene: np.ndarray  # no frame with too few points in view
+    most_phase_entries: np.ndarray
+    path_length_m: np.ndarray
     saturated_frames: int  # frames where the last saturation acted (extended only)
     frames: int  # frames of started runs
     max_abs_v_m_s: float
@@ -108,7 +120,13 @@ def grid_settings(controller: str, measurement: str) -> SimulationSettings:
 
 
 def basin_runs(
-    grid: str, controller: str, measurement: str, step: int = 1, part: int = 0, parts: int = 1
+    grid: str,
+    controller: str,
+    measurement: str,
+    step: int = 1,
+    part: int = 0,
+    parts: int = 1,
+    control: ControllerSettings | None = None,
 ) -> BasinRuns:
     """Part ``part`` of ``parts`` of every ``step``-th start of ``GRIDS[grid]`` (start i of the
     grid keeps seed i, so the parts merge into the whole: ``merge``).
@@ -117,6 +135,8 @@ def basin_runs(
     ----------
     grid, controller, measurement : str
     step, part, parts : int
+    control : ControllerSettings, optional
+        Settings of ``controller`` other than its registered defaults.
 
     Returns
     -------
@@ -125,6 +145,8 @@ def basin_runs(
     indices = np.array_split(np.arange(0, len(GRIDS[grid]), step), parts)[part]
     starts = GRIDS[grid][indices]
     settings = grid_settings(controller, measurement)
+    if control is not None:
+        settings = replace(settings, controller=control)
     result = simulate(starts, settings, seeds=indices.tolist())
     frames = np.arange(len(result.t))[:, None]
     started = (result.start_frame >= 0) & (frames >= result.start_frame)
@@ -140,6 +162,8 @@ def basin_runs(
         result.converged,
         result.final_position_error_m,
         kept_scene(result),
+        most_phase_entries(result),
+        path_lengths(result),
         int((saturated & started).sum()),
         int(started.sum()),
         float(np.abs(result.v).max()),
@@ -180,7 +204,16 @@ def merge(parts: list[BasinRuns]) -> BasinRuns:
     )
 
 
-ARRAYS = ("starts", "seeds", "in_view", "converged", "final_position_error_m", "kept_scene")
+ARRAYS = (
+    "starts",
+    "seeds",
+    "in_view",
+    "converged",
+    "final_position_error_m",
+    "kept_scene",
+    "most_phase_entries",
+    "path_length_m",
+)
 
 
 def as_attraction(runs: BasinRuns) -> Attraction:
@@ -319,6 +352,8 @@ def summary_row(runs: BasinRuns) -> dict[str, object]:
         "kept_scene_of_converged": float(runs.kept_scene[converged].mean())
         if converged.any()
         else None,
+        "median_path_m": float(np.median(runs.path_length_m[seen])) if seen.any() else None,
+        "phase_entered_over_twice": int((runs.most_phase_entries[seen] > 2).sum()),
         "saturated_frames_fraction": runs.saturated_frames / max(runs.frames, 1),
         "max_abs_v_m_s": runs.max_abs_v_m_s,
         "max_abs_omega_deg_s": runs.max_abs_omega_deg_s,

@@ -88,6 +88,47 @@ def enough_points(plane: np.ndarray, offplane: np.ndarray) -> np.ndarray:
     return (np.asarray(plane) >= MIN_PLANE_MATCHES) & (np.asarray(offplane) >= MIN_OFFPLANE_MATCHES)
 
 
+def path_lengths(result: SimulationResult) -> np.ndarray:
+    """The length of each run's path of the reference point [m].
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    numpy.ndarray
+        (R,) [m].
+    """
+    steps = np.diff(result.pose[:, :, :2], axis=0)
+    # summed along each run's own contiguous row, so a run's path is the same in any batch
+    return np.ascontiguousarray(np.hypot(steps[..., 0], steps[..., 1]).T).sum(-1)
+
+
+def most_phase_entries(result: SimulationResult) -> np.ndarray:
+    """How often each run entered the phase it entered most (``diagnostics["phase"]``: a
+    controller with phases, such as ``extended``; 0 for one without, or a run never started).
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    numpy.ndarray of int
+        (R,).
+    """
+    phase = result.diagnostics.get("phase")
+    if phase is None:
+        return np.zeros(result.pose.shape[1], int)
+    phase = np.asarray(phase)
+    entered = phase > 0
+    entered[1:] &= phase[1:] != phase[:-1]  # a frame whose phase differs from the last one's
+    numbers = np.unique(phase[phase > 0])
+    counts = [(entered & (phase == number)).sum(0) for number in numbers]
+    return np.max(counts, axis=0) if counts else np.zeros(phase.shape[1], int)
+
+
 def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
     """One record per run (module docstring); every name ends in its unit.
 
@@ -101,9 +142,7 @@ def run_metrics(result: SimulationResult) -> list[dict[str, object]]:
     """
     plane, offplane = points_in_view(result)
     in_view = enough_points(plane, offplane)
-    steps = np.diff(result.pose[:, :, :2], axis=0)
-    # summed along each run's own contiguous row, so a run's path is the same in any batch
-    path = np.ascontiguousarray(np.hypot(steps[..., 0], steps[..., 1]).T).sum(-1)
+    path = path_lengths(result)
     records = []
     for run, seed in enumerate(result.seeds):
         lost = np.flatnonzero(~in_view[:, run])

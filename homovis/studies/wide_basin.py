@@ -142,7 +142,9 @@ def _text(mode: str) -> str:
         + ("every start" if image_step == 1 else f"every {image_step}th start (`--extended`: all)")
         + f"; {basin.DURATION_S:g} s runs, start i of a grid with seed i. Over the in-view starts: "
         "converged (within 0.1 m and 1°), `kept_scene_of_converged` (no frame with too few points "
-        "in view), the fraction of frames where the last saturation acted, the largest |v| and "
+        "in view), the median path length, the runs that entered one phase more than twice "
+        "(`extended`'s cross -> home -> cross cycles), the fraction of frames where the last "
+        "saturation acted, the largest |v| and "
         f"|omega|, and along converged exact runs the fraction of frames with V' <= "
         f"{basin.LYAPUNOV_TOLERANCE:g} for the phase's Lyapunov function (exceptions by phase, "
         f"at a switch = within {basin.SWITCH_WINDOW_S:g} s of one). Every start `extended` fails "

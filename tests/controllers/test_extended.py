@@ -23,12 +23,14 @@ from homovis.core.validation import InputError
 from homovis.experiments import camera_offset
 from homovis.experiments import wide_basin as basin
 from homovis.experiments.closed_loop import PAPER_STARTS
+from homovis.experiments.home_gain import gain_runs
 from homovis.generated import extended as emitted
 from homovis.generated import homography as eq3
 from homovis.generated import offset as offset_model
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.model.truth import homography_of_pose
+from homovis.sim.run_metrics import most_phase_entries
 from homovis.sim.simulation import SimulationSettings, simulate
 
 CONTROL = ExtendedControl()
@@ -238,6 +240,15 @@ def test_the_papers_four_starts_end_within_4_mm_and_0_0104_degrees():
         assert position_m < 0.004 and orientation_deg < 0.0104, label
 
 
+# the published shares of runs that enter one phase more than twice, per grid
+PHASE_CYCLES = {
+    "ahead": 20 / 490,
+    "behind": 38 / 72,
+    "ahead ±45°": 24 / 586,
+    "behind ±45°": 52 / 99,
+}
+
+
 @pytest.mark.parametrize("grid", list(basin.GRIDS))
 def test_exact_basin_bounds_and_lyapunov_on_every_fifth_start(grid):
     """The issue's exact-measurement targets on a fifth of each grid (the report runs all):
@@ -251,6 +262,36 @@ def test_exact_basin_bounds_and_lyapunov_on_every_fifth_start(grid):
     assert row["max_abs_v_m_s"] <= 0.5 + 1e-9 and row["max_abs_omega_deg_s"] <= 20 + 1e-9
     assert row["lyapunov_within_fraction"] >= 0.99, row["lyapunov_exceptions"]
     assert not row["any_nan"]
+    # docs/wide-basin.md, from the whole grids: runs entering a phase more than twice, the
+    # median path
+    cycling, path_m = PHASE_CYCLES[grid], 25.3
+    share = row["phase_entered_over_twice"] / row["in_view_starts"]
+    assert cycling / 2 <= share <= 2 * cycling, share
+    assert path_m / 2 <= row["median_path_m"] <= 2 * path_m
+
+
+def test_phase_entries_count_each_entry_of_a_phase():
+    result = simulate(basin.GRIDS["behind"][:1], EXACT)
+    phase = np.zeros((9, 3), int)
+    phase[:, 0] = [0, 1, 1, 2, 1, 2, 2, 1, 3]  # cross three times
+    phase[:, 1] = [0, 0, 2, 2, 3, 3, 3, 3, 3]
+    # run 2 never starts
+    cycled = replace(result, pose=np.zeros((9, 3, 3)), diagnostics={"phase": phase})
+    np.testing.assert_array_equal(most_phase_entries(cycled), [3, 1, 0])
+    no_phases = replace(cycled, diagnostics={})
+    np.testing.assert_array_equal(most_phase_entries(no_phases), [0, 0, 0])
+
+
+def test_a_larger_home_gain_cycles_less_and_drives_less_behind_the_target():
+    """The home phase's bearing decays as |z|^kappa: a larger kappa arrives at the final
+    phase's depth aligned more often (python -m homovis.experiments.home_gain has the cost)."""
+    cycling, paths = [], []
+    for kappa in (1.0, 2.0):
+        runs = gain_runs(kappa, "exact", ("behind",), step=2)
+        seen = runs.in_view
+        cycling.append(int((runs.most_phase_entries[seen] > 2).sum()))
+        paths.append(float(np.median(runs.path_length_m[seen])))
+    assert cycling[1] < cycling[0] / 1.5 and paths[1] < paths[0], (cycling, paths)
 
 
 def test_the_lyapunov_check_sees_a_law_that_assumes_the_wrong_plane():

@@ -1,0 +1,112 @@
+"""What the home phase's bearing gain kappa of ``extended`` trades.
+
+The home phase steers the heading to (1 + kappa) phi_t, so the bearing decays as |z|^kappa
+(``derivation/extended.py``) and a run reaches the final phase's depth ``z_final`` with a
+heading of about (1 + kappa) phi_t(z_final).  When that heading still makes |h13| >=
+``h13_final`` the run arrives misaligned, crosses again and homes again: the cross -> home ->
+cross cycles.  A larger kappa aligns earlier, but the speed that keeps the heading reference's
+rate within omega_f, v_cap <= omega_f rho / (1 + kappa), slows the last metres in proportion.
+This experiment measures both sides on the wide-basin grids with headings -45..45 deg:
+with exact measurements, the runs that enter a phase more than twice, the median path and
+final error; with images (sigma 0.5 px, 10 % wrong matches, robust estimator), the starts
+behind the target that converge within the runs' 150 s.
+
+Run: ``python -m homovis.experiments.home_gain [--kappa K ...] [--no-image]`` (about 50 s a
+value of kappa with images, 5 s without, on a 2-core machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from homovis.controllers.extended import ExtendedControl
+from homovis.experiments.wide_basin import BasinRuns, basin_runs, merge
+from homovis.studies.report import markdown_table
+
+KAPPAS = (1.0, 1.5, 2.0, 3.0)
+EXACT_GRIDS = ("ahead ±45°", "behind ±45°")
+IMAGE_GRID = "behind ±45°"
+
+
+def gain_runs(kappa: float, measurement: str, grids: tuple[str, ...], step: int = 1) -> BasinRuns:
+    """``extended`` with home gain ``kappa`` on ``grids`` (every ``step``-th start), merged.
+
+    Parameters
+    ----------
+    kappa : float
+        The home phase's bearing gain [-].
+    measurement : str
+        ``exact`` or ``image``.
+    grids : tuple of str
+        Names of ``homovis.experiments.wide_basin.GRIDS``.
+    step : int
+        Every ``step``-th start.
+
+    Returns
+    -------
+    BasinRuns
+    """
+    control = ExtendedControl(kappa=kappa)
+    return merge([basin_runs(g, "extended", measurement, step, control=control) for g in grids])
+
+
+def gain_row(kappa: float, image: bool = True) -> dict[str, object]:
+    """The trade-off of one kappa (module docstring).
+
+    Parameters
+    ----------
+    kappa : float
+        [-].
+    image : bool
+        Also the image runs behind the target.
+
+    Returns
+    -------
+    dict
+    """
+    exact = gain_runs(kappa, "exact", EXACT_GRIDS)
+    seen = exact.in_view
+    converged = exact.converged & seen
+    errors = exact.final_position_error_m[seen]
+    row: dict[str, object] = {
+        "kappa": kappa,
+        "exact_in_view": int(seen.sum()),
+        "exact_converged": int(converged.sum()),
+        "phase_entered_over_twice": int((exact.most_phase_entries[seen] > 2).sum()),
+        "median_path_m": round(float(np.median(exact.path_length_m[seen])), 2),
+        "median_final_error_cm": round(100 * float(np.median(errors)), 2),
+        "max_final_error_cm": round(100 * float(errors.max()), 2),
+    }
+    if image:
+        behind = gain_runs(kappa, "image", (IMAGE_GRID,))
+        row["image_behind_converged"] = (
+            f"{int((behind.converged & behind.in_view).sum())} of {int(behind.in_view.sum())}"
+        )
+    return row
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print one row per kappa.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default ``sys.argv[1:]``): ``--kappa``, ``--no-image``.
+    """
+    parser = argparse.ArgumentParser(prog="python -m homovis.experiments.home_gain")
+    parser.add_argument("--kappa", nargs="+", type=float, default=list(KAPPAS))
+    parser.add_argument("--no-image", action="store_true", help="exact measurements only")
+    arguments = parser.parse_args(argv)
+    for kappa in arguments.kappa:
+        ExtendedControl(kappa=kappa)  # a bad value is refused before anything runs
+    rows = [
+        gain_row(kappa, not arguments.no_image) for kappa in tqdm(arguments.kappa, desc="kappa")
+    ]
+    print(markdown_table(rows))
+
+
+if __name__ == "__main__":
+    main()
