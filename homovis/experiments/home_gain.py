@@ -23,8 +23,8 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from homovis.controllers.extended import ExtendedControl
+from homovis.core.tables import markdown_table
 from homovis.experiments.wide_basin import BasinRuns, basin_runs, merge
-from homovis.studies.report import markdown_table
 
 KAPPAS = (1.0, 1.5, 2.0, 3.0)
 EXACT_GRIDS = ("ahead ±45°", "behind ±45°")

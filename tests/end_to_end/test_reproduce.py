@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from homovis.cli.main import main
+from homovis.core.tables import format_cell as _format
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.comparison import COMPARED
 from homovis.experiments.sensitivity import FULL, QUICK, sweep_points
 from homovis.sim.simulation import SimulationSettings, simulate
 from homovis.sim.sweeps import SweepPoint, run_point, run_sweep
 from homovis.studies.comparison import QUICK_COMPARISON_NOISE_PX
-from homovis.studies.report import format_cell as _format
 
 # module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
 pytestmark = pytest.mark.xdist_group("test_reproduce")
