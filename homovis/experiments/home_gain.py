@@ -24,7 +24,7 @@ from tqdm.auto import tqdm
 
 from homovis.controllers.extended import ExtendedControl
 from homovis.core.tables import markdown_table
-from homovis.experiments.wide_basin import BasinRuns, basin_runs, merge
+from homovis.experiments.wide_basin import BasinRuns, basin_runs, merge, summary_row
 
 KAPPAS = (1.0, 1.5, 2.0, 3.0)
 EXACT_GRIDS = ("ahead ±45°", "behind ±45°")
@@ -68,23 +68,20 @@ def gain_row(kappa: float, image: bool = True) -> dict[str, object]:
     dict
     """
     exact = gain_runs(kappa, "exact", EXACT_GRIDS)
-    seen = exact.in_view
-    converged = exact.converged & seen
-    errors = exact.final_position_error_m[seen]
+    summary = summary_row(exact)
+    errors = exact.final_position_error_m[exact.in_view]
     row: dict[str, object] = {
         "kappa": kappa,
-        "exact_in_view": int(seen.sum()),
-        "exact_converged": int(converged.sum()),
-        "phase_entered_over_twice": int((exact.most_phase_entries[seen] > 2).sum()),
-        "median_path_m": round(float(np.median(exact.path_length_m[seen])), 2),
+        "exact_in_view": summary["in_view_starts"],
+        "exact_converged": summary["converged"],
+        "phase_entered_over_twice": summary["phase_entered_over_twice"],
+        "median_path_m": round(float(summary["median_path_m"]), 2),  # type: ignore[arg-type]
         "median_final_error_cm": round(100 * float(np.median(errors)), 2),
         "max_final_error_cm": round(100 * float(errors.max()), 2),
     }
     if image:
-        behind = gain_runs(kappa, "image", (IMAGE_GRID,))
-        row["image_behind_converged"] = (
-            f"{int((behind.converged & behind.in_view).sum())} of {int(behind.in_view.sum())}"
-        )
+        behind = summary_row(gain_runs(kappa, "image", (IMAGE_GRID,)))
+        row["image_behind_converged"] = f"{behind['converged']} of {behind['in_view_starts']}"
     return row
 
 

@@ -285,12 +285,9 @@ def test_phase_entries_count_each_entry_of_a_phase():
 def test_a_larger_home_gain_cycles_less_and_drives_less_behind_the_target():
     """The home phase's bearing decays as |z|^kappa: a larger kappa arrives at the final
     phase's depth aligned more often (python -m homovis.experiments.home_gain has the cost)."""
-    cycling, paths = [], []
-    for kappa in (1.0, 2.0):
-        runs = gain_runs(kappa, "exact", ("behind",), step=2)
-        seen = runs.in_view
-        cycling.append(int((runs.most_phase_entries[seen] > 2).sum()))
-        paths.append(float(np.median(runs.path_length_m[seen])))
+    rows = [basin.summary_row(gain_runs(k, "exact", ("behind",), step=2)) for k in (1.0, 2.0)]
+    cycling = [row["phase_entered_over_twice"] for row in rows]
+    paths = [row["median_path_m"] for row in rows]
     assert cycling[1] < cycling[0] / 1.5 and paths[1] < paths[0], (cycling, paths)
 
 
