@@ -174,6 +174,8 @@ EXTENDED_GAINS = (
     ("kappa", "home phase's bearing gain [-]"),
     ("k_13", "final phase's gain on h13 [1/s]"),
     ("k_33", "final phase's gain on h33 - 1 [1/s]"),
+    ("ell_align", "align phase's look-ahead 1 / k_e [m]"),
+    ("phi_align", "align phase's heading bound [rad]"),
     *((s.name, extended_phases.ARGUMENT_DOCS[s.name]) for s in extended_phases.THRESHOLDS),
     ("bearing_from_h_m", "distance beyond which a held phi_t gives way to H's bearing [m]"),
     ("l_x", "lateral camera offset from the axle it assumes [m] (0: on the axle)"),

@@ -64,18 +64,23 @@ from functools import cache
 
 import sympy as sp
 
+from derivation import line_pursuit
 from derivation import linearization as lin
 from derivation.kinematics import OFFSET, RIGID, KinematicModel
 from derivation.perception import calibration_matrix, homography, rotation
 from derivation.symbols import (
     alpha_x,
+    curvature_max,
     d,
+    direction,
     ell,
     h13,
     h33,
     k_13,
     k_33,
+    k_e,
     k_h,
+    k_psi,
     k_z,
     kappa,
     l_x,
@@ -93,8 +98,11 @@ from derivation.symbols import (
     phi_t,
     v,
     v_max,
+    view_margin,
     x,
+    x_hat,
     z,
+    z_hat,
 )
 
 LAMBDA = n_z / d  # the plane's n_z / d, the law's one scene constant
@@ -222,6 +230,36 @@ def final_law(model: KinematicModel = RIGID) -> tuple[sp.Expr, sp.Expr]:
     return tuple(sp.simplify(p.subs(auxiliary) / det_l) for p in (v_scaled, omega_scaled))  # type: ignore[return-value]
 
 
+@cache
+def align_law(model: KinematicModel = RIGID) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(v, omega, phi_d) of the align phase: the line pursuit (``derivation.line_pursuit``) at
+    the approach speed, turning at omega = v curvature.  ``model``'s offsets steer, and the
+    scene's bearing is taken from them too: with a camera off the axle the law steers the
+    axle exactly as it steers a camera on it."""
+    x_a, z_a = measured_offsets(model)
+    speed = line_pursuit.approach_speed()
+    turn = speed * line_pursuit.curvature_command((x_hat, z_hat))
+    measured = {x_hat: x_a, z_hat: z_a}
+    expressions = (speed, turn, line_pursuit.heading_reference((x_hat, z_hat)))
+    return tuple(e.subs(measured) for e in expressions)  # type: ignore[return-value]
+
+
+@cache
+def align_arc_length_dynamics() -> sp.Matrix:
+    """A of the align phase's (x, psi) per metre driven near the axis: the unicycle under
+    v = direction |v| and omega = v curvature (``line_pursuit.arc_length_matrix``)."""
+    speed = sp.Symbol("speed", positive=True)  # |v|
+    turn = line_pursuit.curvature_at_pose((x_hat, z_hat))
+    moving = {v: direction * speed, omega: direction * speed * turn}
+    x_dot, _, phi_dot = (rate.subs(moving) / speed for rate in RIGID.state_derivative)
+    return line_pursuit.arc_length_matrix(x_dot, phi_dot)
+
+
+def align_lyapunov_function() -> sp.Expr:
+    """V_align = xi^T P xi, xi = (x, direction phi), A^T P + P A = -I for the align phase."""
+    return line_pursuit.lyapunov_function(line_pursuit.lyapunov_matrix(align_arc_length_dynamics()))
+
+
 def lyapunov_functions() -> dict[str, sp.Expr]:
     """Each phase's V as a function of the pose (references at the true pose)."""
     h13_of_pose, h33_of_pose = lin.model_outputs(RIGID)
@@ -229,6 +267,7 @@ def lyapunov_functions() -> dict[str, sp.Expr]:
         "cross": (phi - cross_reference(x)) ** 2 / 2,
         "home": (phi - home_reference(target_bearing())) ** 2 / 2 + z**2 / 2,
         "final": ((h13_of_pose / alpha_x) ** 2 + (h33_of_pose - 1) ** 2) / 2,
+        "align": align_lyapunov_function(),
     }
 
 
@@ -262,6 +301,22 @@ PHASE_ARGUMENTS = {
         phi_lim,
     ),
     "final": (h13, h33, alpha_x, n_z, d, k_13, k_33),
+    "align": (
+        h13,
+        h33,
+        phi,
+        alpha_x,
+        n_z,
+        d,
+        direction,
+        v_max,
+        k_z,
+        k_e,
+        k_psi,
+        phi_lim,
+        view_margin,
+        curvature_max,
+    ),
 }
 OFFSET_PHASE_ARGUMENTS = {  # the same with the camera offset after the plane
     phase: (*arguments[: arguments.index(d) + 1], l_x, l_z, *arguments[arguments.index(d) + 1 :])
@@ -271,6 +326,7 @@ LYAPUNOV_ARGUMENTS = {
     "cross": (x, z, phi, v, omega, ell, phi_max),
     "home": (x, z, phi, v, omega, kappa, phi_lim),
     "final": (x, z, phi, v, omega, alpha_x, n_z, d),
+    "align": (x, z, phi, v, omega, direction, k_e, k_psi),
 }
 
 
@@ -321,7 +377,7 @@ def _phase_functions(model: KinematicModel) -> list[tuple[str, str, tuple[sp.Sym
     suffix, arguments = ("_offset", OFFSET_PHASE_ARGUMENTS) if aware else ("", PHASE_ARGUMENTS)
     where = " for a camera at (l_x, l_z) off the axle" if aware else ""
     of_model = " of the offset model" if aware else ""
-    laws = {"cross": cross_law(model), "home": home_law(model)}
+    laws = {"cross": cross_law(model), "home": home_law(model), "align": align_law(model)}
     functions: list[tuple[str, str, tuple[sp.Symbol, ...], tuple]] = [
         (
             f"extended_{phase}{suffix}",
@@ -329,7 +385,7 @@ def _phase_functions(model: KinematicModel) -> list[tuple[str, str, tuple[sp.Sym
             arguments[phase],
             tuple(zip(("v", "omega", "phi_d"), laws[phase], strict=True)),
         )
-        for phase in ("cross", "home")
+        for phase in ("cross", "home", "align")
     ]
     functions.append(
         (

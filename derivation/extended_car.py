@@ -49,7 +49,7 @@ from functools import cache
 
 import sympy as sp
 
-from derivation import car
+from derivation import car, line_pursuit
 from derivation.extended import axle_offsets, offsets_from_entries
 from derivation.symbols import (
     alpha_x,
@@ -74,52 +74,24 @@ from derivation.symbols import (
     wheelbase,
     x,
     x_hat,
-    z,
     z_hat,
 )
 
-psi = sp.Symbol("psi", real=True)  # heading relative to the direction of motion [rad]
-
-
-def pursuit_heading() -> sp.Expr:
-    """phi_p = phi_lim tanh(direction atan(k_e x_hat) / phi_lim): back to the axis."""
-    return phi_lim * sp.tanh(direction * sp.atan(k_e * x_hat) / phi_lim)
-
-
-def scene_bearing() -> sp.Expr:
-    """phi_s = atan2(x_c, -d / n_z - z_c): the heading that faces the scene's centre on the
-    target's axis, from the camera's offsets (x_c, z_c) (``extended.offsets_from_entries``):
-    the plane crosses the axis at depth -d / n_z, the law's one scene constant again."""
-    x_c, z_c = offsets_from_entries()
-    return sp.atan2(x_c, -d / n_z - z_c)
-
-
-def heading_reference() -> sp.Expr:
-    """phi_d = phi_s + view_margin tanh((phi_p - phi_s) / view_margin): the pursuit's
-    heading, kept within view_margin of the scene's bearing.  At the goal phi_s = 0 and the
-    bound's slope is 1, so the pursuit's linearization (and its Lyapunov matrix) is kept."""
-    facing = scene_bearing()
-    return facing + view_margin * sp.tanh((pursuit_heading() - facing) / view_margin)
-
-
-def curvature_command() -> sp.Expr:
-    """curvature = curvature_max tanh(direction k_psi (phi_d - phi) / curvature_max)."""
-    error = heading_reference() - phi
-    return curvature_max * sp.tanh(direction * k_psi * error / curvature_max)
-
 
 def approach_speed() -> sp.Expr:
-    """v = -v_max tanh(k_z z_hat / v_max): towards the goal's depth, |v| < v_max."""
-    return -v_max * sp.tanh(k_z * z_hat / v_max)
+    """v = -v_max tanh(k_z z_hat / v_max) (``line_pursuit.approach_speed``)."""
+    return line_pursuit.approach_speed()
 
 
 @cache
 def steering_law() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """(curvature, delta, phi_d) in measured quantities (the axle's offsets from H)."""
     offsets = dict(zip((x_hat, z_hat), axle_offsets(), strict=True))
-    command = curvature_command()
+    camera = offsets_from_entries()
+    command = line_pursuit.curvature_command(camera)
     steer = car.steer_of_curvature().subs(curvature, command)
-    return tuple(e.subs(offsets) for e in (command, steer, heading_reference()))  # type: ignore[return-value]
+    reference = line_pursuit.heading_reference(camera)
+    return tuple(e.subs(offsets) for e in (command, steer, reference))  # type: ignore[return-value]
 
 
 @cache
@@ -128,33 +100,22 @@ def arc_length_dynamics() -> sp.Matrix:
     v = direction |v|, linearized at x = psi = 0 (the camera in front of the plane) with
     the saturations inactive."""
     speed = sp.Symbol("speed", positive=True)  # |v|
-    at_pose = {x_hat: x, **dict(zip(offsets_from_entries(), (x, z), strict=True))}
-    steer = car.steer_of_curvature().subs(curvature, curvature_command().subs(at_pose))
+    command = line_pursuit.curvature_at_pose(offsets_from_entries())
+    steer = car.steer_of_curvature().subs(curvature, command)
     moving = {v: direction * speed, delta: steer}
     x_dot, _, phi_dot = (rate.subs(moving) / speed for rate in car.state_derivative())
-    along = {phi: direction * psi}  # psi = direction phi, as direction^2 = 1
-    per_metre = sp.Matrix([x_dot.subs(along), direction * phi_dot.subs(along)])
-    jacobian = per_metre.jacobian(sp.Matrix([x, psi])).subs({x: 0, psi: 0})
-    # on the axis the scene's bearing is atan2(0, -d / n_z - z) = 0: the plane ahead
-    jacobian = jacobian.subs(sp.atan2(0, -d / n_z - z), 0)
-    return jacobian.subs(direction**2, 1).applyfunc(sp.simplify)
+    return line_pursuit.arc_length_matrix(x_dot, phi_dot)
 
 
 @cache
 def lyapunov_matrix() -> sp.Matrix:
     """P with A^T P + P A = -I for the arc-length dynamics."""
-    A = arc_length_dynamics()
-    p11, p12, p22 = sp.symbols("p11 p12 p22")
-    P = sp.Matrix([[p11, p12], [p12, p22]])
-    equations = A.T * P + P * A + sp.eye(2)
-    solution = sp.solve([equations[0, 0], equations[0, 1], equations[1, 1]], [p11, p12, p22])
-    return P.subs(solution).applyfunc(sp.simplify)
+    return line_pursuit.lyapunov_matrix(arc_length_dynamics())
 
 
 def lyapunov_function() -> sp.Expr:
     """V = xi^T P xi with xi = (x, direction phi)."""
-    xi = sp.Matrix([x, direction * phi])
-    return sp.expand((xi.T * lyapunov_matrix() * xi)[0, 0]).subs(direction**2, 1)
+    return line_pursuit.lyapunov_function(lyapunov_matrix())
 
 
 MEASURED = (h13, h33, phi, alpha_x, n_z, d, l_x, l_z)

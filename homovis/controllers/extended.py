@@ -91,13 +91,14 @@ from homovis.generated.statuses import Status
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
 
-WAITING, CROSS, HOME, FINAL = (
+WAITING, CROSS, HOME, FINAL, ALIGN = (
     switching.WAITING,
     switching.CROSS,
     switching.HOME,
     switching.FINAL,
+    switching.ALIGN,
 )
-PHASE_NAMES = {CROSS: "cross", HOME: "home", FINAL: "final"}
+PHASE_NAMES = {CROSS: "cross", HOME: "home", FINAL: "final", ALIGN: "align"}
 DEFAULT_DURATION_S = 150.0
 
 
@@ -129,6 +130,11 @@ class ExtendedControl:
         The home phase's bearing gain [-].
     k_13, k_33 : float
         The final phase's gains [1/s].
+    ell_align : float
+        The align phase's look-ahead 1 / k_e; its heading gain is k_psi = 4 k_e (critically
+        damped per metre driven) [m].
+    phi_align : float
+        The align phase's heading bound [rad].
     bearing_home_ahead, bearing_home_behind : float
         |phi_t| below which a run homes with the target ahead, behind [rad].
     bearing_abort : float
@@ -141,6 +147,11 @@ class ExtendedControl:
         z_hat beyond which crossing stops [m].
     z_room : float
         Room ahead a run needs to cross again [m].
+    x_align : float
+        |x_hat| below which a run that arrives misaligned aligns in place instead of crossing
+        again [m].
+    z_settle : float
+        |z_hat| within which the align phase gives way to the final phase [m].
     bearing_from_h_m : float
         Distance (of the offsets) beyond which a held phi_t gives way to the bearing read
         from H [m]; with a camera offset, within which the axle's bearing is held (module
@@ -169,6 +180,8 @@ class ExtendedControl:
     kappa: float = 1.0  # home phase's bearing gain [-]
     k_13: float = 0.5  # final phase's gains [1/s]
     k_33: float = 0.15
+    ell_align: float = 0.6  # align phase's look-ahead [m]
+    phi_align: float = math.radians(15.0)  # align phase's heading bound
     bearing_home_ahead: float = math.radians(15.0)
     bearing_home_behind: float = math.radians(6.0)
     bearing_abort: float = math.radians(35.0)
@@ -176,6 +189,8 @@ class ExtendedControl:
     h13_final: float = 20.0  # [px]
     z_cap: float = 14.0  # [m] in front of the target
     z_room: float = 3.0  # [m]
+    x_align: float = 0.3  # [m]
+    z_settle: float = 0.1  # [m]
     bearing_from_h_m: float = 0.5  # [m] beyond it a held phi_t gives way to H's bearing
     default_duration_s: float = DEFAULT_DURATION_S  # what `homovis simulate` runs by default
     near_goal: NearGoalManoeuvre | None = field(default_factory=NearGoalManoeuvre)
@@ -189,12 +204,18 @@ class ExtendedControl:
         "omega_max": (1e-6, 100.0),
         "ell": (1e-3, 1e3),
         **{name: (1e-6, 1e3) for name in ("k_h", "k_z", "kappa", "k_13", "k_33")},
-        **{name: (1e-3, math.radians(80.0)) for name in ("phi_max", "phi_ahead", "phi_behind")},
+        **{
+            name: (1e-3, math.radians(80.0))
+            for name in ("phi_max", "phi_ahead", "phi_behind", "phi_align")
+        },
         "bearing_abort": (0.0, math.pi / 2),
         "z_final": (1e-6, 1e4),
         "h13_final": (1e-6, 1e5),
         "z_cap": (1e-6, 1e4),
         "z_room": (1e-6, 1e4),
+        "x_align": (0.0, 1e4),
+        "z_settle": (1e-6, 1e4),
+        "ell_align": (1e-3, 1e3),
         "bearing_from_h_m": (0.0, 1e4),
         "default_duration_s": (1e-3, 1e5),
     }
@@ -203,6 +224,7 @@ class ExtendedControl:
         require_bounds(self, self.BOUNDS)
         require_in_range("bearing_home_ahead", self.bearing_home_ahead, 0.0, self.bearing_abort)
         require_in_range("bearing_home_behind", self.bearing_home_behind, 0.0, self.bearing_abort)
+        require_in_range("z_settle", self.z_settle, 0.0, self.z_final)
         object.__setattr__(self, "near_goal", checked_manoeuvre(self.near_goal))
         if self.camera_offset is not None:
             offset = require_offset("camera_offset", self.camera_offset)
@@ -242,6 +264,11 @@ class ExtendedControl:
     def omega_f(self) -> float:
         """Largest rate of the cross and home heading references [rad/s]."""
         return self.v_max / self.ell
+
+    @property
+    def curvature_max(self) -> float:
+        """The align phase's curvature bound omega_max / v_max [1/m]: |omega| <= omega_max."""
+        return self.omega_max / self.v_max
 
     @property
     def omega_c(self) -> float:
@@ -335,6 +362,41 @@ class ExtendedControl:
             h13, h33, phi, phi_t, self.alpha_x, self.n_z, self.d, self.v_max, self.omega_f,
             self.omega_c, self.k_h, self.k_z, self.kappa, bound,
         )  # fmt: skip
+
+    def align(
+        self,
+        h13: ArrayLike,
+        h33: ArrayLike,
+        phi: ArrayLike,
+        direction: ArrayLike,
+        margin: ArrayLike,
+    ) -> tuple:
+        """The align phase's law (generated ``extended_align``): the line pursuit at the
+        approach speed, omega = v curvature.
+
+        Parameters
+        ----------
+        h13, h33, phi : array_like
+            Measured [px], [-], [rad].
+        direction : array_like
+            +1 forward (target ahead), -1 reversing [-].
+        margin : array_like
+            Largest angle between the heading reference and the scene's bearing [rad]: the
+            home phase's heading bound in that direction.
+
+        Returns
+        -------
+        tuple
+            (v [m/s], omega [rad/s], phi_d [rad]).
+        """
+        k_e = 1.0 / self.ell_align
+        gains = (self.v_max, self.k_z, k_e, 4.0 * k_e, self.phi_align, margin, self.curvature_max)
+        if self.offset_aware:
+            return laws.extended_align_offset(
+                h13, h33, phi, self.alpha_x, self.n_z, self.d, self.l_x, self.l_z, direction,
+                *gains,
+            )  # fmt: skip
+        return laws.extended_align(h13, h33, phi, self.alpha_x, self.n_z, self.d, direction, *gains)
 
     def final(self, h13: ArrayLike, h33: ArrayLike) -> tuple:
         """The final phase's law: eq. (9) with nu = -k (y - y*) (generated ``extended_final``,
@@ -439,7 +501,8 @@ class ExtendedSteering:
         else:
             x_hat, z_hat = c.offsets(frame.h13, frame.h33, frame.phi)
             bearing, from_h = self._bearing(frame, x_hat, z_hat)
-        self.phase = np.where(frame.started, self._next_phase(frame, bearing, z_hat), WAITING)
+        following = self._next_phase(frame, bearing, x_hat, z_hat)
+        self.phase = np.where(frame.started, following, WAITING)
         v, omega, heading = self._commands(frame, bearing, z_hat)
         v, omega, status = guarded_commands(v, omega)
         scale = saturation_scale(v, omega, c.v_max, c.omega_max)
@@ -455,7 +518,9 @@ class ExtendedSteering:
             read = laws.bearing_from_entries(frame.h13, frame.h33, frame.phi, c.alpha_x)
         return np.where(from_h, read, frame.phi_t), from_h
 
-    def _next_phase(self, frame: FrameRecord, bearing: np.ndarray, z_hat: np.ndarray) -> np.ndarray:
+    def _next_phase(
+        self, frame: FrameRecord, bearing: np.ndarray, x_hat: np.ndarray, z_hat: np.ndarray
+    ) -> np.ndarray:
         """Each run's phase after this frame's switches (the generated rules)."""
         c = self.control
         return switching.next_phase(
@@ -463,6 +528,7 @@ class ExtendedSteering:
             frame.h13,
             bearing,
             z_hat,
+            x_hat,
             c.bearing_home_ahead,
             c.bearing_home_behind,
             c.bearing_abort,
@@ -470,6 +536,8 @@ class ExtendedSteering:
             c.h13_final,
             c.z_cap,
             c.z_room,
+            c.x_align,
+            c.z_settle,
         )
 
     def _commands(
@@ -482,8 +550,11 @@ class ExtendedSteering:
             bound = np.where(z_hat < 0, c.phi_ahead, c.phi_behind)
             v_home, omega_home, heading_home = c.home(f.h13, f.h33, f.phi, bearing, bound)
             v_final, omega_final = c.final(f.h13, f.h33)
-        chosen = [self.phase == CROSS, self.phase == HOME, self.phase == FINAL]
-        v = np.select(chosen, [v_cross, v_home, v_final], 0.0)
-        omega = np.select(chosen, [omega_cross, omega_home, omega_final], 0.0)
-        heading = np.select(chosen[:2], [heading_cross, heading_home], np.nan)
+            direction = np.where(z_hat < 0, 1.0, -1.0)
+            v_align, omega_align, heading_align = c.align(f.h13, f.h33, f.phi, direction, bound)
+        phases = (CROSS, HOME, ALIGN, FINAL)
+        chosen = [self.phase == p for p in phases]
+        v = np.select(chosen, [v_cross, v_home, v_align, v_final], 0.0)
+        omega = np.select(chosen, [omega_cross, omega_home, omega_align, omega_final], 0.0)
+        heading = np.select(chosen[:3], [heading_cross, heading_home, heading_align], np.nan)
         return v, omega, heading

@@ -1,15 +1,15 @@
 """The wide-basin controller ``extended`` compiled for a batch (Numba): one call per frame gives
 every run's phase switches and its phase's bounded command.
 
-The switching rules, the three laws and the bearing read from H are the generated functions
+The switching rules, the four laws and the bearing read from H are the generated functions
 (``homovis.generated.extended_phases.next_phase``, ``homovis.generated.extended``), compiled as
 they are (``homovis.core.compiled``); this module adds the loop over runs, the choice of the
 phase's law (the offset-aware ones when the settings hold a camera offset), the held axle
 bearing, the one finite-command guard and the saturation of ``ExtendedSteering.step``,
 which keeps its NumPy path as the reference.  ``tests/controllers/test_extended_kernel.py``
 holds the two to 1e-12 on recorded frames.  The settings are one vector (``SETTINGS``, the
-fields of ``ExtendedControl`` in that order, ``omega_f``, ``omega_c``, ``l_x`` and ``l_z``
-included).
+fields of ``ExtendedControl`` in that order, ``omega_f``, ``omega_c``, ``curvature_max``,
+``l_x`` and ``l_z`` included).
 """
 
 from __future__ import annotations
@@ -37,6 +37,8 @@ SETTINGS = (
     "kappa",
     "k_13",
     "k_33",
+    "ell_align",
+    "phi_align",
     "bearing_home_ahead",
     "bearing_home_behind",
     "bearing_abort",
@@ -44,16 +46,19 @@ SETTINGS = (
     "h13_final",
     "z_cap",
     "z_room",
+    "x_align",
+    "z_settle",
     "bearing_from_h_m",
     "omega_f",
     "omega_c",
+    "curvature_max",
     "l_x",
     "l_z",
 )
 (
     ALPHA_X, N_Z, D, V_MAX, OMEGA_MAX, ELL, PHI_MAX, PHI_AHEAD, PHI_BEHIND, K_H, K_Z, KAPPA,
-    K_13, K_33, HOME_AHEAD, HOME_BEHIND, ABORT, Z_FINAL, H13_FINAL, Z_CAP, Z_ROOM,
-    FROM_H_M, OMEGA_F, OMEGA_C, L_X, L_Z,
+    K_13, K_33, ELL_ALIGN, PHI_ALIGN, HOME_AHEAD, HOME_BEHIND, ABORT, Z_FINAL, H13_FINAL,
+    Z_CAP, Z_ROOM, X_ALIGN, Z_SETTLE, FROM_H_M, OMEGA_F, OMEGA_C, CURVATURE_MAX, L_X, L_Z,
 ) = range(len(SETTINGS))  # fmt: skip
 SATURATED = 1.0 + 1e-12  # a scale above this counts as saturated (as ``ExtendedSteering``)
 
@@ -63,21 +68,25 @@ _next_phase = jit(extended_phases.next_phase)
 _cross = jit(extended.extended_cross)
 _home = jit(extended.extended_home)
 _final = jit(extended.extended_final)
+_align = jit(extended.extended_align)
 _axle = jit(offset.state_from_outputs)
 _axle_bearing = jit(extended.axle_bearing_from_entries)
 _cross_offset = jit(extended.extended_cross_offset)
 _home_offset = jit(extended.extended_home_offset)
 _final_offset = jit(extended.extended_final_offset)
+_align_offset = jit(extended.extended_align_offset)
 _CROSS, _HOME, _FINAL = extended_phases.CROSS, extended_phases.HOME, extended_phases.FINAL
+_ALIGN = extended_phases.ALIGN
 _OK, _NON_FINITE = int(Status.OK), int(Status.NON_FINITE)
 
 
 @jit
-def _phase_after(s: np.ndarray, phase: int, h13: float, phi_t: float, z_hat: float) -> int:
+def _phase_after(s: np.ndarray, phase: int, h13: float, phi_t: float, z_hat: float,
+                 x_hat: float) -> int:  # fmt: skip
     """The generated switching rules for one run."""
     switched = _next_phase(
-        phase, h13, phi_t, z_hat, s[HOME_AHEAD], s[HOME_BEHIND], s[ABORT], s[Z_FINAL],
-        s[H13_FINAL], s[Z_CAP], s[Z_ROOM],
+        phase, h13, phi_t, z_hat, x_hat, s[HOME_AHEAD], s[HOME_BEHIND], s[ABORT], s[Z_FINAL],
+        s[H13_FINAL], s[Z_CAP], s[Z_ROOM], s[X_ALIGN], s[Z_SETTLE],
     )  # fmt: skip
     return int(switched.item())
 
@@ -96,6 +105,13 @@ def _offset_law(s: np.ndarray, phase: int, h13: float, h33: float, phi: float, p
         return _home_offset(
             h13, h33, phi, phi_t, s[ALPHA_X], s[N_Z], s[D], s[L_X], s[L_Z], s[V_MAX],
             s[OMEGA_F], s[OMEGA_C], s[K_H], s[K_Z], s[KAPPA], bound,
+        )  # fmt: skip
+    if phase == _ALIGN:
+        direction, k_e = (1.0 if z_hat < 0 else -1.0), 1.0 / s[ELL_ALIGN]
+        margin = s[PHI_AHEAD] if z_hat < 0 else s[PHI_BEHIND]
+        return _align_offset(
+            h13, h33, phi, s[ALPHA_X], s[N_Z], s[D], s[L_X], s[L_Z], direction, s[V_MAX],
+            s[K_Z], k_e, 4.0 * k_e, s[PHI_ALIGN], margin, s[CURVATURE_MAX],
         )  # fmt: skip
     if phase == _FINAL:
         v, omega = _final_offset(
@@ -121,6 +137,13 @@ def _law(s: np.ndarray, phase: int, h13: float, h33: float, phi: float, phi_t: f
         return _home(
             h13, h33, phi, phi_t, s[ALPHA_X], s[N_Z], s[D], s[V_MAX], s[OMEGA_F], s[OMEGA_C],
             s[K_H], s[K_Z], s[KAPPA], bound,
+        )  # fmt: skip
+    if phase == _ALIGN:
+        direction, k_e = (1.0 if z_hat < 0 else -1.0), 1.0 / s[ELL_ALIGN]
+        margin = s[PHI_AHEAD] if z_hat < 0 else s[PHI_BEHIND]
+        return _align(
+            h13, h33, phi, s[ALPHA_X], s[N_Z], s[D], direction, s[V_MAX], s[K_Z], k_e,
+            4.0 * k_e, s[PHI_ALIGN], margin, s[CURVATURE_MAX],
         )  # fmt: skip
     if phase == _FINAL:
         v, omega = _final(h13, h33, s[ALPHA_X], s[N_Z], s[D], s[K_13], s[K_33])
@@ -160,7 +183,7 @@ def extended_step(
     Parameters
     ----------
     phase : numpy.ndarray of int64
-        (R,) each run's phase (0 waiting, 1 cross, 2 home, 3 final); updated.
+        (R,) each run's phase (0 waiting, 1 cross, 2 home, 3 final, 4 align); updated.
     s : numpy.ndarray
         The settings, in the order of ``SETTINGS``.
     started : numpy.ndarray of bool
@@ -189,7 +212,7 @@ def extended_step(
             x_hat, z_hat = _offsets(h13[r], h33[r], phi[r], s[ALPHA_X], s[N_Z], s[D])
             from_h = held[r] and math.hypot(x_hat, z_hat) > s[FROM_H_M]
             bearing = _bearing_from_h(h13[r], h33[r], phi[r], s[ALPHA_X]) if from_h else phi_t[r]
-        phase[r] = _phase_after(s, phase[r], h13[r], bearing, z_hat) if started[r] else 0
+        phase[r] = _phase_after(s, phase[r], h13[r], bearing, z_hat, x_hat) if started[r] else 0
         v, omega, heading = _law(s, phase[r], h13[r], h33[r], phi[r], bearing, z_hat)
         code = _OK
         if not (math.isfinite(v) and math.isfinite(omega)):

@@ -18,7 +18,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from homovis.controllers.extended import CROSS, FINAL, HOME, PHASE_NAMES, ExtendedControl
+from homovis.controllers.extended import (
+    ALIGN,
+    CROSS,
+    FINAL,
+    HOME,
+    PHASE_NAMES,
+    ExtendedControl,
+)
 from homovis.controllers.interface import ControllerSettings
 from homovis.controllers.registry import make_controller
 from homovis.experiments.attraction import (
@@ -289,6 +296,9 @@ def lyapunov_rates(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
             CROSS: laws.extended_lyapunov_cross(x, z, phi, v, omega, c.ell, c.phi_max)[1],
             HOME: laws.extended_lyapunov_home(x, z, phi, v, omega, c.kappa, bound)[1],
             FINAL: laws.extended_lyapunov_final(x, z, phi, v, omega, c.alpha_x, c.n_z, c.d)[1],
+            ALIGN: laws.extended_lyapunov_align(
+                x, z, phi, v, omega, np.where(z < 0, 1.0, -1.0), 1 / c.ell_align, 4 / c.ell_align
+            )[1],
         }
     chosen = [phase == p for p in rates]
     return phase, np.select(chosen, list(rates.values()), np.nan)

@@ -5,7 +5,7 @@
 
 import numpy as _numpy
 
-__all__ = ('derotated_entries', 'offsets_from_entries', 'bearing_from_entries', 'extended_cross', 'extended_home', 'extended_final', 'axle_bearing_from_entries', 'extended_cross_offset', 'extended_home_offset', 'extended_final_offset', 'extended_lyapunov_cross', 'extended_lyapunov_home', 'extended_lyapunov_final')
+__all__ = ('derotated_entries', 'offsets_from_entries', 'bearing_from_entries', 'extended_cross', 'extended_home', 'extended_align', 'extended_final', 'axle_bearing_from_entries', 'extended_cross_offset', 'extended_home_offset', 'extended_align_offset', 'extended_final_offset', 'extended_lyapunov_cross', 'extended_lyapunov_home', 'extended_lyapunov_final', 'extended_lyapunov_align')
 
 # Output names of each function, in the order it returns them.
 OUTPUTS = {
@@ -14,14 +14,17 @@ OUTPUTS = {
     'bearing_from_entries': ('phi_t_hat',),
     'extended_cross': ('v', 'omega', 'phi_d'),
     'extended_home': ('v', 'omega', 'phi_d'),
+    'extended_align': ('v', 'omega', 'phi_d'),
     'extended_final': ('v', 'omega'),
     'axle_bearing_from_entries': ('phi_t_hat',),
     'extended_cross_offset': ('v', 'omega', 'phi_d'),
     'extended_home_offset': ('v', 'omega', 'phi_d'),
+    'extended_align_offset': ('v', 'omega', 'phi_d'),
     'extended_final_offset': ('v', 'omega'),
     'extended_lyapunov_cross': ('V', 'V_dot'),
     'extended_lyapunov_home': ('V', 'V_dot'),
     'extended_lyapunov_final': ('V', 'V_dot'),
+    'extended_lyapunov_align': ('V', 'V_dot'),
 }
 
 
@@ -171,6 +174,44 @@ def extended_home(h13, h33, phi, phi_t, alpha_x, n_z, d, v_max, omega_f, omega_c
     return v, omega, phi_d
 
 
+def extended_align(h13, h33, phi, alpha_x, n_z, d, direction, v_max, k_z, k_e, k_psi, phi_lim, view_margin, curvature_max, xp=_numpy):
+    """(v, omega, phi_d) of the extended controller's align phase.
+
+    Arguments:
+        h13: homography entry h13 [px]
+        h33: homography entry h33 [-]
+        phi: heading of the current camera relative to the target [rad]
+        alpha_x: horizontal focal length [px]
+        n_z: scene-plane normal, z component (< 0 for a plane in front)
+        d: scene-plane distance from the target optical centre [m]
+        direction: direction of motion: +1 forward, -1 reverse [-]
+        v_max: largest |v| the law commands [m/s]
+        k_z: depth gain of the home phase and of the car's approach [1/s]
+        k_e: lateral gain of the car's heading reference [1/m]
+        k_psi: heading gain of the car's curvature command [1/m]
+        phi_lim: largest heading the home phase (and the car's line pursuit) asks for [rad]
+        view_margin: largest angle between the car's heading reference and the scene's bearing [rad]
+        curvature_max: largest curvature, tan(delta_max) / wheelbase [1/m]
+        xp: namespace of sin/cos/... (numpy, math or casadi)
+
+    Returns:
+        (v, omega, phi_d)
+    """
+    tmp0 = xp.cos(phi)
+    tmp1 = xp.sin(phi)
+    tmp2 = 1 / alpha_x
+    tmp3 = d / n_z
+    tmp4 = tmp3 * (-1 + h33 * tmp0 + h13 * tmp1 * tmp2)
+    tmp5 = v_max * xp.tanh(k_z * tmp4 / v_max)
+    tmp6 = tmp2 * tmp3 * (h13 * tmp0 - alpha_x * h33 * tmp1)
+    tmp7 = xp.atan2(tmp6, -tmp3 - tmp4)
+    tmp8 = tmp7 + view_margin * xp.tanh((-tmp7 + phi_lim * xp.tanh(direction * xp.atan(k_e * tmp6) / phi_lim)) / view_margin)
+    v = -tmp5
+    omega = -(curvature_max * tmp5 * xp.tanh(direction * k_psi * (-phi + tmp8) / curvature_max))
+    phi_d = tmp8
+    return v, omega, phi_d
+
+
 def extended_final(h13, h33, alpha_x, n_z, d, k_13, k_33, xp=_numpy):
     """(v, omega) of the extended controller's final phase: eq. (9), nu = -k (y - y*).
 
@@ -307,6 +348,47 @@ def extended_home_offset(h13, h33, phi, phi_t, alpha_x, n_z, d, l_x, l_z, v_max,
     return v, omega, phi_d
 
 
+def extended_align_offset(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, direction, v_max, k_z, k_e, k_psi, phi_lim, view_margin, curvature_max, xp=_numpy):
+    """(v, omega, phi_d) of the extended controller's align phase for a camera at (l_x, l_z) off the axle.
+
+    Arguments:
+        h13: homography entry h13 [px]
+        h33: homography entry h33 [-]
+        phi: heading of the current camera relative to the target [rad]
+        alpha_x: horizontal focal length [px]
+        n_z: scene-plane normal, z component (< 0 for a plane in front)
+        d: scene-plane distance from the target optical centre [m]
+        l_x: lateral offset of the camera from the axle centre, robot frame [m]
+        l_z: forward offset of the camera from the axle centre, robot frame [m]
+        direction: direction of motion: +1 forward, -1 reverse [-]
+        v_max: largest |v| the law commands [m/s]
+        k_z: depth gain of the home phase and of the car's approach [1/s]
+        k_e: lateral gain of the car's heading reference [1/m]
+        k_psi: heading gain of the car's curvature command [1/m]
+        phi_lim: largest heading the home phase (and the car's line pursuit) asks for [rad]
+        view_margin: largest angle between the car's heading reference and the scene's bearing [rad]
+        curvature_max: largest curvature, tan(delta_max) / wheelbase [1/m]
+        xp: namespace of sin/cos/... (numpy, math or casadi)
+
+    Returns:
+        (v, omega, phi_d)
+    """
+    tmp0 = d / n_z
+    tmp1 = xp.sin(phi)
+    tmp2 = xp.cos(phi)
+    tmp3 = h33 * tmp0
+    tmp4 = h13 * tmp0 / alpha_x
+    tmp5 = l_z - l_x * tmp1 - l_z * tmp2 + tmp1 * tmp4 + tmp2 * tmp3
+    tmp6 = v_max * xp.tanh(k_z * (-tmp0 + tmp5) / v_max)
+    tmp7 = l_x - l_x * tmp2 + l_z * tmp1 - tmp1 * tmp3 + tmp2 * tmp4
+    tmp8 = xp.atan2(tmp7, -tmp5)
+    tmp9 = tmp8 + view_margin * xp.tanh((-tmp8 + phi_lim * xp.tanh(direction * xp.atan(k_e * tmp7) / phi_lim)) / view_margin)
+    v = -tmp6
+    omega = -(curvature_max * tmp6 * xp.tanh(direction * k_psi * (-phi + tmp9) / curvature_max))
+    phi_d = tmp9
+    return v, omega, phi_d
+
+
 def extended_final_offset(h13, h33, alpha_x, n_z, d, l_x, l_z, k_13, k_33, xp=_numpy):
     """(v, omega) of the extended controller's final phase for a camera at (l_x, l_z) off the axle: eq. (9) of the offset model, nu = -k (y - y*).
 
@@ -420,4 +502,34 @@ def extended_lyapunov_final(x, z, phi, v, omega, alpha_x, n_z, d, xp=_numpy):
     tmp11 = tmp7 * tmp9
     V = tmp9**2 / 2 + tmp4**2 * tmp6
     V_dot = omega * (-(tmp11 * tmp4) + tmp4 * tmp6 * (-(2 * tmp8) + 2 * tmp0 * tmp3)) + tmp0 * v * (n_z * tmp0 * tmp11 + tmp10 * tmp4 * tmp5) - tmp2 * v * (-(tmp10 * tmp11) + n_z * tmp0 * tmp4 * tmp5)
+    return V, V_dot
+
+
+def extended_lyapunov_align(x, z, phi, v, omega, direction, k_e, k_psi, xp=_numpy):
+    """V of the align phase at the pose and its rate along the rigid model under (v, omega).
+
+    Arguments:
+        x: lateral position of the current camera (of the axle, with a camera offset) [m]
+        z: depth position of the current camera (of the axle, with a camera offset) [m]
+        phi: heading of the current camera relative to the target [rad]
+        v: linear velocity [m/s]
+        omega: angular velocity [rad/s]
+        direction: direction of motion: +1 forward, -1 reverse [-]
+        k_e: lateral gain of the car's heading reference [1/m]
+        k_psi: heading gain of the car's curvature command [1/m]
+        xp: namespace of sin/cos/... (numpy, math or casadi)
+
+    Returns:
+        (V, V_dot)
+    """
+    tmp0 = x**2 / 2
+    tmp1 = 1 / k_e
+    tmp2 = 1 / k_psi
+    tmp3 = phi**2 / 2
+    tmp4 = tmp1 / k_psi**2
+    tmp5 = phi * tmp2
+    tmp6 = tmp1 * x
+    tmp7 = direction * tmp6
+    V = k_e * tmp0 + tmp0 * tmp1 + tmp0 * tmp2 + tmp2 * tmp3 + tmp3 * tmp4 - tmp5 * tmp7
+    V_dot = omega * (tmp5 + phi * tmp4 - tmp2 * tmp7) - v * (tmp6 + k_e * x + tmp2 * x - direction * tmp1 * tmp5) * xp.sin(phi)
     return V, V_dot

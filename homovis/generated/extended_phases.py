@@ -5,22 +5,24 @@
 
 import numpy as _numpy
 
-__all__ = ('WAITING', 'CROSS', 'HOME', 'FINAL', 'next_phase')
+__all__ = ('WAITING', 'CROSS', 'HOME', 'FINAL', 'ALIGN', 'next_phase')
 
 WAITING = 0
 CROSS = 1
 HOME = 2
 FINAL = 3
+ALIGN = 4
 
 
-def next_phase(phase, h13, phi_t, z_hat, bearing_home_ahead, bearing_home_behind, bearing_abort, z_final, h13_final, z_cap, z_room, xp=_numpy):
+def next_phase(phase, h13, phi_t, z_hat, x_hat, bearing_home_ahead, bearing_home_behind, bearing_abort, z_final, h13_final, z_cap, z_room, x_align, z_settle, xp=_numpy):
     """The phase of each run after one frame's switches (derivation/extended_phases.py).
 
     Arguments:
-        phase: each run's phase before the frame (0 waiting, 1 cross, 2 home, 3 final)
+        phase: each run's phase before the frame (0 waiting, 1 cross, 2 home, 3 final, 4 align)
         h13: measured h13 [px]
         phi_t: measured phi_t [rad]
         z_hat: depth offset read from the de-rotated homography [m]
+        x_hat: lateral offset read from the de-rotated homography [m]
         bearing_home_ahead: |phi_t| below which a run homes with the target ahead [rad]
         bearing_home_behind: and with the target behind [rad]
         bearing_abort: |phi_t| above which homing gives way to crossing [rad]
@@ -28,6 +30,8 @@ def next_phase(phase, h13, phi_t, z_hat, bearing_home_ahead, bearing_home_behind
         h13_final: |h13| below which the final phase may start [px]
         z_cap: z_hat beyond which crossing stops [m]
         z_room: room ahead a run needs to cross again [m]
+        x_align: |x_hat| below which a misaligned arrival aligns instead of crossing again [m]
+        z_settle: |z_hat| within which the align phase gives way to the final phase [m]
         xp: numpy
 
     Returns:
@@ -37,6 +41,8 @@ def next_phase(phase, h13, phi_t, z_hat, bearing_home_ahead, bearing_home_behind
     phase = xp.where((phase == 0) & (((abs(phi_t) < bearing_home_ahead) & (z_hat < 0)) | ((abs(phi_t) < bearing_home_behind) & (z_hat >= 0))), 2, phase)
     phase = xp.where((phase == 0) & (True), 1, phase)
     phase = xp.where((phase == 1) & (((((abs(phi_t) < bearing_home_ahead) & (z_hat < 0)) | ((abs(phi_t) < bearing_home_behind) & (z_hat >= 0))) & (abs(z_hat) > 2 * z_final)) | (z_hat > z_cap)), 2, phase)
+    phase = xp.where((phase == 2) & ((abs(h13) >= h13_final) & (abs(x_hat) < x_align) & (abs(z_hat) < z_final)), 4, phase)
     phase = xp.where((phase == 2) & ((((abs(h13) >= h13_final) & (abs(z_hat) < z_final)) | (abs(phi_t) > bearing_abort)) & (z_hat < z_cap - z_room)), 1, phase)
     phase = xp.where((phase == 2) & ((abs(h13) < h13_final) & (abs(z_hat) < z_final)), 3, phase)
+    phase = xp.where((phase == 4) & ((abs(h13) < h13_final) & (abs(z_hat) < z_settle)), 3, phase)
     return phase

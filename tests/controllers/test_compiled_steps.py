@@ -151,8 +151,11 @@ def test_the_other_compiled_controllers_give_their_references_commands(case):
     gap = _largest_gap(compiled, reference)
     print(f"{case}: largest command gap {gap:.3g}")
     assert gap <= COMMAND_TOLERANCE, f"{case}: commands differ by {gap:.3g}"
-    phased = not isinstance(control, PoseRegulator)  # the regulator has one phase
-    assert {int(p) for c in reference for p in c.phase} == ({0, 1, 2, 3} if phased else {1})
+    phases = {int(p) for c in reference for p in c.phase}
+    if isinstance(control, ExtendedControl):  # waiting, cross, home, final and align
+        assert phases == {0, 1, 2, 3, 4}
+    else:  # the regulator has one phase
+        assert phases == ({1} if isinstance(control, PoseRegulator) else {0, 1, 2, 3})
     lost = {"decomposition": Status.BAD_HOMOGRAPHY, "pose-oracle": Status.OK}
     assert {Status.OK, lost.get(control.name, Status.NON_FINITE)} <= _statuses(reference)
     if isinstance(control, ExtendedControl):  # the wrong h13 in the final phase saturates

@@ -17,20 +17,19 @@ from derivation.equality import compare
 from derivation.kinematics import RIGID
 from derivation.symbols import alpha_x, d, l_x, l_z, n_z, x, z
 from homovis.cli.main import build_parser, simulation_settings
-from homovis.controllers.extended import ExtendedControl
+from homovis.controllers.extended import ALIGN, CROSS, FINAL, HOME, ExtendedControl
 from homovis.controllers.registry import make_controller
 from homovis.core.validation import InputError
 from homovis.experiments import camera_offset
 from homovis.experiments import wide_basin as basin
 from homovis.experiments.closed_loop import PAPER_STARTS
-from homovis.experiments.home_gain import gain_runs
 from homovis.generated import extended as emitted
 from homovis.generated import homography as eq3
 from homovis.generated import offset as offset_model
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.model.truth import homography_of_pose
-from homovis.sim.run_metrics import most_phase_entries
+from homovis.sim.run_metrics import most_phase_entries, path_lengths
 from homovis.sim.simulation import SimulationSettings, simulate
 
 CONTROL = ExtendedControl()
@@ -196,8 +195,8 @@ def test_the_offset_aware_law_drives_the_axle_as_extended_drives_a_camera_on_it(
     """Exact, from the paper's four starts, 150 s.  Until a run's final phase the axle follows
     extended's path with the camera on the axle, phase for phase (4e-15 m in one run; 1e-9
     here), where the law that ignores the offset is 11-19 cm off it.  Then it parks within 1 cm
-    and 0.1 deg (the issue's target for l_z = 0.3 m; one run gave 0.11-0.20 cm and at most
-    0.0052 deg for both offsets, bounded here at 2x: 4 mm, 0.0104 deg)."""
+    and 0.1 deg (the issue's target for l_z = 0.3 m; one run gave 0.07-0.16 cm and at most
+    0.0043 deg for both offsets, bounded here at 2x: 3.3 mm, 0.0086 deg)."""
     starts = np.array(list(PAPER_STARTS.values()))
     on_axle = simulate(starts, EXACT)
     aware = simulate(starts, replace(EXACT, camera_offset=offset))
@@ -208,13 +207,13 @@ def test_the_offset_aware_law_drives_the_axle_as_extended_drives_a_camera_on_it(
     for run in range(len(starts)):
         phases = on_axle.diagnostics["phase"][:, run], aware.diagnostics["phase"][:, run]
         before = int(np.argmax((phases[0] == 3) | (phases[1] == 3)))
-        assert before > 500  # 50 s of cross and home
+        assert before > 450  # 45 s of cross, home and align
         assert (phases[0][:before] == phases[1][:before]).all()
         path = on_axle.pose[:before, run, :2]
         assert np.abs(aware.pose[:before, run, :2] - path).max() < 1e-9
         assert np.abs(unaware.pose[:before, run, :2] - path).max() > 0.05
-    assert (aware.final_position_error_m < 0.004).all()
-    assert (aware.final_orientation_error_deg < 0.0104).all()
+    assert (aware.final_position_error_m < 0.0033).all()
+    assert (aware.final_orientation_error_deg < 0.0086).all()
 
 
 # --- closed loop --------------------------------------------------------------------------
@@ -231,21 +230,21 @@ def test_it_parks_from_the_start_where_the_papers_law_runs_away():
     assert extended.final_orientation_error_deg[0] < 0.5
 
 
-def test_the_papers_four_starts_end_within_4_mm_and_0_0104_degrees():
-    """The issue asks for 1 cm and 0.1 deg; the report's run gives 1.1-2.0 mm and at most
-    0.0052 deg, bounded here at 2x."""
+def test_the_papers_four_starts_end_within_3_3_mm_and_0_0086_degrees():
+    """The issue asks for 1 cm and 0.1 deg; the report's run gives 0.74-1.64 mm and at most
+    0.0043 deg, bounded here at 2x."""
     errors = basin.paper_start_errors()
     assert len(errors) == 4
     for label, (position_m, orientation_deg) in errors.items():
-        assert position_m < 0.004 and orientation_deg < 0.0104, label
+        assert position_m < 0.0033 and orientation_deg < 0.0086, label
 
 
 # the published shares of runs that enter one phase more than twice, per grid
 PHASE_CYCLES = {
-    "ahead": 20 / 490,
-    "behind": 38 / 72,
-    "ahead ±45°": 24 / 586,
-    "behind ±45°": 52 / 99,
+    "ahead": 0 / 490,
+    "behind": 9 / 72,
+    "ahead ±45°": 0 / 586,
+    "behind ±45°": 11 / 99,
 }
 
 
@@ -264,7 +263,7 @@ def test_exact_basin_bounds_and_lyapunov_on_every_fifth_start(grid):
     assert not row["any_nan"]
     # docs/wide-basin.md, from the whole grids: runs entering a phase more than twice, the
     # median path
-    cycling, path_m = PHASE_CYCLES[grid], 25.3
+    cycling, path_m = PHASE_CYCLES[grid], 20.6
     share = row["phase_entered_over_twice"] / row["in_view_starts"]
     assert cycling / 2 <= share <= 2 * cycling, share
     assert path_m / 2 <= row["median_path_m"] <= 2 * path_m
@@ -282,13 +281,28 @@ def test_phase_entries_count_each_entry_of_a_phase():
     np.testing.assert_array_equal(most_phase_entries(no_phases), [0, 0, 0])
 
 
-def test_a_larger_home_gain_cycles_less_and_drives_less_behind_the_target():
-    """The home phase's bearing decays as |z|^kappa: a larger kappa arrives at the final
-    phase's depth aligned more often (python -m homovis.experiments.home_gain has the cost)."""
-    rows = [basin.summary_row(gain_runs(k, "exact", ("behind",), step=2)) for k in (1.0, 2.0)]
-    cycling = [row["phase_entered_over_twice"] for row in rows]
-    paths = [row["median_path_m"] for row in rows]
-    assert cycling[1] < cycling[0] / 1.5 and paths[1] < paths[0], (cycling, paths)
+def _phases_entered(result) -> list[int]:
+    """The phases of run 0 in the order it entered them."""
+    phase = result.diagnostics["phase"][:, 0]
+    entered = np.r_[True, phase[1:] != phase[:-1]] & (phase > 0)
+    return [int(p) for p in phase[entered]]
+
+
+def test_a_misaligned_arrival_aligns_in_place_instead_of_crossing_again():
+    """From (-3.3, -18.3, 0) the home phase reaches the final phase's depth with |h13| >= 20 px
+    (a heading of 2.6 deg); the align phase pursues the axis from there (docs: wide-basin),
+    where the law before it crossed again, 6 m past the target and back (26.7 m of path)."""
+    start = np.array([-3.3, -18.3, 0.0])
+    aligned = simulate(start, EXACT)
+    path_m = float(path_lengths(aligned)[0])
+    assert _phases_entered(aligned) == [HOME, ALIGN, FINAL]
+    assert path_m < 1.01 * math.hypot(3.3, 18.3) and aligned.converged[0], path_m
+    # with no room for alignment (x_align = 0) the arrival crosses again, as before
+    crossing = simulate(start, replace(EXACT, controller=ExtendedControl(x_align=0.0)))
+    assert _phases_entered(crossing)[:3] == [HOME, CROSS, HOME] and ALIGN not in _phases_entered(
+        crossing
+    )
+    assert path_lengths(crossing)[0] > 1.3 * path_m
 
 
 def test_the_lyapunov_check_sees_a_law_that_assumes_the_wrong_plane():

@@ -266,7 +266,8 @@ def test_c_extended_controller_replays_the_python_closed_loop(
     where the paper's law runs away, exact and with 1 px image noise (where the front end
     holds phi_t on many frames and the step reads the bearing from H on some), with the camera
     on the axle and off it (the offset-aware laws, the axle's bearing held near the target):
-    the C phase and command equal Python's (1e-12)."""
+    the C phase and command equal Python's (1e-12), and the runs together pass through every
+    phase."""
     control = ExtendedControl(camera_offset=offset)
     starts = np.vstack(
         [list(PAPER_STARTS.values()), [[-5.0, 10.0, math.radians(15)], [-10, -13.89, 0.26]]]
@@ -288,6 +289,7 @@ def test_c_extended_controller_replays_the_python_closed_loop(
     gains = ExtendedGains(**{name: getattr(control, name) for name, _ in ExtendedGains._fields_})
     assert (gains.l_z, gains.l_x) == offset
     v, omega, state = ctypes.c_double(), ctypes.c_double(), ExtendedState()
+    visited = set()
     for run in range(len(starts)):
         state.phase, state.has_axle_bearing = 0, 0
         commands, phases = np.empty((len(result.t), 2)), np.empty(len(result.t), int)
@@ -303,10 +305,12 @@ def test_c_extended_controller_replays_the_python_closed_loop(
             assert status == Status.OK
             commands[k], phases[k] = (v.value, omega.value), state.phase
         assert (phases == result.diagnostics["phase"][:, run]).all()
-        assert set(phases) == {1, 2, 3} or set(phases) == {2, 3}
+        assert {2, 3} <= set(phases) <= {1, 2, 3, 4}  # every run homes and ends in final
+        visited |= set(phases)
         python = np.stack([result.v[:, run], result.omega[:, run]], -1)
         scale = np.abs(python).max(0)
         assert (np.abs(commands - python) <= 1e-12 * scale).all()
+    assert visited == {1, 2, 3, 4}  # every phase's law replayed, align included
 
 
 @pytest.mark.parametrize(("wheelbase", "offset"), [(1.0, (0.0, 0.0)), (2.5, (0.5, 0.1))])

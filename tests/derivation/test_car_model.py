@@ -9,7 +9,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from derivation import car, extended_car
+from derivation import car, extended, extended_car
 from derivation import linearization as lin
 from derivation.kinematics import OFFSET
 from derivation.symbols import delta, k_e, k_psi, omega, v, wheelbase
@@ -52,6 +52,14 @@ def test_the_pursuit_is_linear_and_hurwitz_in_arc_length_forwards_and_in_reverse
     P = extended_car.lyapunov_matrix()
     assert sp.simplify(A.T * P + P * A + sp.eye(2)) == sp.zeros(2)
     assert all(sp.simplify(m).is_positive for m in (P[0, 0], P.det()))
+
+
+def test_the_unicycles_align_phase_has_the_cars_arc_length_dynamics():
+    """extended's align phase turns at omega = v curvature of the same pursuit: per metre
+    driven its linearization is the car's, so the car's Lyapunov matrix serves it too."""
+    assert extended.align_arc_length_dynamics() == extended_car.arc_length_dynamics()
+    V = sp.expand(extended.align_lyapunov_function() - extended_car.lyapunov_function())
+    assert V == 0
 
 
 def test_the_lyapunov_function_falls_along_the_closed_loop_near_the_axis():

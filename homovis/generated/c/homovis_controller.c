@@ -322,6 +322,22 @@ void homovis_extended_home(double h13, double h33, double phi, double phi_t, dou
     *phi_d = tmp3;
 }
 
+void homovis_extended_align(double h13, double h33, double phi, double alpha_x, double n_z, double d, double direction, double v_max, double k_z, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double *v, double *omega, double *phi_d)
+{
+    const double tmp0 = cos(phi);
+    const double tmp1 = sin(phi);
+    const double tmp2 = 1.0/alpha_x;
+    const double tmp3 = d/n_z;
+    const double tmp4 = tmp3*(h13*tmp1*tmp2 + h33*tmp0 - 1);
+    const double tmp5 = v_max*tanh(k_z*tmp4/v_max);
+    const double tmp6 = tmp2*tmp3*(-alpha_x*h33*tmp1 + h13*tmp0);
+    const double tmp7 = atan2(tmp6, -tmp3 - tmp4);
+    const double tmp8 = tmp7 + view_margin*tanh((phi_lim*tanh(direction*atan(k_e*tmp6)/phi_lim) - tmp7)/view_margin);
+    *v = -tmp5;
+    *omega = -curvature_max*tmp5*tanh(direction*k_psi*(-phi + tmp8)/curvature_max);
+    *phi_d = tmp8;
+}
+
 void homovis_extended_final(double h13, double h33, double alpha_x, double n_z, double d, double k_13, double k_33, double *v, double *omega)
 {
     const double tmp0 = (alpha_x*alpha_x);
@@ -382,6 +398,23 @@ void homovis_extended_home_offset(double h13, double h33, double phi, double phi
     *phi_d = tmp3;
 }
 
+void homovis_extended_align_offset(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double v_max, double k_z, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double *v, double *omega, double *phi_d)
+{
+    const double tmp0 = d/n_z;
+    const double tmp1 = sin(phi);
+    const double tmp2 = cos(phi);
+    const double tmp3 = h33*tmp0;
+    const double tmp4 = h13*tmp0/alpha_x;
+    const double tmp5 = -l_x*tmp1 - l_z*tmp2 + l_z + tmp1*tmp4 + tmp2*tmp3;
+    const double tmp6 = v_max*tanh(k_z*(-tmp0 + tmp5)/v_max);
+    const double tmp7 = -l_x*tmp2 + l_x + l_z*tmp1 - tmp1*tmp3 + tmp2*tmp4;
+    const double tmp8 = atan2(tmp7, -tmp5);
+    const double tmp9 = tmp8 + view_margin*tanh((phi_lim*tanh(direction*atan(k_e*tmp7)/phi_lim) - tmp8)/view_margin);
+    *v = -tmp6;
+    *omega = -curvature_max*tmp6*tanh(direction*k_psi*(-phi + tmp9)/curvature_max);
+    *phi_d = tmp9;
+}
+
 void homovis_extended_final_offset(double h13, double h33, double alpha_x, double n_z, double d, double l_x, double l_z, double k_13, double k_33, double *v, double *omega)
 {
     const double tmp0 = (alpha_x*alpha_x);
@@ -435,6 +468,21 @@ void homovis_extended_lyapunov_final(double x, double z, double phi, double v, d
     const double tmp11 = tmp7*tmp9;
     *V = (tmp4*tmp4)*tmp6 + (1.0/2.0)*(tmp9*tmp9);
     *V_dot = omega*(-tmp11*tmp4 + tmp4*tmp6*(2*tmp0*tmp3 - 2*tmp8)) + tmp0*v*(n_z*tmp0*tmp11 + tmp10*tmp4*tmp5) - tmp2*v*(n_z*tmp0*tmp4*tmp5 - tmp10*tmp11);
+}
+
+void homovis_extended_lyapunov_align(double x, double z, double phi, double v, double omega, double direction, double k_e, double k_psi, double *V, double *V_dot)
+{
+    (void)z; /* not used by this model */
+    const double tmp0 = (1.0/2.0)*(x*x);
+    const double tmp1 = 1.0/k_e;
+    const double tmp2 = 1.0/k_psi;
+    const double tmp3 = (1.0/2.0)*(phi*phi);
+    const double tmp4 = tmp1/(k_psi*k_psi);
+    const double tmp5 = phi*tmp2;
+    const double tmp6 = tmp1*x;
+    const double tmp7 = direction*tmp6;
+    *V = k_e*tmp0 + tmp0*tmp1 + tmp0*tmp2 + tmp2*tmp3 + tmp3*tmp4 - tmp5*tmp7;
+    *V_dot = omega*(phi*tmp4 - tmp2*tmp7 + tmp5) - v*(-direction*tmp1*tmp5 + k_e*x + tmp2*x + tmp6)*sin(phi);
 }
 
 void homovis_car_state_derivative(double phi, double v, double delta, double wheelbase, double *x_dot, double *z_dot, double *phi_dot)
@@ -682,7 +730,7 @@ homovis_status homovis_control(const homovis_gains *gains, homovis_trajectory_st
                            desired[3] - gains->k33 * (h33 - desired[1]), v, omega);
 }
 
-int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, double h13, double phi_t, double z_hat)
+int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, double h13, double phi_t, double z_hat, double x_hat)
 {
     if (phase == 0 && (((fabs(phi_t) < g->bearing_home_ahead) && (z_hat < 0)) || ((fabs(phi_t) < g->bearing_home_behind) && (z_hat >= 0)))) {
         phase = 2;
@@ -693,10 +741,16 @@ int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, doub
     if (phase == 1 && (((((fabs(phi_t) < g->bearing_home_ahead) && (z_hat < 0)) || ((fabs(phi_t) < g->bearing_home_behind) && (z_hat >= 0))) && (fabs(z_hat) > 2*g->z_final)) || (z_hat > g->z_cap))) {
         phase = 2;
     }
+    if (phase == 2 && ((fabs(h13) >= g->h13_final) && (fabs(x_hat) < g->x_align) && (fabs(z_hat) < g->z_final))) {
+        phase = 4;
+    }
     if (phase == 2 && ((((fabs(h13) >= g->h13_final) && (fabs(z_hat) < g->z_final)) || (fabs(phi_t) > g->bearing_abort)) && (z_hat < g->z_cap - g->z_room))) {
         phase = 1;
     }
     if (phase == 2 && ((fabs(h13) < g->h13_final) && (fabs(z_hat) < g->z_final))) {
+        phase = 3;
+    }
+    if (phase == 4 && ((fabs(h13) < g->h13_final) && (fabs(z_hat) < g->z_settle))) {
         phase = 3;
     }
     return phase;
@@ -737,6 +791,19 @@ static void extended_law(const homovis_extended_gains *g, int phase, int offset,
     } else if (phase == 2) {
         homovis_extended_home(h13, h33, phi, bearing, g->alpha_x, g->n_z, g->d, g->v_max, omega_f,
                               omega_c, g->k_h, g->k_z, g->kappa, bound, v, omega, &heading);
+    } else if (phase == 4) { /* the line pursuit, critically damped per metre: k_psi = 4 k_e */
+        double direction = z_hat < 0.0 ? 1.0 : -1.0, k_e = 1.0 / g->ell_align;
+        double curvature_max = g->omega_max / g->v_max;
+        if (offset) {
+            homovis_extended_align_offset(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x,
+                                          g->l_z, direction, g->v_max, g->k_z, k_e, 4.0 * k_e,
+                                          g->phi_align, bound, curvature_max, v, omega,
+                                          &heading);
+        } else {
+            homovis_extended_align(h13, h33, phi, g->alpha_x, g->n_z, g->d, direction, g->v_max,
+                                   g->k_z, k_e, 4.0 * k_e, g->phi_align, bound, curvature_max, v,
+                                   omega, &heading);
+        }
     } else if (offset) {
         homovis_extended_final_offset(h13, h33, g->alpha_x, g->n_z, g->d, g->l_x, g->l_z,
                                       g->k_13, g->k_33, v, omega);
@@ -769,7 +836,7 @@ homovis_status homovis_extended_control(const homovis_extended_gains *g,
             homovis_bearing_from_entries(h13, h33, phi, g->alpha_x, &bearing);
         }
     }
-    state->phase = homovis_extended_next_phase(g, state->phase, h13, bearing, z_hat);
+    state->phase = homovis_extended_next_phase(g, state->phase, h13, bearing, z_hat, x_hat);
     extended_law(g, state->phase, offset, h13, h33, phi, bearing, z_hat, v, omega);
     if (!is_finite_value(*v) || !is_finite_value(*omega)) {
         *v = 0.0;

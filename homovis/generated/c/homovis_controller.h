@@ -163,6 +163,9 @@ void homovis_extended_cross(double h13, double h33, double phi, double alpha_x, 
 /* (v, omega, phi_d) of the extended controller's home phase. */
 void homovis_extended_home(double h13, double h33, double phi, double phi_t, double alpha_x, double n_z, double d, double v_max, double omega_f, double omega_c, double k_h, double k_z, double kappa, double phi_lim, double *v, double *omega, double *phi_d);
 
+/* (v, omega, phi_d) of the extended controller's align phase. */
+void homovis_extended_align(double h13, double h33, double phi, double alpha_x, double n_z, double d, double direction, double v_max, double k_z, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double *v, double *omega, double *phi_d);
+
 /* (v, omega) of the extended controller's final phase: eq. (9), nu = -k (y - y*). */
 void homovis_extended_final(double h13, double h33, double alpha_x, double n_z, double d, double k_13, double k_33, double *v, double *omega);
 
@@ -175,6 +178,9 @@ void homovis_extended_cross_offset(double h13, double h33, double phi, double al
 /* (v, omega, phi_d) of the extended controller's home phase for a camera at (l_x, l_z) off the axle. */
 void homovis_extended_home_offset(double h13, double h33, double phi, double phi_t, double alpha_x, double n_z, double d, double l_x, double l_z, double v_max, double omega_f, double omega_c, double k_h, double k_z, double kappa, double phi_lim, double *v, double *omega, double *phi_d);
 
+/* (v, omega, phi_d) of the extended controller's align phase for a camera at (l_x, l_z) off the axle. */
+void homovis_extended_align_offset(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double v_max, double k_z, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double *v, double *omega, double *phi_d);
+
 /* (v, omega) of the extended controller's final phase for a camera at (l_x, l_z) off the axle: eq. (9) of the offset model, nu = -k (y - y*). */
 void homovis_extended_final_offset(double h13, double h33, double alpha_x, double n_z, double d, double l_x, double l_z, double k_13, double k_33, double *v, double *omega);
 
@@ -186,6 +192,9 @@ void homovis_extended_lyapunov_home(double x, double z, double phi, double v, do
 
 /* V of the final phase at the pose and its rate along the rigid model under (v, omega). */
 void homovis_extended_lyapunov_final(double x, double z, double phi, double v, double omega, double alpha_x, double n_z, double d, double *V, double *V_dot);
+
+/* V of the align phase at the pose and its rate along the rigid model under (v, omega). */
+void homovis_extended_lyapunov_align(double x, double z, double phi, double v, double omega, double direction, double k_e, double k_psi, double *V, double *V_dot);
 
 /* (x', z', phi') of the rear axle under speed v and steering angle delta. */
 void homovis_car_state_derivative(double phi, double v, double delta, double wheelbase, double *x_dot, double *z_dot, double *phi_dot);
@@ -254,6 +263,8 @@ typedef struct {
     double kappa;  /* home phase's bearing gain [-] */
     double k_13;  /* final phase's gain on h13 [1/s] */
     double k_33;  /* final phase's gain on h33 - 1 [1/s] */
+    double ell_align;  /* align phase's look-ahead 1 / k_e [m] */
+    double phi_align;  /* align phase's heading bound [rad] */
     double bearing_home_ahead;  /* |phi_t| below which a run homes with the target ahead [rad] */
     double bearing_home_behind;  /* and with the target behind [rad] */
     double bearing_abort;  /* |phi_t| above which homing gives way to crossing [rad] */
@@ -261,6 +272,8 @@ typedef struct {
     double h13_final;  /* |h13| below which the final phase may start [px] */
     double z_cap;  /* z_hat beyond which crossing stops [m] */
     double z_room;  /* room ahead a run needs to cross again [m] */
+    double x_align;  /* |x_hat| below which a misaligned arrival aligns instead of crossing again [m] */
+    double z_settle;  /* |z_hat| within which the align phase gives way to the final phase [m] */
     double bearing_from_h_m;  /* distance beyond which a held phi_t gives way to H's bearing [m] */
     double l_x;  /* lateral camera offset from the axle it assumes [m] (0: on the axle) */
     double l_z;  /* forward camera offset from the axle it assumes [m] (0: on the axle) */
@@ -313,8 +326,8 @@ typedef struct {
     double z_cap;  /* z_hat beyond which backing off stops (the scene is close) [m] */
 } homovis_extended_car_gains;
 
-/* The extended controller's phase after one frame's switches (0 waiting, 1 cross, 2 home, 3 final). */
-int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, double h13, double phi_t, double z_hat);
+/* The extended controller's phase after one frame's switches (0 waiting, 1 cross, 2 home, 3 final, 4 align). */
+int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, double h13, double phi_t, double z_hat, double x_hat);
 
 /* The extended_car controller's phase after one frame's switches (0 waiting, 1 approach, 2 backoff). */
 int homovis_extended_car_next_phase(const homovis_extended_car_gains *g, int phase, double x_hat, double z_hat, double phi, double z_room, double tries);
