@@ -357,8 +357,8 @@ def _extended_module() -> ModuleSpec:
     return ModuleSpec(
         name="extended",
         summary="The wide-basin controller's expressions: de-rotated homography entries, the "
-        "three phases' laws and their Lyapunov functions (derivation/extended.py).",
-        sources=("extended.py",),
+        "four phases' laws and their Lyapunov functions (derivation/extended.py).",
+        sources=("extended.py", "line_pursuit.py"),
         functions=tuple(FunctionSpec(*f) for f in extended.emitted_functions()),
     )
 
@@ -379,7 +379,7 @@ def _extended_car_module() -> ModuleSpec:
         summary="The car controller's expressions: the line "
         "pursuit's steering, the approach speed and the Lyapunov function "
         "(derivation/extended_car.py).",
-        sources=("extended_car.py",),
+        sources=("extended_car.py", "line_pursuit.py"),
         functions=tuple(FunctionSpec(*f) for f in extended_car.emitted_functions()),
     )
 

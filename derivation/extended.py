@@ -1,4 +1,4 @@
-"""The wide-basin controller ``extended``: three phases, each an input-output linearization.
+"""The wide-basin controller ``extended``: four phases, each with its Lyapunov function.
 
 The paper's law drives (h13, h33) along references that switch at fixed times.  This
 controller keeps its principle -- the commands come from homography entries and the epipole
@@ -50,6 +50,16 @@ first.  |phi_d'| <= omega_f by the choice of the speed, so |omega| <= omega_f + 
   ((1 + kappa) / (omega_f rho))^2)^(-1/2) <= min(v_max, omega_f rho / (1 + kappa)) keeps it
   within omega_f.  V_home = e^2 / 2 + z^2 / 2 (z in m, weight 1 rad^2 / m^2): V_home' =
   -omega_c e tanh(.) + z v cos(phi) <= 0 wherever |phi| < 90 deg.
+* **align**: from the final phase's depth, when the home phase arrives misaligned, the line
+  pursuit of ``derivation/line_pursuit.py`` (the car's): v = -v_max tanh(k_z z_hat / v_max),
+  heading reference phi_lim tanh(direction atan(k_e x_hat) / phi_lim) kept within a margin
+  of the scene's bearing, omega = v curvature with |curvature| < curvature_max, so
+  |omega| < v_max curvature_max.  The scene's bearing is read from the same offsets that
+  steer (the axle's, with a camera offset).  Per metre driven sigma, with psi = direction phi,
+  the linearization about the axis is (x, psi)_sigma = A (x, psi), A = [[0, -1],
+  [k_psi k_e, -k_psi]]: the unicycle under omega = v curvature moves along its path as the
+  car does (derived below from each model and checked equal), so V_align = xi^T P xi with
+  A^T P + P A = -I falls per metre near the axis; k_psi = 4 k_e makes it critically damped.
 * **final**: the paper's outputs, (h13, h33) -> (0, 1), with eq. (9) of the rigid model:
   nu13 = -k_13 h13, nu33 = -k_33 (h33 - 1).  V_final = ((h13 / alpha_x)^2 + (h33 - 1)^2) / 2
   has V_final' = -k_13 (h13 / alpha_x)^2 - k_33 (h33 - 1)^2 (derived).  It needs neither phi
@@ -371,7 +381,7 @@ def emitted_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
 
 
 def _phase_functions(model: KinematicModel) -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
-    """The three phases' laws on ``model``: ``extended_<phase>`` for RIGID, and
+    """The four phases' laws on ``model``: ``extended_<phase>`` for RIGID, and
     ``extended_<phase>_offset`` (the camera offset among the arguments) for OFFSET."""
     aware = bool(model.parameters)
     suffix, arguments = ("_offset", OFFSET_PHASE_ARGUMENTS) if aware else ("", PHASE_ARGUMENTS)
@@ -400,7 +410,7 @@ def _phase_functions(model: KinematicModel) -> list[tuple[str, str, tuple[sp.Sym
 
 
 def _offset_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
-    """The offset-aware variant's functions: the axle's bearing and the three phases' laws on
+    """The offset-aware variant's functions: the axle's bearing and the four phases' laws on
     the OFFSET model (the axle's offsets and bearing, eq. 9 of OFFSET)."""
     return [
         (

@@ -1,10 +1,10 @@
-"""The wide-basin controller ``extended``: cross to the target's axis, home on it, finish on H.
+"""The wide-basin controller ``extended``: cross to the target's axis, home, align, finish on H.
 
 The paper's law switches its references at fixed times (T1 = 40 s, T2 = 80 s) whatever the
 start, divides by a small phi_t(T1), never reverses and lets the commands grow without bound;
 it converges from 44 % of the region-of-attraction starts that see the scene.  This law keeps
 its principle -- commands from homography entries and the epipole angle phi_t of the same
-front end through the inverse of their derived rates, no decomposition of H -- in three
+front end through the inverse of their derived rates, no decomposition of H -- in four
 phases chosen by image conditions.  Its expressions, their rates and each phase's Lyapunov
 function are derived in ``derivation/extended.py`` (whose docstring has the argument) and
 emitted to ``homovis.generated.extended`` and the C library.
@@ -22,7 +22,15 @@ with the assumed plane constant n_z / d (a gain, as in the paper's L).
    heading (1 + kappa) phi_t so that the bearing decays with the distance covered; heading
    bound ``phi_ahead`` forwards, ``phi_behind`` backwards (a reversing robot that turns far
    from the axis loses the scene).
-3. **final**: (h13, h33) -> (0, 1) by eq. (9) of the rigid model, which needs neither phi
+3. **align**: a run that reaches the final phase's depth misaligned (|h13| >= ``h13_final``)
+   but near the axis (|x_hat| < ``x_align``) pursues the axis there, towards the target's
+   depth: the line pursuit of the car controller (``derivation/line_pursuit.py``) at
+   v = -v_max tanh(k_z z_hat / v_max), heading reference phi_lim tanh(direction atan(x_hat /
+   ``ell_align``) / phi_lim) with phi_lim = ``phi_align``, kept within the home phase's
+   heading bound of the scene's bearing, and omega = v times the pursuit's curvature
+   (|curvature| < omega_max / v_max, so |omega| < omega_max).  Per metre driven the lateral
+   offset and heading decay, critically damped with k_psi = 4 k_e (k_e = 1 / ``ell_align``).
+4. **final**: (h13, h33) -> (0, 1) by eq. (9) of the rigid model, which needs neither phi
    nor phi_t (near the target both come from H's first column and a held epipole and are noisy).
 
 The bearing phi_t comes from the epipoles.  Where the front end could not measure them on a
@@ -50,16 +58,20 @@ once in ``derivation/extended_phases.py`` and emitted to Python and C):
   ``bearing_home_behind`` (behind), else cross;
 * cross -> home: the same bearing condition with |z_hat| > 2 ``z_final`` (not at the
   target), or z_hat > ``z_cap`` (so far past the target that the scene is close);
+* home -> align: within ``z_final`` of the target's depth with |h13| >= ``h13_final`` (it
+  arrives misaligned) and |x_hat| < ``x_align``;
 * home -> cross: the robot has room ahead (z_hat < ``z_cap`` - ``z_room``) and either
-  |phi_t| > ``bearing_abort`` (the bearing grew: homing cannot finish) or it is within
-  ``z_final`` of the target's depth but |h13| >= ``h13_final`` (it arrives misaligned);
-* home -> final: |z_hat| < ``z_final`` and |h13| < ``h13_final``.  Final is the last phase.
+  |phi_t| > ``bearing_abort`` (the bearing grew: homing cannot finish) or it arrives
+  misaligned farther than ``x_align`` from the axis;
+* home -> final: |z_hat| < ``z_final`` and |h13| < ``h13_final``;
+* align -> final: |z_hat| < ``z_settle`` and |h13| < ``h13_final``.  Final is the last phase.
 
 Bounded commands by construction: |v| <= v_max and |omega| <= omega_f + omega_c = omega_max in
-cross and home (omega_f = v_max / ell is the largest rate of their heading references); the
-final phase starts with |h13| < ``h13_final`` and |z_hat| < ``z_final``, where its commands
-are below the bounds and then decay.  A last ratio-keeping saturation catches what the design
-does not (noise, a wrong n_z / d); the frames where it acts are recorded (``saturated``).
+cross and home (omega_f = v_max / ell is the largest rate of their heading references), and
+|omega| < |v| omega_max / v_max in align; the final phase starts with |h13| < ``h13_final``
+and |z_hat| < ``z_final``, where its commands are below the bounds and then decay.  A last
+ratio-keeping saturation catches what the design does not (noise, a wrong n_z / d); the frames
+where it acts are recorded (``saturated``).
 """
 
 from __future__ import annotations

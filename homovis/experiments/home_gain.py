@@ -3,13 +3,13 @@
 The home phase steers the heading to (1 + kappa) phi_t, so the bearing decays as |z|^kappa
 (``derivation/extended.py``) and a run reaches the final phase's depth ``z_final`` with a
 heading of about (1 + kappa) phi_t(z_final).  When that heading still makes |h13| >=
-``h13_final`` the run arrives misaligned, crosses again and homes again: the cross -> home ->
-cross cycles.  A larger kappa aligns earlier, but the speed that keeps the heading reference's
-rate within omega_f, v_cap <= omega_f rho / (1 + kappa), slows the last metres in proportion.
-This experiment measures both sides on the wide-basin grids with headings -45..45 deg:
-with exact measurements, the runs that enter a phase more than twice, the median path and
-final error; with images (sigma 0.5 px, 10 % wrong matches, robust estimator), the starts
-behind the target that converge within the runs' 150 s.
+``h13_final`` the run arrives misaligned: near the axis it aligns there (the align phase),
+farther out it crosses and homes again.  A larger kappa aligns earlier, but the speed that
+keeps the heading reference's rate within omega_f, v_cap <= omega_f rho / (1 + kappa), slows
+the last metres in proportion.  This experiment measures both sides on the wide-basin grids
+with headings -45..45 deg: with exact measurements, the runs that enter a phase more than
+twice, the median path and final error; with images (sigma 0.5 px, 10 % wrong matches,
+robust estimator), the starts behind the target that converge within the runs' 150 s.
 
 Run: ``python -m homovis.experiments.home_gain [--kappa K ...] [--no-image]`` (about 50 s a
 value of kappa with images, 5 s without, on a 2-core machine).

@@ -143,7 +143,7 @@ def _text(mode: str) -> str:
         + f"; {basin.DURATION_S:g} s runs, start i of a grid with seed i. Over the in-view starts: "
         "converged (within 0.1 m and 1°), `kept_scene_of_converged` (no frame with too few points "
         "in view), the median path length, the runs that entered one phase more than twice "
-        "(`extended`'s cross -> home -> cross cycles), the fraction of frames where the last "
+        "(`extended`'s home -> cross -> home zigzags), the fraction of frames where the last "
         "saturation acted, the largest |v| and "
         f"|omega|, and along converged exact runs the fraction of frames with V' <= "
         f"{basin.LYAPUNOV_TOLERANCE:g} for the phase's Lyapunov function (exceptions by phase, "

@@ -109,5 +109,6 @@ def test_settings_the_filter_does_not_model_are_refused(changes):
 def test_with_the_plane_assumed_3x_nearer_extended_converges_on_the_filters_estimate():
     from homovis.experiments.observer import wrong_depth
 
-    assert wrong_depth("extended", 1 / 3, "none").mean() <= 0.2  # 8 % of 24 (one run)
+    # 15 of 24 without it (one run; 0 of 24 before the align phase): within 2x, not all
+    assert 0.31 <= wrong_depth("extended", 1 / 3, "none").mean() <= 0.8
     assert wrong_depth("extended", 1 / 3, "ekf-depth").mean() >= 0.9  # the target; 100 %

@@ -281,7 +281,7 @@ typedef struct {
 
 /* A run of the extended controller between frames: all zero before its first frame. */
 typedef struct {
-    int phase;            /* 0 waiting, 1 cross, 2 home, 3 final */
+    int phase;            /* 0 waiting, 1 cross, 2 home, 3 final, 4 align */
     int has_axle_bearing; /* 1 once a step has read the axle's bearing (offset camera) */
     double axle_bearing;  /* the last one [rad] */
 } homovis_extended_state;
