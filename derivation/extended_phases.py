@@ -69,7 +69,7 @@ def _rules() -> tuple[Rule, ...]:
             sp.And(room, sp.Or(sp.Abs(phi_t) > bearing_abort, misaligned)),
         ),
         Rule(HOME, FINAL, sp.And(near, sp.Abs(h13) < h13_final)),
-        Rule(ALIGN, FINAL, sp.And(sp.Abs(z_hat) < z_settle, sp.Abs(h13) < h13_final)),
+        Rule(ALIGN, FINAL, sp.Abs(z_hat) < z_settle),
     )
 
 

@@ -64,12 +64,15 @@ once in ``derivation/extended_phases.py`` and emitted to Python and C):
   |phi_t| > ``bearing_abort`` (the bearing grew: homing cannot finish) or it arrives
   misaligned farther than ``x_align`` from the axis;
 * home -> final: |z_hat| < ``z_final`` and |h13| < ``h13_final``;
-* align -> final: |z_hat| < ``z_settle`` and |h13| < ``h13_final``.  Final is the last phase.
+* align -> final: |z_hat| < ``z_settle`` (whatever h13: the pursuit stops at the target's
+  depth, v -> 0, and the final phase turns what heading error is left).  Final is the last
+  phase.
 
 Bounded commands by construction: |v| <= v_max and |omega| <= omega_f + omega_c = omega_max in
 cross and home (omega_f = v_max / ell is the largest rate of their heading references), and
 |omega| < |v| omega_max / v_max in align; the final phase starts with |h13| < ``h13_final``
-and |z_hat| < ``z_final``, where its commands are below the bounds and then decay.  A last
+and |z_hat| < ``z_final`` (from align: |z_hat| < ``z_settle`` and the small heading the
+pursuit leaves), where its commands are below the bounds and then decay.  A last
 ratio-keeping saturation catches what the design does not (noise, a wrong n_z / d); the frames
 where it acts are recorded (``saturated``).
 """
@@ -110,7 +113,7 @@ WAITING, CROSS, HOME, FINAL, ALIGN = (
     switching.FINAL,
     switching.ALIGN,
 )
-PHASE_NAMES = {CROSS: "cross", HOME: "home", FINAL: "final", ALIGN: "align"}
+PHASE_NAMES = {CROSS: "cross", HOME: "home", ALIGN: "align", FINAL: "final"}
 DEFAULT_DURATION_S = 150.0
 
 

@@ -44,5 +44,5 @@ def next_phase(phase, h13, phi_t, z_hat, x_hat, bearing_home_ahead, bearing_home
     phase = xp.where((phase == 2) & ((abs(h13) >= h13_final) & (abs(x_hat) < x_align) & (abs(z_hat) < z_final)), 4, phase)
     phase = xp.where((phase == 2) & ((((abs(h13) >= h13_final) & (abs(z_hat) < z_final)) | (abs(phi_t) > bearing_abort)) & (z_hat < z_cap - z_room)), 1, phase)
     phase = xp.where((phase == 2) & ((abs(h13) < h13_final) & (abs(z_hat) < z_final)), 3, phase)
-    phase = xp.where((phase == 4) & ((abs(h13) < h13_final) & (abs(z_hat) < z_settle)), 3, phase)
+    phase = xp.where((phase == 4) & (abs(z_hat) < z_settle), 3, phase)
     return phase

@@ -305,6 +305,17 @@ def test_a_misaligned_arrival_aligns_in_place_instead_of_crossing_again():
     assert path_lengths(crossing)[0] > 1.3 * path_m
 
 
+def test_the_align_phase_hands_over_at_the_targets_depth_whatever_heading_is_left():
+    """Image run of the grid behind the target, (10, 15, 15 deg) seed 113: its align phase
+    reaches the target's depth with 2.5 deg of heading (h13 > 20 px), where the pursuit's
+    speed and turn rate vanish; the final phase must take over there or the run stops
+    misaligned (it did while the switch also waited for |h13| < 20 px)."""
+    start = np.array([10.0, 15.0, math.radians(15)])
+    result = simulate(start, basin.grid_settings("extended", "image"), seeds=[113])
+    assert _phases_entered(result)[-2:] == [ALIGN, FINAL]
+    assert result.converged[0], (result.final_position_error_m, result.final_orientation_error_deg)
+
+
 def test_the_lyapunov_check_sees_a_law_that_assumes_the_wrong_plane():
     """With n_z / d off by 40 % the references' rates are wrong and V' > 0 shows up."""
     wrong = replace(EXACT, controller=ExtendedControl(n_z=-0.41))

@@ -750,7 +750,7 @@ int homovis_extended_next_phase(const homovis_extended_gains *g, int phase, doub
     if (phase == 2 && ((fabs(h13) < g->h13_final) && (fabs(z_hat) < g->z_final))) {
         phase = 3;
     }
-    if (phase == 4 && ((fabs(h13) < g->h13_final) && (fabs(z_hat) < g->z_settle))) {
+    if (phase == 4 && (fabs(z_hat) < g->z_settle)) {
         phase = 3;
     }
     return phase;
