@@ -281,6 +281,16 @@ class ExtendedControl:
         return self.v_max / self.ell
 
     @property
+    def k_e_align(self) -> float:
+        """The align phase's lateral gain k_e = 1 / ell_align [1/m]."""
+        return 1.0 / self.ell_align
+
+    @property
+    def k_psi_align(self) -> float:
+        """The align phase's heading gain k_psi = 4 k_e [1/m]: critically damped per metre."""
+        return 4.0 * self.k_e_align
+
+    @property
     def curvature_max(self) -> float:
         """The align phase's curvature bound omega_max / v_max [1/m]: |omega| <= omega_max."""
         return self.omega_max / self.v_max
@@ -404,8 +414,10 @@ class ExtendedControl:
         tuple
             (v [m/s], omega [rad/s], phi_d [rad]).
         """
-        k_e = 1.0 / self.ell_align
-        gains = (self.v_max, self.k_z, k_e, 4.0 * k_e, self.phi_align, margin, self.curvature_max)
+        gains = (
+            self.v_max, self.k_z, self.k_e_align, self.k_psi_align, self.phi_align, margin,
+            self.curvature_max,
+        )  # fmt: skip
         if self.offset_aware:
             return laws.extended_align_offset(
                 h13, h33, phi, self.alpha_x, self.n_z, self.d, self.l_x, self.l_z, direction,

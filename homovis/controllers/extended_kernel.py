@@ -52,13 +52,16 @@ SETTINGS = (
     "omega_f",
     "omega_c",
     "curvature_max",
+    "k_e_align",
+    "k_psi_align",
     "l_x",
     "l_z",
 )
 (
     ALPHA_X, N_Z, D, V_MAX, OMEGA_MAX, ELL, PHI_MAX, PHI_AHEAD, PHI_BEHIND, K_H, K_Z, KAPPA,
     K_13, K_33, ELL_ALIGN, PHI_ALIGN, HOME_AHEAD, HOME_BEHIND, ABORT, Z_FINAL, H13_FINAL,
-    Z_CAP, Z_ROOM, X_ALIGN, Z_SETTLE, FROM_H_M, OMEGA_F, OMEGA_C, CURVATURE_MAX, L_X, L_Z,
+    Z_CAP, Z_ROOM, X_ALIGN, Z_SETTLE, FROM_H_M, OMEGA_F, OMEGA_C, CURVATURE_MAX, K_E_ALIGN,
+    K_PSI_ALIGN, L_X, L_Z,
 ) = range(len(SETTINGS))  # fmt: skip
 SATURATED = 1.0 + 1e-12  # a scale above this counts as saturated (as ``ExtendedSteering``)
 
@@ -92,6 +95,15 @@ def _phase_after(s: np.ndarray, phase: int, h13: float, phi_t: float, z_hat: flo
 
 
 @jit
+def _align_direction(s: np.ndarray, z_hat: float) -> tuple[float, float]:
+    """(direction, view margin) of the align phase: forward with the home phase's forward
+    heading bound when the target is ahead (z_hat < 0), else in reverse with its other one."""
+    if z_hat < 0:
+        return 1.0, s[PHI_AHEAD]
+    return -1.0, s[PHI_BEHIND]
+
+
+@jit
 def _offset_law(s: np.ndarray, phase: int, h13: float, h33: float, phi: float, phi_t: float,
                 z_hat: float) -> tuple[float, float, float]:  # fmt: skip
     """``_law`` of the offset-aware variant (phi_t the axle's bearing)."""
@@ -107,11 +119,10 @@ def _offset_law(s: np.ndarray, phase: int, h13: float, h33: float, phi: float, p
             s[OMEGA_F], s[OMEGA_C], s[K_H], s[K_Z], s[KAPPA], bound,
         )  # fmt: skip
     if phase == _ALIGN:
-        direction, k_e = (1.0 if z_hat < 0 else -1.0), 1.0 / s[ELL_ALIGN]
-        margin = s[PHI_AHEAD] if z_hat < 0 else s[PHI_BEHIND]
+        direction, margin = _align_direction(s, z_hat)
         return _align_offset(
             h13, h33, phi, s[ALPHA_X], s[N_Z], s[D], s[L_X], s[L_Z], direction, s[V_MAX],
-            s[K_Z], k_e, 4.0 * k_e, s[PHI_ALIGN], margin, s[CURVATURE_MAX],
+            s[K_Z], s[K_E_ALIGN], s[K_PSI_ALIGN], s[PHI_ALIGN], margin, s[CURVATURE_MAX],
         )  # fmt: skip
     if phase == _FINAL:
         v, omega = _final_offset(
@@ -139,11 +150,10 @@ def _law(s: np.ndarray, phase: int, h13: float, h33: float, phi: float, phi_t: f
             s[K_H], s[K_Z], s[KAPPA], bound,
         )  # fmt: skip
     if phase == _ALIGN:
-        direction, k_e = (1.0 if z_hat < 0 else -1.0), 1.0 / s[ELL_ALIGN]
-        margin = s[PHI_AHEAD] if z_hat < 0 else s[PHI_BEHIND]
+        direction, margin = _align_direction(s, z_hat)
         return _align(
-            h13, h33, phi, s[ALPHA_X], s[N_Z], s[D], direction, s[V_MAX], s[K_Z], k_e,
-            4.0 * k_e, s[PHI_ALIGN], margin, s[CURVATURE_MAX],
+            h13, h33, phi, s[ALPHA_X], s[N_Z], s[D], direction, s[V_MAX], s[K_Z],
+            s[K_E_ALIGN], s[K_PSI_ALIGN], s[PHI_ALIGN], margin, s[CURVATURE_MAX],
         )  # fmt: skip
     if phase == _FINAL:
         v, omega = _final(h13, h33, s[ALPHA_X], s[N_Z], s[D], s[K_13], s[K_33])

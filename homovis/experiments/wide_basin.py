@@ -297,7 +297,7 @@ def lyapunov_rates(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
             HOME: laws.extended_lyapunov_home(x, z, phi, v, omega, c.kappa, bound)[1],
             FINAL: laws.extended_lyapunov_final(x, z, phi, v, omega, c.alpha_x, c.n_z, c.d)[1],
             ALIGN: laws.extended_lyapunov_align(
-                x, z, phi, v, omega, np.where(z < 0, 1.0, -1.0), 1 / c.ell_align, 4 / c.ell_align
+                x, z, phi, v, omega, np.where(z < 0, 1.0, -1.0), c.k_e_align, c.k_psi_align
             )[1],
         }
     chosen = [phase == p for p in rates]
