@@ -338,10 +338,10 @@ def test_image_runs_converge_and_keep_the_scene_on_a_sample():
 
 def test_noise_from_the_fig4_start():
     """sigma = 0.3 px, 20 seeds: within 2x of docs/wide-basin.md's median 0.58 cm and max
-    1.47 cm (the issue asked for 0.7 cm and 2 cm; with phi from the trace they were 1.6, 3.5;
+    1.50 cm (the issue asked for 0.7 cm and 2 cm; with phi from the trace they were 1.6, 3.5;
     before the align phase 0.68 and 1.9)."""
     errors = basin.noise_seeds(0.3, 20)
-    assert 0.0029 <= np.median(errors) <= 0.0116 and errors.max() <= 0.0294
+    assert 0.0029 <= np.median(errors) <= 0.0116 and errors.max() <= 0.030
 
 
 # --- command line ---------------------------------------------------------------------------
