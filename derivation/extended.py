@@ -63,9 +63,10 @@ first.  |phi_d'| <= omega_f by the choice of the speed, so |omega| <= omega_f + 
 * **final**: the paper's outputs, (h13, h33) -> (0, 1), with eq. (9) of the rigid model:
   nu13 = -k_13 h13, nu33 = -k_33 (h33 - 1).  V_final = ((h13 / alpha_x)^2 + (h33 - 1)^2) / 2
   has V_final' = -k_13 (h13 / alpha_x)^2 - k_33 (h33 - 1)^2 (derived).  It needs neither phi
-  nor phi_t, which near the target come from H's first column and a held epipole; it starts only
-  with |h13| small and |z_hat| short, so its commands are bounded by their values at entry
-  (both outputs decay exponentially).
+  nor phi_t, which near the target come from H's first column and a held epipole; it starts
+  with |z_hat| short and |h13| small (from home) or with the small heading error the align
+  phase leaves within z_settle of the target's depth, so its commands are bounded by their
+  values at entry (both outputs decay exponentially).
 """
 
 from __future__ import annotations
