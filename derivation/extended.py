@@ -59,7 +59,8 @@ first.  |phi_d'| <= omega_f by the choice of the speed, so |omega| <= omega_f + 
   the linearization about the axis is (x, psi)_sigma = A (x, psi), A = [[0, -1],
   [k_psi k_e, -k_psi]]: the unicycle under omega = v curvature moves along its path as the
   car does (derived below from each model and checked equal), so V_align = xi^T P xi with
-  A^T P + P A = -I falls per metre near the axis; k_psi = 4 k_e makes it critically damped.
+  A^T P + P A = -I falls per metre near the axis; k_psi = 4 k_e (derived below) makes it
+  critically damped.
 * **final**: the paper's outputs, (h13, h33) -> (0, 1), with eq. (9) of the rigid model:
   nu13 = -k_13 h13, nu33 = -k_33 (h33 - 1).  V_final = ((h13 / alpha_x)^2 + (h33 - 1)^2) / 2
   has V_final' = -k_13 (h13 / alpha_x)^2 - k_33 (h33 - 1)^2 (derived).  It needs neither phi
@@ -266,6 +267,16 @@ def align_arc_length_dynamics() -> sp.Matrix:
     return line_pursuit.arc_length_matrix(x_dot, phi_dot)
 
 
+def align_heading_gain() -> sp.Expr:
+    """k_psi that makes the align phase critically damped per metre: the double root of
+    det(s I - A) = s^2 + k_psi s + k_psi k_e, i.e. k_psi^2 = 4 k_psi k_e, so k_psi = 4 k_e."""
+    s = sp.Symbol("s")
+    A = align_arc_length_dynamics()
+    a2, a1, a0 = sp.Poly((s * sp.eye(2) - A).det(), s).all_coeffs()
+    (gain,) = [g for g in sp.solve(a1**2 - 4 * a2 * a0, k_psi) if g != 0]
+    return gain
+
+
 def align_lyapunov_function() -> sp.Expr:
     """V_align = xi^T P xi, xi = (x, direction phi), A^T P + P A = -I for the align phase."""
     return line_pursuit.lyapunov_function(line_pursuit.lyapunov_matrix(align_arc_length_dynamics()))
@@ -363,6 +374,12 @@ def emitted_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
             "phi_t_hat = -atan(g13 / (alpha_x (g33 - 1))): the target's bearing from H alone.",
             (h13, h33, phi, alpha_x),
             (("phi_t_hat", bearing_from_entries()),),
+        ),
+        (
+            "extended_align_heading_gain",
+            "k_psi of the align phase that makes it critically damped per metre driven.",
+            (k_e,),
+            (("k_psi", align_heading_gain()),),
         ),
     ]
     functions += _phase_functions(RIGID)

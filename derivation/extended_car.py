@@ -78,11 +78,6 @@ from derivation.symbols import (
 )
 
 
-def approach_speed() -> sp.Expr:
-    """v = -v_max tanh(k_z z_hat / v_max) (``line_pursuit.approach_speed``)."""
-    return line_pursuit.approach_speed()
-
-
 @cache
 def steering_law() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """(curvature, delta, phi_d) in measured quantities (the axle's offsets from H)."""
@@ -134,7 +129,7 @@ def emitted_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
             "extended_car_approach_speed",
             "v of the approach phase: towards the goal's depth, |v| < v_max.",
             (z_hat, v_max, k_z),
-            (("v", approach_speed()),),
+            (("v", line_pursuit.approach_speed()),),
         ),
         (
             "extended_car_lyapunov",

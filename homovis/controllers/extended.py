@@ -287,8 +287,9 @@ class ExtendedControl:
 
     @property
     def k_psi_align(self) -> float:
-        """The align phase's heading gain k_psi = 4 k_e [1/m]: critically damped per metre."""
-        return 4.0 * self.k_e_align
+        """The align phase's heading gain [1/m]: the derived k_psi = 4 k_e that makes it
+        critically damped per metre (generated ``extended_align_heading_gain``)."""
+        return float(laws.extended_align_heading_gain(self.k_e_align))
 
     @property
     def curvature_max(self) -> float:

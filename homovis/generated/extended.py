@@ -5,13 +5,14 @@
 
 import numpy as _numpy
 
-__all__ = ('derotated_entries', 'offsets_from_entries', 'bearing_from_entries', 'extended_cross', 'extended_home', 'extended_align', 'extended_final', 'axle_bearing_from_entries', 'extended_cross_offset', 'extended_home_offset', 'extended_align_offset', 'extended_final_offset', 'extended_lyapunov_cross', 'extended_lyapunov_home', 'extended_lyapunov_final', 'extended_lyapunov_align')
+__all__ = ('derotated_entries', 'offsets_from_entries', 'bearing_from_entries', 'extended_align_heading_gain', 'extended_cross', 'extended_home', 'extended_align', 'extended_final', 'axle_bearing_from_entries', 'extended_cross_offset', 'extended_home_offset', 'extended_align_offset', 'extended_final_offset', 'extended_lyapunov_cross', 'extended_lyapunov_home', 'extended_lyapunov_final', 'extended_lyapunov_align')
 
 # Output names of each function, in the order it returns them.
 OUTPUTS = {
     'derotated_entries': ('g13', 'g33'),
     'offsets_from_entries': ('x_hat', 'z_hat'),
     'bearing_from_entries': ('phi_t_hat',),
+    'extended_align_heading_gain': ('k_psi',),
     'extended_cross': ('v', 'omega', 'phi_d'),
     'extended_home': ('v', 'omega', 'phi_d'),
     'extended_align': ('v', 'omega', 'phi_d'),
@@ -90,6 +91,20 @@ def bearing_from_entries(h13, h33, phi, alpha_x, xp=_numpy):
     tmp2 = xp.sin(phi)
     phi_t_hat = -xp.atan(tmp0 * (h13 * tmp1 - alpha_x * h33 * tmp2) / (-1 + h33 * tmp1 + h13 * tmp0 * tmp2))
     return phi_t_hat
+
+
+def extended_align_heading_gain(k_e, xp=_numpy):
+    """k_psi of the align phase that makes it critically damped per metre driven.
+
+    Arguments:
+        k_e: lateral gain of the car's heading reference [1/m]
+        xp: namespace of sin/cos/... (numpy, math or casadi)
+
+    Returns:
+        k_psi
+    """
+    k_psi = 4 * k_e
+    return k_psi
 
 
 def extended_cross(h13, h33, phi, alpha_x, n_z, d, v_max, ell, phi_max, omega_c, k_h, xp=_numpy):

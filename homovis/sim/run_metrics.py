@@ -105,6 +105,26 @@ def path_lengths(result: SimulationResult) -> np.ndarray:
     return np.ascontiguousarray(np.hypot(steps[..., 0], steps[..., 1]).T).sum(-1)
 
 
+def phase_entered(phase: np.ndarray) -> np.ndarray:
+    """The frames on which a run enters a phase: a phase above 0 that differs from the last
+    frame's (the first frame's phase counts as entered).
+
+    Parameters
+    ----------
+    phase : numpy.ndarray of int
+        (K,) or (K, R) each frame's phase (0: waiting, or no phases).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        The same shape.
+    """
+    phase = np.asarray(phase)
+    entered = phase > 0
+    entered[1:] &= phase[1:] != phase[:-1]
+    return entered
+
+
 def most_phase_entries(result: SimulationResult) -> np.ndarray:
     """How often each run entered the phase it entered most (``diagnostics["phase"]``: a
     controller with phases, such as ``extended``; 0 for one without, or a run never started).
@@ -122,8 +142,7 @@ def most_phase_entries(result: SimulationResult) -> np.ndarray:
     if phase is None:
         return np.zeros(result.pose.shape[1], int)
     phase = np.asarray(phase)
-    entered = phase > 0
-    entered[1:] &= phase[1:] != phase[:-1]  # a frame whose phase differs from the last one's
+    entered = phase_entered(phase)
     numbers = np.unique(phase[phase > 0])
     counts = [(entered & (phase == number)).sum(0) for number in numbers]
     return np.max(counts, axis=0) if counts else np.zeros(phase.shape[1], int)

@@ -29,7 +29,7 @@ from homovis.generated import offset as offset_model
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane
 from homovis.model.truth import homography_of_pose
-from homovis.sim.run_metrics import most_phase_entries, path_lengths
+from homovis.sim.run_metrics import most_phase_entries, path_lengths, phase_entered
 from homovis.sim.simulation import SimulationSettings, simulate
 
 CONTROL = ExtendedControl()
@@ -284,8 +284,7 @@ def test_phase_entries_count_each_entry_of_a_phase():
 def _phases_entered(result) -> list[int]:
     """The phases of run 0 in the order it entered them."""
     phase = result.diagnostics["phase"][:, 0]
-    entered = np.r_[True, phase[1:] != phase[:-1]] & (phase > 0)
-    return [int(p) for p in phase[entered]]
+    return [int(p) for p in phase[phase_entered(phase)]]
 
 
 def test_a_misaligned_arrival_aligns_in_place_instead_of_crossing_again():

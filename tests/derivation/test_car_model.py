@@ -60,6 +60,7 @@ def test_the_unicycles_align_phase_has_the_cars_arc_length_dynamics():
     assert extended.align_arc_length_dynamics() == extended_car.arc_length_dynamics()
     V = sp.expand(extended.align_lyapunov_function() - extended_car.lyapunov_function())
     assert V == 0
+    assert extended.align_heading_gain() == 4 * k_e  # the double root: critically damped
 
 
 def test_the_lyapunov_function_falls_along_the_closed_loop_near_the_axis():

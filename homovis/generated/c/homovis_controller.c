@@ -281,6 +281,11 @@ void homovis_bearing_from_entries(double h13, double h33, double phi, double alp
     *phi_t_hat = -atan(tmp0*(-alpha_x*h33*tmp2 + h13*tmp1)/(h13*tmp0*tmp2 + h33*tmp1 - 1));
 }
 
+void homovis_extended_align_heading_gain(double k_e, double *k_psi)
+{
+    *k_psi = 4*k_e;
+}
+
 void homovis_extended_cross(double h13, double h33, double phi, double alpha_x, double n_z, double d, double v_max, double ell, double phi_max, double omega_c, double k_h, double *v, double *omega, double *phi_d)
 {
     const double tmp0 = sin(phi);
@@ -791,17 +796,18 @@ static void extended_law(const homovis_extended_gains *g, int phase, int offset,
     } else if (phase == 2) {
         homovis_extended_home(h13, h33, phi, bearing, g->alpha_x, g->n_z, g->d, g->v_max, omega_f,
                               omega_c, g->k_h, g->k_z, g->kappa, bound, v, omega, &heading);
-    } else if (phase == 4) { /* the line pursuit, critically damped per metre: k_psi = 4 k_e */
-        double direction = z_hat < 0.0 ? 1.0 : -1.0, k_e = 1.0 / g->ell_align;
+    } else if (phase == 4) { /* the line pursuit, critically damped per metre */
+        double direction = z_hat < 0.0 ? 1.0 : -1.0, k_e = 1.0 / g->ell_align, k_psi;
         double curvature_max = g->omega_max / g->v_max;
+        homovis_extended_align_heading_gain(k_e, &k_psi);
         if (offset) {
             homovis_extended_align_offset(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x,
-                                          g->l_z, direction, g->v_max, g->k_z, k_e, 4.0 * k_e,
+                                          g->l_z, direction, g->v_max, g->k_z, k_e, k_psi,
                                           g->phi_align, bound, curvature_max, v, omega,
                                           &heading);
         } else {
             homovis_extended_align(h13, h33, phi, g->alpha_x, g->n_z, g->d, direction, g->v_max,
-                                   g->k_z, k_e, 4.0 * k_e, g->phi_align, bound, curvature_max, v,
+                                   g->k_z, k_e, k_psi, g->phi_align, bound, curvature_max, v,
                                    omega, &heading);
         }
     } else if (offset) {

@@ -157,6 +157,9 @@ void homovis_offsets_from_entries(double h13, double h33, double phi, double alp
 /* phi_t_hat = -atan(g13 / (alpha_x (g33 - 1))): the target's bearing from H alone. */
 void homovis_bearing_from_entries(double h13, double h33, double phi, double alpha_x, double *phi_t_hat);
 
+/* k_psi of the align phase that makes it critically damped per metre driven. */
+void homovis_extended_align_heading_gain(double k_e, double *k_psi);
+
 /* (v, omega, phi_d) of the extended controller's cross phase. */
 void homovis_extended_cross(double h13, double h33, double phi, double alpha_x, double n_z, double d, double v_max, double ell, double phi_max, double omega_c, double k_h, double *v, double *omega, double *phi_d);
 
