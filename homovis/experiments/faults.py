@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -28,12 +28,33 @@ def _raises(action: Callable[[], object]) -> str:
     return "no error (unexpected)"
 
 
-def _cli(*arguments: str) -> str:
+CliRunner = Callable[[Sequence[str]], tuple[int, str]]
+"""Runs ``homovis`` with these arguments: (exit code, what it wrote to standard error)."""
+
+
+def run_in_a_new_process(arguments: Sequence[str]) -> tuple[int, str]:
+    """``python -m homovis.cli.main ARGUMENTS`` as a user would run it (about 1.5 s each).
+
+    Parameters
+    ----------
+    arguments : sequence of str
+        The command line after ``homovis``.
+
+    Returns
+    -------
+    tuple
+        (exit code, standard error).
+    """
     done = subprocess.run(
         [sys.executable, "-m", "homovis.cli.main", *arguments], capture_output=True, text=True
     )
-    lines = done.stderr.strip().splitlines()
-    return f"exit {done.returncode}, {len(lines)} line: `{lines[-1] if lines else ''}`"
+    return done.returncode, done.stderr
+
+
+def _described(outcome: tuple[int, str]) -> str:
+    returncode, stderr = outcome
+    lines = stderr.strip().splitlines()
+    return f"exit {returncode}, {len(lines)} line: `{lines[-1] if lines else ''}`"
 
 
 def _statuses(result, run: int = 0) -> str:
@@ -42,13 +63,18 @@ def _statuses(result, run: int = 0) -> str:
     return ", ".join(f"{name} × {n}" for name, n in counts.items()) or "none"
 
 
-def bad_input_cases(command_line: bool = True) -> list[tuple[str, str]]:
+def bad_input_cases(
+    command_line: bool = True, run_cli: CliRunner = run_in_a_new_process
+) -> list[tuple[str, str]]:
     """Configuration errors at the Python and CLI boundaries, and what happens.
 
     Parameters
     ----------
     command_line : bool
-        Include the command-line cases (each starts a Python process: about 2 s).
+        Include the command-line cases.
+    run_cli : callable
+        How each command line is run (default: a new Python process each, as a user would;
+        the test suite runs them in its own process).
 
     Returns
     -------
@@ -73,11 +99,15 @@ def bad_input_cases(command_line: bool = True) -> list[tuple[str, str]]:
         ("start pose of 2 numbers", _raises(lambda: simulate((1.0, 2.0)))),  # type: ignore[arg-type]
         ("wheelbase 0", _raises(lambda: Vehicle("car", wheelbase_m=0.0))),
     ]
-    return cases + _command_line_cases() if command_line else cases
+    return cases + _command_line_cases(run_cli) if command_line else cases
 
 
-def _command_line_cases() -> list[tuple[str, str]]:
-    """The bad inputs of ``homovis simulate``, each run as a user would."""
+def _command_line_cases(run_cli: CliRunner) -> list[tuple[str, str]]:
+    """The bad inputs of ``homovis simulate``, each run by ``run_cli``."""
+
+    def _cli(*arguments: str) -> str:
+        return _described(run_cli(arguments))
+
     return [
         ("CLI: `--start 1 2`", _cli("simulate", "--start", "1", "2")),
         ("CLI: `--start a b c`", _cli("simulate", "--start", "a", "b", "c")),

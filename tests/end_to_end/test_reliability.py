@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import re
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +17,7 @@ from homovis.cli.main import main
 from homovis.controllers.paper_law import Controller, Status
 from homovis.experiments.attraction import AHEAD, BEHIND, attraction, scene_in_view
 from homovis.experiments.closed_loop import FIG4_START
-from homovis.experiments.faults import bad_input_cases
+from homovis.experiments.faults import bad_input_cases, run_in_a_new_process
 from homovis.sim.simulation import SimulationSettings, simulate
 
 START = np.asarray(FIG4_START)
@@ -106,12 +109,34 @@ def _readme_table(heading: str) -> dict[str, str]:
     return rows
 
 
+def _run_in_this_process(arguments: Sequence[str]) -> tuple[int, str]:
+    """``homovis ARGUMENTS`` through ``main`` here: (exit code, standard error)."""
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr):
+        try:
+            code = main(list(arguments))
+        except SystemExit as exit_:  # argparse's errors
+            code = int(exit_.code or 0)
+    return code, stderr.getvalue()
+
+
 def test_every_documented_bad_input_gives_the_documented_error():
     documented = _readme_table("Bad input")
-    observed = dict(bad_input_cases())
+    observed = dict(bad_input_cases(run_cli=_run_in_this_process))
     assert observed == documented
     for behaviour in observed.values():
         assert behaviour.startswith(("`InputError`", "exit 2, 1 line"))
+
+
+@pytest.mark.parametrize(
+    "arguments",
+    [("simulate", "--start", "1", "2"), ("simulate", "--start", "-5", "-15", "5", "--noise", "-1")],
+    ids=["argparse", "InputError"],
+)
+def test_the_cli_gives_the_same_error_in_a_new_process_as_in_this_one(arguments):
+    """The table above is checked in this process; the documented table comes from new
+    processes (``python -m homovis.experiments.faults``): both must say the same."""
+    assert run_in_a_new_process(arguments) == _run_in_this_process(arguments)
 
 
 def test_a_bug_in_the_cli_is_not_reported_as_bad_input(monkeypatch):
