@@ -11,7 +11,10 @@ only the last three (about 8 minutes), ``--random`` only the thirty random start
 minutes), ``--paper`` only the paper's four starts in both timing modes.  ``--seeds`` (not in
 the default run; about 25 minutes) closes each law from each of the paper's starts with noise
 seeds 0-6, once with re-detections in the background and once on the control path
-(``TrackerOptions.adopt_after_s`` 0.3 s and 0), and prints the final errors.
+(``TrackerOptions.adopt_after_s`` 0.3 s and 0), and prints the final errors.  ``--phi-from``
+(about 15 s) compares the two sources of the tracker's heading along one approach;
+``--parallax`` (about two minutes) measures phi_t along three approaches with each parallax
+floor.
 """
 
 from __future__ import annotations
@@ -350,6 +353,66 @@ def drift_outcome(duration_s: float = 100.0, tail_s: float = 10.0) -> dict[str, 
     }
 
 
+# Open-loop approaches to the target, (first pose, last pose), x [m], z [m], phi [deg]: ahead,
+# from the side, behind.  They close in as the loops do: 5 cm a frame, and near the end 3 % of
+# what is left a frame, down to ``APPROACH_END`` of the way.
+APPROACHES = (
+    ((-1.2, -12.0, 4.0), (0.0, 0.0, 0.0)),
+    ((0.8, -6.0, -6.0), (0.0, 0.0, 0.0)),
+    ((0.3, 3.0, 2.0), (0.0, 0.0, 0.0)),
+)
+APPROACH_STEP_M, APPROACH_SHARE, APPROACH_END = 0.05, 0.03, 0.002
+DISTANCE_BANDS_M = ((3.0, 13.0), (1.0, 3.0), (0.0, 1.0))
+PARALLAX_FLOORS_PX = (0.0, 2.0, 4.0, 6.0, 8.0, 10.0)
+
+
+def approach_poses(which: int = 0) -> np.ndarray:
+    """The poses of ``APPROACHES[which]`` (their comment): each frame moves the lesser of
+    ``APPROACH_STEP_M`` and ``APPROACH_SHARE`` of the distance left along the line.
+
+    Parameters
+    ----------
+    which : int
+
+    Returns
+    -------
+    numpy.ndarray
+        (K, 3) x [m], z [m], phi [rad].
+    """
+    first, last = (np.array([e[0], e[1], np.radians(e[2])]) for e in APPROACHES[which])
+    length = float(np.hypot(*(first - last)[:2]))
+    left = [1.0]  # share of the line still ahead
+    while left[-1] > APPROACH_END:
+        left.append(left[-1] - min(APPROACH_STEP_M / length, APPROACH_SHARE * left[-1]))
+    return last + np.array(left)[:, None] * (first - last)
+
+
+def heading_sources_outcome() -> dict[str, dict[str, float]]:
+    """The tracker's heading phi from each ``TrackerOptions.phi_from`` along one rendered
+    approach (``APPROACHES[0]``, from 12 m to 2.4 cm short of the target, open loop, noise
+    seed 0): the median |phi error| over every frame and in each distance band.
+
+    Returns
+    -------
+    dict
+        source -> {``all``: median [deg], ``<low>-<high> m``: median in that band [deg]}.
+    """
+    pose = approach_poses(0)
+    distance = np.hypot(pose[:, 0], pose[:, 1])
+    found = {}
+    for source in ("column", "epipoles"):
+        settings = SimulationSettings(
+            measurement="rendered", tracker=TrackerOptions(phi_from=source)
+        )
+        error = errors_along(settings, pose)["phi_deg"]
+        bands = {
+            f"{low:g}-{high:g} m": float(np.median(error[(distance >= low) & (distance < high)]))
+            for low, high in DISTANCE_BANDS_M
+        }
+        found[source] = {"all": float(np.median(error)), **bands}
+    return found
+
+
 def still_camera_outcome(duration_s: float = 60.0) -> dict[str, float]:
     """The tracker on a camera standing still at the start of Fig. 4: the errors of the
     first and the last frame, and their medians over the first and the last second.
@@ -518,6 +581,71 @@ def _drift_lines() -> None:
         print(f"| {name} | " + " | ".join(f"{v:.3g}" for v in values) + " |")
 
 
+def parallax_floor_outcome(
+    floors: tuple[float, ...] = PARALLAX_FLOORS_PX, near_m: float = 2.0
+) -> list[dict[str, float]]:
+    """The tracker's phi_t on the three ``APPROACHES`` (open loop, noise seed 0) with each
+    ``TrackerOptions.parallax_floor_px``: on how many frames it is measured, and its error
+    there, over every frame and within ``near_m`` of the target.
+
+    Parameters
+    ----------
+    floors : tuple of float
+        [px].
+    near_m : float
+        [m].
+
+    Returns
+    -------
+    list of dict
+        Per floor: ``floor_px``, ``measured`` (frames), ``p90_deg``, ``near_measured``,
+        ``near_median_deg``, ``near_p90_deg``.
+    """
+    poses = [approach_poses(which) for which in range(len(APPROACHES))]
+    near = np.concatenate([np.hypot(p[:, 0], p[:, 1]) < near_m for p in poses])
+    rows = []
+    for floor in tqdm(floors, desc="parallax floors"):
+        settings = SimulationSettings(
+            measurement="rendered", tracker=TrackerOptions(parallax_floor_px=floor)
+        )
+        error = np.concatenate([errors_along(settings, pose)["phi_t_deg"] for pose in poses])
+        measured = np.isfinite(error)
+        close = error[measured & near]
+        rows.append(
+            {
+                "floor_px": floor,
+                "measured": int(measured.sum()),
+                "p90_deg": float(np.percentile(error[measured], 90)),
+                "near_measured": len(close),
+                "near_median_deg": float(np.median(close)) if len(close) else np.nan,
+                "near_p90_deg": float(np.percentile(close, 90)) if len(close) else np.nan,
+            }
+        )
+    return rows
+
+
+def _parallax_table() -> None:
+    rows = parallax_floor_outcome()
+    print(
+        "\n| parallax floor [px] | frames with phi_t | p90 [deg] | within 2 m: frames | "
+        "median [deg] | p90 [deg] |\n|---|---|---|---|---|---|"
+    )
+    for r in rows:
+        print(
+            f"| {r['floor_px']:g} | {r['measured']} | {r['p90_deg']:.2f} | "
+            f"{r['near_measured']} | {r['near_median_deg']:.2f} | {r['near_p90_deg']:.2f} |"
+        )
+
+
+def _heading_table() -> None:
+    found = heading_sources_outcome()
+    bands = list(found["column"])
+    print("\n| phi from | " + " | ".join(f"median \\|error\\| [deg], {b}" for b in bands) + " |")
+    print("|---|" + "---|" * len(bands))
+    for source, medians in found.items():
+        print(f"| {source} | " + " | ".join(f"{medians[b]:.4f}" for b in bands) + " |")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Print the tables (module docstring).
 
@@ -542,7 +670,23 @@ def main(argv: list[str] | None = None) -> None:
         help="only (not in the default run) the paper's starts with noise seeds 0-6, "
         "re-detections in the background and on the control path",
     )
+    only.add_argument(
+        "--phi-from",
+        action="store_true",
+        help="only the heading from H's first column against the epipoles along an approach",
+    )
+    only.add_argument(
+        "--parallax",
+        action="store_true",
+        help="only phi_t along three approaches with each parallax floor",
+    )
     arguments = parser.parse_args(argv)
+    if arguments.parallax:
+        _parallax_table()
+        return
+    if arguments.phi_from:
+        _heading_table()
+        return
     if arguments.seeds:
         _seeds_table()
         return

@@ -58,7 +58,7 @@ from homovis.images.plane_alignment import (
 )
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.vision.essential import essential_motion
-from homovis.vision.frame import FrontEndOptions, MatchSet, measure
+from homovis.vision.frame import DEFAULT_PARALLAX_FLOOR_PX, FrontEndOptions, MatchSet, measure
 from homovis.vision.homography import DegenerateMatchesError, apply, dlt
 from homovis.vision.limits import MAX_PLANE_RMS_PX, MIN_OFFPLANE_MATCHES, MIN_PLANE_MATCHES
 
@@ -214,6 +214,9 @@ class PairMeasurement:
     essential : bool
         phi, phi_t and the epipoles come from the essential matrix of all the matches (a
         scene without a dominant plane: ``homovis.vision.essential``).
+    phi_from_column : bool
+        phi comes from H's first column although the epipoles were measured (the tracker's
+        default, ``homovis.images.tracking.TrackerOptions.phi_from``).
     """
 
     status: Status
@@ -229,6 +232,7 @@ class PairMeasurement:
     plane_rms_px: float = np.nan
     aligned_corners: int = 0  # corners H was fitted to when aligned on the images
     essential: bool = False  # the angles from the essential matrix, not from H
+    phi_from_column: bool = False  # phi from H's first column, phi_t from the epipoles
 
     def record(self) -> dict:
         """The JSON record of ``homovis measure --json``.
@@ -239,7 +243,8 @@ class PairMeasurement:
             Status, h13, h33, angles in degrees, H, the match counts, the principal point used
             (column, row) [px], the epipoles (homogeneous, centred pixels, unit norm; None
             when not measured) and what the angles came from (``angles_from``: ``epipoles``,
-            ``homography`` when phi_t was not measured, ``essential``; None without H).
+            ``homography`` when phi_t was not measured, ``homography_and_epipoles`` when phi
+            came from H and phi_t from the epipoles, ``essential``; None without H).
         """
         m = self.matches
         return {
@@ -260,9 +265,30 @@ class PairMeasurement:
             "angles_from": self._angles_from(),
         }
 
+    def with_phi_from_column(self, alpha_x: float) -> PairMeasurement:
+        """This measurement with phi from H's first column (``homovis.core.angles``) where the
+        epipoles gave it, phi_t still from the epipoles.
+
+        Parameters
+        ----------
+        alpha_x : float
+            The focal length assumed [px].
+
+        Returns
+        -------
+        PairMeasurement
+            Unchanged where phi already came from H (phi_t held) or from the essential
+            matrix, or where H is not usable.
+        """
+        if self.status != Status.OK or self.essential:
+            return self
+        return replace(self, phi=float(phi_from_homography(self.H, alpha_x)), phi_from_column=True)
+
     def _angles_from(self) -> str | None:
         if self.essential:
             return "essential"
+        if self.phi_from_column:
+            return "homography_and_epipoles"
         return {Status.OK: "epipoles", Status.PHI_T_HELD: "homography"}.get(self.status)
 
 
@@ -590,6 +616,7 @@ def estimate_from_pairs(
     noise_px: float,
     pairs: int,
     rng: np.random.Generator | None = None,
+    parallax_floor_px: float = DEFAULT_PARALLAX_FLOOR_PX,
 ) -> PairEstimate | None:
     """H fitted to the plane's points, the epipoles from the off-plane pairs and the angles,
     with the statuses of step 5 of the module docstring (the detection path and the tracker
@@ -610,6 +637,9 @@ def estimate_from_pairs(
         with at least ``MIN_PARALLAX_FRACTION`` of them through the epipole.
     rng : numpy.random.Generator, optional
         Picks the epipole fit's hypotheses.
+    parallax_floor_px : float
+        The least median parallax of the off-plane pairs for the epipoles to count as
+        measured [px] (``FrontEndOptions.parallax_floor_px``).
 
     Returns
     -------
@@ -631,7 +661,7 @@ def estimate_from_pairs(
             MatchSet(*fit),
             MatchSet(off_target, off_current),
             alpha_x,
-            FrontEndOptions(match_noise_px=noise_px),
+            FrontEndOptions(match_noise_px=noise_px, parallax_floor_px=parallax_floor_px),
             rng=rng,
         )
     except DegenerateMatchesError:  # e.g. the plane's points on fewer than 4 distinct places

@@ -42,6 +42,25 @@ adoption is fixed, so a sequence gives the same measurements however fast the wo
 it has not finished, that frame waits for it (``waited_ms``).  With ``adopt_after_s`` = 0
 these detections, too, replace the frame's measurement (``REDETECTED``).
 
+The heading: by default (``TrackerOptions.phi_from = "column"``) every frame's phi comes from
+the corrected H's first column (``homovis.core.angles.phi_from_first_column``), which no
+translation enters and which is corrected against the target each frame, and phi_t alone from
+the epipoles.  The off-plane points behind the epipoles are carried from frame to frame
+between detections, and their drift biases the heading they give: along a rendered approach
+from 12 m the epipoles' phi was off by 0.043 deg at the median (0.099 deg beyond 3 m) against
+0.015 deg from the column (``homovis.experiments.tracking.heading_sources_outcome``).  The
+identity holds for a plane whose normal has no component along the image's x axis, the model
+every law here assumes; ``"epipoles"`` gives the detection path's rule.
+
+The bearing: phi_t counts as measured on a tracked frame only while the tracked off-plane
+points' median parallax is at least ``parallax_floor_px`` (6 px).  Near the target a
+parallax of a few pixels still passed the detection path's test (three times the plane's
+residual, about 0.3 px here), and the epipoles it gave were off by degrees.  The floor was
+chosen on three rendered open-loop approaches (``homovis.experiments.tracking
+.parallax_floor_outcome``): the smallest of 0, 2, 4, 6, 8 and 10 px with phi_t's p90 error
+within 2 m of the target under issue 29's 0.9 deg (2.99 deg without a floor, 2.80 at 4 px,
+0.57 at 6 px, where 70 of those 304 frames still measure it).
+
 Every frame's ``TrackRecord`` says what happened (``TrackState``, ``RedetectCause``, generated
 from ``derivation/statuses.py`` with their C enums) and counts what the tracker decided.
 The thresholds were measured on rendered sequences (``homovis.experiments.tracking``).
@@ -60,7 +79,7 @@ import functools
 import os
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -115,6 +134,8 @@ ANCHOR_SHIFT_PX = 1.5  # off-plane points corrected on the target image by less 
 ANCHOR_ERROR = 6.0  # ... where their window differs from the target's by less (grey levels)
 BORDER_PX = 12  # points this close to the image border are dropped
 FAILED = (Status.TOO_FEW_POINTS, Status.BAD_HOMOGRAPHY)
+PHI_SOURCES = ("column", "epipoles")  # TrackerOptions.phi_from
+PARALLAX_FLOOR_PX = 6.0  # TrackerOptions.parallax_floor_px (module docstring, "The bearing")
 
 
 @dataclass(frozen=True)
@@ -145,6 +166,14 @@ class TrackerOptions:
         periodic) is adopted, rounded up to whole frame periods [s]; it runs on a worker
         thread meanwhile (0: on the control path, replacing that frame's measurement).  Above
         the detection's cost (about 0.2 s on a 2-core machine), no frame waits for it.
+    parallax_floor_px : float
+        The least median parallax of the tracked off-plane points for the epipoles, and so
+        phi_t, to count as measured on a tracked frame [px] (module docstring, "The
+        bearing"); below it phi_t is held (``PHI_T_HELD``).
+    phi_from : str
+        Where each frame's heading phi comes from (module docstring, "The heading"):
+        ``"column"``, H's first column on every frame (phi_t still from the epipoles), or
+        ``"epipoles"``, the epipoles where they were measured, as the detection path does.
     """
 
     plane_corners: int = 200
@@ -156,6 +185,8 @@ class TrackerOptions:
     parallax_gap: int = 20
     redetect_every: int = 0
     adopt_after_s: float = 0.3
+    parallax_floor_px: float = PARALLAX_FLOOR_PX
+    phi_from: str = "column"
 
     BOUNDS = {
         "plane_corners": (8, 5000),
@@ -167,10 +198,13 @@ class TrackerOptions:
         "parallax_gap": (1, 100_000),
         "redetect_every": (0, 100_000),
         "adopt_after_s": (0.0, 10.0),
+        "parallax_floor_px": (0.0, 1000.0),
     }
 
     def __post_init__(self) -> None:
         require_bounds(self, self.BOUNDS)
+        if self.phi_from not in PHI_SOURCES:
+            raise InputError(f"phi_from must be one of {PHI_SOURCES}, got {self.phi_from!r}")
         if self.window_px % 2 == 0:
             raise InputError(f"window_px must be odd, got {self.window_px}")
         if self.min_inliers > self.plane_corners:
@@ -373,6 +407,13 @@ class PlaneTracker:
         -------
         TrackedFrame
         """
+        tracked = self._measure(image, rng)
+        if self.options.phi_from == "epipoles":
+            return tracked
+        return replace(tracked, measurement=tracked.measurement.with_phi_from_column(self.alpha_x))
+
+    def _measure(self, image: np.ndarray, rng: np.random.Generator | None) -> TrackedFrame:
+        """``measure`` with phi as the detection path gives it."""
         grey = _grey(image, "image")
         if grey.shape != self.target.shape:
             raise InputError(
@@ -691,6 +732,7 @@ class PlaneTracker:
             rms,
             pairs,
             rng,
+            self.options.parallax_floor_px,
         )
         through = np.ones(len(off_target), bool)
         if found is None:  # cannot happen: H was fitted to these corners

@@ -20,7 +20,9 @@ from homovis.experiments.tracking import (  # noqa: E402
     errors,
     errors_along,
     fault_settings,
+    heading_sources_outcome,
     outcome_of,
+    parallax_floor_outcome,
     random_starts,
 )
 from homovis.generated.statuses import Status, TrackState  # noqa: E402
@@ -81,6 +83,25 @@ def test_the_tracker_is_many_times_cheaper_than_detecting_every_frame(tracked_lo
     """Wall time compared within one run (both measured on this machine, same frames)."""
     cost = tracked_loop.front_end["cost_ms"][:, 0]
     assert np.median(cost[1:]) * 10 < cost[0]  # cost[0] is the detection of the first frame
+
+
+def test_the_trackers_heading_from_hs_first_column_beats_the_epipoles_along_an_approach():
+    """One run of ``python -m homovis.experiments.tracking --phi-from`` (2026-12-18): median
+    |phi error| 0.0149 deg from H's first column (the default), 0.0427 deg from the
+    epipoles, whose off-plane points are carried frame to frame (2.9 times; bounds within 2x
+    of those)."""
+    found = heading_sources_outcome()
+    assert found["column"]["all"] <= 0.03, found
+    assert found["epipoles"]["all"] >= 1.5 * found["column"]["all"], found
+
+
+def test_near_the_target_the_tracker_holds_phi_t_where_the_parallax_is_too_small():
+    """One run of ``python -m homovis.experiments.tracking --parallax`` (2026-12-18): within
+    2 m of the target phi_t's p90 error was 2.99 deg without a parallax floor and 0.57 deg with
+    the default 6 px, on 70 of 304 frames (the issue's p90 target: 0.9 deg)."""
+    (found,) = parallax_floor_outcome((TrackerOptions().parallax_floor_px,))
+    assert found["near_p90_deg"] <= 0.9, found
+    assert 35 <= found["near_measured"] <= 140, found
 
 
 @pytest.mark.parametrize("kind", sorted(FAULT_DURATIONS_S))
