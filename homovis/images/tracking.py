@@ -28,11 +28,12 @@ an H is ``LOST``: its measurement says so (``too_few_points`` or ``bad_homograph
 next frame detects again.
 
 Two re-detections are wanted while the plane is still tracked: the off-plane points being
-lost while the last detection had parallax (fewer than ``PARALLAX_MARGIN`` times what the
-epipoles need), at most once every ``parallax_gap`` frames; and optionally every
-``redetect_every`` frames.  With ``adopt_after_s`` > 0 (the default) they run **off the
-control path**.  The frame is tracked and measured as usual (``TRACKED``, with the cause
-set), and the detection of that frame runs on a worker thread.  ``adopt_after_s`` later (a
+lost (fewer than ``PARALLAX_MARGIN`` times what the epipoles need), at most once every
+``parallax_gap`` frames, or every ``NO_PARALLAX_RETRY_GAPS`` times that after a detection
+that found no parallax; and optionally every ``redetect_every`` frames.  With
+``adopt_after_s`` > 0 (the default) they run **off the control path**.  The frame is
+tracked and measured as usual (``TRACKED``, with the cause set), and the detection of that
+frame runs on a worker thread.  ``adopt_after_s`` later (a
 whole number of frame periods, ``PlaneTracker.adopt_frames``) the tracker adopts it
 (``adopted``): its off-plane points, carried from the detected frame into the current one by
 Lucas-Kanade seeded where the plane's motion between the two frames puts them; and its plane
@@ -130,6 +131,9 @@ REJECT_PX = 2.0  # a corner this far off the corrected H is left out for a while
 # parallax is being lost, detect again before phi_t must be held.
 PARALLAX_MARGIN = 2.0
 MIN_PARALLAX_POINTS = 8  # a detection with twice this many parallax matches had parallax
+# After a detection without parallax, detect again for it this many parallax gaps later (the
+# scene's off-plane parts grow as the robot nears them).
+NO_PARALLAX_RETRY_GAPS = 5
 ANCHOR_SHIFT_PX = 1.5  # off-plane points corrected on the target image by less than this ...
 ANCHOR_ERROR = 6.0  # ... where their window differs from the target's by less (grey levels)
 BORDER_PX = 12  # points this close to the image border are dropped
@@ -578,17 +582,15 @@ class PlaneTracker:
     def _wanted(
         self, inliers: int, offplane: int, had_parallax: bool, state: _Track, periodic: bool
     ) -> RedetectCause:
-        """Whether a tracked frame wants a re-detection: its off-plane points lost while the
-        last detection had parallax (at most once every ``parallax_gap`` frames), or the
-        periodic one; none while one is running in the background."""
+        """Whether a tracked frame wants a re-detection: its off-plane points lost (at most
+        once every ``parallax_gap`` frames, or ``NO_PARALLAX_RETRY_GAPS`` times that after a
+        detection without parallax), or the periodic one; none while one is running in the
+        background."""
         if self._pending is not None:
             return RedetectCause.NONE
         needed = max(MIN_PARALLAX_MATCHES, MIN_PARALLAX_FRACTION * (inliers + offplane))
-        if (
-            offplane < PARALLAX_MARGIN * needed
-            and had_parallax
-            and state.since_detection + 1 >= self.options.parallax_gap
-        ):
+        gap = self.options.parallax_gap * (1 if had_parallax else NO_PARALLAX_RETRY_GAPS)
+        if offplane < PARALLAX_MARGIN * needed and state.since_detection + 1 >= gap:
             return RedetectCause.PARALLAX
         return RedetectCause.PERIODIC if periodic else RedetectCause.NONE
 

@@ -119,6 +119,29 @@ def test_a_fault_is_reported_and_tracking_is_back_within_a_second(kind):
     assert np.nanmedian(h13) < 3 * TARGETS["h13_px"], np.nanmedian(h13)
 
 
+def test_after_a_detection_without_parallax_the_tracker_still_tries_again_later():
+    """Before, only a detection that had found parallax led to another for lost parallax: in
+    the paper's law's loop from (-10, -25, -5 deg) with noise seed 3 the tracker kept 10
+    off-plane points from 21 m on, phi_t was held for the remaining 130 s, and the loop ended
+    2.29 m off (1.9 cm with the retry)."""
+    from types import SimpleNamespace
+
+    from homovis.generated.statuses import RedetectCause
+    from homovis.images.tracking import NO_PARALLAX_RETRY_GAPS
+
+    target = render(WORLD, CAMERA, np.zeros(3), grayscale=True)
+    tracker = PlaneTracker(target, CAMERA.alpha_x, options=TrackerOptions(parallax_gap=2))
+    retry = 2 * NO_PARALLAX_RETRY_GAPS
+
+    def wanted(had_parallax: bool, frames_since: int) -> RedetectCause:
+        state = SimpleNamespace(since_detection=frames_since - 1)
+        return tracker._wanted(180, 10, had_parallax, state, periodic=False)
+
+    assert wanted(True, 2) == RedetectCause.PARALLAX
+    assert wanted(False, retry - 1) == RedetectCause.NONE
+    assert wanted(False, retry) == RedetectCause.PARALLAX
+
+
 def test_the_tracker_counts_what_it_decides():
     target = render(WORLD, CAMERA, np.zeros(3), grayscale=True)
     tracker = PlaneTracker(target, CAMERA.alpha_x)
