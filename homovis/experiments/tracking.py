@@ -10,8 +10,8 @@ still for 60 s); ``--faults`` prints only the fault table (about 5 minutes), ``-
 only the last three (about 8 minutes), ``--random`` only the thirty random starts (about 15
 minutes), ``--paper`` only the paper's four starts in both timing modes.  ``--seeds`` (not in
 the default run; about 25 minutes) closes each law from each of the paper's starts with noise
-seeds 0-6, once with re-detections in the background and once on the control path
-(``TrackerOptions.adopt_after_s`` 0.3 s and 0), and prints the final errors.  ``--phi-from``
+seeds 0-6 with the default tracker, and the paper's law once more without the parallax floor
+(``TrackerOptions.parallax_floor_px`` 0), and prints the final errors.  ``--phi-from``
 (about 15 s) compares the two sources of the tracker's heading along one approach;
 ``--parallax`` (about two minutes) measures phi_t along three approaches with each parallax
 floor.
@@ -502,7 +502,7 @@ def _paper_table() -> None:
 
 
 def seeded_errors_cm(
-    controller: str, start: np.ndarray, seeds: int, adopt_after_s: float
+    controller: str, start: np.ndarray, seeds: int, tracker: TrackerOptions
 ) -> np.ndarray:
     """Final position errors of one law's rendered loops from one start, one per noise seed.
 
@@ -513,8 +513,8 @@ def seeded_errors_cm(
         (3,) x [m], z [m], phi [rad].
     seeds : int
         Noise seeds 0 to seeds - 1, each its own run.
-    adopt_after_s : float
-        The tracker's ``adopt_after_s`` [s] (0: re-detections on the control path).
+    tracker : TrackerOptions
+        The tracker's options.
 
     Returns
     -------
@@ -526,31 +526,34 @@ def seeded_errors_cm(
         controller=chosen,
         measurement="rendered",
         duration_s=chosen.default_duration_s,
-        tracker=TrackerOptions(adopt_after_s=adopt_after_s),
+        tracker=tracker,
     )
     runs = [simulate(start, settings, seeds=(seed,)) for seed in range(seeds)]
     return np.array([run.final_position_error_m[0] * 100 for run in runs])
 
 
+SEEDED_CASES = (  # (law, the tracker's options, as the table names them)
+    ("extended", TrackerOptions(), "default"),
+    ("published", TrackerOptions(), "default"),
+    ("published", TrackerOptions(parallax_floor_px=0.0), "floor 0"),
+)
+
+
 def _seeds_table(seeds: int = 7) -> None:
     print(
-        "\n| controller | re-detections | start | final errors, seeds 0-6 [cm] | median |"
+        f"\n| law | tracker | start | final errors, seeds 0-{seeds - 1} [cm] | median |"
         "\n|---|---|---|---|---|"
     )
-    cases = [(c, a) for c in ("published", "extended") for a in (0.3, 0.0)]
-    for controller, adopt_after_s in tqdm(cases, desc="laws and modes"):
-        where = "background" if adopt_after_s else "control path"
+    for controller, tracker, name in tqdm(SEEDED_CASES, desc="laws and trackers"):
         everything = []
         for start in loops.starts_array(loops.PAPER_STARTS):
-            found = seeded_errors_cm(controller, start, seeds, adopt_after_s)
+            found = seeded_errors_cm(controller, start, seeds, tracker)
             everything.append(found)
             listed = " ".join(f"{e:.2f}" for e in found)
             place = f"({start[0]:g}, {start[1]:g}, {np.degrees(start[2]):.0f} deg)"
-            print(f"| {controller} | {where} | {place} | {listed} | {np.median(found):.2f} |")
+            print(f"| {controller} | {name} | {place} | {listed} | {np.median(found):.2f} |")
         pooled = np.concatenate(everything)
-        print(
-            f"| {controller} | {where} | all | max {pooled.max():.2f} | {np.median(pooled):.2f} |"
-        )
+        print(f"| {controller} | {name} | all | max {pooled.max():.2f} | {np.median(pooled):.2f} |")
 
 
 def _random_line() -> None:
@@ -668,7 +671,7 @@ def main(argv: list[str] | None = None) -> None:
         "--seeds",
         action="store_true",
         help="only (not in the default run) the paper's starts with noise seeds 0-6, "
-        "re-detections in the background and on the control path",
+        "both laws with the default tracker and the paper's law without the parallax floor",
     )
     only.add_argument(
         "--phi-from",
