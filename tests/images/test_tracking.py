@@ -152,6 +152,7 @@ def test_the_tracker_counts_what_it_decides():
     assert record["track_state"] == "tracked" and record["redetections"] == 0
     assert record["inliers"] >= TrackerOptions().min_inliers and record["residual_px"] < 0.5
     assert record["status"] == "ok" and record["offplane_points"] > 8
+    assert record["angles_from"] == "homography_and_epipoles"  # phi from H, phi_t from e
 
 
 def test_a_real_time_run_drops_the_frames_that_arrive_while_the_front_end_is_busy():
