@@ -9,8 +9,9 @@ then times a 1000-frame loop, replays it through the detection path and holds th
 still for 60 s); ``--faults`` prints only the fault table (about 5 minutes), ``--drift``
 only the last three (about 8 minutes), ``--random`` only the thirty random starts (about 15
 minutes), ``--paper`` only the paper's four starts in both timing modes.  ``--seeds`` (not in
-the default run; about 25 minutes) closes each law from each of the paper's starts with noise
-seeds 0-6 with the default tracker, and the paper's law once more without the parallax floor
+the default run; about 35 minutes) closes each law from each of the paper's starts with noise
+seeds 0-6 with the default tracker and with re-detections on the control path
+(``TrackerOptions.adopt_after_s`` 0), and the paper's law once more without the parallax floor
 (``TrackerOptions.parallax_floor_px`` 0), and prints the final errors.  ``--phi-from``
 (about 15 s) compares the two sources of the tracker's heading along one approach;
 ``--parallax`` (about two minutes) measures phi_t along three approaches with each parallax
@@ -536,6 +537,8 @@ SEEDED_CASES = (  # (law, the tracker's options, as the table names them)
     ("extended", TrackerOptions(), "default"),
     ("published", TrackerOptions(), "default"),
     ("published", TrackerOptions(parallax_floor_px=0.0), "floor 0"),
+    ("extended", TrackerOptions(adopt_after_s=0.0), "control path"),
+    ("published", TrackerOptions(adopt_after_s=0.0), "control path"),
 )
 
 
@@ -670,8 +673,9 @@ def main(argv: list[str] | None = None) -> None:
     only.add_argument(
         "--seeds",
         action="store_true",
-        help="only (not in the default run) the paper's starts with noise seeds 0-6, "
-        "both laws with the default tracker and the paper's law without the parallax floor",
+        help="only (not in the default run) the paper's starts with noise seeds 0-6: both "
+        "laws with the default tracker and on the control path, the paper's law without the "
+        "parallax floor",
     )
     only.add_argument(
         "--phi-from",
