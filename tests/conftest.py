@@ -1,6 +1,11 @@
-"""Shared fixtures: random points in the paper's field of work."""
+"""Shared fixtures: random points in the paper's field of work, the command line run in the
+test's own process."""
 
 from __future__ import annotations
+
+import contextlib
+import io
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
@@ -99,6 +104,27 @@ def sample(names, n, seed):
 @pytest.fixture
 def field_sample():
     return sample
+
+
+def _run_homovis(argv: Sequence[str]) -> tuple[int, str]:
+    """The exit code of ``homovis ARGV`` run through ``main`` in this process and what it wrote
+    to standard error (standard output is dropped); any exception other than argparse's
+    SystemExit propagates (a traceback: the test fails)."""
+    from homovis.cli.main import main
+
+    error = io.StringIO()
+    with contextlib.redirect_stderr(error), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = main(list(argv))
+        except SystemExit as stop:
+            code = stop.code if isinstance(stop.code, int) else 2
+    return code, error.getvalue()
+
+
+@pytest.fixture(scope="session")
+def run_homovis():
+    """``homovis ARGV`` in this process: (exit code, standard error)."""
+    return _run_homovis
 
 
 # The longest files first.  With two workers the long studies then start at once and the short

@@ -9,7 +9,6 @@ work; a sample of the valid ``simulate`` ones also runs end to end, for at most 
 from __future__ import annotations
 
 import contextlib
-import io
 import json
 import math
 from dataclasses import fields
@@ -22,7 +21,6 @@ from hypothesis import strategies as st
 from PIL import Image
 
 from homovis.cli.boundary import EXIT_CODES
-from homovis.cli.main import main
 from homovis.controllers.interface import supported_vehicles
 from homovis.controllers.registry import controller_names, make_controller
 from homovis.core.validation import InputError
@@ -52,20 +50,8 @@ TOKENS = st.one_of(
 )
 
 
-def _run(argv: list[str]) -> tuple[int, str]:
-    """The exit code of ``homovis ARGV`` and what it wrote to standard error; any exception
-    other than argparse's SystemExit propagates (a traceback: the test fails)."""
-    error = io.StringIO()
-    with contextlib.redirect_stderr(error), contextlib.redirect_stdout(io.StringIO()):
-        try:
-            code = main(argv)
-        except SystemExit as stop:
-            code = stop.code if isinstance(stop.code, int) else 2
-    return code, error.getvalue()
-
-
-def _check(command: str, argv: list[str]) -> int:
-    code, error = _run(argv)
+def _check(run_homovis, command: str, argv: list[str]) -> int:
+    code, error = run_homovis(argv)
     assert code in set(EXIT_CODES[command].values()), (argv, code, error)
     if code == 2:  # bad input: one line, no traceback
         lines = error.strip().splitlines()
@@ -171,9 +157,9 @@ def _simulate_arguments(files):
 
 @FUZZ
 @given(data=st.data())
-def test_simulate_arguments(files, data):
+def test_simulate_arguments(files, run_homovis, data):
     argv = data.draw(_simulate_arguments(files))
-    _check("simulate", [*argv, "--validate"])
+    _check(run_homovis, "simulate", [*argv, "--validate"])
 
 
 @settings(FUZZ, max_examples=END_TO_END)
@@ -183,17 +169,17 @@ def test_simulate_arguments(files, data):
     measurement=st.sampled_from(["exact", "image"]),
     noise=st.floats(0.0, 2.0),
 )
-def test_valid_simulate_examples_also_run(start, controller, measurement, noise):
+def test_valid_simulate_examples_also_run(run_homovis, start, controller, measurement, noise):
     argv = ["simulate", "--start", *map(str, start), "--controller", controller]
     argv += ["--measurement", measurement, "--noise", str(noise), "--duration", "2"]
     if "car" in supported_vehicles(make_controller(controller)):
         argv += ["--vehicle", "car"]
-    assert _check("simulate", argv) == 0
+    assert _check(run_homovis, "simulate", argv) == 0
 
 
 @FUZZ
 @given(data=st.data())
-def test_measure_arguments(files, data):
+def test_measure_arguments(files, run_homovis, data):
     images = _paths(files, "a.png", "b.png", "small.png", "not_an_image.png", "x.json")
     options = {
         "--alpha-x": _values(),
@@ -207,12 +193,12 @@ def test_measure_arguments(files, data):
         "--plot": st.sampled_from(["m.png", "m.xyz"]).map(lambda v: [v]),
     }
     argv = ["measure", data.draw(images), data.draw(images), *data.draw(_options(options))]
-    _check("measure", [*argv, "--validate"])
+    _check(run_homovis, "measure", [*argv, "--validate"])
 
 
 @FUZZ
 @given(data=st.data())
-def test_track_arguments(files, data):
+def test_track_arguments(files, run_homovis, data):
     images = _paths(files, "a.png", "small.png", "not_an_image.png", "broken.mcap")
     sources = _paths(
         files, "frames", "empty", "broken.avi", "broken_bag", "broken.mcap", "a.png", "x.json"
@@ -236,12 +222,12 @@ def test_track_arguments(files, data):
         ),
     }
     argv = ["track", data.draw(images), data.draw(sources), *data.draw(_options(options))]
-    _check("track", [*argv, "--validate"])
+    _check(run_homovis, "track", [*argv, "--validate"])
 
 
 @FUZZ
 @given(data=st.data())
-def test_reproduce_and_notebooks_arguments(files, data):
+def test_reproduce_and_notebooks_arguments(files, run_homovis, data):
     out = _paths(files, "out", "a.png", "x.json").map(lambda v: [v])
     names = st.lists(st.one_of(st.sampled_from(controller_names()), TOKENS), max_size=3)
     reproduce = {
@@ -253,7 +239,7 @@ def test_reproduce_and_notebooks_arguments(files, data):
     notebooks = {"--html": out, "--small": st.just([])}
     command = data.draw(st.sampled_from(["reproduce", "notebooks"]))
     argv = [command, *data.draw(_options(reproduce if command == "reproduce" else notebooks))]
-    _check(command, [*argv, "--validate"])
+    _check(run_homovis, command, [*argv, "--validate"])
 
 
 def _mutated(record: dict, data) -> dict:
@@ -272,7 +258,7 @@ def _mutated(record: dict, data) -> dict:
 
 @FUZZ
 @given(data=st.data())
-def test_settings_records(files, data):
+def test_settings_records(files, run_homovis, data):
     base = json.loads(json.dumps(SimulationSettings().describe(), default=str))
     record = _mutated(base, data)
     if data.draw(st.booleans()) and isinstance(record.get("controller"), dict):
@@ -282,7 +268,7 @@ def test_settings_records(files, data):
     path = files["out"] / "fuzzed.json"
     path.write_text(json.dumps(record, allow_nan=True))
     argv = ["simulate", "--start", "-5", "-15", "5", "--settings", str(path), "--validate"]
-    _check("simulate", argv)
+    _check(run_homovis, "simulate", argv)
 
 
 @FUZZ

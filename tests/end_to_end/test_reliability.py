@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import math
 import re
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -109,20 +106,9 @@ def _readme_table(heading: str) -> dict[str, str]:
     return rows
 
 
-def _run_in_this_process(arguments: Sequence[str]) -> tuple[int, str]:
-    """``homovis ARGUMENTS`` through ``main`` here: (exit code, standard error)."""
-    stderr = io.StringIO()
-    with contextlib.redirect_stderr(stderr):
-        try:
-            code = main(list(arguments))
-        except SystemExit as exit_:  # argparse's errors
-            code = int(exit_.code or 0)
-    return code, stderr.getvalue()
-
-
-def test_every_documented_bad_input_gives_the_documented_error():
+def test_every_documented_bad_input_gives_the_documented_error(run_homovis):
     documented = _readme_table("Bad input")
-    observed = dict(bad_input_cases(run_cli=_run_in_this_process))
+    observed = dict(bad_input_cases(run_cli=run_homovis))
     assert observed == documented
     for behaviour in observed.values():
         assert behaviour.startswith(("`InputError`", "exit 2, 1 line"))
@@ -133,10 +119,10 @@ def test_every_documented_bad_input_gives_the_documented_error():
     [("simulate", "--start", "1", "2"), ("simulate", "--start", "-5", "-15", "5", "--noise", "-1")],
     ids=["argparse", "InputError"],
 )
-def test_the_cli_gives_the_same_error_in_a_new_process_as_in_this_one(arguments):
+def test_the_cli_gives_the_same_error_in_a_new_process_as_in_this_one(arguments, run_homovis):
     """The table above is checked in this process; the documented table comes from new
     processes (``python -m homovis.experiments.faults``): both must say the same."""
-    assert run_in_a_new_process(arguments) == _run_in_this_process(arguments)
+    assert run_in_a_new_process(arguments) == run_homovis(arguments)
 
 
 def test_a_bug_in_the_cli_is_not_reported_as_bad_input(monkeypatch):
