@@ -36,7 +36,7 @@ from homovis.controllers.interface import (
 )
 from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.controllers.trajectories import AFTER_T2, DesiredTrajectories, TrajectoryOptions
-from homovis.core.validation import InputError, require_bounds, require_offset
+from homovis.core.validation import InputError, require_bounds, require_choice, require_offset
 from homovis.generated.statuses import STOPPING, Status
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
 from homovis.model.scene import DEFAULT_PLANE_DISTANCE_M, DEFAULT_PLANE_NORMAL_Z
@@ -107,8 +107,7 @@ class Controller:
     }
 
     def __post_init__(self) -> None:
-        if self.law not in CONTROL_LAWS:
-            raise InputError(f"law must be one of {sorted(CONTROL_LAWS)}, got {self.law!r}")
+        require_choice("law", self.law, sorted(CONTROL_LAWS))
         require_bounds(self, self.BOUNDS)
         if self.camera_offset is not None:
             offset = require_offset("camera_offset", self.camera_offset)

@@ -41,7 +41,7 @@ from homovis.controllers.interface import (
 from homovis.controllers.near_goal import NearGoalManoeuvre, checked_manoeuvre, pose_from_frame
 from homovis.core.angles import wrap_angle
 from homovis.core.compiled import field_vector
-from homovis.core.validation import InputError, require_bounds, require_finite
+from homovis.core.validation import InputError, require_bounds, require_choice, require_finite
 from homovis.generated import baselines, offset
 from homovis.generated.statuses import Status
 from homovis.model.camera import ALPHA_X_BOUND_PX, DEFAULT_ALPHA_X_PX
@@ -106,8 +106,7 @@ class PoseRegulator:
     }
 
     def __post_init__(self) -> None:
-        if self.source not in SOURCES:
-            raise InputError(f"source must be one of {sorted(SOURCES)}, got {self.source!r}")
+        require_choice("source", self.source, sorted(SOURCES))
         require_bounds(self, self.BOUNDS)
         normal = require_finite("plane_normal", self.plane_normal)
         if normal.shape != (3,) or not math.isclose(float(np.linalg.norm(normal)), 1.0):

@@ -31,7 +31,7 @@ from homovis.controllers.interface import ControllerSettings
 from homovis.controllers.paper_law import Controller
 from homovis.controllers.pose_regulation import SOURCES, PoseRegulator
 from homovis.controllers.reeds_shepp import ReedsSheppOracle
-from homovis.core.validation import InputError, require_known_fields
+from homovis.core.validation import InputError, require_choice, require_known_fields
 
 ENTRY_POINT_GROUP = "homovis.controllers"
 
@@ -197,6 +197,4 @@ def is_registered(controller: object) -> bool:
 
 def _entry(name: object) -> Registered:
     entries = registered()
-    if not isinstance(name, str) or name not in entries:
-        raise InputError(f"controller must be one of {sorted(entries)}, got {name!r}")
-    return entries[name]
+    return entries[require_choice("controller", name, sorted(entries))]

@@ -26,7 +26,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from homovis.core.backends import argument_names, call_named
-from homovis.core.validation import InputError, require_bounds, require_positive
+from homovis.core.validation import InputError, require_bounds, require_choice, require_positive
 from homovis.generated import trajectories as formulas
 from homovis.generated.phase_logic import PHASES
 
@@ -74,10 +74,8 @@ class TrajectoryOptions:
         require_bounds(self, self.BOUNDS)
         if not self.T2 > self.T1:
             raise InputError(f"T2 must be > T1 = {self.T1}, got {self.T2!r}")
-        if self.g_t_source not in G_T_SOURCES:
-            raise InputError(f"g_t_source must be one of {G_T_SOURCES}, got {self.g_t_source!r}")
-        if self.phi_t_rate not in PHI_T_RATES:
-            raise InputError(f"phi_t_rate must be one of {PHI_T_RATES}, got {self.phi_t_rate!r}")
+        require_choice("g_t_source", self.g_t_source, G_T_SOURCES)
+        require_choice("phi_t_rate", self.phi_t_rate, PHI_T_RATES)
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from homovis.core.validation import InputError
+from homovis.core.validation import InputError, require_choice
 
 # Appending a purpose leaves the streams before it unchanged (SeedSequence children by index).
 PURPOSES = (
@@ -160,8 +160,7 @@ class FrameDraws:
     def __init__(
         self, generators: list[np.random.Generator], kind: str, shape: tuple[int, ...]
     ) -> None:
-        if kind not in KINDS:
-            raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+        require_choice("kind", kind, KINDS)
         self.generators, self.kind, self.shape = generators, kind, tuple(shape)
         per_frame = max(1, len(generators) * int(np.prod(self.shape, dtype=int)))
         self.block = int(np.clip(BLOCK_NUMBERS // per_frame, 1, BLOCK_FRAMES))

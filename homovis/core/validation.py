@@ -192,6 +192,34 @@ def require_within(name: str, value: Any, bound: tuple[float, float]) -> float |
     return require_in_range(name, value, low, high)
 
 
+def require_choice(name: str, value: Any, allowed: list[str] | tuple[str, ...]) -> str:
+    """One of a fixed set of names.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : object
+        What was given.
+    allowed : list of str or tuple of str
+        The names accepted, shown in the message as given (sort a set or a dict's keys first).
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not one of ``allowed``; the message names the parameter, the names
+        allowed and the value given.
+    """
+    if not isinstance(value, str) or value not in allowed:
+        raise InputError(f"{name} must be one of {allowed}, got {value!r}")
+    return value
+
+
 def require_bounds(
     settings: Any, bounds: dict[str, tuple[float, float]], optional: tuple[str, ...] = ()
 ) -> None:

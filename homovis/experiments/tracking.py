@@ -28,6 +28,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from homovis.controllers.registry import make_controller
+from homovis.core.validation import require_choice
 from homovis.experiments import closed_loop as loops
 from homovis.experiments.attraction import scene_in_view
 from homovis.generated.statuses import Status, TrackState
@@ -180,8 +181,7 @@ def fault_outcome(kind: str, controller: str, duration_s: float = FAULT_RUN_S) -
     -------
     FaultOutcome
     """
-    if kind not in FAULT_KINDS:
-        raise ValueError(f"kind must be one of {FAULT_KINDS}")
+    require_choice("kind", kind, FAULT_KINDS)
     result = simulate(np.asarray(loops.FIG4_START), fault_settings(kind, controller, duration_s))
     return outcome_of(result, kind, controller)
 

@@ -30,7 +30,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from homovis.core.validation import InputError
+from homovis.core.validation import InputError, require_choice
 from homovis.images.rendering import PixelMap
 from homovis.model.camera import ALPHA_X_BOUND_PX, Camera
 
@@ -344,10 +344,7 @@ def _from_ros(path: Path) -> Lens:
         )
     K = _ros_matrix(data, "camera_matrix", path)
     model = data.get("distortion_model", "plumb_bob")
-    if model not in DISTORTION_MODELS:
-        raise InputError(
-            f"{path}: distortion_model must be one of {sorted(DISTORTION_MODELS)}, got {model!r}"
-        )
+    require_choice(f"{path}: distortion_model", model, sorted(DISTORTION_MODELS))
     distortion = tuple(_ros_matrix(data, "distortion_coefficients", path).ravel())
     if len(distortion) not in DISTORTION_MODELS[model]:
         raise InputError(

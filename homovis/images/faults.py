@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from homovis.core.validation import InputError, require_within
+from homovis.core.validation import InputError, require_choice, require_within
 
 FAULT_KINDS = ("occlusion", "black", "brightness", "blur", "yaw_jump")
 IMAGE_FAULTS = FAULT_KINDS[:4]
@@ -50,8 +50,7 @@ class Fault:
     duration_s: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.kind not in FAULT_KINDS:
-            raise InputError(f"fault kind must be one of {FAULT_KINDS}, got {self.kind!r}")
+        require_choice("fault kind", self.kind, FAULT_KINDS)
         require_within("fault start_s", self.start_s, TIME_BOUND_S)
         require_within("fault duration_s", self.duration_s, TIME_BOUND_S)
 

@@ -47,7 +47,13 @@ import cv2
 import numpy as np
 
 from homovis.core.angles import phi_from_homography
-from homovis.core.validation import InputError, require_count, require_in_range, require_positive
+from homovis.core.validation import (
+    InputError,
+    require_choice,
+    require_count,
+    require_in_range,
+    require_positive,
+)
 from homovis.generated.statuses import Status
 from homovis.images.plane_alignment import (
     COUNT_SHIFT_PX,
@@ -318,8 +324,7 @@ def detect(
     Features
     """
     grey = _grey(image, "image")
-    if detector not in detectors():
-        raise InputError(f"detector must be one of {detectors()} (this OpenCV), got {detector!r}")
+    require_choice("detector (this OpenCV's)", detector, detectors())
     limit = require_count("max_features", max_features, 8)
     create = getattr(cv2, f"{detector.upper()}_create")
     if detector == "sift":

@@ -85,7 +85,7 @@ from dataclasses import dataclass, field, replace
 import cv2
 import numpy as np
 
-from homovis.core.validation import InputError, require_bounds, require_positive
+from homovis.core.validation import InputError, require_bounds, require_choice, require_positive
 from homovis.generated.statuses import RedetectCause, Status, TrackState
 from homovis.images.pair import (
     DEFAULT_PLANE_THRESHOLD_PX,
@@ -207,8 +207,7 @@ class TrackerOptions:
 
     def __post_init__(self) -> None:
         require_bounds(self, self.BOUNDS)
-        if self.phi_from not in PHI_SOURCES:
-            raise InputError(f"phi_from must be one of {PHI_SOURCES}, got {self.phi_from!r}")
+        require_choice("phi_from", self.phi_from, PHI_SOURCES)
         if self.window_px % 2 == 0:
             raise InputError(f"window_px must be odd, got {self.window_px}")
         if self.min_inliers > self.plane_corners:

@@ -19,7 +19,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from homovis.core.validation import InputError, require_bounds
+from homovis.core.validation import require_bounds, require_choice
 from homovis.generated import car
 
 VEHICLES = ("unicycle", "car")
@@ -51,8 +51,7 @@ class Vehicle:
     }
 
     def __post_init__(self) -> None:
-        if self.kind not in VEHICLES:
-            raise InputError(f"vehicle must be one of {VEHICLES}, got {self.kind!r}")
+        require_choice("vehicle", self.kind, VEHICLES)
         require_bounds(self, self.BOUNDS)
 
     @property

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from homovis import generated
-from homovis.core.validation import InputError
+from homovis.core.validation import require_choice
 
 # The worlds simulated: the models with the camera on the axle (no model constants).
 WORLDS = tuple(name for name, constants in generated.MODEL_PARAMETERS.items() if not constants)
@@ -43,8 +43,7 @@ def step(world: str, pose: np.ndarray, v: np.ndarray, omega: np.ndarray, dt: flo
     numpy.ndarray
         (..., 3) the new poses.
     """
-    if world not in WORLDS:
-        raise InputError(f"world must be one of {WORLDS}, got {world!r}")
+    require_choice("world", world, WORLDS)
     half_turn = 0.5 * omega * dt
     mid_heading = pose[..., 2] + half_turn
     x_dot, z_dot, phi_dot = generated.MODELS[world].state_derivative(

@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from homovis.core.validation import InputError
+from homovis.core.validation import InputError, require_choice
 from homovis.generated import extended as derived_extended
 from homovis.generated import observer as derived
 from homovis.generated.statuses import Status
@@ -402,8 +402,7 @@ def require_observer_settings(
         For an unknown observer, or ``ekf`` with another world than ``rigid``, a camera
         offset, latency or real time.
     """
-    if observer not in OBSERVERS:
-        raise InputError(f"observer must be one of {OBSERVERS}, got {observer!r}")
+    require_choice("observer", observer, OBSERVERS)
     if observer == "none":
         return
     if world != "rigid" or tuple(camera_offset) != (0.0, 0.0) or latency or realtime:

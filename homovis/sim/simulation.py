@@ -34,6 +34,7 @@ from homovis.core.streams import RunStreams, require_seeds
 from homovis.core.validation import (
     InputError,
     require_bounds,
+    require_choice,
     require_finite,
     require_in_range,
     require_offset,
@@ -199,12 +200,9 @@ class SimulationSettings:
                 f"controller must be a registered controller's settings ({controller_names()}), "
                 f"got {self.controller!r}"
             )
-        if self.world not in WORLDS:
-            raise InputError(f"world must be one of {WORLDS}, got {self.world!r}")
-        if self.measurement not in MEASUREMENTS:
-            raise InputError(f"measurement must be one of {MEASUREMENTS}, got {self.measurement!r}")
-        if self.front_end not in FRONT_ENDS:
-            raise InputError(f"front_end must be one of {FRONT_ENDS}, got {self.front_end!r}")
+        require_choice("world", self.world, WORLDS)
+        require_choice("measurement", self.measurement, MEASUREMENTS)
+        require_choice("front_end", self.front_end, FRONT_ENDS)
         if not isinstance(self.realtime, bool):
             raise InputError(f"realtime must be True or False, got {self.realtime!r}")
         if self.realtime and self.latency_frames:
@@ -248,8 +246,7 @@ class SimulationSettings:
         if self.vehicle.kind == "car" and self.world != "rigid":
             raise InputError("a car moves by the rigid model: world must be 'rigid'")
         require_supported_vehicle(self.controller, self.vehicle)
-        if self.estimator not in ESTIMATORS:
-            raise InputError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+        require_choice("estimator", self.estimator, ESTIMATORS)
         frames = self.bad_frames
         if not isinstance(frames, tuple) or not all(
             isinstance(k, (int, np.integer)) and not isinstance(k, bool) and k >= 0 for k in frames

@@ -23,7 +23,7 @@ from typing import ClassVar
 import numpy as np
 
 from homovis.core.compiled import kernel_array
-from homovis.core.validation import InputError, require_bounds, require_positive
+from homovis.core.validation import InputError, require_bounds, require_choice, require_positive
 from homovis.model.views import View
 from homovis.vision import kernels
 from homovis.vision.epipoles import (
@@ -140,8 +140,7 @@ class FrontEndOptions:
     }
 
     def __post_init__(self) -> None:
-        if self.estimator not in ESTIMATORS:
-            raise InputError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+        require_choice("estimator", self.estimator, ESTIMATORS)
         require_bounds(self, self.BOUNDS)
 
     def kernel_thresholds(self) -> tuple[float, float, float, float]:

@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 from homovis.core.compiled import kernel_array
-from homovis.core.validation import InputError, require_points
+from homovis.core.validation import InputError, require_choice, require_points
 from homovis.vision import kernels
 from homovis.vision.kernels import H22_TOLERANCE
 
@@ -224,8 +224,7 @@ def _opencv_fit(
     confidence: float,
 ) -> tuple[np.ndarray, np.ndarray]:
     """OpenCV's robust H and its inliers (n,) bool for one frame (points (n, 2))."""
-    if method not in ROBUST_METHODS:
-        raise InputError(f"method must be one of {sorted(ROBUST_METHODS)}, got {method!r}")
+    require_choice("method", method, sorted(ROBUST_METHODS))
     p1, p2, _ = matches(target_px, current_px, None)
     if p1.ndim != 2:
         raise InputError(f"robust fits take one frame, shape (n, 2); got {p1.shape}")
