@@ -4,8 +4,12 @@ Python and C.
 A controller's rules are an ordered list of (from, to, condition): each frame, every rule in
 turn moves a run in phase ``from`` whose condition holds to phase ``to``.  Conditions are
 SymPy booleans over measured quantities and thresholds; ``SwitchingRules`` prints them into
-``homovis.generated.<name>`` (``next_phase``, NumPy, vectorized over runs) and into the C
-function ``homovis_<name>_next_phase`` (its template writes the function from ``c_rules``).
+``homovis.generated.<name>`` (``next_phase``, NumPy, vectorized over runs; and
+``next_phase_one_run``, the same rules on one run's scalars, for the compiled kernels) and
+into the C function ``homovis_<name>_next_phase`` (its template writes the function from
+``c_rules``).  A kernel calling the vectorized form under Numba allocates a 0-d array at
+each of its ``where`` calls: about 3 us a run against 4 ns for the scalar form (one run of
+100,000 random runs, 2026-12-24, this 2-core machine).
 """
 
 from __future__ import annotations
@@ -65,7 +69,11 @@ class SwitchingRules:
     def python_module(self, header: str) -> str:
         """``homovis/generated/<name>.py``: the phase numbers and ``next_phase``."""
         numbers = "".join(f"{name.upper()} = {n}\n" for name, n in self.phases.items())
-        exported = (*(name.upper() for name in self.phases), "next_phase")
+        exported = (
+            *(name.upper() for name in self.phases),
+            "next_phase",
+            "next_phase_one_run",
+        )
         return (
             header
             + f'"""The {self.controller} controller\'s switching rules '
@@ -75,6 +83,8 @@ class SwitchingRules:
             + numbers
             + "\n\n"
             + self.python_source()
+            + "\n\n"
+            + self.scalar_source()
         )
 
     def python_source(self) -> str:
@@ -98,6 +108,26 @@ class SwitchingRules:
                 f"    phase = xp.where((phase == {rule.source}) & ({condition}), "
                 f"{rule.target}, phase)"
             )
+        lines.append("    return phase")
+        return "\n".join(lines) + "\n"
+
+    def scalar_source(self) -> str:
+        """``next_phase_one_run``: the same rules, in the same order, on one run's scalars
+        (plain ``if`` statements; what a compiled kernel calls)."""
+        names = ", ".join(s.name for s in self.arguments)
+        lines = [
+            f"def next_phase_one_run(phase, {names}):",
+            '    """``next_phase`` for one run: scalars in, the phase (int) out '
+            f"(derivation/{self.name}.py).",
+            '    """',
+            "    phase = int(phase)",
+        ]
+        for rule in self.rules:
+            condition = _condition(rule.condition, _python_value)
+            lines += [
+                f"    if (phase == {rule.source}) & ({condition}):",
+                f"        phase = {rule.target}",
+            ]
         lines.append("    return phase")
         return "\n".join(lines) + "\n"
 

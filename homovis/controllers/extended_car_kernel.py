@@ -3,13 +3,14 @@ every run's averages, phase switches, manoeuvre count and steering.
 
 The axle's offsets, the switching rules, the line pursuit and the approach speed are the
 generated functions (``homovis.generated.offset.state_from_outputs``,
-``homovis.generated.extended_car_phases.next_phase``, ``homovis.generated.extended_car``),
-compiled as they are (``homovis.core.compiled``); this module adds the loop over runs and the
-bookkeeping of ``ExtendedCarSteering.step`` (the averages, the goal's side with its dead band,
-the halved gain, the creep and the finite-command guard), which keeps its NumPy path as the
-reference.  ``tests/controllers/test_compiled_steps.py`` holds the two to 1e-12 on recorded
-frames.  The settings are one vector (``SETTINGS``: the fields of ``ExtendedCarControl``, then
-the car's and the loop's).
+``homovis.generated.extended_car_phases.next_phase_one_run``,
+``homovis.generated.extended_car``), compiled as they are (``homovis.core.compiled``); this
+module adds the loop over runs and the bookkeeping of ``ExtendedCarSteering.step`` (the
+averages, the goal's side with its dead band, the halved gain, the creep and the finite-command
+guard), which keeps its NumPy path as the reference.
+``tests/controllers/test_compiled_steps.py`` holds the two to 1e-12 on recorded frames. The
+settings are one vector (``SETTINGS``: the fields of ``ExtendedCarControl``, then the car's and
+the loop's).
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ WAITING, APPROACH, BACKOFF = (
 _OK, _NON_FINITE = int(Status.OK), int(Status.NON_FINITE)
 
 _state = jit(offset.state_from_outputs)
-_next_phase = jit(extended_car_phases.next_phase)
+_next_phase = jit(extended_car_phases.next_phase_one_run)
 _steering = jit(extended_car.extended_car_steering)
 _approach_speed = jit(extended_car.extended_car_approach_speed)
 
@@ -77,11 +78,10 @@ def _phase_after(s, phase, averages, z_hat, manoeuvres) -> int:
     """The generated switching rules for one run."""
     z_room = s[ROOM_LENGTHS] / _k_e(s, min(manoeuvres, int(s[ROOM_DOUBLINGS])))
     tries = int(s[MAX_MANOEUVRES]) - manoeuvres
-    switched = _next_phase(
+    return _next_phase(
         phase, averages[0], z_hat, averages[2], z_room, tries, s[Z_CHECK], s[X_OK], s[PHI_OK],
         s[Z_CAP],
     )  # fmt: skip
-    return int(switched.item())
 
 
 @jit

@@ -2,14 +2,14 @@
 every run's phase switches and its phase's bounded command.
 
 The switching rules, the four laws and the bearing read from H are the generated functions
-(``homovis.generated.extended_phases.next_phase``, ``homovis.generated.extended``), compiled as
-they are (``homovis.core.compiled``); this module adds the loop over runs, the choice of the
-phase's law (the offset-aware ones when the settings hold a camera offset), the held axle
-bearing, the one finite-command guard and the saturation of ``ExtendedSteering.step``,
-which keeps its NumPy path as the reference.  ``tests/controllers/test_extended_kernel.py``
-holds the two to 1e-12 on recorded frames.  The settings are one vector (``SETTINGS``, the
-fields of ``ExtendedControl`` in that order, ``omega_f``, ``omega_c``, ``curvature_max``,
-``l_x`` and ``l_z`` included).
+(``homovis.generated.extended_phases.next_phase_one_run``, ``homovis.generated.extended``),
+compiled as they are (``homovis.core.compiled``); this module adds the loop over runs, the
+choice of the phase's law (the offset-aware ones when the settings hold a camera offset), the
+held axle bearing, the one finite-command guard and the saturation of
+``ExtendedSteering.step``, which keeps its NumPy path as the reference.
+``tests/controllers/test_compiled_steps.py`` holds the two to 1e-12 on recorded frames. The
+settings are one vector (``SETTINGS``, the fields of ``ExtendedControl`` in that order,
+``omega_f``, ``omega_c``, ``curvature_max``, ``l_x`` and ``l_z`` included).
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ SATURATED = 1.0 + 1e-12  # a scale above this counts as saturated (as ``Extended
 
 _offsets = jit(extended.offsets_from_entries)
 _bearing_from_h = jit(extended.bearing_from_entries)
-_next_phase = jit(extended_phases.next_phase)
+_next_phase = jit(extended_phases.next_phase_one_run)
 _cross = jit(extended.extended_cross)
 _home = jit(extended.extended_home)
 _final = jit(extended.extended_final)
@@ -87,11 +87,10 @@ _OK, _NON_FINITE = int(Status.OK), int(Status.NON_FINITE)
 def _phase_after(s: np.ndarray, phase: int, h13: float, phi_t: float, z_hat: float,
                  x_hat: float) -> int:  # fmt: skip
     """The generated switching rules for one run."""
-    switched = _next_phase(
+    return _next_phase(
         phase, h13, phi_t, z_hat, x_hat, s[HOME_AHEAD], s[HOME_BEHIND], s[ABORT], s[Z_FINAL],
         s[H13_FINAL], s[Z_CAP], s[Z_ROOM], s[X_ALIGN], s[Z_SETTLE],
     )  # fmt: skip
-    return int(switched.item())
 
 
 @jit

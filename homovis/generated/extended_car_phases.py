@@ -5,7 +5,7 @@
 
 import numpy as _numpy
 
-__all__ = ('WAITING', 'APPROACH', 'BACKOFF', 'next_phase')
+__all__ = ('WAITING', 'APPROACH', 'BACKOFF', 'next_phase', 'next_phase_one_run')
 
 WAITING = 0
 APPROACH = 1
@@ -35,4 +35,17 @@ def next_phase(phase, x_hat, z_hat, phi, z_room, tries, z_check, x_ok, phi_ok, z
     phase = xp.where((phase == 0) & (True), 1, phase)
     phase = xp.where((phase == 1) & (((abs(phi) >= phi_ok) | (abs(x_hat) >= x_ok)) & (abs(z_hat) < z_check) & (tries > 0)), 2, phase)
     phase = xp.where((phase == 2) & ((abs(z_hat) > z_room) | (z_hat > z_cap)), 1, phase)
+    return phase
+
+
+def next_phase_one_run(phase, x_hat, z_hat, phi, z_room, tries, z_check, x_ok, phi_ok, z_cap):
+    """``next_phase`` for one run: scalars in, the phase (int) out (derivation/extended_car_phases.py).
+    """
+    phase = int(phase)
+    if (phase == 0) & (True):
+        phase = 1
+    if (phase == 1) & (((abs(phi) >= phi_ok) | (abs(x_hat) >= x_ok)) & (abs(z_hat) < z_check) & (tries > 0)):
+        phase = 2
+    if (phase == 2) & ((abs(z_hat) > z_room) | (z_hat > z_cap)):
+        phase = 1
     return phase

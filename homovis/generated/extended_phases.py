@@ -5,7 +5,7 @@
 
 import numpy as _numpy
 
-__all__ = ('WAITING', 'CROSS', 'HOME', 'FINAL', 'ALIGN', 'next_phase')
+__all__ = ('WAITING', 'CROSS', 'HOME', 'FINAL', 'ALIGN', 'next_phase', 'next_phase_one_run')
 
 WAITING = 0
 CROSS = 1
@@ -45,4 +45,25 @@ def next_phase(phase, h13, phi_t, z_hat, x_hat, bearing_home_ahead, bearing_home
     phase = xp.where((phase == 2) & ((((abs(h13) >= h13_final) & (abs(z_hat) < z_final)) | (abs(phi_t) > bearing_abort)) & (z_hat < z_cap - z_room)), 1, phase)
     phase = xp.where((phase == 2) & ((abs(h13) < h13_final) & (abs(z_hat) < z_final)), 3, phase)
     phase = xp.where((phase == 4) & (abs(z_hat) < z_settle), 3, phase)
+    return phase
+
+
+def next_phase_one_run(phase, h13, phi_t, z_hat, x_hat, bearing_home_ahead, bearing_home_behind, bearing_abort, z_final, h13_final, z_cap, z_room, x_align, z_settle):
+    """``next_phase`` for one run: scalars in, the phase (int) out (derivation/extended_phases.py).
+    """
+    phase = int(phase)
+    if (phase == 0) & (((abs(phi_t) < bearing_home_ahead) & (z_hat < 0)) | ((abs(phi_t) < bearing_home_behind) & (z_hat >= 0))):
+        phase = 2
+    if (phase == 0) & (True):
+        phase = 1
+    if (phase == 1) & (((((abs(phi_t) < bearing_home_ahead) & (z_hat < 0)) | ((abs(phi_t) < bearing_home_behind) & (z_hat >= 0))) & (abs(z_hat) > 2 * z_final)) | (z_hat > z_cap)):
+        phase = 2
+    if (phase == 2) & ((abs(h13) >= h13_final) & (abs(x_hat) < x_align) & (abs(z_hat) < z_final)):
+        phase = 4
+    if (phase == 2) & ((((abs(h13) >= h13_final) & (abs(z_hat) < z_final)) | (abs(phi_t) > bearing_abort)) & (z_hat < z_cap - z_room)):
+        phase = 1
+    if (phase == 2) & ((abs(h13) < h13_final) & (abs(z_hat) < z_final)):
+        phase = 3
+    if (phase == 4) & (abs(z_hat) < z_settle):
+        phase = 3
     return phase
