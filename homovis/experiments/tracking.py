@@ -1,21 +1,20 @@
 """The tracking front end along rendered sequences: accuracy against the truth, faults and
 recovery, closed loops in both timing modes, drift.
 
-``python -m homovis.experiments.tracking`` prints the tables of the vision front end's
-docs page (90 minutes in its run of 2026-12-17 on a 2-core machine with other jobs on it: it
-closes 10 rendered loops with a fault, 16 from the paper's starts and 30 from random starts,
-each to its controller's duration,
-then times a 1000-frame loop, replays it through the detection path and holds the camera
-still for 60 s); ``--faults`` prints only the fault table (about 5 minutes), ``--drift``
-only the last three (about 8 minutes), ``--random`` only the thirty random starts (about 15
-minutes), ``--paper`` only the paper's four starts in both timing modes.  ``--seeds`` (not in
-the default run; about 35 minutes) closes each law from each of the paper's starts with noise
-seeds 0-6 with the default tracker and with re-detections on the control path
-(``TrackerOptions.adopt_after_s`` 0), and the paper's law once more without the parallax floor
-(``TrackerOptions.parallax_floor_px`` 0), and prints the final errors.  ``--phi-from``
-(about 15 s) compares the two sources of the tracker's heading along one approach;
-``--parallax`` (about two minutes) measures phi_t along three approaches with each parallax
-floor.
+``python -m homovis.experiments.tracking`` prints the tables of the vision front end's docs
+page (90 minutes in its run of 2026-12-17 on a 2-core machine with other jobs on it: it closes
+10 rendered loops with a fault, 16 from the paper's starts and 30 from random starts, each to
+its controller's duration, then times a 1000-frame loop, replays the last 10 s of five loops
+(noise seeds ``DRIFT_SEEDS``) through the detection path and holds the camera still for 60 s);
+``--faults`` prints only the fault table (about 5 minutes), ``--drift`` only the last three,
+``--random`` only the thirty random starts (about 15 minutes), ``--paper`` only the paper's
+four starts in both timing modes. ``--seeds`` (not in the default run; about 35 minutes) closes
+each law from each of the paper's starts with noise seeds 0-6 with the default tracker and with
+re-detections on the control path (``TrackerOptions.adopt_after_s`` 0), and the paper's law
+once more without the parallax floor (``TrackerOptions.parallax_floor_px`` 0), and prints the
+final errors. ``--phi-from`` (about 15 s) compares the two sources of the tracker's heading
+along one approach; ``--parallax`` (about two minutes) measures phi_t along three approaches
+with each parallax floor.
 """
 
 from __future__ import annotations
@@ -291,7 +290,11 @@ def random_starts(count: int = RANDOM_STARTS, seed: int = RANDOM_SEED) -> np.nda
 
 
 def errors_along(
-    settings: SimulationSettings, pose: np.ndarray, seed: int = 0, scene: Scene | None = None
+    settings: SimulationSettings,
+    pose: np.ndarray,
+    seed: int = 0,
+    scene: Scene | None = None,
+    first_frame: int = 0,
 ) -> dict[str, np.ndarray]:
     """The front end of ``settings`` on images rendered from the poses ``pose`` in order,
     open loop (the renderer and noise streams of a run with noise seed ``seed``).
@@ -306,6 +309,9 @@ def errors_along(
         The run's noise seed.
     scene : Scene, optional
         Default ``settings.scene()``.
+    first_frame : int
+        The run's frame number of ``pose[0]``: the frames before it are passed over
+        (``RenderedMeasurement.skip_frames``; the detection path only).
 
     Returns
     -------
@@ -313,7 +319,10 @@ def errors_along(
         As ``errors``: (K,) absolute errors per quantity.
     """
     source = measurement_source(settings, scene or settings.scene(), (seed,))
-    outputs = [source(pose[k][None], k) for k in tqdm(range(len(pose)), desc=settings.front_end)]
+    if first_frame:
+        source.skip_frames(first_frame)
+    frames = tqdm(range(len(pose)), desc=settings.front_end)
+    outputs = [source(pose[k][None], first_frame + k) for k in frames]
     measured = {
         name: np.array([getattr(o, name)[0] for o in outputs])
         for name in ("h13", "h33", "phi", "phi_t")
@@ -322,15 +331,19 @@ def errors_along(
     return _errors_against_truth(settings, pose, measured, status, None)
 
 
-def drift_outcome(duration_s: float = 100.0, tail_s: float = 10.0) -> dict[str, float]:
+def drift_outcome(
+    duration_s: float = 100.0, tail_s: float = 10.0, seed: int = 0
+) -> dict[str, float]:
     """The tracker against the detection path over the last ``tail_s`` of a tracked loop
-    from the start of Fig. 4 (``extended``), on the same images (the run's poses rendered
-    again with its seed).
+    from the start of Fig. 4 (``extended``), on the same images (the window's poses rendered
+    again with the run's noise streams).
 
     Parameters
     ----------
     duration_s, tail_s : float
         Loop length and the window compared [s].
+    seed : int
+        The run's noise seed.
 
     Returns
     -------
@@ -338,17 +351,22 @@ def drift_outcome(duration_s: float = 100.0, tail_s: float = 10.0) -> dict[str, 
         ``<quantity>_track`` and ``<quantity>_detect``: medians over the window.
     """
     settings = SimulationSettings(
-        controller=make_controller("extended"), measurement="rendered", duration_s=duration_s
+        controller=make_controller("extended"),
+        measurement="rendered",
+        duration_s=duration_s,
+        seed=seed,
     )
     result = simulate(np.asarray(loops.FIG4_START), settings)
-    window = slice(-int(round(tail_s / settings.period_s)), None)
+    first = len(result.pose) - int(round(tail_s / settings.period_s))
     detect = replace(settings, front_end="detect")
     compared = {
-        "track": errors(result),
-        "detect": errors_along(detect, result.pose[:, 0], result.seeds[0], result.scene),
+        "track": {name: value[first:] for name, value in errors(result).items()},
+        "detect": errors_along(
+            detect, result.pose[first:, 0], result.seeds[0], result.scene, first_frame=first
+        ),
     }
     return {
-        f"{name}_{path}": float(np.nanmedian(values[name][window]))
+        f"{name}_{path}": float(np.nanmedian(values[name]))
         for path, values in compared.items()
         for name in values
     }
@@ -571,14 +589,24 @@ def _random_line() -> None:
     )
 
 
+DRIFT_SEEDS = (0, 1, 2, 3, 4)  # noise seeds of the drift table's loops
+DRIFT_QUANTITIES = ("h13_px", "h33", "phi_deg")  # phi_t is held by both paths at the goal
+
+
 def _drift_lines() -> None:
     print(f"\nA 100 s tracked loop (1000 frames), rendering included: {timed_loop_s():.1f} s")
-    drift = drift_outcome()
-    print("\n| last 10 s of a 100 s loop, median | tracker | detection | ratio |")
-    print("|---|---|---|---|")
-    for name in ("h13_px", "h33", "phi_deg", "phi_t_deg"):
-        track, detect = drift[f"{name}_track"], drift[f"{name}_detect"]
-        print(f"| {name} | {track:.3g} | {detect:.3g} | {track / detect:.2f} |")
+    print("\nLast 10 s of a 100 s loop, medians: tracker / detection on the same images = ratio")
+    print("\n| seed | " + " | ".join(DRIFT_QUANTITIES) + " |")
+    print("|---|" + "---|" * len(DRIFT_QUANTITIES))
+    ratios = []
+    for seed in DRIFT_SEEDS:
+        drift = drift_outcome(seed=seed)
+        cells = [(drift[f"{name}_track"], drift[f"{name}_detect"]) for name in DRIFT_QUANTITIES]
+        ratios.append([track / detect for track, detect in cells])
+        shown = [f"{t:.3g} / {d:.3g} = {t / d:.2f}" for t, d in cells]
+        print(f"| {seed} | " + " | ".join(shown) + " |")
+    median = np.median(ratios, axis=0)
+    print("| median ratio | " + " | ".join(f"{r:.2f}" for r in median) + " |")
     still = still_camera_outcome()
     print("\n| camera still 60 s | first frame | last frame | first 1 s | last 1 s |")
     print("|---|---|---|---|---|")

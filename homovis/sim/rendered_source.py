@@ -221,6 +221,28 @@ class RenderedMeasurement:
                 self.front_end_record[series][run] = getattr(record, name)
         return result
 
+    def skip_frames(self, count: int) -> None:
+        """Draw ``count`` frames' noise without rendering or measuring them: the next call is
+        frame ``count`` of the run, with the images the run had there.  Only the detection
+        path measures each frame on its own; the tracker's frames depend on those before.
+
+        Parameters
+        ----------
+        count : int
+            Frames to pass over.
+
+        Raises
+        ------
+        ValueError
+            With the tracking front end, or after frames were measured.
+        """
+        if self.front_end == "track" or self._frame:
+            raise ValueError("only a fresh detection-path source can start past frame 0")
+        for _ in range(count):
+            self._noise.next()
+            self._hypotheses.next()
+        self._frame = count
+
     def __call__(self, axle_pose: np.ndarray, frame: int | None = None) -> Outputs:
         poses = camera_pose(axle_pose, self.camera_offset)
         frame = self._frame if frame is None else frame

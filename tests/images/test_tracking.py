@@ -4,6 +4,8 @@ the grey renderer, bad options."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -219,3 +221,17 @@ def test_the_open_loop_replay_of_a_tracked_run_measures_what_the_run_measured():
     replayed = errors_along(settings, result.pose[:, 0], result.seeds[0], result.scene)
     for name, value in errors(result).items():
         np.testing.assert_array_equal(replayed[name], value, err_msg=name)
+
+
+def test_a_detection_replay_that_starts_late_sees_the_images_of_a_replay_from_the_start():
+    # the drift table replays only a loop's last 10 s through the detection path; the frames
+    # before are passed over by drawing their noise, so the window's images are the run's
+    settings = SimulationSettings(measurement="rendered", front_end="detect", duration_s=0.6)
+    pose = np.linspace([-5.0, -15.0, 0.1], [-4.9, -14.7, 0.1], 7)
+    whole = errors_along(settings, pose)
+    late = errors_along(settings, pose[4:], first_frame=4)
+    for name, value in whole.items():
+        np.testing.assert_array_equal(late[name], value[4:], err_msg=name)
+    tracked = replace(settings, front_end="track")
+    with pytest.raises(ValueError, match="detection-path"):
+        errors_along(tracked, pose[4:], first_frame=4)
