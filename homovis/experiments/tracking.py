@@ -331,6 +331,10 @@ def errors_along(
     return _errors_against_truth(settings, pose, measured, status, None)
 
 
+DRIFT_SEEDS = (0, 1, 2, 3, 4)  # noise seeds of the drift table's loops
+DRIFT_QUANTITIES = ("h13_px", "h33", "phi_deg")  # phi_t is held by both paths at the goal
+
+
 def drift_outcome(
     duration_s: float = 100.0, tail_s: float = 10.0, seed: int = 0
 ) -> dict[str, float]:
@@ -348,7 +352,8 @@ def drift_outcome(
     Returns
     -------
     dict
-        ``<quantity>_track`` and ``<quantity>_detect``: medians over the window.
+        ``<quantity>_track`` and ``<quantity>_detect`` for each of ``DRIFT_QUANTITIES``:
+        medians over the window.
     """
     settings = SimulationSettings(
         controller=make_controller("extended"),
@@ -368,7 +373,7 @@ def drift_outcome(
     return {
         f"{name}_{path}": float(np.nanmedian(values[name]))
         for path, values in compared.items()
-        for name in values
+        for name in DRIFT_QUANTITIES
     }
 
 
@@ -587,10 +592,6 @@ def _random_line() -> None:
         f"\n`extended` from {len(random_rows)} random in-view starts (rng 7): {converged} "
         f"converged (10 cm, 1 deg); not: {', '.join(failed) or 'none'}"
     )
-
-
-DRIFT_SEEDS = (0, 1, 2, 3, 4)  # noise seeds of the drift table's loops
-DRIFT_QUANTITIES = ("h13_px", "h33", "phi_deg")  # phi_t is held by both paths at the goal
 
 
 def _drift_lines() -> None:
