@@ -8,8 +8,8 @@ SymPy booleans over measured quantities and thresholds; ``SwitchingRules`` print
 ``next_phase_one_run``, the same rules on one run's scalars, for the compiled kernels) and
 into the C function ``homovis_<name>_next_phase`` (its template writes the function from
 ``c_rules``).  A kernel calling the vectorized form under Numba allocates a 0-d array at
-each of its ``where`` calls: about 3 us a run against 4 ns for the scalar form (one run of
-100,000 random runs, 2026-12-24, this 2-core machine).
+each of its ``where`` calls; what that cost is measured on the benchmarks page
+(docs/benchmarks.md, "The switching rules in the kernels").
 """
 
 from __future__ import annotations
