@@ -9,10 +9,9 @@ from derivation import extended_car_phases as car_rules
 from derivation import extended_phases as rules
 from homovis.generated import extended_car_phases, extended_phases
 
-# Draws per argument, around the thresholds the rules compare them with, NaN included.
+# The measured arguments' spreads, around the thresholds the rules compare them with (drawn
+# with NaN sometimes); every other argument but the phase and ``tries`` is a threshold.
 SCALES = {
-    "phase": None,
-    "tries": None,
     "h13": 40.0,
     "phi_t": 0.6,
     "phi": 0.6,
