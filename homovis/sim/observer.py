@@ -177,7 +177,7 @@ class MeasurementFilter:
 
     def _compiled_step(self, seen: Outputs, v: np.ndarray, omega: np.ndarray) -> Outputs:
         """``step`` as one call of ``observer_kernel.filter_step``."""
-        measured = np.stack([seen.h13, seen.h33, seen.phi, seen.phi_t], -1).astype(float)
+        measured = _columns((seen.h13, seen.h33, seen.phi, seen.phi_t), len(seen.h13))
         rms = seen.plane_rms_px
         frame = (
             measured,

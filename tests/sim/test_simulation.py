@@ -48,6 +48,31 @@ def test_zero_order_hold_step_is_the_exact_flow(world):
         np.testing.assert_allclose(step(world, pose, v, omega, 2.0), flow.y[:, -1], atol=1e-9)
 
 
+@pytest.mark.parametrize("world", ["rigid", "printed"])
+def test_the_compiled_step_is_the_numpy_arc_for_every_shape(world):
+    """The compiled step against the arc written in NumPy (the step before it was compiled),
+    on batches, one pose, broadcast commands, omega = 0 (sinc's guard) and NaN."""
+    rng = np.random.default_rng(3)
+    pose = rng.uniform(-10, 10, (4, 50, 3))
+    v, omega = rng.uniform(-1, 1, (4, 50)), rng.uniform(-2, 2, (4, 50))
+    omega[0, :5], v[1, :3] = 0.0, np.nan
+
+    def numpy_arc(pose, v, omega, dt):
+        half_turn = 0.5 * np.asarray(omega) * dt
+        derivative = generated.MODELS[world].state_derivative(
+            pose[..., 2] + half_turn, v * np.sinc(half_turn / np.pi), omega
+        )
+        return pose + dt * np.stack(np.broadcast_arrays(*derivative), -1)
+
+    for args in ((pose, v, omega, 0.1), (pose[0, 0], 0.7, 0.0, 2.0), (pose, 0.5, omega[0], 0.1)):
+        expected = numpy_arc(*args)
+        found = step(world, *args)
+        assert found.shape == expected.shape
+        np.testing.assert_allclose(found, expected, rtol=1e-15, atol=1e-15)
+    with pytest.raises(ValueError):
+        step(world, pose, v[:, :10], omega, 0.1)  # commands that fit no pose
+
+
 def test_controller_returns_a_status_and_stops_instead_of_nan():
     controller = Controller()
     v, omega, status = controller.command(
