@@ -10,7 +10,8 @@ simulation knows, the normalized estimation error squared (NEES), with the two-s
 chi-squared bounds of their Monte-Carlo averages (Bar-Shalom, Li and Kirubarajan, *Estimation
 with Applications to Tracking and Navigation*, 2001, Sec. 5.4).
 
-Run: ``python -m homovis.experiments.observer`` (``--narrow``: the 40 deg camera's table).
+Run: ``python -m homovis.experiments.observer`` (``--narrow``: the 40 deg camera's table;
+``--consistency``: the consistency alone).
 """
 
 from __future__ import annotations
@@ -86,11 +87,12 @@ def consistency(
     dict
         ``t`` (K,) [s]; ``c_s`` (K, R) the closed loops' estimates of n_z / d and
         ``true_c_s`` [1/m]; ``nis``, ``nis_values`` (K, R) (NaN without an update),
-        ``nees`` (K, R), the
-        time-averaged ``nis_per_value`` and ``nees_per_state`` with their 95 % bounds
-        ``nis_bounds``, ``nees_bounds``, and the per-frame ``nis_coverage``,
-        ``nees_coverage`` (share of frames whose Monte-Carlo average is inside its bounds),
-        ``final_error_m`` (R,).
+        ``nees`` (K, R) against the filter's P and ``nees_with_target`` against its
+        ``P_with_target`` (the target image's noise counted), the time-averaged
+        ``nis_per_value``, ``nees_per_state`` and ``nees_with_target_per_state`` with their
+        95 % bounds (``nis_bounds``, ...), and the per-frame ``nis_coverage``,
+        ``nees_coverage``, ``nees_with_target_coverage`` (share of frames whose Monte-Carlo
+        average is inside its bounds), ``final_error_m`` (R,).
     """
     chosen = make_controller(controller)
     settings = SimulationSettings(
@@ -100,7 +102,7 @@ def consistency(
         duration_s=duration_s or chosen.default_duration_s,
     )
     result = simulate(np.tile(np.asarray(FIG4_START), (runs, 1)), settings)
-    nis, values, nees = _replayed(result, settings, noise_scale)
+    nis, values, nees, nees_with_target = _replayed(result, settings, noise_scale)
     plane = result.scene.plane
     return {
         "t": result.t,
@@ -111,21 +113,33 @@ def consistency(
         "nees": nees,
         **_averages("nis", nis, values),
         **_averages("nees", nees, np.where(np.isfinite(nees), 4, 0)),
+        "nees_with_target": nees_with_target,
+        **_averages("nees_with_target", nees_with_target, np.where(np.isfinite(nees), 4, 0)),
         "final_error_m": result.final_position_error_m,
     }
 
 
 def _replayed(result, settings: SimulationSettings, noise_scale: float):
-    """NIS, its number of values and NEES per frame, replaying the runs' inputs."""
+    """NIS, its number of values and NEES per frame (against P and against P_with_target),
+    replaying the runs' inputs on the filter's NumPy path."""
     runs = result.pose.shape[1]
     source = measurement_source(settings, result.scene, result.seeds)
     controller = settings.controller
     c_s = assumed_inverse_depth(controller)
-    filter_ = MeasurementFilter(runs, controller.alpha_x, c_s, settings.period_s, noise_scale)
+    filter_ = MeasurementFilter(
+        runs,
+        controller.alpha_x,
+        c_s,
+        settings.period_s,
+        noise_scale,
+        compiled=False,
+        consider_target=True,
+    )
     plane = result.scene.plane
     true_c = plane.normal[2] / plane.d
     shape = result.v.shape
-    nis, values, nees = np.full(shape, np.nan), np.zeros(shape, int), np.full(shape, np.nan)
+    nis, values = np.full(shape, np.nan), np.zeros(shape, int)
+    nees, nees_with_target = np.full(shape, np.nan), np.full(shape, np.nan)
     applied = (np.zeros(runs), np.zeros(runs))
     for k in range(shape[0]):
         filter_.step(source(result.pose[k], k), *applied)
@@ -136,9 +150,13 @@ def _replayed(result, settings: SimulationSettings, noise_scale: float):
         truth = np.stack([true_c * x, true_c * z, phi, np.full(runs, true_c)], -1)
         error = filter_.state - truth
         started = filter_.started
-        inverse = np.linalg.inv(np.where(started[:, None, None], filter_.P, np.eye(4)))
-        nees[k] = np.where(started, np.einsum("ri,rij,rj->r", error, inverse, error), np.nan)
-    return nis, values, nees
+        with_target = filter_.P_with_target
+        assert with_target is not None  # the filter was built with consider_target=True
+        for squared, covariance in ((nees, filter_.P), (nees_with_target, with_target)):
+            inverse = np.linalg.inv(np.where(started[:, None, None], covariance, np.eye(4)))
+            normalized = np.einsum("ri,rij,rj->r", error, inverse, error)
+            squared[k] = np.where(started, normalized, np.nan)
+    return nis, values, nees, nees_with_target
 
 
 def _averages(name: str, squared: np.ndarray, values: np.ndarray) -> dict:
@@ -325,24 +343,35 @@ def _narrow_table() -> None:
     print(f"| extended | 40 deg (879 px) | all | {starts} | {share:.1%} | |")
 
 
+def _print_consistency(scale: float, found: dict) -> None:
+    """One noise model's line of ``main``: NIS, and NEES against P and with the target."""
+    low, high = found["nis_bounds"]
+    with_target = found["nees_with_target_per_state"]
+    print(
+        f"noise model x{scale:g}: NIS per value {found['nis_per_value']:.3f} "
+        f"(95 % bounds {low:.3f}-{high:.3f}), per-frame coverage {found['nis_coverage']:.1%}; "
+        f"NEES per state {found['nees_per_state']:.3f}, coverage {found['nees_coverage']:.1%}; "
+        f"with the target image's noise {with_target:.3f}, "
+        f"coverage {found['nees_with_target_coverage']:.1%}"
+    )
+
+
 def main() -> None:
     """Print the sensitivities, the consistency at the nominal noise model and 3x off, the
     final errors with and without the filter, and the share converging with a wrong n_z / d;
-    with ``--narrow``, only the 40 deg camera's table."""
+    with ``--narrow``, only the 40 deg camera's table; with ``--consistency``, only the
+    consistency."""
     if "--narrow" in sys.argv[1:]:
         _narrow_table()
         return
-    for distance in SENSITIVITY_DISTANCES_M:
-        errors = sensitivities(distance)
-        print(f"error per px at {distance:g} m:", {k: round(v, 5) for k, v in errors.items()})
+    if "--consistency" not in sys.argv[1:]:
+        for distance in SENSITIVITY_DISTANCES_M:
+            errors = sensitivities(distance)
+            print(f"error per px at {distance:g} m:", {k: round(v, 5) for k, v in errors.items()})
     for scale in (1.0, 3.0):
-        found = consistency(noise_scale=scale)
-        low, high = found["nis_bounds"]
-        print(
-            f"noise model x{scale:g}: NIS per value {found['nis_per_value']:.3f} "
-            f"(95 % bounds {low:.3f}-{high:.3f}), per-frame coverage {found['nis_coverage']:.1%}; "
-            f"NEES per state {found['nees_per_state']:.3f}, coverage {found['nees_coverage']:.1%}"
-        )
+        _print_consistency(scale, consistency(noise_scale=scale))
+    if "--consistency" in sys.argv[1:]:
+        return
     print("| starts | controller | noise | observer | median [cm] | max [cm] | within 10 cm |")
     print("|---|---|---|---|---|---|---|")
     # starts the filter's constants were not chosen on (they were set on Fig. 4's start)

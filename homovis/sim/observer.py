@@ -27,6 +27,17 @@ Exact measurements (no residual) get ``SIGMA_FLOOR_PX``.  The filter starts at a
 measured frame, with (x_s, z_s) from the de-rotated entries and c_s the controller's assumed
 n_z / d (100 % uncertain).  It models the rigid world with the camera on the axle and no
 latency; other settings are refused.
+
+The filter's P leaves out the target image's noise, which shifts every frame of a run alike and
+which no filter over frames can remove.  With ``consider_target`` (on the NumPy path) the
+filter also carries how its error depends on that noise: e = e_w + T n, with n the target
+image's share of the noise model (as large as the current image's, ``CURRENT_IMAGE_SHARE``)
+normalized to unit variance and constant over the run, and T propagated with the filter's own
+gains (T+ = F T when predicting, (I - K M) T + K D when updating with the deviations D; at a
+start, the inverse of the measurement's Jacobian times D).  ``P_with_target`` = P + T T^T is
+then the covariance of the error with the target image counted (a consider covariance; it
+changes neither the gains nor the estimate).  ``homovis.experiments.observer.consistency``
+reports the NEES against both.
 """
 
 from __future__ import annotations
@@ -110,6 +121,8 @@ class MeasurementFilter:
     compiled : bool
         Run each frame as one compiled call (``homovis.sim.observer_kernel``); False: the
         NumPy reference below.
+    consider_target : bool
+        Also carry ``P_with_target`` (module docstring); needs ``compiled=False``.
     """
 
     def __init__(
@@ -122,7 +135,10 @@ class MeasurementFilter:
         process: ProcessNoise | None = None,
         rescale: bool = False,
         compiled: bool = True,
+        consider_target: bool = False,
     ) -> None:
+        if consider_target and compiled:
+            raise InputError("consider_target runs on the NumPy path: set compiled=False")
         self.alpha_x, self.c_s0, self.period_s = alpha_x, c_s, period_s
         self.rescale = rescale
         self.noise_scale, self.process = noise_scale, process or ProcessNoise()
@@ -136,6 +152,8 @@ class MeasurementFilter:
         self.restarts = np.zeros(runs, int)
         self.compiled = compiled
         self._constants = self._settings()
+        # with consider_target: T, the error's dependence on the target image's noise
+        self._target_map = np.zeros((runs, 4, 4)) if consider_target else None
 
     def step(self, seen: Outputs, v: np.ndarray, omega: np.ndarray) -> Outputs:
         """One frame: predict with the (v, omega) applied since the last, update, report.
@@ -248,6 +266,8 @@ class MeasurementFilter:
         P = F @ self.P @ np.swapaxes(F, -1, -2) + Q  # noqa: N806
         on = self.started
         self.state[on], self.P[on] = predicted[on], P[on]
+        if self._target_map is not None:
+            self._target_map[on] = (F @ self._target_map)[on]
 
     def _start(self, seen: Outputs, starting: np.ndarray) -> None:
         if not starting.any():
@@ -262,6 +282,14 @@ class MeasurementFilter:
         )
         self.state[starting], self.P[starting] = state[starting], P[starting]
         self.started |= starting
+        if self._target_map is not None:
+            # the start inverts the measurement of (x_s, z_s, phi): its error is that inverse
+            # applied to the frame's, the target image's share included
+            _, M = self._outputs(with_jacobian=True)  # noqa: N806
+            inverse = np.linalg.inv(np.where(starting[:, None, None], M[:, :3, :3], np.eye(3)))
+            start_map = np.zeros_like(P)
+            start_map[:, :3, :3] = inverse * s[:, None, :3]
+            self._target_map[starting] = start_map[starting]
 
     def _deviations(self, seen: Outputs, state: np.ndarray) -> np.ndarray:
         """(R, 4) standard deviations of the frame's h13 [px], h33, phi, phi_t [rad] (module
@@ -307,9 +335,21 @@ class MeasurementFilter:
         P = (np.eye(4) - K @ M) @ self.P  # noqa: N806
         P = (P + np.swapaxes(P, -1, -2)) / 2  # noqa: N806
         self.state[accept], self.P[accept] = state[accept], P[accept]
+        if self._target_map is not None:
+            target = np.where(with_phi_t[:, None], deviations, deviations * [1.0, 1.0, 1.0, 0.0])
+            updated = (np.eye(4) - K @ M) @ self._target_map + K * target[:, None, :]
+            self._target_map[accept] = updated[accept]
         self.nis = np.where(updating, nis, np.nan)
         self.measured_count = count
         self.gated = updating & ~accept
+
+    @property
+    def P_with_target(self) -> np.ndarray | None:  # noqa: N802
+        """(R, 4, 4) P + T T^T: the error's covariance with the target image's noise counted
+        (module docstring); None without ``consider_target``."""
+        if self._target_map is None:
+            return None
+        return self.P + self._target_map @ np.swapaxes(self._target_map, -1, -2)
 
     def _outputs(self, with_jacobian: bool = False, in_assumed_units: bool = False):
         """y(s) and M; ``in_assumed_units``: of the scaled offsets a plane at the controller's

@@ -63,7 +63,7 @@ def nominal():
     return consistency(runs=8)  # whole runs: the controller's own duration
 
 
-@pytest.mark.xfail(strict=True, reason="NIS per value 1.16 on 8 runs: over-confident early on")
+@pytest.mark.xfail(strict=True, reason="NIS per value 1.19 on 8 runs: over-confident early on")
 def test_the_time_averaged_nis_is_inside_its_95_percent_bounds(nominal):
     low, high = nominal["nis_bounds"]
     assert low <= nominal["nis_per_value"] <= high
@@ -77,7 +77,7 @@ def test_the_check_fails_when_the_noise_model_is_3x_off():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="per-frame NIS coverage 58 % on 8 runs: over-confident early on",
+    reason="per-frame NIS coverage 61 % on 8 runs: over-confident early on",
 )
 def test_the_per_frame_nis_coverage_is_90_to_99_percent(nominal):
     assert 0.90 <= nominal["nis_coverage"] <= 0.99
@@ -90,6 +90,24 @@ def test_the_per_frame_nis_coverage_is_90_to_99_percent(nominal):
 def test_the_nees_is_inside_its_bounds(nominal):
     low, high = nominal["nees_bounds"]
     assert low <= nominal["nees_per_state"] <= high
+
+
+def test_the_target_images_noise_is_the_nees_excess(nominal):
+    """Against P + T T^T (the target image's noise counted, ``consider_target``) the NEES per
+    state is 0.65 on these 8 runs, 9.47 against the filter's own P (docs/observer.md): within
+    2x of both figures, and of their ratio."""
+    with_target = nominal["nees_with_target_per_state"]
+    assert 0.65 / 2 <= with_target <= 0.65 * 2
+    assert nominal["nees_per_state"] / with_target >= 14.5 / 2
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="NEES per state 0.65 with the target image counted on 8 runs: cautious after 40 s",
+)
+def test_the_nees_with_the_target_image_counted_is_inside_its_bounds(nominal):
+    low, high = nominal["nees_with_target_bounds"]
+    assert low <= nominal["nees_with_target_per_state"] <= high
 
 
 @pytest.mark.parametrize(

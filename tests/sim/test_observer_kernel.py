@@ -11,6 +11,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from homovis.core.validation import InputError
 from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
 from homovis.generated.statuses import Status
 from homovis.sim.observer import MeasurementFilter
@@ -129,3 +130,49 @@ def test_the_compiled_filter_hands_on_what_the_reference_does(case):
     assert gated[:, 4].any()  # the single wrong frame was gated
     values = np.array([record["observer_values"] for _, record in reference])
     assert (values[100:130, 1] == 3).all() and (values == 4).any()
+
+
+def _considering(frames: list, **options) -> MeasurementFilter:
+    runs = len(frames[0][0].h13)
+    c_s = assumed_inverse_depth(SimulationSettings().controller)
+    return MeasurementFilter(runs, 600.0, c_s, 0.1, compiled=False, **options)
+
+
+def test_counting_the_target_image_changes_nothing_the_filter_hands_on():
+    """``consider_target`` only adds a covariance: the outputs and the record are the same to the
+    bit, and it is refused on the compiled path."""
+    frames = _recorded("image")
+    plain, considering = _replayed(frames, False), _considering(frames, consider_target=True)
+    for (seen, v, omega), (out, record) in zip(frames, plain, strict=True):
+        found = considering.step(seen, v, omega)
+        for name in ("h13", "h33", "phi", "phi_t"):
+            np.testing.assert_array_equal(getattr(found, name), getattr(out, name))
+        for name, value in considering.diagnostics().items():
+            np.testing.assert_array_equal(value, record[name])
+    with pytest.raises(InputError, match="compiled=False"):
+        MeasurementFilter(2, 600.0, 0.05, 0.1, consider_target=True)
+
+
+@pytest.mark.parametrize("quantity", range(3), ids=["h13", "h33", "phi"])
+def test_at_a_start_the_target_map_is_how_the_start_moves_with_the_measurement(quantity):
+    """T (``P_with_target`` = P + T T^T) at a start, against the filter's start itself: a start
+    frame's h13, h33 or phi shifted by eta times its assumed deviation moves the start state by
+    eta times T's column (the start inverts the measurement; phi_t does not enter it, and
+    without it the start frame's update has no innovation).  Along the run T neglects what
+    every EKF covariance neglects, the gain's own dependence on the state (first order in the
+    shift times the innovation), so there the check is the NEES in
+    ``tests/sim/test_observer.py``."""
+    seen, v, omega = _recorded("image")[0]
+    seen = replace(seen, epipoles_reliable=np.zeros_like(seen.epipoles_reliable))
+    eta = 1e-6
+    base, shifted = _considering([(seen, v, omega)], consider_target=True), _considering([(seen,)])
+    base.step(seen, v, omega)
+    name = ("h13", "h33", "phi")[quantity]
+    deviation = base._deviations(seen, base.state)[:, quantity]  # NaN where not started
+    shifted_value = getattr(seen, name) + eta * np.nan_to_num(deviation)
+    shifted.step(replace(seen, **{name: shifted_value}), v, omega)
+    on = base.started
+    assert on.sum() >= 4
+    response = (shifted.state - base.state)[on] / eta
+    column = base._target_map[on][:, :, quantity]
+    np.testing.assert_allclose(response, column, rtol=1e-4, atol=1e-6 * np.abs(column).max())
