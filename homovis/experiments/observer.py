@@ -11,7 +11,8 @@ chi-squared bounds of their Monte-Carlo averages (Bar-Shalom, Li and Kirubarajan
 with Applications to Tracking and Navigation*, 2001, Sec. 5.4).
 
 Run: ``python -m homovis.experiments.observer`` (``--narrow``: the 40 deg camera's table;
-``--consistency``: the consistency alone).
+``--consistency``: the consistency alone; ``--grid``: ``extended`` on the image grid at 1 and
+2 px with 20 % wrong matches, with and without the filter).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from homovis.controllers.registry import make_controller
-from homovis.experiments.attraction import AHEAD, attraction
+from homovis.experiments.attraction import AHEAD, Attraction, attraction
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.comparison import COMPARED, DURATION_S, IMAGE_GRID_STEP, grid_starts
 from homovis.experiments.estimation import estimation_errors
@@ -254,12 +255,12 @@ def wrong_depth(controller: str, factor: float, observer: str, runs: int = 24) -
     return simulate(starts, settings).converged
 
 
-def grid_converged(
+def grid_runs(
     controller: str, observer: str, sigma_px: float = 1.0, wrong: float = 0.2
-) -> float:
-    """The share of the comparison's image grid (every ``IMAGE_GRID_STEP``-th start, ahead and
-    behind; in view) that converges with images at ``sigma_px`` and ``wrong`` wrong matches
-    through the robust estimator, 150 s.
+) -> Attraction:
+    """The comparison's image grid (every ``IMAGE_GRID_STEP``-th start, ahead and behind) run
+    with images at ``sigma_px`` and ``wrong`` wrong matches through the robust estimator,
+    150 s.
 
     Parameters
     ----------
@@ -272,8 +273,8 @@ def grid_converged(
 
     Returns
     -------
-    float
-        Converged (10 cm, 1 deg) among the in-view starts [-].
+    Attraction
+        Every start; ``in_view`` marks those counted, ``converged`` is 10 cm and 1 deg.
     """
     grid = grid_starts(IMAGE_GRID_STEP)
     changes = {
@@ -282,8 +283,29 @@ def grid_converged(
         "outlier_fraction": wrong,
         "observer": observer,
     }
-    runs = attraction(grid, controller, "image", sigma_px, changes=changes)
-    return float(runs.converged[runs.in_view].mean())
+    return attraction(grid, controller, "image", sigma_px, changes=changes)
+
+
+def grid_summary(runs: Attraction) -> dict[str, float]:
+    """Share converged and median final position errors of a grid's in-view starts.
+
+    Parameters
+    ----------
+    runs : Attraction
+
+    Returns
+    -------
+    dict
+        ``converged`` [-], ``median_m`` over the in-view starts and ``median_converged_m``
+        over those that converged [m] (NaN if none did).
+    """
+    error = runs.final_position_m[runs.in_view]
+    converged = runs.converged[runs.in_view]
+    return {
+        "converged": float(converged.mean()),
+        "median_m": float(np.median(error)),
+        "median_converged_m": float(np.median(error[converged])) if converged.any() else np.nan,
+    }
 
 
 NARROW_FOCAL_LENGTH_MM = 8.79  # alpha_x = 879 px at 10 um pixels: 40 deg across 640 px
@@ -356,13 +378,33 @@ def _print_consistency(scale: float, found: dict) -> None:
     )
 
 
+def _grid_table() -> None:
+    """The issue's grid targets for ``extended``: 1 px and 2 px, 20 % wrong, with and without
+    the filter."""
+    print(
+        "| extended, image grid, 20 % wrong, robust | observer | converged | median [cm] |"
+        " median of the converged [cm] |"
+    )
+    print("|---|---|---|---|---|")
+    for sigma in (1.0, 2.0):
+        for observer in ("none", "ekf"):
+            summary = grid_summary(grid_runs("extended", observer, sigma))
+            print(
+                f"| {sigma:g} px | {observer} | {summary['converged']:.1%} | "
+                f"{100 * summary['median_m']:.2f} | {100 * summary['median_converged_m']:.2f} |"
+            )
+
+
 def main() -> None:
     """Print the sensitivities, the consistency at the nominal noise model and 3x off, the
     final errors with and without the filter, and the share converging with a wrong n_z / d;
     with ``--narrow``, only the 40 deg camera's table; with ``--consistency``, only the
-    consistency."""
+    consistency; with ``--grid``, only ``extended`` on the image grid at 1 and 2 px."""
     if "--narrow" in sys.argv[1:]:
         _narrow_table()
+        return
+    if "--grid" in sys.argv[1:]:
+        _grid_table()
         return
     if "--consistency" not in sys.argv[1:]:
         for distance in SENSITIVITY_DISTANCES_M:
@@ -391,7 +433,9 @@ def main() -> None:
     print("| controller (image grid, 1 px, 20 % wrong, robust) | none | ekf |")
     print("|---|---|---|")
     for controller in COMPARED:
-        shares = [grid_converged(controller, observer) for observer in ("none", "ekf")]
+        shares = [
+            grid_summary(grid_runs(controller, name))["converged"] for name in ("none", "ekf")
+        ]
         print(f"| {controller} | {shares[0]:.0%} | {shares[1]:.0%} |")
     print("| controller | assumed d / true d | none | ekf | ekf-depth |")
     print("|---|---|---|---|---|")

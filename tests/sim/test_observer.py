@@ -83,15 +83,6 @@ def test_the_per_frame_nis_coverage_is_90_to_99_percent(nominal):
     assert 0.90 <= nominal["nis_coverage"] <= 0.99
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="NEES 9 per state: the target image's noise is a bias",
-)
-def test_the_nees_is_inside_its_bounds(nominal):
-    low, high = nominal["nees_bounds"]
-    assert low <= nominal["nees_per_state"] <= high
-
-
 def test_the_target_images_noise_is_the_nees_excess(nominal):
     """Against P + T T^T (the target image's noise counted, ``consider_target``) the NEES per
     state is 0.65 on these 8 runs, 9.47 against the filter's own P (docs/observer.md): within
@@ -101,13 +92,30 @@ def test_the_target_images_noise_is_the_nees_excess(nominal):
     assert nominal["nees_per_state"] / with_target >= 14.5 / 2
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="NEES per state 0.65 with the target image counted on 8 runs: cautious after 40 s",
+@pytest.mark.parametrize(
+    "covariance",
+    [
+        pytest.param(
+            "nees",
+            marks=pytest.mark.xfail(
+                strict=True, reason="NEES 9 per state: the target image's noise is a bias"
+            ),
+            id="the filter's P",
+        ),
+        pytest.param(
+            "nees_with_target",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="NEES per state 0.65 with the target image counted on 8 runs: "
+                "cautious after 40 s",
+            ),
+            id="the target image counted",
+        ),
+    ],
 )
-def test_the_nees_with_the_target_image_counted_is_inside_its_bounds(nominal):
-    low, high = nominal["nees_with_target_bounds"]
-    assert low <= nominal["nees_with_target_per_state"] <= high
+def test_the_nees_is_inside_its_bounds(nominal, covariance):
+    low, high = nominal[f"{covariance}_bounds"]
+    assert low <= nominal[f"{covariance}_per_state"] <= high
 
 
 @pytest.mark.parametrize(
