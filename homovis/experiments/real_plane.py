@@ -87,7 +87,20 @@ def _projected(homogeneous: np.ndarray) -> np.ndarray:
 
 
 def in_pixels(H_centred: np.ndarray, centre: np.ndarray) -> np.ndarray:  # noqa: N803
-    """H in pixels centred on ``centre`` (the front end's) -> H in array pixel coordinates."""
+    """H in pixels centred on ``centre`` (the front end's) -> H in array pixel coordinates.
+
+    Parameters
+    ----------
+    H_centred : numpy.ndarray
+        (3, 3) H on pixel coordinates centred on ``centre``.
+    centre : numpy.ndarray
+        (2,) the centre, column and row [px].
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3) the same H on array pixel coordinates, h22 = 1.
+    """
     shift = np.array([[1.0, 0.0, centre[0]], [0.0, 1.0, centre[1]], [0.0, 0.0, 1.0]])
     H = shift @ H_centred @ np.linalg.inv(shift)  # noqa: N806
     return H / H[2, 2]
@@ -151,6 +164,13 @@ def _row(
 
 
 def main(argv: list[str] | None = None) -> None:
+    """Print ``outcome`` as a Markdown table.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default: ``sys.argv[1:]``): the data folder, by default ``FOLDER``.
+    """
     arguments = sys.argv[1:] if argv is None else argv
     folder = Path(arguments[0]) if arguments else FOLDER
     print("| direction | H from | status | median [px] | p90 [px] | max [px] | grid points |")
