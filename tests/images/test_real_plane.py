@@ -17,6 +17,8 @@ import pytest
 
 from homovis.experiments.real_plane import outcome
 
+pytestmark = pytest.mark.xdist_group("test_real_plane")  # one worker measures the pair
+
 FOLDER = Path(__file__).parents[2] / "examples" / "data" / "oxford_graffiti"
 PUBLISHED = {  # direction: (aligned median, aligned max) [px]
     "graf1 -> graf3": (0.281, 1.027),
