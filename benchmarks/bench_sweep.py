@@ -22,23 +22,43 @@ OBSERVERS = ("none", "ekf")
 
 def results(runs: int = 20) -> dict:
     """Wall times [s] of the runs batched and one at a time, measured in this run, without an
-    observer (``batched_s``, ``single_s``) and with the filter (``ekf_batched_s``, ...)."""
-    measured: dict = {"runs": runs}
+    observer (``batched_s``, ``single_s``) and with the filter (``ekf_batched_s``, ...).
+
+    The two observers are timed in turn, their order swapped from one measurement to the
+    next (this host's speed drifts within a run: timed one after the other, the filter's
+    loops once came out cheaper than the loops without it); batched: the better of two.
+    """
     starts = np.broadcast_to(np.asarray(FIG4_START), (runs, 3))
+    settings = {
+        observer: SimulationSettings(measurement="image", sigma_px=0.3, observer=observer)
+        for observer in OBSERVERS
+    }
+    for chosen in settings.values():
+        simulate(starts, replace(chosen, duration_s=1.0))  # compiled kernels loaded
+    batched = {observer: np.inf for observer in OBSERVERS}
+    single = dict.fromkeys(OBSERVERS, 0.0)
+    for turn in range(2):
+        for observer in OBSERVERS[:: 1 - 2 * (turn % 2)]:
+            batched[observer] = min(batched[observer], _timed(simulate, starts, settings[observer]))
+    for run in range(runs):
+        for observer in OBSERVERS[:: 1 - 2 * (run % 2)]:
+            chosen = replace(settings[observer], seed=run)
+            single[observer] += _timed(simulate, starts[run], chosen)
+    measured: dict = {"runs": runs}
     for observer in OBSERVERS:
-        settings = SimulationSettings(measurement="image", sigma_px=0.3, observer=observer)
-        simulate(starts, replace(settings, duration_s=1.0))  # compiled kernels loaded
         prefix = "" if observer == "none" else f"{observer}_"
-
-        began = time.perf_counter()
-        simulate(starts, settings)
-        measured[f"{prefix}batched_s"] = time.perf_counter() - began
-
-        began = time.perf_counter()
-        for run in range(runs):
-            simulate(starts[run], replace(settings, seed=run))
-        measured[f"{prefix}single_s"] = time.perf_counter() - began
+        measured[f"{prefix}batched_s"], measured[f"{prefix}single_s"] = (
+            batched[observer],
+            single[observer],
+        )
     return measured
+
+
+def _timed(call, *arguments) -> float:
+    """Wall time of one call [s]."""
+    began = time.perf_counter()
+    call(*arguments)
+    return time.perf_counter() - began
 
 
 def report(measured: dict) -> str:
