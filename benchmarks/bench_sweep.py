@@ -47,10 +47,8 @@ def results(runs: int = 20) -> dict:
     measured: dict = {"runs": runs}
     for observer in OBSERVERS:
         prefix = "" if observer == "none" else f"{observer}_"
-        measured[f"{prefix}batched_s"], measured[f"{prefix}single_s"] = (
-            batched[observer],
-            single[observer],
-        )
+        measured[f"{prefix}batched_s"] = batched[observer]
+        measured[f"{prefix}single_s"] = single[observer]
     return measured
 
 

@@ -7,15 +7,16 @@ from). The camera moved around a painted wall, so the wall's H is known and any 
 first image has a true place in the second. ``transfer_errors`` measures an estimated H
 against it on a grid of the first image's pixels whose true place lies inside the second.
 
-``outcome`` compares, in each direction, the front end refined on the images
-(``measure_images``), the front end from its matches alone (``align=False``) and OpenCV's
-robust homography on the front end's own matches (USAC/MAGSAC++ at 1 px and RANSAC at 3 px,
-OpenCV's default), the obvious alternatives. Nothing in the front end was chosen on this pair.
+``outcome`` compares, in each direction, the front end refined on the images (what
+``measure_images`` does: ``detect``, ``match``, ``measure_matches`` with the views), the front
+end from the same matches alone (``align=False``) and OpenCV's robust homography on those
+matches (USAC/MAGSAC++ at 1 px and RANSAC at 3 px, OpenCV's default), the obvious
+alternatives. Each image is detected once. Nothing in the front end was chosen on this pair.
 The camera's focal length is not known and its motion is not the robot's planar motion, so
 phi and phi_t are not judged here, only H.
 
 Run: ``python -m homovis.experiments.real_plane [FOLDER]`` (default
-``examples/data/oxford_graffiti``; about 10 s).
+``examples/data/oxford_graffiti``; about 4 s).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from homovis.images.pair import detect, match, measure_images
+from homovis.images.pair import detect, match, measure_matches
 
 FOLDER = Path("examples/data/oxford_graffiti")
 GRID_STEP_PX = 10
@@ -122,23 +123,31 @@ def outcome(folder: Path = FOLDER) -> list[dict]:
         compared).
     """
     first, second, true_H = load_pair(folder)
+    features = detect(first), detect(second)  # each image's once, for every method
+    centre = (np.array(first.shape[1::-1]) - 1) / 2
     rows = []
     for direction, (target, current, truth) in {
-        "graf1 -> graf3": (first, second, true_H),
-        "graf3 -> graf1": (second, first, np.linalg.inv(true_H) / np.linalg.inv(true_H)[2, 2]),
+        "graf1 -> graf3": (features[0], features[1], true_H),
+        "graf3 -> graf1": (
+            features[1],
+            features[0],
+            np.linalg.inv(true_H) / np.linalg.inv(true_H)[2, 2],
+        ),
     }.items():
-        centre = (np.array(target.shape[1::-1]) - 1) / 2
-        for method, align in (("front end, aligned", True), ("front end, matches only", False)):
-            found = measure_images(target, current, ALPHA_X_PX, tuple(centre), align=align)
+        matches = match(target, current)  # what measure_images matches
+        for method, views in (
+            ("front end, aligned", (target, current)),
+            ("front end, matches only", None),
+        ):
+            found = measure_matches(matches, ALPHA_X_PX, centre, views=views)
             H = in_pixels(np.asarray(found.H), centre)  # noqa: N806
-            rows.append(_row(direction, method, found.status.name.lower(), H, truth, target.shape))
-        matches = match(detect(target), detect(current))
+            rows.append(_row(direction, method, found.status.name.lower(), H, truth, first.shape))
         for method, flag, threshold in (
             ("OpenCV USAC_MAGSAC, 1 px", cv2.USAC_MAGSAC, 1.0),
             ("OpenCV RANSAC, 3 px", cv2.RANSAC, 3.0),
         ):
             H, _ = cv2.findHomography(matches.target_px, matches.current_px, flag, threshold)  # noqa: N806
-            rows.append(_row(direction, method, None, H / H[2, 2], truth, target.shape))
+            rows.append(_row(direction, method, None, H / H[2, 2], truth, first.shape))
     return rows
 
 
