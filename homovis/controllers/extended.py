@@ -199,7 +199,7 @@ class ExtendedControl:
     phi_align: float = math.radians(15.0)  # align phase's heading bound
     bearing_home_ahead: float = math.radians(15.0)
     bearing_home_behind: float = math.radians(6.0)
-    bearing_abort: float = math.radians(35.0)
+    bearing_abort: float = math.radians(45.0)
     z_final: float = 2.0  # [m]
     h13_final: float = 20.0  # [px]
     z_cap: float = 14.0  # [m] in front of the target

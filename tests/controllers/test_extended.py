@@ -239,13 +239,9 @@ def test_the_papers_four_starts_end_within_3_3_mm_and_0_0086_degrees():
         assert position_m < 0.0033 and orientation_deg < 0.0086, label
 
 
-# the published shares of runs that enter one phase more than twice, per grid
-PHASE_CYCLES = {
-    "ahead": 0 / 490,
-    "behind": 9 / 72,
-    "ahead ±45°": 0 / 586,
-    "behind ±45°": 11 / 99,
-}
+# the published counts of exact runs that enter one phase more than twice, per grid (every
+# start: docs/wide-basin.md)
+PHASE_CYCLES = {"ahead": 0, "behind": 0, "ahead ±45°": 0, "behind ±45°": 2}
 
 
 @pytest.mark.parametrize("grid", list(basin.GRIDS))
@@ -261,12 +257,19 @@ def test_exact_basin_bounds_and_lyapunov_on_every_fifth_start(grid):
     assert row["max_abs_v_m_s"] <= 0.5 + 1e-9 and row["max_abs_omega_deg_s"] <= 20 + 1e-9
     assert row["lyapunov_within_fraction"] >= 0.99, row["lyapunov_exceptions"]
     assert not row["any_nan"]
-    # docs/wide-basin.md, from the whole grids: runs entering a phase more than twice, the
-    # median path
-    cycling, path_m = PHASE_CYCLES[grid], 20.6
-    share = row["phase_entered_over_twice"] / row["in_view_starts"]
-    assert cycling / 2 <= share <= 2 * cycling, share
+    if PHASE_CYCLES[grid] == 0:  # the grids with none: none on the sample either
+        assert row["phase_entered_over_twice"] == 0, row
+    path_m = 20.6  # docs/wide-basin.md, the median path of the whole grids
     assert path_m / 2 <= row["median_path_m"] <= 2 * path_m
+
+
+@pytest.mark.parametrize("grid", ["behind", "behind ±45°"])
+def test_exact_runs_behind_enter_each_phase_at_most_twice(grid):
+    """Every start of the grids behind the target (the cycling starts were there: 9 of 72 and
+    11 of 99 with an abort bearing of 35 deg): the published count, within 2x."""
+    row = basin.summary_row(basin.basin_runs(grid, "extended", "exact"))
+    published = PHASE_CYCLES[grid]
+    assert published / 2 <= row["phase_entered_over_twice"] <= 2 * published, row
 
 
 def test_phase_entries_count_each_entry_of_a_phase():
