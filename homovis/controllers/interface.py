@@ -24,11 +24,13 @@ entry-point group ``homovis.controllers`` of an installed package), and its test
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from homovis.controllers.trajectories import TrajectoryOptions
+from homovis.core.compiled import jit, kernel_array
 from homovis.core.validation import InputError, require_offset, require_within
 from homovis.generated import extended, offset
 from homovis.generated.statuses import Status
@@ -321,7 +323,17 @@ def no_desired(runs: int) -> dict[str, np.ndarray]:
     dict
         ``h13_d`` and ``h33_d``, NaN for every run.
     """
-    return {"h13_d": np.full(runs, np.nan), "h33_d": np.full(runs, np.nan)}
+    unset = _unset_outputs(runs)
+    return {"h13_d": unset, "h33_d": unset}
+
+
+@lru_cache(maxsize=16)
+def _unset_outputs(runs: int) -> np.ndarray:
+    """(runs,) NaN, read-only: one array shared by every frame's commands (a consumer that
+    tried to write into it would raise)."""
+    unset = np.full(runs, np.nan)
+    unset.flags.writeable = False
+    return unset
 
 
 def guarded_commands(
@@ -350,14 +362,35 @@ def guarded_commands(
         ``OK``; ``invalid_status`` where the inputs were not valid; ``NON_FINITE`` where
         the inputs were valid but a command is not finite.
     """
-    finite = np.isfinite(v) & np.isfinite(omega)
-    status = np.where(finite, _OK, _NON_FINITE)
-    if inputs_valid is None:
-        usable = finite
-    else:
-        status[~inputs_valid] = int(invalid_status)
-        usable = finite & inputs_valid
-    return np.where(usable, v, 0.0), np.where(usable, omega, 0.0), status
+    valid = _ALL_VALID if inputs_valid is None else kernel_array(np.asarray(inputs_valid, bool))
+    return _guard(
+        kernel_array(np.asarray(v, float)),
+        kernel_array(np.asarray(omega, float)),
+        valid,
+        int(invalid_status),
+    )
+
+
+_ALL_VALID = np.ones(0, bool)  # an empty mask: every run's inputs are valid
+
+
+@jit
+def _guard(
+    v: np.ndarray, omega: np.ndarray, valid: np.ndarray, invalid_status: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``guarded_commands`` compiled: one pass over the runs (an empty ``valid``: all valid)."""
+    runs = v.shape[0]
+    v_out, omega_out = np.zeros(runs), np.zeros(runs)
+    status = np.empty(runs, np.int64)
+    for r in range(runs):
+        finite = np.isfinite(v[r]) and np.isfinite(omega[r])
+        status[r] = _OK if finite else _NON_FINITE
+        inputs_ok = valid.shape[0] == 0 or valid[r]
+        if not inputs_ok:
+            status[r] = invalid_status
+        if finite and inputs_ok:
+            v_out[r], omega_out[r] = v[r], omega[r]
+    return v_out, omega_out, status
 
 
 def held_axle_bearing(

@@ -221,17 +221,18 @@ class PoseRegulation:
         else:  # the manoeuvre's runs need no decomposition
             pose, diagnostics["wrong_solution"] = self._decomposed(frame, frame.started & ~parked)
         finite = np.isfinite(pose).all(-1)
-        v, omega = self._command(np.where(finite[:, None], pose, 0.0))
+        v, omega = self._command(pose, finite)
         v, omega, status = guarded_commands(v, omega, finite | parked, Status.BAD_HOMOGRAPHY)
         command = Command(v, omega, status, np.ones(runs, int), no_desired(runs), diagnostics)
         if self.near_goal is None:
             return command
         return self.near_goal.override(command, parked, parked_pose)
 
-    def _command(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(v, omega) of the regulator at finite poses: compiled, or the NumPy reference."""
+    def _command(self, pose: np.ndarray, finite: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(v, omega) of the regulator at the ``finite`` poses (elsewhere anything, which the
+        guard replaces): compiled (NaN from a NaN pose), or the NumPy reference (0 there)."""
         if not self.compiled:
-            return self.regulator.command(pose)
+            return self.regulator.command(np.where(finite[:, None], pose, 0.0))
         out = np.empty((2, len(pose)))
         pose_regulation_kernel.regulate(
             np.ascontiguousarray(pose, dtype=float), self._settings, out

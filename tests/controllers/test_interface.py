@@ -136,3 +136,45 @@ def test_the_reproduce_comparison_maps_any_registered_controller(monkeypatch):
     assert all(row["converged_fraction_in_view"] == 0.0 for row in attraction.rows)
     assert [row["controller"] for row in compared.rows] == ["standstill"] * 3
     assert all(row["converged_fraction"] == 0.0 for row in compared.rows)
+
+
+# --- the finite-command guard and the unset desired outputs ---------------------------------
+
+
+def _guard_contract(v, omega, valid, invalid_status):
+    """The guard's contract in NumPy (its docstring): 0 wherever a command is not finite or
+    its inputs were not valid; the status says which."""
+    finite = np.isfinite(v) & np.isfinite(omega)
+    status = np.where(finite, int(Status.OK), int(Status.NON_FINITE))
+    status[~valid] = invalid_status
+    usable = finite & valid
+    return np.where(usable, v, 0.0), np.where(usable, omega, 0.0), status
+
+
+def test_the_compiled_guard_keeps_the_guards_contract():
+    from homovis.controllers.interface import guarded_commands
+
+    rng = np.random.default_rng(5)
+    special = np.array([np.nan, np.inf, -np.inf, 0.0, -0.0, 1e308])
+    v = np.r_[rng.normal(size=40), np.repeat(special, 6)]
+    omega = np.r_[rng.normal(size=40), np.tile(special, 6)]
+    valid = rng.random(len(v)) < 0.7
+    for inputs_valid in (valid, None):
+        mask = np.ones(len(v), bool) if inputs_valid is None else valid
+        got = guarded_commands(v, omega, inputs_valid, Status.BAD_HOMOGRAPHY)
+        expected = _guard_contract(v, omega, mask, int(Status.BAD_HOMOGRAPHY))
+        for a, b in zip(got, expected, strict=True):
+            np.testing.assert_array_equal(a, b)
+            assert a.dtype == b.dtype and a.shape == b.shape
+    empty = guarded_commands(np.zeros(0), np.zeros(0))
+    assert all(len(a) == 0 for a in empty)
+
+
+def test_the_unset_desired_outputs_are_shared_and_cannot_be_written():
+    from homovis.controllers.interface import no_desired
+
+    first, second = no_desired(3), no_desired(3)
+    assert first is not second and first["h13_d"] is second["h33_d"]  # one array, new dicts
+    assert np.isnan(first["h13_d"]).all() and first["h13_d"].shape == (3,)
+    with pytest.raises(ValueError, match="read-only"):
+        first["h13_d"][0] = 0.0
