@@ -362,13 +362,15 @@ def guarded_commands(
         ``OK``; ``invalid_status`` where the inputs were not valid; ``NON_FINITE`` where
         the inputs were valid but a command is not finite.
     """
+    v, omega = kernel_array(np.asarray(v, float)), kernel_array(np.asarray(omega, float))
     valid = _ALL_VALID if inputs_valid is None else kernel_array(np.asarray(inputs_valid, bool))
-    return _guard(
-        kernel_array(np.asarray(v, float)),
-        kernel_array(np.asarray(omega, float)),
-        valid,
-        int(invalid_status),
-    )
+    if v.ndim != 1 or omega.shape != v.shape or valid.shape not in (v.shape, (0,)):
+        # the kernel indexes without bounds checks: a shorter array would be read past its end
+        raise ValueError(
+            f"guarded_commands needs v, omega (and inputs_valid) of one shape (R,); got "
+            f"{v.shape}, {omega.shape} and {None if inputs_valid is None else valid.shape}"
+        )
+    return _guard(v, omega, valid, int(invalid_status))
 
 
 _ALL_VALID = np.ones(0, bool)  # an empty mask: every run's inputs are valid

@@ -168,6 +168,9 @@ def test_the_compiled_guard_keeps_the_guards_contract():
             assert a.dtype == b.dtype and a.shape == b.shape
     empty = guarded_commands(np.zeros(0), np.zeros(0))
     assert all(len(a) == 0 for a in empty)
+    for short in ((v[:-1], omega, valid), (v, omega, valid[:-1])):  # never read past an end
+        with pytest.raises(ValueError, match="one shape"):
+            guarded_commands(*short)
 
 
 def test_the_unset_desired_outputs_are_shared_and_cannot_be_written():
