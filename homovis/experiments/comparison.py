@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from homovis.controllers.interface import ControllerSettings
 from homovis.experiments.attraction import (
     AHEAD,
     BEHIND,
@@ -150,7 +151,7 @@ def case_settings(controller: str, case: Case) -> SimulationSettings:
 
 def run_case(
     starts: np.ndarray,
-    controller: str,
+    controller: str | ControllerSettings,
     case: Case,
     first_seed: int = 0,
     duration_s: float = DURATION_S,
@@ -161,8 +162,8 @@ def run_case(
     ----------
     starts : numpy.ndarray
         (n, 3) x [m], z [m], phi [rad].
-    controller : str
-        A registered controller.
+    controller : str or ControllerSettings
+        A registered controller's name or settings.
     case : Case
     first_seed : int
     duration_s : float
@@ -184,13 +185,17 @@ def run_case(
 
 
 def noise_runs(
-    controller: str, sigma_px: float, seeds: int, duration_s: float = DURATION_S
+    controller: str | ControllerSettings,
+    sigma_px: float,
+    seeds: int,
+    duration_s: float = DURATION_S,
 ) -> Attraction:
     """``seeds`` runs from the Fig. 4 start at ``sigma_px`` (seeds 0 to seeds - 1).
 
     Parameters
     ----------
-    controller : str
+    controller : str or ControllerSettings
+        A registered controller's name or settings.
     sigma_px : float
         [px].
     seeds : int

@@ -8,11 +8,12 @@ farther out it crosses and homes again.  A larger kappa aligns earlier, but the 
 keeps the heading reference's rate within omega_f, v_cap <= omega_f rho / (1 + kappa), slows
 the last metres in proportion.  This experiment measures both sides on the wide-basin grids
 with headings -45..45 deg: with exact measurements, the runs that enter a phase more than
-twice, the median path and final error; with images (sigma 0.5 px, 10 % wrong matches,
+twice, the median path and final error; the final errors of the comparison's noise runs from
+the Fig. 4 start (sigma 0.3 px, 20 seeds, DLT); with images (sigma 0.5 px, 10 % wrong matches,
 robust estimator), the starts behind the target that converge within the runs' 150 s.
 
-Run: ``python -m homovis.experiments.home_gain [--kappa K ...] [--no-image]`` (about 50 s a
-value of kappa with images, 5 s without, on a 2-core machine).
+Run: ``python -m homovis.experiments.home_gain [--kappa K ...] [--no-image]`` (about 40 s a
+value of kappa with images, 7 s without, on a 2-core machine).
 """
 
 from __future__ import annotations
@@ -24,11 +25,13 @@ from tqdm.auto import tqdm
 
 from homovis.controllers.extended import ExtendedControl
 from homovis.core.tables import markdown_table
+from homovis.experiments.comparison import noise_runs
 from homovis.experiments.wide_basin import BasinRuns, basin_runs, merge, summary_row
 
 KAPPAS = (1.0, 1.5, 2.0, 3.0)
 EXACT_GRIDS = ("ahead ±45°", "behind ±45°")
 IMAGE_GRID = "behind ±45°"
+NOISE_SIGMA_PX, NOISE_SEEDS = 0.3, 20  # the comparison's noise runs from the Fig. 4 start
 
 
 def gain_runs(kappa: float, measurement: str, grids: tuple[str, ...], step: int = 1) -> BasinRuns:
@@ -79,6 +82,9 @@ def gain_row(kappa: float, image: bool = True) -> dict[str, object]:
         "median_final_error_cm": round(100 * float(np.median(errors)), 2),
         "max_final_error_cm": round(100 * float(errors.max()), 2),
     }
+    noisy = noise_runs(ExtendedControl(kappa=kappa), NOISE_SIGMA_PX, NOISE_SEEDS).final_position_m
+    row["noise_median_cm"] = round(100 * float(np.median(noisy)), 2)
+    row["noise_max_cm"] = round(100 * float(noisy.max()), 2)
     if image:
         behind = summary_row(gain_runs(kappa, "image", (IMAGE_GRID,)))
         row["image_behind_converged"] = f"{behind['converged']} of {behind['in_view_starts']}"
