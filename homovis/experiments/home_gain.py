@@ -25,13 +25,11 @@ from tqdm.auto import tqdm
 
 from homovis.controllers.extended import ExtendedControl
 from homovis.core.tables import markdown_table
-from homovis.experiments.comparison import noise_runs
-from homovis.experiments.wide_basin import BasinRuns, basin_runs, merge, summary_row
+from homovis.experiments.wide_basin import BasinRuns, basin_runs, merge, noise_seeds, summary_row
 
 KAPPAS = (1.0, 1.5, 2.0, 3.0)
 EXACT_GRIDS = ("ahead ±45°", "behind ±45°")
 IMAGE_GRID = "behind ±45°"
-NOISE_SIGMA_PX, NOISE_SEEDS = 0.3, 20  # the comparison's noise runs from the Fig. 4 start
 
 
 def gain_runs(kappa: float, measurement: str, grids: tuple[str, ...], step: int = 1) -> BasinRuns:
@@ -82,7 +80,7 @@ def gain_row(kappa: float, image: bool = True) -> dict[str, object]:
         "median_final_error_cm": round(100 * float(np.median(errors)), 2),
         "max_final_error_cm": round(100 * float(errors.max()), 2),
     }
-    noisy = noise_runs(ExtendedControl(kappa=kappa), NOISE_SIGMA_PX, NOISE_SEEDS).final_position_m
+    noisy = noise_seeds(control=ExtendedControl(kappa=kappa))  # sigma 0.3 px, 20 seeds
     row["noise_median_cm"] = round(100 * float(np.median(noisy)), 2)
     row["noise_max_cm"] = round(100 * float(noisy.max()), 2)
     if image:

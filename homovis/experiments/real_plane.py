@@ -123,6 +123,7 @@ def outcome(folder: Path = FOLDER) -> list[dict]:
         compared).
     """
     first, second, true_H = load_pair(folder)
+    inverse_H = np.linalg.inv(true_H)  # noqa: N806
     features = detect(first), detect(second)  # each image's once, for every method
     centre = (np.array(first.shape[1::-1]) - 1) / 2
     rows = []
@@ -131,7 +132,7 @@ def outcome(folder: Path = FOLDER) -> list[dict]:
         "graf3 -> graf1": (
             features[1],
             features[0],
-            np.linalg.inv(true_H) / np.linalg.inv(true_H)[2, 2],
+            inverse_H / inverse_H[2, 2],
         ),
     }.items():
         matches = match(target, current)  # what measure_images matches

@@ -410,7 +410,9 @@ def paper_start_errors(controller: ControllerSettings | None = None) -> dict[str
     return {label: (float(p), float(o)) for label, (p, o) in zip(PAPER_STARTS, errors, strict=True)}
 
 
-def noise_seeds(sigma_px: float = 0.3, seeds: int = 20) -> np.ndarray:
+def noise_seeds(
+    sigma_px: float = 0.3, seeds: int = 20, control: ControllerSettings | None = None
+) -> np.ndarray:
     """Final position errors from (-5, -15, 5 deg): the comparison's noise runs of ``extended``
     (DLT).
 
@@ -420,10 +422,12 @@ def noise_seeds(sigma_px: float = 0.3, seeds: int = 20) -> np.ndarray:
         [px].
     seeds : int
         Seeds 0 to seeds - 1.
+    control : ControllerSettings, optional
+        ``extended``'s settings other than its registered defaults.
 
     Returns
     -------
     numpy.ndarray
         (seeds,) [m].
     """
-    return noise_runs("extended", sigma_px, seeds).final_position_m
+    return noise_runs(control or "extended", sigma_px, seeds).final_position_m
