@@ -19,7 +19,10 @@ Each frame:
    drives away at ``v_max`` until |z_hat| > ``z_room`` (or z_hat > ``z_cap``, the scene close),
    then approaches again;
 3. in both phases the same line pursuit of the target's axis in the direction of motion,
-   heading bound ``phi_ahead`` forwards and ``phi_behind`` in reverse, and within
+   arc-limited: far from the axis it asks for the heading from which an arc of curvature
+   ``arc_share`` curvature_max reaches the axis, near it for k_e x_hat
+   (``derivation/line_pursuit.py``); heading bound ``phi_ahead`` forwards and
+   ``phi_behind`` in reverse, and within
    ``view_margin`` of the bearing that faces the scene (a reversing car that turns far
    loses it); the curvature is below tan(delta_max) / wheelbase and |v|
    below ``v_max`` by construction (tanh saturations), so the steering angle
@@ -28,8 +31,10 @@ Each frame:
 The gains scale with the car: k_e = ``lateral_gain`` curvature_max, k_psi =
 ``heading_ratio`` k_e and z_room = ``room_lengths`` / k_e, so a car with a five times larger
 turning radius pursues the axis over a five times longer distance.  A high gain gives short
-paths, but its saturated heading loop can cycle about the axis instead of settling; so each
-manoeuvre halves k_e (``halvings`` times at most).  A lower gain pursues the axis over a
+paths, but its saturated heading loop can cycle about the axis instead of settling, and it
+turns the noise of x_hat near the axis into heading (with sigma = 0.5 px, lateral_gain 10
+parked 93 % of a sample of noisy runs of the smaller car, 5 parked all: docs/cars.md); so
+each manoeuvre halves k_e (``halvings`` times at most).  A lower gain pursues the axis over a
 longer distance, so each back-off doubles too, ``room_doublings`` times at most (a car whose
 measurements are biased beyond ``x_ok`` would otherwise back off further every time).
 """
@@ -85,6 +90,9 @@ class ExtendedCarControl:
         Heading bound driving forwards, and in reverse [rad].
     view_margin : float
         Largest angle between the heading reference and the scene's bearing [rad].
+    arc_share : float
+        Far from the axis the pursuit asks for the heading from which an arc of curvature
+        arc_share curvature_max reaches it (``derivation/line_pursuit.py``) [-].
     z_check : float
         |z_hat| within which the car checks its alignment [m].
     x_ok : float
@@ -120,16 +128,17 @@ class ExtendedCarControl:
     n_z: float = DEFAULT_PLANE_NORMAL_Z
     d: float = DEFAULT_PLANE_DISTANCE_M
     v_max: float = 0.5  # [m/s]
-    lateral_gain: float = 2.5  # k_e = lateral_gain curvature_max
+    lateral_gain: float = 5.0  # k_e = lateral_gain curvature_max
     heading_ratio: float = 4.0  # k_psi = heading_ratio k_e
     k_z: float = 0.3  # [1/s]
-    phi_ahead: float = math.radians(40.0)
+    phi_ahead: float = math.radians(50.0)
     phi_behind: float = math.radians(25.0)
-    view_margin: float = math.radians(25.0)
-    z_check: float = 1.0  # [m]
+    view_margin: float = math.radians(35.0)
+    arc_share: float = 0.7
+    z_check: float = 0.3  # [m]
     x_ok: float = 0.008  # [m]
     phi_ok: float = math.radians(0.08)
-    room_lengths: float = 4.0  # z_room = room_lengths / k_e
+    room_lengths: float = 8.0  # z_room = room_lengths / k_e: 1.6 / curvature_max
     halvings: int = 3  # k_e halves at each manoeuvre, this many times at most
     room_doublings: int = 2  # and z_room doubles, this many times at most
     # 6 until 2026-12-18: every run of the larger car behind the target that failed had used
@@ -152,6 +161,7 @@ class ExtendedCarControl:
         "phi_ahead": (1e-3, math.radians(80.0)),
         "phi_behind": (1e-3, math.radians(80.0)),
         "view_margin": (1e-3, math.radians(80.0)),
+        "arc_share": (1e-3, 1.0),
         "z_check": (1e-6, 1e3),
         "x_ok": (1e-6, 1e2),
         "phi_ok": (1e-6, math.radians(45.0)),
@@ -327,6 +337,7 @@ class ExtendedCarSteering:
                 c.heading_ratio * k_e,
                 bound,
                 c.view_margin,
+                c.arc_share,
                 car.curvature_max,
                 car.wheelbase_m,
             )

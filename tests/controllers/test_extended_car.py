@@ -12,6 +12,7 @@ from homovis.controllers.extended_car import ExtendedCarControl
 from homovis.controllers.interface import ControlContext, FrameRecord
 from homovis.controllers.registry import make_controller
 from homovis.core.validation import InputError
+from homovis.experiments import car as cars
 from homovis.experiments.attraction import AHEAD, attraction, scene_in_view
 from homovis.experiments.closed_loop import PAPER_STARTS
 from homovis.generated import car as car_model
@@ -134,11 +135,28 @@ def test_a_twentieth_of_the_grid_ahead_converges_and_keeps_the_scene(car):
     assert kept[converged].mean() >= 0.97
 
 
+@pytest.mark.parametrize("car", CARS, ids=["L1", "L2.5"])
+def test_paths_from_a_twentieth_of_the_grid_ahead_are_near_the_shortest(car):
+    """Issue 32's path targets on every twentieth in-view start ahead, exact measurements:
+    median path <= 1.5x the Reeds-Shepp shortest path from the same start, median cusps
+    <= 2x the shortest paths' median (0 on this sample).  On these 25 starts the exponential
+    pursuit (until 2026-12-25) gave 1.50x and 2.44x, 2 cusps, for the cars of 2 m and 5 m
+    turning radius; the arc-limited one 1.05x and 1.05x, 0 cusps."""
+    starts = cars.in_view_starts("ahead", cars.car_settings("extended-car", car), step=20)
+    ours = cars.car_runs(starts, cars.car_settings("extended-car", car))
+    shortest = cars.car_runs(starts, cars.car_settings("reeds-shepp", car))
+    row = cars.comparison_row("", ours, shortest)
+    assert row["converged"] == 1.0 and shortest.converged.all()
+    assert row["length_ratio_median"] <= 1.5, row
+    assert row["cusps_median"] <= 2 * row["oracle_cusps_median"], row
+
+
 def test_the_larger_car_parks_from_behind_the_target_beside_the_plane():
-    """Three of the starts behind the target where the larger car (L 2.5 m, camera on the axle)
-    used to stop after its six manoeuvres, 12.2, 5.8 and 12.2 cm off: each manoeuvre roughly
-    halves the error, and with ten the car parks within 2 cm and 0.5 deg.  It uses more than six
-    (the budget binds), and its steering stays within the limit."""
+    """Three starts behind the target, 10 m to the side of it, where the larger car (L 2.5 m,
+    camera on the axle) needed more than six manoeuvres with the exponential pursuit (until
+    2026-12-25; after six it was still 12.2, 5.8 and 12.2 cm off).  With the arc-limited
+    pursuit it parks within 2 cm and 0.5 deg after two, and its steering stays within the
+    limit."""
     control, car = ExtendedCarControl(), CARS[1]
     settings = SimulationSettings(
         controller=control, measurement="exact", vehicle=car, duration_s=control.default_duration_s
@@ -147,7 +165,7 @@ def test_the_larger_car_parks_from_behind_the_target_beside_the_plane():
     result = simulate(starts, settings)
     assert (result.final_position_error_m < 0.02).all()
     assert (result.final_orientation_error_deg < 0.5).all()
-    assert (result.diagnostics["manoeuvres"][-1] > 6).all()
+    assert (result.diagnostics["manoeuvres"][-1] <= 2).all()
     records = run_records(result)
     assert max(r["max_abs_steer_deg"] for r in records) <= math.degrees(car.max_steer_rad)
 
