@@ -203,7 +203,6 @@ EXTENDED_CAR_GAINS = (
     ("phi_ahead", "heading bound driving forward [rad]"),
     ("phi_behind", "heading bound reversing [rad]"),
     ("view_margin", "largest angle between the heading reference and the scene's bearing [rad]"),
-    ("arc_share", "share of curvature_max of the arc the pursuit plans to reach the axis on [-]"),
     *((s.name, extended_car_phases.ARGUMENT_DOCS[s.name]) for s in extended_car_phases.THRESHOLDS),
 )
 

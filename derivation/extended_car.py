@@ -12,21 +12,17 @@ camera's identities (7) (``linearization.pose_from_outputs(OFFSET)``, emitted as
 ``offset.state_from_outputs``) with the assumed n_z / d and camera offset; with the camera on
 the axle these are ``extended``'s de-rotated entries.
 
-**Line pursuit (both phases).** The target's optical axis x = 0 is a line through the goal with
-the goal's heading. Driving in the direction ``direction`` (+1 forward, -1 reverse), the car
-pursues it with the arc-limited heading phi_p = phi_lim sat(direction atan(u) / phi_lim), u =
-k_e x_hat / sqrt(1 + k_e^2 |x_hat| / (2 arc_share curvature_max)), which points the direction
-of motion back to the axis (x' = -v sin phi, so x x' < 0 once phi = phi_p, forwards and in
-reverse) and asks, far from the axis, for the heading from which an arc of curvature arc_share
-curvature_max reaches it (``line_pursuit``: with atan(k_e x_hat) alone the car converged
-exponentially and arrived misaligned from most starts). The scene lies on that axis, at depth
--d / n_z where the plane crosses it, so the camera faces it with the heading phi_s = atan2(x_c,
--d / n_z - z_c) ((x_c, z_c) the camera's offsets); the reference phi_d = phi_s + view_margin
-sat((phi_p - phi_s) / view_margin) (sat: ``line_pursuit.sharp_saturation``) keeps the pursuit
-within view_margin of that bearing (a car reversing towards the axis near the scene would
-otherwise turn its camera away from it). The car steers by curvature = curvature_max
-tanh(direction k_psi (phi_d - phi) / curvature_max), so |delta| < delta_max on every frame by
-construction.
+**Line pursuit (both phases).**  The target's optical axis x = 0 is a line through the goal
+with the goal's heading.  Driving in the direction ``direction`` (+1 forward, -1 reverse), the
+car pursues it with the heading phi_p = phi_lim tanh(direction atan(k_e x_hat) / phi_lim),
+which points the direction of motion back to the axis (x' = -v sin phi, so x x' < 0 once
+phi = phi_p, forwards and in reverse).  The scene lies on that axis, at depth -d / n_z where
+the plane crosses it, so the camera faces it with the heading phi_s = atan2(x_c, -d / n_z -
+z_c) ((x_c, z_c) the camera's offsets); the reference phi_d = phi_s + view_margin
+tanh((phi_p - phi_s) / view_margin) keeps the pursuit within view_margin of that bearing (a
+car reversing towards the axis near the scene would otherwise turn its camera away from it).
+The car steers by curvature = curvature_max tanh(direction k_psi (phi_d - phi) /
+curvature_max), so |delta| < delta_max on every frame by construction.
 
 In the arc length sigma driven (d sigma = |v| dt) and with psi = direction phi, the heading
 relative to the direction of motion, the closed loop near the axis is linear and the same in
@@ -57,7 +53,6 @@ from derivation import car, line_pursuit
 from derivation.extended import axle_offsets, offsets_from_entries
 from derivation.symbols import (
     alpha_x,
-    arc_share,
     curvature,
     curvature_max,
     d,
@@ -88,9 +83,9 @@ def steering_law() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """(curvature, delta, phi_d) in measured quantities (the axle's offsets from H)."""
     offsets = dict(zip((x_hat, z_hat), axle_offsets(), strict=True))
     camera = offsets_from_entries()
-    command = line_pursuit.curvature_command(camera, arc_limited=True)
+    command = line_pursuit.curvature_command(camera)
     steer = car.steer_of_curvature().subs(curvature, command)
-    reference = line_pursuit.heading_reference(camera, arc_limited=True)
+    reference = line_pursuit.heading_reference(camera)
     return tuple(e.subs(offsets) for e in (command, steer, reference))  # type: ignore[return-value]
 
 
@@ -100,7 +95,7 @@ def arc_length_dynamics() -> sp.Matrix:
     v = direction |v|, linearized at x = psi = 0 (the camera in front of the plane) with
     the saturations inactive."""
     speed = sp.Symbol("speed", positive=True)  # |v|
-    command = line_pursuit.curvature_at_pose(offsets_from_entries(), arc_limited=True)
+    command = line_pursuit.curvature_at_pose(offsets_from_entries())
     steer = car.steer_of_curvature().subs(curvature, command)
     moving = {v: direction * speed, delta: steer}
     x_dot, _, phi_dot = (rate.subs(moving) / speed for rate in car.state_derivative())
@@ -127,8 +122,7 @@ def emitted_functions() -> list[tuple[str, str, tuple[sp.Symbol, ...], tuple]]:
         (
             "extended_car_steering",
             "(curvature, delta, phi_d) of the car's line pursuit in the direction of motion.",
-            (*MEASURED, direction, k_e, k_psi, phi_lim, view_margin, arc_share)
-            + (curvature_max, wheelbase),
+            (*MEASURED, direction, k_e, k_psi, phi_lim, view_margin, curvature_max, wheelbase),
             tuple(zip(("curvature", "delta", "phi_d"), steering_law(), strict=True)),
         ),
         (

@@ -8,19 +8,6 @@ heading phi_p = phi_lim tanh(direction atan(k_e x_hat) / phi_lim), kept within
 the curvature (phi' / v) curvature_max tanh(direction k_psi (phi_d - phi) / curvature_max).
 Its speed towards the goal's depth is v = -v_max tanh(k_z z_hat / v_max).
 
-The car's pursuit is *arc-limited* (``arc_limited=True``).  A car reaches the axis from
-the lateral offset x along an arc of curvature c with the heading acos(1 - c |x|), which is
-at least sqrt(2 c |x|); a pursuit heading atan(k_e x_hat) with a gain low enough not to
-overshoot asks for much less far from the axis, and converges only exponentially, so a car
-arrives at the goal's depth misaligned and must back off.  The arc-limited heading is
-atan(k_e x_hat / sqrt(1 + k_e^2 |x_hat| / (2 c))) with c = arc_share curvature_max: k_e x_hat
-near the axis (the slope the linearization below keeps), sqrt(2 c |x_hat|) far from it, so the
-car turns back to the axis at about c per metre and leaves (1 - arc_share) curvature_max to
-the heading loop.  Its two bounds (phi_lim and the view margin) use the sharper saturation
-u / (1 + u^8)^(1/8) instead of tanh: slope 1 at 0 and below 1 everywhere, like tanh, but 0.917
-at u = 1 where tanh is 0.762, so the heading the car may hold is not given away well before
-the bound.
-
 Everything here is written in the measured offsets: the symbols ``x_hat``, ``z_hat`` (of the
 point whose path is steered: the axle) and the camera's offsets, passed in by the caller as
 expressions in the measured homography entries, so each vehicle substitutes its own.
@@ -33,7 +20,6 @@ from __future__ import annotations
 import sympy as sp
 
 from derivation.symbols import (
-    arc_share,
     curvature_max,
     d,
     direction,
@@ -54,25 +40,9 @@ from derivation.symbols import (
 psi = sp.Symbol("psi", real=True)  # heading relative to the direction of motion [rad]
 
 
-def sharp_saturation(u: sp.Expr) -> sp.Expr:
-    """u / (1 + u^8)^(1/8): slope 1 at 0, |value| < 1, nearer a clip than tanh (module
-    docstring)."""
-    return u / (1 + u**8) ** sp.Rational(1, 8)
-
-
-def saturation(arc_limited: bool):
-    """The bounds' saturation: the sharp one for the arc-limited pursuit, else tanh."""
-    return sharp_saturation if arc_limited else sp.tanh
-
-
-def pursuit_heading(arc_limited: bool = False) -> sp.Expr:
-    """phi_p = phi_lim sat(direction atan(u) / phi_lim): back to the axis, with u = k_e x_hat,
-    or u = k_e x_hat / sqrt(1 + k_e^2 |x_hat| / (2 arc_share curvature_max)) when
-    ``arc_limited`` (module docstring)."""
-    u = k_e * x_hat
-    if arc_limited:
-        u = u / sp.sqrt(1 + k_e**2 * sp.Abs(x_hat) / (2 * arc_share * curvature_max))
-    return phi_lim * saturation(arc_limited)(direction * sp.atan(u) / phi_lim)
+def pursuit_heading() -> sp.Expr:
+    """phi_p = phi_lim tanh(direction atan(k_e x_hat) / phi_lim): back to the axis."""
+    return phi_lim * sp.tanh(direction * sp.atan(k_e * x_hat) / phi_lim)
 
 
 def scene_bearing(camera_offsets: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
@@ -83,32 +53,25 @@ def scene_bearing(camera_offsets: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
     return sp.atan2(x_c, -d / n_z - z_c)
 
 
-def heading_reference(
-    camera_offsets: tuple[sp.Expr, sp.Expr], arc_limited: bool = False
-) -> sp.Expr:
-    """phi_d = phi_s + view_margin sat((phi_p - phi_s) / view_margin): the pursuit's
+def heading_reference(camera_offsets: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
+    """phi_d = phi_s + view_margin tanh((phi_p - phi_s) / view_margin): the pursuit's
     heading, kept within view_margin of the scene's bearing.  At the goal phi_s = 0 and the
     bound's slope is 1, so the pursuit's linearization (and its Lyapunov matrix) is kept."""
     facing = scene_bearing(camera_offsets)
-    bounded = saturation(arc_limited)((pursuit_heading(arc_limited) - facing) / view_margin)
-    return facing + view_margin * bounded
+    return facing + view_margin * sp.tanh((pursuit_heading() - facing) / view_margin)
 
 
-def curvature_command(
-    camera_offsets: tuple[sp.Expr, sp.Expr], arc_limited: bool = False
-) -> sp.Expr:
+def curvature_command(camera_offsets: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
     """curvature = curvature_max tanh(direction k_psi (phi_d - phi) / curvature_max)."""
-    error = heading_reference(camera_offsets, arc_limited) - phi
+    error = heading_reference(camera_offsets) - phi
     return curvature_max * sp.tanh(direction * k_psi * error / curvature_max)
 
 
-def curvature_at_pose(
-    camera_offsets: tuple[sp.Expr, sp.Expr], arc_limited: bool = False
-) -> sp.Expr:
+def curvature_at_pose(camera_offsets: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
     """The curvature command at the true pose: the axle's and the camera's offsets both (x, z)
     (the camera on the axle, which is what the linearization about the axis assumes)."""
     at_pose = {x_hat: x, **dict(zip(camera_offsets, (x, z), strict=True))}
-    return curvature_command(camera_offsets, arc_limited).subs(at_pose)
+    return curvature_command(camera_offsets).subs(at_pose)
 
 
 def approach_speed() -> sp.Expr:

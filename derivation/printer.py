@@ -23,7 +23,6 @@ FUNCTION_NAMES: dict[type, str] = {
     sp.acos: "acos",
     sp.exp: "exp",
     sp.log: "log",
-    sp.Abs: "fabs",
 }
 
 # Binding strength used to decide parentheses.
@@ -122,13 +121,9 @@ def _pow(expr: sp.Pow) -> tuple[str, int]:
         return (f"1 / {_wrap(_print(base), _POW)}**{int(-exponent)}", _MUL)
     if exponent.is_Integer:
         return (f"{_wrap(_print(base), _POW + 1)}**{int(exponent)}", _POW)
-    if exponent.is_Rational and exponent.q in (2, 4, 8):  # b**(p/2^k): k nested roots, ** p
-        root = _print(base)[0]
-        for _ in range(exponent.q.bit_length() - 1):
-            root = f"xp.sqrt({root})"
-        power = abs(int(exponent.p))
-        powered = root if power == 1 else f"{root}**{power}"
+    if exponent.is_Rational and exponent.q == 2:  # b**(p/2) = sqrt(b)**p
+        root = f"xp.sqrt({_print(base)[0]})"
         if exponent < 0:
-            return (f"1 / {powered}", _MUL)
-        return (powered, _ATOM if power == 1 else _POW)
+            return (f"1 / {root}**{int(-exponent.p)}", _MUL)
+        return (f"{root}**{int(exponent.p)}", _POW)
     raise UnsupportedExpression(f"power with exponent {exponent}: {expr}")

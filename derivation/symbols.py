@@ -95,7 +95,6 @@ x_hat, z_hat = sp.symbols("x_hat z_hat", real=True)  # the rear axle's offsets r
 curvature_max = sp.Symbol("curvature_max", positive=True)
 k_e, k_psi = sp.symbols("k_e k_psi", positive=True)
 view_margin = sp.Symbol("view_margin", positive=True)
-arc_share = sp.Symbol("arc_share", positive=True)
 
 # The observer (derivation/observer.py): the scaled offsets, the inverse depth it estimates,
 # and the motion over one control period.
@@ -128,7 +127,6 @@ SYMBOL_DOCS: dict[sp.Symbol, str] = {
     k_e: "lateral gain of the car's heading reference [1/m]",
     k_psi: "heading gain of the car's curvature command [1/m]",
     view_margin: "largest angle between the car's heading reference and the scene's bearing [rad]",
-    arc_share: "share of curvature_max the car's pursuit plans to reach the axis with [-]",
     alpha_x: "horizontal focal length [px]",
     alpha_y: "vertical focal length [px]",
     x0: "principal point, horizontal [px]",

@@ -92,7 +92,6 @@ FIELD_OF_WORK = {
     "x_hat": (-10.0, 10.0),
     "z_hat": (-30.0, 30.0),
     "view_margin": (0.2, 0.8),
-    "arc_share": (0.1, 1.0),
 }
 
 

@@ -19,24 +19,20 @@ Each frame:
    drives away at ``v_max`` until |z_hat| > ``z_room`` (or z_hat > ``z_cap``, the scene close),
    then approaches again;
 3. in both phases the same line pursuit of the target's axis in the direction of motion,
-   arc-limited: far from the axis it asks for the heading from which an arc of curvature
-   ``arc_share`` curvature_max reaches the axis, near it for k_e x_hat
-   (``derivation/line_pursuit.py``); heading bound ``phi_ahead`` forwards and
-   ``phi_behind`` in reverse, and within
+   heading bound ``phi_ahead`` forwards and ``phi_behind`` in reverse, and within
    ``view_margin`` of the bearing that faces the scene (a reversing car that turns far
    loses it); the curvature is below tan(delta_max) / wheelbase and |v|
    below ``v_max`` by construction (tanh saturations), so the steering angle
    delta = atan(wheelbase curvature) never leaves +-delta_max.
 
-The gains scale with the car: k_e = ``lateral_gain`` curvature_max, k_psi =
-``heading_ratio`` k_e and z_room = ``room_lengths`` / k_e, so a car with a five times larger
-turning radius pursues the axis over a five times longer distance.  A high gain gives short
-paths, but its saturated heading loop can cycle about the axis instead of settling, and it
-turns the noise of x_hat near the axis into heading (with sigma = 0.5 px, lateral_gain 10
-parked 93 % of a sample of noisy runs of the smaller car, 5 parked all: docs/cars.md); so
-each manoeuvre halves k_e (``halvings`` times at most).  A lower gain pursues the axis over a
-longer distance, so each back-off doubles too, ``room_doublings`` times at most (a car whose
-measurements are biased beyond ``x_ok`` would otherwise back off further every time).
+The gains scale with the car: k_e = ``lateral_gain`` curvature_max, k_psi = ``heading_ratio``
+k_e and z_room = ``room_lengths`` / k_e, so a car with a five times larger turning radius
+pursues the axis over a five times longer distance. A high gain gives short paths, but its
+saturated heading loop can cycle about the axis instead of settling, and it turns the noise of
+x_hat near the axis into heading (docs/cars.md: how the gains were chosen); so each manoeuvre
+halves k_e (``halvings`` times at most). A lower gain pursues the axis over a longer distance,
+so each back-off doubles too, ``room_doublings`` times at most (a car whose measurements are
+biased beyond ``x_ok`` would otherwise back off further every time).
 """
 
 from __future__ import annotations
@@ -90,9 +86,6 @@ class ExtendedCarControl:
         Heading bound driving forwards, and in reverse [rad].
     view_margin : float
         Largest angle between the heading reference and the scene's bearing [rad].
-    arc_share : float
-        Far from the axis the pursuit asks for the heading from which an arc of curvature
-        arc_share curvature_max reaches it (``derivation/line_pursuit.py``) [-].
     z_check : float
         |z_hat| within which the car checks its alignment [m].
     x_ok : float
@@ -134,7 +127,6 @@ class ExtendedCarControl:
     phi_ahead: float = math.radians(50.0)
     phi_behind: float = math.radians(25.0)
     view_margin: float = math.radians(35.0)
-    arc_share: float = 0.7
     z_check: float = 0.3  # [m]
     x_ok: float = 0.008  # [m]
     phi_ok: float = math.radians(0.08)
@@ -161,7 +153,6 @@ class ExtendedCarControl:
         "phi_ahead": (1e-3, math.radians(80.0)),
         "phi_behind": (1e-3, math.radians(80.0)),
         "view_margin": (1e-3, math.radians(80.0)),
-        "arc_share": (1e-3, 1.0),
         "z_check": (1e-6, 1e3),
         "x_ok": (1e-6, 1e2),
         "phi_ok": (1e-6, math.radians(45.0)),
@@ -337,7 +328,6 @@ class ExtendedCarSteering:
                 c.heading_ratio * k_e,
                 bound,
                 c.view_margin,
-                c.arc_share,
                 car.curvature_max,
                 car.wheelbase_m,
             )

@@ -34,7 +34,6 @@ SETTINGS = (
     "phi_ahead",
     "phi_behind",
     "view_margin",
-    "arc_share",
     "z_check",
     "x_ok",
     "phi_ok",
@@ -52,8 +51,8 @@ SETTINGS = (
 )
 (
     ALPHA_X, N_Z, D, V_MAX, LATERAL_GAIN, HEADING_RATIO, K_Z, PHI_AHEAD, PHI_BEHIND,
-    VIEW_MARGIN, ARC_SHARE, Z_CHECK, X_OK, PHI_OK, ROOM_LENGTHS, HALVINGS, ROOM_DOUBLINGS,
-    MAX_MANOEUVRES, FLIP_M, Z_CAP, CURVATURE_MAX, WHEELBASE, L_X, L_Z, WEIGHT,
+    VIEW_MARGIN, Z_CHECK, X_OK, PHI_OK, ROOM_LENGTHS, HALVINGS, ROOM_DOUBLINGS, MAX_MANOEUVRES,
+    FLIP_M, Z_CAP, CURVATURE_MAX, WHEELBASE, L_X, L_Z, WEIGHT,
 ) = range(len(SETTINGS))  # fmt: skip
 WAITING, APPROACH, BACKOFF = (
     extended_car_phases.WAITING,
@@ -127,7 +126,7 @@ def extended_car_step(state, s, started, h13, h33, phi, out, status) -> None:
         bound = s[PHI_AHEAD] if direction > 0 else s[PHI_BEHIND]
         curvature, steer, heading = _steering(
             *measured, direction, k_e, s[HEADING_RATIO] * k_e, bound, s[VIEW_MARGIN],
-            s[ARC_SHARE], s[CURVATURE_MAX], s[WHEELBASE],
+            s[CURVATURE_MAX], s[WHEELBASE],
         )  # fmt: skip
         approach = _approach_speed(approach_depth, s[V_MAX], s[K_Z])
         ahead = toward[r] * approach

@@ -15,7 +15,7 @@ OUTPUTS = {
 }
 
 
-def extended_car_steering(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, direction, k_e, k_psi, phi_lim, view_margin, arc_share, curvature_max, wheelbase, xp=_numpy):
+def extended_car_steering(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, direction, k_e, k_psi, phi_lim, view_margin, curvature_max, wheelbase, xp=_numpy):
     """(curvature, delta, phi_d) of the car's line pursuit in the direction of motion.
 
     Arguments:
@@ -32,7 +32,6 @@ def extended_car_steering(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, direction, k
         k_psi: heading gain of the car's curvature command [1/m]
         phi_lim: largest heading the home phase (and the car's line pursuit) asks for [rad]
         view_margin: largest angle between the car's heading reference and the scene's bearing [rad]
-        arc_share: share of curvature_max the car's pursuit plans to reach the axis with [-]
         curvature_max: largest curvature, tan(delta_max) / wheelbase [1/m]
         wheelbase: distance from the rear axle to the front axle [m]
         xp: namespace of sin/cos/... (numpy, math or casadi)
@@ -40,22 +39,18 @@ def extended_car_steering(h13, h33, phi, alpha_x, n_z, d, l_x, l_z, direction, k
     Returns:
         (curvature, delta, phi_d)
     """
-    tmp0 = 1 / curvature_max
-    tmp1 = xp.cos(phi)
-    tmp2 = xp.sin(phi)
-    tmp3 = h33 * tmp2
-    tmp4 = 1 / alpha_x
-    tmp5 = d / n_z
-    tmp6 = tmp4 * tmp5
-    tmp7 = xp.atan2(tmp6 * (-(alpha_x * tmp3) + h13 * tmp1), -tmp5 - tmp5 * (-1 + h33 * tmp1 + h13 * tmp2 * tmp4))
-    tmp8 = l_x - l_x * tmp1 + l_z * tmp2 - tmp3 * tmp5 + h13 * tmp1 * tmp6
-    tmp9 = xp.atan(k_e * tmp8 / xp.sqrt(1 + k_e**2 * tmp0 * xp.fabs(tmp8) / (2 * arc_share)))
-    tmp10 = -tmp7 + direction * tmp9 / xp.sqrt(xp.sqrt(xp.sqrt(1 + direction**8 * tmp9**8 / phi_lim**8)))
-    tmp11 = tmp7 + tmp10 / xp.sqrt(xp.sqrt(xp.sqrt(1 + tmp10**8 / view_margin**8)))
-    tmp12 = curvature_max * xp.tanh(direction * k_psi * tmp0 * (-phi + tmp11))
-    curvature = tmp12
-    delta = xp.atan(tmp12 * wheelbase)
-    phi_d = tmp11
+    tmp0 = xp.cos(phi)
+    tmp1 = xp.sin(phi)
+    tmp2 = h33 * tmp1
+    tmp3 = 1 / alpha_x
+    tmp4 = d / n_z
+    tmp5 = tmp3 * tmp4
+    tmp6 = xp.atan2(tmp5 * (-(alpha_x * tmp2) + h13 * tmp0), -tmp4 - tmp4 * (-1 + h33 * tmp0 + h13 * tmp1 * tmp3))
+    tmp7 = tmp6 + view_margin * xp.tanh((-tmp6 + phi_lim * xp.tanh(direction * xp.atan(k_e * (l_x - l_x * tmp0 + l_z * tmp1 - tmp2 * tmp4 + h13 * tmp0 * tmp5)) / phi_lim)) / view_margin)
+    tmp8 = curvature_max * xp.tanh(direction * k_psi * (-phi + tmp7) / curvature_max)
+    curvature = tmp8
+    delta = xp.atan(tmp8 * wheelbase)
+    phi_d = tmp7
     return curvature, delta, phi_d
 
 

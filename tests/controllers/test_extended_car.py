@@ -139,9 +139,10 @@ def test_a_twentieth_of_the_grid_ahead_converges_and_keeps_the_scene(car):
 def test_paths_from_a_twentieth_of_the_grid_ahead_are_near_the_shortest(car):
     """Issue 32's path targets on every twentieth in-view start ahead, exact measurements:
     median path <= 1.5x the Reeds-Shepp shortest path from the same start, median cusps
-    <= 2x the shortest paths' median (0 on this sample).  On these 25 starts the exponential
-    pursuit (until 2026-12-25) gave 1.50x and 2.44x, 2 cusps, for the cars of 2 m and 5 m
-    turning radius; the arc-limited one 1.05x and 1.05x, 0 cusps."""
+    <= 2x the shortest paths' median (0 on this sample).  On these 25 starts the gains until
+    2026-12-25 gave 1.50x and 2.44x, 2 cusps, for the cars of 2 m and 5 m turning radius;
+    today's (docs/cars.md) 1.03x and 1.04x, 0 cusps (19 and 14 of the 25 runs without a
+    manoeuvre)."""
     starts = cars.in_view_starts("ahead", cars.car_settings("extended-car", car), step=20)
     ours = cars.car_runs(starts, cars.car_settings("extended-car", car))
     shortest = cars.car_runs(starts, cars.car_settings("reeds-shepp", car))
@@ -153,10 +154,9 @@ def test_paths_from_a_twentieth_of_the_grid_ahead_are_near_the_shortest(car):
 
 def test_the_larger_car_parks_from_behind_the_target_beside_the_plane():
     """Three starts behind the target, 10 m to the side of it, where the larger car (L 2.5 m,
-    camera on the axle) needed more than six manoeuvres with the exponential pursuit (until
-    2026-12-25; after six it was still 12.2, 5.8 and 12.2 cm off).  With the arc-limited
-    pursuit it parks within 2 cm and 0.5 deg after two, and its steering stays within the
-    limit."""
+    camera on the axle) needed more than six manoeuvres with the gains until 2026-12-25 (after
+    six it was still 12.2, 5.8 and 12.2 cm off).  With today's it parks within 2 cm and
+    0.5 deg after two, and its steering stays within the limit."""
     control, car = ExtendedCarControl(), CARS[1]
     settings = SimulationSettings(
         controller=control, measurement="exact", vehicle=car, duration_s=control.default_duration_s

@@ -66,7 +66,7 @@ def test_the_unicycles_align_phase_has_the_cars_arc_length_dynamics():
 def test_the_lyapunov_function_falls_along_the_closed_loop_near_the_axis():
     """Integrate the car under the steering law (exact measurements of the axle's offsets,
     camera on the axle) from small errors, forwards and in reverse: V falls every metre."""
-    gains = {"k_e": 0.5, "k_psi": 2.0, "phi_lim": 0.7, "view_margin": 0.45, "arc_share": 0.7}
+    gains = {"k_e": 0.5, "k_psi": 2.0, "phi_lim": 0.7, "view_margin": 0.45}
     for direction in (1.0, -1.0):
         pose = np.array([0.05, -10.0 if direction > 0 else 10.0, 0.02])
         values = []

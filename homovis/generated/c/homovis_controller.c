@@ -541,24 +541,20 @@ void homovis_car_decoupling_determinant(double h13, double h33, double phi, doub
     *det_l = alpha_x*n_z*v*(-d*h33 + l_z*n_z)/((d*d)*wheelbase*((cos(delta))*(cos(delta))));
 }
 
-void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double view_margin, double arc_share, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d)
+void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d)
 {
-    const double tmp0 = 1.0/curvature_max;
-    const double tmp1 = cos(phi);
-    const double tmp2 = sin(phi);
-    const double tmp3 = h33*tmp2;
-    const double tmp4 = 1.0/alpha_x;
-    const double tmp5 = d/n_z;
-    const double tmp6 = tmp4*tmp5;
-    const double tmp7 = atan2(tmp6*(-alpha_x*tmp3 + h13*tmp1), -tmp5*(h13*tmp2*tmp4 + h33*tmp1 - 1) - tmp5);
-    const double tmp8 = h13*tmp1*tmp6 - l_x*tmp1 + l_x + l_z*tmp2 - tmp3*tmp5;
-    const double tmp9 = atan(k_e*tmp8/sqrt(1 + (1.0/2.0)*(k_e*k_e)*tmp0*fabs(tmp8)/arc_share));
-    const double tmp10 = direction*tmp9/pow(pow(direction, 8)*pow(tmp9, 8)/pow(phi_lim, 8) + 1, 1.0/8.0) - tmp7;
-    const double tmp11 = tmp10/pow(pow(tmp10, 8)/pow(view_margin, 8) + 1, 1.0/8.0) + tmp7;
-    const double tmp12 = curvature_max*tanh(direction*k_psi*tmp0*(-phi + tmp11));
-    *curvature = tmp12;
-    *delta = atan(tmp12*wheelbase);
-    *phi_d = tmp11;
+    const double tmp0 = cos(phi);
+    const double tmp1 = sin(phi);
+    const double tmp2 = h33*tmp1;
+    const double tmp3 = 1.0/alpha_x;
+    const double tmp4 = d/n_z;
+    const double tmp5 = tmp3*tmp4;
+    const double tmp6 = atan2(tmp5*(-alpha_x*tmp2 + h13*tmp0), -tmp4*(h13*tmp1*tmp3 + h33*tmp0 - 1) - tmp4);
+    const double tmp7 = tmp6 + view_margin*tanh((phi_lim*tanh(direction*atan(k_e*(h13*tmp0*tmp5 - l_x*tmp0 + l_x + l_z*tmp1 - tmp2*tmp4))/phi_lim) - tmp6)/view_margin);
+    const double tmp8 = curvature_max*tanh(direction*k_psi*(-phi + tmp7)/curvature_max);
+    *curvature = tmp8;
+    *delta = atan(tmp8*wheelbase);
+    *phi_d = tmp7;
 }
 
 void homovis_extended_car_approach_speed(double z_hat, double v_max, double k_z, double *v)
@@ -906,8 +902,7 @@ homovis_status homovis_extended_car_control(const homovis_extended_car_gains *g,
     bound = direction > 0.0 ? g->phi_ahead : g->phi_behind;
     homovis_extended_car_steering(h13, h33, phi, g->alpha_x, g->n_z, g->d, g->l_x, g->l_z,
                                   direction, k_e, g->heading_ratio * k_e, bound, g->view_margin,
-                                  g->arc_share, g->curvature_max, g->wheelbase, &curvature, delta,
-                                  &heading);
+                                  g->curvature_max, g->wheelbase, &curvature, delta, &heading);
     if (state->phase == 2) {
         *v = direction * g->v_max;
     } else {

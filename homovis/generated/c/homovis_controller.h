@@ -218,7 +218,7 @@ void homovis_car_decoupling_matrix(double h13, double h33, double phi, double v,
 void homovis_car_decoupling_determinant(double h13, double h33, double phi, double v, double delta, double alpha_x, double n_z, double d, double l_x, double l_z, double wheelbase, double *det_l);
 
 /* (curvature, delta, phi_d) of the car's line pursuit in the direction of motion. */
-void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double view_margin, double arc_share, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d);
+void homovis_extended_car_steering(double h13, double h33, double phi, double alpha_x, double n_z, double d, double l_x, double l_z, double direction, double k_e, double k_psi, double phi_lim, double view_margin, double curvature_max, double wheelbase, double *curvature, double *delta, double *phi_d);
 
 /* v of the approach phase: towards the goal's depth, |v| < v_max. */
 void homovis_extended_car_approach_speed(double z_hat, double v_max, double k_z, double *v);
@@ -323,7 +323,6 @@ typedef struct {
     double phi_ahead;  /* heading bound driving forward [rad] */
     double phi_behind;  /* heading bound reversing [rad] */
     double view_margin;  /* largest angle between the heading reference and the scene's bearing [rad] */
-    double arc_share;  /* share of curvature_max of the arc the pursuit plans to reach the axis on [-] */
     double z_check;  /* |z_hat| within which the car checks its alignment [m] */
     double x_ok;  /* |x_hat| below which it may finish [m] */
     double phi_ok;  /* |phi| below which it may finish [rad] */
