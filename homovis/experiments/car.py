@@ -12,7 +12,8 @@ about 3 cm by the heading's error: 0.1 deg of phi is 3.6 cm of x_hat with this p
 
 ``python -m homovis.experiments.car`` prints the table of docs/cars.md (every grid start;
 ``--step N`` every N-th), then for each car 200 held-out random starts ahead
-(``held_out_starts``) and the noisy case.
+(``held_out_starts``) and the noisy case; ``--gains`` instead prints the retuning of
+2026-12-25 step by step on the grid ahead (``gain_steps``).
 """
 
 from __future__ import annotations
@@ -254,19 +255,71 @@ def noisy_row(label: str, runs: CarRuns) -> dict[str, object]:
     }
 
 
+# The retuning of 2026-12-25 (docs/cars.md), one change after another from the gains before it
+# to today's defaults: entry i keeps the old values of the fields after its i-th.
+OLD_GAINS = (
+    ("lateral_gain", 2.5),
+    ("room_lengths", 4.0),  # z_room = room_lengths / k_e: the same distance as 8 / (5 kappa_max)
+    ("z_check", 1.0),
+    ("view_margin", math.radians(25.0)),
+    ("phi_ahead", math.radians(40.0)),
+)
+GAIN_STEPS = (
+    ("until 2026-12-25", 0),
+    ("lateral_gain 2.5 -> 5, room_lengths 4 -> 8 (z_room the same)", 2),
+    ("and z_check 1 -> 0.3 m", 3),
+    ("and view_margin 25 -> 35 deg", 4),
+    ("and phi_ahead 40 -> 50 deg (today's)", 5),
+)
+
+
+def gain_steps(vehicle: Vehicle, step: int = 1) -> list[dict[str, object]]:
+    """The retuning of 2026-12-25 on the grid ahead, exact: one row per entry of
+    ``GAIN_STEPS`` (``comparison_row`` and the share of runs that park without a manoeuvre).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    step : int
+        Every ``step``-th in-view start ahead.
+
+    Returns
+    -------
+    list of dict
+    """
+    settings = car_settings("extended-car", vehicle)
+    starts = in_view_starts("ahead", settings, step)
+    oracle = car_runs(starts, car_settings("reeds-shepp", vehicle))
+    rows = []
+    for label, changed in GAIN_STEPS:
+        law = replace(settings.controller, **dict(OLD_GAINS[changed:]))
+        ours = car_runs(starts, replace(settings, controller=law))
+        row = comparison_row(label, ours, oracle)
+        row["without_manoeuvre"] = float(np.mean(ours.cusps == 0))
+        rows.append(row)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> None:
     """Print the comparison (every grid start, or every ``--step``-th) and the noisy case.
 
     Parameters
     ----------
     argv : list of str, optional
-        The command line (default ``sys.argv[1:]``): ``--step``, ``--noisy-step``, ``--car``.
+        The command line (default ``sys.argv[1:]``): ``--step``, ``--noisy-step``, ``--car``,
+        ``--gains`` (the retuning's steps instead, ``gain_steps``).
     """
     parser = argparse.ArgumentParser(prog="python -m homovis.experiments.car")
     parser.add_argument("--step", type=int, default=1, help="every STEP-th start (1)")
     parser.add_argument("--noisy-step", type=int, default=5, help="noisy case: every N-th (5)")
     parser.add_argument("--car", choices=list(CARS), action="append", help="(both)")
+    parser.add_argument("--gains", action="store_true", help="the retuning of 2026-12-25")
     arguments = parser.parse_args(argv)
+    if arguments.gains:
+        for car_name in arguments.car or CARS:
+            for row in gain_steps(CARS[car_name], arguments.step):
+                print(car_name, row)
+        return
     for car_name in arguments.car or CARS:
         car = CARS[car_name]
         for offset_name, offset in OFFSETS.items():
