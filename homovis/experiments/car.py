@@ -292,7 +292,7 @@ def gain_steps(vehicle: Vehicle, step: int = 1) -> list[dict[str, object]]:
     oracle = car_runs(starts, car_settings("reeds-shepp", vehicle))
     rows = []
     for label, changed in GAIN_STEPS:
-        law = replace(settings.controller, **dict(OLD_GAINS[changed:]))
+        law = replace(ExtendedCarControl(), **dict(OLD_GAINS[changed:]))
         ours = car_runs(starts, replace(settings, controller=law))
         row = comparison_row(label, ours, oracle)
         row["without_manoeuvre"] = float(np.mean(ours.cusps == 0))
