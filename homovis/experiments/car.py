@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -292,7 +293,8 @@ def gain_steps(vehicle: Vehicle, step: int = 1) -> list[dict[str, object]]:
     oracle = car_runs(starts, car_settings("reeds-shepp", vehicle))
     rows = []
     for label, changed in GAIN_STEPS:
-        law = replace(ExtendedCarControl(), **dict(OLD_GAINS[changed:]))
+        old: dict[str, Any] = dict(OLD_GAINS[changed:])  # float fields only
+        law = replace(ExtendedCarControl(), **old)
         ours = car_runs(starts, replace(settings, controller=law))
         row = comparison_row(label, ours, oracle)
         row["without_manoeuvre"] = float(np.mean(ours.cusps == 0))
