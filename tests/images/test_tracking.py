@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("skimage")
-pytestmark = pytest.mark.xdist_group("test_tracking")  # one worker builds the tracked loop
+# The tests of the tracked loop share one worker, which builds it once; the rest go anywhere.
+tracked_loop_group = pytest.mark.xdist_group("test_tracking_loop")
 
 from homovis.controllers.registry import make_controller  # noqa: E402
 from homovis.core.validation import InputError  # noqa: E402
@@ -57,6 +58,7 @@ def tracked_loop():
     return simulate(starts, settings, seeds=(0, 0))  # each with the seed it has alone
 
 
+@tracked_loop_group
 def test_a_tracked_loop_from_the_fig4_start_parks_and_measures_to_the_targets(tracked_loop):
     run = tracked_loop
     assert run.final_position_error_m[0] < 0.01  # the issue's 1 cm and 0.1 deg for extended
@@ -68,6 +70,7 @@ def test_a_tracked_loop_from_the_fig4_start_parks_and_measures_to_the_targets(tr
         assert np.nanpercentile(value, 90) <= 3 * TARGETS[name], (name, np.nanpercentile(value, 90))
 
 
+@tracked_loop_group
 def test_where_phi_t_is_held_the_loop_steers_on_the_bearing_read_from_h(tracked_loop):
     run = tracked_loop
     held = run.status[:, 1] == Status.PHI_T_HELD
@@ -81,6 +84,7 @@ def test_where_phi_t_is_held_the_loop_steers_on_the_bearing_read_from_h(tracked_
     assert run.converged[1], (run.final_position_error_m[1], run.final_orientation_error_deg[1])
 
 
+@tracked_loop_group
 def test_the_tracker_is_many_times_cheaper_than_detecting_every_frame(tracked_loop):
     """Wall time compared within one run (both measured on this machine, same frames)."""
     cost = tracked_loop.front_end["cost_ms"][:, 0]
