@@ -21,9 +21,6 @@ from homovis.model.camera import Camera  # noqa: E402
 from homovis.model.truth import homography_of_pose, target_bearing  # noqa: E402
 from homovis.sim.simulation import SimulationSettings, simulate  # noqa: E402
 
-# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
-pytestmark = pytest.mark.xdist_group("test_images")
-
 CAMERA = Camera.from_focal_length()
 WORLD = default_world()
 CENTRE = np.array([(CAMERA.width - 1) / 2, (CAMERA.height - 1) / 2])

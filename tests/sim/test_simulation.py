@@ -25,9 +25,6 @@ from homovis.model.world import step
 from homovis.sim.casadi_loop import integrate
 from homovis.sim.simulation import SimulationSettings, simulate
 
-# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
-pytestmark = pytest.mark.xdist_group("test_closed_loop")
-
 LAWS = ("published", "rederived")
 
 
