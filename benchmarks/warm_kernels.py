@@ -42,7 +42,7 @@ def warm_controllers() -> None:
     simulate(START, SimulationSettings(measurement="exact", observer="ekf", duration_s=1.0))
 
 
-PARTS = {"image": (warm_image_loop,), "controllers": (warm_controllers,)}
+PARTS = {"image": warm_image_loop, "controllers": warm_controllers}  # in the order run alone
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("part", nargs="?", choices=sorted(PARTS))
     part = parser.parse_args(argv).part
-    for warm in PARTS[part] if part else (warm_image_loop, warm_controllers):
+    for warm in [PARTS[part]] if part else PARTS.values():
         warm()
 
 
