@@ -13,7 +13,7 @@ from homovis.controllers.interface import ControlContext, FrameRecord
 from homovis.controllers.registry import make_controller
 from homovis.core.validation import InputError
 from homovis.experiments import car as cars
-from homovis.experiments.attraction import AHEAD, attraction, scene_in_view
+from homovis.experiments.attraction import attraction
 from homovis.experiments.closed_loop import PAPER_STARTS
 from homovis.generated import car as car_model
 from homovis.model.vehicle import Vehicle
@@ -119,33 +119,38 @@ def test_the_papers_four_starts_end_within_1_cm_and_0_1_degrees(car, offset):
     assert max(r["max_abs_v_m_s"] for r in records) <= control.v_max
 
 
-@pytest.mark.parametrize("car", CARS, ids=["L1", "L2.5"])
-def test_a_twentieth_of_the_grid_ahead_converges_and_keeps_the_scene(car):
+# Both tests of the twentieth of the grid ahead read one batch of runs per car, built once.
+twentieth_group = pytest.mark.xdist_group("extended_car_twentieth_ahead")
+
+
+@pytest.fixture(scope="module", params=CARS, ids=["L1", "L2.5"])
+def twentieth_ahead(request):
+    """``extended-car`` and the Reeds-Shepp oracle from every twentieth in-view start ahead of
+    the target (25 starts), exact measurements, each with its default run length."""
+    car = request.param
+    starts = cars.in_view_starts("ahead", cars.car_settings("extended-car", car), step=20)
+    ours = cars.car_runs(starts, cars.car_settings("extended-car", car))
+    return ours, cars.car_runs(starts, cars.car_settings("reeds-shepp", car))
+
+
+@twentieth_group
+def test_a_twentieth_of_the_grid_ahead_converges_and_keeps_the_scene(twentieth_ahead):
     """Every twentieth in-view start ahead of the target (the target: >= 97 % within 2 cm and
     0.5 deg); the scene stays in view on every converged run."""
-    control = ExtendedCarControl()
-    settings = SimulationSettings(
-        controller=control, measurement="exact", vehicle=car, duration_s=control.default_duration_s
-    )
-    starts = AHEAD[scene_in_view(AHEAD, settings)][::20]
-    result = simulate(starts, settings)
-    converged = (result.final_position_error_m < 0.02) & (result.final_orientation_error_deg < 0.5)
-    assert converged.mean() >= 0.97
-    kept = np.array([r["scene_in_view_fraction"] == 1.0 for r in run_records(result)])
-    assert kept[converged].mean() >= 0.97
+    ours, _ = twentieth_ahead
+    assert ours.converged.mean() >= 0.97
+    assert ours.kept_scene[ours.converged].mean() >= 0.97
 
 
-@pytest.mark.parametrize("car", CARS, ids=["L1", "L2.5"])
-def test_paths_from_a_twentieth_of_the_grid_ahead_are_near_the_shortest(car):
+@twentieth_group
+def test_paths_from_a_twentieth_of_the_grid_ahead_are_near_the_shortest(twentieth_ahead):
     """Issue 32's path targets on every twentieth in-view start ahead, exact measurements:
     median path <= 1.5x the Reeds-Shepp shortest path from the same start, median cusps
     <= 2x the shortest paths' median (0 on this sample).  On these 25 starts the gains until
     2026-12-25 gave 1.50x and 2.44x, 2 cusps, for the cars of 2 m and 5 m turning radius;
     today's (docs/cars.md) 1.03x and 1.04x, 0 cusps (19 and 14 of the 25 runs without a
     manoeuvre)."""
-    starts = cars.in_view_starts("ahead", cars.car_settings("extended-car", car), step=20)
-    ours = cars.car_runs(starts, cars.car_settings("extended-car", car))
-    shortest = cars.car_runs(starts, cars.car_settings("reeds-shepp", car))
+    ours, shortest = twentieth_ahead
     row = cars.comparison_row("", ours, shortest)
     assert row["converged"] == 1.0 and shortest.converged.all()
     assert row["length_ratio_median"] <= 1.5, row
