@@ -138,6 +138,11 @@ LONG_FIRST = (
 )
 
 
+# The derivation's caches live in one process and deriving everything costs about 25 s: every
+# test of the derivation runs on one xdist worker (--dist loadgroup), which derives once.
+DERIVATION_TESTS = "tests/derivation/"
+
+
 def pytest_collection_modifyitems(config, items):
     def rank(item) -> int:
         return next(
@@ -145,3 +150,6 @@ def pytest_collection_modifyitems(config, items):
         )
 
     items.sort(key=rank)  # stable: the rest keeps its order
+    for item in items:
+        if item.nodeid.startswith(DERIVATION_TESTS):
+            item.add_marker(pytest.mark.xdist_group("derivation"))

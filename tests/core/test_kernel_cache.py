@@ -21,7 +21,10 @@ def _cached(root: Path) -> list[str]:
     return sorted(p.name for p in root.rglob("*.nb[ic]"))
 
 
-def test_a_change_in_the_generated_code_deletes_the_cached_kernels(tmp_path):
+def test_a_change_in_the_generated_code_deletes_the_cached_kernels(tmp_path, monkeypatch):
+    # the caches beside the modules (with NUMBA_CACHE_DIR set, the caller's own cache would be
+    # the one inspected, and deleted)
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     package = _package(tmp_path / "homovis")
     assert drop_stale_caches(package=package) == 2  # no stamp yet: compiled against unknown code
     stamp = package / "__pycache__" / STAMP_NAME

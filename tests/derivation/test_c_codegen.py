@@ -8,7 +8,7 @@ import os
 import re
 import shutil
 import subprocess
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -31,15 +31,12 @@ COMPILER = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
 # Without a compiler these tests are skipped on a developer's machine; in CI (CI=true) they
-# run, and fail, so that a missing compiler cannot pass unnoticed.  Its module-scoped
-# fixtures keep the file on one xdist worker (--dist loadgroup).
-pytestmark = [
-    pytest.mark.xdist_group("test_c_controller"),
-    pytest.mark.skipif(
-        COMPILER is None and os.environ.get("CI") != "true",
-        reason="no C compiler (cc, gcc or clang) on PATH",
-    ),
-]
+# run, and fail, so that a missing compiler cannot pass unnoticed.  (Like every test of the
+# derivation, these run on one xdist worker: tests/conftest.py.)
+pytestmark = pytest.mark.skipif(
+    COMPILER is None and os.environ.get("CI") != "true",
+    reason="no C compiler (cc, gcc or clang) on PATH",
+)
 
 
 def _struct_fields(header: str, name: str) -> list[tuple[str, type]]:
@@ -441,24 +438,56 @@ def test_python_and_c_share_one_status_table(enum_type, prefix, table):
     assert c_codes == {status.name: int(status) for status in table}
 
 
+@dataclass(frozen=True)
+class Kernel:
+    """One expression kernel of the generated header: arguments by value, outputs through
+    pointers, every one a double."""
+
+    name: str
+    arguments: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+
+def _header_kernels(header: str) -> list[Kernel]:
+    """Every prototype of ``header`` whose parameters are all ``double`` or ``double *``."""
+    kernels = []
+    for name, parameters in re.findall(r"^void (homovis_\w+)\(([^)]*)\);", header, re.M):
+        declared = [p.strip() for p in parameters.split(",")]
+        if all(re.fullmatch(r"double \*?\w+", p) for p in declared):
+            arguments = tuple(p.split()[1] for p in declared if "*" not in p)
+            outputs = tuple(p.split("*")[1] for p in declared if "*" in p)
+            kernels.append(Kernel(name, arguments, outputs))
+    return kernels
+
+
 def _model_kernels():
-    """Every emitted C kernel of a kinematic model, a baseline, the car or a controller's
-    expressions (``WHOLE_MODULES``), with its Python counterpart."""
-    from derivation.c_codegen import WHOLE_MODULES, c_functions
-    from derivation.codegen import module_specs, spec_table
+    """Every C kernel of a kinematic model, a baseline, the car or a controller's expressions
+    (``WHOLE_MODULES``), with its Python counterpart, read from the generated header (so that
+    collecting these tests derives nothing)."""
+    from derivation.c_codegen import WHOLE_MODULES
 
     pairs = []
-    for function in c_functions(spec_table(module_specs())):
+    for kernel in _header_kernels((C_DIR / "homovis_controller.h").read_text()):
         for model in generated.MODELS:
             prefix = f"homovis_{model}_"
-            if function.name.startswith(prefix):
-                python = getattr(generated.MODELS[model], function.name[len(prefix) :])
-                pairs.append(pytest.param(function, python, id=function.name))
-        name = function.name.removeprefix("homovis_")
+            if kernel.name.startswith(prefix):
+                python = getattr(generated.MODELS[model], kernel.name[len(prefix) :])
+                pairs.append(pytest.param(kernel, python, id=kernel.name))
+        name = kernel.name.removeprefix("homovis_")
         for module in (getattr(generated, m) for m in WHOLE_MODULES):
             if name in module.__all__:
-                pairs.append(pytest.param(function, getattr(module, name), id=function.name))
+                pairs.append(pytest.param(kernel, getattr(module, name), id=kernel.name))
     return pairs
+
+
+def test_the_kernels_read_from_the_header_are_the_derived_ones():
+    from derivation.c_codegen import c_functions
+    from derivation.codegen import module_specs, spec_table
+
+    derived = {
+        Kernel(f.name, f.arguments, f.outputs) for f in c_functions(spec_table(module_specs()))
+    }
+    assert set(_header_kernels((C_DIR / "homovis_controller.h").read_text())) == derived
 
 
 @pytest.mark.parametrize(("function", "python"), _model_kernels())

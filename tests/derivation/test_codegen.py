@@ -13,9 +13,6 @@ import pytest
 from derivation.__main__ import REPOSITORY_ROOT, main, stale_files
 from derivation.codegen import GENERATED_PACKAGE, generate
 
-# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
-pytestmark = pytest.mark.xdist_group("test_generated_code_drift")
-
 
 @pytest.fixture(scope="module")
 def fresh():

@@ -12,17 +12,22 @@ import pytest
 import sympy as sp
 from conftest import sample
 
-from derivation.codegen import module_specs
+from derivation.codegen import module_specs, spec_table
 from homovis import generated
 from homovis.core import backends
-
-# module-scoped fixtures: keep this file on one xdist worker (--dist loadgroup)
-pytestmark = pytest.mark.xdist_group("test_generated_numeric")
 
 N_POINTS = 1000
 RTOL = 1e-12
 
-SPECS = [(module.name, spec) for module in module_specs() for spec in module.functions]
+# The generated modules of ``module_specs`` and the functions each one exports, read from the
+# generated code so that collecting these tests derives nothing.
+EMITTED = ("homography", *generated.MODELS, "trajectories", "baselines", "extended", "car")
+EMITTED += ("extended_car", "observer")
+CASES = [(module, name) for module in EMITTED for name in getattr(generated, module).__all__]
+
+
+def test_the_cases_are_every_derived_function():
+    assert CASES == [(m.name, spec.name) for m in module_specs() for spec in m.functions]
 
 
 def _magnitude(expr):
@@ -61,9 +66,10 @@ def _assert_close(actual, reference, label):
     )
 
 
-@pytest.fixture(scope="module", params=SPECS, ids=lambda p: f"{p[0]}.{p[1].name}")
+@pytest.fixture(scope="module", params=CASES, ids=lambda p: f"{p[0]}.{p[1]}")
 def case(request):
-    module_name, spec = request.param
+    module_name, function_name = request.param
+    spec = spec_table(module_specs())[module_name][function_name]
     function = getattr(getattr(generated, module_name), spec.name)
     points = sample([s.name for s in spec.arguments], N_POINTS, seed=zlib.crc32(spec.name.encode()))
     return function, points, _reference(spec, points)
