@@ -133,6 +133,7 @@ def run_homovis():
 LONG_FIRST = (
     "tests/end_to_end/test_reproduce.py",
     "tests/end_to_end/test_docs.py",
+    "tests/derivation/",  # one group (below): the derivation and every test of it
     "tests/end_to_end/test_notebooks.py",
     "tests/images/test_tracking.py",
 )
