@@ -9,6 +9,9 @@ Three estimators, all returning H with h22 = 1:
 * ``find_homography_robust``: OpenCV's ``findHomography`` (USAC/MAGSAC++ by
   default, or RANSAC) for matches with outliers.  OpenCV fixes h33 = 1, which
   would hide one of the two controlled outputs; the result is renormalized by h22.
+  Its inliers follow the noise (``noise_adapted``): a fixed threshold near the pixel
+  noise would keep only the matches that happen to be good, so the refit's residual
+  would understate the noise and the fit would rest on fewer points.
 
 ``planar_residual`` measures how far row 2 is from (0, 1, 0): zero for planar
 motion with y0 = 0, so it flags a tilted camera or a wrong calibration.
@@ -27,6 +30,11 @@ from homovis.vision import kernels
 from homovis.vision.kernels import H22_TOLERANCE
 
 ROBUST_METHODS = {"usac": cv2.USAC_MAGSAC, "ransac": cv2.RANSAC}
+# The transfer distance of a match with isotropic Gaussian pixel errors is Rayleigh
+# distributed: its median is sqrt(2 ln 2) times the per-axis standard deviation.
+RAYLEIGH_MEDIAN = float(np.sqrt(2.0 * np.log(2.0)))
+INLIER_SIGMAS = 3.5  # within 3.5 standard deviations: 99.8 % of a Rayleigh distribution
+MAX_WIDENING = 5.0  # the adapted threshold at most 5 times the given one (bad frames)
 
 
 class DegenerateMatchesError(ValueError):
@@ -238,6 +246,44 @@ def _opencv_fit(
     return H, inliers.ravel().astype(bool)
 
 
+def noise_adapted(
+    H: np.ndarray,
+    target_px: np.ndarray,
+    current_px: np.ndarray,
+    inliers: np.ndarray,
+    threshold_px: float,
+) -> np.ndarray:
+    """The inliers of ``H`` at a threshold that follows the pixel noise.
+
+    The noise is read from the matches: the median transfer distance over all of them,
+    divided by ``RAYLEIGH_MEDIAN``, is the per-axis standard deviation s (wrong matches
+    inflate it: by 19 % when a fifth of the matches are wrong).  Where ``INLIER_SIGMAS`` x s
+    exceeds ``threshold_px`` the inliers are the matches within that distance (at most
+    ``MAX_WIDENING`` x ``threshold_px``); otherwise they are ``inliers``, unchanged.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (3, 3) the robust fit.
+    target_px, current_px : numpy.ndarray
+        (n, 2) matches [px].
+    inliers : numpy.ndarray of bool
+        (n,) the robust fit's own inliers.
+    threshold_px : float
+        Its threshold [px].
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        (n,).
+    """
+    p1, p2 = (np.ascontiguousarray(a, dtype=float) for a in (target_px, current_px))
+    distance = kernels.transfer_distances(np.ascontiguousarray(H, dtype=float), p1, p2)
+    scale = np.median(distance) / RAYLEIGH_MEDIAN
+    widened = min(INLIER_SIGMAS * scale, MAX_WIDENING * threshold_px)
+    return distance < widened if widened > threshold_px else inliers
+
+
 def robust_inliers(
     target_px: np.ndarray,
     current_px: np.ndarray,
@@ -265,16 +311,17 @@ def robust_inliers(
     Returns
     -------
     numpy.ndarray of bool
-        (n,) at least 4 inliers.
+        (n,) at least 4 inliers: OpenCV's, or those of ``noise_adapted``.
 
     Raises
     ------
     DegenerateMatchesError
         If OpenCV finds no homography with 4 inliers.
     """
-    _, inliers = _opencv_fit(
+    H, inliers = _opencv_fit(
         target_px, current_px, method, threshold_px, max_iterations, confidence
     )
+    inliers = noise_adapted(H, target_px, current_px, inliers, threshold_px)
     if inliers.sum() < 4:
         raise DegenerateMatchesError(f"OpenCV kept {int(inliers.sum())} inliers; 4 are needed")
     return inliers

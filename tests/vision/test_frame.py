@@ -381,3 +381,20 @@ def test_the_default_assumed_focal_length_is_the_default_cameras():
     from homovis.model.camera import DEFAULT_ALPHA_X_PX
 
     assert Controller().alpha_x == DEFAULT_ALPHA_X_PX == pytest.approx(CAMERA.alpha_x, rel=1e-12)
+
+
+@pytest.mark.parametrize("sigma_px", [1.0, 2.0])
+def test_the_robust_paths_residual_and_spread_follow_the_noise_as_the_dlts(sigma_px):
+    """With the robust estimator's 2 px threshold fixed, at 2 px of noise its inliers were the
+    matches that happened to be good: a plane RMS of 0.64 sigma instead of 1.6 (1.21 at 1 px);
+    the observer's noise model reads sigma from it, and gated 89 % of a closed loop's frames."""
+    rng = np.random.default_rng(3)
+    poses = np.broadcast_to(np.array([-5.0, -15.0, np.deg2rad(5.0)]), (200, 3))
+    views = (take_view(CAMERA, SCENE, np.zeros((200, 3)), sigma_px, rng),)
+    views += (take_view(CAMERA, SCENE, poses, sigma_px, rng),)
+    dlt = measure_views(*views, CAMERA.alpha_x)
+    robust = measure_views(*views, CAMERA.alpha_x, FrontEndOptions(estimator="robust"))
+    assert 1.5 < np.median(robust.plane_rms_px) / sigma_px < 1.7
+    for name in ("h13", "h33", "phi"):
+        ratio = np.std(getattr(robust, name)) / np.std(getattr(dlt, name))
+        assert ratio < 1.2, (name, ratio)
