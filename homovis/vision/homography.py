@@ -279,7 +279,7 @@ def noise_adapted(
     """
     p1, p2 = (np.ascontiguousarray(a, dtype=float) for a in (target_px, current_px))
     distance = kernels.transfer_distances(np.ascontiguousarray(H, dtype=float), p1, p2)
-    scale = np.median(distance) / RAYLEIGH_MEDIAN
+    scale = kernels.masked_median(distance, np.ones(len(distance), np.bool_)) / RAYLEIGH_MEDIAN
     widened = min(INLIER_SIGMAS * scale, MAX_WIDENING * threshold_px)
     return distance < widened if widened > threshold_px else inliers
 
