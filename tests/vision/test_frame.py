@@ -398,3 +398,37 @@ def test_the_robust_paths_residual_and_spread_follow_the_noise_as_the_dlts(sigma
     for name in ("h13", "h33", "phi"):
         ratio = np.std(getattr(robust, name)) / np.std(getattr(dlt, name))
         assert ratio < 1.2, (name, ratio)
+
+
+def _matches_under(H: np.ndarray, sigma_px: float, wrong: float, seed: int):
+    """100 target points, their images under H with sigma_px of noise, a share ``wrong`` of
+    them replaced by uniform points of a 640 x 480 image."""
+    rng = np.random.default_rng(seed)
+    target = rng.uniform([-320, -240], [320, 240], (100, 2))
+    mapped = np.c_[target, np.ones(100)] @ H.T
+    current = mapped[:, :2] / mapped[:, 2:] + rng.normal(0.0, sigma_px, (100, 2))
+    replaced = rng.random(100) < wrong
+    current[replaced] = rng.uniform([-320, -240], [320, 240], (replaced.sum(), 2))
+    return target, current
+
+
+H_NEAR_IDENTITY = np.array([[1.02, 0.0, 8.0], [0.0, 1.0, 0.0], [2e-5, 0.0, 0.97]])
+
+
+def test_below_the_threshold_the_robust_fits_own_inliers_are_kept():
+    from homovis.vision.homography import noise_adapted
+
+    target, current = _matches_under(H_NEAR_IDENTITY, 0.3, 0.2, seed=4)
+    own = np.random.default_rng(5).random(100) < 0.7  # any mask: it must come back as it was
+    assert np.array_equal(noise_adapted(H_NEAR_IDENTITY, target, current, own, 2.0), own)
+
+
+def test_with_most_matches_wrong_the_widened_threshold_stops_at_five_times_the_given_one():
+    from homovis.vision.homography import noise_adapted
+
+    target, current = _matches_under(H_NEAR_IDENTITY, 0.3, 0.6, seed=4)
+    kept = noise_adapted(H_NEAR_IDENTITY, target, current, np.ones(100, bool), 2.0)
+    mapped = np.c_[target, np.ones(100)] @ H_NEAR_IDENTITY.T
+    distance = np.hypot(*(current - mapped[:, :2] / mapped[:, 2:]).T)
+    assert np.array_equal(kept, distance < 10.0)  # the median is a wrong match's distance here
+    assert 0.3 < kept.mean() < 0.5  # the true matches (about 40 %), not the uniform ones
