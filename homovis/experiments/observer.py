@@ -12,7 +12,8 @@ with Applications to Tracking and Navigation*, 2001, Sec. 5.4).
 
 Run: ``python -m homovis.experiments.observer`` (``--narrow``: the 40 deg camera's table;
 ``--consistency``: the consistency alone; ``--grid``: ``extended`` on the image grid at 1 and
-2 px with 20 % wrong matches, with and without the filter).
+2 px with 20 % wrong matches, with and without the filter; ``--gating``: how much of a loop the
+filter gates out on the robust path, ``gating``).
 """
 
 from __future__ import annotations
@@ -226,6 +227,43 @@ def final_errors(
     return simulate(poses, settings).final_position_error_m
 
 
+GATING_DURATION_S = 60.0  # the loops of ``gating``
+
+
+def gating(sigma_px: float, wrong: float) -> dict[str, float]:
+    """One closed loop of ``extended`` on the filter from Fig. 4's start (noise seed 0,
+    ``GATING_DURATION_S``), image points through the robust estimator.
+
+    Parameters
+    ----------
+    sigma_px : float
+        Image noise [px].
+    wrong : float
+        Share of wrong matches [-].
+
+    Returns
+    -------
+    dict
+        ``median_nis`` over the frames updated [-], ``gated`` share of the frames [-] and
+        ``final_m``, the final position error [m].
+    """
+    settings = SimulationSettings(
+        controller=make_controller("extended"),
+        sigma_px=sigma_px,
+        outlier_fraction=wrong,
+        estimator="robust",
+        observer="ekf",
+        duration_s=GATING_DURATION_S,
+    )
+    run = simulate(np.asarray(FIG4_START), settings)
+    nis = np.asarray(run.diagnostics["observer_nis"], float)
+    return {
+        "median_nis": float(np.nanmedian(nis)),
+        "gated": float(np.nanmean(np.asarray(run.diagnostics["observer_gated"], float))),
+        "final_m": float(run.final_position_error_m[0]),
+    }
+
+
 def wrong_depth(controller: str, factor: float, observer: str, runs: int = 24) -> np.ndarray:
     """Which exact-measurement runs converge when the controller assumes the plane ``factor``
     times as far as it is (n_z / d off by 1 / factor), from random in-view starts
@@ -399,12 +437,24 @@ def main() -> None:
     """Print the sensitivities, the consistency at the nominal noise model and 3x off, the
     final errors with and without the filter, and the share converging with a wrong n_z / d;
     with ``--narrow``, only the 40 deg camera's table; with ``--consistency``, only the
-    consistency; with ``--grid``, only ``extended`` on the image grid at 1 and 2 px."""
+    consistency; with ``--grid``, only ``extended`` on the image grid at 1 and 2 px; with
+    ``--gating``, only ``gating`` at 1 and 2 px, with and without wrong matches."""
     if "--narrow" in sys.argv[1:]:
         _narrow_table()
         return
     if "--grid" in sys.argv[1:]:
         _grid_table()
+        return
+    if "--gating" in sys.argv[1:]:
+        print("| sigma [px] | wrong | median NIS (4 values: 3.36) | gated | final error [cm] |")
+        print("|---|---|---|---|---|")
+        for sigma in (1.0, 2.0):
+            for wrong in (0.0, 0.2):
+                found = gating(sigma, wrong)
+                print(
+                    f"| {sigma:g} | {wrong:.0%} | {found['median_nis']:.1f} | "
+                    f"{found['gated']:.0%} | {100 * found['final_m']:.2f} |"
+                )
         return
     if "--consistency" not in sys.argv[1:]:
         for distance in SENSITIVITY_DISTANCES_M:

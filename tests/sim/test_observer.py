@@ -138,3 +138,14 @@ def test_with_the_plane_assumed_3x_nearer_extended_converges_on_the_filters_esti
     # 15 of 24 without it (one run; 0 of 24 before the align phase): within 2x, not all
     assert 0.31 <= wrong_depth("extended", 1 / 3, "none").mean() <= 0.8
     assert wrong_depth("extended", 1 / 3, "ekf-depth").mean() >= 0.9  # the target; 100 %
+
+
+def test_at_2_px_on_the_robust_path_the_filter_gates_a_fifth_of_the_loop_not_most_of_it():
+    """docs/observer.md: median NIS 4.7 and 19 % of the frames gated (one run of ``--gating``);
+    with the robust inliers at a fixed 2 px, 130 and 89 %, and the loop ended 2.15 m off."""
+    from homovis.experiments.observer import gating
+
+    found = gating(2.0, 0.0)
+    assert 4.7 / 2 <= found["median_nis"] <= 4.7 * 2
+    assert 0.19 / 2 <= found["gated"] <= 0.19 * 2
+    assert found["final_m"] < 0.1
