@@ -127,21 +127,20 @@ def run_homovis():
     return _run_homovis
 
 
+# The derivation's caches live in one process and deriving everything costs about 25 s: every
+# test of the derivation runs on one xdist worker (--dist loadgroup), which derives once.
+DERIVATION_TESTS = "tests/derivation/"
+
 # The longest files first.  With two workers the long studies then start at once and the short
 # tests fill in around them; collected in name order, a long group that starts last leaves the
 # other worker idle at the end of the run.
 LONG_FIRST = (
     "tests/end_to_end/test_reproduce.py",
     "tests/end_to_end/test_docs.py",
-    "tests/derivation/",  # one group (below): the derivation and every test of it
+    DERIVATION_TESTS,  # one group: the derivation and every test of it
     "tests/end_to_end/test_notebooks.py",
     "tests/images/test_tracking.py",
 )
-
-
-# The derivation's caches live in one process and deriving everything costs about 25 s: every
-# test of the derivation runs on one xdist worker (--dist loadgroup), which derives once.
-DERIVATION_TESTS = "tests/derivation/"
 
 
 def pytest_collection_modifyitems(config, items):

@@ -433,6 +433,19 @@ def _grid_table() -> None:
             )
 
 
+def _gating_table() -> None:
+    """``gating`` at 1 and 2 px, with and without a fifth of the matches wrong."""
+    print("| sigma [px] | wrong | median NIS (4 values: 3.36) | gated | final error [cm] |")
+    print("|---|---|---|---|---|")
+    for sigma in (1.0, 2.0):
+        for wrong in (0.0, 0.2):
+            found = gating(sigma, wrong)
+            print(
+                f"| {sigma:g} | {wrong:.0%} | {found['median_nis']:.1f} | "
+                f"{found['gated']:.0%} | {100 * found['final_m']:.2f} |"
+            )
+
+
 def main() -> None:
     """Print the sensitivities, the consistency at the nominal noise model and 3x off, the
     final errors with and without the filter, and the share converging with a wrong n_z / d;
@@ -446,15 +459,7 @@ def main() -> None:
         _grid_table()
         return
     if "--gating" in sys.argv[1:]:
-        print("| sigma [px] | wrong | median NIS (4 values: 3.36) | gated | final error [cm] |")
-        print("|---|---|---|---|---|")
-        for sigma in (1.0, 2.0):
-            for wrong in (0.0, 0.2):
-                found = gating(sigma, wrong)
-                print(
-                    f"| {sigma:g} | {wrong:.0%} | {found['median_nis']:.1f} | "
-                    f"{found['gated']:.0%} | {100 * found['final_m']:.2f} |"
-                )
+        _gating_table()
         return
     if "--consistency" not in sys.argv[1:]:
         for distance in SENSITIVITY_DISTANCES_M:

@@ -9,9 +9,10 @@ Three estimators, all returning H with h22 = 1:
 * ``find_homography_robust``: OpenCV's ``findHomography`` (USAC/MAGSAC++ by
   default, or RANSAC) for matches with outliers.  OpenCV fixes h33 = 1, which
   would hide one of the two controlled outputs; the result is renormalized by h22.
-  Its inliers follow the noise (``noise_adapted``): a fixed threshold near the pixel
-  noise would keep only the matches that happen to be good, so the refit's residual
-  would understate the noise and the fit would rest on fewer points.
+  With ``refine`` (the default) its inliers follow the noise (``noise_adapted``): a
+  fixed threshold near the pixel noise would keep only the matches that happen to be
+  good, so the refit's residual would understate the noise and the fit would rest on
+  fewer points.
 
 ``planar_residual`` measures how far row 2 is from (0, 1, 0): zero for planar
 motion with y0 = 0, so it flags a tilted camera or a wrong calibration.

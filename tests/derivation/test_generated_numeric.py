@@ -21,8 +21,16 @@ RTOL = 1e-12
 
 # The generated modules of ``module_specs`` and the functions each one exports, read from the
 # generated code so that collecting these tests derives nothing.
-EMITTED = ("homography", *generated.MODELS, "trajectories", "baselines", "extended", "car")
-EMITTED += ("extended_car", "observer")
+EMITTED = (
+    "homography",
+    *generated.MODELS,
+    "trajectories",
+    "baselines",
+    "extended",
+    "car",
+    "extended_car",
+    "observer",
+)
 CASES = [(module, name) for module in EMITTED for name in getattr(generated, module).__all__]
 
 

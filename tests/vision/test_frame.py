@@ -405,8 +405,7 @@ def _matches_under(H: np.ndarray, sigma_px: float, wrong: float, seed: int):
     them replaced by uniform points of a 640 x 480 image."""
     rng = np.random.default_rng(seed)
     target = rng.uniform([-320, -240], [320, 240], (100, 2))
-    mapped = np.c_[target, np.ones(100)] @ H.T
-    current = mapped[:, :2] / mapped[:, 2:] + rng.normal(0.0, sigma_px, (100, 2))
+    current = apply(H, target) + rng.normal(0.0, sigma_px, (100, 2))
     replaced = rng.random(100) < wrong
     current[replaced] = rng.uniform([-320, -240], [320, 240], (replaced.sum(), 2))
     return target, current
@@ -428,7 +427,6 @@ def test_with_most_matches_wrong_the_widened_threshold_stops_at_five_times_the_g
 
     target, current = _matches_under(H_NEAR_IDENTITY, 0.3, 0.6, seed=4)
     kept = noise_adapted(H_NEAR_IDENTITY, target, current, np.ones(100, bool), 2.0)
-    mapped = np.c_[target, np.ones(100)] @ H_NEAR_IDENTITY.T
-    distance = np.hypot(*(current - mapped[:, :2] / mapped[:, 2:]).T)
+    distance = np.hypot(*(current - apply(H_NEAR_IDENTITY, target)).T)
     assert np.array_equal(kept, distance < 10.0)  # the median is a wrong match's distance here
     assert 0.3 < kept.mean() < 0.5  # the true matches (about 40 %), not the uniform ones
