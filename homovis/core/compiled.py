@@ -30,8 +30,8 @@ import numpy as np
 from homovis.core.kernel_cache import drop_stale_caches
 from homovis.core.validation import require_in_range
 
-# Before any kernel loads: cached kernels compiled against other generated code are deleted
-# (Numba's cache does not see a change in homovis.generated; homovis.core.kernel_cache).
+# Before any kernel loads: cached kernels compiled from other code are deleted (Numba's cache
+# sees neither a change in homovis.generated nor one in another kernel's file; kernel_cache).
 drop_stale_caches()
 
 _Function = TypeVar("_Function", bound=Callable[..., Any])

@@ -1,12 +1,16 @@
-"""Numba's on-disk kernel caches, kept in step with the generated code.
+"""Numba's on-disk kernel caches, kept in step with the code they were compiled from.
 
-Numba keys a kernel's cached machine code on the kernel's own source file only.  A kernel
+Numba keys a kernel's cached machine code on the kernel's own source file only, while the
+machine code also holds every compiled function the kernel calls, from other files.  A kernel
 that compiles a function of ``homovis.generated`` (``jit(generated.module.function)``) would
-therefore keep running the old expressions after ``python -m derivation`` rewrote them, or
-after a ``git pull`` that changed the generated code but not the kernel: the compiled loop and
-the NumPy reference would then disagree without a word.  ``drop_stale_caches`` prevents that:
-the cache folders carry a fingerprint of the generated Python modules, and a different
-fingerprint deletes every cached kernel of the package before the first one loads.
+therefore keep running the old expressions after ``python -m derivation`` rewrote them, and
+``homovis.sim.image_kernel.image_frame`` would keep the old DLT of
+``homovis.vision.kernels`` after an edit or a ``git pull`` that changed only that file: the
+compiled loop and the NumPy reference would then disagree without a word (on 2026-12-25 a
+change of the DLT's normal matrix left them 5e-12 apart until the cache was dropped).
+``drop_stale_caches`` prevents that: the cache folders carry a fingerprint of the generated
+modules and of every module that defines compiled functions (``KERNEL_MARKERS``), and a
+different fingerprint deletes every cached kernel of the package before the first one loads.
 
 Where the caches are: beside each module (``__pycache__``, Numba's default for a writable
 checkout) or under ``NUMBA_CACHE_DIR`` when that is set (then every ``*.nbi``/``*.nbc`` file
@@ -20,27 +24,35 @@ import os
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1]
-GENERATED = PACKAGE / "generated"
-STAMP_NAME = "generated-code.sha256"
+STAMP_NAME = "kernel-sources.sha256"
 CACHE_SUFFIXES = (".nbi", ".nbc")
 
 
-def generated_fingerprint(generated: Path = GENERATED) -> str:
-    """SHA-256 over the generated Python modules, by name and content.
+# A module whose text holds one of these defines compiled functions (or how they compile)
+KERNEL_MARKERS = ("jit(", "@jit", "numba.vectorize")
+
+
+def kernel_fingerprint(package: Path = PACKAGE) -> str:
+    """SHA-256 over the generated modules and the kernel modules, by path and content.
 
     Parameters
     ----------
-    generated : pathlib.Path
-        The folder of the generated modules.
+    package : pathlib.Path
+        The package's folder: its ``generated`` modules, and every other module whose text
+        holds one of ``KERNEL_MARKERS``.
 
     Returns
     -------
     str
-        Hex digest (of nothing, when the folder has no modules).
+        Hex digest (of nothing, when there are no such modules).
     """
     digest = hashlib.sha256()
-    for path in sorted(generated.glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    for path in sorted(package.rglob("*.py")):
+        text = path.read_bytes()
+        generated = path.parent == package / "generated"
+        if generated or any(marker.encode() in text for marker in KERNEL_MARKERS):
+            name = path.relative_to(package).as_posix()
+            digest.update(name.encode() + b"\0" + text + b"\0")
     return digest.hexdigest()
 
 
@@ -70,7 +82,7 @@ def cache_files(cache_root: Path | None, package: Path = PACKAGE) -> list[Path]:
 
 
 def drop_stale_caches(cache_root: Path | None = None, package: Path = PACKAGE) -> int:
-    """Delete the cached kernels if they were compiled against other generated code.
+    """Delete the cached kernels if they were compiled from other code (``kernel_fingerprint``).
 
     Parameters
     ----------
@@ -84,12 +96,12 @@ def drop_stale_caches(cache_root: Path | None = None, package: Path = PACKAGE) -
     int
         How many cache files were deleted (0 when the fingerprint matched, or nothing can be
         written there: a read-only install, whose kernels Numba caches elsewhere and whose
-        generated code cannot change under them).
+        code cannot change under them).
     """
     if cache_root is None and os.environ.get("NUMBA_CACHE_DIR"):
         cache_root = Path(os.environ["NUMBA_CACHE_DIR"])
     stamp = (cache_root if cache_root is not None else package / "__pycache__") / STAMP_NAME
-    fingerprint = generated_fingerprint(package / "generated")
+    fingerprint = kernel_fingerprint(package)
     try:
         if stamp.read_text() == fingerprint:
             return 0
