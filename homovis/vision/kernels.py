@@ -158,16 +158,54 @@ def _dlt_rows(p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, T1, T2) -> np.n
 
 
 @jit
-def _null_vector(A: np.ndarray) -> tuple[np.ndarray, float]:
-    """(unit h minimizing |A h|, second-smallest / largest singular value) for rows >= columns.
+def _dlt_normal(p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, T1, T2) -> np.ndarray:
+    """A^T A (9, 9) of ``_dlt_rows``, summed match by match without forming A.
 
-    From the eigenvectors of A^T A when the system is well conditioned (that ratio at least
-    WELL_CONDITIONED: the eigenvector's error, about eps / ratio^2, stays below 1e-12; three
-    times faster than the SVD); otherwise from the SVD of A, which resolves the ratio down to
-    RANK_TOLERANCE."""
-    values, vectors = np.linalg.eigh(A.T @ A)
-    if values[1] >= WELL_CONDITIONED**2 * values[-1]:
-        return vectors[:, 0].copy(), np.sqrt(values[1] / values[-1])
+    A match's two rows are (a, 0, -u2 a) and (0, a, -v2 a) with a = (u1, v1, 1), so its share
+    is S = a a^T in the diagonal blocks 0 and 1, -u2 S and -v2 S in the blocks (0, 2) and
+    (1, 2) (and their transposes), and (u2^2 + v2^2) S in block (2, 2)."""
+    sums = np.zeros((4, 3, 3))  # the sums of S, u2 S, v2 S and (u2^2 + v2^2) S
+    a = np.ones(3)
+    for k in range(p1.shape[0]):
+        if not valid[k]:
+            continue
+        a[0] = T1[0, 0] * p1[k, 0] + T1[0, 2]
+        a[1] = T1[1, 1] * p1[k, 1] + T1[1, 2]
+        u2 = T2[0, 0] * p2[k, 0] + T2[0, 2]
+        v2 = T2[1, 1] * p2[k, 1] + T2[1, 2]
+        square = u2 * u2 + v2 * v2
+        for r in range(3):
+            for c in range(r, 3):
+                share = a[r] * a[c]
+                sums[0, r, c] += share
+                sums[1, r, c] += u2 * share
+                sums[2, r, c] += v2 * share
+                sums[3, r, c] += square * share
+    normal = np.zeros((9, 9))
+    for r in range(3):
+        for c in range(r, 3):
+            for rr, cc in ((r, c), (c, r)):
+                normal[rr, cc] = normal[3 + rr, 3 + cc] = sums[0, r, c]
+                normal[rr, 6 + cc] = normal[6 + cc, rr] = -sums[1, r, c]
+                normal[3 + rr, 6 + cc] = normal[6 + cc, 3 + rr] = -sums[2, r, c]
+                normal[6 + rr, 6 + cc] = sums[3, r, c]
+    return normal
+
+
+@jit
+def _eigen_null_vector(normal: np.ndarray) -> tuple[np.ndarray, float]:
+    """(unit h minimizing h^T N h, sqrt of N's second-smallest / largest eigenvalue) of a
+    normal matrix N = A^T A: A's null vector and singular value ratio.  Its error is about
+    eps / ratio^2, below 1e-12 from ``WELL_CONDITIONED`` on (three times faster than A's
+    SVD); below that the caller takes ``_svd_null_vector``."""
+    values, vectors = np.linalg.eigh(normal)
+    return vectors[:, 0].copy(), np.sqrt(max(values[1], 0.0) / values[-1])
+
+
+@jit
+def _svd_null_vector(A: np.ndarray) -> tuple[np.ndarray, float]:
+    """(unit h minimizing |A h|, second-smallest / largest singular value) by A's SVD, which
+    resolves the ratio down to ``RANK_TOLERANCE``, for rows >= columns."""
     _, singular, vh = np.linalg.svd(A, full_matrices=False)
     return vh[-1].copy(), singular[-2] / singular[0]
 
@@ -221,13 +259,17 @@ def dlt_frame(
     T2, ok2 = hartley(p2, valid)
     if not (ok1 and ok2):
         return H, COINCIDENT, 0.0
-    A = _dlt_rows(p1, p2, valid, T1, T2)
+    normal = _dlt_normal(p1, p2, valid, T1, T2)
     if planar:
         basis = _planar_basis(T1, T2)
-        x, ratio = _null_vector(A @ basis)
+        x, ratio = _eigen_null_vector(basis.T @ normal @ basis)
+        if ratio < WELL_CONDITIONED:
+            x, ratio = _svd_null_vector(_dlt_rows(p1, p2, valid, T1, T2) @ basis)
         h = basis @ x
     else:
-        h, ratio = _null_vector(A)
+        h, ratio = _eigen_null_vector(normal)
+        if ratio < WELL_CONDITIONED:
+            h, ratio = _svd_null_vector(_dlt_rows(p1, p2, valid, T1, T2))
     if ratio < RANK_TOLERANCE:
         return H, RANK_DEFICIENT, ratio
     H = similarity_inverse(T2) @ h.reshape(3, 3) @ T1
@@ -320,13 +362,14 @@ def _join_norm(x: float, y: float, e0: float, e1: float, e2: float) -> float:
 
 
 @jit
-def _line_residuals(e0, e1, e2, mapped: np.ndarray, lines: np.ndarray, out: np.ndarray) -> None:
-    """Into ``out``: distance of p2 from the line through H p1 and e, per match:
-    |e . (p2 x H p1)| over the normal length of (H p1) x e (1 where that vanishes)."""
+def _squared_line_residuals(e0, e1, e2, mapped: np.ndarray, lines: np.ndarray, out) -> None:
+    """Into ``out``: the squared distance of p2 from the line through H p1 and e, per match:
+    (e . (p2 x H p1))^2 over the squared normal length of (H p1) x e (1 where that vanishes)."""
     for k in range(lines.shape[0]):
-        norm = _join_norm(mapped[k, 0], mapped[k, 1], e0, e1, e2)
-        numerator = np.abs(e0 * lines[k, 0] + e1 * lines[k, 1] + e2 * lines[k, 2])
-        out[k] = numerator / (norm if norm > 0 else 1.0)
+        a, b = mapped[k, 1] * e2 - e1, e0 - mapped[k, 0] * e2
+        squared_norm = a * a + b * b
+        numerator = e0 * lines[k, 0] + e1 * lines[k, 1] + e2 * lines[k, 2]
+        out[k] = numerator * numerator / (squared_norm if squared_norm > 0 else 1.0)
 
 
 @jit
@@ -340,23 +383,25 @@ def _msac(
     order = np.argsort(~usable, kind="mergesort")
     count = max(int(usable.sum()), 2)
     best, best_cost, found_nan = np.zeros(3), np.inf, False
-    residual, best_residual = np.empty(lines.shape[0]), np.zeros(lines.shape[0])
+    squared, best_squared = np.empty(lines.shape[0]), np.zeros(lines.shape[0])
+    ceiling = threshold * threshold
     for k in range(draws.shape[0]):
         i = int(np.floor(draws[k, 0] * count))
         j = int(np.floor(draws[k, 1] * (count - 1)))
         j += j >= i
         a, b = lines[order[i]], lines[order[j]]
         e0, e1, e2 = a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
-        _line_residuals(e0, e1, e2, mapped, lines, residual)
+        _squared_line_residuals(e0, e1, e2, mapped, lines, squared)
         cost = 0.0
         for m in range(lines.shape[0]):
             if usable[m]:
-                cost += min(residual[m], threshold) ** 2
+                cost += min(squared[m], ceiling)
         if not found_nan and (cost < best_cost or np.isnan(cost)):  # np.argmin's order
             best[0], best[1], best[2], best_cost = e0, e1, e2, cost
-            best_residual[:] = residual
+            for m in range(lines.shape[0]):
+                best_squared[m] = squared[m]
             found_nan = np.isnan(cost)
-    inliers = usable & (best_residual < threshold)
+    inliers = usable & (best_squared < ceiling)
     if inliers.sum() < 2:
         inliers = usable.copy()
     return best, inliers

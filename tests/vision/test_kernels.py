@@ -46,25 +46,45 @@ def test_eigh_null_vector_equals_the_svds_on_in_view_frames():
         if seen.sum() < 8:
             continue
         A = _normalized_system(target.plane_px[seen], current.plane_px[frame][seen])
-        h, ratio = kernels._null_vector(A)
+        h, ratio = kernels._eigen_null_vector(A.T @ A)
         reference = _svd_null_vector(A)
-        assert ratio >= kernels.WELL_CONDITIONED  # the fast path was taken
+        assert ratio >= kernels.WELL_CONDITIONED  # the fast path holds
         assert np.abs(h * np.sign(h @ reference) - reference).max() < 1e-11
         checked += 1
     assert checked >= 30
 
 
+def _homography(null_vector: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """H of a normalized system's null vector, h22 = 1."""
+    valid = np.ones(len(p1), bool)
+    T1, T2 = kernels.hartley(p1, valid)[0], kernels.hartley(p2, valid)[0]
+    H = np.linalg.inv(T2) @ null_vector.reshape(3, 3) @ T1
+    return H / H[1, 1]
+
+
 def test_an_ill_conditioned_system_takes_the_svd_and_collinear_points_are_refused():
+    # five points 1e-3 px off a line: the normal matrix's eigenvectors lose digits the SVD keeps
     p1 = np.array([[0.0, 0.0], [100.0, 0.0], [200.0, 1e-3], [300.0, 0.0], [50.0, 1e-3]])
     p2 = p1 + [3.0, 2.0]
     A = _normalized_system(p1, p2)
-    h, ratio = kernels._null_vector(A)
+    by_eigen, ratio = kernels._eigen_null_vector(A.T @ A)
     assert ratio < kernels.WELL_CONDITIONED
-    reference = _svd_null_vector(A)
-    assert np.abs(h * np.sign(h @ reference) - reference).max() < 1e-13  # the SVD path
+    from_svd = _homography(_svd_null_vector(A), p1, p2)
+    assert np.abs(_homography(by_eigen, p1, p2) - from_svd).max() > 1e-6  # the test can tell
+    np.testing.assert_allclose(dlt(p1, p2), from_svd, rtol=0, atol=1e-9)
     collinear = np.column_stack([np.arange(6.0) * 50, np.zeros(6)])
     with pytest.raises(DegenerateMatchesError, match="collinear"):
         dlt(collinear, collinear + [1.0, 0.0])
+
+
+def test_the_normal_matrix_summed_per_match_is_the_dlt_systems():
+    rng = np.random.default_rng(8)
+    p1, p2 = rng.uniform(-300, 300, (2, 60, 2))
+    valid = rng.random(60) < 0.7
+    T1, T2 = kernels.hartley(p1, valid)[0], kernels.hartley(p2, valid)[0]
+    A = kernels._dlt_rows(p1, p2, valid, T1, T2)
+    normal = kernels._dlt_normal(p1, p2, valid, T1, T2)
+    np.testing.assert_allclose(normal, A.T @ A, rtol=0, atol=1e-12 * np.abs(A.T @ A).max())
 
 
 def test_a_shared_target_image_gives_the_same_frames_as_a_broadcast_one():
