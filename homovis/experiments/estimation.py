@@ -57,6 +57,7 @@ def estimation_errors(
     seed: int = 0,
     camera: Camera | None = None,
     scene: Scene | None = None,
+    target_sigma_px: float | None = None,
 ) -> dict[str, np.ndarray]:
     """Estimated minus exact value of each quantity, one entry per trial.
 
@@ -73,6 +74,9 @@ def estimation_errors(
     seed : int
     camera : Camera, optional
     scene : Scene, optional
+    target_sigma_px : float, optional
+        The target image's noise [px] when it differs from the current one's (0: an exact
+        target image, the error of the current image alone).
 
     Returns
     -------
@@ -85,7 +89,8 @@ def estimation_errors(
     rng = np.random.default_rng(seed)
     start = np.asarray(pose, dtype=float)
     origins = np.zeros((trials, 3))
-    target = take_view(camera, scene, origins, sigma_px, rng)
+    target_sigma = sigma_px if target_sigma_px is None else target_sigma_px
+    target = take_view(camera, scene, origins, target_sigma, rng)
     current = take_view(
         camera, scene, np.broadcast_to(start, (trials, 3)), sigma_px, rng, outlier_fraction
     )

@@ -26,10 +26,11 @@ import numpy as np
 from scipy.stats import chi2
 
 from homovis.controllers.registry import make_controller
+from homovis.core.validation import require_choice
 from homovis.experiments.attraction import AHEAD, Attraction, attraction
 from homovis.experiments.closed_loop import FIG4_START
 from homovis.experiments.comparison import COMPARED, DURATION_S, IMAGE_GRID_STEP, grid_starts
-from homovis.experiments.estimation import estimation_errors
+from homovis.experiments.estimation import QUANTITIES, estimation_errors
 from homovis.experiments.tracking import random_starts
 from homovis.model.camera import Camera
 from homovis.sim.observer import OBSERVERS, SENSITIVITY_DISTANCES_M, MeasurementFilter
@@ -40,10 +41,21 @@ from homovis.sim.simulation import (
     simulate,
 )
 
+SENSITIVITY_NOISE_PX = {"current": 0.1, "target": 0.1, "both": 1.0}  # [px], ``sensitivities``
+IMAGES = tuple(SENSITIVITY_NOISE_PX)
 
-def sensitivities(distance_m: float, trials: int = 300, seed: int = 0) -> dict[str, float]:
-    """Standard deviation of each measured quantity's error at 1 px of noise (both images),
-    at a distance from the target on the line x = -0.3 rho, heading 0.
+
+def sensitivities(
+    distance_m: float, trials: int = 300, seed: int = 0, image: str = "current"
+) -> dict[str, float]:
+    """Standard deviation of each measured quantity's error per pixel of noise, at a distance
+    from the target on the line x = -0.3 rho, heading 0.
+
+    ``current`` and ``target`` put the noise in one image (the other exact) at 0.1 px, where
+    the errors are first order and the epipoles reliable on every trial down to 0.5 m; ``both``
+    in both images at 1 px, where the epipoles are not reliable nearer than 2 m (phi_t is then
+    ill-conditioned, and phi the epipoles' or H's as the frame decides): the measurement the
+    filter's phi and phi_t rows come from (``homovis.sim.observer``).
 
     Parameters
     ----------
@@ -51,15 +63,23 @@ def sensitivities(distance_m: float, trials: int = 300, seed: int = 0) -> dict[s
         rho [m].
     trials : int
     seed : int
+    image : str
+        ``current``, ``target`` or ``both`` (``IMAGES``).
 
     Returns
     -------
     dict
         ``h13`` [px], ``h33`` [-], ``phi`` [rad], ``phi_t`` [rad], per pixel of noise.
     """
+    require_choice("image", image, IMAGES)
     pose = (-0.3 * distance_m, -np.sqrt(1 - 0.09) * distance_m, 0.0)
-    errors = estimation_errors(pose, sigma_px=1.0, trials=trials, seed=seed)
-    return {name: float(np.nanstd(errors[name])) for name in ("h13", "h33", "phi", "phi_t")}
+    noisy = SENSITIVITY_NOISE_PX[image]
+    current = 0.0 if image == "target" else noisy
+    target = 0.0 if image == "current" else noisy
+    errors = estimation_errors(
+        pose, sigma_px=current, trials=trials, seed=seed, target_sigma_px=target
+    )
+    return {name: float(np.nanstd(errors[name])) / noisy for name in QUANTITIES}
 
 
 def consistency(
@@ -462,9 +482,11 @@ def main() -> None:
         _gating_table()
         return
     if "--consistency" not in sys.argv[1:]:
-        for distance in SENSITIVITY_DISTANCES_M:
-            errors = sensitivities(distance)
-            print(f"error per px at {distance:g} m:", {k: round(v, 5) for k, v in errors.items()})
+        for image in IMAGES:
+            for distance in SENSITIVITY_DISTANCES_M:
+                errors = sensitivities(distance, image=image)
+                rounded = {k: float(f"{v:.3g}") for k, v in errors.items()}
+                print(f"{image} image, error per px at {distance:g} m:", rounded)
     for scale in (1.0, 3.0):
         _print_consistency(scale, consistency(noise_scale=scale))
     if "--consistency" in sys.argv[1:]:

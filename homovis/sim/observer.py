@@ -17,12 +17,22 @@ y = (h13, h33, phi, phi_t) of a state (with its Jacobian M).  Every frame the fi
    y of its estimated position as a plane at the controller's assumed n_z / d would show it,
    so that a controller assuming a wrong n_z / d acts on the estimated metres.
 
-The measurement noise is set per frame from the front end's own residual: sigma_hat =
-plane RMS / ``RMS_PER_SIGMA`` pixels, and each quantity's standard deviation is sigma_hat
-times its error per pixel at the state's distance from the target (``SENSITIVITY``, measured
-on a line towards the target, interpolated in log distance) times ``CURRENT_IMAGE_SHARE``:
-the table holds the error with both images noisy, and only the current image's noise changes
-from frame to frame (the target image's is a bias, the same on every frame of a run).
+The measurement noise R is set per frame from the front end's own plane fit, for the current
+image's noise alone (the target image's is a bias, the same on every frame of a run, below):
+the pixel noise sigma_hat is the one that explains the fit's RMS residual given how H maps the
+target image (``homovis.vision.covariance.pixel_noise``: the residual carries both images'
+noise, the target's scaled by H, so the RMS is about 2 sigma next to the target and 1.6 sigma
+at 14 m); the (h13, h33) block is the fit's first-order covariance sigma_hat^2 (J^T J)^-1 over
+the plane matches the frame used, and with phi where phi comes from H's first column
+(``output_covariance``: it grows as the plane leaves the view, and h13 and h33 are correlated,
+up to +-0.95 with the robot turned); phi and phi_t from the epipoles have sigma_hat times their
+error per pixel at the state's distance from the target (``SENSITIVITY``, interpolated in log
+distance), taken as half the variance of their error with both images noisy at 1 px.  The
+first-order errors of the current image alone (``sensitivities`` at 0.1 px, with their 0.98
+correlation) describe the innovations better but put phi_t's deviation near the target at 0.4x
+this, where at 1-2 px the epipoles are far from first order, and the closed loops on the image
+grid lost with them (docs/observer.md).  A frame without plane matches (rendered images,
+tracking) takes sigma_hat = plane RMS / ``RMS_PER_SIGMA`` and the table for h13 and h33 too.
 Exact measurements (no residual) get ``SIGMA_FLOOR_PX``.  The filter starts at a run's first
 measured frame, with (x_s, z_s) from the de-rotated entries and c_s the controller's assumed
 n_z / d (100 % uncertain).  It models the rigid world with the camera on the axle and no
@@ -31,8 +41,8 @@ latency; other settings are refused.
 The filter's P leaves out the target image's noise, which shifts every frame of a run alike and
 which no filter over frames can remove.  With ``consider_target`` (on the NumPy path) the
 filter also carries how its error depends on that noise: e = e_w + T n, with n the target
-image's share of the noise model (as large as the current image's, ``CURRENT_IMAGE_SHARE``)
-normalized to unit variance and constant over the run, and T propagated with the filter's own
+image's errors (sigma_hat times ``TARGET_SENSITIVITY``, measured with only the target image
+noisy) normalized to unit variance and constant over the run, and T propagated with the filter's own
 gains (T+ = F T when predicting, (I - K M) T + K D when updating with the deviations D; at a
 start, the inverse of the measurement's Jacobian times D).  ``P_with_target`` = P + T T^T is
 then the covariance of the error with the target image counted (a consider covariance; it
@@ -46,29 +56,40 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from homovis.core.compiled import kernel_array
 from homovis.core.validation import InputError, require_choice
 from homovis.generated import extended as derived_extended
 from homovis.generated import observer as derived
 from homovis.generated.statuses import Status
 from homovis.sim import observer_kernel
 from homovis.sim.frame_outputs import Outputs
+from homovis.vision import covariance
 
 # none: each frame's measurement; ekf: the filter's; ekf-depth: the filter's, in the units of
 # the controller's assumed n_z / d (MeasurementFilter's ``rescale``)
 OBSERVERS = ("none", "ekf", "ekf-depth")
-# Standard deviation of each measured quantity's error per pixel of image noise (both images
-# noisy) at these distances from the target, heading 0, on the line x = -0.3 rho: one run of
-# ``python -m homovis.experiments.observer`` (300 trials at 1 px each); tests/sim/test_observer.py
-# measures two of them again within 2x.
+# Standard deviation of each measured quantity's error per pixel of the current image's noise at
+# these distances from the target, heading 0, on the line x = -0.3 rho (one run of
+# ``python -m homovis.experiments.observer``, ``sensitivities``, 300 trials each): h13 and h33
+# with the target image exact, at 0.1 px (first order; the filter takes them from the plane
+# fit's own covariance where the frame has its matches); phi and phi_t as half the variance of
+# their error with both images noisy at 1 px (the module docstring says why);
+# TARGET_SENSITIVITY with only the target image noisy, at 0.1 px. tests/sim/test_observer.py
+# measures two columns of each again within 2x.
 SENSITIVITY_DISTANCES_M = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 24.0)
 SENSITIVITY = {
-    "h13": (0.195, 0.197, 0.202, 0.212, 0.238, 0.313, 0.422),  # [px / px]
-    "h33": (0.00094, 0.00097, 0.00103, 0.00116, 0.00146, 0.00218, 0.00308),  # [1 / px]
-    "phi": (0.0021, 0.0022, 0.0022, 0.0014, 0.0016, 0.0020, 0.0024),  # [rad / px]
-    "phi_t": (0.141, 0.0266, 0.0158, 0.0084, 0.0056, 0.0046, 0.0045),  # [rad / px]
+    "h13": (0.134, 0.136, 0.141, 0.152, 0.178, 0.25, 0.358),  # [px / px]
+    "h33": (0.000693, 0.000724, 0.000786, 0.00092, 0.00122, 0.00198, 0.00292),  # [1 / px]
+    "phi": (0.00148, 0.00156, 0.00156, 0.00099, 0.00113, 0.00141, 0.0017),  # [rad / px]
+    "phi_t": (0.0997, 0.0188, 0.0112, 0.00594, 0.00396, 0.00325, 0.00318),  # [rad / px]
 }
-CURRENT_IMAGE_SHARE = float(np.sqrt(0.5))  # on the deviation: half the variance per image
-RMS_PER_SIGMA = 1.6  # plane RMS residual / pixel noise (tests/vision/test_frame.py)
+TARGET_SENSITIVITY = {
+    "h13": (0.131, 0.131, 0.13, 0.131, 0.134, 0.154, 0.184),
+    "h33": (0.000679, 0.000694, 0.000725, 0.000786, 0.00091, 0.00116, 0.00141),
+    "phi": (0.000863, 0.000877, 0.000881, 0.000884, 0.000888, 0.000898, 0.000908),
+    "phi_t": (0.0368, 0.0191, 0.01, 0.00547, 0.00319, 0.00206, 0.00169),
+}
+RMS_PER_SIGMA = 1.6  # plane RMS / pixel noise without the matches to say better (test_frame.py)
 SIGMA_FLOOR_PX = 0.05  # the noise assumed of a frame without a residual (exact)
 GATE = {3: 16.27, 4: 18.47}  # chi-squared 99.9 % points for 3 and 4 measured values
 # The controller sees the filter's position in its own plane units once c_s is known this well
@@ -170,19 +191,20 @@ class MeasurementFilter:
         Outputs
             ``seen`` with h13, h33, phi, phi_t of the filtered state where the filter runs.
         """
+        noise = frame_noise(seen, self.alpha_x, self.noise_scale, self.compiled)
         if self.compiled:
-            return self._compiled_step(seen, v, omega)
+            return self._compiled_step(seen, noise, v, omega)
         self._predict(v, omega)
         fresh = np.isin(seen.status, (Status.OK, Status.PHI_T_HELD))
-        self._start(seen, fresh & ~self.started)
-        self._update(seen, fresh & self.started)
+        self._start(seen, noise, fresh & ~self.started)
+        self._update(seen, noise, fresh & self.started)
         self.gated_in_a_row = np.where(self.gated, self.gated_in_a_row + 1, 0)
         lost = self.gated_in_a_row >= RESTART_AFTER_GATED
         if lost.any():
             self.restarts += lost
             self.gated_in_a_row[lost] = 0
             self.started &= ~lost
-            self._start(seen, lost)
+            self._start(seen, noise, lost)
         y = self._outputs(in_assumed_units=self.rescale)
         keep = self.started
         return replace(
@@ -193,15 +215,17 @@ class MeasurementFilter:
             phi_t=np.where(keep, y[:, 3], seen.phi_t),
         )
 
-    def _compiled_step(self, seen: Outputs, v: np.ndarray, omega: np.ndarray) -> Outputs:
+    def _compiled_step(
+        self, seen: Outputs, noise: FrameNoise, v: np.ndarray, omega: np.ndarray
+    ) -> Outputs:
         """``step`` as one call of ``observer_kernel.filter_step``."""
         measured = _columns((seen.h13, seen.h33, seen.phi, seen.phi_t), len(seen.h13))
-        rms = seen.plane_rms_px
         frame = (
             measured,
             np.asarray(seen.status, np.int64),
             np.asarray(seen.epipoles_reliable, bool),
-            np.full(len(measured), np.nan) if rms is None else np.asarray(rms, float),
+            _float(noise.sigma_px),
+            _float(noise.plane_block),
         )
         handed = np.empty_like(measured)
         observer_kernel.filter_step(
@@ -236,9 +260,6 @@ class MeasurementFilter:
             "slip": q.slip,
             "inverse_depth": q.inverse_depth,
             "rescale": float(self.rescale),
-            "current_image_share": CURRENT_IMAGE_SHARE,
-            "rms_per_sigma": RMS_PER_SIGMA,
-            "sigma_floor_px": SIGMA_FLOOR_PX,
             "gate_3": GATE[3],
             "gate_4": GATE[4],
             "rescale_from": RESCALE_FROM,
@@ -269,14 +290,16 @@ class MeasurementFilter:
         if self._target_map is not None:
             self._target_map[on] = (F @ self._target_map)[on]
 
-    def _start(self, seen: Outputs, starting: np.ndarray) -> None:
+    def _start(self, seen: Outputs, noise: FrameNoise, starting: np.ndarray) -> None:
         if not starting.any():
             return
         g13, g33 = derived_extended.derotated_entries(seen.h13, seen.h33, seen.phi, self.alpha_x)
         known = np.isfinite(self.state[:, 3])  # a restart keeps its estimate of n_z / d
         c_s = np.where(known, self.state[:, 3], self.c_s0)
         state = np.stack([g13 / self.alpha_x, g33 - 1.0, seen.phi, c_s], -1)
-        s = self._deviations(seen, state)
+        no_phi_t = np.zeros(len(state), bool)  # the start's deviations: phi as if from H
+        R = measurement_covariance(noise, state, no_phi_t)  # noqa: N806
+        s = np.sqrt(np.diagonal(R, axis1=-2, axis2=-1))
         P = _diagonal(  # noqa: N806
             3 * s[:, 0] / self.alpha_x + 1e-3, 3 * s[:, 1] + 1e-3, 3 * s[:, 2] + 1e-3, np.abs(c_s)
         )
@@ -288,29 +311,10 @@ class MeasurementFilter:
             _, M = self._outputs(with_jacobian=True)  # noqa: N806
             inverse = np.linalg.inv(np.where(starting[:, None, None], M[:, :3, :3], np.eye(3)))
             start_map = np.zeros_like(P)
-            start_map[:, :3, :3] = inverse * s[:, None, :3]
+            start_map[:, :3, :3] = inverse * target_deviations(noise, state)[:, None, :3]
             self._target_map[starting] = start_map[starting]
 
-    def _deviations(self, seen: Outputs, state: np.ndarray) -> np.ndarray:
-        """(R, 4) standard deviations of the frame's h13 [px], h33, phi, phi_t [rad] (module
-        docstring), at the distance of ``state``."""
-        distance = np.hypot(state[:, 0], state[:, 1]) / np.abs(state[:, 3])
-        nearest, farthest = SENSITIVITY_DISTANCES_M[0], SENSITIVITY_DISTANCES_M[-1]
-        where = np.log(np.clip(np.nan_to_num(distance, nan=1.0), nearest, farthest))
-        table, errors = _TABLE
-        per_px = np.stack([np.interp(where, table, row) for row in errors], -1)
-        return self._sigma_px(seen)[:, None] * per_px * CURRENT_IMAGE_SHARE
-
-    def _sigma_px(self, seen: Outputs) -> np.ndarray:
-        """The frame's pixel noise as its residual says, times ``noise_scale``."""
-        rms = seen.plane_rms_px
-        if rms is None:
-            sigma = np.full(len(seen.h13), SIGMA_FLOOR_PX)
-        else:
-            sigma = np.fmax(np.nan_to_num(rms, nan=0.0) / RMS_PER_SIGMA, SIGMA_FLOOR_PX)
-        return sigma * self.noise_scale
-
-    def _update(self, seen: Outputs, updating: np.ndarray) -> None:
+    def _update(self, seen: Outputs, noise: FrameNoise, updating: np.ndarray) -> None:
         self.gated[:] = False
         self.nis[:] = np.nan
         if not updating.any():
@@ -320,10 +324,8 @@ class MeasurementFilter:
         innovation = measured - y_hat
         innovation[:, 3] = (innovation[:, 3] + np.pi / 2) % np.pi - np.pi / 2  # phi_t: mod pi
         with_phi_t = seen.epipoles_reliable & (seen.status == Status.OK)
-        deviations = self._deviations(seen, self.state)
-        R = _diagonal(*deviations.T)  # noqa: N806
-        R[~with_phi_t, 3, 3] = 1e12  # no phi_t this frame: its row carries no information
-        innovation[~with_phi_t, 3] = 0.0
+        R = measurement_covariance(noise, self.state, with_phi_t)  # noqa: N806
+        innovation[~with_phi_t, 3] = 0.0  # no phi_t this frame: its row carries no information
         S = M @ self.P @ np.swapaxes(M, -1, -2) + R  # noqa: N806
         S_inv = np.linalg.inv(S)  # noqa: N806
         nis = np.einsum("ri,rij,rj->r", innovation, S_inv, innovation)
@@ -332,12 +334,15 @@ class MeasurementFilter:
         accept = updating & (nis <= gate)
         K = self.P @ np.swapaxes(M, -1, -2) @ S_inv  # noqa: N806
         state = self.state + np.einsum("rij,rj->ri", K, innovation)
-        P = (np.eye(4) - K @ M) @ self.P  # noqa: N806
+        kept = np.eye(4) - K @ M
+        # the Joseph form (observer_kernel._update): no cancellation after a vague prior
+        P = kept @ self.P @ np.swapaxes(kept, -1, -2) + K @ R @ np.swapaxes(K, -1, -2)  # noqa: N806
         P = (P + np.swapaxes(P, -1, -2)) / 2  # noqa: N806
         self.state[accept], self.P[accept] = state[accept], P[accept]
         if self._target_map is not None:
-            target = np.where(with_phi_t[:, None], deviations, deviations * [1.0, 1.0, 1.0, 0.0])
-            updated = (np.eye(4) - K @ M) @ self._target_map + K * target[:, None, :]
+            target = target_deviations(noise, self.state)
+            target[~with_phi_t, 3] = 0.0
+            updated = kept @ self._target_map + K * target[:, None, :]
             self._target_map[accept] = updated[accept]
         self.nis = np.where(updating, nis, np.nan)
         self.measured_count = count
@@ -395,12 +400,123 @@ def _float(values: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(values, float)
 
 
-# the sensitivity table as both paths read it: log distances, (4, n) errors per pixel of
-# h13, h33, phi, phi_t
+# the sensitivity tables as both paths read them: log distances, (4, n) errors per pixel of
+# h13, h33, phi, phi_t (current image), (4, n) the target image's
 _TABLE = (
     np.log(SENSITIVITY_DISTANCES_M),
     np.array([SENSITIVITY[name] for name in ("h13", "h33", "phi", "phi_t")]),
 )
+_UPPER = np.triu_indices(3)  # the order of FrameNoise.plane_block
+_TARGET_TABLE = np.array([TARGET_SENSITIVITY[name] for name in ("h13", "h33", "phi", "phi_t")])
+
+
+@dataclass(frozen=True)
+class FrameNoise:
+    """What a frame says of its own noise (module docstring).
+
+    Parameters
+    ----------
+    sigma_px : numpy.ndarray
+        (R,) the per-axis pixel noise of each image, from the plane fit's residual, times the
+        filter's ``noise_scale`` [px].
+    plane_block : numpy.ndarray
+        (R, 6) the covariance of h13 [px], h33 [-] and phi from H's first column [rad] from the
+        current image's noise, first order in the plane matches (``homovis.vision.covariance``),
+        its upper triangle row by row; NaN where the frame carries no plane matches.
+    """
+
+    sigma_px: np.ndarray
+    plane_block: np.ndarray
+
+
+def frame_noise(
+    seen: Outputs, alpha_x: float, noise_scale: float = 1.0, compiled: bool = True
+) -> FrameNoise:
+    """The frame's pixel noise and its plane fit's (h13, h33, phi) covariance (module docstring).
+
+    Parameters
+    ----------
+    seen : Outputs
+        The front end's frame; with its plane matches (simulated images) both come from them,
+        else sigma is the plane RMS / ``RMS_PER_SIGMA`` and the block is NaN.
+    alpha_x : float
+        The focal length the front end assumed [px].
+    noise_scale : float
+        Factor on sigma [-].
+    compiled : bool
+        One compiled call for the batch (``covariance.frame_noise_batch``); False: the NumPy
+        functions of ``homovis.vision.covariance``, which give the same to rounding.
+
+    Returns
+    -------
+    FrameNoise
+    """
+    runs = len(seen.h13)
+    rms = np.full(runs, np.nan) if seen.plane_rms_px is None else seen.plane_rms_px
+    inliers, target_px = seen.plane_inliers, seen.target_plane_px
+    if inliers is None or target_px is None:
+        sigma = np.fmax(np.nan_to_num(rms / RMS_PER_SIGMA, nan=0.0), SIGMA_FLOOR_PX)
+        return FrameNoise(sigma * noise_scale, np.full((runs, len(_UPPER[0])), np.nan))
+    if compiled:
+        spread, unit_block = np.empty(runs), np.empty((runs, len(_UPPER[0])))
+        arrays = (kernel_array(seen.H), kernel_array(target_px), kernel_array(inliers))
+        covariance.frame_noise_batch(*arrays, float(alpha_x), spread, unit_block)
+        with np.errstate(invalid="ignore"):
+            sigma = rms / np.sqrt(spread)
+    else:
+        information, norms = covariance.homography_information(seen.H, target_px, inliers)
+        sigma = covariance.pixel_noise(rms, norms, inliers)
+        ones = np.ones(runs)
+        unit_block = covariance.output_covariance(seen.H, information, ones, alpha_x)
+        unit_block = unit_block[:, _UPPER[0], _UPPER[1]]
+    sigma = np.fmax(np.nan_to_num(sigma, nan=0.0), SIGMA_FLOOR_PX) * noise_scale
+    return FrameNoise(sigma, unit_block * sigma[:, None] ** 2)
+
+
+def _per_pixel(state: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """(R, k) a table's rows interpolated at each state's distance from the target."""
+    distance = np.hypot(state[:, 0], state[:, 1]) / np.abs(state[:, 3])
+    nearest, farthest = SENSITIVITY_DISTANCES_M[0], SENSITIVITY_DISTANCES_M[-1]
+    where = np.log(np.clip(np.nan_to_num(distance, nan=1.0), nearest, farthest))
+    return np.stack([np.interp(where, _TABLE[0], row) for row in rows], -1)
+
+
+def measurement_covariance(
+    noise: FrameNoise, state: np.ndarray, with_phi_t: np.ndarray
+) -> np.ndarray:
+    """R, the covariance of the frame's (h13, h33, phi, phi_t) from the current image's noise.
+
+    Parameters
+    ----------
+    noise : FrameNoise
+    state : numpy.ndarray
+        (R, 4) the filter's state, whose distance picks the table's column.
+    with_phi_t : numpy.ndarray of bool
+        (R,) phi and phi_t came from the epipoles; else phi came from H and phi_t is not used
+        (its variance 1e12).
+
+    Returns
+    -------
+    numpy.ndarray
+        (R, 4, 4): the plane fit's block for (h13, h33), and phi with them where it came from
+        H, where known; the table's deviations elsewhere.
+    """
+    R = _diagonal(*(noise.sigma_px[:, None] * _per_pixel(state, _TABLE[1])).T)  # noqa: N806
+    R[~with_phi_t, 3, 3] = 1e12
+    plane = np.full((len(R), 3, 3), np.nan)
+    plane[:, _UPPER[0], _UPPER[1]] = noise.plane_block
+    plane[:, _UPPER[1], _UPPER[0]] = noise.plane_block
+    known = np.isfinite(noise.plane_block).all(-1)
+    R[known, :2, :2] = plane[known, :2, :2]
+    from_h = known & ~with_phi_t
+    R[from_h, :3, :3] = plane[from_h]
+    return R
+
+
+def target_deviations(noise: FrameNoise, state: np.ndarray) -> np.ndarray:
+    """(R, 4) the standard deviations of (h13, h33, phi, phi_t) the target image's noise gives
+    (``TARGET_SENSITIVITY``), the bias ``consider_target`` counts."""
+    return noise.sigma_px[:, None] * _per_pixel(state, _TARGET_TABLE)
 
 
 def _columns(entries, runs: int) -> np.ndarray:

@@ -32,9 +32,6 @@ SETTINGS = (
     "slip",
     "inverse_depth",
     "rescale",
-    "current_image_share",
-    "rms_per_sigma",
-    "sigma_floor_px",
     "gate_3",
     "gate_4",
     "rescale_from",
@@ -53,9 +50,6 @@ SETTINGS = (
     SLIP,
     INVERSE_DEPTH,
     RESCALE,
-    SHARE,
-    RMS_PER_SIGMA,
-    SIGMA_FLOOR_PX,
     GATE_3,
     GATE_4,
     RESCALE_FROM,
@@ -125,21 +119,31 @@ def _invert(a: np.ndarray, work: np.ndarray, out: np.ndarray) -> None:
 
 
 @jit
-def _deviations(
+def _noise(
     state: np.ndarray,
-    rms: float,
-    s: np.ndarray,
-    table: np.ndarray,
-    per_px: np.ndarray,
-    out: np.ndarray,
+    sigma: float,
+    plane_block: np.ndarray,
+    with_phi_t: bool,
+    constants: tuple,
+    R: np.ndarray,  # noqa: N803
 ) -> None:
-    """The 4 measurement standard deviations at ``state`` into ``out``
-    (``MeasurementFilter._deviations``)."""
+    """The measurement covariance at ``state`` into ``R`` (``observer.measurement_covariance``;
+    without phi_t its row and column carry nothing)."""
+    s, table, per_px = constants
     distance = np.hypot(state[0], state[1]) / abs(state[3])
     where = np.log(min(max(_finite_or(distance, 1.0), s[NEAREST_M]), s[FARTHEST_M]))
-    sigma = max(_finite_or(rms, 0.0) / s[RMS_PER_SIGMA], s[SIGMA_FLOOR_PX]) * s[NOISE_SCALE]
+    R[:] = 0.0
     for i in range(4):
-        out[i] = sigma * np.interp(where, table, per_px[i]) * s[SHARE]
+        R[i, i] = (sigma * np.interp(where, table, per_px[i])) ** 2
+    if not with_phi_t:
+        R[3, 3] = 1e12
+    if np.isfinite(plane_block).all():  # upper triangle of (h13, h33, phi from H)
+        R[0, 0], R[1, 1] = plane_block[0], plane_block[3]
+        R[0, 1] = R[1, 0] = plane_block[1]
+        if not with_phi_t:
+            R[0, 2] = R[2, 0] = plane_block[2]
+            R[1, 2] = R[2, 1] = plane_block[4]
+            R[2, 2] = plane_block[5]
 
 
 @jit
@@ -175,20 +179,20 @@ def _start(
     state: np.ndarray,
     P: np.ndarray,  # noqa: N803
     measured: np.ndarray,
-    rms: float,
+    noise: tuple,
     constants: tuple,
-    deviations: np.ndarray,
+    R: np.ndarray,  # noqa: N803
 ) -> None:
     """A run's state from its frame's de-rotated entries (``MeasurementFilter._start``)."""
-    s, table, per_px = constants
+    s = constants[0]
     g13, g33 = _derotated(measured[0], measured[1], measured[2], s[ALPHA_X])
     c_s = state[3] if np.isfinite(state[3]) else s[C_S0]  # a restart keeps its n_z / d
     state[0], state[1], state[2], state[3] = g13 / s[ALPHA_X], g33 - 1.0, measured[2], c_s
-    _deviations(state, rms, s, table, per_px, deviations)
+    _noise(state, noise[0], noise[1], False, constants, R)
     P[:] = 0.0
-    P[0, 0] = (3 * deviations[0] / s[ALPHA_X] + 1e-3) ** 2
-    P[1, 1] = (3 * deviations[1] + 1e-3) ** 2
-    P[2, 2] = (3 * deviations[2] + 1e-3) ** 2
+    P[0, 0] = (3 * np.sqrt(R[0, 0]) / s[ALPHA_X] + 1e-3) ** 2
+    P[1, 1] = (3 * np.sqrt(R[1, 1]) + 1e-3) ** 2
+    P[2, 2] = (3 * np.sqrt(R[2, 2]) + 1e-3) ** 2
     P[3, 3] = c_s**2
 
 
@@ -198,25 +202,26 @@ def _update(
     P: np.ndarray,  # noqa: N803
     measured: np.ndarray,
     with_phi_t: bool,
-    rms: float,
+    noise: tuple,
     constants: tuple,
     work: np.ndarray,
     vectors: np.ndarray,
 ) -> tuple[float, bool]:
     """The gated update (``MeasurementFilter._update``): (NIS, accepted)."""
-    s, table, per_px = constants
-    y_hat, innovation, deviations = vectors[0], vectors[1], vectors[2]
-    M, MP, S, S_inv, PMt, K = work[0], work[1], work[2], work[3], work[4], work[5]  # noqa: N806
+    s = constants[0]
+    y_hat, innovation = vectors[0], vectors[1]
+    M, MP, S, S_inv, PMt, K, R = work[0], work[1], work[2], work[3], work[4], work[5], work[6]  # noqa: N806
     _split(_measurement(state[0], state[1], state[2], s[ALPHA_X]), y_hat, M)
     innovation[:] = measured - y_hat
     innovation[3] = (innovation[3] + np.pi / 2) % np.pi - np.pi / 2  # phi_t: mod pi
-    _deviations(state, rms, s, table, per_px, deviations)
+    _noise(state, noise[0], noise[1], with_phi_t, constants, R)
     _multiply(M, P, MP)
     _multiply(MP, M, S, True)
     if not with_phi_t:  # no phi_t this frame: its row carries no information
-        deviations[3], innovation[3] = 1e6, 0.0
+        innovation[3] = 0.0
     for i in range(4):
-        S[i, i] += deviations[i] ** 2
+        for j in range(4):
+            S[i, j] += R[i, j]
     _invert(S, work[1], S_inv)
     nis = 0.0
     for i in range(4):
@@ -233,10 +238,15 @@ def _update(
     work[1] *= -1.0
     for i in range(4):
         work[1][i, i] += 1.0  # I - K M
+    # Joseph form, (I - K M) P (I - K M)^T + K R K^T: a precise measurement after a vague
+    # prior leaves P by cancellation in (I - K M) P, which this form does not amplify
     _multiply(work[1], P, work[2])
+    _multiply(work[2], work[1], work[3], True)
+    _multiply(K, R, work[4])
+    _multiply(work[4], K, work[0], True)
     for i in range(4):
         for j in range(4):
-            P[i, j] = (work[2][i, j] + work[2][j, i]) / 2
+            P[i, j] = (work[3][i, j] + work[3][j, i] + work[0][i, j] + work[0][j, i]) / 2
     return nis, True
 
 
@@ -274,7 +284,8 @@ def filter_step(
         measured_count (R,) int, gated (R,) bool, gated_in_a_row (R,) int, restarts (R,) int.
     seen : tuple
         The frame: measured (R, 4) h13 [px], h33, phi, phi_t [rad]; status (R,) int;
-        epipoles_reliable (R,) bool; plane_rms_px (R,) [px] (NaN: none).
+        epipoles_reliable (R,) bool; sigma_px (R,) [px] and plane_block (R, 6) as in
+        ``observer.FrameNoise``.
     v, omega : numpy.ndarray
         (R,) the command applied over the last period [m/s], [rad/s].
     s : numpy.ndarray
@@ -285,9 +296,9 @@ def filter_step(
         (R, 4) written: h13, h33, phi, phi_t handed on (the filter's where it runs).
     """
     state, P, started, nis, count, gated, in_a_row, restarts = filtered  # noqa: N806
-    measured, status, reliable, rms = seen
+    measured, status, reliable, sigma, plane_block = seen
     constants = (s, table, per_px)
-    work, vectors = np.empty((6, 4, 4)), np.empty((3, 4))  # scratch, reused run after run
+    work, vectors = np.empty((7, 4, 4)), np.empty((3, 4))  # scratch, reused run after run
     fresh = (status == OK) | (status == PHI_T_HELD)
     any_fresh = fresh.any()
     for r in range(len(status)):
@@ -295,21 +306,22 @@ def filter_step(
         if started[r]:
             _predict(state[r], P[r], v[r], omega[r], s, work, vectors)
         if fresh[r] and not started[r]:
-            _start(state[r], P[r], measured[r], rms[r], constants, vectors[0])
+            _start(state[r], P[r], measured[r], (sigma[r], plane_block[r]), constants, work[6])
             started[r] = True
         gated[r], nis[r] = False, np.nan
         if any_fresh:
             count[r] = 4 if with_phi_t else 3
         if fresh[r]:
+            noise = (sigma[r], plane_block[r])
             nis[r], accepted = _update(
-                state[r], P[r], measured[r], with_phi_t, rms[r], constants, work, vectors
+                state[r], P[r], measured[r], with_phi_t, noise, constants, work, vectors
             )
             gated[r] = not accepted
         in_a_row[r] = in_a_row[r] + 1 if gated[r] else 0
         if in_a_row[r] >= s[RESTART_AFTER_GATED]:  # the filter has lost the robot
             restarts[r] += 1
             in_a_row[r] = 0
-            _start(state[r], P[r], measured[r], rms[r], constants, vectors[0])
+            _start(state[r], P[r], measured[r], (sigma[r], plane_block[r]), constants, work[6])
         if started[r]:
             _output(state[r], P[r], s, work, out[r])
         else:

@@ -11,7 +11,7 @@ from homovis.core.validation import InputError
 from homovis.experiments.observer import consistency, sensitivities
 from homovis.generated import observer as derived
 from homovis.model.world import step
-from homovis.sim.observer import SENSITIVITY, SENSITIVITY_DISTANCES_M
+from homovis.sim.observer import SENSITIVITY, SENSITIVITY_DISTANCES_M, TARGET_SENSITIVITY
 from homovis.sim.simulation import SimulationSettings
 
 pytestmark = pytest.mark.xdist_group("observer")
@@ -52,10 +52,24 @@ def test_the_jacobians_are_the_derivatives(function):
 
 
 @pytest.mark.parametrize("index", [1, 5])
-def test_the_noise_table_is_within_2x_of_a_fresh_measurement(index):
-    measured = sensitivities(SENSITIVITY_DISTANCES_M[index], trials=200, seed=1)
-    for name, values in SENSITIVITY.items():
-        assert 0.5 <= values[index] / measured[name] <= 2.0, (name, values[index], measured[name])
+def test_the_noise_tables_are_within_2x_of_a_fresh_measurement(index):
+    """h13 and h33 with only the current image noisy, phi and phi_t as half of both images'
+    variance (a factor 1/sqrt(2) on the deviation), the target image's table alone."""
+    distance = SENSITIVITY_DISTANCES_M[index]
+
+    def measured(image):
+        return sensitivities(distance, trials=200, seed=1, image=image)
+
+    current, both, target = measured("current"), measured("both"), measured("target")
+    fresh = {
+        "h13": current["h13"],
+        "h33": current["h33"],
+        "phi": both["phi"] / np.sqrt(2),
+        "phi_t": both["phi_t"] / np.sqrt(2),
+    }
+    for table, found in ((SENSITIVITY, fresh), (TARGET_SENSITIVITY, target)):
+        for name, values in table.items():
+            assert 0.5 <= values[index] / found[name] <= 2.0, (name, values[index], found[name])
 
 
 @pytest.fixture(scope="module")
@@ -63,8 +77,9 @@ def nominal():
     return consistency(runs=8)  # whole runs: the controller's own duration
 
 
-@pytest.mark.xfail(strict=True, reason="NIS per value 1.19 on 8 runs: over-confident early on")
 def test_the_time_averaged_nis_is_inside_its_95_percent_bounds(nominal):
+    """1.012 on these 8 runs (bounds 0.986-1.014), by cancellation: about 1.4 per value in the
+    first 40 s, 0.85 after; on the 20 runs of docs/observer.md 1.014 against 0.991-1.009."""
     low, high = nominal["nis_bounds"]
     assert low <= nominal["nis_per_value"] <= high
 
@@ -77,7 +92,7 @@ def test_the_check_fails_when_the_noise_model_is_3x_off():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="per-frame NIS coverage 61 % on 8 runs: over-confident early on",
+    reason="per-frame NIS coverage 85 % on 8 runs: over-confident for 40 s, cautious after",
 )
 def test_the_per_frame_nis_coverage_is_90_to_99_percent(nominal):
     assert 0.90 <= nominal["nis_coverage"] <= 0.99
@@ -85,11 +100,11 @@ def test_the_per_frame_nis_coverage_is_90_to_99_percent(nominal):
 
 def test_the_target_images_noise_is_the_nees_excess(nominal):
     """Against P + T T^T (the target image's noise counted, ``consider_target``) the NEES per
-    state is 0.65 on these 8 runs, 9.47 against the filter's own P (docs/observer.md): within
+    state is 1.01 on these 8 runs, 10.5 against the filter's own P (docs/observer.md): within
     2x of both figures, and of their ratio."""
     with_target = nominal["nees_with_target_per_state"]
-    assert 0.65 / 2 <= with_target <= 0.65 * 2
-    assert nominal["nees_per_state"] / with_target >= 14.5 / 2
+    assert 1.01 / 2 <= with_target <= 1.01 * 2
+    assert nominal["nees_per_state"] / with_target >= 10.4 / 2
 
 
 @pytest.mark.parametrize(
@@ -98,22 +113,16 @@ def test_the_target_images_noise_is_the_nees_excess(nominal):
         pytest.param(
             "nees",
             marks=pytest.mark.xfail(
-                strict=True, reason="NEES 9 per state: the target image's noise is a bias"
+                strict=True, reason="NEES 10 per state: the target image's noise is a bias"
             ),
             id="the filter's P",
         ),
-        pytest.param(
-            "nees_with_target",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="NEES per state 0.65 with the target image counted on 8 runs: "
-                "cautious after 40 s",
-            ),
-            id="the target image counted",
-        ),
+        pytest.param("nees_with_target", id="the target image counted"),
     ],
 )
 def test_the_nees_is_inside_its_bounds(nominal, covariance):
+    """With the target image counted, 1.006 per state on these 8 runs (bounds 0.987-1.013), by
+    cancellation as the NIS (1.4 in the first 20 s, 0.8 after 80 s); 0.942 on 20 runs."""
     low, high = nominal[f"{covariance}_bounds"]
     assert low <= nominal[f"{covariance}_per_state"] <= high
 
@@ -140,12 +149,14 @@ def test_with_the_plane_assumed_3x_nearer_extended_converges_on_the_filters_esti
     assert wrong_depth("extended", 1 / 3, "ekf-depth").mean() >= 0.9  # the target; 100 %
 
 
-def test_at_2_px_on_the_robust_path_the_filter_gates_a_fifth_of_the_loop_not_most_of_it():
-    """docs/observer.md: median NIS 4.7 and 19 % of the frames gated (one run of ``--gating``);
-    with the robust inliers at a fixed 2 px, 130 and 89 %, and the loop ended 2.15 m off."""
+def test_at_2_px_on_the_robust_path_the_filter_gates_a_few_percent_of_the_loop():
+    """docs/observer.md: median NIS 3.3 (its chi-squared median for 4 values is 3.36) and 3.7 %
+    of the frames gated (one run of ``--gating``), within 2x; with the noise table alone 4.7
+    and 19 %, with the robust inliers at a fixed 2 px 130 and 89 %, and the loop ended 2.15 m
+    off."""
     from homovis.experiments.observer import gating
 
     found = gating(2.0, 0.0)
-    assert 4.7 / 2 <= found["median_nis"] <= 4.7 * 2
-    assert 0.19 / 2 <= found["gated"] <= 0.19 * 2
+    assert 3.3 / 2 <= found["median_nis"] <= 3.3 * 2
+    assert 0.037 / 2 <= found["gated"] <= 0.037 * 2
     assert found["final_m"] < 0.1

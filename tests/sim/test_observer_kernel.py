@@ -14,7 +14,7 @@ import pytest
 from homovis.core.validation import InputError
 from homovis.experiments.closed_loop import PAPER_STARTS, starts_array
 from homovis.generated.statuses import Status
-from homovis.sim.observer import MeasurementFilter
+from homovis.sim.observer import MeasurementFilter, frame_noise, target_deviations
 from homovis.sim.simulation import SimulationSettings, assumed_inverse_depth, simulate
 
 # On the outputs handed to the controller, the issue's bound: 1e-12 relative, or 1e-12 of the
@@ -23,9 +23,9 @@ TOLERANCE = 1e-12
 SCALE = {"h13": 600.0, "h33": 1.0, "phi": 1.0, "phi_t": 1.0}
 # The filter's own record is held looser, with the measured gaps printed: its state sums 4 x 4
 # products in another order than NumPy's batched matmul and accumulates the rounding over
-# hundreds of frames (c_s: up to 7e-13 relative on these frames), and the NIS is a quadratic
-# form in S^-1 where S holds 1e12 on frames without phi_t (up to 1e-11 relative, or of 1 where
-# it is near 0). (relative, absolute) bounds:
+# hundreds of frames (c_s: up to 4.4e-13 relative on these frames), and the NIS is a quadratic
+# form in S^-1 where S holds 1e12 on frames without phi_t (up to 1.5e-12 relative, or of 1
+# where it is near 0). (relative, absolute) bounds:
 RECORD_TOLERANCE = {"observer_nis": (1e-10, 1e-10), "observer_c_s": (1e-11, 0.0)}
 STARTS = np.vstack([starts_array(PAPER_STARTS), [[-5.0, -15.0, math.radians(5)]]])
 CASES = {  # (measurement, the filter's options)
@@ -156,19 +156,21 @@ def test_counting_the_target_image_changes_nothing_the_filter_hands_on():
 @pytest.mark.parametrize("quantity", range(3), ids=["h13", "h33", "phi"])
 def test_at_a_start_the_target_map_is_how_the_start_moves_with_the_measurement(quantity):
     """T (``P_with_target`` = P + T T^T) at a start, against the filter's start itself: a start
-    frame's h13, h33 or phi shifted by eta times its assumed deviation moves the start state by
-    eta times T's column (the start inverts the measurement; phi_t does not enter it, and
-    without it the start frame's update has no innovation).  Along the run T neglects what
-    every EKF covariance neglects, the gain's own dependence on the state (first order in the
-    shift times the innovation), so there the check is the NEES in
-    ``tests/sim/test_observer.py``."""
+    frame's h13, h33 or phi shifted by eta times the target image's deviation of it
+    (``target_deviations``) moves the start state by eta times T's column (the start inverts
+    the measurement; phi_t does not enter it, and without it the start frame's update has no
+    innovation).  Along the run T neglects what every EKF covariance neglects, the gain's own
+    dependence on the state (first order in the shift times the innovation), so there the
+    check is the NEES in ``tests/sim/test_observer.py``."""
     seen, v, omega = _recorded("image")[0]
     seen = replace(seen, epipoles_reliable=np.zeros_like(seen.epipoles_reliable))
     eta = 1e-6
     base, shifted = _considering([(seen, v, omega)], consider_target=True), _considering([(seen,)])
     base.step(seen, v, omega)
     name = ("h13", "h33", "phi")[quantity]
-    deviation = base._deviations(seen, base.state)[:, quantity]  # NaN where not started
+    deviation = target_deviations(frame_noise(seen, base.alpha_x), base.state)[
+        :, quantity
+    ]  # NaN: not started
     shifted_value = getattr(seen, name) + eta * np.nan_to_num(deviation)
     shifted.step(replace(seen, **{name: shifted_value}), v, omega)
     on = base.started

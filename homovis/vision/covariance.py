@@ -1,0 +1,271 @@
+"""How well a frame's plane matches determine H: first-order covariance and the pixel noise.
+
+H (``p_current ~ H p_target``, h22 = 1) has eight free entries, theta = (h11, h12, h13, h21,
+h23, h31, h32, h33).  With the target image held fixed and isotropic noise of standard deviation
+sigma on each current pixel, the least-squares fit's error has, to first order, the covariance
+sigma^2 (J^T J)^-1, where J (2n x 8) is the Jacobian of the transferred points H p_i with
+respect to theta (Hartley & Zisserman, *Multiple View Geometry*, 2nd ed., Sec. 5.2).  It
+depends on how many plane points are seen and how they are spread: a frame that sees half the
+plane in one corner of the image measures h13 and h33 much worse than one that sees all of it.
+
+The noise itself comes from the fit's residual.  Each match's residual q_i - H p_i carries
+the current pixel's noise and the target pixel's, the latter scaled by the local Jacobian
+A_i = d(H p)/dp of the transfer; the fit absorbs eight of the 2n degrees of freedom.  So
+E[sum |r_i|^2] = sigma^2 (1 - 8 / 2n) sum_i (2 + ||A_i||_F^2) when both images have the same
+noise: about 4 sigma^2 (1 - 4/n) per match next to the target (H = I), less far away, where H
+shrinks the target image (``pixel_noise``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from homovis.core.compiled import jit
+
+# The order of theta, H's free entries (row, column), h22 = 1 excluded.
+ENTRIES = ((0, 0), (0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1), (2, 2))
+H11, H13, H31, H33 = (ENTRIES.index(entry) for entry in ((0, 0), (0, 2), (2, 0), (2, 2)))
+FREE_ENTRIES = len(ENTRIES)
+# A pivot of the Jacobi-scaled J^T J's Cholesky factor at most this: the matches do not fix H
+PIVOT_FLOOR = 1e-10
+# where J's rows for u and v are not zero, in theta's order
+U_ENTRIES = (0, 1, 2, 5, 6, 7)
+V_ENTRIES = (3, 4, 5, 6, 7)
+
+
+def _transfer(H: np.ndarray, target_px: np.ndarray, valid: np.ndarray):
+    """(u, v, w, x, y, seen) of H p for every match, zero where not ``seen``."""
+    seen = valid & np.isfinite(target_px).all(-1)
+    x, y = (np.where(seen, target_px[..., i], 0.0) for i in (0, 1))
+    rows = [H[..., None, i, 0] * x + H[..., None, i, 1] * y + H[..., None, i, 2] for i in (0, 1, 2)]
+    w = np.where(seen, rows[2], 1.0)
+    seen &= np.abs(w) > 0.0
+    w = np.where(seen, w, 1.0)
+    return rows[0] / w, rows[1] / w, w, x, y, seen
+
+
+def homography_information(
+    H: np.ndarray, target_px: np.ndarray, valid: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """J^T J of the transfer H p over each frame's valid plane matches (module docstring).
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (..., 3, 3), h22 = 1.
+    target_px : numpy.ndarray
+        (..., n, 2) the plane points in the target image [px] (centred coordinates, as H).
+    valid : numpy.ndarray of bool
+        (..., n) the matches H was fitted to.
+
+    Returns
+    -------
+    information : numpy.ndarray
+        (..., 8, 8) J^T J in the order of ``ENTRIES`` [1/px^2 times the entries' units].
+    jacobian_norms : numpy.ndarray
+        (..., n) ||A_i||_F^2 of each match's transfer Jacobian d(H p)/dp [-] (0 where not valid).
+    """
+    u, v, w, x, y, seen = _transfer(H, target_px, valid)
+    zero = np.zeros_like(x)
+    one = np.where(seen, 1.0, 0.0)
+    by_u = np.stack([x, y, one, zero, zero, -u * x, -u * y, -u * one], -1) / w[..., None]
+    by_v = np.stack([zero, zero, zero, x, one, -v * x, -v * y, -v * one], -1) / w[..., None]
+    information = np.swapaxes(by_u, -1, -2) @ by_u + np.swapaxes(by_v, -1, -2) @ by_v
+    # A = (H[:2, :2] - (u, v)^T H[2, :2]) / w, its squared Frobenius norm
+    norms = sum(
+        ((H[..., None, i, j] - m * H[..., None, 2, j]) / w) ** 2
+        for i, m in ((0, u), (1, v))
+        for j in (0, 1)
+    )
+    return information, np.where(seen, norms, 0.0)
+
+
+def pixel_noise(rms_px: np.ndarray, jacobian_norms: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """The per-axis pixel noise sigma that explains a plane fit's RMS residual, both images
+    equally noisy (module docstring).
+
+    Parameters
+    ----------
+    rms_px : numpy.ndarray
+        (...) the RMS of |q_i - H p_i| over the fitted matches [px].
+    jacobian_norms : numpy.ndarray
+        (..., n) from ``homography_information``.
+    valid : numpy.ndarray of bool
+        (..., n) the fitted matches.
+
+    Returns
+    -------
+    numpy.ndarray
+        (...) sigma [px]; NaN where fewer than five matches leave no residual to read.
+    """
+    count = valid.sum(-1)
+    spread = np.sum(np.where(valid, 2.0 + jacobian_norms, 0.0), -1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        expected = spread * (1.0 - FREE_ENTRIES / (2.0 * count)) / count  # per unit sigma^2
+        return np.where(count > FREE_ENTRIES / 2, rms_px / np.sqrt(expected), np.nan)
+
+
+def output_covariance(
+    H: np.ndarray, information: np.ndarray, sigma_px: np.ndarray, alpha_x: float
+) -> np.ndarray:
+    """The covariance of the fitted h13, h33 and of phi from H's first column
+    (``homovis.core.angles.phi_from_first_column``), from the current image's noise alone.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (..., 3, 3), h22 = 1, the fitted H.
+    information : numpy.ndarray
+        (..., 8, 8) from ``homography_information``.
+    sigma_px : numpy.ndarray
+        (...) the current image's per-axis noise [px].
+    alpha_x : float
+        The focal length phi assumes [px].
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3, 3) of (h13 [px], h33 [-], phi [rad]); NaN where the matches do not determine H.
+    """
+    # Jacobi scaling first: theta's entries differ by px^2 in scale (h31 against h13)
+    diagonal = np.diagonal(information, axis1=-2, axis2=-1)
+    finite = np.isfinite(information).all((-2, -1)) & (diagonal > 0).all(-1)
+    scale = np.where(finite[..., None], 1.0 / np.sqrt(np.where(diagonal > 0, diagonal, 1.0)), 1.0)
+    scaled = np.where(finite[..., None, None], information, np.eye(FREE_ENTRIES))
+    scaled = scaled * scale[..., :, None] * scale[..., None, :]
+    # positive definite, and every pivot of its Cholesky factor above PIVOT_FLOOR
+    finite &= np.linalg.eigvalsh(scaled)[..., 0] > 0.0
+    safe = np.where(finite[..., None, None], scaled, np.eye(FREE_ENTRIES))
+    pivots = np.diagonal(np.linalg.cholesky(safe), axis1=-2, axis2=-1) ** 2
+    finite &= (pivots > PIVOT_FLOOR).all(-1)
+    inverse = np.linalg.inv(np.where(finite[..., None, None], scaled, np.eye(FREE_ENTRIES)))
+    inverse = inverse * scale[..., :, None] * scale[..., None, :]
+    # the outputs' gradients in theta: h13, h33, and phi = atan2(-alpha_x h31, h11)
+    gradients = np.zeros(H.shape[:-2] + (3, FREE_ENTRIES))
+    gradients[..., 0, H13], gradients[..., 1, H33] = 1.0, 1.0
+    sine, cosine = -alpha_x * H[..., 2, 0], H[..., 0, 0]
+    radius = sine**2 + cosine**2
+    gradients[..., 2, H11] = -sine / radius
+    gradients[..., 2, H31] = -alpha_x * cosine / radius
+    covariance = gradients @ inverse @ np.swapaxes(gradients, -1, -2)
+    covariance = covariance * (np.asarray(sigma_px, float) ** 2)[..., None, None]
+    return np.where(finite[..., None, None], covariance, np.nan)
+
+
+@jit
+def _accumulate(H, target_px, valid, information, gradient) -> tuple[int, float]:
+    """J^T J into ``information`` (its lower triangle) over one frame's valid matches;
+    (count, sum of 2 + ||A||^2)."""
+    information[:] = 0.0
+    count, spread = 0, 0.0
+    for i in range(len(valid)):
+        x, y = target_px[i, 0], target_px[i, 1]
+        w = H[2, 0] * x + H[2, 1] * y + H[2, 2]
+        if not valid[i] or not (np.isfinite(x) and np.isfinite(y)) or w == 0.0:
+            continue
+        u = (H[0, 0] * x + H[0, 1] * y + H[0, 2]) / w
+        v = (H[1, 0] * x + H[1, 1] * y + H[1, 2]) / w
+        gx, gy, g1 = x / w, y / w, 1.0 / w
+        # the non-zero entries of J's two rows, at U_ENTRIES and V_ENTRIES of theta
+        gradient[0, :6] = (gx, gy, g1, -u * gx, -u * gy, -u * g1)
+        gradient[1, :5] = (gx, g1, -v * gx, -v * gy, -v * g1)
+        for i in range(6):
+            for j in range(i + 1):
+                information[U_ENTRIES[i], U_ENTRIES[j]] += gradient[0, i] * gradient[0, j]
+        for i in range(5):
+            for j in range(i + 1):
+                information[V_ENTRIES[i], V_ENTRIES[j]] += gradient[1, i] * gradient[1, j]
+        norm = 0.0
+        for row, mapped in ((0, u), (1, v)):
+            for column in (0, 1):
+                norm += ((H[row, column] - mapped * H[2, column]) / w) ** 2
+        count += 1
+        spread += 2.0 + norm
+    return count, spread
+
+
+@jit
+def _scaled_cholesky(information, scale) -> bool:
+    """The Jacobi-scaled J^T J's Cholesky factor L in place of its lower triangle, ``scale``
+    its 1 / sqrt(diagonal); False where a pivot is at most ``PIVOT_FLOOR``, as in
+    ``output_covariance``."""
+    for a in range(FREE_ENTRIES):
+        if not information[a, a] > 0.0:
+            return False
+        scale[a] = 1.0 / np.sqrt(information[a, a])
+    for a in range(FREE_ENTRIES):
+        for b in range(a + 1):
+            information[a, b] *= scale[a] * scale[b]
+    for j in range(FREE_ENTRIES):
+        pivot = information[j, j]
+        for k in range(j):
+            pivot -= information[j, k] ** 2
+        if not pivot > PIVOT_FLOOR:
+            return False
+        information[j, j] = np.sqrt(pivot)
+        for i in range(j + 1, FREE_ENTRIES):
+            total = information[i, j]
+            for k in range(j):
+                total -= information[i, k] * information[j, k]
+            information[i, j] = total / information[j, j]
+    return True
+
+
+@jit
+def _output_block(H, alpha_x: float, factor, scale, solved, out) -> None:
+    """G (J^T J)^-1 G^T's upper triangle into ``out``, G the outputs' gradients (scaled), by
+    forward substitution in the Cholesky ``factor``."""
+    solved[:] = 0.0
+    solved[H13, 0], solved[H33, 1] = scale[H13], scale[H33]
+    sine, cosine = -alpha_x * H[2, 0], H[0, 0]
+    radius = sine**2 + cosine**2
+    solved[H11, 2] = -sine / radius * scale[H11]
+    solved[H31, 2] = -alpha_x * cosine / radius * scale[H31]
+    for column in range(3):
+        for i in range(FREE_ENTRIES):
+            total = solved[i, column]
+            for k in range(i):
+                total -= factor[i, k] * solved[k, column]
+            solved[i, column] = total / factor[i, i]
+    k = 0
+    for i in range(3):
+        for j in range(i, 3):
+            total = 0.0
+            for a in range(FREE_ENTRIES):
+                total += solved[a, i] * solved[a, j]
+            out[k] = total
+            k += 1
+
+
+@jit
+def frame_noise_batch(H, target_px, valid, alpha_x: float, spread_out, block_out) -> None:
+    """``pixel_noise``'s expected residual per unit sigma^2 and ``output_covariance`` at
+    sigma = 1 (its upper triangle, row by row) for every frame, compiled.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (R, 3, 3), h22 = 1.
+    target_px : numpy.ndarray
+        (R, n, 2) [px].
+    valid : numpy.ndarray of bool
+        (R, n).
+    alpha_x : float
+        [px].
+    spread_out : numpy.ndarray
+        (R,) written: E[RMS^2] / sigma^2 [-] (NaN with four matches or fewer).
+    block_out : numpy.ndarray
+        (R, 6) written: the (h13, h33, phi) covariance per px^2 of noise (NaN where the
+        matches do not determine H).
+    """
+    information = np.empty((FREE_ENTRIES, FREE_ENTRIES))
+    gradient, scale = np.empty((2, FREE_ENTRIES)), np.empty(FREE_ENTRIES)
+    solved = np.empty((FREE_ENTRIES, 3))
+    for r in range(len(H)):
+        count, spread = _accumulate(H[r], target_px[r], valid[r], information, gradient)
+        spread_out[r] = np.nan
+        if count > FREE_ENTRIES / 2:
+            spread_out[r] = spread * (1.0 - FREE_ENTRIES / (2.0 * count)) / count
+        block_out[r] = np.nan
+        if np.isfinite(information).all() and _scaled_cholesky(information, scale):
+            _output_block(H[r], alpha_x, information, scale, solved, block_out[r])
