@@ -5,9 +5,10 @@ Run: ``python benchmarks/warm_kernels.py [image|controllers]``; without an argum
 parts one after the other.  ``image`` is the image loop of the paper's law: the front end's
 kernels, which every image run shares, and most of the compile time.  ``controllers`` is one
 second of each other compiled controller and of the observer on exact measurements (their
-kernels do not depend on the measurement).  CI runs the two parts as two processes beside the
-linters (``.ci/run``), so that the tests' processes find the Numba cache filled; ``run_all.py``
-times the whole script with an empty cache (the first call's compile).
+kernels do not depend on the measurement), and the observer's plane covariance kernel.  CI
+runs the two parts as two processes beside the linters (``.ci/run``), so that the tests'
+processes find the Numba cache filled; ``run_all.py`` times the whole script with an empty
+cache (the first call's compile).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 from homovis.controllers.registry import make_controller
 from homovis.model.vehicle import Vehicle
 from homovis.sim.simulation import SimulationSettings, simulate
+from homovis.vision import covariance
 
 COMPILED_CONTROLLERS = ("extended", "epipolar", "decomposition")
 START = np.array([-5.0, -15.0, 0.1])
@@ -40,6 +42,15 @@ def warm_controllers() -> None:
     settings = SimulationSettings(car, measurement="exact", vehicle=CAR, duration_s=1.0)
     simulate(START, settings)
     simulate(START, SimulationSettings(measurement="exact", observer="ekf", duration_s=1.0))
+    warm_plane_covariance()
+
+
+def warm_plane_covariance() -> None:
+    """The observer's plane covariance kernel, which exact measurements (no matches) skip: one
+    frame of four matches, with the argument types of an image frame."""
+    H, valid = np.eye(3)[None], np.ones((1, 4), bool)
+    points = np.array([[[0.0, 0.0], [100.0, 0.0], [0.0, 100.0], [100.0, 100.0]]])
+    covariance.frame_noise_batch(H, points, valid, 600.0, np.empty(1), np.empty((1, 6)))
 
 
 PARTS = {"image": warm_image_loop, "controllers": warm_controllers}  # in the order run alone

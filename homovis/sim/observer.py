@@ -514,8 +514,21 @@ def measurement_covariance(
 
 
 def target_deviations(noise: FrameNoise, state: np.ndarray) -> np.ndarray:
-    """(R, 4) the standard deviations of (h13, h33, phi, phi_t) the target image's noise gives
-    (``TARGET_SENSITIVITY``), the bias ``consider_target`` counts."""
+    """The deviations of the frame's values that the target image's noise gives
+    (``TARGET_SENSITIVITY``), the bias ``consider_target`` counts.
+
+    Parameters
+    ----------
+    noise : FrameNoise
+        Its sigma_px [px] (both images are taken to be equally noisy).
+    state : numpy.ndarray
+        (R, 4) the filter's state, whose distance picks the table's column.
+
+    Returns
+    -------
+    numpy.ndarray
+        (R, 4) of h13 [px], h33 [-], phi [rad], phi_t [rad].
+    """
     return noise.sigma_px[:, None] * _per_pixel(state, _TARGET_TABLE)
 
 
