@@ -338,12 +338,12 @@ class MeasurementFilter:
         # the Joseph form (observer_kernel._update): no cancellation after a vague prior
         P = kept @ self.P @ np.swapaxes(kept, -1, -2) + K @ R @ np.swapaxes(K, -1, -2)  # noqa: N806
         P = (P + np.swapaxes(P, -1, -2)) / 2  # noqa: N806
-        self.state[accept], self.P[accept] = state[accept], P[accept]
-        if self._target_map is not None:
+        if self._target_map is not None:  # at the predicted state, as R
             target = target_deviations(noise, self.state)
             target[~with_phi_t, 3] = 0.0
             updated = kept @ self._target_map + K * target[:, None, :]
             self._target_map[accept] = updated[accept]
+        self.state[accept], self.P[accept] = state[accept], P[accept]
         self.nis = np.where(updating, nis, np.nan)
         self.measured_count = count
         self.gated = updating & ~accept
