@@ -50,7 +50,8 @@ def warm_plane_covariance() -> None:
     frame of four matches, with the argument types of an image frame."""
     H, valid = np.eye(3)[None], np.ones((1, 4), bool)
     points = np.array([[[0.0, 0.0], [100.0, 0.0], [0.0, 100.0], [100.0, 100.0]]])
-    covariance.frame_noise_batch(H, points, valid, 600.0, np.empty(1), np.empty((1, 6)))
+    out = (np.empty(1), np.empty((1, 6)))
+    covariance.frame_noise_batch(H, points, valid, np.ones(1), 600.0, 0.05, out)
 
 
 PARTS = {"image": warm_image_loop, "controllers": warm_controllers}  # in the order run alone

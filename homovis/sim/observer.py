@@ -458,19 +458,16 @@ def frame_noise(
         sigma = np.fmax(np.nan_to_num(rms / RMS_PER_SIGMA, nan=0.0), SIGMA_FLOOR_PX)
         return FrameNoise(sigma * noise_scale, np.full((runs, len(_UPPER[0])), np.nan))
     if compiled:
-        spread, unit_block = np.empty(runs), np.empty((runs, len(_UPPER[0])))
+        sigma, block = np.empty(runs), np.empty((runs, len(_UPPER[0])))
         arrays = (kernel_array(seen.H), kernel_array(target_px), kernel_array(inliers))
-        covariance.frame_noise_batch(*arrays, float(alpha_x), spread, unit_block)
-        with np.errstate(invalid="ignore"):
-            sigma = rms / np.sqrt(spread)
-    else:
-        information, norms = covariance.homography_information(seen.H, target_px, inliers)
-        sigma = covariance.pixel_noise(rms, norms, inliers)
-        ones = np.ones(runs)
-        unit_block = covariance.output_covariance(seen.H, information, ones, alpha_x)
-        unit_block = unit_block[:, _UPPER[0], _UPPER[1]]
-    sigma = np.fmax(np.nan_to_num(sigma, nan=0.0), SIGMA_FLOOR_PX) * noise_scale
-    return FrameNoise(sigma, unit_block * sigma[:, None] ** 2)
+        floor = float(SIGMA_FLOOR_PX)
+        covariance.frame_noise_batch(*arrays, _float(rms), float(alpha_x), floor, (sigma, block))
+        return FrameNoise(sigma * noise_scale, block * noise_scale**2)
+    information, norms = covariance.homography_information(seen.H, target_px, inliers)
+    sigma = covariance.pixel_noise(rms, norms, inliers)
+    sigma = np.fmax(np.nan_to_num(sigma, nan=0.0), SIGMA_FLOOR_PX)
+    block = covariance.output_covariance(seen.H, information, sigma, alpha_x)
+    return FrameNoise(sigma * noise_scale, block[:, _UPPER[0], _UPPER[1]] * noise_scale**2)
 
 
 def _per_pixel(state: np.ndarray, rows: np.ndarray) -> np.ndarray:

@@ -238,9 +238,9 @@ def _output_block(H, alpha_x: float, factor, scale, solved, out) -> None:
 
 
 @jit
-def frame_noise_batch(H, target_px, valid, alpha_x: float, spread_out, block_out) -> None:
-    """``pixel_noise``'s expected residual per unit sigma^2 and ``output_covariance`` at
-    sigma = 1 (its upper triangle, row by row) for every frame, compiled.
+def frame_noise_batch(H, target_px, valid, rms_px, alpha_x: float, floor_px: float, out) -> None:
+    """``pixel_noise`` (at least ``floor_px``, 0 where unknown) and ``output_covariance`` at it,
+    its upper triangle row by row, for every frame, compiled.
 
     Parameters
     ----------
@@ -250,22 +250,27 @@ def frame_noise_batch(H, target_px, valid, alpha_x: float, spread_out, block_out
         (R, n, 2) [px].
     valid : numpy.ndarray of bool
         (R, n).
+    rms_px : numpy.ndarray
+        (R,) the fits' RMS residuals [px].
     alpha_x : float
         [px].
-    spread_out : numpy.ndarray
-        (R,) written: E[RMS^2] / sigma^2 [-] (NaN with four matches or fewer).
-    block_out : numpy.ndarray
-        (R, 6) written: the (h13, h33, phi) covariance per px^2 of noise (NaN where the
+    floor_px : float
+        The least sigma [px] (a frame without a residual to read gets it).
+    out : tuple of numpy.ndarray
+        Written: sigma (R,) [px] and the (h13, h33, phi) covariance (R, 6) at it (NaN where the
         matches do not determine H).
     """
+    sigma_out, block_out = out
     information = np.empty((FREE_ENTRIES, FREE_ENTRIES))
     gradient, scale = np.empty((2, FREE_ENTRIES)), np.empty(FREE_ENTRIES)
     solved = np.empty((FREE_ENTRIES, 3))
     for r in range(len(H)):
         count, spread = _accumulate(H[r], target_px[r], valid[r], information, gradient)
-        spread_out[r] = np.nan
+        sigma = 0.0
         if count > FREE_ENTRIES / 2:
-            spread_out[r] = spread * (1.0 - FREE_ENTRIES / (2.0 * count)) / count
+            sigma = rms_px[r] / np.sqrt(spread * (1.0 - FREE_ENTRIES / (2.0 * count)) / count)
+        sigma_out[r] = max(sigma if sigma == sigma else 0.0, floor_px)
         block_out[r] = np.nan
         if np.isfinite(information).all() and _scaled_cholesky(information, scale):
             _output_block(H[r], alpha_x, information, scale, solved, block_out[r])
+            block_out[r] *= sigma_out[r] ** 2

@@ -92,26 +92,27 @@ def test_a_frame_whose_matches_do_not_fix_h_has_no_covariance():
 
 
 def test_the_compiled_batch_gives_the_numpy_functions_values():
-    """``frame_noise_batch`` against ``pixel_noise``'s spread and ``output_covariance`` at
-    sigma = 1 over noisy frames: 1e-12 relative (measured 2.4e-13); a frame of four matches
-    has no residual to read but its H is determined (1e-10: exactly determined, it amplifies
-    the rounding, 5.5e-12); a frame without matches has neither."""
+    """``frame_noise_batch`` against ``pixel_noise`` (floored) and ``output_covariance`` at it
+    over noisy frames: 1e-12 relative (measured 2.4e-13); a frame of four matches has no
+    residual to read (the floor) but its H is determined (1e-10: exactly determined, it
+    amplifies the rounding, 5.5e-12); a frame without matches has neither."""
     camera, target, estimate, _ = _trials(POSES["turned, 23 of 100 points"], 1.0)
     H, target_px = estimate.H[:50].copy(), target.plane_px[:50].copy()
     valid = estimate.plane_inliers[:50].copy()
     valid[1] = False
     valid[1, np.flatnonzero(estimate.plane_inliers[1])[:4]] = True
     valid[2] = False
-    spread, block = np.empty(len(H)), np.empty((len(H), 6))
-    frame_noise_batch(H, target_px, valid, camera.alpha_x, spread, block)
+    rms, floor = estimate.plane_rms_px[:50].copy(), 0.05
+    sigma, block = np.empty(len(H)), np.empty((len(H), 6))
+    frame_noise_batch(H, target_px, valid, rms, camera.alpha_x, floor, (sigma, block))
     information, norms = homography_information(H, target_px, valid)
-    rms = np.ones(len(H))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        reference_spread = (rms / pixel_noise(rms, norms, valid)) ** 2
+    reference_sigma = np.fmax(np.nan_to_num(pixel_noise(rms, norms, valid), nan=0.0), floor)
     upper = np.triu_indices(3)
-    reference = output_covariance(H, information, rms, camera.alpha_x)[:, upper[0], upper[1]]
-    np.testing.assert_allclose(spread, reference_spread, rtol=1e-12)
+    reference = output_covariance(H, information, reference_sigma, camera.alpha_x)
+    reference = reference[:, upper[0], upper[1]]
+    np.testing.assert_allclose(sigma, reference_sigma, rtol=1e-12)
+    assert (sigma[[1, 2]] == floor).all()
     np.testing.assert_allclose(block[3:], reference[3:], rtol=1e-12, atol=0.0)
     np.testing.assert_allclose(block[:2], reference[:2], rtol=1e-10, atol=0.0)
-    assert np.isnan(spread[[1, 2]]).all() and np.isnan(block[2]).all()
-    assert np.isfinite(block[[0, 1]]).all() and np.isfinite(block[3:]).all()
+    assert np.isnan(block[2]).all() and np.isfinite(block[[0, 1]]).all()
+    assert np.isfinite(block[3:]).all()
