@@ -28,9 +28,8 @@ H11, H13, H31, H33 = (ENTRIES.index(entry) for entry in ((0, 0), (0, 2), (2, 0),
 FREE_ENTRIES = len(ENTRIES)
 # A pivot of the Jacobi-scaled J^T J's Cholesky factor at most this: the matches do not fix H
 PIVOT_FLOOR = 1e-10
-# where J's rows for u and v are not zero, in theta's order
-U_ENTRIES = (0, 1, 2, 5, 6, 7)
-V_ENTRIES = (3, 4, 5, 6, 7)
+# where the entry (i, j) of p p^T (p = (x, y, 1), i <= j) sits in its upper triangle's order
+MOMENT_INDEX = ((0, 1, 2), (1, 3, 4), (2, 4, 5))
 
 
 def _transfer(H: np.ndarray, target_px: np.ndarray, valid: np.ndarray):
@@ -153,35 +152,59 @@ def output_covariance(
 
 
 @jit
-def _accumulate(H, target_px, valid, information, gradient) -> tuple[int, float]:
-    """J^T J into ``information`` (its lower triangle) over one frame's valid matches;
-    (count, sum of 2 + ||A||^2)."""
-    information[:] = 0.0
+def _accumulate(H, target_px, valid, moments) -> tuple[int, float]:
+    """Over one frame's valid matches, the moments J^T J is made of (``_information``) into
+    ``moments``; (count, sum of 2 + ||A||^2)."""
+    moments[:] = 0.0
     count, spread = 0, 0.0
-    for i in range(len(valid)):
-        x, y = target_px[i, 0], target_px[i, 1]
+    for k in range(len(valid)):
+        x, y = target_px[k, 0], target_px[k, 1]
         w = H[2, 0] * x + H[2, 1] * y + H[2, 2]
-        if not valid[i] or not (np.isfinite(x) and np.isfinite(y)) or w == 0.0:
+        if not valid[k] or not (np.isfinite(x) and np.isfinite(y)) or w == 0.0:
             continue
-        u = (H[0, 0] * x + H[0, 1] * y + H[0, 2]) / w
-        v = (H[1, 0] * x + H[1, 1] * y + H[1, 2]) / w
-        gx, gy, g1 = x / w, y / w, 1.0 / w
-        # the non-zero entries of J's two rows, at U_ENTRIES and V_ENTRIES of theta
-        gradient[0, :6] = (gx, gy, g1, -u * gx, -u * gy, -u * g1)
-        gradient[1, :5] = (gx, g1, -v * gx, -v * gy, -v * g1)
-        for i in range(6):
-            for j in range(i + 1):
-                information[U_ENTRIES[i], U_ENTRIES[j]] += gradient[0, i] * gradient[0, j]
-        for i in range(5):
-            for j in range(i + 1):
-                information[V_ENTRIES[i], V_ENTRIES[j]] += gradient[1, i] * gradient[1, j]
-        norm = 0.0
-        for row, mapped in ((0, u), (1, v)):
-            for column in (0, 1):
-                norm += ((H[row, column] - mapped * H[2, column]) / w) ** 2
+        inverse = 1.0 / w
+        u = (H[0, 0] * x + H[0, 1] * y + H[0, 2]) * inverse
+        v = (H[1, 0] * x + H[1, 1] * y + H[1, 2]) * inverse
+        weight = inverse * inverse
+        # w^-2 c p p^T's upper triangle (p = (x, y, 1)) for c = 1, -u, u^2, -v, v^2
+        for a, factor in enumerate(
+            (weight, -u * weight, u * u * weight, -v * weight, v * v * weight)
+        ):
+            moments[a, 0] += factor * x * x
+            moments[a, 1] += factor * x * y
+            moments[a, 2] += factor * x
+            moments[a, 3] += factor * y * y
+            moments[a, 4] += factor * y
+            moments[a, 5] += factor
+        # ||A||^2, A = (H[:2, :2] - (u, v)^T H[2, :2]) / w
+        norm = (H[0, 0] - u * H[2, 0]) ** 2 + (H[0, 1] - u * H[2, 1]) ** 2
+        norm += (H[1, 0] - v * H[2, 0]) ** 2 + (H[1, 1] - v * H[2, 1]) ** 2
         count += 1
-        spread += 2.0 + norm
+        spread += 2.0 + norm * weight
     return count, spread
+
+
+@jit
+def _information(moments, information) -> None:
+    """J^T J's lower triangle from the moments sum w^-2 c p p^T, c = 1, -u, u^2, -v, v^2: the
+    row of u is (p, 0, 0, -u p) / w and that of v (0, 0, 0, x, 1, -v p) / w in theta's order."""
+    information[:] = 0.0
+    for a in range(3):
+        for b in range(a + 1):
+            m = MOMENT_INDEX[b][a]
+            information[a, b] = moments[0, m]  # h1j with h1j
+            information[5 + a, b] = moments[1, MOMENT_INDEX[min(a, b)][max(a, b)]]
+            information[5 + a, 5 + b] = moments[2, m] + moments[4, m]  # h3j with h3j
+    for b in range(3):
+        for a in range(b + 1, 3):
+            information[5 + b, a] = moments[1, MOMENT_INDEX[b][a]]  # h3j with h1k
+    # h21, h23 (q = (x, 1): p's entries 0 and 2) with themselves and with h3j
+    for a, pa in ((0, 0), (1, 2)):
+        for b, pb in ((0, 0), (1, 2)):
+            if b <= a:
+                information[3 + a, 3 + b] = moments[0, MOMENT_INDEX[min(pa, pb)][max(pa, pb)]]
+        for c in range(3):
+            information[5 + c, 3 + a] = moments[3, MOMENT_INDEX[min(pa, c)][max(pa, c)]]
 
 
 @jit
@@ -261,11 +284,11 @@ def frame_noise_batch(H, target_px, valid, rms_px, alpha_x: float, floor_px: flo
         matches do not determine H).
     """
     sigma_out, block_out = out
-    information = np.empty((FREE_ENTRIES, FREE_ENTRIES))
-    gradient, scale = np.empty((2, FREE_ENTRIES)), np.empty(FREE_ENTRIES)
-    solved = np.empty((FREE_ENTRIES, 3))
+    information, moments = np.empty((FREE_ENTRIES, FREE_ENTRIES)), np.empty((5, 6))
+    scale, solved = np.empty(FREE_ENTRIES), np.empty((FREE_ENTRIES, 3))
     for r in range(len(H)):
-        count, spread = _accumulate(H[r], target_px[r], valid[r], information, gradient)
+        count, spread = _accumulate(H[r], target_px[r], valid[r], moments)
+        _information(moments, information)
         sigma = 0.0
         if count > FREE_ENTRIES / 2:
             sigma = rms_px[r] / np.sqrt(spread * (1.0 - FREE_ENTRIES / (2.0 * count)) / count)
