@@ -298,7 +298,7 @@ def filter_step(
     state, P, started, nis, count, gated, in_a_row, restarts = filtered  # noqa: N806
     measured, status, reliable, sigma, plane_block = seen
     constants = (s, table, per_px)
-    work, vectors = np.empty((7, 4, 4)), np.empty((3, 4))  # scratch, reused run after run
+    work, vectors = np.empty((7, 4, 4)), np.empty((2, 4))  # scratch, reused run after run
     fresh = (status == OK) | (status == PHI_T_HELD)
     any_fresh = fresh.any()
     for r in range(len(status)):

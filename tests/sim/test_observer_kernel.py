@@ -23,7 +23,7 @@ TOLERANCE = 1e-12
 SCALE = {"h13": 600.0, "h33": 1.0, "phi": 1.0, "phi_t": 1.0}
 # The filter's own record is held looser, with the measured gaps printed: its state sums 4 x 4
 # products in another order than NumPy's batched matmul and accumulates the rounding over
-# hundreds of frames (c_s: up to 4.4e-13 relative on these frames), and the NIS is a quadratic
+# hundreds of frames (c_s: up to 8e-13 relative on these frames), and the NIS is a quadratic
 # form in S^-1 where S holds 1e12 on frames without phi_t (up to 1.5e-12 relative, or of 1
 # where it is near 0). (relative, absolute) bounds:
 RECORD_TOLERANCE = {"observer_nis": (1e-10, 1e-10), "observer_c_s": (1e-11, 0.0)}
