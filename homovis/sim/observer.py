@@ -455,7 +455,7 @@ def frame_noise(
     rms = np.full(runs, np.nan) if seen.plane_rms_px is None else seen.plane_rms_px
     inliers, target_px = seen.plane_inliers, seen.target_plane_px
     if inliers is None or target_px is None:
-        sigma = np.fmax(np.nan_to_num(rms / RMS_PER_SIGMA, nan=0.0), SIGMA_FLOOR_PX)
+        sigma = _floored(rms / RMS_PER_SIGMA)
         return FrameNoise(sigma * noise_scale, np.full((runs, len(_UPPER[0])), np.nan))
     if compiled:
         sigma, block = np.empty(runs), np.empty((runs, len(_UPPER[0])))
@@ -465,9 +465,14 @@ def frame_noise(
         return FrameNoise(sigma * noise_scale, block * noise_scale**2)
     information, norms = covariance.homography_information(seen.H, target_px, inliers)
     sigma = covariance.pixel_noise(rms, norms, inliers)
-    sigma = np.fmax(np.nan_to_num(sigma, nan=0.0), SIGMA_FLOOR_PX)
+    sigma = _floored(sigma)
     block = covariance.output_covariance(seen.H, information, sigma, alpha_x)
     return FrameNoise(sigma * noise_scale, block[:, _UPPER[0], _UPPER[1]] * noise_scale**2)
+
+
+def _floored(sigma_px: np.ndarray) -> np.ndarray:
+    """sigma at least ``SIGMA_FLOOR_PX``, the floor where it is unknown (NaN) [px]."""
+    return np.fmax(np.nan_to_num(sigma_px, nan=0.0), SIGMA_FLOOR_PX)
 
 
 def _per_pixel(state: np.ndarray, rows: np.ndarray) -> np.ndarray:

@@ -355,10 +355,16 @@ def transfer_distances(H: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndar
 
 
 @jit
+def _squared_join_norm(x: float, y: float, e0: float, e1: float, e2: float) -> float:
+    """|first two components of (x, y, 1) x e|^2: the squared length of their line's normal."""
+    a, b = y * e2 - e1, e0 - x * e2
+    return a * a + b * b
+
+
+@jit
 def _join_norm(x: float, y: float, e0: float, e1: float, e2: float) -> float:
     """|first two components of (x, y, 1) x e|: the length of the normal of their line."""
-    a, b = y * e2 - e1, e0 - x * e2
-    return np.sqrt(a * a + b * b)
+    return np.sqrt(_squared_join_norm(x, y, e0, e1, e2))
 
 
 @jit
@@ -366,8 +372,7 @@ def _squared_line_residuals(e0, e1, e2, mapped: np.ndarray, lines: np.ndarray, o
     """Into ``out``: the squared distance of p2 from the line through H p1 and e, per match:
     (e . (p2 x H p1))^2 over the squared normal length of (H p1) x e (1 where that vanishes)."""
     for k in range(lines.shape[0]):
-        a, b = mapped[k, 1] * e2 - e1, e0 - mapped[k, 0] * e2
-        squared_norm = a * a + b * b
+        squared_norm = _squared_join_norm(mapped[k, 0], mapped[k, 1], e0, e1, e2)
         numerator = e0 * lines[k, 0] + e1 * lines[k, 1] + e2 * lines[k, 2]
         out[k] = numerator * numerator / (squared_norm if squared_norm > 0 else 1.0)
 
