@@ -32,7 +32,7 @@ from homovis.vision.epipoles import (
     hypothesis_uniforms,
     require_offplane_matches,
 )
-from homovis.vision.homography import planar_residual, raise_failures, robust_inliers
+from homovis.vision.homography import planar_residual, raise_failures, robust_inliers_batch
 
 ESTIMATORS = ("dlt", "planar", "robust")
 DEFAULT_PARALLAX_TO_NOISE = 3.0
@@ -297,13 +297,9 @@ def _checked(matches: MatchSet, what: str) -> tuple[np.ndarray, np.ndarray, np.n
 
 
 def _robust(p1: np.ndarray, p2: np.ndarray, valid: np.ndarray, threshold_px: float) -> np.ndarray:
-    """OpenCV's inliers per frame (it has no batch API), on the valid matches only; the
+    """OpenCV's inliers per frame (``robust_inliers_batch``), on the valid matches only; the
     kernel then refits H to every frame's inliers."""
     flat1, flat2 = p1.reshape(-1, *p1.shape[-2:]), p2.reshape(-1, *p2.shape[-2:])
     flat_valid = valid.reshape(-1, valid.shape[-1])
-    flat_inliers = np.zeros(flat_valid.shape, bool)
-    for k, (b, m) in enumerate(zip(flat2, flat_valid, strict=True)):
-        a = flat1[0 if len(flat1) == 1 else k]  # a shared target image, or one per frame
-        chosen = robust_inliers(a[m], b[m], threshold_px=threshold_px)
-        flat_inliers[k, np.flatnonzero(m)[chosen]] = True
-    return flat_inliers.reshape(valid.shape)
+    inliers = robust_inliers_batch(flat1, flat2, flat_valid, threshold_px=threshold_px)
+    return inliers.reshape(valid.shape)

@@ -36,6 +36,7 @@ ROBUST_METHODS = {"usac": cv2.USAC_MAGSAC, "ransac": cv2.RANSAC}
 RAYLEIGH_MEDIAN = float(np.sqrt(2.0 * np.log(2.0)))
 INLIER_SIGMAS = 3.5  # within 3.5 standard deviations: 99.8 % of a Rayleigh distribution
 MAX_WIDENING = 5.0  # the adapted threshold at most 5 times the given one (bad frames)
+WIDENING = (INLIER_SIGMAS, RAYLEIGH_MEDIAN, MAX_WIDENING)  # as noise_adapted_batch takes them
 
 
 class DegenerateMatchesError(ValueError):
@@ -232,11 +233,23 @@ def _opencv_fit(
     max_iterations: int,
     confidence: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """OpenCV's robust H and its inliers (n,) bool for one frame (points (n, 2))."""
+    """OpenCV's robust H and its inliers (n,) bool for one frame (points (n, 2)), checked."""
     require_choice("method", method, sorted(ROBUST_METHODS))
     p1, p2, _ = matches(target_px, current_px, None)
     if p1.ndim != 2:
         raise InputError(f"robust fits take one frame, shape (n, 2); got {p1.shape}")
+    return _opencv_call(p1, p2, method, threshold_px, max_iterations, confidence)
+
+
+def _opencv_call(
+    p1: np.ndarray,
+    p2: np.ndarray,
+    method: str,
+    threshold_px: float,
+    max_iterations: int,
+    confidence: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``_opencv_fit`` on points already checked (finite, (n, 2), a known method)."""
     if len(p1) < 4:
         raise DegenerateMatchesError(f"a robust fit needs at least 4 matches, got {len(p1)}")
     H, inliers = cv2.findHomography(
@@ -260,7 +273,8 @@ def noise_adapted(
     divided by ``RAYLEIGH_MEDIAN``, is the per-axis standard deviation s (wrong matches
     inflate it: by 19 % when a fifth of the matches are wrong).  Where ``INLIER_SIGMAS`` x s
     exceeds ``threshold_px`` the inliers are the matches within that distance (at most
-    ``MAX_WIDENING`` x ``threshold_px``); otherwise they are ``inliers``, unchanged.
+    ``MAX_WIDENING`` x ``threshold_px``); otherwise they are ``inliers``, unchanged.  One
+    frame of ``kernels.noise_adapted_batch``.
 
     Parameters
     ----------
@@ -278,28 +292,36 @@ def noise_adapted(
     numpy.ndarray of bool
         (n,).
     """
-    p1, p2 = (np.ascontiguousarray(a, dtype=float) for a in (target_px, current_px))
-    distance = kernels.transfer_distances(np.ascontiguousarray(H, dtype=float), p1, p2)
-    scale = kernels.masked_median(distance, np.ones(len(distance), np.bool_)) / RAYLEIGH_MEDIAN
-    widened = min(INLIER_SIGMAS * scale, MAX_WIDENING * threshold_px)
-    return distance < widened if widened > threshold_px else inliers
+    p1, p2 = (kernel_array(np.asarray(a, dtype=float)[None]) for a in (target_px, current_px))
+    adapted = np.array(inliers, dtype=bool)[None]
+    everything = np.ones(adapted.shape, bool)
+    H = kernel_array(np.asarray(H, dtype=float)[None])
+    kernels.noise_adapted_batch(H, p1, p2, everything, adapted, threshold_px, WIDENING)
+    return adapted[0]
 
 
-def robust_inliers(
+def robust_inliers_batch(
     target_px: np.ndarray,
     current_px: np.ndarray,
+    valid: np.ndarray,
     method: str = "usac",
     threshold_px: float = 2.0,
     max_iterations: int = 2000,
     confidence: float = 0.999,
 ) -> np.ndarray:
-    """The inliers of OpenCV's robust fit for one frame (``homovis.vision.frame`` refits H to
-    them for all frames at once).
+    """The inliers of OpenCV's robust fit for each frame of a batch, adapted to each frame's
+    noise (``noise_adapted``) in one kernel call; ``homovis.vision.frame`` refits H to them.
+
+    OpenCV has no batch API, so it is called once per frame, on that frame's valid matches.
 
     Parameters
     ----------
-    target_px, current_px : numpy.ndarray
-        (n, 2) matches [px].
+    target_px : numpy.ndarray
+        (F, n, 2) target pixels [px], or (1, n, 2): one target image for every frame.
+    current_px : numpy.ndarray
+        (F, n, 2) current pixels [px].
+    valid : numpy.ndarray of bool
+        (F, n) the matches each frame has.
     method : str
         ``usac`` (USAC/MAGSAC++) or ``ransac``.
     threshold_px : float
@@ -312,6 +334,69 @@ def robust_inliers(
     Returns
     -------
     numpy.ndarray of bool
+        (F, n) at least 4 inliers per frame, among its valid matches.
+
+    Raises
+    ------
+    DegenerateMatchesError
+        If OpenCV finds no homography, or keeps fewer than 4 inliers, for some frame.
+    """
+    require_choice("method", method, sorted(ROBUST_METHODS))
+    p1, p2, valid = _checked_batch(target_px, current_px, valid)
+    options = (method, threshold_px, max_iterations, confidence)
+    fits, inliers = np.zeros((len(p2), 3, 3)), np.zeros(valid.shape, bool)
+    for k, (current, seen) in enumerate(zip(p2, valid, strict=True)):
+        target = p1[0 if len(p1) == 1 else k]
+        fits[k], inliers[k, seen] = _opencv_call(target[seen], current[seen], *options)
+    kernels.noise_adapted_batch(fits, p1, p2, valid, inliers, threshold_px, WIDENING)
+    kept = inliers.sum(axis=-1)
+    if (kept < 4).any():
+        raise DegenerateMatchesError(f"OpenCV kept {int(kept.min())} inliers; 4 are needed")
+    return inliers
+
+
+def _checked_batch(
+    target_px: np.ndarray, current_px: np.ndarray, valid: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A batch of matches as kernel arrays: (F or 1, n, 2), (F, n, 2), (F, n); the valid
+    matches must be finite (the others may hold anything, NaN of unseen points too)."""
+    p1, p2 = (kernel_array(np.asarray(a, dtype=float)) for a in (target_px, current_px))
+    valid = kernel_array(np.asarray(valid, dtype=bool))
+    same_frames = p2.ndim == 3 and p2.shape[-1] == 2 and p1.shape[1:] == p2.shape[1:]
+    if not same_frames or len(p1) not in (1, len(p2)):
+        raise InputError(
+            "robust batches take current pixels (F, n, 2) and target pixels of that shape or "
+            f"(1, n, 2); got {p2.shape} and {p1.shape}"
+        )
+    if valid.shape != p2.shape[:-1]:
+        raise InputError(f"valid must have shape {p2.shape[:-1]}, got {valid.shape}")
+    target_valid = valid if len(p1) == len(p2) else valid.any(axis=0, keepdims=True)
+    for name, points, used in (("target_px", p1, target_valid), ("current_px", p2, valid)):
+        if not np.isfinite(points).all() and not np.isfinite(points[used]).all():
+            raise InputError(f"{name} must be finite where valid")
+    return p1, p2, valid
+
+
+def robust_inliers(
+    target_px: np.ndarray,
+    current_px: np.ndarray,
+    method: str = "usac",
+    threshold_px: float = 2.0,
+    max_iterations: int = 2000,
+    confidence: float = 0.999,
+) -> np.ndarray:
+    """The inliers of OpenCV's robust fit for one frame: ``robust_inliers_batch`` of one.
+
+    Parameters
+    ----------
+    target_px, current_px : numpy.ndarray
+        (n, 2) matches [px].
+    method, threshold_px, max_iterations, confidence
+        As for ``robust_inliers_batch``.
+
+    Returns
+    -------
+    numpy.ndarray of bool
         (n,) at least 4 inliers: OpenCV's, or those of ``noise_adapted``.
 
     Raises
@@ -319,13 +404,11 @@ def robust_inliers(
     DegenerateMatchesError
         If OpenCV finds no homography with 4 inliers.
     """
-    H, inliers = _opencv_fit(
-        target_px, current_px, method, threshold_px, max_iterations, confidence
-    )
-    inliers = noise_adapted(H, target_px, current_px, inliers, threshold_px)
-    if inliers.sum() < 4:
-        raise DegenerateMatchesError(f"OpenCV kept {int(inliers.sum())} inliers; 4 are needed")
-    return inliers
+    p1, p2, _ = matches(target_px, current_px, None)
+    if p1.ndim != 2:
+        raise InputError(f"robust fits take one frame, shape (n, 2); got {p1.shape}")
+    options = (method, threshold_px, max_iterations, confidence)
+    return robust_inliers_batch(p1[None], p2[None], np.ones((1, len(p1)), bool), *options)[0]
 
 
 def find_homography_robust(

@@ -471,6 +471,40 @@ def masked_median(values: np.ndarray, valid: np.ndarray) -> float:
 
 
 @jit
+def noise_adapted_batch(H, p1, p2, valid, inliers, threshold_px: float, widening) -> None:
+    """In place: each frame's robust inliers widened to follow its own pixel noise
+    (``homovis.vision.homography.noise_adapted`` gives the rule).
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (F, 3, 3) each frame's robust fit.
+    p1 : numpy.ndarray
+        (F, n, 2) target pixels [px], or (1, n, 2): one target image for every frame.
+    p2 : numpy.ndarray
+        (F, n, 2) current pixels [px].
+    valid : numpy.ndarray of bool
+        (F, n) the matches the fit was given (the median runs over these).
+    inliers : numpy.ndarray of bool
+        (F, n) the fit's inliers, replaced where the noise widens the threshold.
+    threshold_px : float
+        The fit's threshold [px].
+    widening : tuple of float
+        (standard deviations kept, Rayleigh median ratio, largest widening factor) [-].
+    """
+    sigmas, rayleigh_median, max_widening = widening
+    for f in range(p2.shape[0]):
+        target = p1[0] if p1.shape[0] == 1 else p1[f]
+        distance = transfer_distances(H[f], target, p2[f])
+        widened = sigmas * (masked_median(distance, valid[f]) / rayleigh_median)
+        if widened > max_widening * threshold_px:
+            widened = max_widening * threshold_px
+        if widened > threshold_px:  # False for a NaN median: the fit's inliers stay
+            for k in range(p2.shape[1]):
+                inliers[f, k] = valid[f, k] and distance[k] < widened
+
+
+@jit
 def epipoles_frame(H, q1, q2, valid, threshold: float, draws, iterations: int):
     """The epipoles of one frame (Appendix A): the lines through p2 and H p1 meet at e_c;
     MSAC over pairs of lines, then the reweighted refit; e_t ~ H^-1 e_c.

@@ -430,3 +430,33 @@ def test_with_most_matches_wrong_the_widened_threshold_stops_at_five_times_the_g
     distance = np.hypot(*(current - apply(H_NEAR_IDENTITY, target)).T)
     assert np.array_equal(kept, distance < 10.0)  # the median is a wrong match's distance here
     assert 0.3 < kept.mean() < 0.5  # the true matches (about 40 %), not the uniform ones
+
+
+def test_a_batch_of_robust_fits_equals_its_frames_fitted_one_at_a_time():
+    """robust_inliers_batch (one OpenCV call per frame, one noise-adaptation kernel call for
+    the batch) against robust_inliers frame by frame, on frames with different noise (one
+    widened, one not), different masks and one shared target image; and the widened frame's
+    inliers are exactly the rule's: distance < 3.5 x median / sqrt(2 ln 2) over its matches."""
+    from homovis.vision.homography import robust_inliers, robust_inliers_batch
+
+    rng = np.random.default_rng(1)
+    target = rng.uniform([-320, -240], [320, 240], (100, 2))
+    frames = []
+    for sigma_px in (0.3, 1.5):
+        frame = apply(H_NEAR_IDENTITY, target) + rng.normal(0.0, sigma_px, (100, 2))
+        frame[:15] = rng.uniform([-320, -240], [320, 240], (15, 2))  # wrong matches
+        frames.append(frame)
+    current = np.stack(frames)
+    valid = np.ones((2, 100), bool)
+    valid[1, ::7] = False
+    current[1, ::7] = np.nan  # unseen points may hold NaN
+    batch = robust_inliers_batch(target[None], current, valid)
+    for k in range(2):
+        seen = valid[k]
+        one = robust_inliers(target[seen], current[k, seen])
+        assert np.array_equal(batch[k, seen], one) and not batch[k, ~seen].any()
+    fitted = find_homography_robust(target[valid[1]], current[1, valid[1]], refine=False).H
+    distance = np.hypot(*(current[1, valid[1]] - apply(fitted, target[valid[1]])).T)
+    widened = 3.5 * np.median(distance) / np.sqrt(2 * np.log(2))
+    assert widened > 2.0  # this frame's noise does widen the threshold
+    assert np.array_equal(batch[1, valid[1]], distance < widened)
