@@ -406,10 +406,10 @@ class SimulationResult:
             ``converged``, ``not_converged``, or the most frequent fault of a run that did not
             converge (a ``Status`` name in lower case).
         """
-        names = []
+        names, converged = [], self.converged  # the property computes every run's at once
         for run in range(self.pose.shape[1]):
             faults = self.status[:, run][self.status[:, run] != Status.OK]
-            if self.converged[run]:
+            if converged[run]:
                 names.append("converged")
             elif faults.size:
                 names.append(Status(int(np.bincount(faults).argmax())).name.lower())

@@ -21,14 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homovis.core.compiled import over_runs
+from homovis.core.compiled import kernel_array, over_runs
 from homovis.core.streams import RunStreams
 from homovis.generated.statuses import Status
 from homovis.model.camera import Camera
 from homovis.model.scene import Plane, Scene
 from homovis.model.truth import camera_pose, epipoles_of_pose, homography_of_pose, target_bearing
 from homovis.model.views import View, ViewDraws, take_view
-from homovis.sim import image_kernel
+from homovis.sim import exact_kernel, image_kernel
 from homovis.sim.frame_outputs import Outputs, hold_last_values, initial_outputs
 from homovis.vision.epipoles import DEFAULT_HYPOTHESES
 from homovis.vision.frame import (
@@ -53,28 +53,53 @@ class ExactMeasurement:
         The scene plane.
     camera_offset : tuple of float
         The camera's (forward l_z, lateral l_x) from the axle [m].
+    compiled : bool
+        A batch's frame in one compiled call (``homovis.sim.exact_kernel``); False: the NumPy
+        reference (``homovis.model.truth``).
     """
 
     def __init__(
-        self, camera: Camera, plane: Plane, camera_offset: tuple[float, float] = (0.0, 0.0)
+        self,
+        camera: Camera,
+        plane: Plane,
+        camera_offset: tuple[float, float] = (0.0, 0.0),
+        compiled: bool = True,
     ) -> None:
         self.camera, self.plane, self.camera_offset = camera, plane, camera_offset
+        self.compiled = compiled
+        self._plane_vector = np.array([*plane.normal, plane.d], dtype=float)
 
     def __call__(self, axle_pose: np.ndarray, frame: int | None = None) -> Outputs:
         pose = camera_pose(axle_pose, self.camera_offset)  # what the camera sees from
-        H = homography_of_pose(pose, self.camera, self.plane)
         ones = np.ones(pose.shape[:-1])
+        H, phi_t, e_c, e_t = self._compiled(pose) if self.compiled else self._reference(pose)
         return Outputs(
             H[..., 0, 2],
             H[..., 2, 2],
             pose[..., 2].copy(),
-            target_bearing(pose),
+            phi_t,
             np.full(pose.shape[:-1], Status.OK, int),
             ones.astype(bool),
             ones,
             H,
-            *epipoles_of_pose(pose, self.camera),
+            e_c,
+            e_t,
         )
+
+    def _reference(self, pose: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(H, phi_t, e_c, e_t) of the poses, in NumPy."""
+        H = homography_of_pose(pose, self.camera, self.plane)
+        return (H, target_bearing(pose), *epipoles_of_pose(pose, self.camera))
+
+    def _compiled(self, pose: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``_reference`` in one call of ``exact_kernel.exact_frame`` over the runs."""
+        batch = pose.shape[:-1]
+        flat = kernel_array(np.asarray(pose, dtype=float).reshape(-1, 3))
+        runs = len(flat)
+        out = (np.empty((runs, 3, 3)), np.empty((runs, 3)), np.empty((runs, 3)))
+        exact_kernel.exact_frame((0, runs), flat, self.camera.K, self._plane_vector, out)
+        H, e_c, e_t = (a.reshape(batch + a.shape[1:]) for a in out)
+        return H, target_bearing(pose), e_c, e_t
 
 
 @dataclass(frozen=True)
