@@ -54,6 +54,27 @@ def jit(function: _Function) -> _Function:
     return compiled(function)  # type: ignore[return-value]
 
 
+@jit
+def copy_into(destination: np.ndarray, source: np.ndarray) -> None:
+    """``destination[...] = source`` for two arrays of one shape, element by element, in a kernel.
+
+    Numba compiles an assignment of one array to another through its broadcasting machinery
+    and that machinery's error messages: about 2.5 s for each such line on this 2-core
+    machine, against 0.1 s for this loop (the image loop's kernels had a dozen of them).
+
+    Parameters
+    ----------
+    destination : numpy.ndarray
+        Written.
+    source : numpy.ndarray
+        Of ``destination``'s shape.
+    """
+    if destination.shape != source.shape:
+        raise ValueError("copy_into: the two arrays' shapes differ")
+    for index in np.ndindex(source.shape):
+        destination[index] = source[index]
+
+
 def field_vector(settings: Any, names: tuple[str, ...]) -> np.ndarray:
     """The fields ``names`` of a settings object as one float vector (a kernel's settings).
 

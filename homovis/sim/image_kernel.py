@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from homovis.core.compiled import jit
+from homovis.core.compiled import copy_into, jit
 from homovis.generated.statuses import Status
 from homovis.model.camera import project_points
 from homovis.vision.kernels import OK as ESTIMATE_OK
@@ -74,7 +74,7 @@ def _run_frame(r, pixels, visible, draws, imaging, scene, target, front_end, las
     points, n = scene
     h13, h33, phi, phi_t, status, reliable, fraction, H, e_c, e_t, inliers, rms, current = out
     _imaged(pixels, visible, (draws[0][r], draws[1][r], draws[2][r]), sigma, outliers, half)
-    current[r] = pixels[:n]
+    copy_into(current[r], pixels[:n])
     fraction[r] = visible.sum() / points.shape[0]
     seen = target[1][r] & visible
     usable = seen[:n].sum() >= MIN_PLANE_MATCHES and seen[n:].sum() >= MIN_OFFPLANE_MATCHES
@@ -88,9 +88,13 @@ def _run_frame(r, pixels, visible, draws, imaging, scene, target, front_end, las
     take_phi_t = measured and (reliable_r or not held[r]) and np.isfinite(phi_t_r)
     held[r] = held[r] or take_phi_t
     if measured:
-        H[r], inliers[r], reliable[r], rms[r] = estimate, seen[:n], reliable_r, rms_r
+        copy_into(H[r], estimate)
+        copy_into(inliers[r], seen[:n])
+        reliable[r], rms[r] = reliable_r, rms_r
     else:  # the previous frame's values
-        H[r], e_c[r], e_t[r] = last[4][r], last[5][r], last[6][r]
+        copy_into(H[r], last[4][r])
+        copy_into(e_c[r], last[5][r])
+        copy_into(e_t[r], last[6][r])
         inliers[r], reliable[r], rms[r] = False, False, np.nan
     h13[r] = H[r, 0, 2] if measured else last[0][r]
     h33[r] = H[r, 2, 2] if measured else last[1][r]

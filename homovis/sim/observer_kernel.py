@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import literal_unroll
 
-from homovis.core.compiled import jit
+from homovis.core.compiled import copy_into, jit
 from homovis.generated import extended as derived_extended
 from homovis.generated import observer as derived
 from homovis.generated.statuses import Status
@@ -101,7 +101,7 @@ def _multiply(a: np.ndarray, b: np.ndarray, out: np.ndarray, b_transposed: bool 
 def _invert(a: np.ndarray, work: np.ndarray, out: np.ndarray) -> None:
     """out = a^-1 of a symmetric positive definite 4 x 4 matrix (Gauss-Jordan elimination,
     which needs no pivoting there), in place."""
-    work[:] = a
+    copy_into(work, a)
     out[:] = 0.0
     for i in range(4):
         out[i, i] = 1.0
@@ -171,7 +171,7 @@ def _predict(
     P[1, 1] += position**2
     P[2, 2] += heading**2
     P[3, 3] += (s[INVERSE_DEPTH] * abs(state[3])) ** 2
-    state[:] = predicted
+    copy_into(state, predicted)
 
 
 @jit
@@ -212,7 +212,8 @@ def _update(
     y_hat, innovation = vectors[0], vectors[1]
     M, MP, S, S_inv, PMt, K, R = work[0], work[1], work[2], work[3], work[4], work[5], work[6]  # noqa: N806
     _split(_measurement(state[0], state[1], state[2], s[ALPHA_X]), y_hat, M)
-    innovation[:] = measured - y_hat
+    for i in range(len(innovation)):
+        innovation[i] = measured[i] - y_hat[i]
     innovation[3] = (innovation[3] + np.pi / 2) % np.pi - np.pi / 2  # phi_t: mod pi
     _noise(state, noise[0], noise[1], with_phi_t, constants, R)
     _multiply(M, P, MP)
@@ -325,4 +326,4 @@ def filter_step(
         if started[r]:
             _output(state[r], P[r], s, work, out[r])
         else:
-            out[r] = measured[r]
+            copy_into(out[r], measured[r])

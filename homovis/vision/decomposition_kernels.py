@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from homovis.core.compiled import jit
+from homovis.core.compiled import copy_into, jit
 
 # OpenCV's test for a pure rotation: max |S_ij| below this, S = HᵀH - I of the scaled H.
 PURE_ROTATION = 1e-3
@@ -185,7 +185,7 @@ def _solutions_into(
     for i in range(3):
         S[i, i] -= 1.0
     if np.max(np.abs(S)) < PURE_ROTATION:
-        rotations[0] = E
+        copy_into(rotations[0], E)
         return 1
     a, b, sign_sii = _unnormalized_normals(S)  # normalized in place below
     a /= np.sqrt(a @ a)
@@ -206,7 +206,7 @@ def _solutions_into(
             t = R[i, 0] * t_star[0] + R[i, 1] * t_star[1] + R[i, 2] * t_star[2]
             translations[2 * k, i], translations[2 * k + 1, i] = t, -t
             normals[2 * k, i], normals[2 * k + 1, i] = n[i], -n[i]
-        rotations[2 * k + 1] = R
+        copy_into(rotations[2 * k + 1], R)
     return 4
 
 
@@ -357,7 +357,8 @@ def decompose_batch(
             continue
         E = euclidean(H[b], alpha_x)
         if _solutions_into(E, rotations, translations, normals) == 1:
-            candidates[b, 0] = poses[b] = planar_pose(E, normal, plane_distance)
+            copy_into(poses[b], planar_pose(E, normal, plane_distance))
+            copy_into(candidates[b, 0], poses[b])
             count[b], chosen[b] = 1, 0
             continue
         keep[:] = True
@@ -375,7 +376,8 @@ def decompose_batch(
             alignment += normals[k, 2] * normal[2]
             if keep[k] and alignment > score:
                 best, score = k, alignment
-        poses[b], count[b], chosen[b] = candidates[b, best], SOLUTIONS, best
+        copy_into(poses[b], candidates[b, best])
+        count[b], chosen[b] = SOLUTIONS, best
     return poses, candidates, count, chosen
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from homovis.core.angles import epipole_x_angle, phi_from_first_column, wrap_half_turn
-from homovis.core.compiled import jit
+from homovis.core.compiled import copy_into, jit
 
 OK, TOO_FEW, REPEATED, COINCIDENT, RANK_DEFICIENT, H22_ZERO, NONFINITE = range(7)
 FAILURES = {
@@ -305,7 +305,8 @@ def dlt_batch(
     H = np.empty((frames, 3, 3))
     codes, infos = np.zeros(frames, np.int64), np.zeros(frames)
     for f in range(frames):
-        H[f], codes[f], infos[f] = dlt_frame(p1[f], p2[f], valid[f], planar)
+        estimate, codes[f], infos[f] = dlt_frame(p1[f], p2[f], valid[f], planar)
+        copy_into(H[f], estimate)
     return H, codes, infos
 
 
@@ -378,6 +379,19 @@ def _squared_line_residuals(e0, e1, e2, mapped: np.ndarray, lines: np.ndarray, o
 
 
 @jit
+def _usable_first(usable: np.ndarray) -> np.ndarray:
+    """The indices of the usable lines in order, then the others in order: a stable argsort
+    of ~usable, without compiling Numba's merge sort for it."""
+    order, count = np.empty(len(usable), np.int64), 0
+    for first in (True, False):
+        for k in range(len(usable)):
+            if usable[k] == first:
+                order[count] = k
+                count += 1
+    return order
+
+
+@jit
 def _msac(
     lines: np.ndarray, mapped: np.ndarray, usable: np.ndarray, threshold: float, draws
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -385,7 +399,7 @@ def _msac(
     two different positions among the first ``count`` of the usable-first order, picked by
     the draws (K, 2) in [0, 1); cost sum of min(residual, threshold)^2 over usable lines
     (the first lowest cost wins, a NaN cost before any number, as ``np.argmin``)."""
-    order = np.argsort(~usable, kind="mergesort")
+    order = _usable_first(usable)
     count = max(int(usable.sum()), 2)
     best, best_cost, found_nan = np.zeros(3), np.inf, False
     squared, best_squared = np.empty(lines.shape[0]), np.zeros(lines.shape[0])
@@ -537,9 +551,10 @@ def epipoles_frame(H, q1, q2, valid, threshold: float, draws, iterations: int):
     """
     mapped = mapped_points(H, q1)
     lines = np.empty((q1.shape[0], 3))
-    lines[:, 0] = q2[:, 1] - mapped[:, 1]
-    lines[:, 1] = mapped[:, 0] - q2[:, 0]
-    lines[:, 2] = q2[:, 0] * mapped[:, 1] - q2[:, 1] * mapped[:, 0]
+    for k in range(q1.shape[0]):  # p2 x H p1 (an array assignment costs seconds to compile)
+        lines[k, 0] = q2[k, 1] - mapped[k, 1]
+        lines[k, 1] = mapped[k, 0] - q2[k, 0]
+        lines[k, 2] = q2[k, 0] * mapped[k, 1] - q2[k, 1] * mapped[k, 0]
     usable = valid & (np.hypot(lines[:, 0], lines[:, 1]) > 0)
     current, inliers = _msac(lines, mapped, usable, threshold, draws)
     current, ok = _refit(current, lines, mapped, q2, inliers, iterations)
@@ -576,9 +591,12 @@ def epipoles_batch(H, q1, q2, valid, thresholds, draws, iterations: int):
     parallax, inliers = np.empty(frames), np.zeros((frames, m), np.bool_)
     codes = np.zeros(frames, np.int64)
     for f in range(frames):
-        current[f], target[f], parallax[f], inliers[f], codes[f] = epipoles_frame(
+        e_c, e_t, parallax[f], chosen, codes[f] = epipoles_frame(
             H[f], q1[f], q2[f], valid[f], thresholds[f], draws[f], iterations
         )
+        copy_into(current[f], e_c)
+        copy_into(target[f], e_t)
+        copy_into(inliers[f], chosen)
     return current, target, parallax, inliers, codes
 
 
@@ -589,7 +607,7 @@ def _masked_copy(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, boo
     finite = True
     for k in range(points.shape[0]):
         if valid[k]:
-            out[k] = points[k]
+            out[k, 0], out[k, 1] = points[k, 0], points[k, 1]
             finite = finite and np.isfinite(points[k, 0]) and np.isfinite(points[k, 1])
     return out, finite
 
@@ -660,15 +678,19 @@ def frame_into(matches, planar, alpha_x, thresholds, iterations, estimates):
     b2, ok4 = _masked_copy(q2, off_valid)
     if not (ok1 and ok2 and ok3 and ok4):
         return nan, nan, nan, nan, False, NONFINITE, 0.0 if not (ok1 and ok2) else 1.0
-    H[:], code, info = dlt_frame(a1, a2, plane_valid, planar)
+    estimate, code, info = dlt_frame(a1, a2, plane_valid, planar)
+    copy_into(H, estimate)
     if code != OK:
         return nan, nan, nan, nan, False, code, info
     residual = transfer_distances(H, a1, a2)[plane_valid]
     rms = np.sqrt((residual**2).sum() / len(residual))
     threshold = max(floor_px, ratio * rms)
-    current[:], target[:], parallax, inliers[:], code = epipoles_frame(
+    e_c, e_t, parallax, chosen, code = epipoles_frame(
         H, b1, b2, off_valid, threshold, draws, iterations
     )
+    copy_into(current, e_c)
+    copy_into(target, e_t)
+    copy_into(inliers, chosen)
     phi, phi_t, reliable = _angles(
         H, current, target, parallax, rms, alpha_x, parallax_to_noise, parallax_floor_px
     )
