@@ -59,8 +59,9 @@ def copy_into(destination: np.ndarray, source: np.ndarray) -> None:
     """``destination[...] = source`` for two arrays of one shape, element by element, in a kernel.
 
     Numba compiles an assignment of one array to another through its broadcasting machinery
-    and that machinery's error messages: about 2.5 s for each such line on this 2-core
-    machine, against 0.1 s for this loop (the image loop's kernels had a dozen of them).
+    and that machinery's error messages: in a throwaway script on this 2-core machine the
+    first such line took 2.6 s to compile and this loop 0.1 s (docs/benchmarks.md has what
+    replacing the kernels' dozen of them saved).
 
     Parameters
     ----------

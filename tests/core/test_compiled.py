@@ -66,3 +66,13 @@ def test_the_process_pool_tells_each_worker_its_share():
     with compiled.process_pool(2) as pool:
         shares = {pool.submit(_threads_in_this_process).result() for _ in range(4)}
     assert shares == {compiled.shared_cores(2)}
+
+
+@pytest.mark.parametrize("shape", [(3,), (4, 2), (2, 3, 3)], ids=["1-D", "2-D", "3-D"])
+def test_copy_into_copies_every_element_and_refuses_another_shape(shape):
+    source = np.arange(np.prod(shape), dtype=float).reshape(shape) - 2.5
+    destination = np.full(shape, np.nan)
+    compiled.copy_into(destination, source)
+    np.testing.assert_array_equal(destination, source)
+    with pytest.raises(ValueError, match="shapes differ"):
+        compiled.copy_into(np.empty(shape[:-1] + (shape[-1] + 1,)), source)
