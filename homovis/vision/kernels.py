@@ -477,11 +477,49 @@ def masked_median(values: np.ndarray, valid: np.ndarray) -> float:
     float
         NaN if there are none.
     """
-    chosen = np.sort(values[valid])
+    chosen = values[valid]  # a copy, reordered below
     count = len(chosen)
     if count == 0:
         return np.nan
-    return 0.5 * (chosen[(count - 1) // 2] + chosen[count // 2])
+    lower = upper = _select(chosen, (count - 1) // 2)
+    if count % 2 == 0:  # the next in order: the least of those after the lower one
+        upper = chosen[count // 2]
+        for m in range(count // 2 + 1, count):
+            if _nan_last_less(chosen[m], upper):
+                upper = chosen[m]
+    return 0.5 * (lower + upper)
+
+
+@jit
+def _nan_last_less(a: float, b: float) -> bool:
+    """a before b in ``numpy.sort``'s order, which puts NaN last."""
+    return a < b or (b != b and a == a)
+
+
+@jit
+def _select(values: np.ndarray, k: int) -> float:
+    """The k-th smallest of ``values`` in ``numpy.sort``'s order (Hoare's selection, in
+    place: afterwards no entry after index k comes before it).  The median needs no full
+    sort, and Numba's sort takes about 2 s to compile."""
+    low, high = 0, len(values) - 1
+    while low < high:
+        pivot = values[(low + high) // 2]
+        i, j = low, high
+        while i <= j:
+            while _nan_last_less(values[i], pivot):
+                i += 1
+            while _nan_last_less(pivot, values[j]):
+                j -= 1
+            if i <= j:
+                values[i], values[j] = values[j], values[i]
+                i, j = i + 1, j - 1
+        if k <= j:
+            high = j
+        elif k >= i:
+            low = i
+        else:
+            return values[k]
+    return values[k]
 
 
 @jit

@@ -162,3 +162,22 @@ def test_a_grid_in_chunks_on_an_executor_is_the_same_grid():
     assert np.array_equal(chunked.converged, whole.converged)
     with pytest.raises(ValueError, match="chunk_starts"):
         attraction_in_chunks(starts, "published", "exact", chunk_starts=0)
+
+
+def test_the_masked_median_is_numpy_sorts_middle_on_ties_nan_and_inf():
+    """masked_median selects (Hoare) instead of sorting: on 3000 random vectors of 0-59
+    entries, with ties, NaN (sorted last by NumPy) and infinities, and random masks, it must
+    give the mean of the two middle entries of numpy.sort of the valid ones, to the bit."""
+    rng = np.random.default_rng(0)
+    for trial in range(3000):
+        values = rng.normal(size=int(rng.integers(0, 60)))
+        if trial % 3 == 0:
+            values = np.round(values, 1)
+        values[rng.random(len(values)) < (0.2 if trial % 5 == 0 else 0.0)] = np.nan
+        values[rng.random(len(values)) < (0.1 if trial % 7 == 0 else 0.0)] = np.inf
+        valid = rng.random(len(values)) < 0.8
+        ordered = np.sort(values[valid])
+        count = len(ordered)
+        expected = 0.5 * (ordered[(count - 1) // 2] + ordered[count // 2]) if count else np.nan
+        got = kernels.masked_median(values, valid)
+        assert got == expected or (np.isnan(got) and np.isnan(expected)), (trial, got, expected)
