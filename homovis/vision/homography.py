@@ -235,10 +235,16 @@ def _opencv_fit(
 ) -> tuple[np.ndarray, np.ndarray]:
     """OpenCV's robust H and its inliers (n,) bool for one frame (points (n, 2)), checked."""
     require_choice("method", method, sorted(ROBUST_METHODS))
+    p1, p2 = _one_frame(target_px, current_px)
+    return _opencv_call(p1, p2, method, threshold_px, max_iterations, confidence)
+
+
+def _one_frame(target_px: np.ndarray, current_px: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One frame's matches, checked: (n, 2) each."""
     p1, p2, _ = matches(target_px, current_px, None)
     if p1.ndim != 2:
         raise InputError(f"robust fits take one frame, shape (n, 2); got {p1.shape}")
-    return _opencv_call(p1, p2, method, threshold_px, max_iterations, confidence)
+    return p1, p2
 
 
 def _opencv_call(
@@ -404,9 +410,7 @@ def robust_inliers(
     DegenerateMatchesError
         If OpenCV finds no homography with 4 inliers.
     """
-    p1, p2, _ = matches(target_px, current_px, None)
-    if p1.ndim != 2:
-        raise InputError(f"robust fits take one frame, shape (n, 2); got {p1.shape}")
+    p1, p2 = _one_frame(target_px, current_px)
     options = (method, threshold_px, max_iterations, confidence)
     return robust_inliers_batch(p1[None], p2[None], np.ones((1, len(p1)), bool), *options)[0]
 
