@@ -59,9 +59,8 @@ def copy_into(destination: np.ndarray, source: np.ndarray) -> None:
     """``destination[...] = source`` for two arrays of one shape, element by element, in a kernel.
 
     Numba compiles an assignment of one array to another through its broadcasting machinery
-    and that machinery's error messages: in a throwaway script on this 2-core machine the
-    first such line took 2.6 s to compile and this loop 0.1 s (docs/benchmarks.md has what
-    replacing the kernels' dozen of them saved).
+    and that machinery's error messages, which costs seconds of compile time where this loop
+    costs a tenth (docs/benchmarks.md, "Compile time", has the figures).
 
     Parameters
     ----------

@@ -7,9 +7,9 @@ unit norm, NaN where the norm is zero: at the target).  phi_t = -arctan(x / z) s
 (``truth.target_bearing``, one vectorized call): Numba's arctan differs from NumPy's in the
 last bit, and diverging runs of the paper's law amplify that into other failures and largest
 commands in the report.  The NumPy twin is ``ExactMeasurement(compiled=False)``
-(``homovis.model.truth``), which ``tests/sim/test_exact_kernel.py`` holds this to.  For 1000
-runs the NumPy path took 0.20 ms a frame and this one 0.047 ms (one timing of each, this
-2-core machine, 2026-12-25): the NumPy path makes dozens of array temporaries per entry of H.
+(``homovis.model.truth``), which ``tests/sim/test_exact_kernel.py`` holds this to; the NumPy
+path makes dozens of array temporaries per entry of H (what that cost, and what this saves:
+docs/benchmarks.md, "The exact source, compiled").
 """
 
 from __future__ import annotations
