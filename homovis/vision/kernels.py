@@ -500,7 +500,7 @@ def _nan_last_less(a: float, b: float) -> bool:
 def _select(values: np.ndarray, k: int) -> float:
     """The k-th smallest of ``values`` in ``numpy.sort``'s order (Hoare's selection, in
     place: afterwards no entry after index k comes before it).  The median needs no full
-    sort, and Numba's sort takes about 2 s to compile."""
+    sort, and Numba's sort takes seconds to compile (docs/benchmarks.md, "Compile time")."""
     low, high = 0, len(values) - 1
     while low < high:
         pivot = values[(low + high) // 2]
