@@ -60,9 +60,9 @@ def exact_frame(
         (H (R, 3, 3), e_c (R, 3), e_t (R, 3)), written.
     """
     H, e_c, e_t = out
+    intrinsics = (K[0, 0], K[1, 1], K[0, 2], K[1, 2], K[0, 1])
     for r in range(runs[0], runs[1]):
         x, z, phi = pose[r, 0], pose[r, 1], pose[r, 2]
-        intrinsics = (K[0, 0], K[1, 1], K[0, 2], K[1, 2], K[0, 1])
         entries = _homography_matrix(x, z, phi, *intrinsics, plane[0], plane[1], plane[2], plane[3])
         h11, h12, h13, h21, h22, h23, h31, h32, h33 = entries  # a tuple: h22 is the literal 1
         H[r, 0, 0], H[r, 0, 1], H[r, 0, 2] = h11, h12, h13

@@ -72,12 +72,12 @@ class ExactMeasurement:
     def __call__(self, axle_pose: np.ndarray, frame: int | None = None) -> Outputs:
         pose = camera_pose(axle_pose, self.camera_offset)  # what the camera sees from
         ones = np.ones(pose.shape[:-1])
-        H, phi_t, e_c, e_t = self._compiled(pose) if self.compiled else self._reference(pose)
+        H, e_c, e_t = self._compiled(pose) if self.compiled else self._reference(pose)
         return Outputs(
             H[..., 0, 2],
             H[..., 2, 2],
             pose[..., 2].copy(),
-            phi_t,
+            target_bearing(pose),
             np.full(pose.shape[:-1], Status.OK, int),
             ones.astype(bool),
             ones,
@@ -87,9 +87,9 @@ class ExactMeasurement:
         )
 
     def _reference(self, pose: np.ndarray) -> tuple[np.ndarray, ...]:
-        """(H, phi_t, e_c, e_t) of the poses, in NumPy."""
+        """(H, e_c, e_t) of the poses, in NumPy."""
         H = homography_of_pose(pose, self.camera, self.plane)
-        return (H, target_bearing(pose), *epipoles_of_pose(pose, self.camera))
+        return (H, *epipoles_of_pose(pose, self.camera))
 
     def _compiled(self, pose: np.ndarray) -> tuple[np.ndarray, ...]:
         """``_reference`` in one call of ``exact_kernel.exact_frame`` over the runs."""
@@ -98,8 +98,7 @@ class ExactMeasurement:
         runs = len(flat)
         out = (np.empty((runs, 3, 3)), np.empty((runs, 3)), np.empty((runs, 3)))
         exact_kernel.exact_frame((0, runs), flat, self.camera.K, self._plane_vector, out)
-        H, e_c, e_t = (a.reshape(batch + a.shape[1:]) for a in out)
-        return H, target_bearing(pose), e_c, e_t
+        return tuple(a.reshape(batch + a.shape[1:]) for a in out)
 
 
 @dataclass(frozen=True)
